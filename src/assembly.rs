@@ -1,0 +1,147 @@
+//! Sparse systems of METHOD.md §5 assembled straight from the neighbour list.
+//!
+//! Both systems have the form `alpha u_i + sum_j w_ij (u_j - u_i)` with `w_ij = gamma V_j F_ij`:
+//! the viscous matrix `A` has `alpha = 1`, `gamma = dt/Re` (so `w_ij = a_ij`), the pressure matrix
+//! `-B` has `alpha = 0`, `gamma = 2` (so `w_ij = -c_ij`). An image `j'` of parent `p` with value
+//! `s u_p + c` adds `w s` to column `p` and moves `-w c` to the right-hand side.
+
+use crate::images::{ImageValues, Images};
+use crate::neighbours::NeighbourList;
+use crate::sparse::Csr;
+use rayon::prelude::*;
+
+/// A matrix and the part of the right-hand side that its images' inhomogeneous values carry.
+#[derive(Debug, Clone)]
+pub struct System {
+    /// The symmetric matrix.
+    pub matrix: Csr,
+    /// Add this to the right-hand side.
+    pub rhs_shift: Vec<f64>,
+}
+
+/// Assembles `alpha I + sum_j gamma V_j F_ij (e_j - e_i)` with images folded into their parents.
+pub fn assemble(
+    list: &NeighbourList,
+    images: &Images,
+    values: &ImageValues,
+    alpha: f64,
+    gamma: f64,
+) -> System {
+    let n = list.len();
+    let (rows, rhs_shift): (Vec<Vec<(u32, f64)>>, Vec<f64>) = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let pairs = list.row(i);
+            let mut row = Vec::with_capacity(pairs.len() + 1);
+            let mut diag = alpha;
+            let mut shift = 0.0;
+            for p in pairs {
+                let w = gamma * p.v * p.f;
+                diag -= w;
+                let j = p.j as usize;
+                if j < n {
+                    row.push((j as u32, w));
+                } else {
+                    let m = j - n;
+                    row.push((images.parent[m] as u32, w * values.sign[m]));
+                    shift -= w * values.offset[m];
+                }
+            }
+            row.push((i as u32, diag));
+            (row, shift)
+        })
+        .unzip();
+    System {
+        matrix: Csr::from_rows(rows),
+        rhs_shift,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::{Boundary, BoundaryKind, ScalarBc};
+    use crate::domain::Domain;
+    use crate::kernel::CubicSpline;
+    use crate::neighbours::CellList;
+    use crate::particles::Particles;
+
+    /// The Poiseuille half channel at `n`: wall on top, symmetry at the bottom, periodic in x.
+    fn half_channel(n: usize, k: f64) -> (NeighbourList, Images, Vec<Boundary>) {
+        let dx = 1.0 / n as f64;
+        let parts = Particles::lattice(n, n / 2, dx, [-1.0, 0.0]);
+        let domain = Domain { lo: [-1.0, 0.0], hi: [0.0, 0.5], periodic: [true, false] };
+        let kernel = CubicSpline::new(k * dx);
+        let walls = vec![
+            Boundary { name: "wall".into(), point: [0.0, 0.5], normal: [0.0, 1.0], kind: BoundaryKind::RigidWall { velocity: [0.0; 2] } },
+            Boundary { name: "axis".into(), point: [0.0, 0.0], normal: [0.0, -1.0], kind: BoundaryKind::Symmetry },
+        ];
+        let images = Images::build(&parts.pos, &walls, kernel.support());
+        let mut points = parts.pos.clone();
+        points.extend_from_slice(&images.pos);
+        let cells = CellList::new(points, &domain, kernel.support());
+        let list = NeighbourList::build(&cells, parts.len(), &kernel, |_| dx * dx);
+        (list, images, walls)
+    }
+
+    fn quadratic_form(m: &Csr, x: &[f64]) -> f64 {
+        m.mul(x).iter().zip(x).map(|(a, b)| a * b).sum()
+    }
+
+    #[test]
+    fn viscous_matrix_is_symmetric_positive_definite_per_component() {
+        for (n, k) in [(10, 3.0), (20, 1.52), (16, 2.2)] {
+            let (list, images, walls) = half_channel(n, k);
+            for comp in 0..2 {
+                let vals = images.values(|b, _| walls[b].velocity_bc(crate::boundary::FieldSet::Velocity, 0.0)[comp]);
+                let sys = assemble(&list, &images, &vals, 1.0, 0.05);
+                let m = &sys.matrix;
+                assert!(m.asymmetry() < 1e-12 * m.vals.iter().fold(0.0f64, |a, v| a.max(v.abs())));
+                // strictly diagonally dominant with positive diagonal, hence positive definite
+                for i in 0..m.n() {
+                    let (c, v) = m.row(i);
+                    let off: f64 = c.iter().zip(v).filter(|(&j, _)| j as usize != i).map(|(_, a)| a.abs()).sum();
+                    assert!(m.get(i, i) > off);
+                }
+                for seed in 0..5 {
+                    let x: Vec<f64> = (0..m.n()).map(|i| ((i * 31 + seed * 17) % 13) as f64 - 6.0).collect();
+                    assert!(quadratic_form(m, &x) > 0.0);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn pressure_matrix_is_symmetric_semidefinite_with_constant_null_space() {
+        let (list, images, _) = half_channel(20, 1.52);
+        let vals = images.values(|_, _| ScalarBc::Neumann(0.0));
+        let sys = assemble(&list, &images, &vals, 0.0, 2.0);
+        let m = &sys.matrix;
+        let scale = m.vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        assert!(m.asymmetry() < 1e-12 * scale);
+        let ones = vec![1.0; m.n()];
+        assert!(m.mul(&ones).iter().all(|v| v.abs() < 1e-10 * scale));
+        for seed in 0..5 {
+            let x: Vec<f64> = (0..m.n()).map(|i| ((i * 7 + seed * 3) % 11) as f64).collect();
+            assert!(quadratic_form(m, &x) > 0.0);
+        }
+        assert!(sys.rhs_shift.iter().all(|&s| s == 0.0));
+    }
+
+    /// Inhomogeneous Dirichlet images move `-w c` to the right-hand side, so that the system
+    /// applied to the field's values equals the operator on the extended field.
+    #[test]
+    fn inhomogeneous_images_move_to_the_rhs() {
+        let (list, images, _) = half_channel(12, 1.52);
+        let vals = images.values(|b, _| if b == 0 { ScalarBc::Dirichlet(2.0) } else { ScalarBc::Neumann(0.0) });
+        let sys = assemble(&list, &images, &vals, 0.0, 2.0);
+        let f: Vec<f64> = (0..list.len()).map(|i| (i as f64 * 0.37).cos()).collect();
+        let ext = crate::images::Extended { real: &f, images: &images, values: &vals };
+        // -lap f = M f - shift
+        let lap = crate::operators::laplacian(&list, ext);
+        let mf = sys.matrix.mul(&f);
+        for i in 0..f.len() {
+            assert!((mf[i] - sys.rhs_shift[i] + lap[i]).abs() < 1e-9 * lap[i].abs().max(1.0));
+        }
+    }
+}

@@ -1,0 +1,65 @@
+//! The rectangular box the fluid lives in and which of its axes are periodic.
+
+/// An axis-aligned box `[lo, hi)` with optional periodic wrap per axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Domain {
+    /// Lower corner.
+    pub lo: [f64; 2],
+    /// Upper corner.
+    pub hi: [f64; 2],
+    /// Periodic axes (x, y).
+    pub periodic: [bool; 2],
+}
+
+impl Domain {
+    /// Length of axis `a`.
+    pub fn length(&self, a: usize) -> f64 {
+        self.hi[a] - self.lo[a]
+    }
+
+    /// Wraps a position into the box along the periodic axes.
+    pub fn wrap(&self, mut p: [f64; 2]) -> [f64; 2] {
+        for a in 0..2 {
+            if self.periodic[a] {
+                let l = self.length(a);
+                p[a] = self.lo[a] + (p[a] - self.lo[a]).rem_euclid(l);
+                if p[a] >= self.hi[a] {
+                    p[a] = self.lo[a];
+                }
+            }
+        }
+        p
+    }
+
+    /// The shortest vector `a - b` under the periodic wrap (minimum image).
+    pub fn min_image(&self, a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+        let mut d = [a[0] - b[0], a[1] - b[1]];
+        for (ax, dv) in d.iter_mut().enumerate() {
+            if self.periodic[ax] {
+                let l = self.length(ax);
+                *dv -= l * (*dv / l).round();
+            }
+        }
+        d
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_and_min_image() {
+        let d = Domain {
+            lo: [-1.0, 0.0],
+            hi: [0.0, 0.5],
+            periodic: [true, false],
+        };
+        let w = d.wrap([0.25, 0.3]);
+        assert!((w[0] + 0.75).abs() < 1e-15 && w[1] == 0.3);
+        let w = d.wrap([-1.1, 0.7]);
+        assert!((w[0] + 0.1).abs() < 1e-15 && w[1] == 0.7);
+        let m = d.min_image([-0.95, 0.1], [-0.05, 0.1]);
+        assert!((m[0] - 0.1).abs() < 1e-12 && m[1] == 0.0);
+    }
+}

@@ -1,0 +1,97 @@
+//! The library's one error type.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in isph, from a bad case file to a diverging run.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A case file (or a `--set` override) has a missing, unknown, mistyped or non-physical key.
+    #[error("{source_name}: key `{key}`: {message}")]
+    Config {
+        /// The file (or the `--set` flag) the bad value came from.
+        source_name: String,
+        /// The dotted key, e.g. `resolution.n`.
+        key: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A command-line argument that is not a case key.
+    #[error("argument `{flag}`: {message}")]
+    Argument {
+        /// The flag, e.g. `--set`.
+        flag: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A linear solve did not reach its tolerance.
+    #[error(
+        "step {step}: the {system} solve did not converge: {iterations} iterations, \
+         relative residual {residual:.3e} (tolerance {tolerance:.1e})"
+    )]
+    SolverDiverged {
+        /// The time step (1-based) where it happened.
+        step: usize,
+        /// Which system: `viscous u_x`, `viscous u_y` or `pressure`.
+        system: String,
+        /// Iterations done.
+        iterations: usize,
+        /// Relative residual reached.
+        residual: f64,
+        /// Tolerance asked for.
+        tolerance: f64,
+    },
+    /// A NaN or infinity appeared in a field.
+    #[error("step {step}: non-finite value in {quantity} at particle {particle}")]
+    NonFinite {
+        /// The time step (1-based) where it happened.
+        step: usize,
+        /// The field, e.g. `u*` or `phi`.
+        quantity: String,
+        /// The first offending particle.
+        particle: usize,
+    },
+    /// The implicit position update did not converge.
+    #[error("step {step}: position update did not converge: {message}")]
+    PositionDiverged {
+        /// The time step (1-based) where it happened.
+        step: usize,
+        /// Details.
+        message: String,
+    },
+    /// A preconditioner could not be built.
+    #[error("incomplete Cholesky breakdown at row {row} (pivot {pivot:.3e})")]
+    Breakdown {
+        /// The row whose pivot was not positive.
+        row: usize,
+        /// The pivot.
+        pivot: f64,
+    },
+}
+
+impl Error {
+    /// True for errors caused by the user's input (exit code 2).
+    pub fn is_input_error(&self) -> bool {
+        matches!(self, Error::Config { .. } | Error::Argument { .. })
+    }
+
+    /// Shorthand for a configuration error.
+    pub fn config(source_name: &str, key: &str, message: impl Into<String>) -> Self {
+        Error::Config {
+            source_name: source_name.to_string(),
+            key: key.to_string(),
+            message: message.into(),
+        }
+    }
+}
+
+/// The library's result type.
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,199 @@
+//! Image (mirror) particles for straight boundaries (METHOD.md §7).
+//!
+//! Every fluid particle within `2h` of a boundary line gets its mirror image across it. Near two
+//! boundaries (a corner, or a channel thinner than the support) images are reflected again, up to
+//! two reflections: across perpendicular lines the two orders give one corner image; across
+//! parallel lines both orders are kept. An image never carries unknowns of its own: its value is
+//! an affine function `sign * f_parent + offset` of its parent's, so it folds into the parent's
+//! column of a sparse system and `A`, `-B` stay symmetric.
+
+use crate::boundary::{Boundary, ScalarBc};
+
+/// At most this many successive reflections make an image.
+const MAX_CHAIN: usize = 2;
+
+/// One reflection in an image's history: across `boundary`, of a point at distance `r`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Reflection {
+    boundary: usize,
+    r: f64,
+}
+
+/// The images of one configuration.
+#[derive(Debug, Clone, Default)]
+pub struct Images {
+    /// Image positions.
+    pub pos: Vec<[f64; 2]>,
+    /// The fluid particle each image mirrors.
+    pub parent: Vec<usize>,
+    chain: Vec<[Option<Reflection>; MAX_CHAIN]>,
+}
+
+/// The affine map from parent value to image value, for one scalar field.
+#[derive(Debug, Clone, Default)]
+pub struct ImageValues {
+    /// `sign` of each image (`-1` homogeneous Dirichlet, `+1` homogeneous Neumann, products at
+    /// corners).
+    pub sign: Vec<f64>,
+    /// The inhomogeneous part of each image's value.
+    pub offset: Vec<f64>,
+}
+
+impl Images {
+    /// Images of `pos` across `boundaries` for a kernel of support `support`.
+    pub fn build(pos: &[[f64; 2]], boundaries: &[Boundary], support: f64) -> Self {
+        let mut images = Images::default();
+        for (i, &p) in pos.iter().enumerate() {
+            for (b, wall) in boundaries.iter().enumerate() {
+                let d = wall.inside_distance(p);
+                if !(0.0..support).contains(&d) {
+                    continue;
+                }
+                let first = Reflection { boundary: b, r: d };
+                let q = wall.reflect(p);
+                images.push(i, q, [Some(first), None]);
+                for (b2, wall2) in boundaries.iter().enumerate() {
+                    let d2 = wall2.inside_distance(q);
+                    let commutes = dot(wall.normal, wall2.normal).abs() < 1e-12;
+                    if b2 == b || (commutes && b2 < b) || !(0.0..support).contains(&d2) {
+                        continue;
+                    }
+                    let q2 = wall2.reflect(q);
+                    if boundaries.iter().all(|w| w.inside_distance(q2) > -support) {
+                        images.push(i, q2, [Some(first), Some(Reflection { boundary: b2, r: d2 })]);
+                    }
+                }
+            }
+        }
+        images
+    }
+
+    fn push(&mut self, parent: usize, pos: [f64; 2], chain: [Option<Reflection>; MAX_CHAIN]) {
+        self.pos.push(pos);
+        self.parent.push(parent);
+        self.chain.push(chain);
+    }
+
+    /// Number of images.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// True when there are no images.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Image values for one scalar field: `bc(boundary, parent)` is the condition the field
+    /// satisfies on `boundary` next to `parent`.
+    pub fn values(&self, bc: impl Fn(usize, usize) -> ScalarBc) -> ImageValues {
+        let (sign, offset) = self
+            .chain
+            .iter()
+            .zip(&self.parent)
+            .map(|(chain, &parent)| {
+                chain.iter().flatten().fold((1.0, 0.0), |(s, c), refl| {
+                    let (s2, c2) = bc(refl.boundary, parent).affine(refl.r);
+                    (s2 * s, s2 * c + c2)
+                })
+            })
+            .unzip();
+        ImageValues { sign, offset }
+    }
+}
+
+fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+/// A scalar field on fluid particles seen through its images: index `j` runs over the fluid
+/// particles, then the images.
+#[derive(Debug, Clone, Copy)]
+pub struct Extended<'a> {
+    /// Values on the fluid particles.
+    pub real: &'a [f64],
+    /// The images.
+    pub images: &'a Images,
+    /// Their affine maps for this field.
+    pub values: &'a ImageValues,
+}
+
+impl Extended<'_> {
+    /// Value at searched point `j` (fluid particle or image).
+    #[inline]
+    pub fn at(&self, j: usize) -> f64 {
+        let n = self.real.len();
+        if j < n {
+            self.real[j]
+        } else {
+            let m = j - n;
+            self.values.sign[m] * self.real[self.images.parent[m]] + self.values.offset[m]
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::BoundaryKind;
+
+    fn wall(name: &str, point: [f64; 2], normal: [f64; 2]) -> Boundary {
+        Boundary {
+            name: name.into(),
+            point,
+            normal,
+            kind: BoundaryKind::RigidWall { velocity: [0.0; 2] },
+        }
+    }
+
+    #[test]
+    fn particle_near_a_corner_gets_three_images() {
+        // walls y = 0 (normal -y) and x = 0 (normal -x); the particle sees both
+        let walls = [wall("bottom", [0.0, 0.0], [0.0, -1.0]), wall("left", [0.0, 0.0], [-1.0, 0.0])];
+        let images = Images::build(&[[0.1, 0.2]], &walls, 0.5);
+        let mut pos = images.pos.clone();
+        pos.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        assert_eq!(pos, vec![[-0.1, -0.2], [-0.1, 0.2], [0.1, -0.2]]);
+        // Dirichlet f = 1 on the bottom, Neumann df/dn = 0 on the left
+        let vals = images.values(|b, _| if b == 0 { ScalarBc::Dirichlet(1.0) } else { ScalarBc::Neumann(0.0) });
+        for (m, p) in images.pos.iter().enumerate() {
+            let expect = match (p[0] < 0.0, p[1] < 0.0) {
+                (false, true) => (-1.0, 2.0),
+                (true, false) => (1.0, 0.0),
+                (true, true) => (-1.0, 2.0),
+                _ => unreachable!(),
+            };
+            assert_eq!((vals.sign[m], vals.offset[m]), expect, "image at {p:?}");
+        }
+    }
+
+    #[test]
+    fn particle_far_from_walls_has_none_and_neumann_offsets_scale_with_distance() {
+        let walls = [wall("bottom", [0.0, 0.0], [0.0, -1.0])];
+        let images = Images::build(&[[0.3, 0.7], [0.3, 0.1]], &walls, 0.5);
+        assert_eq!(images.parent, vec![1]);
+        let vals = images.values(|_, _| ScalarBc::Neumann(2.0));
+        // f' = f + 2 r g with r = 0.1
+        assert!((vals.offset[0] - 0.4).abs() < 1e-15 && vals.sign[0] == 1.0);
+    }
+
+    #[test]
+    fn thin_channel_keeps_both_orders_of_double_reflection() {
+        let walls = [wall("bottom", [0.0, 0.0], [0.0, -1.0]), wall("top", [0.0, 0.5], [0.0, 1.0])];
+        let images = Images::build(&[[0.0, 0.1]], &walls, 0.6);
+        let mut ys: Vec<f64> = images.pos.iter().map(|p| p[1]).collect();
+        ys.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        // across bottom: -0.1; across top: 0.9; top then bottom: -0.9 (too far, dropped);
+        // bottom then top: 1.1 (too far, dropped)
+        assert_eq!(ys.len(), 2);
+        assert!((ys[0] + 0.1).abs() < 1e-12 && (ys[1] - 0.9).abs() < 1e-12);
+        let images = Images::build(&[[0.0, 0.25]], &walls, 1.0);
+        let mut ys: Vec<f64> = images.pos.iter().map(|p| p[1]).collect();
+        ys.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let expect = [-0.75, -0.25, 0.75, 1.25];
+        assert_eq!(ys.len(), 4);
+        for (y, e) in ys.iter().zip(expect) {
+            assert!((y - e).abs() < 1e-12);
+        }
+    }
+}

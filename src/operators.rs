@@ -1,0 +1,169 @@
+//! The SPH operators of METHOD.md §4, on the neighbour list with images folded in.
+
+use crate::images::Extended;
+use crate::kernel::CubicSpline;
+use crate::neighbours::{CellList, NeighbourList};
+use rayon::prelude::*;
+
+/// `[grad phi]_i = sum_j V_j (phi_i + phi_j) F_ij x_ij`.
+pub fn gradient(list: &NeighbourList, phi: Extended) -> Vec<[f64; 2]> {
+    (0..list.len())
+        .into_par_iter()
+        .map(|i| {
+            let pi = phi.real[i];
+            list.row(i).iter().fold([0.0; 2], |g, p| {
+                let s = p.v * (pi + phi.at(p.j as usize)) * p.f;
+                [g[0] + s * p.xij[0], g[1] + s * p.xij[1]]
+            })
+        })
+        .collect()
+}
+
+/// `[div u]_i = sum_j V_j (u_i + u_j) . x_ij F_ij`.
+pub fn divergence(list: &NeighbourList, ux: Extended, uy: Extended) -> Vec<f64> {
+    (0..list.len())
+        .into_par_iter()
+        .map(|i| {
+            let (ui, vi) = (ux.real[i], uy.real[i]);
+            list.row(i)
+                .iter()
+                .map(|p| {
+                    let j = p.j as usize;
+                    p.v * p.f * ((ui + ux.at(j)) * p.xij[0] + (vi + uy.at(j)) * p.xij[1])
+                })
+                .sum()
+        })
+        .collect()
+}
+
+/// `[lap f]_i = sum_j 2 V_j F_ij (f_i - f_j)`, for a scalar or one velocity component.
+pub fn laplacian(list: &NeighbourList, f: Extended) -> Vec<f64> {
+    (0..list.len())
+        .into_par_iter()
+        .map(|i| {
+            let fi = f.real[i];
+            list.row(i)
+                .iter()
+                .map(|p| 2.0 * p.v * p.f * (fi - f.at(p.j as usize)))
+                .sum()
+        })
+        .collect()
+}
+
+/// `f(z) = sum_j V_j f_j W(z - x_j, h)` over the points of `cells` (fluid and images).
+pub fn interpolate(
+    cells: &CellList,
+    kernel: &CubicSpline,
+    volume: impl Fn(usize) -> f64,
+    z: [f64; 2],
+    fields: &[Extended],
+    out: &mut [f64],
+) {
+    out.iter_mut().for_each(|o| *o = 0.0);
+    cells.for_each_within(z, kernel.support(), |j, d| {
+        let w = volume(j) * kernel.w((d[0] * d[0] + d[1] * d[1]).sqrt());
+        for (o, f) in out.iter_mut().zip(fields) {
+            *o += w * f.at(j);
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::Domain;
+    use crate::images::{ImageValues, Images};
+    use crate::particles::Particles;
+
+    /// A periodic square lattice of `n x n` particles on the unit square.
+    fn lattice(n: usize, k: f64) -> (Particles, NeighbourList, CubicSpline) {
+        let dx = 1.0 / n as f64;
+        let particles = Particles::lattice(n, n, dx, [0.0, 0.0]);
+        let domain = Domain { lo: [0.0; 2], hi: [1.0; 2], periodic: [true, true] };
+        let kernel = CubicSpline::new(k * dx);
+        let cells = CellList::new(particles.pos.clone(), &domain, kernel.support());
+        let list = NeighbourList::build(&cells, particles.len(), &kernel, |_| dx * dx);
+        (particles, list, kernel)
+    }
+
+    /// The lattice moment `-sum_j V F_ij x_ij^2` (1 in the continuum), from its definition.
+    fn moment(list: &NeighbourList) -> f64 {
+        list.row(0).iter().map(|p| -p.v * p.f * p.xij[0] * p.xij[0]).sum()
+    }
+
+    fn empty() -> (Images, ImageValues) {
+        Default::default()
+    }
+
+    fn ext<'a>(f: &'a [f64], e: &'a (Images, ImageValues)) -> Extended<'a> {
+        Extended { real: f, images: &e.0, values: &e.1 }
+    }
+
+    /// On a periodic lattice, a linear field's gradient is the lattice moment times the exact
+    /// gradient, to round-off; the moment depends on k only and tends to 1.
+    #[test]
+    fn gradient_of_linear_field() {
+        let e = empty();
+        for k in [1.2, 1.52, 2.0] {
+            let (parts, list, _) = lattice(40, k);
+            let m = moment(&list);
+            assert!((m - 1.0).abs() < 0.02, "k = {k}: moment {m}");
+            // periodic in both axes: use a field linear in the interior of the box
+            let phi: Vec<f64> = parts.pos.iter().map(|p| 3.0 * p[0] - 2.0 * p[1]).collect();
+            let g = gradient(&list, ext(&phi, &e));
+            let margin = 2.0 * k / 40.0 + 1e-9;
+            for (i, p) in parts.pos.iter().enumerate() {
+                if p.iter().all(|&c| c > margin && c < 1.0 - margin) {
+                    assert!((g[i][0] - 3.0 * m).abs() < 1e-11, "{:?}", g[i]);
+                    assert!((g[i][1] + 2.0 * m).abs() < 1e-11, "{:?}", g[i]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn divergence_of_linear_field() {
+        let e = empty();
+        let (parts, list, _) = lattice(32, 1.52);
+        let m = moment(&list);
+        let ux: Vec<f64> = parts.pos.iter().map(|p| 2.0 * p[0] + p[1]).collect();
+        let uy: Vec<f64> = parts.pos.iter().map(|p| p[0] - 0.5 * p[1]).collect();
+        let d = divergence(&list, ext(&ux, &e), ext(&uy, &e));
+        for (i, p) in parts.pos.iter().enumerate() {
+            if p.iter().all(|&c| c > 0.1 && c < 0.9) {
+                // div u = 2 - 0.5, scaled by the moment
+                assert!((d[i] - 1.5 * m).abs() < 1e-11);
+            }
+        }
+    }
+
+    /// A quadratic field's Laplacian is exact up to the same k-only lattice factor, for any dx.
+    #[test]
+    fn laplacian_of_quadratic_field() {
+        let e = empty();
+        for n in [20, 40] {
+            let (parts, list, _) = lattice(n, 1.52);
+            let m = moment(&list);
+            let f: Vec<f64> = parts.pos.iter().map(|p| p[0] * p[0] + 3.0 * p[1] * p[1] - p[0] * p[1]).collect();
+            let l = laplacian(&list, ext(&f, &e));
+            for (i, p) in parts.pos.iter().enumerate() {
+                if p.iter().all(|&c| c > 0.2 && c < 0.8) {
+                    // lap f = 2 + 6
+                    assert!((l[i] - 8.0 * m).abs() < 1e-9, "n = {n}: {}", l[i]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn interpolation_of_constant_is_the_kernel_sum() {
+        let e = empty();
+        let (parts, _, kernel) = lattice(20, 1.52);
+        let domain = Domain { lo: [0.0; 2], hi: [1.0; 2], periodic: [true, true] };
+        let cells = CellList::new(parts.pos.clone(), &domain, kernel.support());
+        let ones = vec![1.0; parts.len()];
+        let mut out = [0.0];
+        interpolate(&cells, &kernel, |_| 0.0025, [0.5, 0.5], &[ext(&ones, &e)], &mut out);
+        assert!((out[0] - 1.0).abs() < 0.02);
+    }
+}

@@ -1,0 +1,62 @@
+//! Crash-safe file output: every file is written to a temporary name and renamed into place.
+
+use crate::error::{Error, Result};
+use std::io::Write;
+use std::path::Path;
+
+/// Writes `contents` to `path` atomically (temporary file in the same folder, then rename).
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
+    let io = |e| Error::Io { path: path.to_path_buf(), source: e };
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    let mut f = std::fs::File::create(&tmp).map_err(io)?;
+    f.write_all(contents).map_err(io)?;
+    f.sync_all().map_err(io)?;
+    drop(f);
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// Creates the output folder.
+pub fn create_dir(path: &Path) -> Result<()> {
+    std::fs::create_dir_all(path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })
+}
+
+/// The final profile as CSV (`y,u,u_exact`), sorted by `y`.
+pub fn profile_csv(rows: &[(f64, f64, f64)]) -> Vec<u8> {
+    let mut sorted = rows.to_vec();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["y", "u", "u_exact"]).expect("in-memory write");
+    for (y, u, e) in sorted {
+        w.write_record([y, u, e].map(|v| format!("{v:.12e}"))).expect("in-memory write");
+    }
+    w.into_inner().expect("in-memory write")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_replaces_and_leaves_no_temporary() {
+        let dir = std::env::temp_dir().join(format!("isph-out-{}", std::process::id()));
+        create_dir(&dir).unwrap();
+        let p = dir.join("a.json");
+        write_atomic(&p, b"one").unwrap();
+        write_atomic(&p, b"two").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"two");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn profile_is_sorted_with_header() {
+        let csv = String::from_utf8(profile_csv(&[(0.3, 1.0, 1.1), (0.1, 2.0, 2.1)])).unwrap();
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines[0], "y,u,u_exact");
+        assert!(lines[1].starts_with("1.0000"));
+        assert_eq!(lines.len(), 3);
+    }
+}

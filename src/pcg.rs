@@ -1,0 +1,163 @@
+//! Conjugate gradient preconditioned by IC(0), for the SPD systems of METHOD.md §5.
+
+use crate::ic0::Ic0;
+use crate::sparse::Csr;
+
+/// Settings of a solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PcgParams {
+    /// Stop when `|b - A x| <= tolerance |b|`.
+    pub tolerance: f64,
+    /// Give up after this many iterations.
+    pub max_iterations: usize,
+}
+
+impl Default for PcgParams {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-10,
+            max_iterations: 2000,
+        }
+    }
+}
+
+/// What a solve did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PcgInfo {
+    /// Iterations done.
+    pub iterations: usize,
+    /// Final relative residual `|b - A x| / |b|`.
+    pub residual: f64,
+}
+
+/// The solve stopped before reaching its tolerance.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("PCG did not converge: {} iterations, relative residual {:.3e}", info.iterations, info.residual)]
+pub struct PcgError {
+    /// Where it stopped.
+    pub info: PcgInfo,
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Solves `A x = b` from the initial guess in `x`.
+pub fn solve(
+    a: &Csr,
+    pre: &Ic0,
+    b: &[f64],
+    x: &mut [f64],
+    params: PcgParams,
+) -> Result<PcgInfo, PcgError> {
+    let n = b.len();
+    let bnorm = dot(b, b).sqrt();
+    if bnorm == 0.0 {
+        x.iter_mut().for_each(|v| *v = 0.0);
+        return Ok(PcgInfo { iterations: 0, residual: 0.0 });
+    }
+    let mut r = a.mul(x);
+    r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
+    let mut z = vec![0.0; n];
+    let mut q = vec![0.0; n];
+    let mut residual = dot(&r, &r).sqrt() / bnorm;
+    if !residual.is_finite() {
+        return Err(PcgError { info: PcgInfo { iterations: 0, residual } });
+    }
+    pre.apply(&r, &mut z);
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    let mut iterations = 0;
+    while residual > params.tolerance {
+        if iterations == params.max_iterations || !residual.is_finite() {
+            return Err(PcgError { info: PcgInfo { iterations, residual } });
+        }
+        a.mul_into(&p, &mut q);
+        let alpha = rz / dot(&p, &q);
+        x.iter_mut().zip(&p).for_each(|(xi, pi)| *xi += alpha * pi);
+        r.iter_mut().zip(&q).for_each(|(ri, qi)| *ri -= alpha * qi);
+        residual = dot(&r, &r).sqrt() / bnorm;
+        pre.apply(&r, &mut z);
+        let rz_new = dot(&r, &z);
+        let beta = rz_new / rz;
+        rz = rz_new;
+        p.iter_mut().zip(&z).for_each(|(pi, zi)| *pi = zi + beta * *pi);
+        iterations += 1;
+    }
+    Ok(PcgInfo { iterations, residual })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 5-point Laplacian plus `shift` on an `m x m` grid: SPD for `shift > 0`.
+    fn grid_matrix(m: usize, shift: f64) -> Csr {
+        let idx = |i: usize, j: usize| (i + m * j) as u32;
+        let rows = (0..m * m)
+            .map(|k| {
+                let (i, j) = (k % m, k / m);
+                let mut r = vec![(k as u32, 4.0 + shift)];
+                if i > 0 {
+                    r.push((idx(i - 1, j), -1.0));
+                }
+                if i + 1 < m {
+                    r.push((idx(i + 1, j), -1.0));
+                }
+                if j > 0 {
+                    r.push((idx(i, j - 1), -1.0));
+                }
+                if j + 1 < m {
+                    r.push((idx(i, j + 1), -1.0));
+                }
+                r
+            })
+            .collect();
+        Csr::from_rows(rows)
+    }
+
+    #[test]
+    fn manufactured_system_converges_with_few_iterations() {
+        let a = grid_matrix(40, 0.01);
+        let x_true: Vec<f64> = (0..a.n()).map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0).collect();
+        let b = a.mul(&x_true);
+        let pre = Ic0::new(&a).unwrap();
+        let mut x = vec![0.0; a.n()];
+        let params = PcgParams { tolerance: 1e-12, max_iterations: 500 };
+        let info = solve(&a, &pre, &b, &mut x, params).unwrap();
+        let r = a.mul(&x);
+        let res = r.iter().zip(&b).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt()
+            / b.iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!(res <= 1e-12 && (res - info.residual).abs() < 1e-13);
+        // IC(0) on a 1600-unknown Laplacian: unpreconditioned CG needs ~120
+        assert!(info.iterations < 60, "{} iterations", info.iterations);
+        let err = x.iter().zip(&x_true).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(err < 1e-8, "error {err}");
+    }
+
+    #[test]
+    fn exact_initial_guess_needs_no_iteration_and_zero_rhs_gives_zero() {
+        let a = grid_matrix(10, 1.0);
+        let pre = Ic0::new(&a).unwrap();
+        let x_true = vec![1.0; a.n()];
+        let b = a.mul(&x_true);
+        let mut x = x_true.clone();
+        let info = solve(&a, &pre, &b, &mut x, PcgParams::default()).unwrap();
+        assert_eq!(info.iterations, 0);
+        let mut x = vec![3.0; a.n()];
+        let info = solve(&a, &pre, &vec![0.0; a.n()], &mut x, PcgParams::default()).unwrap();
+        assert_eq!((info.iterations, x[5]), (0, 0.0));
+    }
+
+    #[test]
+    fn too_few_iterations_is_a_typed_error() {
+        let a = grid_matrix(30, 0.0);
+        let pre = Ic0::new(&a).unwrap();
+        let b = vec![1.0; a.n()];
+        let mut x = vec![0.0; a.n()];
+        let params = PcgParams { tolerance: 1e-14, max_iterations: 3 };
+        let err = solve(&a, &pre, &b, &mut x, params).unwrap_err();
+        assert_eq!(err.info.iterations, 3);
+        assert!(err.info.residual > 1e-14);
+    }
+}

@@ -1,0 +1,141 @@
+//! The implicit position update of METHOD.md §6: Broyden's method per particle.
+
+use crate::configuration::Configuration;
+use crate::domain::Domain;
+use crate::images::Extended;
+use crate::kernel::CubicSpline;
+use crate::operators::interpolate;
+use rayon::prelude::*;
+
+/// Settings of the per-particle Broyden solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BroydenParams {
+    /// Stop when `|g_i(z)| <= tolerance * dx`.
+    pub tolerance: f64,
+    /// Give up after this many iterations.
+    pub max_iterations: usize,
+}
+
+/// Result of the update: new positions and the largest Broyden iteration count.
+#[derive(Debug, Clone)]
+pub struct PositionUpdate {
+    /// `x^{n,[k+1]}`, wrapped into the periodic box.
+    pub pos: Vec<[f64; 2]>,
+    /// Largest number of Broyden iterations any particle needed.
+    pub max_iterations: usize,
+}
+
+/// Inputs of `g_i(z) = z - x^n_i - (dt/2) [u^n_i + u^{n+1,[k]}(z)]`.
+pub struct Trajectory<'a> {
+    /// Positions `x^n`.
+    pub x_n: &'a [[f64; 2]],
+    /// Velocities `u^n`.
+    pub u_n: &'a [[f64; 2]],
+    /// `u^{n+1,[k]}` by component, with its images, on configuration `conf`.
+    pub u_next: [Extended<'a>; 2],
+    /// The time step.
+    pub dt: f64,
+}
+
+/// Solves `g_i(z) = 0` for every particle; returns the index of a particle that failed.
+pub fn update_positions(
+    conf: &Configuration,
+    domain: &Domain,
+    kernel: &CubicSpline,
+    traj: &Trajectory,
+    dx: f64,
+    params: BroydenParams,
+) -> Result<PositionUpdate, usize> {
+    let results: Vec<Result<([f64; 2], usize), usize>> = (0..conf.n())
+        .into_par_iter()
+        .map(|i| {
+            let g = |z: [f64; 2]| {
+                let mut u = [0.0; 2];
+                interpolate(&conf.cells, kernel, |j| conf.volume(j), domain.wrap(z), &traj.u_next, &mut u);
+                let (x, un) = (traj.x_n[i], traj.u_n[i]);
+                [
+                    z[0] - x[0] - 0.5 * traj.dt * (un[0] + u[0]),
+                    z[1] - x[1] - 0.5 * traj.dt * (un[1] + u[1]),
+                ]
+            };
+            // start from the current approximation, unwrapped next to x^n
+            let d = domain.min_image(conf.pos[i], traj.x_n[i]);
+            let z0 = [traj.x_n[i][0] + d[0], traj.x_n[i][1] + d[1]];
+            broyden(g, z0, params.tolerance * dx, params.max_iterations)
+                .map(|(z, it)| (domain.wrap(z), it))
+                .ok_or(i)
+        })
+        .collect();
+    let mut pos = Vec::with_capacity(results.len());
+    let mut max_iterations = 0;
+    for r in results {
+        let (z, it) = r?;
+        pos.push(z);
+        max_iterations = max_iterations.max(it);
+    }
+    Ok(PositionUpdate { pos, max_iterations })
+}
+
+/// Broyden's ("good") method in 2D from `z`, with the identity as first Jacobian.
+/// Returns the root and the iteration count, or `None` if it did not reach `tol`.
+pub fn broyden(
+    g: impl Fn([f64; 2]) -> [f64; 2],
+    mut z: [f64; 2],
+    tol: f64,
+    max_iterations: usize,
+) -> Option<([f64; 2], usize)> {
+    let mut j = [[1.0, 0.0], [0.0, 1.0]];
+    let mut gz = g(z);
+    for it in 0..=max_iterations {
+        if norm(gz) <= tol {
+            return Some((z, it));
+        }
+        if it == max_iterations || !gz[0].is_finite() || !gz[1].is_finite() {
+            break;
+        }
+        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        let dz = [
+            -(j[1][1] * gz[0] - j[0][1] * gz[1]) / det,
+            -(-j[1][0] * gz[0] + j[0][0] * gz[1]) / det,
+        ];
+        z = [z[0] + dz[0], z[1] + dz[1]];
+        let g_new = g(z);
+        let dg = [g_new[0] - gz[0], g_new[1] - gz[1]];
+        let dz2 = dz[0] * dz[0] + dz[1] * dz[1];
+        if dz2 > 0.0 {
+            for (r, row) in j.iter_mut().enumerate() {
+                let resid = dg[r] - (row[0] * dz[0] + row[1] * dz[1]);
+                row[0] += resid * dz[0] / dz2;
+                row[1] += resid * dz[1] / dz2;
+            }
+        }
+        gz = g_new;
+    }
+    None
+}
+
+fn norm(v: [f64; 2]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1]).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn broyden_solves_a_nonlinear_system() {
+        // z - c - 0.1 (sin z_1, z_0^2) = 0
+        let c = [0.3, -0.2];
+        let g = |z: [f64; 2]| [z[0] - c[0] - 0.1 * z[1].sin(), z[1] - c[1] - 0.1 * z[0] * z[0]];
+        let (z, it) = broyden(g, [0.0, 0.0], 1e-14, 30).unwrap();
+        let r = g(z);
+        assert!(norm(r) <= 1e-14 && it < 15, "{it} iterations");
+    }
+
+    #[test]
+    fn broyden_reports_failure() {
+        // no real root
+        let g = |z: [f64; 2]| [z[0] * z[0] + 1.0, z[1]];
+        assert!(broyden(g, [0.5, 0.0], 1e-12, 20).is_none());
+    }
+}

@@ -1,0 +1,118 @@
+//! Compressed sparse row matrices.
+
+use rayon::prelude::*;
+
+/// A square sparse matrix in CSR form with sorted, unique column indices per row.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Csr {
+    /// Row start offsets, `n + 1` entries.
+    pub offsets: Vec<usize>,
+    /// Column of each stored entry.
+    pub cols: Vec<u32>,
+    /// Value of each stored entry.
+    pub vals: Vec<f64>,
+}
+
+impl Csr {
+    /// Builds a matrix from rows of `(column, value)` entries, which may repeat columns in any
+    /// order: repeats are summed.
+    pub fn from_rows(rows: Vec<Vec<(u32, f64)>>) -> Self {
+        let mut m = Csr {
+            offsets: Vec::with_capacity(rows.len() + 1),
+            ..Default::default()
+        };
+        m.offsets.push(0);
+        for mut row in rows {
+            row.sort_unstable_by_key(|e| e.0);
+            for (c, v) in row {
+                if m.cols.len() > *m.offsets.last().unwrap() && *m.cols.last().unwrap() == c {
+                    *m.vals.last_mut().unwrap() += v;
+                } else {
+                    m.cols.push(c);
+                    m.vals.push(v);
+                }
+            }
+            m.offsets.push(m.cols.len());
+        }
+        m
+    }
+
+    /// Number of rows.
+    pub fn n(&self) -> usize {
+        self.offsets.len() - 1
+    }
+
+    /// Number of stored entries.
+    pub fn nnz(&self) -> usize {
+        self.vals.len()
+    }
+
+    /// Columns and values of row `i`.
+    pub fn row(&self, i: usize) -> (&[u32], &[f64]) {
+        let r = self.offsets[i]..self.offsets[i + 1];
+        (&self.cols[r.clone()], &self.vals[r])
+    }
+
+    /// Entry `(i, j)`, zero when not stored.
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        let (c, v) = self.row(i);
+        c.binary_search(&(j as u32)).map_or(0.0, |k| v[k])
+    }
+
+    /// Adds `value` to the diagonal entry of row `i` (inserting it if absent).
+    pub fn add_to_diagonal(&mut self, i: usize, value: f64) {
+        let (c, _) = self.row(i);
+        match c.binary_search(&(i as u32)) {
+            Ok(k) => self.vals[self.offsets[i] + k] += value,
+            Err(k) => {
+                let at = self.offsets[i] + k;
+                self.cols.insert(at, i as u32);
+                self.vals.insert(at, value);
+                self.offsets[i + 1..].iter_mut().for_each(|o| *o += 1);
+            }
+        }
+    }
+
+    /// `y = A x`, in parallel over rows.
+    pub fn mul_into(&self, x: &[f64], y: &mut [f64]) {
+        y.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, yi)| {
+            let (c, v) = self.row(i);
+            *yi = c.iter().zip(v).map(|(&j, &a)| a * x[j as usize]).sum();
+        });
+    }
+
+    /// `A x` as a new vector.
+    pub fn mul(&self, x: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; self.n()];
+        self.mul_into(x, &mut y);
+        y
+    }
+
+    /// Largest `|A_ij - A_ji|`.
+    pub fn asymmetry(&self) -> f64 {
+        (0..self.n())
+            .flat_map(|i| {
+                let (c, v) = self.row(i);
+                c.iter()
+                    .zip(v)
+                    .map(move |(&j, &a)| (a - self.get(j as usize, i)).abs())
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn duplicates_are_summed_and_diagonal_inserted() {
+        let mut m = Csr::from_rows(vec![vec![(1, 2.0), (0, 1.0), (1, 3.0)], vec![(0, 5.0)]]);
+        assert_eq!(m.cols, vec![0, 1, 0]);
+        assert_eq!(m.vals, vec![1.0, 5.0, 5.0]);
+        m.add_to_diagonal(1, 7.0);
+        assert_eq!(m.get(1, 1), 7.0);
+        assert_eq!(m.mul(&[1.0, 1.0]), vec![6.0, 12.0]);
+        assert_eq!(m.asymmetry(), 0.0);
+    }
+}

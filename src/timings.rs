@@ -1,0 +1,59 @@
+//! Wall-clock split of the time step, for benchmarks and the run summary.
+
+use std::time::{Duration, Instant};
+
+/// Accumulated time in each phase of the step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Timings {
+    /// Image generation and neighbour search.
+    pub neighbours: f64,
+    /// Sparse assembly, explicit operators and IC(0) factorisation.
+    pub assembly: f64,
+    /// PCG on the two viscous systems.
+    pub viscous_solve: f64,
+    /// PCG on the pressure system.
+    pub pressure_solve: f64,
+    /// Broyden position update.
+    pub position_update: f64,
+}
+
+/// Which phase a piece of work belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// See [`Timings::neighbours`].
+    Neighbours,
+    /// See [`Timings::assembly`].
+    Assembly,
+    /// See [`Timings::viscous_solve`].
+    ViscousSolve,
+    /// See [`Timings::pressure_solve`].
+    PressureSolve,
+    /// See [`Timings::position_update`].
+    PositionUpdate,
+}
+
+impl Timings {
+    /// Runs `work`, charging its duration to `phase`.
+    pub fn time<T>(&mut self, phase: Phase, work: impl FnOnce() -> T) -> T {
+        let start = Instant::now();
+        let out = work();
+        self.add(phase, start.elapsed());
+        out
+    }
+
+    fn add(&mut self, phase: Phase, d: Duration) {
+        let s = d.as_secs_f64();
+        match phase {
+            Phase::Neighbours => self.neighbours += s,
+            Phase::Assembly => self.assembly += s,
+            Phase::ViscousSolve => self.viscous_solve += s,
+            Phase::PressureSolve => self.pressure_solve += s,
+            Phase::PositionUpdate => self.position_update += s,
+        }
+    }
+
+    /// Sum of all phases.
+    pub fn total(&self) -> f64 {
+        self.neighbours + self.assembly + self.viscous_solve + self.pressure_solve + self.position_update
+    }
+}
