@@ -82,7 +82,7 @@ impl CaseConfig {
     /// Reads `path`, applies `overrides` (`key=value`) and validates.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self> {
         let source = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io { path: path.into(), source: e })?;
+        let text = std::fs::read_to_string(path).map_err(|e| Error::CaseFile { path: path.into(), message: e.to_string() })?;
         Self::parse(&text, &source, overrides)
     }
 

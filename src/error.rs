@@ -23,8 +23,16 @@ pub enum Error {
         /// What is wrong with it.
         message: String,
     },
-    /// A file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    /// A case file could not be read.
+    #[error("{}: cannot read the case file: {message}", path.display())]
+    CaseFile {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+    /// A file could not be written.
+    #[error("{}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
@@ -80,7 +88,7 @@ pub enum Error {
 impl Error {
     /// True for errors caused by the user's input (exit code 2).
     pub fn is_input_error(&self) -> bool {
-        matches!(self, Error::Config { .. } | Error::Argument { .. })
+        matches!(self, Error::Config { .. } | Error::Argument { .. } | Error::CaseFile { .. })
     }
 
     /// Shorthand for a configuration error.

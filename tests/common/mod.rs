@@ -1,0 +1,27 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code, reason = "each test binary uses a different subset")]
+
+use isph::config::CaseConfig;
+use isph::run::{run, RunOptions, Summary};
+use std::path::Path;
+
+/// The lattice root of `-sum_j V F_ij x_ij^2 = 1` near 1.55: the k where the k-only
+/// discretisation error of frozen particles vanishes (see `isph::operators` tests).
+pub const K_ROOT: f64 = 1.5470663;
+
+/// Runs a shipped case with `--set` overrides, writing nothing.
+pub fn run_case(file: &str, sets: &[String]) -> Summary {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases").join(file);
+    let cfg = CaseConfig::load(&path, sets).expect("valid case");
+    run(&cfg, &RunOptions::default()).expect("run succeeds")
+}
+
+/// `--set` list for resolution, kernel ratio and particle motion.
+pub fn sets(n: usize, k: f64, motion: &str) -> Vec<String> {
+    vec![format!("resolution.n={n}"), format!("kernel.k={k}"), format!("particles.motion=\"{motion}\"")]
+}
+
+/// Observed orders between successive resolutions (each doubling N).
+pub fn orders(errors: &[f64]) -> Vec<f64> {
+    errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
+}

@@ -1,0 +1,66 @@
+//! Poiseuille flow (METHOD.md §9) against its exact series solution.
+
+mod common;
+use common::{orders, run_case, sets, K_ROOT};
+
+/// Frozen particles at the lattice root of k: the spatial scheme is second order.
+#[test]
+fn frozen_particles_at_lattice_root_converge_at_second_order() {
+    let errors: Vec<f64> = [20, 40, 80].iter().map(|&n| run_case("poiseuille.toml", &sets(n, K_ROOT, "frozen")).rms_error_u).collect();
+    let o = orders(&errors);
+    eprintln!("frozen k = {K_ROOT}: errors {errors:?}, orders {o:?}");
+    assert!(o.iter().all(|&p| p > 1.95), "orders {o:?}");
+    assert!(errors[1] < 1.5e-3);
+}
+
+/// Moving particles at k = 1.544 (the smallest N = 40 error on a 0.002 grid around 1.55).
+#[test]
+fn lagrangian_best_k_error_and_order() {
+    let k = 1.544;
+    let s20 = run_case("poiseuille.toml", &sets(20, k, "lagrangian"));
+    let s40 = run_case("poiseuille.toml", &sets(40, k, "lagrangian"));
+    let o = orders(&[s20.rms_error_u, s40.rms_error_u]);
+    eprintln!("lagrangian k = {k}: N=20 {:.3e}, N=40 {:.3e}, order {o:?}", s20.rms_error_u, s40.rms_error_u);
+    assert!(s40.rms_error_u <= 1.5e-3, "{}", s40.rms_error_u);
+    assert!(o[0] >= 1.8);
+    // no spurious cross-stream flow to speak of, and the outer iterations converge quickly
+    assert!(s40.max_abs_v < 1e-4, "max |v| = {}", s40.max_abs_v);
+    assert!(s40.mean_position_iterations <= 3.0);
+}
+
+/// The N = 80 part of the same claim (about 10 s in release):
+/// `cargo test --release --test poiseuille -- --ignored`.
+#[test]
+#[ignore = "slow: N = 80"]
+fn lagrangian_best_k_order_up_to_n80() {
+    let k = 1.544;
+    let errors: Vec<f64> = [20, 40, 80].iter().map(|&n| run_case("poiseuille.toml", &sets(n, k, "lagrangian")).rms_error_u).collect();
+    let o = orders(&errors);
+    eprintln!("lagrangian k = {k}: errors {errors:?}, orders {o:?}");
+    assert!(o.iter().all(|&p| p >= 1.8), "orders {o:?}");
+}
+
+/// At a k far from the lattice root the k-only error dominates and convergence stalls.
+#[test]
+fn away_from_the_root_convergence_stalls() {
+    let e: Vec<f64> = [20, 40].iter().map(|&n| run_case("poiseuille.toml", &sets(n, 1.6, "frozen")).rms_error_u).collect();
+    assert!(orders(&e)[0] < 1.0, "errors {e:?}");
+}
+
+/// PMII and PMIII agree on Poiseuille, whose pressure is uniform.
+#[test]
+fn pmii_matches_pmiii_and_pressure_is_uniform() {
+    let mut s = sets(40, 1.544, "lagrangian");
+    let p3 = run_case("poiseuille.toml", &s);
+    s.push("time.scheme=pmii".into());
+    let p2 = run_case("poiseuille.toml", &s);
+    eprintln!(
+        "PMIII {:.4e} (p range {:.2e}), PMII {:.4e} (p range {:.2e})",
+        p3.rms_error_u, p3.pressure_range, p2.rms_error_u, p2.pressure_range
+    );
+    assert!((p3.rms_error_u - p2.rms_error_u).abs() < 0.05 * p3.rms_error_u);
+    // The forcing is equivalent to a pressure drop of 8 per unit length. PMIII is uniform to
+    // 2.5e-4 of it; PMII accumulates -(1/2) div u* in p^{n+1/2} over the steps: 2.5e-3 of it.
+    assert!(p3.pressure_range < 2e-3, "PMIII p range {}", p3.pressure_range);
+    assert!(p2.pressure_range < 2e-2, "PMII p range {}", p2.pressure_range);
+}
