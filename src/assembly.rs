@@ -70,11 +70,25 @@ mod tests {
     fn half_channel(n: usize, k: f64) -> (NeighbourList, Images, Vec<Boundary>) {
         let dx = 1.0 / n as f64;
         let parts = Particles::lattice(n, n / 2, dx, [-1.0, 0.0]);
-        let domain = Domain { lo: [-1.0, 0.0], hi: [0.0, 0.5], periodic: [true, false] };
+        let domain = Domain {
+            lo: [-1.0, 0.0],
+            hi: [0.0, 0.5],
+            periodic: [true, false],
+        };
         let kernel = CubicSpline::new(k * dx);
         let walls = vec![
-            Boundary { name: "wall".into(), point: [0.0, 0.5], normal: [0.0, 1.0], kind: BoundaryKind::RigidWall { velocity: [0.0; 2] } },
-            Boundary { name: "axis".into(), point: [0.0, 0.0], normal: [0.0, -1.0], kind: BoundaryKind::Symmetry },
+            Boundary {
+                name: "wall".into(),
+                point: [0.0, 0.5],
+                normal: [0.0, 1.0],
+                kind: BoundaryKind::RigidWall { velocity: [0.0; 2] },
+            },
+            Boundary {
+                name: "axis".into(),
+                point: [0.0, 0.0],
+                normal: [0.0, -1.0],
+                kind: BoundaryKind::Symmetry,
+            },
         ];
         let images = Images::build(&parts.pos, &walls, kernel.support());
         let mut points = parts.pos.clone();
@@ -93,18 +107,27 @@ mod tests {
         for (n, k) in [(10, 3.0), (20, 1.52), (16, 2.2)] {
             let (list, images, walls) = half_channel(n, k);
             for comp in 0..2 {
-                let vals = images.values(|b, _| walls[b].velocity_bc(crate::boundary::FieldSet::Velocity, 0.0)[comp]);
+                let vals = images.values(|b, _| {
+                    walls[b].velocity_bc(crate::boundary::FieldSet::Velocity, 0.0)[comp]
+                });
                 let sys = assemble(&list, &images, &vals, 1.0, 0.05);
                 let m = &sys.matrix;
                 assert!(m.asymmetry() < 1e-12 * m.vals.iter().fold(0.0f64, |a, v| a.max(v.abs())));
                 // strictly diagonally dominant with positive diagonal, hence positive definite
                 for i in 0..m.n() {
                     let (c, v) = m.row(i);
-                    let off: f64 = c.iter().zip(v).filter(|(&j, _)| j as usize != i).map(|(_, a)| a.abs()).sum();
+                    let off: f64 = c
+                        .iter()
+                        .zip(v)
+                        .filter(|(&j, _)| j as usize != i)
+                        .map(|(_, a)| a.abs())
+                        .sum();
                     assert!(m.get(i, i) > off);
                 }
                 for seed in 0..5 {
-                    let x: Vec<f64> = (0..m.n()).map(|i| ((i * 31 + seed * 17) % 13) as f64 - 6.0).collect();
+                    let x: Vec<f64> = (0..m.n())
+                        .map(|i| ((i * 31 + seed * 17) % 13) as f64 - 6.0)
+                        .collect();
                     assert!(quadratic_form(m, &x) > 0.0);
                 }
             }
@@ -122,7 +145,9 @@ mod tests {
         let ones = vec![1.0; m.n()];
         assert!(m.mul(&ones).iter().all(|v| v.abs() < 1e-10 * scale));
         for seed in 0..5 {
-            let x: Vec<f64> = (0..m.n()).map(|i| ((i * 7 + seed * 3) % 11) as f64).collect();
+            let x: Vec<f64> = (0..m.n())
+                .map(|i| ((i * 7 + seed * 3) % 11) as f64)
+                .collect();
             assert!(quadratic_form(m, &x) > 0.0);
         }
         assert!(sys.rhs_shift.iter().all(|&s| s == 0.0));
@@ -133,10 +158,20 @@ mod tests {
     #[test]
     fn inhomogeneous_images_move_to_the_rhs() {
         let (list, images, _) = half_channel(12, 1.52);
-        let vals = images.values(|b, _| if b == 0 { ScalarBc::Dirichlet(2.0) } else { ScalarBc::Neumann(0.0) });
+        let vals = images.values(|b, _| {
+            if b == 0 {
+                ScalarBc::Dirichlet(2.0)
+            } else {
+                ScalarBc::Neumann(0.0)
+            }
+        });
         let sys = assemble(&list, &images, &vals, 0.0, 2.0);
         let f: Vec<f64> = (0..list.len()).map(|i| (i as f64 * 0.37).cos()).collect();
-        let ext = crate::images::Extended { real: &f, images: &images, values: &vals };
+        let ext = crate::images::Extended {
+            real: &f,
+            images: &images,
+            values: &vals,
+        };
         // -lap f = M f - shift
         let lap = crate::operators::laplacian(&list, ext);
         let mf = sys.matrix.mul(&f);

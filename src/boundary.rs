@@ -66,7 +66,10 @@ impl Boundary {
     /// The mirror image of `p` across the line.
     pub fn reflect(&self, p: [f64; 2]) -> [f64; 2] {
         let d = self.inside_distance(p);
-        [p[0] + 2.0 * d * self.normal[0], p[1] + 2.0 * d * self.normal[1]]
+        [
+            p[0] + 2.0 * d * self.normal[0],
+            p[1] + 2.0 * d * self.normal[1],
+        ]
     }
 
     /// The axis of the normal (0 for x, 1 for y). Straight walls are axis-aligned for now, so

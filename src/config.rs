@@ -82,28 +82,42 @@ impl CaseConfig {
     /// Reads `path`, applies `overrides` (`key=value`) and validates.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self> {
         let source = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::CaseFile { path: path.into(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| Error::CaseFile {
+            path: path.into(),
+            message: e.to_string(),
+        })?;
         Self::parse(&text, &source, overrides)
     }
 
     /// Parses case-file text named `source` and validates it.
     pub fn parse(text: &str, source: &str, overrides: &[String]) -> Result<Self> {
-        let mut table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| Error::config(source, "(file)", format!("not valid TOML: {}", e.message())))?;
+        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            Error::config(source, "(file)", format!("not valid TOML: {}", e.message()))
+        })?;
         let mut set = HashSet::new();
         for o in overrides {
             set.insert(apply_override(&mut table, o)?);
         }
-        let root = Reader { source, set: &set, prefix: String::new(), table: &table, used: HashSet::new() };
+        let root = Reader {
+            source,
+            set: &set,
+            prefix: String::new(),
+            table: &table,
+            used: HashSet::new(),
+        };
         read(root)
     }
 }
 
 /// Applies `key=value` to `table`; returns the key.
 fn apply_override(table: &mut toml::Table, arg: &str) -> Result<String> {
-    let bad = |m: String| Error::Argument { flag: format!("--set {arg}"), message: m };
-    let (key, value) = arg.split_once('=').ok_or_else(|| bad("expected KEY=VALUE, e.g. resolution.n=80".into()))?;
+    let bad = |m: String| Error::Argument {
+        flag: format!("--set {arg}"),
+        message: m,
+    };
+    let (key, value) = arg
+        .split_once('=')
+        .ok_or_else(|| bad("expected KEY=VALUE, e.g. resolution.n=80".into()))?;
     let key = key.trim();
     let parts: Vec<&str> = key.split('.').collect();
     if parts.len() < 2 || parts.iter().any(|p| p.is_empty()) {
@@ -115,8 +129,12 @@ fn apply_override(table: &mut toml::Table, arg: &str) -> Result<String> {
     };
     let mut cur = table;
     for p in &parts[..parts.len() - 1] {
-        let entry = cur.entry(p.to_string()).or_insert_with(|| toml::Value::Table(Default::default()));
-        cur = entry.as_table_mut().ok_or_else(|| bad(format!("`{p}` is not a section")))?;
+        let entry = cur
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+        cur = entry
+            .as_table_mut()
+            .ok_or_else(|| bad(format!("`{p}` is not a section")))?;
     }
     cur.insert(parts[parts.len() - 1].to_string(), value);
     Ok(key.to_string())
@@ -133,12 +151,20 @@ struct Reader<'a> {
 
 impl<'a> Reader<'a> {
     fn key(&self, k: &str) -> String {
-        if self.prefix.is_empty() { k.to_string() } else { format!("{}.{k}", self.prefix) }
+        if self.prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{}.{k}", self.prefix)
+        }
     }
 
     fn err(&self, k: &str, message: impl Into<String>) -> Error {
         let key = self.key(k);
-        let source = if self.set.contains(&key) { "--set" } else { self.source };
+        let source = if self.set.contains(&key) {
+            "--set"
+        } else {
+            self.source
+        };
         Error::config(source, &key, message)
     }
 
@@ -151,11 +177,19 @@ impl<'a> Reader<'a> {
         static EMPTY: std::sync::OnceLock<toml::Table> = std::sync::OnceLock::new();
         let table = match self.get(k) {
             Some(toml::Value::Table(t)) => t,
-            Some(v) => return Err(self.err(k, format!("expected a section, found {}", v.type_str()))),
+            Some(v) => {
+                return Err(self.err(k, format!("expected a section, found {}", v.type_str())))
+            }
             None if required => return Err(self.err(k, "missing section")),
             None => EMPTY.get_or_init(toml::Table::new),
         };
-        Ok(Reader { source: self.source, set: self.set, prefix: self.key(k), table, used: HashSet::new() })
+        Ok(Reader {
+            source: self.source,
+            set: self.set,
+            prefix: self.key(k),
+            table,
+            used: HashSet::new(),
+        })
     }
 
     fn opt_f64(&mut self, k: &str) -> Result<Option<f64>> {
@@ -168,7 +202,13 @@ impl<'a> Reader<'a> {
     }
 
     /// A number that must satisfy `ok`, described by `what` (e.g. "positive").
-    fn f64(&mut self, k: &str, default: Option<f64>, what: &str, ok: impl Fn(f64) -> bool) -> Result<f64> {
+    fn f64(
+        &mut self,
+        k: &str,
+        default: Option<f64>,
+        what: &str,
+        ok: impl Fn(f64) -> bool,
+    ) -> Result<f64> {
         let x = match (self.opt_f64(k)?, default) {
             (Some(x), _) => x,
             (None, Some(d)) => d,
@@ -183,7 +223,12 @@ impl<'a> Reader<'a> {
     fn usize(&mut self, k: &str, default: Option<usize>, min: usize) -> Result<usize> {
         let n = match (self.get(k), default) {
             (Some(toml::Value::Integer(i)), _) => *i,
-            (Some(v), _) => return Err(self.err(k, format!("expected an integer, found {} {v}", v.type_str()))),
+            (Some(v), _) => {
+                return Err(self.err(
+                    k,
+                    format!("expected an integer, found {} {v}", v.type_str()),
+                ))
+            }
             (None, Some(d)) => d as i64,
             (None, None) => return Err(self.err(k, "missing key")),
         };
@@ -208,7 +253,15 @@ impl<'a> Reader<'a> {
                 .iter()
                 .find(|o| o.0 == s)
                 .map(|o| o.1)
-                .ok_or_else(|| self.err(k, format!("unknown value \"{s}\", expected one of: {}", names.join(", ")))),
+                .ok_or_else(|| {
+                    self.err(
+                        k,
+                        format!(
+                            "unknown value \"{s}\", expected one of: {}",
+                            names.join(", ")
+                        ),
+                    )
+                }),
             (None, Some(d)) => Ok(d),
             (None, None) => Err(self.err(k, format!("missing key (one of: {})", names.join(", ")))),
         }
@@ -218,13 +271,20 @@ impl<'a> Reader<'a> {
         match self.get(k) {
             None => Ok(default),
             Some(toml::Value::Boolean(b)) => Ok(*b),
-            Some(v) => Err(self.err(k, format!("expected true or false, found {} {v}", v.type_str()))),
+            Some(v) => Err(self.err(
+                k,
+                format!("expected true or false, found {} {v}", v.type_str()),
+            )),
         }
     }
 
     /// Rejects keys that were never read.
     fn finish(self) -> Result<()> {
-        let mut unknown: Vec<&String> = self.table.keys().filter(|k| !self.used.contains(*k)).collect();
+        let mut unknown: Vec<&String> = self
+            .table
+            .keys()
+            .filter(|k| !self.used.contains(*k))
+            .collect();
         unknown.sort();
         match unknown.first() {
             Some(k) => Err(self.err(k, "unknown key")),
@@ -243,8 +303,14 @@ fn fraction(x: f64) -> bool {
 
 fn read(mut root: Reader) -> Result<CaseConfig> {
     let mut case = root.section("case", true)?;
-    let flow = case.choice("flow", None, &[("poiseuille", Flow::Poiseuille), ("couette", Flow::Couette)])?;
-    let name = case.string("name")?.unwrap_or_else(|| format!("{flow:?}").to_lowercase());
+    let flow = case.choice(
+        "flow",
+        None,
+        &[("poiseuille", Flow::Poiseuille), ("couette", Flow::Couette)],
+    )?;
+    let name = case
+        .string("name")?
+        .unwrap_or_else(|| format!("{flow:?}").to_lowercase());
     case.finish()?;
 
     let mut phys = root.section("physics", true)?;
@@ -252,19 +318,37 @@ fn read(mut root: Reader) -> Result<CaseConfig> {
     let eta = phys.f64("eta", None, "positive", positive)?;
     let length = phys.f64("length", None, "positive", positive)?;
     let velocity = match (flow, phys.opt_f64("velocity")?, phys.opt_f64("body_force")?) {
-        (_, Some(_), Some(_)) => return Err(phys.err("body_force", "give either physics.velocity or physics.body_force, not both")),
-        (Flow::Couette, None, Some(_)) => return Err(phys.err("body_force", "Couette flow is driven by the wall: give physics.velocity")),
+        (_, Some(_), Some(_)) => {
+            return Err(phys.err(
+                "body_force",
+                "give either physics.velocity or physics.body_force, not both",
+            ))
+        }
+        (Flow::Couette, None, Some(_)) => {
+            return Err(phys.err(
+                "body_force",
+                "Couette flow is driven by the wall: give physics.velocity",
+            ))
+        }
         (_, Some(_), None) => phys.f64("velocity", None, "positive", positive)?,
         // U = f H^2 / (8 nu)
-        (Flow::Poiseuille, None, Some(_)) => phys.f64("body_force", None, "positive", positive)? * length * length * rho / (8.0 * eta),
-        (_, None, None) => return Err(phys.err("velocity", "missing key (or give physics.body_force)")),
+        (Flow::Poiseuille, None, Some(_)) => {
+            phys.f64("body_force", None, "positive", positive)? * length * length * rho
+                / (8.0 * eta)
+        }
+        (_, None, None) => {
+            return Err(phys.err("velocity", "missing key (or give physics.body_force)"))
+        }
     };
     phys.finish()?;
 
     let mut res = root.section("resolution", true)?;
     let n = res.usize("n", None, 2)?;
     if flow == Flow::Poiseuille && n % 2 == 1 {
-        return Err(res.err("n", format!("must be even for the half channel (N/2 rows), got {n}")));
+        return Err(res.err(
+            "n",
+            format!("must be even for the half channel (N/2 rows), got {n}"),
+        ));
     }
     res.finish()?;
 
@@ -272,7 +356,13 @@ fn read(mut root: Reader) -> Result<CaseConfig> {
     let k = kern.f64("k", None, "positive", positive)?;
     // the support 2h = 2 k / n must fit in the unit period along x
     if 2.0 * k > n as f64 {
-        return Err(kern.err("k", format!("support 2h = {:.3} exceeds the periodic length 1 at n = {n}", 2.0 * k / n as f64)));
+        return Err(kern.err(
+            "k",
+            format!(
+                "support 2h = {:.3} exceeds the periodic length 1 at n = {n}",
+                2.0 * k / n as f64
+            ),
+        ));
     }
     kern.finish()?;
 
@@ -281,13 +371,27 @@ fn read(mut root: Reader) -> Result<CaseConfig> {
     let t_end = time.f64("t_end", None, "positive", positive)?;
     let steps = (t_end / dt).round();
     if steps < 1.0 || ((steps * dt - t_end) / t_end).abs() > 1e-9 {
-        return Err(time.err("t_end", format!("must be a whole number of steps dt = {dt}, got {t_end}")));
+        return Err(time.err(
+            "t_end",
+            format!("must be a whole number of steps dt = {dt}, got {t_end}"),
+        ));
     }
-    let scheme = time.choice("scheme", None, &[("pmiii", Scheme::Pmiii), ("pmii", Scheme::Pmii)])?;
+    let scheme = time.choice(
+        "scheme",
+        None,
+        &[("pmiii", Scheme::Pmiii), ("pmii", Scheme::Pmii)],
+    )?;
     time.finish()?;
 
     let mut parts = root.section("particles", false)?;
-    let motion = parts.choice("motion", Some(Motion::Lagrangian), &[("lagrangian", Motion::Lagrangian), ("frozen", Motion::Frozen)])?;
+    let motion = parts.choice(
+        "motion",
+        Some(Motion::Lagrangian),
+        &[
+            ("lagrangian", Motion::Lagrangian),
+            ("frozen", Motion::Frozen),
+        ],
+    )?;
     parts.finish()?;
 
     let mut sol = root.section("solver", false)?;
@@ -306,7 +410,25 @@ fn read(mut root: Reader) -> Result<CaseConfig> {
     root.finish()?;
 
     Ok(CaseConfig {
-        name, flow, rho, eta, length, velocity, n, k, dt, t_end, scheme, motion, tolerance, max_iterations,
-        position_tolerance, max_position_iterations, broyden_tolerance, broyden_max_iterations, output_interval, vtk,
+        name,
+        flow,
+        rho,
+        eta,
+        length,
+        velocity,
+        n,
+        k,
+        dt,
+        t_end,
+        scheme,
+        motion,
+        tolerance,
+        max_iterations,
+        position_tolerance,
+        max_position_iterations,
+        broyden_tolerance,
+        broyden_max_iterations,
+        output_interval,
+        vtk,
     })
 }

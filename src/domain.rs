@@ -19,12 +19,11 @@ impl Domain {
 
     /// Wraps a position into the box along the periodic axes.
     pub fn wrap(&self, mut p: [f64; 2]) -> [f64; 2] {
-        for a in 0..2 {
+        for (a, c) in p.iter_mut().enumerate() {
             if self.periodic[a] {
-                let l = self.length(a);
-                p[a] = self.lo[a] + (p[a] - self.lo[a]).rem_euclid(l);
-                if p[a] >= self.hi[a] {
-                    p[a] = self.lo[a];
+                *c = self.lo[a] + (*c - self.lo[a]).rem_euclid(self.length(a));
+                if *c >= self.hi[a] {
+                    *c = self.lo[a];
                 }
             }
         }

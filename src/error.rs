@@ -88,7 +88,10 @@ pub enum Error {
 impl Error {
     /// True for errors caused by the user's input (exit code 2).
     pub fn is_input_error(&self) -> bool {
-        matches!(self, Error::Config { .. } | Error::Argument { .. } | Error::CaseFile { .. })
+        matches!(
+            self,
+            Error::Config { .. } | Error::Argument { .. } | Error::CaseFile { .. }
+        )
     }
 
     /// Shorthand for a configuration error.

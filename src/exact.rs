@@ -15,7 +15,11 @@ fn series(term: impl Fn(usize) -> f64) -> f64 {
     for m in 0..100_000 {
         let t = term(m);
         s += t;
-        small = if t.abs() < 1e-17 * s.abs().max(1e-300) { small + 1 } else { 0 };
+        small = if t.abs() < 1e-17 * s.abs().max(1e-300) {
+            small + 1
+        } else {
+            0
+        };
         if small > 3 {
             break;
         }
@@ -74,21 +78,26 @@ mod tests {
             let steady = 1.0 - 4.0 * y * y;
             assert!((p.velocity([0.0, y], 1.0)[0] - steady).abs() < 1e-14);
         }
-        assert_eq!(p.velocity([0.0, 0.5], 0.3)[0].abs() < 1e-15, true);
+        assert!(p.velocity([0.0, 0.5], 0.3)[0].abs() < 1e-15);
     }
 
     /// The series satisfies the heat equation u_t = u_yy / Re (checked by finite differences).
     #[test]
     fn series_solve_the_diffusion_equation() {
         let re = 2.0;
-        let sols: [Box<dyn ExactSolution>; 2] = [Box::new(Poiseuille { re }), Box::new(Couette { re })];
+        let sols: [Box<dyn ExactSolution>; 2] =
+            [Box::new(Poiseuille { re }), Box::new(Couette { re })];
         let forcing = [8.0 / re, 0.0];
         for (s, f) in sols.iter().zip(forcing) {
             let (y, t, e) = (0.3, 0.05, 1e-4);
             let u = |y: f64, t: f64| s.velocity([0.0, y], t)[0];
             let ut = (u(y, t + e) - u(y, t - e)) / (2.0 * e);
             let uyy = (u(y + e, t) - 2.0 * u(y, t) + u(y - e, t)) / (e * e);
-            assert!((ut - uyy / re - f).abs() < 1e-4 * f.abs().max(1.0), "{ut} vs {}", uyy / re + f);
+            assert!(
+                (ut - uyy / re - f).abs() < 1e-4 * f.abs().max(1.0),
+                "{ut} vs {}",
+                uyy / re + f
+            );
         }
     }
 

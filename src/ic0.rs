@@ -59,13 +59,21 @@ impl Ic0 {
         for i in 0..n {
             let (c, v) = self.lower.row(i);
             let last = c.len() - 1;
-            let s: f64 = c[..last].iter().zip(v).map(|(&j, &l)| l * z[j as usize]).sum();
+            let s: f64 = c[..last]
+                .iter()
+                .zip(v)
+                .map(|(&j, &l)| l * z[j as usize])
+                .sum();
             z[i] = (r[i] - s) / v[last];
         }
         for i in (0..n).rev() {
             let (c, v) = self.upper.row(i);
             // row i of L^T: diagonal first
-            let s: f64 = c[1..].iter().zip(&v[1..]).map(|(&j, &u)| u * z[j as usize]).sum();
+            let s: f64 = c[1..]
+                .iter()
+                .zip(&v[1..])
+                .map(|(&j, &u)| u * z[j as usize])
+                .sum();
             z[i] = (z[i] - s) / v[0];
         }
     }

@@ -60,7 +60,17 @@ impl Images {
                     }
                     let q2 = wall2.reflect(q);
                     if boundaries.iter().all(|w| w.inside_distance(q2) > -support) {
-                        images.push(i, q2, [Some(first), Some(Reflection { boundary: b2, r: d2 })]);
+                        images.push(
+                            i,
+                            q2,
+                            [
+                                Some(first),
+                                Some(Reflection {
+                                    boundary: b2,
+                                    r: d2,
+                                }),
+                            ],
+                        );
                     }
                 }
             }
@@ -149,13 +159,22 @@ mod tests {
     #[test]
     fn particle_near_a_corner_gets_three_images() {
         // walls y = 0 (normal -y) and x = 0 (normal -x); the particle sees both
-        let walls = [wall("bottom", [0.0, 0.0], [0.0, -1.0]), wall("left", [0.0, 0.0], [-1.0, 0.0])];
+        let walls = [
+            wall("bottom", [0.0, 0.0], [0.0, -1.0]),
+            wall("left", [0.0, 0.0], [-1.0, 0.0]),
+        ];
         let images = Images::build(&[[0.1, 0.2]], &walls, 0.5);
         let mut pos = images.pos.clone();
         pos.sort_by(|a, b| a.partial_cmp(b).unwrap());
         assert_eq!(pos, vec![[-0.1, -0.2], [-0.1, 0.2], [0.1, -0.2]]);
         // Dirichlet f = 1 on the bottom, Neumann df/dn = 0 on the left
-        let vals = images.values(|b, _| if b == 0 { ScalarBc::Dirichlet(1.0) } else { ScalarBc::Neumann(0.0) });
+        let vals = images.values(|b, _| {
+            if b == 0 {
+                ScalarBc::Dirichlet(1.0)
+            } else {
+                ScalarBc::Neumann(0.0)
+            }
+        });
         for (m, p) in images.pos.iter().enumerate() {
             let expect = match (p[0] < 0.0, p[1] < 0.0) {
                 (false, true) => (-1.0, 2.0),
@@ -179,7 +198,10 @@ mod tests {
 
     #[test]
     fn thin_channel_keeps_both_orders_of_double_reflection() {
-        let walls = [wall("bottom", [0.0, 0.0], [0.0, -1.0]), wall("top", [0.0, 0.5], [0.0, 1.0])];
+        let walls = [
+            wall("bottom", [0.0, 0.0], [0.0, -1.0]),
+            wall("top", [0.0, 0.5], [0.0, 1.0]),
+        ];
         let images = Images::build(&[[0.0, 0.1]], &walls, 0.6);
         let mut ys: Vec<f64> = images.pos.iter().map(|p| p[1]).collect();
         ys.sort_by(|a, b| a.partial_cmp(b).unwrap());

@@ -7,7 +7,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "isph", version, about = "Second-order implicit projection SPH for incompressible flow")]
+#[command(
+    name = "isph",
+    version,
+    about = "Second-order implicit projection SPH for incompressible flow"
+)]
 struct Cli {
     /// More log output (-v: per-step info).
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
@@ -36,7 +40,11 @@ fn main() -> ExitCode {
         Ok(c) => c,
         Err(e) => {
             let _ = e.print();
-            return if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS };
+            return if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
         }
     };
     let level = match cli.verbose {
@@ -44,12 +52,18 @@ fn main() -> ExitCode {
         1 => tracing::Level::INFO,
         _ => tracing::Level::DEBUG,
     };
-    tracing_subscriber::fmt().with_max_level(level).with_writer(std::io::stderr).init();
+    tracing_subscriber::fmt()
+        .with_max_level(level)
+        .with_writer(std::io::stderr)
+        .init();
     match execute(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            let input = e.chain().any(|c| c.downcast_ref::<isph::Error>().is_some_and(|e| e.is_input_error()));
+            let input = e.chain().any(|c| {
+                c.downcast_ref::<isph::Error>()
+                    .is_some_and(|e| e.is_input_error())
+            });
             ExitCode::from(if input { 2 } else { 1 })
         }
     }
@@ -60,9 +74,13 @@ fn execute(command: Command) -> anyhow::Result<()> {
         Command::Run { case, out, set } => {
             let cfg = isph::config::CaseConfig::load(&case, &set)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&cfg.name));
-            let opts = isph::run::RunOptions { out: Some(out.clone()), progress: std::io::stderr().is_terminal() };
+            let opts = isph::run::RunOptions {
+                out: Some(out.clone()),
+                progress: std::io::stderr().is_terminal(),
+            };
             tracing::info!(case = %case.display(), n = cfg.n, k = cfg.k, "starting");
-            let s = isph::run::run(&cfg, &opts).with_context(|| format!("running {}", case.display()))?;
+            let s = isph::run::run(&cfg, &opts)
+                .with_context(|| format!("running {}", case.display()))?;
             println!(
                 "{}: {} {} N={} k={} particles={} steps={} rms_error_u={:.3e} max_error_u={:.3e} max|v|={:.1e} \
                  cg(visc/pres)={:.1}/{:.1} outer={:.2} wall={:.2}s -> {}",

@@ -52,7 +52,11 @@ impl CellList {
                 let (mn, mx) = points.iter().fold((f64::MAX, f64::MIN), |(mn, mx), p| {
                     (mn.min(p[a]), mx.max(p[a]))
                 });
-                let (mn, mx) = if points.is_empty() { (0.0, 0.0) } else { (mn, mx) };
+                let (mn, mx) = if points.is_empty() {
+                    (0.0, 0.0)
+                } else {
+                    (mn, mx)
+                };
                 lo[a] = mn;
                 width[a] = radius;
                 n[a] = ((mx - mn) / radius).floor() as usize + 1;
@@ -116,7 +120,12 @@ impl CellList {
     }
 
     /// Calls `visit(j, z - x_j)` for every point copy `j` within `radius` of `z` (`r < radius`).
-    pub fn for_each_within(&self, z: [f64; 2], radius: f64, mut visit: impl FnMut(usize, [f64; 2])) {
+    pub fn for_each_within(
+        &self,
+        z: [f64; 2],
+        radius: f64,
+        mut visit: impl FnMut(usize, [f64; 2]),
+    ) {
         let r2 = radius * radius;
         let c = [self.cell_coord(z, 0), self.cell_coord(z, 1)];
         for oy in -1..=1isize {
@@ -226,17 +235,28 @@ mod tests {
     use proptest::prelude::*;
 
     /// The test oracle: every periodic copy of every point, checked one by one.
-    fn brute_force(points: &[[f64; 2]], i: usize, domain: &Domain, radius: f64) -> Vec<(usize, [i64; 2])> {
+    fn brute_force(
+        points: &[[f64; 2]],
+        i: usize,
+        domain: &Domain,
+        radius: f64,
+    ) -> Vec<(usize, [i64; 2])> {
         let mut out = Vec::new();
         let copies = |a: usize| if domain.periodic[a] { -2..=2i64 } else { 0..=0 };
         for (j, p) in points.iter().enumerate() {
             for sx in copies(0) {
                 for sy in copies(1) {
-                    let q = [p[0] + sx as f64 * domain.length(0), p[1] + sy as f64 * domain.length(1)];
+                    let q = [
+                        p[0] + sx as f64 * domain.length(0),
+                        p[1] + sy as f64 * domain.length(1),
+                    ];
                     let d = [points[i][0] - q[0], points[i][1] - q[1]];
                     let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
                     if r < radius && !(j == i && r == 0.0) {
-                        out.push((j, [(d[0] * 1e9).round() as i64, (d[1] * 1e9).round() as i64]));
+                        out.push((
+                            j,
+                            [(d[0] * 1e9).round() as i64, (d[1] * 1e9).round() as i64],
+                        ));
                     }
                 }
             }
@@ -253,10 +273,22 @@ mod tests {
             let mut got: Vec<_> = list
                 .row(i)
                 .iter()
-                .map(|p| (p.j as usize, [(p.xij[0] * 1e9).round() as i64, (p.xij[1] * 1e9).round() as i64]))
+                .map(|p| {
+                    (
+                        p.j as usize,
+                        [
+                            (p.xij[0] * 1e9).round() as i64,
+                            (p.xij[1] * 1e9).round() as i64,
+                        ],
+                    )
+                })
                 .collect();
             got.sort();
-            assert_eq!(got, brute_force(&points, i, &domain, kernel.support()), "particle {i}");
+            assert_eq!(
+                got,
+                brute_force(&points, i, &domain, kernel.support()),
+                "particle {i}"
+            );
         }
     }
 
@@ -281,7 +313,11 @@ mod tests {
     fn periodic_faces_and_few_cells() {
         // one and two cells across the period, where several copies of a point are neighbours
         for h in [0.3, 0.2, 0.11] {
-            let domain = Domain { lo: [0.0, 0.0], hi: [1.0, 1.0], periodic: [true, false] };
+            let domain = Domain {
+                lo: [0.0, 0.0],
+                hi: [1.0, 1.0],
+                periodic: [true, false],
+            };
             let points = vec![[0.02, 0.5], [0.97, 0.5], [0.5, 0.52], [0.02, 0.9]];
             check(points, domain, h);
         }

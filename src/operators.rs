@@ -79,7 +79,11 @@ mod tests {
     fn lattice(n: usize, k: f64) -> (Particles, NeighbourList, CubicSpline) {
         let dx = 1.0 / n as f64;
         let particles = Particles::lattice(n, n, dx, [0.0, 0.0]);
-        let domain = Domain { lo: [0.0; 2], hi: [1.0; 2], periodic: [true, true] };
+        let domain = Domain {
+            lo: [0.0; 2],
+            hi: [1.0; 2],
+            periodic: [true, true],
+        };
         let kernel = CubicSpline::new(k * dx);
         let cells = CellList::new(particles.pos.clone(), &domain, kernel.support());
         let list = NeighbourList::build(&cells, particles.len(), &kernel, |_| dx * dx);
@@ -88,7 +92,10 @@ mod tests {
 
     /// The lattice moment `-sum_j V F_ij x_ij^2` (1 in the continuum), from its definition.
     fn moment(list: &NeighbourList) -> f64 {
-        list.row(0).iter().map(|p| -p.v * p.f * p.xij[0] * p.xij[0]).sum()
+        list.row(0)
+            .iter()
+            .map(|p| -p.v * p.f * p.xij[0] * p.xij[0])
+            .sum()
     }
 
     fn empty() -> (Images, ImageValues) {
@@ -96,7 +103,11 @@ mod tests {
     }
 
     fn ext<'a>(f: &'a [f64], e: &'a (Images, ImageValues)) -> Extended<'a> {
-        Extended { real: f, images: &e.0, values: &e.1 }
+        Extended {
+            real: f,
+            images: &e.0,
+            values: &e.1,
+        }
     }
 
     /// On a periodic lattice, a linear field's gradient is the lattice moment times the exact
@@ -144,7 +155,11 @@ mod tests {
         for n in [20, 40] {
             let (parts, list, _) = lattice(n, 1.52);
             let m = moment(&list);
-            let f: Vec<f64> = parts.pos.iter().map(|p| p[0] * p[0] + 3.0 * p[1] * p[1] - p[0] * p[1]).collect();
+            let f: Vec<f64> = parts
+                .pos
+                .iter()
+                .map(|p| p[0] * p[0] + 3.0 * p[1] * p[1] - p[0] * p[1])
+                .collect();
             let l = laplacian(&list, ext(&f, &e));
             for (i, p) in parts.pos.iter().enumerate() {
                 if p.iter().all(|&c| c > 0.2 && c < 0.8) {
@@ -159,11 +174,22 @@ mod tests {
     fn interpolation_of_constant_is_the_kernel_sum() {
         let e = empty();
         let (parts, _, kernel) = lattice(20, 1.52);
-        let domain = Domain { lo: [0.0; 2], hi: [1.0; 2], periodic: [true, true] };
+        let domain = Domain {
+            lo: [0.0; 2],
+            hi: [1.0; 2],
+            periodic: [true, true],
+        };
         let cells = CellList::new(parts.pos.clone(), &domain, kernel.support());
         let ones = vec![1.0; parts.len()];
         let mut out = [0.0];
-        interpolate(&cells, &kernel, |_| 0.0025, [0.5, 0.5], &[ext(&ones, &e)], &mut out);
+        interpolate(
+            &cells,
+            &kernel,
+            |_| 0.0025,
+            [0.5, 0.5],
+            &[ext(&ones, &e)],
+            &mut out,
+        );
         assert!((out[0] - 1.0).abs() < 0.02);
     }
 }

@@ -6,7 +6,10 @@ use std::path::Path;
 
 /// Writes `contents` to `path` atomically (temporary file in the same folder, then rename).
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
-    let io = |e| Error::Io { path: path.to_path_buf(), source: e };
+    let io = |e| Error::Io {
+        path: path.to_path_buf(),
+        source: e,
+    };
     let tmp = path.with_extension(format!(
         "{}.tmp",
         path.extension().and_then(|e| e.to_str()).unwrap_or("")
@@ -20,7 +23,10 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
 
 /// Creates the output folder.
 pub fn create_dir(path: &Path) -> Result<()> {
-    std::fs::create_dir_all(path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })
+    std::fs::create_dir_all(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })
 }
 
 /// The final profile as CSV (`y,u,u_exact`), sorted by `y`.
@@ -28,9 +34,11 @@ pub fn profile_csv(rows: &[(f64, f64, f64)]) -> Vec<u8> {
     let mut sorted = rows.to_vec();
     sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(["y", "u", "u_exact"]).expect("in-memory write");
+    w.write_record(["y", "u", "u_exact"])
+        .expect("in-memory write");
     for (y, u, e) in sorted {
-        w.write_record([y, u, e].map(|v| format!("{v:.12e}"))).expect("in-memory write");
+        w.write_record([y, u, e].map(|v| format!("{v:.12e}")))
+            .expect("in-memory write");
     }
     w.into_inner().expect("in-memory write")
 }

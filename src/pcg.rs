@@ -54,7 +54,10 @@ pub fn solve(
     let bnorm = dot(b, b).sqrt();
     if bnorm == 0.0 {
         x.iter_mut().for_each(|v| *v = 0.0);
-        return Ok(PcgInfo { iterations: 0, residual: 0.0 });
+        return Ok(PcgInfo {
+            iterations: 0,
+            residual: 0.0,
+        });
     }
     let mut r = a.mul(x);
     r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
@@ -62,7 +65,12 @@ pub fn solve(
     let mut q = vec![0.0; n];
     let mut residual = dot(&r, &r).sqrt() / bnorm;
     if !residual.is_finite() {
-        return Err(PcgError { info: PcgInfo { iterations: 0, residual } });
+        return Err(PcgError {
+            info: PcgInfo {
+                iterations: 0,
+                residual,
+            },
+        });
     }
     pre.apply(&r, &mut z);
     let mut p = z.clone();
@@ -70,7 +78,12 @@ pub fn solve(
     let mut iterations = 0;
     while residual > params.tolerance {
         if iterations == params.max_iterations || !residual.is_finite() {
-            return Err(PcgError { info: PcgInfo { iterations, residual } });
+            return Err(PcgError {
+                info: PcgInfo {
+                    iterations,
+                    residual,
+                },
+            });
         }
         a.mul_into(&p, &mut q);
         let alpha = rz / dot(&p, &q);
@@ -81,10 +94,15 @@ pub fn solve(
         let rz_new = dot(&r, &z);
         let beta = rz_new / rz;
         rz = rz_new;
-        p.iter_mut().zip(&z).for_each(|(pi, zi)| *pi = zi + beta * *pi);
+        p.iter_mut()
+            .zip(&z)
+            .for_each(|(pi, zi)| *pi = zi + beta * *pi);
         iterations += 1;
     }
-    Ok(PcgInfo { iterations, residual })
+    Ok(PcgInfo {
+        iterations,
+        residual,
+    })
 }
 
 #[cfg(test)]
@@ -119,19 +137,33 @@ mod tests {
     #[test]
     fn manufactured_system_converges_with_few_iterations() {
         let a = grid_matrix(40, 0.01);
-        let x_true: Vec<f64> = (0..a.n()).map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0).collect();
+        let x_true: Vec<f64> = (0..a.n())
+            .map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0)
+            .collect();
         let b = a.mul(&x_true);
         let pre = Ic0::new(&a).unwrap();
         let mut x = vec![0.0; a.n()];
-        let params = PcgParams { tolerance: 1e-12, max_iterations: 500 };
+        let params = PcgParams {
+            tolerance: 1e-12,
+            max_iterations: 500,
+        };
         let info = solve(&a, &pre, &b, &mut x, params).unwrap();
         let r = a.mul(&x);
-        let res = r.iter().zip(&b).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt()
+        let res = r
+            .iter()
+            .zip(&b)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt()
             / b.iter().map(|v| v * v).sum::<f64>().sqrt();
         assert!(res <= 1e-12 && (res - info.residual).abs() < 1e-13);
         // IC(0) on a 1600-unknown Laplacian: unpreconditioned CG needs ~120
         assert!(info.iterations < 60, "{} iterations", info.iterations);
-        let err = x.iter().zip(&x_true).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let err = x
+            .iter()
+            .zip(&x_true)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         assert!(err < 1e-8, "error {err}");
     }
 
@@ -155,7 +187,10 @@ mod tests {
         let pre = Ic0::new(&a).unwrap();
         let b = vec![1.0; a.n()];
         let mut x = vec![0.0; a.n()];
-        let params = PcgParams { tolerance: 1e-14, max_iterations: 3 };
+        let params = PcgParams {
+            tolerance: 1e-14,
+            max_iterations: 3,
+        };
         let err = solve(&a, &pre, &b, &mut x, params).unwrap_err();
         assert_eq!(err.info.iterations, 3);
         assert!(err.info.residual > 1e-14);

@@ -51,7 +51,14 @@ pub fn update_positions(
         .map(|i| {
             let g = |z: [f64; 2]| {
                 let mut u = [0.0; 2];
-                interpolate(&conf.cells, kernel, |j| conf.volume(j), domain.wrap(z), &traj.u_next, &mut u);
+                interpolate(
+                    &conf.cells,
+                    kernel,
+                    |j| conf.volume(j),
+                    domain.wrap(z),
+                    &traj.u_next,
+                    &mut u,
+                );
                 let (x, un) = (traj.x_n[i], traj.u_n[i]);
                 [
                     z[0] - x[0] - 0.5 * traj.dt * (un[0] + u[0]),
@@ -73,7 +80,10 @@ pub fn update_positions(
         pos.push(z);
         max_iterations = max_iterations.max(it);
     }
-    Ok(PositionUpdate { pos, max_iterations })
+    Ok(PositionUpdate {
+        pos,
+        max_iterations,
+    })
 }
 
 /// Broyden's ("good") method in 2D from `z`, with the identity as first Jacobian.
@@ -126,7 +136,12 @@ mod tests {
     fn broyden_solves_a_nonlinear_system() {
         // z - c - 0.1 (sin z_1, z_0^2) = 0
         let c = [0.3, -0.2];
-        let g = |z: [f64; 2]| [z[0] - c[0] - 0.1 * z[1].sin(), z[1] - c[1] - 0.1 * z[0] * z[0]];
+        let g = |z: [f64; 2]| {
+            [
+                z[0] - c[0] - 0.1 * z[1].sin(),
+                z[1] - c[1] - 0.1 * z[0] * z[0],
+            ]
+        };
         let (z, it) = broyden(g, [0.0, 0.0], 1e-14, 30).unwrap();
         let r = g(z);
         assert!(norm(r) <= 1e-14 && it < 15, "{it} iterations");

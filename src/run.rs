@@ -111,7 +111,13 @@ pub fn run(cfg: &CaseConfig, opts: &RunOptions) -> Result<Summary> {
         if let (Some(ser), true) = (series.as_mut(), frame) {
             ser.write(step, solver.t, &solver.particles)?;
         }
-        tracing::debug!(step, viscous = st.viscous_iterations, pressure = st.pressure_iterations, outer = st.position_iterations, "step done");
+        tracing::debug!(
+            step,
+            viscous = st.viscous_iterations,
+            pressure = st.pressure_iterations,
+            outer = st.position_iterations,
+            "step done"
+        );
         if let Some(b) = &bar {
             b.inc(1);
         }
@@ -119,24 +125,47 @@ pub fn run(cfg: &CaseConfig, opts: &RunOptions) -> Result<Summary> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let (rms, max, max_v) = exact.as_deref().map_or((f64::NAN, f64::NAN, f64::NAN), |e| velocity_errors(&solver.particles, e, solver.t));
+    let (rms, max, max_v) = exact
+        .as_deref()
+        .map_or((f64::NAN, f64::NAN, f64::NAN), |e| {
+            velocity_errors(&solver.particles, e, solver.t)
+        });
     let pr = &solver.particles.pressure;
     let wall = start.elapsed().as_secs_f64();
     let ratio = |a: usize, b: usize| if b == 0 { 0.0 } else { a as f64 / b as f64 };
     let summary = Summary {
-        case: cfg.name.clone(), flow: cfg.flow, scheme: cfg.scheme, motion: cfg.motion, n: cfg.n,
-        n_particles: solver.particles.len(), n_steps, re: cfg.re(), k: cfg.k, h: cfg.k * cfg.dx(), dx: cfg.dx(),
-        dt: cfg.dt, t_end: solver.t, rms_error_u: rms, max_error_u: max, max_abs_v: max_v,
-        pressure_range: pr.iter().copied().fold(f64::MIN, f64::max) - pr.iter().copied().fold(f64::MAX, f64::min),
+        case: cfg.name.clone(),
+        flow: cfg.flow,
+        scheme: cfg.scheme,
+        motion: cfg.motion,
+        n: cfg.n,
+        n_particles: solver.particles.len(),
+        n_steps,
+        re: cfg.re(),
+        k: cfg.k,
+        h: cfg.k * cfg.dx(),
+        dx: cfg.dx(),
+        dt: cfg.dt,
+        t_end: solver.t,
+        rms_error_u: rms,
+        max_error_u: max,
+        max_abs_v: max_v,
+        pressure_range: pr.iter().copied().fold(f64::MIN, f64::max)
+            - pr.iter().copied().fold(f64::MAX, f64::min),
         mean_cg_iterations_viscous: ratio(total.viscous_iterations, total.viscous_solves),
         mean_cg_iterations_pressure: ratio(total.pressure_iterations, total.pressure_solves),
         mean_position_iterations: ratio(total.position_iterations, n_steps),
-        max_broyden_iterations: total.broyden_iterations, wall_seconds: wall,
+        max_broyden_iterations: total.broyden_iterations,
+        wall_seconds: wall,
         particle_steps_per_second: (solver.particles.len() * n_steps) as f64 / wall,
         timings: solver.timings,
     };
     if let (Some(dir), Some(e)) = (&opts.out, exact.as_deref()) {
-        let rows: Vec<_> = solver.particles.pos.iter().zip(&solver.particles.vel)
+        let rows: Vec<_> = solver
+            .particles
+            .pos
+            .iter()
+            .zip(&solver.particles.vel)
             .map(|(x, u)| (x[1], u[0], e.velocity(*x, solver.t)[0]))
             .collect();
         write_atomic(&dir.join("profile.csv"), &profile_csv(&rows))?;
@@ -159,8 +188,10 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
 
 fn progress_bar(n: usize) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(n as u64);
-    let style = indicatif::ProgressStyle::with_template("{bar:40} step {pos}/{len} [{elapsed_precise} < {eta_precise}]")
-        .expect("valid template");
+    let style = indicatif::ProgressStyle::with_template(
+        "{bar:40} step {pos}/{len} [{elapsed_precise} < {eta_precise}]",
+    )
+    .expect("valid template");
     bar.set_style(style);
     bar
 }

@@ -75,10 +75,13 @@ impl Csr {
 
     /// `y = A x`, in parallel over rows.
     pub fn mul_into(&self, x: &[f64], y: &mut [f64]) {
-        y.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, yi)| {
-            let (c, v) = self.row(i);
-            *yi = c.iter().zip(v).map(|(&j, &a)| a * x[j as usize]).sum();
-        });
+        y.par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(i, yi)| {
+                let (c, v) = self.row(i);
+                *yi = c.iter().zip(v).map(|(&j, &a)| a * x[j as usize]).sum();
+            });
     }
 
     /// `A x` as a new vector.

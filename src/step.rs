@@ -1,6 +1,7 @@
 //! One time step of METHOD.md §2, §5 and §6: PMIII or PMII projection with Crank–Nicolson
 //! viscosity and the implicit position update.
 
+use crate::assembly::assemble;
 use crate::boundary::{Boundary, FieldSet};
 use crate::configuration::Configuration;
 use crate::domain::Domain;
@@ -13,7 +14,6 @@ use crate::pcg::{self, PcgParams};
 use crate::position::{update_positions, BroydenParams, Trajectory};
 use crate::sparse::Csr;
 use crate::timings::{Phase, Timings};
-use crate::assembly::assemble;
 
 /// The projection scheme (METHOD.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -116,7 +116,14 @@ pub struct Solver {
 impl Solver {
     /// A solver at `t = 0` for `particles`.
     pub fn new(model: Model, particles: Particles) -> Self {
-        Self { model, particles, t: 0.0, steps: 0, timings: Timings::default(), frozen: None }
+        Self {
+            model,
+            particles,
+            t: 0.0,
+            steps: 0,
+            timings: Timings::default(),
+            frozen: None,
+        }
     }
 
     fn configure(&mut self, pos: Vec<[f64; 2]>) -> Configuration {
@@ -147,7 +154,11 @@ impl Solver {
             (self.particles.pos.clone(), out)
         } else {
             // (4) x^{n,[0]} = x^n + dt u^n, then outer iterations of §6
-            let start = self.particles.pos.iter().zip(&self.particles.vel)
+            let start = self
+                .particles
+                .pos
+                .iter()
+                .zip(&self.particles.vel)
                 .map(|(x, u)| self.model.domain.wrap([x[0] + dt * u[0], x[1] + dt * u[1]]))
                 .collect();
             let mut conf = self.configure(start);
@@ -196,7 +207,10 @@ impl Solver {
                 let real: Vec<f64> = u.iter().map(|v| v[c]).collect();
                 let vals = conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0);
                 let lap = laplacian(&conf.list, conf.extend(&real, &vals));
-                real.iter().zip(lap).map(|(ui, l)| ui + coef * l + m.params.dt * m.body_force[c]).collect()
+                real.iter()
+                    .zip(lap)
+                    .map(|(ui, l)| ui + coef * l + m.params.dt * m.body_force[c])
+                    .collect()
             })
         })
     }
@@ -241,10 +255,18 @@ impl Solver {
             let vals = conf.velocity_values(&m.boundaries, FieldSet::Intermediate, c, |b, p| {
                 dt_gphi[p][1 - m.boundaries[b].normal_axis()]
             });
-            let sys = self.timings.time(Phase::Assembly, || assemble(&conf.list, &conf.images, &vals, 1.0, dt / re));
-            let mut rhs: Vec<f64> = rhs0[c].iter().zip(&sys.rhs_shift).map(|(a, s)| a + s).collect();
+            let sys = self.timings.time(Phase::Assembly, || {
+                assemble(&conf.list, &conf.images, &vals, 1.0, dt / re)
+            });
+            let mut rhs: Vec<f64> = rhs0[c]
+                .iter()
+                .zip(&sys.rhs_shift)
+                .map(|(a, s)| a + s)
+                .collect();
             if let Some(g) = &grad_q {
-                rhs.iter_mut().zip(g).for_each(|(r, g)| *r -= dt / re * g[c]);
+                rhs.iter_mut()
+                    .zip(g)
+                    .for_each(|(r, g)| *r -= dt / re * g[c]);
             }
             let mut x: Vec<f64> = self.particles.vel.iter().map(|v| v[c]).collect();
             let name = if c == 0 { "viscous u_x" } else { "viscous u_y" };
@@ -255,11 +277,21 @@ impl Solver {
             ustar[c] = x;
             ustar_vals[c] = vals;
         }
-        let div = divergence(&conf.list, conf.extend(&ustar[0], &ustar_vals[0]), conf.extend(&ustar[1], &ustar_vals[1]));
+        let div = divergence(
+            &conf.list,
+            conf.extend(&ustar[0], &ustar_vals[0]),
+            conf.extend(&ustar[1], &ustar_vals[1]),
+        );
         // (5.2) -B phi = -b, with b = (1/dt) div u*; compatibility + pinned entry when singular
-        let sys = self.timings.time(Phase::Assembly, || assemble(&conf.list, &conf.images, &phi_vals, 0.0, 2.0));
+        let sys = self.timings.time(Phase::Assembly, || {
+            assemble(&conf.list, &conf.images, &phi_vals, 0.0, 2.0)
+        });
         let mut matrix = sys.matrix;
-        let mut rhs: Vec<f64> = div.iter().zip(&sys.rhs_shift).map(|(d, s)| -d / dt + s).collect();
+        let mut rhs: Vec<f64> = div
+            .iter()
+            .zip(&sys.rhs_shift)
+            .map(|(d, s)| -d / dt + s)
+            .collect();
         let singular = Configuration::phi_is_singular(&m.boundaries);
         if singular {
             let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
@@ -267,7 +299,14 @@ impl Solver {
             matrix.add_to_diagonal(0, 1.0);
         }
         let mut phi = self.particles.phi.clone();
-        let it = self.solve(&matrix, &rhs, &mut phi, Phase::PressureSolve, step, "pressure")?;
+        let it = self.solve(
+            &matrix,
+            &rhs,
+            &mut phi,
+            Phase::PressureSolve,
+            step,
+            "pressure",
+        )?;
         stats.pressure_iterations += it;
         stats.pressure_solves += 1;
         check_finite(step, "phi", 1, phi.iter().copied())?;
@@ -278,7 +317,9 @@ impl Solver {
             .collect();
         check_finite(step, "u^{n+1}", 2, vel.iter().flatten().copied())?;
         // (5.4) p^{n+1/2} = q + Re phi - (1/2) div u* + K, with K making the mean zero
-        let mut pressure: Vec<f64> = (0..conf.n()).map(|i| q[i] + re * phi[i] - 0.5 * div[i]).collect();
+        let mut pressure: Vec<f64> = (0..conf.n())
+            .map(|i| q[i] + re * phi[i] - 0.5 * div[i])
+            .collect();
         if singular {
             let mean = pressure.iter().sum::<f64>() / pressure.len() as f64;
             pressure.iter_mut().for_each(|p| *p -= mean);
@@ -287,17 +328,28 @@ impl Solver {
     }
 
     /// IC(0) + PCG on one system, mapping non-convergence to an error naming step and system.
-    fn solve(&mut self, a: &Csr, b: &[f64], x: &mut [f64], phase: Phase, step: usize, name: &str) -> Result<usize> {
+    fn solve(
+        &mut self,
+        a: &Csr,
+        b: &[f64],
+        x: &mut [f64],
+        phase: Phase,
+        step: usize,
+        name: &str,
+    ) -> Result<usize> {
         let pre = self.timings.time(Phase::Assembly, || Ic0::new(a))?;
         let params = self.model.params.pcg;
-        let info = self.timings.time(phase, || pcg::solve(a, &pre, b, x, params));
-        info.map(|i| i.iterations).map_err(|e| Error::SolverDiverged {
-            step,
-            system: name.to_string(),
-            iterations: e.info.iterations,
-            residual: e.info.residual,
-            tolerance: params.tolerance,
-        })
+        let info = self
+            .timings
+            .time(phase, || pcg::solve(a, &pre, b, x, params));
+        info.map(|i| i.iterations)
+            .map_err(|e| Error::SolverDiverged {
+                step,
+                system: name.to_string(),
+                iterations: e.info.iterations,
+                residual: e.info.residual,
+                tolerance: params.tolerance,
+            })
     }
 
     /// METHOD.md §6 for every particle on configuration `conf`.
@@ -310,11 +362,15 @@ impl Solver {
     ) -> Result<Vec<[f64; 2]>> {
         let m = &self.model;
         let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
-        let vals = [0, 1].map(|c| conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0));
+        let vals =
+            [0, 1].map(|c| conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0));
         let traj = Trajectory {
             x_n: &self.particles.pos,
             u_n: &self.particles.vel,
-            u_next: [conf.extend(&comps[0], &vals[0]), conf.extend(&comps[1], &vals[1])],
+            u_next: [
+                conf.extend(&comps[0], &vals[0]),
+                conf.extend(&comps[1], &vals[1]),
+            ],
             dt: m.params.dt,
         };
         let params = m.params.broyden;
@@ -324,7 +380,10 @@ impl Solver {
         });
         let update = update.map_err(|i| Error::PositionDiverged {
             step,
-            message: format!("Broyden did not converge for particle {i} in {} iterations", params.max_iterations),
+            message: format!(
+                "Broyden did not converge for particle {i} in {} iterations",
+                params.max_iterations
+            ),
         })?;
         stats.position_iterations += 1;
         stats.broyden_iterations = stats.broyden_iterations.max(update.max_iterations);
@@ -343,10 +402,19 @@ fn max_displacement(domain: &Domain, a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
 }
 
 /// Fails on the first non-finite value; `per` values belong to each particle.
-fn check_finite(step: usize, quantity: &str, per: usize, values: impl Iterator<Item = f64>) -> Result<()> {
+fn check_finite(
+    step: usize,
+    quantity: &str,
+    per: usize,
+    values: impl Iterator<Item = f64>,
+) -> Result<()> {
     for (k, v) in values.enumerate() {
         if !v.is_finite() {
-            return Err(Error::NonFinite { step, quantity: quantity.to_string(), particle: k / per });
+            return Err(Error::NonFinite {
+                step,
+                quantity: quantity.to_string(),
+                particle: k / per,
+            });
         }
     }
     Ok(())

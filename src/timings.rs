@@ -54,6 +54,10 @@ impl Timings {
 
     /// Sum of all phases.
     pub fn total(&self) -> f64 {
-        self.neighbours + self.assembly + self.viscous_solve + self.pressure_solve + self.position_update
+        self.neighbours
+            + self.assembly
+            + self.viscous_solve
+            + self.pressure_solve
+            + self.position_update
     }
 }

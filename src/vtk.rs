@@ -13,12 +13,24 @@ pub fn vtu(particles: &Particles) -> String {
     s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n");
     let _ = writeln!(s, "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">");
     s.push_str("<PointData Vectors=\"velocity\" Scalars=\"pressure\">\n");
-    data_array(&mut s, "velocity", 3, particles.vel.iter().flat_map(|v| [v[0], v[1], 0.0]));
+    data_array(
+        &mut s,
+        "velocity",
+        3,
+        particles.vel.iter().flat_map(|v| [v[0], v[1], 0.0]),
+    );
     data_array(&mut s, "pressure", 1, particles.pressure.iter().copied());
     data_array(&mut s, "phi", 1, particles.phi.iter().copied());
     s.push_str("</PointData>\n<Points>\n");
-    data_array(&mut s, "position", 3, particles.pos.iter().flat_map(|p| [p[0], p[1], 0.0]));
-    s.push_str("</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
+    data_array(
+        &mut s,
+        "position",
+        3,
+        particles.pos.iter().flat_map(|p| [p[0], p[1], 0.0]),
+    );
+    s.push_str(
+        "</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n",
+    );
     ints(&mut s, 0..n);
     s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
     ints(&mut s, 1..n + 1);
@@ -54,7 +66,11 @@ pub struct Series {
 impl Series {
     /// An empty series `dir/name.pvd`.
     pub fn new(dir: &Path, name: &str) -> Self {
-        Self { dir: dir.to_path_buf(), name: name.to_string(), frames: Vec::new() }
+        Self {
+            dir: dir.to_path_buf(),
+            name: name.to_string(),
+            frames: Vec::new(),
+        }
     }
 
     /// Writes a frame at time `t`, then rewrites the `.pvd` so that it lists only complete frames.
@@ -62,13 +78,19 @@ impl Series {
         let file = format!("{}_{step:06}.vtu", self.name);
         write_atomic(&self.dir.join(&file), vtu(particles).as_bytes())?;
         self.frames.push((t, file));
-        write_atomic(&self.dir.join(format!("{}.pvd", self.name)), self.pvd().as_bytes())
+        write_atomic(
+            &self.dir.join(format!("{}.pvd", self.name)),
+            self.pvd().as_bytes(),
+        )
     }
 
     fn pvd(&self) -> String {
         let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
         for (t, f) in &self.frames {
-            let _ = writeln!(s, "<DataSet timestep=\"{t:.10e}\" part=\"0\" file=\"{f}\"/>");
+            let _ = writeln!(
+                s,
+                "<DataSet timestep=\"{t:.10e}\" part=\"0\" file=\"{f}\"/>"
+            );
         }
         s.push_str("</Collection>\n</VTKFile>\n");
         s
@@ -88,7 +110,10 @@ mod tests {
         assert!(s.contains("1.5000000000e0 -2.0000000000e0 0.0000000000e0"));
         assert!(s.contains("Name=\"phi\""));
         // opening and closing tags balance
-        assert_eq!(s.matches("<DataArray").count(), s.matches("</DataArray>").count());
+        assert_eq!(
+            s.matches("<DataArray").count(),
+            s.matches("</DataArray>").count()
+        );
         assert_eq!(s.matches("<DataArray").count(), 7);
     }
 

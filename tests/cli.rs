@@ -5,11 +5,18 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn isph(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_isph")).args(args).output().expect("binary runs")
+    Command::new(env!("CARGO_BIN_EXE_isph"))
+        .args(args)
+        .output()
+        .expect("binary runs")
 }
 
 fn case_path(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("cases").join(name).display().to_string()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases")
+        .join(name)
+        .display()
+        .to_string()
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -38,20 +45,56 @@ fn assert_rejected(out: &Output, needles: &[&str]) {
 
 #[test]
 fn bad_case_files_are_rejected_with_exit_code_2() {
-    let cases: Vec<(&str, Box<dyn Fn(String) -> String>, Vec<&str>)> = vec![
-        ("missing", Box::new(|t: String| t.replace("eta = 1.0e-3", "")), vec!["physics.eta", "missing"]),
-        ("unknown", Box::new(|t: String| t.replace("[kernel]", "[kernel]\nkk = 2")), vec!["kernel.kk", "unknown key"]),
-        ("type", Box::new(|t: String| t.replace("n = 40", "n = \"forty\"")), vec!["resolution.n", "expected an integer"]),
-        ("eta", Box::new(|t: String| t.replace("eta = 1.0e-3", "eta = -1.0")), vec!["physics.eta", "positive"]),
-        ("k", Box::new(|t: String| t.replace("k = 1.55", "k = 0")), vec!["kernel.k", "positive"]),
-        ("dt", Box::new(|t: String| t.replace("dt = 1.25e-4", "dt = 0.0")), vec!["time.dt", "positive"]),
-        ("odd", Box::new(|t: String| t.replace("n = 40", "n = 41")), vec!["resolution.n", "even"]),
-        ("scheme", Box::new(|t: String| t.replace("\"pmiii\"", "\"pm3\"")), vec!["time.scheme", "pmiii, pmii"]),
-        ("toml", Box::new(|t: String| t.replace("[kernel]", "[kernel")), vec!["not valid TOML"]),
+    // (name, text to replace, replacement, what the message must contain)
+    let cases = [
+        (
+            "missing",
+            "eta = 1.0e-3",
+            "",
+            vec!["physics.eta", "missing"],
+        ),
+        (
+            "unknown",
+            "[kernel]",
+            "[kernel]\nkk = 2",
+            vec!["kernel.kk", "unknown key"],
+        ),
+        (
+            "type",
+            "n = 40",
+            "n = \"forty\"",
+            vec!["resolution.n", "expected an integer"],
+        ),
+        (
+            "eta",
+            "eta = 1.0e-3",
+            "eta = -1.0",
+            vec!["physics.eta", "positive"],
+        ),
+        ("k", "k = 1.55", "k = 0", vec!["kernel.k", "positive"]),
+        (
+            "dt",
+            "dt = 1.25e-4",
+            "dt = 0.0",
+            vec!["time.dt", "positive"],
+        ),
+        ("odd", "n = 40", "n = 41", vec!["resolution.n", "even"]),
+        (
+            "scheme",
+            "\"pmiii\"",
+            "\"pm3\"",
+            vec!["time.scheme", "pmiii, pmii"],
+        ),
+        ("toml", "[kernel]", "[kernel", vec!["not valid TOML"]),
     ];
-    for (name, edit, needles) in cases {
-        let path = edited_case(name, edit);
-        let out = isph(&["run", &path, "--out", &scratch(&format!("{name}-out")).display().to_string()]);
+    for (name, from, to, needles) in cases {
+        let path = edited_case(name, |t| t.replacen(from, to, 1));
+        let out = isph(&[
+            "run",
+            &path,
+            "--out",
+            &scratch(&format!("{name}-out")).display().to_string(),
+        ]);
         let mut all = needles.clone();
         all.push(&path);
         assert_rejected(&out, &all);
@@ -64,7 +107,10 @@ fn bad_set_flags_are_rejected_with_exit_code_2() {
     let out_dir = scratch("set").display().to_string();
     for (set, needles) in [
         ("resolution.n", vec!["--set resolution.n", "KEY=VALUE"]),
-        ("resolution.n=abc", vec!["--set", "resolution.n", "expected an integer"]),
+        (
+            "resolution.n=abc",
+            vec!["--set", "resolution.n", "expected an integer"],
+        ),
         ("kernel.q=2", vec!["--set", "kernel.q", "unknown key"]),
         ("n=2", vec!["--set n=2", "dotted key"]),
         ("physics.eta=0", vec!["--set", "physics.eta", "positive"]),
@@ -83,13 +129,41 @@ fn a_run_writes_summary_profile_and_paraview_series() {
     let dir = scratch("ok");
     let d = dir.display().to_string();
     let case = case_path("poiseuille.toml");
-    let out = isph(&["run", &case, "--out", &d, "--set", "resolution.n=10", "--set", "time.t_end=5e-4", "--set", "output.interval=2"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = isph(&[
+        "run",
+        &case,
+        "--out",
+        &d,
+        "--set",
+        "resolution.n=10",
+        "--set",
+        "time.t_end=5e-4",
+        "--set",
+        "output.interval=2",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
     for key in [
-        "case", "scheme", "n_particles", "n_steps", "k", "dx", "dt", "t_end", "rms_error_u", "max_error_u", "max_abs_v",
-        "mean_cg_iterations_viscous", "mean_cg_iterations_pressure", "mean_position_iterations", "wall_seconds",
+        "case",
+        "scheme",
+        "n_particles",
+        "n_steps",
+        "k",
+        "dx",
+        "dt",
+        "t_end",
+        "rms_error_u",
+        "max_error_u",
+        "max_abs_v",
+        "mean_cg_iterations_viscous",
+        "mean_cg_iterations_pressure",
+        "mean_position_iterations",
+        "wall_seconds",
     ] {
         assert!(v.get(key).is_some(), "summary lacks {key}");
     }
@@ -107,16 +181,37 @@ fn solver_failure_names_step_and_quantity_and_keeps_earlier_files() {
     let dir = scratch("fail");
     let d = dir.display().to_string();
     let case = case_path("poiseuille.toml");
-    let out = isph(&["run", &case, "--out", &d, "--set", "resolution.n=20", "--set", "solver.max_iterations=3"]);
+    let out = isph(&[
+        "run",
+        &case,
+        "--out",
+        &d,
+        "--set",
+        "resolution.n=20",
+        "--set",
+        "solver.max_iterations=3",
+    ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("step 1") && err.contains("did not converge"), "{err}");
+    assert!(
+        err.contains("step 1") && err.contains("did not converge"),
+        "{err}"
+    );
     // the initial frame and the series listing it are complete; no half-written file remains
     let pvd = std::fs::read_to_string(dir.join("poiseuille.pvd")).unwrap();
     assert!(pvd.trim_end().ends_with("</VTKFile>") && pvd.contains("poiseuille_000000.vtu"));
     let vtu = std::fs::read_to_string(dir.join("poiseuille_000000.vtu")).unwrap();
     assert!(vtu.trim_end().ends_with("</VTKFile>"));
-    let tmp = std::fs::read_dir(&dir).unwrap().filter(|e| e.as_ref().unwrap().path().to_string_lossy().ends_with(".tmp")).count();
+    let tmp = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .to_string_lossy()
+                .ends_with(".tmp")
+        })
+        .count();
     assert_eq!(tmp, 0);
 }
 
@@ -131,8 +226,22 @@ fn every_shipped_case_runs() {
             let cfg = isph::config::CaseConfig::load(&path, &[]).unwrap();
             let end = format!("time.t_end={}", 3.0 * cfg.dt);
             let out_dir = scratch(&format!("shipped-{n}"));
-            let out = isph(&["run", &path.display().to_string(), "--out", &out_dir.display().to_string(), "--set", "resolution.n=12", "--set", &end]);
-            assert!(out.status.success(), "{}: {}", path.display(), String::from_utf8_lossy(&out.stderr));
+            let out = isph(&[
+                "run",
+                &path.display().to_string(),
+                "--out",
+                &out_dir.display().to_string(),
+                "--set",
+                "resolution.n=12",
+                "--set",
+                &end,
+            ]);
+            assert!(
+                out.status.success(),
+                "{}: {}",
+                path.display(),
+                String::from_utf8_lossy(&out.stderr)
+            );
             n += 1;
         }
     }

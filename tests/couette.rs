@@ -5,7 +5,10 @@ use common::{orders, run_case, sets, K_ROOT};
 
 #[test]
 fn frozen_particles_converge_at_second_order() {
-    let errors: Vec<f64> = [20, 40].iter().map(|&n| run_case("couette.toml", &sets(n, K_ROOT, "frozen")).rms_error_u).collect();
+    let errors: Vec<f64> = [20, 40]
+        .iter()
+        .map(|&n| run_case("couette.toml", &sets(n, K_ROOT, "frozen")).rms_error_u)
+        .collect();
     let o = orders(&errors);
     eprintln!("couette frozen: errors {errors:?}, order {o:?}");
     assert!(o[0] > 1.95 && errors[1] < 3e-4, "errors {errors:?}");
@@ -15,6 +18,9 @@ fn frozen_particles_converge_at_second_order() {
 #[test]
 fn lagrangian_error_is_small() {
     let s = run_case("couette.toml", &sets(40, 1.544, "lagrangian"));
-    eprintln!("couette lagrangian N=40: rms {:.3e}, max |v| {:.2e}", s.rms_error_u, s.max_abs_v);
+    eprintln!(
+        "couette lagrangian N=40: rms {:.3e}, max |v| {:.2e}",
+        s.rms_error_u, s.max_abs_v
+    );
     assert!(s.rms_error_u < 6e-4 && s.max_abs_v < 3e-3);
 }

@@ -6,7 +6,10 @@ use common::{orders, run_case, sets, K_ROOT};
 /// Frozen particles at the lattice root of k: the spatial scheme is second order.
 #[test]
 fn frozen_particles_at_lattice_root_converge_at_second_order() {
-    let errors: Vec<f64> = [20, 40, 80].iter().map(|&n| run_case("poiseuille.toml", &sets(n, K_ROOT, "frozen")).rms_error_u).collect();
+    let errors: Vec<f64> = [20, 40, 80]
+        .iter()
+        .map(|&n| run_case("poiseuille.toml", &sets(n, K_ROOT, "frozen")).rms_error_u)
+        .collect();
     let o = orders(&errors);
     eprintln!("frozen k = {K_ROOT}: errors {errors:?}, orders {o:?}");
     assert!(o.iter().all(|&p| p > 1.95), "orders {o:?}");
@@ -20,7 +23,10 @@ fn lagrangian_best_k_error_and_order() {
     let s20 = run_case("poiseuille.toml", &sets(20, k, "lagrangian"));
     let s40 = run_case("poiseuille.toml", &sets(40, k, "lagrangian"));
     let o = orders(&[s20.rms_error_u, s40.rms_error_u]);
-    eprintln!("lagrangian k = {k}: N=20 {:.3e}, N=40 {:.3e}, order {o:?}", s20.rms_error_u, s40.rms_error_u);
+    eprintln!(
+        "lagrangian k = {k}: N=20 {:.3e}, N=40 {:.3e}, order {o:?}",
+        s20.rms_error_u, s40.rms_error_u
+    );
     assert!(s40.rms_error_u <= 1.5e-3, "{}", s40.rms_error_u);
     assert!(o[0] >= 1.8);
     // no spurious cross-stream flow to speak of, and the outer iterations converge quickly
@@ -34,7 +40,10 @@ fn lagrangian_best_k_error_and_order() {
 #[ignore = "slow: N = 80"]
 fn lagrangian_best_k_order_up_to_n80() {
     let k = 1.544;
-    let errors: Vec<f64> = [20, 40, 80].iter().map(|&n| run_case("poiseuille.toml", &sets(n, k, "lagrangian")).rms_error_u).collect();
+    let errors: Vec<f64> = [20, 40, 80]
+        .iter()
+        .map(|&n| run_case("poiseuille.toml", &sets(n, k, "lagrangian")).rms_error_u)
+        .collect();
     let o = orders(&errors);
     eprintln!("lagrangian k = {k}: errors {errors:?}, orders {o:?}");
     assert!(o.iter().all(|&p| p >= 1.8), "orders {o:?}");
@@ -43,7 +52,10 @@ fn lagrangian_best_k_order_up_to_n80() {
 /// At a k far from the lattice root the k-only error dominates and convergence stalls.
 #[test]
 fn away_from_the_root_convergence_stalls() {
-    let e: Vec<f64> = [20, 40].iter().map(|&n| run_case("poiseuille.toml", &sets(n, 1.6, "frozen")).rms_error_u).collect();
+    let e: Vec<f64> = [20, 40]
+        .iter()
+        .map(|&n| run_case("poiseuille.toml", &sets(n, 1.6, "frozen")).rms_error_u)
+        .collect();
     assert!(orders(&e)[0] < 1.0, "errors {e:?}");
 }
 
@@ -61,6 +73,14 @@ fn pmii_matches_pmiii_and_pressure_is_uniform() {
     assert!((p3.rms_error_u - p2.rms_error_u).abs() < 0.05 * p3.rms_error_u);
     // The forcing is equivalent to a pressure drop of 8 per unit length. PMIII is uniform to
     // 2.5e-4 of it; PMII accumulates -(1/2) div u* in p^{n+1/2} over the steps: 2.5e-3 of it.
-    assert!(p3.pressure_range < 2e-3, "PMIII p range {}", p3.pressure_range);
-    assert!(p2.pressure_range < 2e-2, "PMII p range {}", p2.pressure_range);
+    assert!(
+        p3.pressure_range < 2e-3,
+        "PMIII p range {}",
+        p3.pressure_range
+    );
+    assert!(
+        p2.pressure_range < 2e-2,
+        "PMII p range {}",
+        p2.pressure_range
+    );
 }

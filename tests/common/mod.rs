@@ -11,14 +11,20 @@ pub const K_ROOT: f64 = 1.5470663;
 
 /// Runs a shipped case with `--set` overrides, writing nothing.
 pub fn run_case(file: &str, sets: &[String]) -> Summary {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases").join(file);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases")
+        .join(file);
     let cfg = CaseConfig::load(&path, sets).expect("valid case");
     run(&cfg, &RunOptions::default()).expect("run succeeds")
 }
 
 /// `--set` list for resolution, kernel ratio and particle motion.
 pub fn sets(n: usize, k: f64, motion: &str) -> Vec<String> {
-    vec![format!("resolution.n={n}"), format!("kernel.k={k}"), format!("particles.motion=\"{motion}\"")]
+    vec![
+        format!("resolution.n={n}"),
+        format!("kernel.k={k}"),
+        format!("particles.motion=\"{motion}\""),
+    ]
 }
 
 /// Observed orders between successive resolutions (each doubling N).
