@@ -1,1 +1,65 @@
-fn main() {}
+//! Throughput of the Poiseuille step (particle-steps per second) and its time split.
+//!
+//! `cargo bench` prints divan's table (items/s = particle-steps per second), then, per N, the
+//! split of a few steps between neighbour search, assembly, viscous solve, pressure solve and
+//! position update.
+
+use divan::Bencher;
+use isph::cases::setup;
+use isph::config::CaseConfig;
+use isph::step::Solver;
+use std::path::Path;
+
+const SIZES: [usize; 3] = [40, 80, 160];
+
+fn solver(n: usize) -> Solver {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/poiseuille.toml");
+    let cfg = CaseConfig::load(&path, &[format!("resolution.n={n}")]).expect("shipped case");
+    let s = setup(&cfg);
+    let mut solver = Solver::new(s.model, s.particles);
+    // leave the start-up transient of the solvers (zero initial guess) behind
+    for _ in 0..2 {
+        solver.step().expect("step");
+    }
+    solver.timings = Default::default();
+    solver
+}
+
+#[divan::bench(args = SIZES, sample_count = 5, sample_size = 1)]
+fn poiseuille_step(bencher: Bencher, n: usize) {
+    let base = solver(n);
+    bencher
+        .counter(divan::counter::ItemsCount::new(base.particles.len()))
+        .with_inputs(|| base.clone())
+        .bench_local_values(|mut s| s.step().expect("step"));
+}
+
+fn main() {
+    divan::main();
+    println!("\ntime split over 5 steps (seconds, share):");
+    for n in SIZES {
+        let mut s = solver(n);
+        for _ in 0..5 {
+            s.step().expect("step");
+        }
+        let t = s.timings;
+        let total = t.total();
+        let parts = [
+            ("neighbours", t.neighbours),
+            ("assembly", t.assembly),
+            ("viscous", t.viscous_solve),
+            ("pressure", t.pressure_solve),
+            ("position", t.position_update),
+        ];
+        let line: Vec<String> = parts
+            .iter()
+            .map(|(k, v)| format!("{k} {v:.3} ({:.0}%)", 100.0 * v / total))
+            .collect();
+        println!(
+            "N={n:4} particles={:6}: {:.0} particle-steps/s; {}",
+            s.particles.len(),
+            5.0 * s.particles.len() as f64 / total,
+            line.join(", ")
+        );
+    }
+}

@@ -139,6 +139,7 @@ impl Solver {
         let step = self.steps + 1;
         let dt = self.model.params.dt;
         let mut stats = StepStats::default();
+        check_finite(step, "u^n", 2, self.particles.vel.iter().flatten().copied())?;
         // (1) configuration at t^n (reused when particles are frozen)
         let conf_n = match self.frozen.take() {
             Some(c) => c,
@@ -146,6 +147,7 @@ impl Solver {
         };
         // (2) explicit half of Crank–Nicolson, eq. (5.1) right: u^n + sum_j a^n_ij u^n_ij + dt f
         let rhs0 = self.explicit_rhs(&conf_n);
+
         // (3) dt grad phi^n, the tangential u* correction at rigid walls (§8)
         let dt_gphi = self.scaled_phi_gradient(&conf_n, dt);
         let result = if self.model.params.motion == Motion::Frozen {

@@ -34,10 +34,8 @@ fn lagrangian_best_k_error_and_order() {
     assert!(s40.mean_position_iterations <= 3.0);
 }
 
-/// The N = 80 part of the same claim (about 10 s in release):
-/// `cargo test --release --test poiseuille -- --ignored`.
+/// The same claim up to N = 80 (about 10 s in release).
 #[test]
-#[ignore = "slow: N = 80"]
 fn lagrangian_best_k_order_up_to_n80() {
     let k = 1.544;
     let errors: Vec<f64> = [20, 40, 80]
@@ -83,4 +81,26 @@ fn pmii_matches_pmiii_and_pressure_is_uniform() {
         "PMII p range {}",
         p2.pressure_range
     );
+}
+
+/// A NaN in a field stops the step, naming the step, the quantity and the particle.
+#[test]
+fn nan_in_a_field_is_reported_with_step_and_particle() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/poiseuille.toml");
+    let cfg = isph::config::CaseConfig::load(&path, &["resolution.n=10".into()]).unwrap();
+    let s = isph::cases::setup(&cfg);
+    let mut solver = isph::step::Solver::new(s.model, s.particles);
+    solver.step().unwrap();
+    solver.particles.vel[3][0] = f64::NAN;
+    match solver.step() {
+        Err(isph::Error::NonFinite {
+            step,
+            particle,
+            quantity,
+        }) => {
+            assert_eq!((step, particle), (2, 3));
+            assert!(quantity.contains("u^n"));
+        }
+        other => panic!("expected a NonFinite error, got {other:?}"),
+    }
 }
