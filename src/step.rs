@@ -92,6 +92,7 @@ pub struct StepStats {
 
 /// Fields produced by one projection on one configuration.
 struct Projected {
+    ustar: [Vec<f64>; 2],
     vel: Vec<[f64; 2]>,
     phi: Vec<f64>,
     pressure: Vec<f64>,
@@ -151,7 +152,7 @@ impl Solver {
         // (3) dt grad phi^n, the tangential u* correction at rigid walls (§8)
         let dt_gphi = self.scaled_phi_gradient(&conf_n, dt);
         let result = if self.model.params.motion == Motion::Frozen {
-            let out = self.project(&conf_n, &rhs0, &dt_gphi, step, &mut stats)?;
+            let out = self.project(&conf_n, &rhs0, &dt_gphi, None, step, &mut stats)?;
             self.frozen = Some(conf_n);
             (self.particles.pos.clone(), out)
         } else {
@@ -164,9 +165,10 @@ impl Solver {
                 .map(|(x, u)| self.model.domain.wrap([x[0] + dt * u[0], x[1] + dt * u[1]]))
                 .collect();
             let mut conf = self.configure(start);
+            let mut previous: Option<Projected> = None;
             loop {
-                // (5) eqs. (5.1)-(5.4) on x^{n,[k]}
-                let out = self.project(&conf, &rhs0, &dt_gphi, step, &mut stats)?;
+                // (5) eqs. (5.1)-(5.4) on x^{n,[k]}, warm-started from iteration k-1
+                let out = self.project(&conf, &rhs0, &dt_gphi, previous.as_ref(), step, &mut stats)?;
                 // (6) Broyden per particle: x^{n,[k+1]} from g_i(z) = 0
                 let next = self.move_particles(&conf, &out.vel, step, &mut stats)?;
                 let change = max_displacement(&self.model.domain, &next, &conf.pos);
@@ -184,6 +186,7 @@ impl Solver {
                     });
                 }
                 conf = self.configure(next);
+                previous = Some(out);
             }
         };
         // (7) accept x^{n+1}, u^{n+1}, phi^{n+1}, p^{n+1/2}
@@ -235,6 +238,7 @@ impl Solver {
         conf: &Configuration,
         rhs0: &[Vec<f64>; 2],
         dt_gphi: &[[f64; 2]],
+        guess: Option<&Projected>,
         step: usize,
         stats: &mut StepStats,
     ) -> Result<Projected> {
@@ -270,7 +274,11 @@ impl Solver {
                     .zip(g)
                     .for_each(|(r, g)| *r -= dt / re * g[c]);
             }
-            let mut x: Vec<f64> = self.particles.vel.iter().map(|v| v[c]).collect();
+            // initial guess: the previous outer iteration's u*, else u^n
+            let mut x: Vec<f64> = match guess {
+                Some(g) => g.ustar[c].clone(),
+                None => self.particles.vel.iter().map(|v| v[c]).collect(),
+            };
             let name = if c == 0 { "viscous u_x" } else { "viscous u_y" };
             let it = self.solve(&sys.matrix, &rhs, &mut x, Phase::ViscousSolve, step, name)?;
             stats.viscous_iterations += it;
@@ -300,7 +308,7 @@ impl Solver {
             rhs.iter_mut().for_each(|r| *r -= mean);
             matrix.add_to_diagonal(0, 1.0);
         }
-        let mut phi = self.particles.phi.clone();
+        let mut phi = guess.map_or_else(|| self.particles.phi.clone(), |g| g.phi.clone());
         let it = self.solve(
             &matrix,
             &rhs,
@@ -326,7 +334,7 @@ impl Solver {
             let mean = pressure.iter().sum::<f64>() / pressure.len() as f64;
             pressure.iter_mut().for_each(|p| *p -= mean);
         }
-        Ok(Projected { vel, phi, pressure })
+        Ok(Projected { ustar, vel, phi, pressure })
     }
 
     /// IC(0) + PCG on one system, mapping non-convergence to an error naming step and system.
