@@ -75,6 +75,15 @@ pub enum Error {
         /// Details.
         message: String,
     },
+    /// One run of a study failed.
+    #[error("study run {job}")]
+    Study {
+        /// Which run (scheme, motion, N, k).
+        job: String,
+        /// Why.
+        #[source]
+        source: Box<Error>,
+    },
     /// A preconditioner could not be built.
     #[error("incomplete Cholesky breakdown at row {row} (pivot {pivot:.3e})")]
     Breakdown {

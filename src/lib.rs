@@ -18,10 +18,13 @@ pub mod operators;
 pub mod output;
 pub mod particles;
 pub mod pcg;
+pub mod report;
+pub mod plot;
 pub mod position;
 pub mod run;
 pub mod sparse;
 pub mod step;
+pub mod study;
 pub mod timings;
 pub mod vtk;
 

@@ -33,6 +33,56 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// The error study of METHOD.md §10 on a case with an exact solution.
+    Study {
+        #[command(subcommand)]
+        kind: StudyKind,
+    },
+}
+
+/// Options shared by both studies.
+#[derive(clap::Args)]
+struct StudyCommon {
+    /// The case file (TOML); it must have an exact solution.
+    case: PathBuf,
+    /// Output folder (default: out/<study>-<case name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Override a case key, as in `isph run` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Projection schemes, comma-separated: pmiii,pmii (default: the case's).
+    #[arg(long)]
+    scheme: Option<String>,
+    /// Particle motions, comma-separated: lagrangian,frozen (default: the case's).
+    #[arg(long)]
+    motion: Option<String>,
+}
+
+#[derive(Subcommand)]
+enum StudyKind {
+    /// Error against k = h/dx for several N: kscan.csv, kscan.png, minima printed per N.
+    KScan {
+        #[command(flatten)]
+        common: StudyCommon,
+        /// k values: START:STOP:STEP (inclusive) or a comma list.
+        #[arg(long, default_value = "1.0:3.0:0.02")]
+        k: String,
+        /// Resolutions N, comma-separated.
+        #[arg(long, default_value = "10,20,40")]
+        n: String,
+    },
+    /// Error and observed order against dx for several k: convergence.csv, convergence.png, order.png.
+    Convergence {
+        #[command(flatten)]
+        common: StudyCommon,
+        /// k values: a comma list (or START:STOP:STEP).
+        #[arg(long, default_value = "1.2,1.52,2.0")]
+        k: String,
+        /// Resolutions N, comma-separated, coarse to fine.
+        #[arg(long, default_value = "10,20,40,80,160")]
+        n: String,
+    },
 }
 
 fn main() -> ExitCode {
@@ -90,5 +140,59 @@ fn execute(command: Command) -> anyhow::Result<()> {
             );
             Ok(())
         }
+        Command::Study { kind } => study(kind),
     }
+}
+
+fn study(kind: StudyKind) -> anyhow::Result<()> {
+    use isph::study::{parse_k, parse_list, prepare, run_all, Job};
+    let (name, common, k, n) = match kind {
+        StudyKind::KScan { common, k, n } => ("kscan", common, k, n),
+        StudyKind::Convergence { common, k, n } => ("convergence", common, k, n),
+    };
+    let ks = parse_k(&k)?;
+    let ns: Vec<usize> = parse_list("--n", &n)?;
+    let base = isph::config::CaseConfig::load(&common.case, &common.set)?;
+    let lower = |s: String| s.to_lowercase();
+    let schemes: Vec<String> = match &common.scheme {
+        Some(s) => parse_list("--scheme", s)?,
+        None => vec![lower(format!("{:?}", base.scheme))],
+    };
+    let motions: Vec<String> = match &common.motion {
+        Some(s) => parse_list("--motion", s)?,
+        None => vec![lower(format!("{:?}", base.motion))],
+    };
+    let mut jobs = Vec::new();
+    for scheme in &schemes {
+        for motion in &motions {
+            for &n in &ns {
+                for &k in &ks {
+                    jobs.push(Job { scheme: scheme.clone(), motion: motion.clone(), n, k });
+                }
+            }
+        }
+    }
+    let prepared = prepare(&common.case, &common.set, &jobs)?;
+    let out = common.out.unwrap_or_else(|| PathBuf::from("out").join(format!("{name}-{}", base.name)));
+    isph::output::create_dir(&out)?;
+    let start = std::time::Instant::now();
+    let bar = std::io::stderr().is_terminal().then(|| indicatif::ProgressBar::new(jobs.len() as u64));
+    let points = run_all(prepared, || {
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    })?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let lines = if name == "kscan" {
+        isph::report::kscan(&out, &points)?
+    } else {
+        isph::report::convergence(&out, &points)?
+    };
+    for l in lines {
+        println!("{l}");
+    }
+    println!("{} runs in {:.1} s -> {}", points.len(), start.elapsed().as_secs_f64(), out.display());
+    Ok(())
 }

@@ -1,0 +1,150 @@
+//! PNG line plots for the error study (plotters, with the font shipped in `assets/`).
+
+use crate::error::{Error, Result};
+use crate::output::write_atomic;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+            .unwrap_or_else(|_| panic!("the shipped font assets/DejaVuSans.ttf is invalid"));
+    });
+}
+
+/// One labelled curve.
+#[derive(Debug, Clone)]
+pub struct Curve {
+    /// Legend text.
+    pub label: String,
+    /// Points, in drawing order.
+    pub points: Vec<(f64, f64)>,
+    /// Draw as a dashed grey guide line instead of a coloured series.
+    pub guide: bool,
+}
+
+/// What the plot looks like.
+#[derive(Debug, Clone)]
+pub struct PlotSpec<'a> {
+    /// Title on top.
+    pub title: &'a str,
+    /// X axis label.
+    pub x_label: &'a str,
+    /// Y axis label.
+    pub y_label: &'a str,
+    /// Logarithmic x axis.
+    pub log_x: bool,
+    /// Logarithmic y axis.
+    pub log_y: bool,
+}
+
+fn bounds(curves: &[Curve], axis: impl Fn(&(f64, f64)) -> f64, log: bool) -> (f64, f64) {
+    let vals = curves.iter().flat_map(|c| c.points.iter().map(&axis)).filter(|v| v.is_finite() && (!log || *v > 0.0));
+    let (lo, hi) = vals.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    if lo > hi {
+        return (1.0, 10.0);
+    }
+    if log {
+        (lo / 1.3, hi * 1.3)
+    } else {
+        let pad = 0.05 * (hi - lo).max(1e-12);
+        (lo - pad, hi + pad)
+    }
+}
+
+/// Draws `curves` to the PNG file `path` (written atomically).
+pub fn line_plot(path: &Path, spec: &PlotSpec, curves: &[Curve]) -> Result<()> {
+    register_font();
+    let tmp = path.with_extension("tmp.png");
+    draw(&tmp, spec, curves).map_err(|e| Error::Io { path: path.into(), source: std::io::Error::other(e.to_string()) })?;
+    let bytes = std::fs::read(&tmp).map_err(|e| Error::Io { path: tmp.clone(), source: e })?;
+    let _ = std::fs::remove_file(&tmp);
+    write_atomic(path, &bytes)
+}
+
+type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
+
+fn draw(path: &Path, spec: &PlotSpec, curves: &[Curve]) -> DrawResult {
+    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (x0, x1) = bounds(curves, |p| p.0, spec.log_x);
+    let (y0, y1) = bounds(curves, |p| p.1, spec.log_y);
+    let mut builder = ChartBuilder::on(&root);
+    builder.caption(spec.title, ("sans-serif", 26)).margin(20).x_label_area_size(55).y_label_area_size(90);
+    match (spec.log_x, spec.log_y) {
+        (false, true) => {
+            let mut chart = builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?;
+            chart.configure_mesh().x_desc(spec.x_label).y_desc(spec.y_label).y_label_formatter(&|v| format!("{v:.0e}")).label_style(("sans-serif", 18)).draw()?;
+            series(&mut chart, curves)?;
+        }
+        (true, true) => {
+            let mut chart = builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+            chart.configure_mesh().x_desc(spec.x_label).y_desc(spec.y_label).x_label_formatter(&|v| format!("{v:.1e}")).y_label_formatter(&|v| format!("{v:.0e}")).label_style(("sans-serif", 18)).draw()?;
+            series(&mut chart, curves)?;
+        }
+        (true, false) => {
+            let mut chart = builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?;
+            chart.configure_mesh().x_desc(spec.x_label).y_desc(spec.y_label).x_label_formatter(&|v| format!("{v:.1e}")).label_style(("sans-serif", 18)).draw()?;
+            series(&mut chart, curves)?;
+        }
+        (false, false) => {
+            let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1)?;
+            chart.configure_mesh().x_desc(spec.x_label).y_desc(spec.y_label).label_style(("sans-serif", 18)).draw()?;
+            series(&mut chart, curves)?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
+fn series<'a, DB, X, Y>(chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>, curves: &[Curve]) -> DrawResult
+where
+    DB: DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let mut colour = 0;
+    for c in curves {
+        let pts: Vec<(f64, f64)> = c.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+        if c.guide {
+            let style = ShapeStyle::from(&BLACK.mix(0.5)).stroke_width(2);
+            chart.draw_series(DashedLineSeries::new(pts, 10, 6, style))?.label(c.label.clone()).legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
+        } else {
+            let col = Palette99::pick(colour).to_rgba();
+            colour += 1;
+            let style = ShapeStyle::from(&col).stroke_width(2);
+            chart.draw_series(LineSeries::new(pts.clone(), style))?.label(c.label.clone()).legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
+            chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, style.filled())))?;
+        }
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 18)).draw()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn writes_a_png() {
+        let dir = std::env::temp_dir().join(format!("isph-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("t.png");
+        let curves = vec![
+            Curve { label: "a".into(), points: vec![(1.0, 1e-3), (2.0, 1e-4), (3.0, 5e-4)], guide: false },
+            Curve { label: "slope".into(), points: vec![(1.0, 1e-3), (3.0, 1e-4)], guide: true },
+        ];
+        for (lx, ly) in [(false, true), (true, true), (true, false), (false, false)] {
+            let spec = PlotSpec { title: "test", x_label: "k", y_label: "error", log_x: lx, log_y: ly };
+            line_plot(&p, &spec, &curves).unwrap();
+            let bytes = std::fs::read(&p).unwrap();
+            assert_eq!(&bytes[1..4], b"PNG");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,204 @@
+//! The error study of METHOD.md §10: many runs of one case over `k = h/dx`, `N`, scheme and
+//! particle motion, in parallel, with the error of each against the exact solution.
+
+use crate::cases::setup;
+use crate::config::CaseConfig;
+use crate::error::{Error, Result};
+use crate::run::{run, RunOptions};
+use rayon::prelude::*;
+use std::path::Path;
+
+/// One run of the study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    /// `time.scheme`.
+    pub scheme: String,
+    /// `particles.motion`.
+    pub motion: String,
+    /// `resolution.n`.
+    pub n: usize,
+    /// `kernel.k`.
+    pub k: f64,
+}
+
+impl Job {
+    fn label(&self) -> String {
+        format!("{} {} N={} k={}", self.scheme, self.motion, self.n, self.k)
+    }
+}
+
+/// What one run measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    /// The run.
+    pub job: Job,
+    /// Initial spacing.
+    pub dx: f64,
+    /// Smoothing length.
+    pub h: f64,
+    /// RMS error of `u` at `t_end`.
+    pub rms_error: f64,
+    /// Largest error of `u`.
+    pub max_error: f64,
+    /// Steps done.
+    pub n_steps: usize,
+    /// Wall-clock time of the run.
+    pub wall_seconds: f64,
+}
+
+/// Parses `--k`: `START:STOP:STEP` (inclusive) or a comma list; every k must be positive.
+pub fn parse_k(text: &str) -> Result<Vec<f64>> {
+    let bad = |m: String| Error::Argument { flag: format!("--k {text}"), message: m };
+    let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad(format!("`{s}` is not a number")));
+    let ks = if text.contains(':') {
+        let parts: Vec<&str> = text.split(':').collect();
+        let [a, b, s] = parts[..] else {
+            return Err(bad("expected START:STOP:STEP, e.g. 1.0:3.0:0.02".into()));
+        };
+        let (a, b, s) = (num(a)?, num(b)?, num(s)?);
+        if !(s > 0.0) || b < a {
+            return Err(bad("empty range: need STOP >= START and STEP > 0".into()));
+        }
+        let count = ((b - a) / s + 1e-9).floor() as usize + 1;
+        (0..count).map(|i| a + i as f64 * s).map(|k| (k * 1e9).round() / 1e9).collect()
+    } else {
+        text.split(',').map(num).collect::<Result<Vec<_>>>()?
+    };
+    if ks.is_empty() {
+        return Err(bad("no value given".into()));
+    }
+    if let Some(k) = ks.iter().find(|k| !(**k > 0.0)) {
+        return Err(bad(format!("k must be positive, got {k}")));
+    }
+    Ok(ks)
+}
+
+/// Parses a comma list for `flag`.
+pub fn parse_list<T: std::str::FromStr>(flag: &str, text: &str) -> Result<Vec<T>> {
+    text.split(',')
+        .map(|s| {
+            s.trim().parse().map_err(|_| Error::Argument {
+                flag: format!("{flag} {text}"),
+                message: format!("`{s}` is not a valid value"),
+            })
+        })
+        .collect()
+}
+
+/// Validates every job on `case` with `sets` before anything runs; errors name the study flag.
+pub fn prepare(case: &Path, sets: &[String], jobs: &[Job]) -> Result<Vec<(Job, CaseConfig)>> {
+    let mut out = Vec::with_capacity(jobs.len());
+    for job in jobs {
+        let mut all = sets.to_vec();
+        all.extend([
+            format!("time.scheme=\"{}\"", job.scheme),
+            format!("particles.motion=\"{}\"", job.motion),
+            format!("resolution.n={}", job.n),
+            format!("kernel.k={}", job.k),
+        ]);
+        let cfg = CaseConfig::load(case, &all).map_err(|e| to_flag(e, job))?;
+        if setup(&cfg).exact.is_none() {
+            return Err(Error::Argument {
+                flag: case.display().to_string(),
+                message: "this case has no exact solution to measure errors against".into(),
+            });
+        }
+        out.push((job.clone(), cfg));
+    }
+    Ok(out)
+}
+
+/// Maps a case error on a key the study sets to the flag that set it.
+fn to_flag(e: Error, job: &Job) -> Error {
+    let Error::Config { ref key, ref message, .. } = e else { return e };
+    let (flag, value) = match key.as_str() {
+        "resolution.n" => ("--n", job.n.to_string()),
+        "kernel.k" => ("--k", job.k.to_string()),
+        "time.scheme" => ("--scheme", job.scheme.clone()),
+        "particles.motion" => ("--motion", job.motion.clone()),
+        _ => return e,
+    };
+    Error::Argument { flag: flag.into(), message: format!("{value}: {message}") }
+}
+
+/// Runs all prepared jobs in parallel (largest first); `tick` is called after each.
+pub fn run_all(prepared: Vec<(Job, CaseConfig)>, tick: impl Fn() + Sync) -> Result<Vec<Point>> {
+    let mut prepared = prepared;
+    prepared.sort_by(|a, b| cost(&b.1).total_cmp(&cost(&a.1)));
+    let mut points = prepared
+        .into_par_iter()
+        .map(|(job, cfg)| {
+            let s = run(&cfg, &RunOptions::default()).map_err(|e| Error::Study { job: job.label(), source: Box::new(e) })?;
+            tick();
+            Ok(Point {
+                dx: s.dx,
+                h: s.h,
+                rms_error: s.rms_error_u,
+                max_error: s.max_error_u,
+                n_steps: s.n_steps,
+                wall_seconds: s.wall_seconds,
+                job,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    points.sort_by(|a, b| {
+        (&a.job.scheme, &a.job.motion, a.job.n)
+            .cmp(&(&b.job.scheme, &b.job.motion, b.job.n))
+            .then(a.job.k.total_cmp(&b.job.k))
+    });
+    Ok(points)
+}
+
+/// Relative cost of a run: particles x neighbours x steps.
+fn cost(cfg: &CaseConfig) -> f64 {
+    (cfg.n * cfg.n) as f64 * cfg.k * cfg.k * cfg.n_steps() as f64
+}
+
+/// The curves of a study: points grouped by `(scheme, motion, key)`, in order.
+pub fn curves<'a, K: PartialEq>(points: &'a [Point], key: impl Fn(&Job) -> K) -> Vec<Vec<&'a Point>> {
+    let mut out: Vec<Vec<&Point>> = Vec::new();
+    for p in points {
+        match out.last_mut() {
+            Some(c) if c[0].job.scheme == p.job.scheme && c[0].job.motion == p.job.motion && key(&c[0].job) == key(&p.job) => c.push(p),
+            _ => out.push(vec![p]),
+        }
+    }
+    out
+}
+
+/// Index of the global minimum and the indices of the interior local minima of `e`.
+pub fn minima(e: &[f64]) -> (usize, Vec<usize>) {
+    let global = (0..e.len()).min_by(|&a, &b| e[a].total_cmp(&e[b])).unwrap_or(0);
+    let local = (1..e.len().saturating_sub(1)).filter(|&i| e[i] < e[i - 1] && e[i] < e[i + 1]).collect();
+    (global, local)
+}
+
+/// Observed orders `log(e_{i-1}/e_i) / log(dx_{i-1}/dx_i)`; `None` for the first point.
+pub fn orders(dx: &[f64], e: &[f64]) -> Vec<Option<f64>> {
+    (0..e.len()).map(|i| (i > 0).then(|| (e[i - 1] / e[i]).ln() / (dx[i - 1] / dx[i]).ln())).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn k_ranges_and_lists() {
+        let ks = parse_k("1.0:3.0:0.02").unwrap();
+        assert_eq!(ks.len(), 101);
+        assert_eq!((ks[0], ks[26], ks[100]), (1.0, 1.52, 3.0));
+        assert_eq!(parse_k("1.2,1.52, 2").unwrap(), vec![1.2, 1.52, 2.0]);
+        for bad in ["2:1:0.1", "1:2:0", "1:2", "0:1:0.5", "-1", "a,b", "1.5,"] {
+            assert!(matches!(parse_k(bad), Err(Error::Argument { .. })), "{bad}");
+        }
+    }
+
+    #[test]
+    fn minima_and_orders() {
+        let (g, l) = minima(&[3.0, 1.0, 2.0, 0.5, 4.0, 4.5]);
+        assert_eq!((g, l), (3, vec![1, 3]));
+        let o = orders(&[0.1, 0.05, 0.025], &[4e-2, 1e-2, 2.5e-3]);
+        assert_eq!(o[0], None);
+        assert!((o[1].unwrap() - 2.0).abs() < 1e-12 && (o[2].unwrap() - 2.0).abs() < 1e-12);
+    }
+}
