@@ -167,16 +167,25 @@ fn study(kind: StudyKind) -> anyhow::Result<()> {
         for motion in &motions {
             for &n in &ns {
                 for &k in &ks {
-                    jobs.push(Job { scheme: scheme.clone(), motion: motion.clone(), n, k });
+                    jobs.push(Job {
+                        scheme: scheme.clone(),
+                        motion: motion.clone(),
+                        n,
+                        k,
+                    });
                 }
             }
         }
     }
     let prepared = prepare(&common.case, &common.set, &jobs)?;
-    let out = common.out.unwrap_or_else(|| PathBuf::from("out").join(format!("{name}-{}", base.name)));
+    let out = common
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("{name}-{}", base.name)));
     isph::output::create_dir(&out)?;
     let start = std::time::Instant::now();
-    let bar = std::io::stderr().is_terminal().then(|| indicatif::ProgressBar::new(jobs.len() as u64));
+    let bar = std::io::stderr()
+        .is_terminal()
+        .then(|| indicatif::ProgressBar::new(jobs.len() as u64));
     let points = run_all(prepared, || {
         if let Some(b) = &bar {
             b.inc(1);
@@ -193,6 +202,11 @@ fn study(kind: StudyKind) -> anyhow::Result<()> {
     for l in lines {
         println!("{l}");
     }
-    println!("{} runs in {:.1} s -> {}", points.len(), start.elapsed().as_secs_f64(), out.display());
+    println!(
+        "{} runs in {:.1} s -> {}",
+        points.len(),
+        start.elapsed().as_secs_f64(),
+        out.display()
+    );
     Ok(())
 }

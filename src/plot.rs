@@ -43,7 +43,10 @@ pub struct PlotSpec<'a> {
 }
 
 fn bounds(curves: &[Curve], axis: impl Fn(&(f64, f64)) -> f64, log: bool) -> (f64, f64) {
-    let vals = curves.iter().flat_map(|c| c.points.iter().map(&axis)).filter(|v| v.is_finite() && (!log || *v > 0.0));
+    let vals = curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(&axis))
+        .filter(|v| v.is_finite() && (!log || *v > 0.0));
     let (lo, hi) = vals.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
     if lo > hi {
         return (1.0, 10.0);
@@ -60,8 +63,14 @@ fn bounds(curves: &[Curve], axis: impl Fn(&(f64, f64)) -> f64, log: bool) -> (f6
 pub fn line_plot(path: &Path, spec: &PlotSpec, curves: &[Curve]) -> Result<()> {
     register_font();
     let tmp = path.with_extension("tmp.png");
-    draw(&tmp, spec, curves).map_err(|e| Error::Io { path: path.into(), source: std::io::Error::other(e.to_string()) })?;
-    let bytes = std::fs::read(&tmp).map_err(|e| Error::Io { path: tmp.clone(), source: e })?;
+    draw(&tmp, spec, curves).map_err(|e| Error::Io {
+        path: path.into(),
+        source: std::io::Error::other(e.to_string()),
+    })?;
+    let bytes = std::fs::read(&tmp).map_err(|e| Error::Io {
+        path: tmp.clone(),
+        source: e,
+    })?;
     let _ = std::fs::remove_file(&tmp);
     write_atomic(path, &bytes)
 }
@@ -74,26 +83,55 @@ fn draw(path: &Path, spec: &PlotSpec, curves: &[Curve]) -> DrawResult {
     let (x0, x1) = bounds(curves, |p| p.0, spec.log_x);
     let (y0, y1) = bounds(curves, |p| p.1, spec.log_y);
     let mut builder = ChartBuilder::on(&root);
-    builder.caption(spec.title, ("sans-serif", 26)).margin(20).x_label_area_size(55).y_label_area_size(90);
+    builder
+        .caption(spec.title, ("sans-serif", 26))
+        .margin(20)
+        .x_label_area_size(55)
+        .y_label_area_size(90);
     match (spec.log_x, spec.log_y) {
         (false, true) => {
             let mut chart = builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?;
-            chart.configure_mesh().x_desc(spec.x_label).y_desc(spec.y_label).y_label_formatter(&|v| format!("{v:.0e}")).label_style(("sans-serif", 18)).draw()?;
+            chart
+                .configure_mesh()
+                .x_desc(spec.x_label)
+                .y_desc(spec.y_label)
+                .y_label_formatter(&|v| format!("{v:.0e}"))
+                .label_style(("sans-serif", 18))
+                .draw()?;
             series(&mut chart, curves)?;
         }
         (true, true) => {
-            let mut chart = builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
-            chart.configure_mesh().x_desc(spec.x_label).y_desc(spec.y_label).x_label_formatter(&|v| format!("{v:.1e}")).y_label_formatter(&|v| format!("{v:.0e}")).label_style(("sans-serif", 18)).draw()?;
+            let mut chart =
+                builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+            chart
+                .configure_mesh()
+                .x_desc(spec.x_label)
+                .y_desc(spec.y_label)
+                .x_label_formatter(&|v| format!("{v:.1e}"))
+                .y_label_formatter(&|v| format!("{v:.0e}"))
+                .label_style(("sans-serif", 18))
+                .draw()?;
             series(&mut chart, curves)?;
         }
         (true, false) => {
             let mut chart = builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?;
-            chart.configure_mesh().x_desc(spec.x_label).y_desc(spec.y_label).x_label_formatter(&|v| format!("{v:.1e}")).label_style(("sans-serif", 18)).draw()?;
+            chart
+                .configure_mesh()
+                .x_desc(spec.x_label)
+                .y_desc(spec.y_label)
+                .x_label_formatter(&|v| format!("{v:.1e}"))
+                .label_style(("sans-serif", 18))
+                .draw()?;
             series(&mut chart, curves)?;
         }
         (false, false) => {
             let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1)?;
-            chart.configure_mesh().x_desc(spec.x_label).y_desc(spec.y_label).label_style(("sans-serif", 18)).draw()?;
+            chart
+                .configure_mesh()
+                .x_desc(spec.x_label)
+                .y_desc(spec.y_label)
+                .label_style(("sans-serif", 18))
+                .draw()?;
             series(&mut chart, curves)?;
         }
     }
@@ -101,7 +139,10 @@ fn draw(path: &Path, spec: &PlotSpec, curves: &[Curve]) -> DrawResult {
     Ok(())
 }
 
-fn series<'a, DB, X, Y>(chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>, curves: &[Curve]) -> DrawResult
+fn series<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    curves: &[Curve],
+) -> DrawResult
 where
     DB: DrawingBackend + 'a,
     DB::ErrorType: 'static,
@@ -110,19 +151,35 @@ where
 {
     let mut colour = 0;
     for c in curves {
-        let pts: Vec<(f64, f64)> = c.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+        let pts: Vec<(f64, f64)> = c
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
         if c.guide {
             let style = ShapeStyle::from(&BLACK.mix(0.5)).stroke_width(2);
-            chart.draw_series(DashedLineSeries::new(pts, 10, 6, style))?.label(c.label.clone()).legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
+            chart
+                .draw_series(DashedLineSeries::new(pts, 10, 6, style))?
+                .label(c.label.clone())
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
         } else {
             let col = Palette99::pick(colour).to_rgba();
             colour += 1;
             let style = ShapeStyle::from(&col).stroke_width(2);
-            chart.draw_series(LineSeries::new(pts.clone(), style))?.label(c.label.clone()).legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
+            chart
+                .draw_series(LineSeries::new(pts.clone(), style))?
+                .label(c.label.clone())
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
             chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, style.filled())))?;
         }
     }
-    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 18)).draw()?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 18))
+        .draw()?;
     Ok(())
 }
 
@@ -136,11 +193,25 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("t.png");
         let curves = vec![
-            Curve { label: "a".into(), points: vec![(1.0, 1e-3), (2.0, 1e-4), (3.0, 5e-4)], guide: false },
-            Curve { label: "slope".into(), points: vec![(1.0, 1e-3), (3.0, 1e-4)], guide: true },
+            Curve {
+                label: "a".into(),
+                points: vec![(1.0, 1e-3), (2.0, 1e-4), (3.0, 5e-4)],
+                guide: false,
+            },
+            Curve {
+                label: "slope".into(),
+                points: vec![(1.0, 1e-3), (3.0, 1e-4)],
+                guide: true,
+            },
         ];
         for (lx, ly) in [(false, true), (true, true), (true, false), (false, false)] {
-            let spec = PlotSpec { title: "test", x_label: "k", y_label: "error", log_x: lx, log_y: ly };
+            let spec = PlotSpec {
+                title: "test",
+                x_label: "k",
+                y_label: "error",
+                log_x: lx,
+                log_y: ly,
+            };
             line_plot(&p, &spec, &curves).unwrap();
             let bytes = std::fs::read(&p).unwrap();
             assert_eq!(&bytes[1..4], b"PNG");

@@ -21,21 +21,49 @@ fn csv_bytes(header: &[&str], rows: impl Iterator<Item = Vec<String>>) -> Vec<u8
 
 /// Writes `kscan.csv` and `kscan.png`; returns one line per curve with its minima.
 pub fn kscan(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
-    let header = ["scheme", "n", "dx", "k", "h", "rms_error", "max_error", "n_steps", "wall_seconds", "motion"];
+    let header = [
+        "scheme",
+        "n",
+        "dx",
+        "k",
+        "h",
+        "rms_error",
+        "max_error",
+        "n_steps",
+        "wall_seconds",
+        "motion",
+    ];
     let rows = points.iter().map(|p| {
         vec![
-            p.job.scheme.clone(), p.job.n.to_string(), format!("{:e}", p.dx), p.job.k.to_string(), format!("{:e}", p.h),
-            format!("{:e}", p.rms_error), format!("{:e}", p.max_error), p.n_steps.to_string(),
-            format!("{:.3}", p.wall_seconds), p.job.motion.clone(),
+            p.job.scheme.clone(),
+            p.job.n.to_string(),
+            format!("{:e}", p.dx),
+            p.job.k.to_string(),
+            format!("{:e}", p.h),
+            format!("{:e}", p.rms_error),
+            format!("{:e}", p.max_error),
+            p.n_steps.to_string(),
+            format!("{:.3}", p.wall_seconds),
+            p.job.motion.clone(),
         ]
     });
     write_atomic(&dir.join("kscan.csv"), &csv_bytes(&header, rows))?;
     let groups = curves(points, |j| j.n);
     let plotted: Vec<Curve> = groups
         .iter()
-        .map(|c| Curve { label: curve_label(c[0], format!("N = {}", c[0].job.n)), points: c.iter().map(|p| (p.job.k, p.rms_error)).collect(), guide: false })
+        .map(|c| Curve {
+            label: curve_label(c[0], format!("N = {}", c[0].job.n)),
+            points: c.iter().map(|p| (p.job.k, p.rms_error)).collect(),
+            guide: false,
+        })
         .collect();
-    let spec = PlotSpec { title: "RMS error of u at T against k = h/dx", x_label: "k = h / dx", y_label: "RMS error of u", log_x: false, log_y: true };
+    let spec = PlotSpec {
+        title: "RMS error of u at T against k = h/dx",
+        x_label: "k = h / dx",
+        y_label: "RMS error of u",
+        log_x: false,
+        log_y: true,
+    };
     line_plot(&dir.join("kscan.png"), &spec, &plotted)?;
     Ok(groups
         .iter()
@@ -45,7 +73,14 @@ pub fn kscan(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
             let ks: Vec<String> = local.iter().map(|&i| format!("{}", c[i].job.k)).collect();
             format!(
                 "{}: global minimum at k = {} (rms {:.3e}); local minima at k = {}",
-                curve_label(c[0], format!("N={}", c[0].job.n)), c[g].job.k, e[g], if ks.is_empty() { "none".into() } else { ks.join(", ") }
+                curve_label(c[0], format!("N={}", c[0].job.n)),
+                c[g].job.k,
+                e[g],
+                if ks.is_empty() {
+                    "none".into()
+                } else {
+                    ks.join(", ")
+                }
             )
         })
         .collect())
@@ -64,27 +99,73 @@ pub fn convergence(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
         let o = orders(&dx, &e);
         for (p, o) in c.iter().zip(&o) {
             rows.push(vec![
-                p.job.scheme.clone(), p.job.motion.clone(), p.job.k.to_string(), p.job.n.to_string(), format!("{:e}", p.dx),
-                format!("{:e}", p.h), format!("{:e}", p.rms_error), format!("{:e}", p.max_error), o.map_or(String::new(), |v| format!("{v:.4}")),
+                p.job.scheme.clone(),
+                p.job.motion.clone(),
+                p.job.k.to_string(),
+                p.job.n.to_string(),
+                format!("{:e}", p.dx),
+                format!("{:e}", p.h),
+                format!("{:e}", p.rms_error),
+                format!("{:e}", p.max_error),
+                o.map_or(String::new(), |v| format!("{v:.4}")),
             ]);
         }
         let label = curve_label(c[0], format!("k = {}", c[0].job.k));
-        err_curves.push(Curve { label: label.clone(), points: dx.iter().copied().zip(e.iter().copied()).collect(), guide: false });
+        err_curves.push(Curve {
+            label: label.clone(),
+            points: dx.iter().copied().zip(e.iter().copied()).collect(),
+            guide: false,
+        });
         // order between dx_{i-1} and dx_i, plotted at their geometric mean
-        let op: Vec<(f64, f64)> = (1..dx.len()).filter_map(|i| o[i].map(|v| ((dx[i - 1] * dx[i]).sqrt(), v))).collect();
-        order_curves.push(Curve { label: label.clone(), points: op, guide: false });
+        let op: Vec<(f64, f64)> = (1..dx.len())
+            .filter_map(|i| o[i].map(|v| ((dx[i - 1] * dx[i]).sqrt(), v)))
+            .collect();
+        order_curves.push(Curve {
+            label: label.clone(),
+            points: op,
+            guide: false,
+        });
         let os: Vec<String> = o.iter().flatten().map(|v| format!("{v:.2}")).collect();
         let es: Vec<String> = e.iter().map(|v| format!("{v:.2e}")).collect();
-        lines.push(format!("{label}: errors {} ; orders {}", es.join(", "), os.join(", ")));
+        lines.push(format!(
+            "{label}: errors {} ; orders {}",
+            es.join(", "),
+            os.join(", ")
+        ));
     }
-    let header = ["scheme", "motion", "k", "n", "dx", "h", "rms_error", "max_error", "order"];
-    write_atomic(&dir.join("convergence.csv"), &csv_bytes(&header, rows.into_iter()))?;
+    let header = [
+        "scheme",
+        "motion",
+        "k",
+        "n",
+        "dx",
+        "h",
+        "rms_error",
+        "max_error",
+        "order",
+    ];
+    write_atomic(
+        &dir.join("convergence.csv"),
+        &csv_bytes(&header, rows.into_iter()),
+    )?;
     if let Some(guide) = slope_two_guide(points) {
         err_curves.push(guide);
     }
-    let spec = PlotSpec { title: "RMS error of u at T against dx", x_label: "dx", y_label: "RMS error of u", log_x: true, log_y: true };
+    let spec = PlotSpec {
+        title: "RMS error of u at T against dx",
+        x_label: "dx",
+        y_label: "RMS error of u",
+        log_x: true,
+        log_y: true,
+    };
     line_plot(&dir.join("convergence.png"), &spec, &err_curves)?;
-    let spec = PlotSpec { title: "Observed order of convergence against dx", x_label: "dx", y_label: "observed order", log_x: true, log_y: false };
+    let spec = PlotSpec {
+        title: "Observed order of convergence against dx",
+        x_label: "dx",
+        y_label: "observed order",
+        log_x: true,
+        log_y: false,
+    };
     line_plot(&dir.join("order.png"), &spec, &order_curves)?;
     Ok(lines)
 }
@@ -93,7 +174,11 @@ pub fn convergence(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
 fn slope_two_guide(points: &[Point]) -> Option<Curve> {
     let dmax = points.iter().map(|p| p.dx).fold(f64::MIN, f64::max);
     let dmin = points.iter().map(|p| p.dx).fold(f64::MAX, f64::min);
-    let e0 = points.iter().filter(|p| p.dx == dmax).map(|p| p.rms_error).fold(f64::MAX, f64::min);
+    let e0 = points
+        .iter()
+        .filter(|p| p.dx == dmax)
+        .map(|p| p.rms_error)
+        .fold(f64::MAX, f64::min);
     (dmax > dmin && e0.is_finite()).then(|| Curve {
         label: "slope 2".into(),
         points: vec![(dmax, e0), (dmin, e0 * (dmin / dmax).powi(2))],

@@ -168,7 +168,8 @@ impl Solver {
             let mut previous: Option<Projected> = None;
             loop {
                 // (5) eqs. (5.1)-(5.4) on x^{n,[k]}, warm-started from iteration k-1
-                let out = self.project(&conf, &rhs0, &dt_gphi, previous.as_ref(), step, &mut stats)?;
+                let out =
+                    self.project(&conf, &rhs0, &dt_gphi, previous.as_ref(), step, &mut stats)?;
                 // (6) Broyden per particle: x^{n,[k+1]} from g_i(z) = 0
                 let next = self.move_particles(&conf, &out.vel, step, &mut stats)?;
                 let change = max_displacement(&self.model.domain, &next, &conf.pos);
@@ -334,7 +335,12 @@ impl Solver {
             let mean = pressure.iter().sum::<f64>() / pressure.len() as f64;
             pressure.iter_mut().for_each(|p| *p -= mean);
         }
-        Ok(Projected { ustar, vel, phi, pressure })
+        Ok(Projected {
+            ustar,
+            vel,
+            phi,
+            pressure,
+        })
     }
 
     /// IC(0) + PCG on one system, mapping non-convergence to an error naming step and system.

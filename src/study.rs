@@ -48,26 +48,36 @@ pub struct Point {
 
 /// Parses `--k`: `START:STOP:STEP` (inclusive) or a comma list; every k must be positive.
 pub fn parse_k(text: &str) -> Result<Vec<f64>> {
-    let bad = |m: String| Error::Argument { flag: format!("--k {text}"), message: m };
-    let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad(format!("`{s}` is not a number")));
+    let bad = |m: String| Error::Argument {
+        flag: format!("--k {text}"),
+        message: m,
+    };
+    let num = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .map_err(|_| bad(format!("`{s}` is not a number")))
+    };
     let ks = if text.contains(':') {
         let parts: Vec<&str> = text.split(':').collect();
         let [a, b, s] = parts[..] else {
             return Err(bad("expected START:STOP:STEP, e.g. 1.0:3.0:0.02".into()));
         };
         let (a, b, s) = (num(a)?, num(b)?, num(s)?);
-        if !(s > 0.0) || b < a {
+        if s.is_nan() || s <= 0.0 || b < a {
             return Err(bad("empty range: need STOP >= START and STEP > 0".into()));
         }
         let count = ((b - a) / s + 1e-9).floor() as usize + 1;
-        (0..count).map(|i| a + i as f64 * s).map(|k| (k * 1e9).round() / 1e9).collect()
+        (0..count)
+            .map(|i| a + i as f64 * s)
+            .map(|k| (k * 1e9).round() / 1e9)
+            .collect()
     } else {
         text.split(',').map(num).collect::<Result<Vec<_>>>()?
     };
     if ks.is_empty() {
         return Err(bad("no value given".into()));
     }
-    if let Some(k) = ks.iter().find(|k| !(**k > 0.0)) {
+    if let Some(k) = ks.iter().find(|k| k.is_nan() || **k <= 0.0) {
         return Err(bad(format!("k must be positive, got {k}")));
     }
     Ok(ks)
@@ -110,7 +120,14 @@ pub fn prepare(case: &Path, sets: &[String], jobs: &[Job]) -> Result<Vec<(Job, C
 
 /// Maps a case error on a key the study sets to the flag that set it.
 fn to_flag(e: Error, job: &Job) -> Error {
-    let Error::Config { ref key, ref message, .. } = e else { return e };
+    let Error::Config {
+        ref key,
+        ref message,
+        ..
+    } = e
+    else {
+        return e;
+    };
     let (flag, value) = match key.as_str() {
         "resolution.n" => ("--n", job.n.to_string()),
         "kernel.k" => ("--k", job.k.to_string()),
@@ -118,7 +135,10 @@ fn to_flag(e: Error, job: &Job) -> Error {
         "particles.motion" => ("--motion", job.motion.clone()),
         _ => return e,
     };
-    Error::Argument { flag: flag.into(), message: format!("{value}: {message}") }
+    Error::Argument {
+        flag: flag.into(),
+        message: format!("{value}: {message}"),
+    }
 }
 
 /// Runs all prepared jobs in parallel (largest first); `tick` is called after each.
@@ -128,7 +148,10 @@ pub fn run_all(prepared: Vec<(Job, CaseConfig)>, tick: impl Fn() + Sync) -> Resu
     let mut points = prepared
         .into_par_iter()
         .map(|(job, cfg)| {
-            let s = run(&cfg, &RunOptions::default()).map_err(|e| Error::Study { job: job.label(), source: Box::new(e) })?;
+            let s = run(&cfg, &RunOptions::default()).map_err(|e| Error::Study {
+                job: job.label(),
+                source: Box::new(e),
+            })?;
             tick();
             Ok(Point {
                 dx: s.dx,
@@ -155,11 +178,17 @@ fn cost(cfg: &CaseConfig) -> f64 {
 }
 
 /// The curves of a study: points grouped by `(scheme, motion, key)`, in order.
-pub fn curves<'a, K: PartialEq>(points: &'a [Point], key: impl Fn(&Job) -> K) -> Vec<Vec<&'a Point>> {
+pub fn curves<K: PartialEq>(points: &[Point], key: impl Fn(&Job) -> K) -> Vec<Vec<&Point>> {
     let mut out: Vec<Vec<&Point>> = Vec::new();
     for p in points {
         match out.last_mut() {
-            Some(c) if c[0].job.scheme == p.job.scheme && c[0].job.motion == p.job.motion && key(&c[0].job) == key(&p.job) => c.push(p),
+            Some(c)
+                if c[0].job.scheme == p.job.scheme
+                    && c[0].job.motion == p.job.motion
+                    && key(&c[0].job) == key(&p.job) =>
+            {
+                c.push(p)
+            }
             _ => out.push(vec![p]),
         }
     }
@@ -168,14 +197,20 @@ pub fn curves<'a, K: PartialEq>(points: &'a [Point], key: impl Fn(&Job) -> K) ->
 
 /// Index of the global minimum and the indices of the interior local minima of `e`.
 pub fn minima(e: &[f64]) -> (usize, Vec<usize>) {
-    let global = (0..e.len()).min_by(|&a, &b| e[a].total_cmp(&e[b])).unwrap_or(0);
-    let local = (1..e.len().saturating_sub(1)).filter(|&i| e[i] < e[i - 1] && e[i] < e[i + 1]).collect();
+    let global = (0..e.len())
+        .min_by(|&a, &b| e[a].total_cmp(&e[b]))
+        .unwrap_or(0);
+    let local = (1..e.len().saturating_sub(1))
+        .filter(|&i| e[i] < e[i - 1] && e[i] < e[i + 1])
+        .collect();
     (global, local)
 }
 
 /// Observed orders `log(e_{i-1}/e_i) / log(dx_{i-1}/dx_i)`; `None` for the first point.
 pub fn orders(dx: &[f64], e: &[f64]) -> Vec<Option<f64>> {
-    (0..e.len()).map(|i| (i > 0).then(|| (e[i - 1] / e[i]).ln() / (dx[i - 1] / dx[i]).ln())).collect()
+    (0..e.len())
+        .map(|i| (i > 0).then(|| (e[i - 1] / e[i]).ln() / (dx[i - 1] / dx[i]).ln()))
+        .collect()
 }
 
 #[cfg(test)]
