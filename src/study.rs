@@ -177,19 +177,18 @@ fn cost(cfg: &CaseConfig) -> f64 {
     (cfg.n * cfg.n) as f64 * cfg.k * cfg.k * cfg.n_steps() as f64
 }
 
-/// The curves of a study: points grouped by `(scheme, motion, key)`, in order.
+/// The curves of a study: points grouped by `(scheme, motion, key)` in order of first
+/// appearance, each keeping the points' order.
 pub fn curves<K: PartialEq>(points: &[Point], key: impl Fn(&Job) -> K) -> Vec<Vec<&Point>> {
     let mut out: Vec<Vec<&Point>> = Vec::new();
     for p in points {
-        match out.last_mut() {
-            Some(c)
-                if c[0].job.scheme == p.job.scheme
-                    && c[0].job.motion == p.job.motion
-                    && key(&c[0].job) == key(&p.job) =>
-            {
-                c.push(p)
-            }
-            _ => out.push(vec![p]),
+        let same = |c: &&mut Vec<&Point>| {
+            let j = &c[0].job;
+            j.scheme == p.job.scheme && j.motion == p.job.motion && key(j) == key(&p.job)
+        };
+        match out.iter_mut().find(same) {
+            Some(c) => c.push(p),
+            None => out.push(vec![p]),
         }
     }
     out
@@ -226,6 +225,32 @@ mod tests {
         for bad in ["2:1:0.1", "1:2:0", "1:2", "0:1:0.5", "-1", "a,b", "1.5,"] {
             assert!(matches!(parse_k(bad), Err(Error::Argument { .. })), "{bad}");
         }
+    }
+
+    #[test]
+    fn curves_group_by_key_whatever_the_order() {
+        let pt = |n: usize, k: f64| Point {
+            job: Job {
+                scheme: "pmiii".into(),
+                motion: "frozen".into(),
+                n,
+                k,
+            },
+            dx: 1.0 / n as f64,
+            h: k / n as f64,
+            rms_error: 0.0,
+            max_error: 0.0,
+            n_steps: 1,
+            wall_seconds: 0.0,
+        };
+        let points = [pt(10, 1.2), pt(10, 1.5), pt(20, 1.2), pt(20, 1.5)];
+        let by_k = curves(&points, |j| j.k.to_bits());
+        assert_eq!(by_k.len(), 2);
+        assert_eq!(
+            by_k[1].iter().map(|p| p.job.n).collect::<Vec<_>>(),
+            vec![10, 20]
+        );
+        assert_eq!(curves(&points, |j| j.n).len(), 2);
     }
 
     #[test]
