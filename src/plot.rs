@@ -40,23 +40,35 @@ pub struct PlotSpec<'a> {
     pub log_x: bool,
     /// Logarithmic y axis.
     pub log_y: bool,
+    /// Where the legend goes (pick an empty corner).
+    pub legend: SeriesLabelPosition,
 }
 
-fn bounds(curves: &[Curve], axis: impl Fn(&(f64, f64)) -> f64, log: bool) -> (f64, f64) {
+/// Distinct, readable line colours (the "tab10" set).
+const COLOURS: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+fn bounds(curves: &[Curve], axis: impl Fn(&(f64, f64)) -> f64) -> (f64, f64) {
     let vals = curves
         .iter()
         .flat_map(|c| c.points.iter().map(&axis))
-        .filter(|v| v.is_finite() && (!log || *v > 0.0));
+        .filter(|v| v.is_finite());
     let (lo, hi) = vals.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
     if lo > hi {
-        return (1.0, 10.0);
+        return (0.0, 1.0);
     }
-    if log {
-        (lo / 1.3, hi * 1.3)
-    } else {
-        let pad = 0.05 * (hi - lo).max(1e-12);
-        (lo - pad, hi + pad)
-    }
+    let pad = 0.05 * (hi - lo).max(1e-12);
+    (lo - pad, hi + pad)
 }
 
 /// Draws `curves` to the PNG file `path` (written atomically).
@@ -77,64 +89,58 @@ pub fn line_plot(path: &Path, spec: &PlotSpec, curves: &[Curve]) -> Result<()> {
 
 type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 
+/// Maps a value onto the drawn (linear) axis: `log10` for a log axis.
+fn to_axis(v: f64, log: bool) -> f64 {
+    if log {
+        v.log10()
+    } else {
+        v
+    }
+}
+
+/// Labels a tick of the drawn axis with the value it stands for.
+fn tick_label(v: f64, log: bool) -> String {
+    if log {
+        format!("{:.1e}", 10f64.powf(v))
+    } else {
+        format!("{v:.2}")
+    }
+}
+
 fn draw(path: &Path, spec: &PlotSpec, curves: &[Curve]) -> DrawResult {
     let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
     root.fill(&WHITE)?;
-    let (x0, x1) = bounds(curves, |p| p.0, spec.log_x);
-    let (y0, y1) = bounds(curves, |p| p.1, spec.log_y);
-    let mut builder = ChartBuilder::on(&root);
-    builder
+    // log axes are drawn as linear axes of log10(value), labelled with the value
+    let drawn: Vec<Curve> = curves
+        .iter()
+        .map(|c| Curve {
+            points: c
+                .points
+                .iter()
+                .filter(|p| (!spec.log_x || p.0 > 0.0) && (!spec.log_y || p.1 > 0.0))
+                .map(|p| (to_axis(p.0, spec.log_x), to_axis(p.1, spec.log_y)))
+                .collect(),
+            ..c.clone()
+        })
+        .collect();
+    let (x0, x1) = bounds(&drawn, |p| p.0);
+    let (y0, y1) = bounds(&drawn, |p| p.1);
+    let mut chart = ChartBuilder::on(&root)
         .caption(spec.title, ("sans-serif", 26))
         .margin(20)
         .x_label_area_size(55)
-        .y_label_area_size(90);
-    match (spec.log_x, spec.log_y) {
-        (false, true) => {
-            let mut chart = builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?;
-            chart
-                .configure_mesh()
-                .x_desc(spec.x_label)
-                .y_desc(spec.y_label)
-                .y_label_formatter(&|v| format!("{v:.0e}"))
-                .label_style(("sans-serif", 18))
-                .draw()?;
-            series(&mut chart, curves)?;
-        }
-        (true, true) => {
-            let mut chart =
-                builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
-            chart
-                .configure_mesh()
-                .x_desc(spec.x_label)
-                .y_desc(spec.y_label)
-                .x_label_formatter(&|v| format!("{v:.1e}"))
-                .y_label_formatter(&|v| format!("{v:.0e}"))
-                .label_style(("sans-serif", 18))
-                .draw()?;
-            series(&mut chart, curves)?;
-        }
-        (true, false) => {
-            let mut chart = builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?;
-            chart
-                .configure_mesh()
-                .x_desc(spec.x_label)
-                .y_desc(spec.y_label)
-                .x_label_formatter(&|v| format!("{v:.1e}"))
-                .label_style(("sans-serif", 18))
-                .draw()?;
-            series(&mut chart, curves)?;
-        }
-        (false, false) => {
-            let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1)?;
-            chart
-                .configure_mesh()
-                .x_desc(spec.x_label)
-                .y_desc(spec.y_label)
-                .label_style(("sans-serif", 18))
-                .draw()?;
-            series(&mut chart, curves)?;
-        }
-    }
+        .y_label_area_size(90)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    let (lx, ly) = (spec.log_x, spec.log_y);
+    chart
+        .configure_mesh()
+        .x_desc(spec.x_label)
+        .y_desc(spec.y_label)
+        .x_label_formatter(&|v| tick_label(*v, lx))
+        .y_label_formatter(&|v| tick_label(*v, ly))
+        .label_style(("sans-serif", 18))
+        .draw()?;
+    series(&mut chart, &drawn, spec.legend.clone())?;
     root.present()?;
     Ok(())
 }
@@ -142,6 +148,7 @@ fn draw(path: &Path, spec: &PlotSpec, curves: &[Curve]) -> DrawResult {
 fn series<'a, DB, X, Y>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
     curves: &[Curve],
+    legend: SeriesLabelPosition,
 ) -> DrawResult
 where
     DB: DrawingBackend + 'a,
@@ -164,7 +171,7 @@ where
                 .label(c.label.clone())
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
         } else {
-            let col = Palette99::pick(colour).to_rgba();
+            let col = COLOURS[colour % COLOURS.len()].to_rgba();
             colour += 1;
             let style = ShapeStyle::from(&col).stroke_width(2);
             chart
@@ -176,6 +183,7 @@ where
     }
     chart
         .configure_series_labels()
+        .position(legend)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 18))

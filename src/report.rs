@@ -4,6 +4,7 @@ use crate::error::Result;
 use crate::output::write_atomic;
 use crate::plot::{line_plot, Curve, PlotSpec};
 use crate::study::{curves, minima, orders, Point};
+use plotters::chart::SeriesLabelPosition;
 use std::path::Path;
 
 fn curve_label(p: &Point, what: String) -> String {
@@ -63,6 +64,7 @@ pub fn kscan(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
         y_label: "RMS error of u",
         log_x: false,
         log_y: true,
+        legend: SeriesLabelPosition::LowerRight,
     };
     line_plot(&dir.join("kscan.png"), &spec, &plotted)?;
     Ok(groups
@@ -157,6 +159,7 @@ pub fn convergence(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
         y_label: "RMS error of u",
         log_x: true,
         log_y: true,
+        legend: SeriesLabelPosition::LowerRight,
     };
     line_plot(&dir.join("convergence.png"), &spec, &err_curves)?;
     let spec = PlotSpec {
@@ -165,6 +168,7 @@ pub fn convergence(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
         y_label: "observed order",
         log_x: true,
         log_y: false,
+        legend: SeriesLabelPosition::LowerRight,
     };
     line_plot(&dir.join("order.png"), &spec, &order_curves)?;
     Ok(lines)
