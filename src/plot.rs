@@ -219,6 +219,7 @@ mod tests {
                 y_label: "error",
                 log_x: lx,
                 log_y: ly,
+                legend: SeriesLabelPosition::UpperRight,
             };
             line_plot(&p, &spec, &curves).unwrap();
             let bytes = std::fs::read(&p).unwrap();
