@@ -153,6 +153,36 @@ mod tests {
         assert!(sys.rhs_shift.iter().all(|&s| s == 0.0));
     }
 
+    /// The singular Neumann problem: a compatible right-hand side `b = L x_true` and one pinned
+    /// diagonal entry give back `x_true` (shifted so that the pinned entry is 0).
+    #[test]
+    fn pinned_neumann_poisson_problem_recovers_the_manufactured_solution() {
+        let (list, images, _) = half_channel(20, 1.52);
+        let vals = images.values(|_, _| ScalarBc::Neumann(0.0));
+        let mut m = assemble(&list, &images, &vals, 0.0, 2.0).matrix;
+        let n = m.n();
+        let raw: Vec<f64> = (0..n).map(|i| (i as f64 * 0.21).sin() + 0.5).collect();
+        let x_true: Vec<f64> = raw.iter().map(|v| v - raw[0]).collect();
+        let b = m.mul(&x_true);
+        // compatibility holds for b = L x: its entries sum to zero
+        assert!(b.iter().sum::<f64>().abs() < 1e-9 * b.iter().map(|v| v.abs()).sum::<f64>());
+        m.add_to_diagonal(0, 1.0);
+        let pre = crate::ic0::Ic0::new(&m).unwrap();
+        let mut x = vec![0.0; n];
+        let params = crate::pcg::PcgParams {
+            tolerance: 1e-12,
+            max_iterations: 500,
+        };
+        let info = crate::pcg::solve(&m, &pre, &b, &mut x, params).unwrap();
+        assert!(info.iterations < 200, "{} iterations", info.iterations);
+        let err = x
+            .iter()
+            .zip(&x_true)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-8, "error {err}");
+    }
+
     /// Inhomogeneous Dirichlet images move `-w c` to the right-hand side, so that the system
     /// applied to the field's values equals the operator on the extended field.
     #[test]

@@ -34,6 +34,10 @@ enum Command {
         set: Vec<String>,
     },
     /// The error study of METHOD.md §10 on a case with an exact solution.
+    #[command(after_help = "Examples:\n  \
+        isph study k-scan cases/poiseuille.toml --k 1.0:3.0:0.02 --n 10,20,40,80 --out DIR\n  \
+        isph study convergence cases/poiseuille.toml --k 1.2,1.52,2.0 --n 10,20,40,80,160 --out DIR\n  \
+        (add --scheme pmiii,pmii, --motion lagrangian,frozen, --set KEY=VALUE as needed)")]
     Study {
         #[command(subcommand)]
         kind: StudyKind,

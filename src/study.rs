@@ -1,7 +1,7 @@
 //! The error study of METHOD.md §10: many runs of one case over `k = h/dx`, `N`, scheme and
 //! particle motion, in parallel, with the error of each against the exact solution.
 
-use crate::cases::setup;
+use crate::cases::{setup, Setup};
 use crate::config::CaseConfig;
 use crate::error::{Error, Result};
 use crate::run::{run, RunOptions};
@@ -107,15 +107,21 @@ pub fn prepare(case: &Path, sets: &[String], jobs: &[Job]) -> Result<Vec<(Job, C
             format!("kernel.k={}", job.k),
         ]);
         let cfg = CaseConfig::load(case, &all).map_err(|e| to_flag(e, job))?;
-        if setup(&cfg).exact.is_none() {
-            return Err(Error::Argument {
-                flag: case.display().to_string(),
-                message: "this case has no exact solution to measure errors against".into(),
-            });
-        }
+        require_exact(case, &setup(&cfg))?;
         out.push((job.clone(), cfg));
     }
     Ok(out)
+}
+
+/// A study measures errors: the case must provide an exact solution.
+pub fn require_exact(case: &Path, setup: &Setup) -> Result<()> {
+    match setup.exact {
+        Some(_) => Ok(()),
+        None => Err(Error::Argument {
+            flag: case.display().to_string(),
+            message: "this case has no exact solution to measure errors against".into(),
+        }),
+    }
 }
 
 /// Maps a case error on a key the study sets to the flag that set it.
@@ -251,6 +257,16 @@ mod tests {
             vec![10, 20]
         );
         assert_eq!(curves(&points, |j| j.n).len(), 2);
+    }
+
+    #[test]
+    fn a_case_without_exact_solution_is_rejected() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/poiseuille.toml");
+        let mut s = setup(&CaseConfig::load(&path, &[]).unwrap());
+        assert!(require_exact(&path, &s).is_ok());
+        s.exact = None;
+        let err = require_exact(&path, &s).unwrap_err();
+        assert!(err.is_input_error() && err.to_string().contains("no exact solution"));
     }
 
     #[test]
