@@ -34,6 +34,58 @@ fn poiseuille_step(bencher: Bencher, n: usize) {
         .bench_local_values(|mut s| s.step().expect("step"));
 }
 
+/// The pieces of one outer iteration at N = 160, for profiling.
+mod parts {
+    use super::*;
+    use isph::assembly::assemble;
+    use isph::configuration::Configuration;
+    use isph::ic0::Ic0;
+
+    fn configuration() -> (Configuration, Vec<isph::boundary::Boundary>) {
+        let s = solver(160);
+        let m = &s.model;
+        let c = Configuration::new(
+            s.particles.pos.clone(),
+            &m.domain,
+            &m.boundaries,
+            &m.kernel,
+            s.particles.volume,
+        );
+        (c, m.boundaries.clone())
+    }
+
+    #[divan::bench(sample_count = 5)]
+    fn neighbours_n160(bencher: Bencher) {
+        let s = solver(160);
+        let m = &s.model;
+        bencher.bench_local(|| {
+            Configuration::new(
+                s.particles.pos.clone(),
+                &m.domain,
+                &m.boundaries,
+                &m.kernel,
+                s.particles.volume,
+            )
+        });
+    }
+
+    #[divan::bench(sample_count = 5)]
+    fn assemble_pressure_n160(bencher: Bencher) {
+        let (c, b) = configuration();
+        let vals = c.phi_values(&b);
+        bencher.bench_local(|| assemble(&c.list, &c.images, &vals, 0.0, 2.0));
+    }
+
+    #[divan::bench(sample_count = 5)]
+    fn ic0_pressure_n160(bencher: Bencher) {
+        let (c, b) = configuration();
+        let vals = c.phi_values(&b);
+        let mut m = assemble(&c.list, &c.images, &vals, 0.0, 2.0).matrix;
+        m.add_to_diagonal(0, 1.0);
+        bencher.bench_local(|| Ic0::new(&m).unwrap());
+    }
+}
+
 fn main() {
     divan::main();
     println!("\ntime split over 5 steps (seconds, share):");

@@ -90,6 +90,9 @@ pub struct StepStats {
     pub broyden_iterations: usize,
 }
 
+/// Preconditioner slot of the pressure system.
+const PRESSURE: usize = 2;
+
 /// Fields produced by one projection on one configuration.
 struct Projected {
     ustar: [Vec<f64>; 2],
@@ -112,6 +115,10 @@ pub struct Solver {
     /// Time spent per phase.
     pub timings: Timings,
     frozen: Option<Configuration>,
+    /// IC(0) factors of the viscous x, viscous y and pressure matrices, reused by the later outer
+    /// iterations of a step (and by every step when particles are frozen): PCG converges with any
+    /// SPD preconditioner, and the configuration changes little between outer iterations.
+    preconditioners: [Option<Ic0>; 3],
 }
 
 impl Solver {
@@ -124,6 +131,7 @@ impl Solver {
             steps: 0,
             timings: Timings::default(),
             frozen: None,
+            preconditioners: Default::default(),
         }
     }
 
@@ -138,6 +146,9 @@ impl Solver {
     /// Advances from `t^n` to `t^{n+1}`.
     pub fn step(&mut self) -> Result<StepStats> {
         let step = self.steps + 1;
+        if self.model.params.motion == Motion::Lagrangian {
+            self.preconditioners = Default::default();
+        }
         let dt = self.model.params.dt;
         let mut stats = StepStats::default();
         check_finite(step, "u^n", 2, self.particles.vel.iter().flatten().copied())?;
@@ -281,7 +292,7 @@ impl Solver {
                 None => self.particles.vel.iter().map(|v| v[c]).collect(),
             };
             let name = if c == 0 { "viscous u_x" } else { "viscous u_y" };
-            let it = self.solve(&sys.matrix, &rhs, &mut x, Phase::ViscousSolve, step, name)?;
+            let it = self.solve(&sys.matrix, &rhs, &mut x, c, step, name)?;
             stats.viscous_iterations += it;
             stats.viscous_solves += 1;
             check_finite(step, "u*", 1, x.iter().copied())?;
@@ -310,14 +321,7 @@ impl Solver {
             matrix.add_to_diagonal(0, 1.0);
         }
         let mut phi = guess.map_or_else(|| self.particles.phi.clone(), |g| g.phi.clone());
-        let it = self.solve(
-            &matrix,
-            &rhs,
-            &mut phi,
-            Phase::PressureSolve,
-            step,
-            "pressure",
-        )?;
+        let it = self.solve(&matrix, &rhs, &mut phi, PRESSURE, step, "pressure")?;
         stats.pressure_iterations += it;
         stats.pressure_solves += 1;
         check_finite(step, "phi", 1, phi.iter().copied())?;
@@ -343,21 +347,31 @@ impl Solver {
         })
     }
 
-    /// IC(0) + PCG on one system, mapping non-convergence to an error naming step and system.
+    /// IC(0) + PCG on system `slot` (0, 1: viscous components; [`PRESSURE`]), mapping
+    /// non-convergence to an error naming step and system.
     fn solve(
         &mut self,
         a: &Csr,
         b: &[f64],
         x: &mut [f64],
-        phase: Phase,
+        slot: usize,
         step: usize,
         name: &str,
     ) -> Result<usize> {
-        let pre = self.timings.time(Phase::Assembly, || Ic0::new(a))?;
+        let pre = match self.preconditioners[slot].take() {
+            Some(p) => p,
+            None => self.timings.time(Phase::Assembly, || Ic0::new(a))?,
+        };
         let params = self.model.params.pcg;
+        let phase = if slot == PRESSURE {
+            Phase::PressureSolve
+        } else {
+            Phase::ViscousSolve
+        };
         let info = self
             .timings
             .time(phase, || pcg::solve(a, &pre, b, x, params));
+        self.preconditioners[slot] = Some(pre);
         info.map(|i| i.iterations)
             .map_err(|e| Error::SolverDiverged {
                 step,
