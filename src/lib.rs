@@ -20,6 +20,7 @@ pub mod particles;
 pub mod pcg;
 pub mod plot;
 pub mod position;
+pub mod projection;
 pub mod report;
 pub mod run;
 pub mod sparse;

@@ -1,0 +1,230 @@
+//! The projection of METHOD.md §5 on one configuration: eqs. (5.1)–(5.4).
+
+use crate::assembly::assemble;
+use crate::boundary::FieldSet;
+use crate::configuration::Configuration;
+use crate::error::{Error, Result};
+use crate::ic0::Ic0;
+use crate::images::ImageValues;
+use crate::operators::{divergence, gradient};
+use crate::pcg;
+use crate::sparse::Csr;
+use crate::step::{Model, StepStats};
+use crate::timings::{Phase, Timings};
+
+/// Preconditioner slot of the pressure system (0 and 1 are the velocity components).
+const PRESSURE: usize = 2;
+
+/// What the step knows at `t^n`, shared by all outer iterations.
+pub(crate) struct StepStart {
+    /// Right side of (5.1) without images: `u^n + (dt/2Re) lap u^n + dt f`, per component.
+    pub rhs0: [Vec<f64>; 2],
+    /// `dt grad phi^n`, for the tangential `u*` at rigid walls (§8).
+    pub dt_gphi: Vec<[f64; 2]>,
+    /// `q^{n+1/2}`: 0 for PMIII, `p^{n-1/2}` for PMII.
+    pub q: Option<Vec<f64>>,
+    /// Initial guesses of the first outer iteration: `u^n` per component and `phi^n`.
+    pub u_n: [Vec<f64>; 2],
+    /// See `u_n`.
+    pub phi_n: Vec<f64>,
+}
+
+/// Fields produced by one projection.
+pub(crate) struct Projected {
+    /// `u*` per component.
+    pub ustar: [Vec<f64>; 2],
+    /// `u^{n+1}`.
+    pub vel: Vec<[f64; 2]>,
+    /// `phi^{n+1}`.
+    pub phi: Vec<f64>,
+    /// `p^{n+1/2}`.
+    pub pressure: Vec<f64>,
+}
+
+/// One projection's context: what it reads and the solver state it updates.
+pub(crate) struct Projection<'a> {
+    /// Fixed data.
+    pub model: &'a Model,
+    /// The configuration `x^{n,[k]}`.
+    pub conf: &'a Configuration,
+    /// Time per phase.
+    pub timings: &'a mut Timings,
+    /// IC(0) factors, reused while present.
+    pub preconditioners: &'a mut [Option<Ic0>; 3],
+    /// Iteration counts.
+    pub stats: &'a mut StepStats,
+    /// The step, for error messages.
+    pub step: usize,
+}
+
+impl Projection<'_> {
+    /// Eqs. (5.1)–(5.4), warm-started from `guess` (the previous outer iteration).
+    pub fn run(&mut self, start: &StepStart, guess: Option<&Projected>) -> Result<Projected> {
+        // (5.1) A u* = a, one SPD system per velocity component
+        let (ustar, ustar_vals) = self.intermediate_velocity(start, guess)?;
+        let div = divergence(
+            &self.conf.list,
+            self.conf.extend(&ustar[0], &ustar_vals[0]),
+            self.conf.extend(&ustar[1], &ustar_vals[1]),
+        );
+        // (5.2) -B phi = -b, b = (1/dt) div u*
+        let phi_n = guess.map_or(&start.phi_n, |g| &g.phi);
+        let phi = self.potential(&div, phi_n.clone())?;
+        // (5.3) u^{n+1} = u* - sum_j e_ij (phi_i + phi_j)
+        let vel = self.corrected_velocity(&ustar, &phi)?;
+        // (5.4) p^{n+1/2} = q + Re phi - sum_j g_ij . (u*_i + u*_j) + K
+        let pressure = self.pressure(start.q.as_deref(), &phi, &div);
+        Ok(Projected {
+            ustar,
+            vel,
+            phi,
+            pressure,
+        })
+    }
+
+    fn intermediate_velocity(
+        &mut self,
+        start: &StepStart,
+        guess: Option<&Projected>,
+    ) -> Result<([Vec<f64>; 2], [ImageValues; 2])> {
+        let (m, conf) = (self.model, self.conf);
+        let coef = m.params.dt / m.re;
+        // PMII: -(dt/Re) grad q on the right, with Neumann images for q
+        let grad_q = start.q.as_ref().map(|q| {
+            let vals = conf.phi_values(&m.boundaries);
+            gradient(&conf.list, conf.extend(q, &vals))
+        });
+        let mut ustar = [Vec::new(), Vec::new()];
+        let mut values = [ImageValues::default(), ImageValues::default()];
+        for c in 0..2 {
+            let vals = conf.velocity_values(&m.boundaries, FieldSet::Intermediate, c, |b, p| {
+                start.dt_gphi[p][1 - m.boundaries[b].normal_axis()]
+            });
+            let sys = self.timings.time(Phase::Assembly, || {
+                assemble(&conf.list, &conf.images, &vals, 1.0, coef)
+            });
+            let mut rhs: Vec<f64> = start.rhs0[c]
+                .iter()
+                .zip(&sys.rhs_shift)
+                .map(|(a, s)| a + s)
+                .collect();
+            if let Some(g) = &grad_q {
+                rhs.iter_mut().zip(g).for_each(|(r, g)| *r -= coef * g[c]);
+            }
+            let mut x = guess.map_or(&start.u_n[c], |g| &g.ustar[c]).clone();
+            let name = if c == 0 { "viscous u_x" } else { "viscous u_y" };
+            self.stats.viscous_iterations += self.solve(&sys.matrix, &rhs, &mut x, c, name)?;
+            self.stats.viscous_solves += 1;
+            check_finite(self.step, "u*", 1, x.iter().copied())?;
+            ustar[c] = x;
+            values[c] = vals;
+        }
+        Ok((ustar, values))
+    }
+
+    /// Solves for `phi^{n+1}`; compatibility (zero-mean right side) and a pinned entry when no
+    /// boundary fixes `phi`.
+    fn potential(&mut self, div: &[f64], mut phi: Vec<f64>) -> Result<Vec<f64>> {
+        let (m, conf) = (self.model, self.conf);
+        let vals = conf.phi_values(&m.boundaries);
+        let sys = self.timings.time(Phase::Assembly, || {
+            assemble(&conf.list, &conf.images, &vals, 0.0, 2.0)
+        });
+        let mut matrix = sys.matrix;
+        let dt = m.params.dt;
+        let mut rhs: Vec<f64> = div
+            .iter()
+            .zip(&sys.rhs_shift)
+            .map(|(d, s)| -d / dt + s)
+            .collect();
+        if Configuration::phi_is_singular(&m.boundaries) {
+            subtract_mean(&mut rhs);
+            matrix.add_to_diagonal(0, 1.0);
+        }
+        self.stats.pressure_iterations +=
+            self.solve(&matrix, &rhs, &mut phi, PRESSURE, "pressure")?;
+        self.stats.pressure_solves += 1;
+        check_finite(self.step, "phi", 1, phi.iter().copied())?;
+        Ok(phi)
+    }
+
+    fn corrected_velocity(&self, ustar: &[Vec<f64>; 2], phi: &[f64]) -> Result<Vec<[f64; 2]>> {
+        let vals = self.conf.phi_values(&self.model.boundaries);
+        let g = gradient(&self.conf.list, self.conf.extend(phi, &vals));
+        let dt = self.model.params.dt;
+        let vel: Vec<[f64; 2]> = (0..self.conf.n())
+            .map(|i| [ustar[0][i] - dt * g[i][0], ustar[1][i] - dt * g[i][1]])
+            .collect();
+        check_finite(self.step, "u^{n+1}", 2, vel.iter().flatten().copied())?;
+        Ok(vel)
+    }
+
+    /// `K` makes the mean pressure zero when the potential is fixed only up to a constant.
+    fn pressure(&self, q: Option<&[f64]>, phi: &[f64], div: &[f64]) -> Vec<f64> {
+        let re = self.model.re;
+        let mut p: Vec<f64> = (0..phi.len())
+            .map(|i| q.map_or(0.0, |q| q[i]) + re * phi[i] - 0.5 * div[i])
+            .collect();
+        if Configuration::phi_is_singular(&self.model.boundaries) {
+            subtract_mean(&mut p);
+        }
+        p
+    }
+
+    /// IC(0) + PCG on system `slot`, naming the step and system if it fails.
+    fn solve(
+        &mut self,
+        a: &Csr,
+        b: &[f64],
+        x: &mut [f64],
+        slot: usize,
+        name: &str,
+    ) -> Result<usize> {
+        let pre = match self.preconditioners[slot].take() {
+            Some(p) => p,
+            None => self.timings.time(Phase::Assembly, || Ic0::new(a))?,
+        };
+        let params = self.model.params.pcg;
+        let phase = if slot == PRESSURE {
+            Phase::PressureSolve
+        } else {
+            Phase::ViscousSolve
+        };
+        let info = self
+            .timings
+            .time(phase, || pcg::solve(a, &pre, b, x, params));
+        self.preconditioners[slot] = Some(pre);
+        info.map(|i| i.iterations)
+            .map_err(|e| Error::SolverDiverged {
+                step: self.step,
+                system: name.to_string(),
+                iterations: e.info.iterations,
+                residual: e.info.residual,
+                tolerance: params.tolerance,
+            })
+    }
+}
+
+fn subtract_mean(v: &mut [f64]) {
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    v.iter_mut().for_each(|x| *x -= mean);
+}
+
+/// Fails on the first non-finite value; `per` values belong to each particle.
+pub(crate) fn check_finite(
+    step: usize,
+    quantity: &str,
+    per: usize,
+    values: impl Iterator<Item = f64>,
+) -> Result<()> {
+    for (k, v) in values.enumerate() {
+        if !v.is_finite() {
+            return Err(Error::NonFinite {
+                step,
+                quantity: quantity.to_string(),
+                particle: k / per,
+            });
+        }
+    }
+    Ok(())
+}
