@@ -27,6 +27,7 @@ pub mod sparse;
 pub mod step;
 pub mod study;
 pub mod timings;
+pub mod toml_reader;
 pub mod vtk;
 
 pub use error::{Error, Result};

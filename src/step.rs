@@ -15,20 +15,22 @@ use crate::projection::{check_finite, Projected, Projection, StepStart};
 use crate::timings::{Phase, Timings};
 
 /// The projection scheme (METHOD.md §2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Scheme {
     /// `q^{n+1/2} = 0`.
+    #[default]
     Pmiii,
     /// `q^{n+1/2} = p^{n-1/2}`.
     Pmii,
 }
 
 /// Whether particles move with the flow.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Motion {
     /// Lagrangian: positions follow METHOD.md §6.
+    #[default]
     Lagrangian,
     /// Particles held at their initial positions (an Eulerian check of the spatial scheme).
     Frozen,

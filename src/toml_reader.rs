@@ -1,0 +1,205 @@
+//! Reading a TOML table key by key, naming the file (or `--set` flag) and the dotted key in
+//! every error, and rejecting the keys nobody read.
+
+use crate::error::{Error, Result};
+use std::collections::HashSet;
+
+/// Applies `key=value` to `table`; returns the key.
+pub(crate) fn apply_override(table: &mut toml::Table, arg: &str) -> Result<String> {
+    let bad = |m: String| Error::Argument {
+        flag: format!("--set {arg}"),
+        message: m,
+    };
+    let (key, value) = arg
+        .split_once('=')
+        .ok_or_else(|| bad("expected KEY=VALUE, e.g. resolution.n=80".into()))?;
+    let key = key.trim();
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.len() < 2 || parts.iter().any(|p| p.is_empty()) {
+        return Err(bad(format!("`{key}` is not a dotted key like section.key")));
+    }
+    let value = match format!("v = {}", value.trim()).parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").expect("parsed key"),
+        Err(_) => toml::Value::String(value.trim().to_string()),
+    };
+    let mut cur = table;
+    for p in &parts[..parts.len() - 1] {
+        let entry = cur
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+        cur = entry
+            .as_table_mut()
+            .ok_or_else(|| bad(format!("`{p}` is not a section")))?;
+    }
+    cur.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(key.to_string())
+}
+
+/// A view on one table that names keys in errors and tracks which were read.
+pub(crate) struct Reader<'a> {
+    source: &'a str,
+    set: &'a HashSet<String>,
+    prefix: String,
+    table: &'a toml::Table,
+    used: HashSet<String>,
+}
+
+impl<'a> Reader<'a> {
+    /// A reader on the whole file `source`; keys in `set` came from `--set`.
+    pub(crate) fn root(source: &'a str, set: &'a HashSet<String>, table: &'a toml::Table) -> Self {
+        Reader {
+            source,
+            set,
+            prefix: String::new(),
+            table,
+            used: HashSet::new(),
+        }
+    }
+
+    fn key(&self, k: &str) -> String {
+        if self.prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{}.{k}", self.prefix)
+        }
+    }
+
+    pub(crate) fn err(&self, k: &str, message: impl Into<String>) -> Error {
+        let key = self.key(k);
+        let source = if self.set.contains(&key) {
+            "--set"
+        } else {
+            self.source
+        };
+        Error::config(source, &key, message)
+    }
+
+    fn get(&mut self, k: &str) -> Option<&'a toml::Value> {
+        self.used.insert(k.to_string());
+        self.table.get(k)
+    }
+
+    pub(crate) fn section(&mut self, k: &str, required: bool) -> Result<Reader<'a>> {
+        static EMPTY: std::sync::OnceLock<toml::Table> = std::sync::OnceLock::new();
+        let table = match self.get(k) {
+            Some(toml::Value::Table(t)) => t,
+            Some(v) => {
+                return Err(self.err(k, format!("expected a section, found {}", v.type_str())))
+            }
+            None if required => return Err(self.err(k, "missing section")),
+            None => EMPTY.get_or_init(toml::Table::new),
+        };
+        Ok(Reader {
+            source: self.source,
+            set: self.set,
+            prefix: self.key(k),
+            table,
+            used: HashSet::new(),
+        })
+    }
+
+    pub(crate) fn opt_f64(&mut self, k: &str) -> Result<Option<f64>> {
+        match self.get(k) {
+            None => Ok(None),
+            Some(toml::Value::Float(x)) => Ok(Some(*x)),
+            Some(toml::Value::Integer(i)) => Ok(Some(*i as f64)),
+            Some(v) => Err(self.err(k, format!("expected a number, found {} {v}", v.type_str()))),
+        }
+    }
+
+    /// A number that must satisfy `ok`, described by `what` (e.g. "positive").
+    pub(crate) fn f64(
+        &mut self,
+        k: &str,
+        default: Option<f64>,
+        what: &str,
+        ok: impl Fn(f64) -> bool,
+    ) -> Result<f64> {
+        let x = match (self.opt_f64(k)?, default) {
+            (Some(x), _) => x,
+            (None, Some(d)) => d,
+            (None, None) => return Err(self.err(k, "missing key")),
+        };
+        if !x.is_finite() || !ok(x) {
+            return Err(self.err(k, format!("must be {what}, got {x}")));
+        }
+        Ok(x)
+    }
+
+    pub(crate) fn usize(&mut self, k: &str, default: Option<usize>, min: usize) -> Result<usize> {
+        let n = match (self.get(k), default) {
+            (Some(toml::Value::Integer(i)), _) => *i,
+            (Some(v), _) => {
+                return Err(self.err(
+                    k,
+                    format!("expected an integer, found {} {v}", v.type_str()),
+                ))
+            }
+            (None, Some(d)) => d as i64,
+            (None, None) => return Err(self.err(k, "missing key")),
+        };
+        if n < min as i64 {
+            return Err(self.err(k, format!("must be at least {min}, got {n}")));
+        }
+        Ok(n as usize)
+    }
+
+    pub(crate) fn string(&mut self, k: &str) -> Result<Option<String>> {
+        match self.get(k) {
+            None => Ok(None),
+            Some(toml::Value::String(s)) => Ok(Some(s.clone())),
+            Some(v) => Err(self.err(k, format!("expected a string, found {} {v}", v.type_str()))),
+        }
+    }
+
+    pub(crate) fn choice<T: Copy>(
+        &mut self,
+        k: &str,
+        default: Option<T>,
+        options: &[(&str, T)],
+    ) -> Result<T> {
+        let names: Vec<&str> = options.iter().map(|o| o.0).collect();
+        match (self.string(k)?, default) {
+            (Some(s), _) => options
+                .iter()
+                .find(|o| o.0 == s)
+                .map(|o| o.1)
+                .ok_or_else(|| {
+                    self.err(
+                        k,
+                        format!(
+                            "unknown value \"{s}\", expected one of: {}",
+                            names.join(", ")
+                        ),
+                    )
+                }),
+            (None, Some(d)) => Ok(d),
+            (None, None) => Err(self.err(k, format!("missing key (one of: {})", names.join(", ")))),
+        }
+    }
+
+    pub(crate) fn bool(&mut self, k: &str, default: bool) -> Result<bool> {
+        match self.get(k) {
+            None => Ok(default),
+            Some(toml::Value::Boolean(b)) => Ok(*b),
+            Some(v) => Err(self.err(
+                k,
+                format!("expected true or false, found {} {v}", v.type_str()),
+            )),
+        }
+    }
+
+    /// Rejects keys that were never read.
+    pub(crate) fn finish(self) -> Result<()> {
+        let mut unknown: Vec<&String> = self
+            .table
+            .keys()
+            .filter(|k| !self.used.contains(*k))
+            .collect();
+        unknown.sort();
+        match unknown.first() {
+            Some(k) => Err(self.err(k, "unknown key")),
+            None => Ok(()),
+        }
+    }
+}
