@@ -4,6 +4,7 @@
 //! are rejected. See `cases/poiseuille.toml` for the full list of keys.
 
 use crate::error::{Error, Result};
+use crate::position::PositionRule;
 use crate::step::{Motion, Scheme};
 use crate::toml_reader::{apply_override, Reader};
 use std::collections::HashSet;
@@ -48,6 +49,8 @@ pub struct CaseConfig {
     pub scheme: Scheme,
     /// `particles.motion`.
     pub motion: Motion,
+    /// `particles.position_update`: `interpolated` (METHOD.md §6) or `anchored`.
+    pub position_rule: PositionRule,
     /// `solver.tolerance`: relative residual of both linear solves.
     pub tolerance: f64,
     /// `solver.max_iterations`.
@@ -205,6 +208,12 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseConfig) -> Result<()> {
         ("frozen", Motion::Frozen),
     ];
     cfg.motion = parts.choice("motion", Some(Motion::Lagrangian), &motions)?;
+    let rules = [
+        ("interpolated", PositionRule::Interpolated),
+        ("anchored", PositionRule::Anchored),
+    ];
+    cfg.position_rule =
+        parts.choice("position_update", Some(PositionRule::Interpolated), &rules)?;
     parts.finish()?;
     let mut sol = root.section("solver", false)?;
     cfg.tolerance = sol.f64("tolerance", Some(1e-10), "in (0, 1)", fraction)?;

@@ -25,6 +25,21 @@ pub struct PositionUpdate {
     pub max_iterations: usize,
 }
 
+/// How `u^{n+1}(z)` is evaluated in `g_i(z)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PositionRule {
+    /// METHOD.md §6 as written: the SPH interpolant `sum_j V u_j W(z - x_j)`. Its bias at the
+    /// particle (kernel sum and smoothing, `eps = O(h^2) + O_k(1)`) enters the trapezoidal rule on
+    /// one side only and leaves an `O(eps dt)` position error: first order in dt at fixed dx.
+    #[default]
+    Interpolated,
+    /// The interpolant shifted by `u_i^{n+1} - u^{n+1}(x_i^{n,[k]})`, so that it equals the
+    /// particle's own velocity at its current position: the update is then the trapezoidal rule
+    /// on the particle's velocity, second order in dt.
+    Anchored,
+}
+
 /// Inputs of `g_i(z) = z - x^n_i - (dt/2) [u^n_i + u^{n+1,[k]}(z)]`.
 pub struct Trajectory<'a> {
     /// Positions `x^n`.
@@ -35,6 +50,8 @@ pub struct Trajectory<'a> {
     pub u_next: [Extended<'a>; 2],
     /// The time step.
     pub dt: f64,
+    /// How `u^{n+1,[k]}(z)` is evaluated.
+    pub rule: PositionRule,
 }
 
 /// Solves `g_i(z) = 0` for every particle; returns the index of a particle that failed.
@@ -49,20 +66,34 @@ pub fn update_positions(
     let results: Vec<Result<([f64; 2], usize), usize>> = (0..conf.n())
         .into_par_iter()
         .map(|i| {
-            let g = |z: [f64; 2]| {
+            let field = |z: [f64; 2]| {
                 let mut u = [0.0; 2];
+                let volume = |j| conf.volume(j);
                 interpolate(
                     &conf.cells,
                     kernel,
-                    |j| conf.volume(j),
+                    volume,
                     domain.wrap(z),
                     &traj.u_next,
                     &mut u,
                 );
+                u
+            };
+            // anchored: shift the interpolant so that it equals u_i^{n+1} at x_i^{n,[k]}
+            let shift = match traj.rule {
+                PositionRule::Interpolated => [0.0; 2],
+                PositionRule::Anchored => {
+                    let at = field(conf.pos[i]);
+                    let own = [traj.u_next[0].real[i], traj.u_next[1].real[i]];
+                    [own[0] - at[0], own[1] - at[1]]
+                }
+            };
+            let g = |z: [f64; 2]| {
+                let u = field(z);
                 let (x, un) = (traj.x_n[i], traj.u_n[i]);
                 [
-                    z[0] - x[0] - 0.5 * traj.dt * (un[0] + u[0]),
-                    z[1] - x[1] - 0.5 * traj.dt * (un[1] + u[1]),
+                    z[0] - x[0] - 0.5 * traj.dt * (un[0] + u[0] + shift[0]),
+                    z[1] - x[1] - 0.5 * traj.dt * (un[1] + u[1] + shift[1]),
                 ]
             };
             // start from the current approximation, unwrapped next to x^n

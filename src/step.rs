@@ -10,7 +10,7 @@ use crate::kernel::CubicSpline;
 use crate::operators::{gradient, laplacian};
 use crate::particles::Particles;
 use crate::pcg::PcgParams;
-use crate::position::{update_positions, BroydenParams, Trajectory};
+use crate::position::{update_positions, BroydenParams, PositionRule, Trajectory};
 use crate::projection::{check_finite, Projected, Projection, StepStart};
 use crate::timings::{Phase, Timings};
 
@@ -53,6 +53,8 @@ pub struct StepParams {
     pub max_position_iterations: usize,
     /// Per-particle Broyden settings.
     pub broyden: BroydenParams,
+    /// How the velocity at a trial position is evaluated in §6.
+    pub position_rule: PositionRule,
 }
 
 /// The fixed data of a run: geometry, boundaries and physics (dimensionless).
@@ -283,6 +285,7 @@ impl Solver {
                 conf.extend(&comps[1], &vals[1]),
             ],
             dt: m.params.dt,
+            rule: m.params.position_rule,
         };
         let params = m.params.broyden;
         let (domain, kernel, dx) = (m.domain, m.kernel, m.dx);
