@@ -128,6 +128,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
         Command::Run { case, out, set } => {
             let cfg = isph::config::CaseConfig::load(&case, &set)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&cfg.name));
+            make_output_dir(&out)?;
             let opts = isph::run::RunOptions {
                 out: Some(out.clone()),
                 progress: std::io::stderr().is_terminal(),
@@ -146,6 +147,14 @@ fn execute(command: Command) -> anyhow::Result<()> {
         }
         Command::Study { kind } => study(kind),
     }
+}
+
+/// Creates the output folder up front: a path that cannot be one is bad input (exit code 2).
+fn make_output_dir(out: &std::path::Path) -> Result<(), isph::Error> {
+    std::fs::create_dir_all(out).map_err(|e| isph::Error::Argument {
+        flag: format!("--out {}", out.display()),
+        message: format!("cannot create the output folder: {e}"),
+    })
 }
 
 fn study(kind: StudyKind) -> anyhow::Result<()> {
@@ -185,7 +194,7 @@ fn study(kind: StudyKind) -> anyhow::Result<()> {
     let out = common
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{name}-{}", base.name)));
-    isph::output::create_dir(&out)?;
+    make_output_dir(&out)?;
     let start = std::time::Instant::now();
     let bar = std::io::stderr()
         .is_terminal()

@@ -122,6 +122,14 @@ fn bad_set_flags_are_rejected_with_exit_code_2() {
     assert_eq!(out.status.code(), Some(2));
     let out = isph(&["frobnicate"]);
     assert_eq!(out.status.code(), Some(2));
+    // an output folder that cannot be created (a file is in the way)
+    let blocker = scratch("blocker").join("file");
+    std::fs::write(&blocker, "x").unwrap();
+    let b = blocker.display().to_string();
+    assert_rejected(
+        &isph(&["run", &case, "--out", &b]),
+        &["--out", "cannot create the output folder"],
+    );
 }
 
 #[test]
