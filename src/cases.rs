@@ -91,6 +91,7 @@ pub fn setup(cfg: &CaseConfig) -> Setup {
         position_tolerance: cfg.position_tolerance,
         max_position_iterations: cfg.max_position_iterations,
         position_rule: cfg.position_rule,
+        preconditioner: cfg.preconditioner,
         broyden: BroydenParams {
             tolerance: cfg.broyden_tolerance,
             max_iterations: cfg.broyden_max_iterations,

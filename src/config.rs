@@ -4,6 +4,7 @@
 //! are rejected. See `cases/poiseuille.toml` for the full list of keys.
 
 use crate::error::{Error, Result};
+use crate::ic0::Preconditioner;
 use crate::position::PositionRule;
 use crate::step::{Motion, Scheme};
 use crate::toml_reader::{apply_override, Reader};
@@ -53,6 +54,8 @@ pub struct CaseConfig {
     pub position_rule: PositionRule,
     /// `solver.tolerance`: relative residual of both linear solves.
     pub tolerance: f64,
+    /// `solver.preconditioner`: `ic0` (METHOD.md §5) or `mic0`.
+    pub preconditioner: Preconditioner,
     /// `solver.max_iterations`.
     pub max_iterations: usize,
     /// `solver.position_tolerance` (in units of dx).
@@ -218,6 +221,8 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseConfig) -> Result<()> {
     let mut sol = root.section("solver", false)?;
     cfg.tolerance = sol.f64("tolerance", Some(1e-10), "in (0, 1)", fraction)?;
     cfg.max_iterations = sol.usize("max_iterations", Some(2000), 1)?;
+    let pres = [("ic0", Preconditioner::Ic0), ("mic0", Preconditioner::Mic0)];
+    cfg.preconditioner = sol.choice("preconditioner", Some(Preconditioner::Ic0), &pres)?;
     cfg.position_tolerance = sol.f64("position_tolerance", Some(1e-9), "positive", positive)?;
     cfg.max_position_iterations = sol.usize("max_position_iterations", Some(20), 1)?;
     cfg.broyden_tolerance = sol.f64("broyden_tolerance", Some(1e-12), "positive", positive)?;

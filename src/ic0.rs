@@ -3,6 +3,38 @@
 use crate::error::{Error, Result};
 use crate::sparse::Csr;
 
+/// Which incomplete factorisation preconditions the conjugate gradients.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preconditioner {
+    /// IC(0), as in METHOD.md §5.
+    #[default]
+    Ic0,
+    /// Relaxed modified IC(0), `omega = MIC_OMEGA`: same pattern, fewer iterations.
+    Mic0,
+}
+
+/// Relaxation of [`Preconditioner::Mic0`] (1 would be full MIC(0), fragile on the pinned
+/// singular pressure matrix).
+pub const MIC_OMEGA: f64 = 0.97;
+
+impl Preconditioner {
+    /// Factors `a`.
+    pub fn factor(self, a: &Csr) -> Result<Ic0> {
+        match self {
+            Preconditioner::Ic0 => Ic0::new(a),
+            Preconditioner::Mic0 => Ic0::modified(a, omega()),
+        }
+    }
+}
+
+fn omega() -> f64 {
+    std::env::var("ISPH_OMEGA")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(MIC_OMEGA)
+}
+
 /// `A ~ L L^T` with `L` on the lower-triangular pattern of `A`.
 #[derive(Debug, Clone)]
 pub struct Ic0 {
@@ -50,6 +82,45 @@ impl Ic0 {
             }
         }
         let upper = transpose(&lower);
+        Ok(Self { lower, upper })
+    }
+
+    /// Modified incomplete Cholesky: the fill that IC(0) drops at `(i, k)` is subtracted, times
+    /// `omega`, from the diagonals of rows `i` and `k` (right-looking on the upper triangle).
+    /// `omega = 0` is IC(0); `omega -> 1` is MIC(0), which keeps the row sums of `A` and needs
+    /// far fewer iterations on Laplacian-like systems.
+    pub fn modified(a: &Csr, omega: f64) -> Result<Self> {
+        let mut upper = transpose(&lower_triangle(a));
+        let n = upper.n();
+        for j in 0..n {
+            let (start, end) = (upper.offsets[j], upper.offsets[j + 1]);
+            let pivot = upper.vals[start];
+            if pivot <= 0.0 || !pivot.is_finite() {
+                return Err(Error::Breakdown { row: j, pivot });
+            }
+            let d = pivot.sqrt();
+            upper.vals[start] = d;
+            for p in start + 1..end {
+                upper.vals[p] /= d;
+            }
+            for p in start + 1..end {
+                let (i, uji) = (upper.cols[p] as usize, upper.vals[p]);
+                for q in p..end {
+                    let (k, ujk) = (upper.cols[q] as usize, upper.vals[q]);
+                    let update = uji * ujk;
+                    let (ri, _) = upper.row(i);
+                    match ri.binary_search(&(k as u32)) {
+                        Ok(pos) => upper.vals[upper.offsets[i] + pos] -= update,
+                        Err(_) => {
+                            // dropped fill: onto both diagonals (first entry of each row)
+                            upper.vals[upper.offsets[i]] -= omega * update;
+                            upper.vals[upper.offsets[k]] -= omega * update;
+                        }
+                    }
+                }
+            }
+        }
+        let lower = transpose(&upper);
         Ok(Self { lower, upper })
     }
 
@@ -133,6 +204,42 @@ mod tests {
         for (a, b) in x.iter().zip(&x_true) {
             assert!((a - b).abs() < 1e-12);
         }
+    }
+
+    /// The right-looking factorisation with `omega = 0` is the same IC(0) as the up-looking one.
+    #[test]
+    fn modified_with_zero_omega_is_ic0_and_mic_keeps_row_sums() {
+        let m: usize = 12;
+        let rows = (0..m * m)
+            .map(|k| {
+                let (i, j) = (k % m, k / m);
+                let mut r = vec![(k as u32, 4.01)];
+                for (di, dj) in [(-1i32, 0i32), (1, 0), (0, -1), (0, 1), (1, 1), (-1, -1)] {
+                    let (a, b) = (i as i32 + di, j as i32 + dj);
+                    if (0..m as i32).contains(&a) && (0..m as i32).contains(&b) {
+                        r.push(((a + m as i32 * b) as u32, -0.6));
+                    }
+                }
+                r
+            })
+            .collect();
+        let a = Csr::from_rows(rows);
+        let (ic, mic0) = (Ic0::new(&a).unwrap(), Ic0::modified(&a, 0.0).unwrap());
+        let diff = ic
+            .lower
+            .vals
+            .iter()
+            .zip(&mic0.lower.vals)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(diff < 1e-13, "{diff}");
+        // MIC(0): L L^T has the row sums of A, i.e. L L^T 1 = A 1
+        let mic = Ic0::modified(&a, 1.0).unwrap();
+        let ones = vec![1.0; a.n()];
+        let a1 = a.mul(&ones);
+        let mut z = vec![0.0; a.n()];
+        mic.apply(&a1, &mut z);
+        assert!(z.iter().all(|v| (v - 1.0).abs() < 1e-10), "{:?}", &z[..4]);
     }
 
     #[test]

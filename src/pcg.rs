@@ -167,6 +167,39 @@ mod tests {
         assert!(err < 1e-8, "error {err}");
     }
 
+    /// MIC(0) reaches the same tolerance as IC(0) in fewer iterations on a Laplacian.
+    #[test]
+    fn mic0_needs_fewer_iterations_than_ic0() {
+        let a = grid_matrix(60, 1e-4);
+        let x_true: Vec<f64> = (0..a.n()).map(|i| ((i as f64) * 0.01).sin()).collect();
+        let b = a.mul(&x_true);
+        let params = PcgParams {
+            tolerance: 1e-10,
+            max_iterations: 1000,
+        };
+        let mut its = Vec::new();
+        for pre in [
+            crate::ic0::Preconditioner::Ic0,
+            crate::ic0::Preconditioner::Mic0,
+        ] {
+            let mut x = vec![0.0; a.n()];
+            let info = solve(&a, &pre.factor(&a).unwrap(), &b, &mut x, params).unwrap();
+            let err = x
+                .iter()
+                .zip(&x_true)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(err < 1e-6, "{pre:?}: error {err}");
+            its.push(info.iterations);
+        }
+        assert!(
+            its[1] * 3 < its[0] * 2,
+            "IC(0) {} vs MIC(0) {} iterations",
+            its[0],
+            its[1]
+        );
+    }
+
     #[test]
     fn exact_initial_guess_needs_no_iteration_and_zero_rhs_gives_zero() {
         let a = grid_matrix(10, 1.0);

@@ -182,7 +182,10 @@ impl Projection<'_> {
     ) -> Result<usize> {
         let pre = match self.preconditioners[slot].take() {
             Some(p) => p,
-            None => self.timings.time(Phase::Assembly, || Ic0::new(a))?,
+            None => {
+                let kind = self.model.params.preconditioner;
+                self.timings.time(Phase::Assembly, || kind.factor(a))?
+            }
         };
         let params = self.model.params.pcg;
         let phase = if slot == PRESSURE {

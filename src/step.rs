@@ -5,7 +5,7 @@ use crate::boundary::{Boundary, FieldSet};
 use crate::configuration::Configuration;
 use crate::domain::Domain;
 use crate::error::{Error, Result};
-use crate::ic0::Ic0;
+use crate::ic0::{Ic0, Preconditioner};
 use crate::kernel::CubicSpline;
 use crate::operators::{gradient, laplacian};
 use crate::particles::Particles;
@@ -47,6 +47,8 @@ pub struct StepParams {
     pub motion: Motion,
     /// Linear solver settings (both systems).
     pub pcg: PcgParams,
+    /// Preconditioner of both systems.
+    pub preconditioner: Preconditioner,
     /// Outer iterations stop when no particle moves more than this times `dx`.
     pub position_tolerance: f64,
     /// At most this many outer iterations per step.

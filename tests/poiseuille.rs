@@ -104,3 +104,18 @@ fn nan_in_a_field_is_reported_with_step_and_particle() {
         other => panic!("expected a NonFinite error, got {other:?}"),
     }
 }
+
+/// The MIC(0) preconditioner changes iteration counts, not the answer.
+#[test]
+fn mic0_preconditioner_gives_the_same_solution_in_fewer_iterations() {
+    let mut s = sets(80, 1.544, "frozen");
+    let ic = run_case("poiseuille.toml", &s);
+    s.push("solver.preconditioner=mic0".into());
+    let mic = run_case("poiseuille.toml", &s);
+    eprintln!(
+        "pressure iterations: IC(0) {:.1}, MIC(0) {:.1}",
+        ic.mean_cg_iterations_pressure, mic.mean_cg_iterations_pressure
+    );
+    assert!((ic.rms_error_u - mic.rms_error_u).abs() < 1e-8);
+    assert!(mic.mean_cg_iterations_pressure < ic.mean_cg_iterations_pressure);
+}
