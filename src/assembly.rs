@@ -175,11 +175,7 @@ mod tests {
         };
         let info = crate::pcg::solve(&m, &pre, &b, &mut x, params).unwrap();
         assert!(info.iterations < 200, "{} iterations", info.iterations);
-        let err = x
-            .iter()
-            .zip(&x_true)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let err = crate::sparse::max_abs_diff(&x, &x_true);
         assert!(err < 1e-8, "error {err}");
     }
 

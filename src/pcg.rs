@@ -159,11 +159,7 @@ mod tests {
         assert!(res <= 1e-12 && (res - info.residual).abs() < 1e-13);
         // IC(0) on a 1600-unknown Laplacian: unpreconditioned CG needs ~120
         assert!(info.iterations < 60, "{} iterations", info.iterations);
-        let err = x
-            .iter()
-            .zip(&x_true)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let err = crate::sparse::max_abs_diff(&x, &x_true);
         assert!(err < 1e-8, "error {err}");
     }
 
@@ -184,11 +180,7 @@ mod tests {
         ] {
             let mut x = vec![0.0; a.n()];
             let info = solve(&a, &pre.factor(&a).unwrap(), &b, &mut x, params).unwrap();
-            let err = x
-                .iter()
-                .zip(&x_true)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
+            let err = crate::sparse::max_abs_diff(&x, &x_true);
             assert!(err < 1e-6, "{pre:?}: error {err}");
             its.push(info.iterations);
         }

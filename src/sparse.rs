@@ -104,6 +104,15 @@ impl Csr {
     }
 }
 
+/// Largest `|a_i - b_i|` (test helper).
+#[cfg(test)]
+pub(crate) fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
