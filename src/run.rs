@@ -4,8 +4,10 @@ use crate::cases::setup;
 use crate::config::{CaseConfig, Flow};
 use crate::error::Result;
 use crate::exact::ExactSolution;
+use crate::ic0::Preconditioner;
 use crate::output::{create_dir, profile_csv, write_atomic};
 use crate::particles::Particles;
+use crate::position::PositionRule;
 use crate::step::{Motion, Scheme, Solver, StepStats};
 use crate::timings::Timings;
 use crate::vtk::Series;
@@ -32,6 +34,10 @@ pub struct Summary {
     pub scheme: Scheme,
     /// Lagrangian or frozen particles.
     pub motion: Motion,
+    /// Position-update rule of §6.
+    pub position_update: PositionRule,
+    /// Preconditioner of the linear solves.
+    pub preconditioner: Preconditioner,
     /// Particles per reference length.
     pub n: usize,
     /// Number of fluid particles.
@@ -138,6 +144,8 @@ pub fn run(cfg: &CaseConfig, opts: &RunOptions) -> Result<Summary> {
         flow: cfg.flow,
         scheme: cfg.scheme,
         motion: cfg.motion,
+        position_update: cfg.position_rule,
+        preconditioner: cfg.preconditioner,
         n: cfg.n,
         n_particles: solver.particles.len(),
         n_steps,
