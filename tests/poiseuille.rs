@@ -119,3 +119,18 @@ fn mic0_preconditioner_gives_the_same_solution_in_fewer_iterations() {
     assert!((ic.rms_error_u - mic.rms_error_u).abs() < 1e-8);
     assert!(mic.mean_cg_iterations_pressure < ic.mean_cg_iterations_pressure);
 }
+
+/// The slow part of the error study: frozen particles at the lattice root stay second order up
+/// to N = 160 (12 800 particles, about 20 s):
+/// `cargo test --release --test poiseuille -- --ignored`.
+#[test]
+#[ignore = "slow: N = 160"]
+fn frozen_root_second_order_up_to_n160() {
+    let errors: Vec<f64> = [40, 80, 160]
+        .iter()
+        .map(|&n| run_case("poiseuille.toml", &sets(n, K_ROOT, "frozen")).rms_error_u)
+        .collect();
+    let o = orders(&errors);
+    eprintln!("frozen k = {K_ROOT}: errors {errors:?}, orders {o:?}");
+    assert!(o.iter().all(|&p| p > 1.95), "orders {o:?}");
+}
