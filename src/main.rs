@@ -207,6 +207,14 @@ fn study(kind: StudyKind) -> anyhow::Result<()> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    for p in points.iter().filter(|p| p.failure.is_some()) {
+        let j = &p.job;
+        let why = p.failure.as_deref().unwrap_or_default();
+        eprintln!(
+            "warning: run {} {} N={} k={} failed: {why}",
+            j.scheme, j.motion, j.n, j.k
+        );
+    }
     let lines = if name == "kscan" {
         isph::report::kscan(&out, &points)?
     } else {

@@ -44,6 +44,8 @@ pub struct Point {
     pub n_steps: usize,
     /// Wall-clock time of the run.
     pub wall_seconds: f64,
+    /// Why the run stopped early, if it did (its errors are then NaN).
+    pub failure: Option<String>,
 }
 
 /// Parses `--k`: `START:STOP:STEP` (inclusive) or a comma list; every k must be positive.
@@ -147,29 +149,59 @@ fn to_flag(e: Error, job: &Job) -> Error {
     }
 }
 
-/// Runs all prepared jobs in parallel (largest first); `tick` is called after each.
+/// Runs all prepared jobs in parallel (largest first); `tick` is called after each. A run that
+/// diverges is recorded with NaN errors and its reason, and the study goes on; it fails only
+/// if every run does.
 pub fn run_all(prepared: Vec<(Job, CaseConfig)>, tick: impl Fn() + Sync) -> Result<Vec<Point>> {
     let mut prepared = prepared;
     prepared.sort_by(|a, b| cost(&b.1).total_cmp(&cost(&a.1)));
-    let mut points = prepared
+    let results: Vec<(Point, Option<Error>)> = prepared
         .into_par_iter()
         .map(|(job, cfg)| {
-            let s = run(&cfg, &RunOptions::default()).map_err(|e| Error::Study {
-                job: job.label(),
-                source: Box::new(e),
-            })?;
+            let result = run(&cfg, &RunOptions::default());
             tick();
-            Ok(Point {
-                dx: s.dx,
-                h: s.h,
-                rms_error: s.rms_error_u,
-                max_error: s.max_error_u,
-                n_steps: s.n_steps,
-                wall_seconds: s.wall_seconds,
-                job,
-            })
+            let (dx, h) = (cfg.dx(), cfg.k * cfg.dx());
+            let nan = f64::NAN;
+            match result {
+                Ok(s) => {
+                    let point = Point {
+                        dx,
+                        h,
+                        rms_error: s.rms_error_u,
+                        max_error: s.max_error_u,
+                        n_steps: s.n_steps,
+                        wall_seconds: s.wall_seconds,
+                        failure: None,
+                        job,
+                    };
+                    (point, None)
+                }
+                Err(e) => {
+                    let point = Point {
+                        dx,
+                        h,
+                        rms_error: nan,
+                        max_error: nan,
+                        n_steps: 0,
+                        wall_seconds: nan,
+                        failure: Some(e.to_string()),
+                        job,
+                    };
+                    (point, Some(e))
+                }
+            }
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect();
+    if results.iter().all(|r| r.1.is_some()) {
+        if let Some((p, Some(e))) = results.into_iter().next() {
+            return Err(Error::Study {
+                job: p.job.label(),
+                source: Box::new(e),
+            });
+        }
+        return Ok(Vec::new());
+    }
+    let mut points: Vec<Point> = results.into_iter().map(|r| r.0).collect();
     points.sort_by(|a, b| {
         (&a.job.scheme, &a.job.motion, a.job.n)
             .cmp(&(&b.job.scheme, &b.job.motion, b.job.n))
@@ -248,6 +280,7 @@ mod tests {
             max_error: 0.0,
             n_steps: 1,
             wall_seconds: 0.0,
+            failure: None,
         };
         let points = [pt(10, 1.2), pt(10, 1.5), pt(20, 1.2), pt(20, 1.5)];
         let by_k = curves(&points, |j| j.k.to_bits());
@@ -267,6 +300,34 @@ mod tests {
         s.exact = None;
         let err = require_exact(&path, &s).unwrap_err();
         assert!(err.is_input_error() && err.to_string().contains("no exact solution"));
+    }
+
+    /// One diverging run is recorded and the others go on; all diverging is an error.
+    #[test]
+    fn a_diverging_run_is_recorded_not_fatal() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/poiseuille.toml");
+        let sets = ["time.t_end=2.5e-4".to_string()];
+        let jobs: Vec<Job> = [1.5, 2.0]
+            .iter()
+            .map(|&k| Job {
+                scheme: "pmiii".into(),
+                motion: "frozen".into(),
+                n: 10,
+                k,
+            })
+            .collect();
+        let mut prepared = prepare(&path, &sets, &jobs).unwrap();
+        prepared[1].1.max_iterations = 1;
+        let points = run_all(prepared.clone(), || {}).unwrap();
+        assert!(points[0].failure.is_none() && points[0].rms_error.is_finite());
+        assert!(points[1]
+            .failure
+            .as_deref()
+            .unwrap()
+            .contains("did not converge"));
+        assert!(points[1].rms_error.is_nan());
+        prepared[0].1.max_iterations = 1;
+        assert!(matches!(run_all(prepared, || {}), Err(Error::Study { .. })));
     }
 
     #[test]
