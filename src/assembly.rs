@@ -19,7 +19,104 @@ pub struct System {
     pub rhs_shift: Vec<f64>,
 }
 
-/// Assembles `alpha I + sum_j gamma V_j F_ij (e_j - e_i)` with images folded into their parents.
+/// The sparsity pattern of one configuration's systems, shared by all of them: for every
+/// neighbour pair, the slot its coefficient goes to. Built once per configuration, it turns each
+/// assembly into one allocation-light pass over the pairs.
+#[derive(Debug, Clone)]
+pub struct Pattern {
+    /// CSR structure (values zero).
+    structure: Csr,
+    /// Slot of each pair, relative to its row's start, in neighbour-list order.
+    slots: Vec<u32>,
+    /// Slot of each row's diagonal, relative to the row's start.
+    diag: Vec<u32>,
+}
+
+impl Pattern {
+    /// The pattern of `list` with images folded into their parents.
+    pub fn new(list: &NeighbourList, images: &Images) -> Self {
+        let n = list.len();
+        let col = |j: usize| if j < n { j } else { images.parent[j - n] } as u32;
+        let rows: Vec<(Vec<u32>, Vec<u32>, u32)> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let pairs = list.row(i);
+                let mut cols: Vec<u32> = pairs.iter().map(|p| col(p.j as usize)).collect();
+                cols.push(i as u32);
+                cols.sort_unstable();
+                cols.dedup();
+                let find = |c: u32| cols.binary_search(&c).expect("column in row") as u32;
+                let slots = pairs.iter().map(|p| find(col(p.j as usize))).collect();
+                let diag = find(i as u32);
+                (cols, slots, diag)
+            })
+            .collect();
+        let mut structure = Csr {
+            offsets: Vec::with_capacity(n + 1),
+            ..Default::default()
+        };
+        structure.offsets.push(0);
+        let (mut slots, mut diag) = (Vec::with_capacity(list.n_pairs()), Vec::with_capacity(n));
+        for (c, s, d) in rows {
+            structure.cols.extend_from_slice(&c);
+            structure.offsets.push(structure.cols.len());
+            slots.extend_from_slice(&s);
+            diag.push(d);
+        }
+        structure.vals = vec![0.0; structure.cols.len()];
+        Self {
+            structure,
+            slots,
+            diag,
+        }
+    }
+
+    /// Assembles `alpha I + sum_j gamma V_j F_ij (e_j - e_i)` on this pattern.
+    pub fn assemble(
+        &self,
+        list: &NeighbourList,
+        values: &ImageValues,
+        alpha: f64,
+        gamma: f64,
+    ) -> System {
+        let n = list.len();
+        let mut matrix = self.structure.clone();
+        let mut rows: Vec<&mut [f64]> = Vec::with_capacity(n);
+        let mut rest = matrix.vals.as_mut_slice();
+        for i in 0..n {
+            let (row, tail) =
+                rest.split_at_mut(self.structure.offsets[i + 1] - self.structure.offsets[i]);
+            rows.push(row);
+            rest = tail;
+        }
+        let rhs_shift = rows
+            .into_par_iter()
+            .enumerate()
+            .map(|(i, row)| {
+                let start = list.row_start(i);
+                let slots = &self.slots[start..start + list.row(i).len()];
+                let mut shift = 0.0;
+                row[self.diag[i] as usize] = alpha;
+                for (p, &slot) in list.row(i).iter().zip(slots) {
+                    let w = gamma * p.v * p.f;
+                    row[self.diag[i] as usize] -= w;
+                    let j = p.j as usize;
+                    if j < n {
+                        row[slot as usize] += w;
+                    } else {
+                        row[slot as usize] += w * values.sign[j - n];
+                        shift -= w * values.offset[j - n];
+                    }
+                }
+                shift
+            })
+            .collect();
+        System { matrix, rhs_shift }
+    }
+}
+
+/// Assembles `alpha I + sum_j gamma V_j F_ij (e_j - e_i)` with images folded into their parents
+/// (building the pattern on the way; use [`Pattern`] to share it between systems).
 pub fn assemble(
     list: &NeighbourList,
     images: &Images,
@@ -27,34 +124,7 @@ pub fn assemble(
     alpha: f64,
     gamma: f64,
 ) -> System {
-    let n = list.len();
-    let (rows, rhs_shift): (Vec<Vec<(u32, f64)>>, Vec<f64>) = (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let pairs = list.row(i);
-            let mut row = Vec::with_capacity(pairs.len() + 1);
-            let mut diag = alpha;
-            let mut shift = 0.0;
-            for p in pairs {
-                let w = gamma * p.v * p.f;
-                diag -= w;
-                let j = p.j as usize;
-                if j < n {
-                    row.push((j as u32, w));
-                } else {
-                    let m = j - n;
-                    row.push((images.parent[m] as u32, w * values.sign[m]));
-                    shift -= w * values.offset[m];
-                }
-            }
-            row.push((i as u32, diag));
-            (row, shift)
-        })
-        .unzip();
-    System {
-        matrix: Csr::from_rows(rows),
-        rhs_shift,
-    }
+    Pattern::new(list, images).assemble(list, values, alpha, gamma)
 }
 
 #[cfg(test)]
@@ -177,6 +247,41 @@ mod tests {
         assert!(info.iterations < 200, "{} iterations", info.iterations);
         let err = crate::sparse::max_abs_diff(&x, &x_true);
         assert!(err < 1e-8, "error {err}");
+    }
+
+    /// One pattern serves systems with different image signs; the result equals a direct
+    /// row-by-row assembly.
+    #[test]
+    fn shared_pattern_matches_direct_assembly() {
+        let (list, images, walls) = half_channel(16, 2.2);
+        let pattern = Pattern::new(&list, &images);
+        for comp in 0..2 {
+            let vals = images.values(|b, _| {
+                walls[b].velocity_bc(crate::boundary::FieldSet::Velocity, 0.0)[comp]
+            });
+            let sys = pattern.assemble(&list, &vals, 1.0, 0.05);
+            let n = list.len();
+            let rows: Vec<Vec<(u32, f64)>> = (0..n)
+                .map(|i| {
+                    let mut row = vec![(i as u32, 1.0)];
+                    for p in list.row(i) {
+                        let w = 0.05 * p.v * p.f;
+                        row.push((i as u32, -w));
+                        let j = p.j as usize;
+                        let (c, s) = if j < n {
+                            (j, 1.0)
+                        } else {
+                            (images.parent[j - n], vals.sign[j - n])
+                        };
+                        row.push((c as u32, w * s));
+                    }
+                    row
+                })
+                .collect();
+            let direct = Csr::from_rows(rows);
+            assert_eq!(direct.cols, sys.matrix.cols);
+            assert!(crate::sparse::max_abs_diff(&direct.vals, &sys.matrix.vals) < 1e-12);
+        }
     }
 
     /// Inhomogeneous Dirichlet images move `-w c` to the right-hand side, so that the system

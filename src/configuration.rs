@@ -1,10 +1,12 @@
 //! One particle configuration: its images, cell list and neighbour list.
 
+use crate::assembly::Pattern;
 use crate::boundary::{Boundary, FieldSet, ScalarBc};
 use crate::domain::Domain;
 use crate::images::{Extended, ImageValues, Images};
 use crate::kernel::CubicSpline;
 use crate::neighbours::{CellList, NeighbourList};
+use std::sync::OnceLock;
 
 /// Everything the operators need about where the particles are.
 #[derive(Debug, Clone)]
@@ -18,6 +20,7 @@ pub struct Configuration {
     /// Neighbours of each fluid particle.
     pub list: NeighbourList,
     volume: f64,
+    pattern: OnceLock<Pattern>,
 }
 
 impl Configuration {
@@ -40,7 +43,14 @@ impl Configuration {
             cells,
             list,
             volume,
+            pattern: OnceLock::new(),
         }
+    }
+
+    /// The sparsity pattern shared by this configuration's systems (built on first use).
+    pub fn pattern(&self) -> &Pattern {
+        self.pattern
+            .get_or_init(|| Pattern::new(&self.list, &self.images))
     }
 
     /// Number of fluid particles.

@@ -223,6 +223,11 @@ impl NeighbourList {
         &self.pairs[self.offsets[i]..self.offsets[i + 1]]
     }
 
+    /// Index of the first pair of row `i` among all stored pairs.
+    pub fn row_start(&self, i: usize) -> usize {
+        self.offsets[i]
+    }
+
     /// Total number of stored pairs.
     pub fn n_pairs(&self) -> usize {
         self.pairs.len()

@@ -1,6 +1,5 @@
 //! The projection of METHOD.md §5 on one configuration: eqs. (5.1)–(5.4).
 
-use crate::assembly::assemble;
 use crate::boundary::FieldSet;
 use crate::configuration::Configuration;
 use crate::error::{Error, Result};
@@ -101,7 +100,7 @@ impl Projection<'_> {
                 start.dt_gphi[p][1 - m.boundaries[b].normal_axis()]
             });
             let sys = self.timings.time(Phase::Assembly, || {
-                assemble(&conf.list, &conf.images, &vals, 1.0, coef)
+                conf.pattern().assemble(&conf.list, &vals, 1.0, coef)
             });
             let mut rhs: Vec<f64> = start.rhs0[c]
                 .iter()
@@ -128,7 +127,7 @@ impl Projection<'_> {
         let (m, conf) = (self.model, self.conf);
         let vals = conf.phi_values(&m.boundaries);
         let sys = self.timings.time(Phase::Assembly, || {
-            assemble(&conf.list, &conf.images, &vals, 0.0, 2.0)
+            conf.pattern().assemble(&conf.list, &vals, 0.0, 2.0)
         });
         let mut matrix = sys.matrix;
         let dt = m.params.dt;
