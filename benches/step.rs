@@ -37,7 +37,7 @@ fn poiseuille_step(bencher: Bencher, n: usize) {
 /// The pieces of one outer iteration at N = 160, for profiling.
 mod parts {
     use super::*;
-    use isph::assembly::assemble;
+    use isph::assembly::{assemble, Pattern};
     use isph::configuration::Configuration;
     use isph::ic0::Ic0;
 
@@ -70,10 +70,17 @@ mod parts {
     }
 
     #[divan::bench(sample_count = 5)]
+    fn pattern_n160(bencher: Bencher) {
+        let (c, _) = configuration();
+        bencher.bench_local(|| Pattern::new(&c.list, &c.images));
+    }
+
+    #[divan::bench(sample_count = 5)]
     fn assemble_pressure_n160(bencher: Bencher) {
         let (c, b) = configuration();
         let vals = c.phi_values(&b);
-        bencher.bench_local(|| assemble(&c.list, &c.images, &vals, 0.0, 2.0));
+        let pattern = Pattern::new(&c.list, &c.images);
+        bencher.bench_local(|| pattern.assemble(&c.list, &vals, 0.0, 2.0));
     }
 
     #[divan::bench(sample_count = 5)]
