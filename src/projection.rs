@@ -59,8 +59,10 @@ pub(crate) struct Projection<'a> {
 impl Projection<'_> {
     /// Eqs. (5.1)–(5.4), warm-started from `guess` (the previous outer iteration).
     pub fn run(&mut self, start: &StepStart, guess: Option<&Projected>) -> Result<Projected> {
+        // images of phi (and of q for PMII): Neumann at walls and symmetry lines
+        let phi_vals = self.conf.phi_values(&self.model.boundaries);
         // (5.1) A u* = a, one SPD system per velocity component
-        let (ustar, ustar_vals) = self.intermediate_velocity(start, guess)?;
+        let (ustar, ustar_vals) = self.intermediate_velocity(start, guess, &phi_vals)?;
         let div = divergence(
             &self.conf.list,
             self.conf.extend(&ustar[0], &ustar_vals[0]),
@@ -68,9 +70,9 @@ impl Projection<'_> {
         );
         // (5.2) -B phi = -b, b = (1/dt) div u*
         let phi_n = guess.map_or(&start.phi_n, |g| &g.phi);
-        let phi = self.potential(&div, phi_n.clone())?;
+        let phi = self.potential(&div, phi_n.clone(), &phi_vals)?;
         // (5.3) u^{n+1} = u* - sum_j e_ij (phi_i + phi_j)
-        let vel = self.corrected_velocity(&ustar, &phi)?;
+        let vel = self.corrected_velocity(&ustar, &phi, &phi_vals)?;
         // (5.4) p^{n+1/2} = q + Re phi - sum_j g_ij . (u*_i + u*_j) + K
         let pressure = self.pressure(start.q.as_deref(), &phi, &div);
         Ok(Projected {
@@ -85,14 +87,15 @@ impl Projection<'_> {
         &mut self,
         start: &StepStart,
         guess: Option<&Projected>,
+        phi_vals: &ImageValues,
     ) -> Result<([Vec<f64>; 2], [ImageValues; 2])> {
         let (m, conf) = (self.model, self.conf);
         let coef = m.params.dt / m.re;
         // PMII: -(dt/Re) grad q on the right, with Neumann images for q
-        let grad_q = start.q.as_ref().map(|q| {
-            let vals = conf.phi_values(&m.boundaries);
-            gradient(&conf.list, conf.extend(q, &vals))
-        });
+        let grad_q = start
+            .q
+            .as_ref()
+            .map(|q| gradient(&conf.list, conf.extend(q, phi_vals)));
         let mut ustar = [Vec::new(), Vec::new()];
         let mut values = [ImageValues::default(), ImageValues::default()];
         for c in 0..2 {
@@ -123,11 +126,15 @@ impl Projection<'_> {
 
     /// Solves for `phi^{n+1}`; compatibility (zero-mean right side) and a pinned entry when no
     /// boundary fixes `phi`.
-    fn potential(&mut self, div: &[f64], mut phi: Vec<f64>) -> Result<Vec<f64>> {
+    fn potential(
+        &mut self,
+        div: &[f64],
+        mut phi: Vec<f64>,
+        vals: &ImageValues,
+    ) -> Result<Vec<f64>> {
         let (m, conf) = (self.model, self.conf);
-        let vals = conf.phi_values(&m.boundaries);
         let sys = self.timings.time(Phase::Assembly, || {
-            conf.pattern().assemble(&conf.list, &vals, 0.0, 2.0)
+            conf.pattern().assemble(&conf.list, vals, 0.0, 2.0)
         });
         let mut matrix = sys.matrix;
         let dt = m.params.dt;
@@ -147,9 +154,13 @@ impl Projection<'_> {
         Ok(phi)
     }
 
-    fn corrected_velocity(&self, ustar: &[Vec<f64>; 2], phi: &[f64]) -> Result<Vec<[f64; 2]>> {
-        let vals = self.conf.phi_values(&self.model.boundaries);
-        let g = gradient(&self.conf.list, self.conf.extend(phi, &vals));
+    fn corrected_velocity(
+        &self,
+        ustar: &[Vec<f64>; 2],
+        phi: &[f64],
+        vals: &ImageValues,
+    ) -> Result<Vec<[f64; 2]>> {
+        let g = gradient(&self.conf.list, self.conf.extend(phi, vals));
         let dt = self.model.params.dt;
         let vel: Vec<[f64; 2]> = (0..self.conf.n())
             .map(|i| [ustar[0][i] - dt * g[i][0], ustar[1][i] - dt * g[i][1]])

@@ -1,14 +1,11 @@
 //! Start-up Couette flow with a moving wall against its exact series solution.
 
 mod common;
-use common::{orders, run_case, sets, K_ROOT};
+use common::{errors, orders, run_case, sets, K_ROOT};
 
 #[test]
 fn frozen_particles_converge_at_second_order() {
-    let errors: Vec<f64> = [20, 40]
-        .iter()
-        .map(|&n| run_case("couette.toml", &sets(n, K_ROOT, "frozen")).rms_error_u)
-        .collect();
+    let errors = errors("couette.toml", &[20, 40], K_ROOT, "frozen");
     let o = orders(&errors);
     eprintln!("couette frozen: errors {errors:?}, order {o:?}");
     assert!(o[0] > 1.95 && errors[1] < 3e-4, "errors {errors:?}");

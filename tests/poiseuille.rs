@@ -1,15 +1,12 @@
 //! Poiseuille flow (METHOD.md §9) against its exact series solution.
 
 mod common;
-use common::{orders, run_case, sets, K_ROOT};
+use common::{errors, orders, run_case, sets, K_ROOT};
 
 /// Frozen particles at the lattice root of k: the spatial scheme is second order.
 #[test]
 fn frozen_particles_at_lattice_root_converge_at_second_order() {
-    let errors: Vec<f64> = [20, 40, 80]
-        .iter()
-        .map(|&n| run_case("poiseuille.toml", &sets(n, K_ROOT, "frozen")).rms_error_u)
-        .collect();
+    let errors = errors("poiseuille.toml", &[20, 40, 80], K_ROOT, "frozen");
     let o = orders(&errors);
     eprintln!("frozen k = {K_ROOT}: errors {errors:?}, orders {o:?}");
     assert!(o.iter().all(|&p| p > 1.95), "orders {o:?}");
@@ -38,10 +35,7 @@ fn lagrangian_best_k_error_and_order() {
 #[test]
 fn lagrangian_best_k_order_up_to_n80() {
     let k = 1.544;
-    let errors: Vec<f64> = [20, 40, 80]
-        .iter()
-        .map(|&n| run_case("poiseuille.toml", &sets(n, k, "lagrangian")).rms_error_u)
-        .collect();
+    let errors = errors("poiseuille.toml", &[20, 40, 80], k, "lagrangian");
     let o = orders(&errors);
     eprintln!("lagrangian k = {k}: errors {errors:?}, orders {o:?}");
     assert!(o.iter().all(|&p| p >= 1.8), "orders {o:?}");
@@ -50,10 +44,7 @@ fn lagrangian_best_k_order_up_to_n80() {
 /// At a k far from the lattice root the k-only error dominates and convergence stalls.
 #[test]
 fn away_from_the_root_convergence_stalls() {
-    let e: Vec<f64> = [20, 40]
-        .iter()
-        .map(|&n| run_case("poiseuille.toml", &sets(n, 1.6, "frozen")).rms_error_u)
-        .collect();
+    let e = errors("poiseuille.toml", &[20, 40], 1.6, "frozen");
     assert!(orders(&e)[0] < 1.0, "errors {e:?}");
 }
 
@@ -126,10 +117,7 @@ fn mic0_preconditioner_gives_the_same_solution_in_fewer_iterations() {
 #[test]
 #[ignore = "slow: N = 160"]
 fn frozen_root_second_order_up_to_n160() {
-    let errors: Vec<f64> = [40, 80, 160]
-        .iter()
-        .map(|&n| run_case("poiseuille.toml", &sets(n, K_ROOT, "frozen")).rms_error_u)
-        .collect();
+    let errors = errors("poiseuille.toml", &[40, 80, 160], K_ROOT, "frozen");
     let o = orders(&errors);
     eprintln!("frozen k = {K_ROOT}: errors {errors:?}, orders {o:?}");
     assert!(o.iter().all(|&p| p > 1.95), "orders {o:?}");

@@ -31,3 +31,10 @@ pub fn sets(n: usize, k: f64, motion: &str) -> Vec<String> {
 pub fn orders(errors: &[f64]) -> Vec<f64> {
     errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
 }
+
+/// RMS errors of `case` at each N for one k and motion.
+pub fn errors(case: &str, ns: &[usize], k: f64, motion: &str) -> Vec<f64> {
+    ns.iter()
+        .map(|&n| run_case(case, &sets(n, k, motion)).rms_error_u)
+        .collect()
+}
