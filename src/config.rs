@@ -8,6 +8,7 @@ use crate::ic0::Preconditioner;
 use crate::position::PositionRule;
 use crate::step::{Motion, Scheme};
 use crate::toml_reader::{apply_override, Reader};
+use crate::units::Units;
 use std::collections::HashSet;
 use std::path::Path;
 
@@ -70,6 +71,8 @@ pub struct CaseConfig {
     pub output_interval: usize,
     /// `output.vtk`: write the ParaView series.
     pub vtk: bool,
+    /// `output.units`: units of the ParaView series and the profile.
+    pub units: Units,
 }
 
 impl CaseConfig {
@@ -231,6 +234,11 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseConfig) -> Result<()> {
     let mut out = root.section("output", false)?;
     cfg.output_interval = out.usize("interval", Some(10), 0)?;
     cfg.vtk = out.bool("vtk", true)?;
+    let units = [
+        ("dimensionless", Units::Dimensionless),
+        ("physical", Units::Physical),
+    ];
+    cfg.units = out.choice("units", Some(Units::Dimensionless), &units)?;
     out.finish()
 }
 

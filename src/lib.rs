@@ -28,6 +28,7 @@ pub mod step;
 pub mod study;
 pub mod timings;
 pub mod toml_reader;
+pub mod units;
 pub mod vtk;
 
 pub use error::{Error, Result};

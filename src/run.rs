@@ -10,6 +10,7 @@ use crate::particles::Particles;
 use crate::position::PositionRule;
 use crate::step::{Motion, Scheme, Solver, StepStats};
 use crate::timings::Timings;
+use crate::units::{Scales, Units};
 use crate::vtk::Series;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -38,6 +39,8 @@ pub struct Summary {
     pub position_update: PositionRule,
     /// Preconditioner of the linear solves.
     pub preconditioner: Preconditioner,
+    /// Units of the ParaView series and `profile.csv` (the numbers here are dimensionless).
+    pub output_units: Units,
     /// Particles per reference length.
     pub n: usize,
     /// Number of fluid particles.
@@ -100,11 +103,12 @@ pub fn run(cfg: &CaseConfig, opts: &RunOptions) -> Result<Summary> {
     let mut solver = Solver::new(s.model, s.particles);
     let n_steps = cfg.n_steps();
     let mut series = None;
+    let scales = Scales::of(cfg);
     if let Some(dir) = &opts.out {
         create_dir(dir)?;
         if cfg.vtk {
             let mut ser = Series::new(dir, &cfg.name);
-            ser.write(0, 0.0, &solver.particles)?;
+            ser.write(0, 0.0, &scales.particles(&solver.particles))?;
             series = Some(ser);
         }
     }
@@ -115,7 +119,11 @@ pub fn run(cfg: &CaseConfig, opts: &RunOptions) -> Result<Summary> {
         accumulate(&mut total, &st);
         let frame = step == n_steps || (cfg.output_interval > 0 && step % cfg.output_interval == 0);
         if let (Some(ser), true) = (series.as_mut(), frame) {
-            ser.write(step, solver.t, &solver.particles)?;
+            ser.write(
+                step,
+                solver.t * scales.time,
+                &scales.particles(&solver.particles),
+            )?;
         }
         tracing::debug!(
             step,
@@ -146,6 +154,7 @@ pub fn run(cfg: &CaseConfig, opts: &RunOptions) -> Result<Summary> {
         motion: cfg.motion,
         position_update: cfg.position_rule,
         preconditioner: cfg.preconditioner,
+        output_units: cfg.units,
         n: cfg.n,
         n_particles: solver.particles.len(),
         n_steps,
@@ -175,6 +184,7 @@ pub fn run(cfg: &CaseConfig, opts: &RunOptions) -> Result<Summary> {
             .iter()
             .zip(&solver.particles.vel)
             .map(|(x, u)| (x[1], u[0], e.velocity(*x, solver.t)[0]))
+            .map(|(y, u, ue)| (y * scales.length, u * scales.velocity, ue * scales.velocity))
             .collect();
         write_atomic(&dir.join("profile.csv"), &profile_csv(&rows))?;
     }

@@ -255,3 +255,33 @@ fn every_shipped_case_runs() {
     }
     assert!(n >= 2);
 }
+
+/// `output.units = "physical"` writes the same fields scaled by H, U (and U for u_exact).
+#[test]
+fn physical_units_scale_the_profile() {
+    let case = case_path("poiseuille.toml");
+    let read = |units: &str| {
+        let dir = scratch(&format!("units-{units}"));
+        let d = dir.display().to_string();
+        let unit = format!("output.units={units}");
+        let sets = ["resolution.n=10", "time.t_end=5e-4", unit.as_str()];
+        let mut args = vec!["run", case.as_str(), "--out", d.as_str()];
+        for s in &sets {
+            args.extend(["--set", s]);
+        }
+        assert!(isph(&args).status.success());
+        let text = std::fs::read_to_string(dir.join("profile.csv")).unwrap();
+        let rows: Vec<Vec<f64>> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        rows
+    };
+    let (dimless, physical) = (read("dimensionless"), read("physical"));
+    assert_eq!(dimless.len(), physical.len());
+    for (a, b) in dimless.iter().zip(&physical) {
+        assert!((b[0] - a[0] * 1e-3).abs() < 1e-15);
+        assert!((b[1] - a[1] * 1.25e-5).abs() < 1e-17 && (b[2] - a[2] * 1.25e-5).abs() < 1e-17);
+    }
+}

@@ -1,0 +1,85 @@
+//! Output units (METHOD.md §1): the solver works in dimensionless variables; output can be
+//! written in them or converted back with the reference length `H`, velocity `U` and viscosity.
+
+use crate::config::CaseConfig;
+use crate::particles::Particles;
+
+/// The unit system of the written fields.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Units {
+    /// `x*, u*, t*, p*, phi*` as the solver has them.
+    #[default]
+    Dimensionless,
+    /// SI: `x = H x*`, `u = U u*`, `t = (H/U) t*`, `p = (eta U / H) p*`, `phi = U^2 phi*`.
+    Physical,
+}
+
+/// Factors from dimensionless to written values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scales {
+    /// Lengths and positions.
+    pub length: f64,
+    /// Velocities.
+    pub velocity: f64,
+    /// Times.
+    pub time: f64,
+    /// Pressures.
+    pub pressure: f64,
+    /// The projection potential (`dt grad phi` is a velocity).
+    pub phi: f64,
+}
+
+impl Scales {
+    /// The factors for the case's `output.units`.
+    pub fn of(cfg: &CaseConfig) -> Self {
+        match cfg.units {
+            Units::Dimensionless => Self {
+                length: 1.0,
+                velocity: 1.0,
+                time: 1.0,
+                pressure: 1.0,
+                phi: 1.0,
+            },
+            Units::Physical => Self {
+                length: cfg.length,
+                velocity: cfg.velocity,
+                time: cfg.length / cfg.velocity,
+                pressure: cfg.eta * cfg.velocity / cfg.length,
+                phi: cfg.velocity * cfg.velocity,
+            },
+        }
+    }
+
+    /// A copy of `p` in these units.
+    pub fn particles(&self, p: &Particles) -> Particles {
+        let v2 = |v: &[f64; 2], s: f64| [v[0] * s, v[1] * s];
+        Particles {
+            pos: p.pos.iter().map(|x| v2(x, self.length)).collect(),
+            vel: p.vel.iter().map(|u| v2(u, self.velocity)).collect(),
+            pressure: p.pressure.iter().map(|q| q * self.pressure).collect(),
+            phi: p.phi.iter().map(|q| q * self.phi).collect(),
+            volume: p.volume * self.length * self.length,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn physical_scales_of_the_seed_case() {
+        let text = include_str!("../cases/poiseuille.toml");
+        let mut cfg = CaseConfig::parse(text, "p.toml", &["output.units=physical".into()]).unwrap();
+        let s = Scales::of(&cfg);
+        // H = 1e-3 m, U = 1.25e-5 m/s: t = 80 s per unit, p = 1.25e-5 Pa per unit
+        assert!((s.length - 1e-3).abs() < 1e-18 && (s.velocity - 1.25e-5).abs() < 1e-20);
+        assert!((s.time - 80.0).abs() < 1e-12 && (s.pressure - 1.25e-5).abs() < 1e-20);
+        let p = Particles::lattice(2, 1, 0.5, [0.0, 0.0]);
+        let q = s.particles(&p);
+        assert!((q.pos[1][0] - 0.75e-3).abs() < 1e-18);
+        cfg.units = Units::Dimensionless;
+        assert_eq!(Scales::of(&cfg).particles(&p).pos, p.pos);
+    }
+}
