@@ -5,6 +5,7 @@
 pub mod assembly;
 pub mod boundary;
 pub mod cases;
+pub mod checkpoint;
 pub mod config;
 pub mod configuration;
 pub mod domain;

@@ -32,6 +32,9 @@ enum Command {
         /// Override a case key, e.g. --set resolution.n=80 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Continue from a checkpoint.json written by an earlier run of the same case.
+        #[arg(long, value_name = "FILE")]
+        restart: Option<PathBuf>,
     },
     /// The error study of METHOD.md §10 on a case with an exact solution.
     #[command(after_help = "Examples:\n  \
@@ -125,13 +128,19 @@ fn main() -> ExitCode {
 
 fn execute(command: Command) -> anyhow::Result<()> {
     match command {
-        Command::Run { case, out, set } => {
+        Command::Run {
+            case,
+            out,
+            set,
+            restart,
+        } => {
             let cfg = isph::config::CaseConfig::load(&case, &set)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&cfg.name));
             make_output_dir(&out)?;
             let opts = isph::run::RunOptions {
                 out: Some(out.clone()),
                 progress: std::io::stderr().is_terminal(),
+                restart,
             };
             tracing::info!(case = %case.display(), n = cfg.n, k = cfg.k, "starting");
             let s = isph::run::run(&cfg, &opts)

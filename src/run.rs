@@ -1,6 +1,7 @@
 //! A whole run: set up a case, step to `t_end`, measure errors, write outputs.
 
 use crate::cases::setup;
+use crate::checkpoint::Checkpoint;
 use crate::config::{CaseConfig, Flow};
 use crate::error::Result;
 use crate::exact::ExactSolution;
@@ -12,7 +13,7 @@ use crate::step::{Motion, Scheme, Solver, StepStats};
 use crate::timings::Timings;
 use crate::units::{Scales, Units};
 use crate::vtk::Series;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// How to run.
@@ -22,6 +23,8 @@ pub struct RunOptions {
     pub out: Option<PathBuf>,
     /// Draw a progress bar on stderr.
     pub progress: bool,
+    /// Continue from this checkpoint file.
+    pub restart: Option<PathBuf>,
 }
 
 /// What a run measured; written as `summary.json`.
@@ -45,8 +48,10 @@ pub struct Summary {
     pub n: usize,
     /// Number of fluid particles.
     pub n_particles: usize,
-    /// Steps done.
+    /// Steps done (in all, counting those before a restart).
     pub n_steps: usize,
+    /// The step this run started from (0 unless restarted).
+    pub restarted_from_step: usize,
     /// Reynolds number.
     pub re: f64,
     /// `k = h / dx`.
@@ -95,41 +100,94 @@ pub fn velocity_errors(p: &Particles, exact: &dyn ExactSolution, t: f64) -> (f64
     ((s2 / p.len() as f64).sqrt(), mx, mv)
 }
 
-/// Runs the case to `t_end`.
+/// Where a run writes, and in which units.
+struct Writer {
+    dir: PathBuf,
+    series: Option<Series>,
+    scales: Scales,
+}
+
+impl Writer {
+    fn new(dir: &Path, cfg: &CaseConfig) -> Result<Self> {
+        create_dir(dir)?;
+        let series = cfg.vtk.then(|| Series::new(dir, &cfg.name));
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            series,
+            scales: Scales::of(cfg),
+        })
+    }
+
+    /// A ParaView frame and the restart file.
+    fn frame(&mut self, cfg: &CaseConfig, solver: &Solver) -> Result<()> {
+        if let Some(ser) = self.series.as_mut() {
+            let t = solver.t * self.scales.time;
+            ser.write(solver.steps, t, &self.scales.particles(&solver.particles))?;
+        }
+        Checkpoint::of(cfg, solver).write(&self.dir.join("checkpoint.json"))
+    }
+
+    /// `profile.csv` and `summary.json`.
+    fn finish(
+        &self,
+        summary: &Summary,
+        solver: &Solver,
+        exact: Option<&dyn ExactSolution>,
+    ) -> Result<()> {
+        if let Some(e) = exact {
+            let s = &self.scales;
+            let p = &solver.particles;
+            let rows: Vec<_> = p
+                .pos
+                .iter()
+                .zip(&p.vel)
+                .map(|(x, u)| {
+                    (
+                        x[1] * s.length,
+                        u[0] * s.velocity,
+                        e.velocity(*x, solver.t)[0] * s.velocity,
+                    )
+                })
+                .collect();
+            write_atomic(&self.dir.join("profile.csv"), &profile_csv(&rows))?;
+        }
+        let json = serde_json::to_string_pretty(summary).expect("summary serialises");
+        write_atomic(&self.dir.join("summary.json"), json.as_bytes())
+    }
+}
+
+/// Runs the case to `t_end` (from `opts.restart` if given).
 pub fn run(cfg: &CaseConfig, opts: &RunOptions) -> Result<Summary> {
     let start = Instant::now();
     let s = setup(cfg);
     let exact = s.exact;
     let mut solver = Solver::new(s.model, s.particles);
-    let n_steps = cfg.n_steps();
-    let mut series = None;
-    let scales = Scales::of(cfg);
-    if let Some(dir) = &opts.out {
-        create_dir(dir)?;
-        if cfg.vtk {
-            let mut ser = Series::new(dir, &cfg.name);
-            ser.write(0, 0.0, &scales.particles(&solver.particles))?;
-            series = Some(ser);
-        }
+    if let Some(path) = &opts.restart {
+        Checkpoint::read(path)?.restore(cfg, &mut solver, path)?;
     }
-    let bar = opts.progress.then(|| progress_bar(n_steps));
+    let first = solver.steps + 1;
+    let n_steps = cfg.n_steps();
+    let mut writer = opts
+        .out
+        .as_deref()
+        .map(|d| Writer::new(d, cfg))
+        .transpose()?;
+    if let Some(w) = writer.as_mut() {
+        w.frame(cfg, &solver)?;
+    }
+    let bar = opts.progress.then(|| progress_bar(n_steps, first - 1));
     let mut total = StepStats::default();
-    for step in 1..=n_steps {
+    for step in first..=n_steps {
         let st = solver.step()?;
         accumulate(&mut total, &st);
         let frame = step == n_steps || (cfg.output_interval > 0 && step % cfg.output_interval == 0);
-        if let (Some(ser), true) = (series.as_mut(), frame) {
-            ser.write(
-                step,
-                solver.t * scales.time,
-                &scales.particles(&solver.particles),
-            )?;
+        if let (Some(w), true) = (writer.as_mut(), frame) {
+            w.frame(cfg, &solver)?;
         }
         tracing::debug!(
             step,
             viscous = st.viscous_iterations,
             pressure = st.pressure_iterations,
-            outer = st.position_iterations,
             "step done"
         );
         if let Some(b) = &bar {
@@ -139,15 +197,35 @@ pub fn run(cfg: &CaseConfig, opts: &RunOptions) -> Result<Summary> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let (rms, max, max_v) = exact
-        .as_deref()
-        .map_or((f64::NAN, f64::NAN, f64::NAN), |e| {
-            velocity_errors(&solver.particles, e, solver.t)
-        });
+    let done = n_steps + 1 - first;
+    let summary = summarize(
+        cfg,
+        &solver,
+        exact.as_deref(),
+        &total,
+        done,
+        start.elapsed().as_secs_f64(),
+    );
+    if let Some(w) = &writer {
+        w.finish(&summary, &solver, exact.as_deref())?;
+    }
+    Ok(summary)
+}
+
+/// The summary of a run that did `done` steps in `wall` seconds.
+fn summarize(
+    cfg: &CaseConfig,
+    solver: &Solver,
+    exact: Option<&dyn ExactSolution>,
+    total: &StepStats,
+    done: usize,
+    wall: f64,
+) -> Summary {
+    let nan = (f64::NAN, f64::NAN, f64::NAN);
+    let (rms, max, max_v) = exact.map_or(nan, |e| velocity_errors(&solver.particles, e, solver.t));
     let pr = &solver.particles.pressure;
-    let wall = start.elapsed().as_secs_f64();
     let ratio = |a: usize, b: usize| if b == 0 { 0.0 } else { a as f64 / b as f64 };
-    let summary = Summary {
+    Summary {
         case: cfg.name.clone(),
         flow: cfg.flow,
         scheme: cfg.scheme,
@@ -157,7 +235,8 @@ pub fn run(cfg: &CaseConfig, opts: &RunOptions) -> Result<Summary> {
         output_units: cfg.units,
         n: cfg.n,
         n_particles: solver.particles.len(),
-        n_steps,
+        n_steps: solver.steps,
+        restarted_from_step: solver.steps - done,
         re: cfg.re(),
         k: cfg.k,
         h: cfg.k * cfg.dx(),
@@ -171,28 +250,12 @@ pub fn run(cfg: &CaseConfig, opts: &RunOptions) -> Result<Summary> {
             - pr.iter().copied().fold(f64::MAX, f64::min),
         mean_cg_iterations_viscous: ratio(total.viscous_iterations, total.viscous_solves),
         mean_cg_iterations_pressure: ratio(total.pressure_iterations, total.pressure_solves),
-        mean_position_iterations: ratio(total.position_iterations, n_steps),
+        mean_position_iterations: ratio(total.position_iterations, done),
         max_broyden_iterations: total.broyden_iterations,
         wall_seconds: wall,
-        particle_steps_per_second: (solver.particles.len() * n_steps) as f64 / wall,
+        particle_steps_per_second: (solver.particles.len() * done) as f64 / wall,
         timings: solver.timings,
-    };
-    if let (Some(dir), Some(e)) = (&opts.out, exact.as_deref()) {
-        let rows: Vec<_> = solver
-            .particles
-            .pos
-            .iter()
-            .zip(&solver.particles.vel)
-            .map(|(x, u)| (x[1], u[0], e.velocity(*x, solver.t)[0]))
-            .map(|(y, u, ue)| (y * scales.length, u * scales.velocity, ue * scales.velocity))
-            .collect();
-        write_atomic(&dir.join("profile.csv"), &profile_csv(&rows))?;
     }
-    if let Some(dir) = &opts.out {
-        let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
-        write_atomic(&dir.join("summary.json"), json.as_bytes())?;
-    }
-    Ok(summary)
 }
 
 fn accumulate(total: &mut StepStats, st: &StepStats) {
@@ -204,8 +267,9 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
     total.broyden_iterations = total.broyden_iterations.max(st.broyden_iterations);
 }
 
-fn progress_bar(n: usize) -> indicatif::ProgressBar {
+fn progress_bar(n: usize, done: usize) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(n as u64);
+    bar.set_position(done as u64);
     let style = indicatif::ProgressStyle::with_template(
         "{bar:40} step {pos}/{len} [{elapsed_precise} < {eta_precise}]",
     )

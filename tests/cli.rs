@@ -285,3 +285,94 @@ fn physical_units_scale_the_profile() {
         assert!((b[1] - a[1] * 1.25e-5).abs() < 1e-17 && (b[2] - a[2] * 1.25e-5).abs() < 1e-17);
     }
 }
+
+/// A run stopped at step 2 and restarted from its checkpoint ends exactly where an uninterrupted
+/// run ends (PMIII and PMII, moving particles).
+#[test]
+fn restart_from_a_checkpoint_is_bit_for_bit() {
+    let case = case_path("poiseuille.toml");
+    for scheme in ["pmiii", "pmii"] {
+        let run = |name: &str, t_end: &str, restart: Option<&Path>| {
+            let dir = scratch(&format!("restart-{scheme}-{name}"));
+            let (d, t, s) = (
+                dir.display().to_string(),
+                format!("time.t_end={t_end}"),
+                format!("time.scheme={scheme}"),
+            );
+            let mut args = vec![
+                "run",
+                &case,
+                "--out",
+                &d,
+                "--set",
+                "resolution.n=10",
+                "--set",
+                &t,
+                "--set",
+                &s,
+            ];
+            let r = restart.map(|p| p.display().to_string());
+            if let Some(r) = &r {
+                args.extend(["--restart", r.as_str()]);
+            }
+            let out = isph(&args);
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            dir
+        };
+        let full = run("full", "5e-4", None);
+        let half = run("half", "2.5e-4", None);
+        let resumed = run("resumed", "5e-4", Some(&half.join("checkpoint.json")));
+        let profile = |d: &Path| std::fs::read_to_string(d.join("profile.csv")).unwrap();
+        assert_eq!(profile(&full), profile(&resumed), "{scheme}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(resumed.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(
+            (
+                summary["n_steps"].as_u64(),
+                summary["restarted_from_step"].as_u64()
+            ),
+            (Some(4), Some(2))
+        );
+    }
+}
+
+#[test]
+fn a_checkpoint_of_another_resolution_is_rejected() {
+    let case = case_path("poiseuille.toml");
+    let dir = scratch("restart-bad");
+    let d = dir.display().to_string();
+    let out = isph(&[
+        "run",
+        &case,
+        "--out",
+        &d,
+        "--set",
+        "resolution.n=10",
+        "--set",
+        "time.t_end=2.5e-4",
+    ]);
+    assert!(out.status.success());
+    let cp = dir.join("checkpoint.json").display().to_string();
+    let out = isph(&[
+        "run",
+        &case,
+        "--out",
+        &d,
+        "--set",
+        "resolution.n=12",
+        "--restart",
+        &cp,
+    ]);
+    assert_rejected(&out, &["--restart", "n = 10", "n = 12"]);
+    std::fs::write(dir.join("junk.json"), "{}").unwrap();
+    let junk = dir.join("junk.json").display().to_string();
+    assert_rejected(
+        &isph(&["run", &case, "--out", &d, "--restart", &junk]),
+        &["--restart", "not a checkpoint"],
+    );
+}
