@@ -19,6 +19,9 @@ pub struct System {
     pub rhs_shift: Vec<f64>,
 }
 
+/// The pattern of a chunk of rows: row lengths, columns, pair slots, diagonal slots.
+type ChunkPattern = (Vec<usize>, Vec<u32>, Vec<u32>, Vec<u32>);
+
 /// The sparsity pattern of one configuration's systems, shared by all of them: for every
 /// neighbour pair, the slot its coefficient goes to. Built once per configuration, it turns each
 /// assembly into one allocation-light pass over the pairs.
@@ -37,18 +40,27 @@ impl Pattern {
     pub fn new(list: &NeighbourList, images: &Images) -> Self {
         let n = list.len();
         let col = |j: usize| if j < n { j } else { images.parent[j - n] } as u32;
-        let rows: Vec<(Vec<u32>, Vec<u32>, u32)> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let pairs = list.row(i);
-                let mut cols: Vec<u32> = pairs.iter().map(|p| col(p.j as usize)).collect();
-                cols.push(i as u32);
-                cols.sort_unstable();
-                cols.dedup();
-                let find = |c: u32| cols.binary_search(&c).expect("column in row") as u32;
-                let slots = pairs.iter().map(|p| find(col(p.j as usize))).collect();
-                let diag = find(i as u32);
-                (cols, slots, diag)
+        const CHUNK: usize = 256;
+        let starts: Vec<usize> = (0..n).step_by(CHUNK).collect();
+        let chunks: Vec<ChunkPattern> = starts
+            .par_iter()
+            .map(|&s| {
+                let mut out = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+                let mut cols: Vec<u32> = Vec::with_capacity(64);
+                for i in s..(s + CHUNK).min(n) {
+                    let pairs = list.row(i);
+                    cols.clear();
+                    cols.extend(pairs.iter().map(|p| col(p.j as usize)));
+                    cols.push(i as u32);
+                    cols.sort_unstable();
+                    cols.dedup();
+                    let find = |c: u32| cols.binary_search(&c).expect("column in row") as u32;
+                    out.2.extend(pairs.iter().map(|p| find(col(p.j as usize))));
+                    out.3.push(find(i as u32));
+                    out.0.push(cols.len());
+                    out.1.extend_from_slice(&cols);
+                }
+                out
             })
             .collect();
         let mut structure = Csr {
@@ -57,11 +69,15 @@ impl Pattern {
         };
         structure.offsets.push(0);
         let (mut slots, mut diag) = (Vec::with_capacity(list.n_pairs()), Vec::with_capacity(n));
-        for (c, s, d) in rows {
+        for (lens, c, s, d) in chunks {
+            for l in lens {
+                structure
+                    .offsets
+                    .push(structure.offsets.last().unwrap() + l);
+            }
             structure.cols.extend_from_slice(&c);
-            structure.offsets.push(structure.cols.len());
             slots.extend_from_slice(&s);
-            diag.push(d);
+            diag.extend_from_slice(&d);
         }
         structure.vals = vec![0.0; structure.cols.len()];
         Self {

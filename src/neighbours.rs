@@ -179,32 +179,44 @@ impl NeighbourList {
         kernel: &CubicSpline,
         volume: impl Fn(usize) -> f64 + Sync,
     ) -> Self {
+        const CHUNK: usize = 256;
         let radius = kernel.support();
-        let rows: Vec<Vec<Pair>> = (0..n_rows)
-            .into_par_iter()
-            .map(|i| {
-                let mut row = Vec::with_capacity(48);
-                cells.for_each_within(cells.points()[i], radius, |j, d| {
-                    let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
-                    if j == i && r == 0.0 {
-                        return;
-                    }
-                    row.push(Pair {
-                        j: j as u32,
-                        xij: d,
-                        f: kernel.f(r),
-                        v: volume(j),
+        // rows in parallel chunks: one allocation per chunk, not per particle
+        let starts: Vec<usize> = (0..n_rows).step_by(CHUNK).collect();
+        let chunks: Vec<(Vec<usize>, Vec<Pair>)> = starts
+            .par_iter()
+            .map(|&s| {
+                let rows = s..(s + CHUNK).min(n_rows);
+                let mut lens = Vec::with_capacity(rows.len());
+                let mut pairs = Vec::with_capacity(rows.len() * 48);
+                for i in rows {
+                    let before = pairs.len();
+                    cells.for_each_within(cells.points()[i], radius, |j, d| {
+                        let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                        if j != i || r != 0.0 {
+                            let (f, v) = (kernel.f(r), volume(j));
+                            pairs.push(Pair {
+                                j: j as u32,
+                                xij: d,
+                                f,
+                                v,
+                            });
+                        }
                     });
-                });
-                row
+                    lens.push(pairs.len() - before);
+                }
+                (lens, pairs)
             })
             .collect();
         let mut offsets = Vec::with_capacity(n_rows + 1);
         offsets.push(0);
-        for row in &rows {
-            offsets.push(offsets.last().unwrap() + row.len());
+        let mut pairs = Vec::with_capacity(chunks.iter().map(|c| c.1.len()).sum());
+        for (lens, chunk) in chunks {
+            for l in lens {
+                offsets.push(offsets.last().unwrap() + l);
+            }
+            pairs.extend_from_slice(&chunk);
         }
-        let pairs = rows.into_iter().flatten().collect();
         Self { offsets, pairs }
     }
 
