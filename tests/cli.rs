@@ -71,7 +71,7 @@ fn bad_case_files_are_rejected_with_exit_code_2() {
             "eta = -1.0",
             vec!["physics.eta", "positive"],
         ),
-        ("k", "k = 1.55", "k = 0", vec!["kernel.k", "positive"]),
+        ("k", "k = 1.5470663", "k = 0", vec!["kernel.k", "positive"]),
         (
             "dt",
             "dt = 1.25e-4",
