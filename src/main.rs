@@ -184,21 +184,7 @@ fn study(kind: StudyKind) -> anyhow::Result<()> {
         Some(s) => parse_list("--motion", s)?,
         None => vec![lower(format!("{:?}", base.motion))],
     };
-    let mut jobs = Vec::new();
-    for scheme in &schemes {
-        for motion in &motions {
-            for &n in &ns {
-                for &k in &ks {
-                    jobs.push(Job {
-                        scheme: scheme.clone(),
-                        motion: motion.clone(),
-                        n,
-                        k,
-                    });
-                }
-            }
-        }
-    }
+    let jobs = Job::grid(&schemes, &motions, &ns, &ks);
     let prepared = prepare(&common.case, &common.set, &jobs)?;
     let out = common
         .out

@@ -22,6 +22,25 @@ pub struct Job {
 }
 
 impl Job {
+    /// Every combination of scheme, motion, N and k, in that nesting order.
+    pub fn grid(schemes: &[String], motions: &[String], ns: &[usize], ks: &[f64]) -> Vec<Job> {
+        let mut jobs = Vec::with_capacity(schemes.len() * motions.len() * ns.len() * ks.len());
+        for scheme in schemes {
+            for motion in motions {
+                for &n in ns {
+                    let job = |k| Job {
+                        scheme: scheme.clone(),
+                        motion: motion.clone(),
+                        n,
+                        k,
+                    };
+                    jobs.extend(ks.iter().map(|&k| job(k)));
+                }
+            }
+        }
+        jobs
+    }
+
     fn label(&self) -> String {
         format!("{} {} N={} k={}", self.scheme, self.motion, self.n, self.k)
     }
