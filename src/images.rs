@@ -205,8 +205,8 @@ mod tests {
         let images = Images::build(&[[0.0, 0.1]], &walls, 0.6);
         let mut ys: Vec<f64> = images.pos.iter().map(|p| p[1]).collect();
         ys.sort_by(|a, b| a.partial_cmp(b).unwrap());
-        // across bottom: -0.1; across top: 0.9; top then bottom: -0.9 (too far, dropped);
-        // bottom then top: 1.1 (too far, dropped)
+        // across bottom: -0.1; across top: 0.9 (0.4 from the top, inside the support); no second
+        // reflection: the images are 0.6 and 0.9 from the other line, not inside the support 0.6
         assert_eq!(ys.len(), 2);
         assert!((ys[0] + 0.1).abs() < 1e-12 && (ys[1] - 0.9).abs() < 1e-12);
         let images = Images::build(&[[0.0, 0.25]], &walls, 1.0);
