@@ -52,15 +52,13 @@ fn orders(case: &str, dts: [f64; 3], reference: f64, sets: &[&str]) -> ([f64; 2]
 }
 
 #[test]
-fn couette_frozen_is_second_order_in_time() {
-    let (ou, _) = orders(
-        "couette.toml",
-        [4e-3, 2e-3, 1e-3],
-        1.25e-4,
-        &["resolution.n=20", "particles.motion=frozen"],
-    );
-    eprintln!("orders {ou:?}");
-    assert!(ou.iter().all(|&o| o > 1.9), "{ou:?}");
+fn couette_frozen_is_second_order_in_time_for_both_schemes() {
+    for scheme in ["time.scheme=pmiii", "time.scheme=pmii"] {
+        let sets = ["resolution.n=20", "particles.motion=frozen", scheme];
+        let (ou, _) = orders("couette.toml", [4e-3, 2e-3, 1e-3], 1.25e-4, &sets);
+        eprintln!("{scheme}: orders {ou:?}");
+        assert!(ou.iter().all(|&o| o > 1.9), "{scheme}: {ou:?}");
+    }
 }
 
 /// METHOD.md §6 as written: the interpolant's bias at the particle (`eps`, kernel sum and
