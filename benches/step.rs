@@ -83,6 +83,29 @@ mod parts {
         bencher.bench_local(|| pattern.assemble(&c.list, &vals, 0.0, 2.0));
     }
 
+    /// One pressure solve from a zero guess (IC(0)-PCG to 1e-10).
+    #[divan::bench(sample_count = 5)]
+    fn pcg_pressure_n160(bencher: Bencher) {
+        let (c, b) = configuration();
+        let vals = c.phi_values(&b);
+        let mut m = assemble(&c.list, &c.images, &vals, 0.0, 2.0).matrix;
+        m.add_to_diagonal(0, 1.0);
+        let pre = Ic0::new(&m).unwrap();
+        let rhs: Vec<f64> = (0..m.n())
+            .map(|i| ((i * 37) % 101) as f64 / 50.0 - 1.0)
+            .collect();
+        let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
+        let rhs: Vec<f64> = rhs.iter().map(|r| r - mean).collect();
+        let params = isph::pcg::PcgParams {
+            tolerance: 1e-10,
+            max_iterations: 5000,
+        };
+        bencher.bench_local(|| {
+            let mut x = vec![0.0; m.n()];
+            isph::pcg::solve(&m, &pre, &rhs, &mut x, params).unwrap()
+        });
+    }
+
     #[divan::bench(sample_count = 5)]
     fn ic0_pressure_n160(bencher: Bencher) {
         let (c, b) = configuration();
