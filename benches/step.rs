@@ -54,6 +54,15 @@ mod parts {
         (c, m.boundaries.clone())
     }
 
+    /// The pressure matrix at N = 160 with its pinned entry.
+    fn pinned_pressure_matrix() -> isph::sparse::Csr {
+        let (c, b) = configuration();
+        let vals = c.phi_values(&b);
+        let mut m = assemble(&c.list, &c.images, &vals, 0.0, 2.0).matrix;
+        m.add_to_diagonal(0, 1.0);
+        m
+    }
+
     #[divan::bench(sample_count = 5)]
     fn neighbours_n160(bencher: Bencher) {
         let s = solver(160);
@@ -86,10 +95,7 @@ mod parts {
     /// One pressure solve from a zero guess (IC(0)-PCG to 1e-10).
     #[divan::bench(sample_count = 5)]
     fn pcg_pressure_n160(bencher: Bencher) {
-        let (c, b) = configuration();
-        let vals = c.phi_values(&b);
-        let mut m = assemble(&c.list, &c.images, &vals, 0.0, 2.0).matrix;
-        m.add_to_diagonal(0, 1.0);
+        let m = pinned_pressure_matrix();
         let pre = Ic0::new(&m).unwrap();
         let rhs: Vec<f64> = (0..m.n())
             .map(|i| ((i * 37) % 101) as f64 / 50.0 - 1.0)
@@ -108,10 +114,7 @@ mod parts {
 
     #[divan::bench(sample_count = 5)]
     fn ic0_pressure_n160(bencher: Bencher) {
-        let (c, b) = configuration();
-        let vals = c.phi_values(&b);
-        let mut m = assemble(&c.list, &c.images, &vals, 0.0, 2.0).matrix;
-        m.add_to_diagonal(0, 1.0);
+        let m = pinned_pressure_matrix();
         bencher.bench_local(|| Ic0::new(&m).unwrap());
     }
 }

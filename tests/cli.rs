@@ -11,6 +11,17 @@ fn isph(args: &[&str]) -> Output {
         .expect("binary runs")
 }
 
+/// `isph run CASE --out OUT --set S ... EXTRA...`.
+fn isph_run(case: &str, out: &Path, sets: &[&str], extra: &[&str]) -> Output {
+    let out = out.display().to_string();
+    let mut args = vec!["run", case, "--out", out.as_str()];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    args.extend(extra);
+    isph(&args)
+}
+
 fn case_path(name: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("cases")
@@ -135,20 +146,9 @@ fn bad_set_flags_are_rejected_with_exit_code_2() {
 #[test]
 fn a_run_writes_summary_profile_and_paraview_series() {
     let dir = scratch("ok");
-    let d = dir.display().to_string();
     let case = case_path("poiseuille.toml");
-    let out = isph(&[
-        "run",
-        &case,
-        "--out",
-        &d,
-        "--set",
-        "resolution.n=10",
-        "--set",
-        "time.t_end=5e-4",
-        "--set",
-        "output.interval=2",
-    ]);
+    let sets = ["resolution.n=10", "time.t_end=5e-4", "output.interval=2"];
+    let out = isph_run(&case, &dir, &sets, &[]);
     assert!(
         out.status.success(),
         "{}",
@@ -187,18 +187,9 @@ fn a_run_writes_summary_profile_and_paraview_series() {
 #[test]
 fn solver_failure_names_step_and_quantity_and_keeps_earlier_files() {
     let dir = scratch("fail");
-    let d = dir.display().to_string();
     let case = case_path("poiseuille.toml");
-    let out = isph(&[
-        "run",
-        &case,
-        "--out",
-        &d,
-        "--set",
-        "resolution.n=20",
-        "--set",
-        "solver.max_iterations=3",
-    ]);
+    let sets = ["resolution.n=20", "solver.max_iterations=3"];
+    let out = isph_run(&case, &dir, &sets, &[]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
@@ -234,16 +225,8 @@ fn every_shipped_case_runs() {
             let cfg = isph::config::CaseConfig::load(&path, &[]).unwrap();
             let end = format!("time.t_end={}", 3.0 * cfg.dt);
             let out_dir = scratch(&format!("shipped-{n}"));
-            let out = isph(&[
-                "run",
-                &path.display().to_string(),
-                "--out",
-                &out_dir.display().to_string(),
-                "--set",
-                "resolution.n=12",
-                "--set",
-                &end,
-            ]);
+            let file = path.display().to_string();
+            let out = isph_run(&file, &out_dir, &["resolution.n=12", &end], &[]);
             assert!(
                 out.status.success(),
                 "{}: {}",
@@ -262,14 +245,9 @@ fn physical_units_scale_the_profile() {
     let case = case_path("poiseuille.toml");
     let read = |units: &str| {
         let dir = scratch(&format!("units-{units}"));
-        let d = dir.display().to_string();
         let unit = format!("output.units={units}");
         let sets = ["resolution.n=10", "time.t_end=5e-4", unit.as_str()];
-        let mut args = vec!["run", case.as_str(), "--out", d.as_str()];
-        for s in &sets {
-            args.extend(["--set", s]);
-        }
-        assert!(isph(&args).status.success());
+        assert!(isph_run(&case, &dir, &sets, &[]).status.success());
         let text = std::fs::read_to_string(dir.join("profile.csv")).unwrap();
         let rows: Vec<Vec<f64>> = text
             .lines()
@@ -294,28 +272,13 @@ fn restart_from_a_checkpoint_is_bit_for_bit() {
     for scheme in ["pmiii", "pmii"] {
         let run = |name: &str, t_end: &str, restart: Option<&Path>| {
             let dir = scratch(&format!("restart-{scheme}-{name}"));
-            let (d, t, s) = (
-                dir.display().to_string(),
+            let (t, s) = (
                 format!("time.t_end={t_end}"),
                 format!("time.scheme={scheme}"),
             );
-            let mut args = vec![
-                "run",
-                &case,
-                "--out",
-                &d,
-                "--set",
-                "resolution.n=10",
-                "--set",
-                &t,
-                "--set",
-                &s,
-            ];
             let r = restart.map(|p| p.display().to_string());
-            if let Some(r) = &r {
-                args.extend(["--restart", r.as_str()]);
-            }
-            let out = isph(&args);
+            let extra: Vec<&str> = r.iter().flat_map(|r| ["--restart", r.as_str()]).collect();
+            let out = isph_run(&case, &dir, &["resolution.n=10", &t, &s], &extra);
             assert!(
                 out.status.success(),
                 "{}",
@@ -346,28 +309,10 @@ fn a_checkpoint_of_another_resolution_is_rejected() {
     let case = case_path("poiseuille.toml");
     let dir = scratch("restart-bad");
     let d = dir.display().to_string();
-    let out = isph(&[
-        "run",
-        &case,
-        "--out",
-        &d,
-        "--set",
-        "resolution.n=10",
-        "--set",
-        "time.t_end=2.5e-4",
-    ]);
-    assert!(out.status.success());
+    let sets = ["resolution.n=10", "time.t_end=2.5e-4"];
+    assert!(isph_run(&case, &dir, &sets, &[]).status.success());
     let cp = dir.join("checkpoint.json").display().to_string();
-    let out = isph(&[
-        "run",
-        &case,
-        "--out",
-        &d,
-        "--set",
-        "resolution.n=12",
-        "--restart",
-        &cp,
-    ]);
+    let out = isph_run(&case, &dir, &["resolution.n=12"], &["--restart", &cp]);
     assert_rejected(&out, &["--restart", "n = 10", "n = 12"]);
     std::fs::write(dir.join("junk.json"), "{}").unwrap();
     let junk = dir.join("junk.json").display().to_string();
