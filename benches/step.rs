@@ -5,16 +5,16 @@
 //! position update.
 
 use divan::Bencher;
-use isph::cases::setup;
-use isph::config::CaseConfig;
-use isph::step::Solver;
+use isph::case::settings::CaseSettings;
+use isph::case::setup::setup;
+use isph::time::step::Solver;
 use std::path::Path;
 
 const SIZES: [usize; 3] = [40, 80, 160];
 
 fn solver(n: usize) -> Solver {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/poiseuille.toml");
-    let cfg = CaseConfig::load(&path, &[format!("resolution.n={n}")]).expect("shipped case");
+    let cfg = CaseSettings::load(&path, &[format!("resolution.n={n}")]).expect("shipped case");
     let s = setup(&cfg);
     let mut solver = Solver::new(s.model, s.particles);
     // leave the start-up transient of the solvers (zero initial guess) behind
@@ -37,14 +37,14 @@ fn poiseuille_step(bencher: Bencher, n: usize) {
 /// The pieces of one outer iteration at N = 160, for profiling.
 mod parts {
     use super::*;
-    use isph::assembly::{assemble, Pattern};
-    use isph::configuration::Configuration;
-    use isph::ic0::Ic0;
+    use isph::linalg::ic0::Ic0;
+    use isph::sph::assembly::{assemble, Pattern};
+    use isph::sph::neighbourhood::Neighbourhood;
 
-    fn configuration() -> (Configuration, Vec<isph::boundary::Boundary>) {
+    fn configuration() -> (Neighbourhood, Vec<isph::boundary::conditions::Boundary>) {
         let s = solver(160);
         let m = &s.model;
-        let c = Configuration::new(
+        let c = Neighbourhood::new(
             s.particles.pos.clone(),
             &m.domain,
             &m.boundaries,
@@ -55,7 +55,7 @@ mod parts {
     }
 
     /// The pressure matrix at N = 160 with its pinned entry.
-    fn pinned_pressure_matrix() -> isph::sparse::Csr {
+    fn pinned_pressure_matrix() -> isph::linalg::csr::Csr {
         let (c, b) = configuration();
         let vals = c.phi_values(&b);
         let mut m = assemble(&c.list, &c.images, &vals, 0.0, 2.0).matrix;
@@ -68,7 +68,7 @@ mod parts {
         let s = solver(160);
         let m = &s.model;
         bencher.bench_local(|| {
-            Configuration::new(
+            Neighbourhood::new(
                 s.particles.pos.clone(),
                 &m.domain,
                 &m.boundaries,
@@ -102,13 +102,13 @@ mod parts {
             .collect();
         let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
         let rhs: Vec<f64> = rhs.iter().map(|r| r - mean).collect();
-        let params = isph::pcg::PcgParams {
+        let params = isph::linalg::pcg::PcgParams {
             tolerance: 1e-10,
             max_iterations: 5000,
         };
         bencher.bench_local(|| {
             let mut x = vec![0.0; m.n()];
-            isph::pcg::solve(&m, &pre, &rhs, &mut x, params).unwrap()
+            isph::linalg::pcg::solve(&m, &pre, &rhs, &mut x, params).unwrap()
         });
     }
 

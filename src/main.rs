@@ -134,7 +134,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
             set,
             restart,
         } => {
-            let cfg = isph::config::CaseConfig::load(&case, &set)?;
+            let cfg = isph::case::settings::CaseSettings::load(&case, &set)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&cfg.name));
             make_output_dir(&out)?;
             let opts = isph::run::RunOptions {
@@ -167,14 +167,14 @@ fn make_output_dir(out: &std::path::Path) -> Result<(), isph::Error> {
 }
 
 fn study(kind: StudyKind) -> anyhow::Result<()> {
-    use isph::study::{parse_k, parse_list, prepare, run_all, Job};
+    use isph::study::jobs::{parse_k, parse_list, prepare, run_all, Job};
     let (name, common, k, n) = match kind {
         StudyKind::KScan { common, k, n } => ("kscan", common, k, n),
         StudyKind::Convergence { common, k, n } => ("convergence", common, k, n),
     };
     let ks = parse_k(&k)?;
     let ns: Vec<usize> = parse_list("--n", &n)?;
-    let base = isph::config::CaseConfig::load(&common.case, &common.set)?;
+    let base = isph::case::settings::CaseSettings::load(&common.case, &common.set)?;
     let lower = |s: String| s.to_lowercase();
     let schemes: Vec<String> = match &common.scheme {
         Some(s) => parse_list("--scheme", s)?,
@@ -211,9 +211,9 @@ fn study(kind: StudyKind) -> anyhow::Result<()> {
         );
     }
     let lines = if name == "kscan" {
-        isph::report::kscan(&out, &points)?
+        isph::study::report::kscan(&out, &points)?
     } else {
-        isph::report::convergence(&out, &points)?
+        isph::study::report::convergence(&out, &points)?
     };
     for l in lines {
         println!("{l}");

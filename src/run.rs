@@ -1,18 +1,20 @@
 //! A whole run: set up a case, step to `t_end`, measure errors, write outputs.
 
-use crate::cases::setup;
-use crate::checkpoint::Checkpoint;
-use crate::config::{CaseConfig, Flow};
+use crate::case::settings::Units;
+use crate::case::settings::{CaseSettings, Flow};
+use crate::case::setup::setup;
 use crate::error::Result;
-use crate::exact::ExactSolution;
-use crate::ic0::Preconditioner;
-use crate::output::{create_dir, profile_csv, write_atomic};
-use crate::particles::Particles;
-use crate::position::PositionRule;
-use crate::step::{Motion, Scheme, Solver, StepStats};
+use crate::flows::exact::ExactSolution;
+use crate::io::checkpoint::Checkpoint;
+use crate::io::output::{create_dir, profile_csv, write_atomic};
+use crate::io::units::Scales;
+use crate::io::vtk::Series;
+use crate::linalg::ic0::Preconditioner;
+use crate::sph::particles::Particles;
+use crate::time::model::{Motion, Scheme, StepStats};
+use crate::time::position::PositionRule;
+use crate::time::step::Solver;
 use crate::timings::Timings;
-use crate::units::{Scales, Units};
-use crate::vtk::Series;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -108,7 +110,7 @@ struct Writer {
 }
 
 impl Writer {
-    fn new(dir: &Path, cfg: &CaseConfig) -> Result<Self> {
+    fn new(dir: &Path, cfg: &CaseSettings) -> Result<Self> {
         create_dir(dir)?;
         let series = cfg.vtk.then(|| Series::new(dir, &cfg.name));
         Ok(Self {
@@ -119,7 +121,7 @@ impl Writer {
     }
 
     /// A ParaView frame and the restart file.
-    fn frame(&mut self, cfg: &CaseConfig, solver: &Solver) -> Result<()> {
+    fn frame(&mut self, cfg: &CaseSettings, solver: &Solver) -> Result<()> {
         if let Some(ser) = self.series.as_mut() {
             let t = solver.t * self.scales.time;
             ser.write(solver.steps, t, &self.scales.particles(&solver.particles))?;
@@ -157,7 +159,7 @@ impl Writer {
 }
 
 /// Runs the case to `t_end` (from `opts.restart` if given).
-pub fn run(cfg: &CaseConfig, opts: &RunOptions) -> Result<Summary> {
+pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let start = Instant::now();
     let s = setup(cfg);
     let exact = s.exact;
@@ -214,7 +216,7 @@ pub fn run(cfg: &CaseConfig, opts: &RunOptions) -> Result<Summary> {
 
 /// The summary of a run that did `done` steps in `wall` seconds.
 fn summarize(
-    cfg: &CaseConfig,
+    cfg: &CaseSettings,
     solver: &Solver,
     exact: Option<&dyn ExactSolution>,
     total: &StepStats,

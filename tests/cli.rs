@@ -222,7 +222,7 @@ fn every_shipped_case_runs() {
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
-            let cfg = isph::config::CaseConfig::load(&path, &[]).unwrap();
+            let cfg = isph::case::settings::CaseSettings::load(&path, &[]).unwrap();
             let end = format!("time.t_end={}", 3.0 * cfg.dt);
             let out_dir = scratch(&format!("shipped-{n}"));
             let file = path.display().to_string();

@@ -78,9 +78,9 @@ fn pmii_matches_pmiii_and_pressure_is_uniform() {
 #[test]
 fn nan_in_a_field_is_reported_with_step_and_particle() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/poiseuille.toml");
-    let cfg = isph::config::CaseConfig::load(&path, &["resolution.n=10".into()]).unwrap();
-    let s = isph::cases::setup(&cfg);
-    let mut solver = isph::step::Solver::new(s.model, s.particles);
+    let cfg = isph::case::settings::CaseSettings::load(&path, &["resolution.n=10".into()]).unwrap();
+    let s = isph::case::setup::setup(&cfg);
+    let mut solver = isph::time::step::Solver::new(s.model, s.particles);
     solver.step().unwrap();
     solver.particles.vel[3][0] = f64::NAN;
     match solver.step() {

@@ -1,6 +1,6 @@
 //! The error study (METHOD.md §10): where the error minimum in k lies, and the study's CLI.
 
-use isph::study::{minima, parse_k, prepare, run_all, Job};
+use isph::study::jobs::{minima, parse_k, prepare, run_all, Job};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -1,9 +1,9 @@
 //! Second order in time: self-convergence in dt at fixed N, particle by particle (the same
 //! particle in every run), against a run with a much smaller step.
 
-use isph::cases::setup;
-use isph::config::CaseConfig;
-use isph::step::Solver;
+use isph::case::settings::CaseSettings;
+use isph::case::setup::setup;
+use isph::time::step::Solver;
 use std::path::Path;
 
 /// Final velocities and positions of `case` at `dt` with `sets`.
@@ -13,7 +13,7 @@ fn final_state(case: &str, dt: f64, sets: &[&str]) -> (Vec<[f64; 2]>, Vec<[f64; 
         .join(case);
     let mut all: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     all.push(format!("time.dt={dt}"));
-    let cfg = CaseConfig::load(&path, &all).unwrap();
+    let cfg = CaseSettings::load(&path, &all).unwrap();
     let s = setup(&cfg);
     let mut solver = Solver::new(s.model, s.particles);
     for _ in 0..cfg.n_steps() {

@@ -1,12 +1,12 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code, reason = "each test binary uses a different subset")]
 
-use isph::config::CaseConfig;
+use isph::case::settings::CaseSettings;
 use isph::run::{run, RunOptions, Summary};
 use std::path::Path;
 
 /// The lattice root of `-sum_j V F_ij x_ij^2 = 1` near 1.55: the k where the k-only
-/// discretisation error of frozen particles vanishes (see `isph::operators` tests).
+/// discretisation error of frozen particles vanishes (see `isph::sph::operators` tests).
 pub const K_ROOT: f64 = 1.5470663;
 
 /// Runs a shipped case with `--set` overrides, writing nothing.
@@ -14,7 +14,7 @@ pub fn run_case(file: &str, sets: &[String]) -> Summary {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("cases")
         .join(file);
-    let cfg = CaseConfig::load(&path, sets).expect("valid case");
+    let cfg = CaseSettings::load(&path, sets).expect("valid case");
     run(&cfg, &RunOptions::default()).expect("run succeeds")
 }
 

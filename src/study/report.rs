@@ -1,9 +1,9 @@
 //! Files and printed summaries of the error study: `kscan.*`, `convergence.*`, `order.png`.
 
 use crate::error::Result;
-use crate::output::write_atomic;
-use crate::plot::{line_plot, Curve, PlotSpec};
-use crate::study::{curves, minima, orders, Point};
+use crate::io::output::write_atomic;
+use crate::io::plot::{line_plot, Curve, PlotSpec};
+use crate::study::jobs::{curves, minima, orders, Point};
 use plotters::chart::SeriesLabelPosition;
 use std::path::Path;
 

@@ -1,8 +1,8 @@
 //! The SPH operators of METHOD.md §4, on the neighbour list with images folded in.
 
-use crate::images::Extended;
-use crate::kernel::CubicSpline;
-use crate::neighbours::{CellList, NeighbourList};
+use crate::boundary::images::Extended;
+use crate::sph::kernel::CubicSpline;
+use crate::sph::neighbours::{CellList, NeighbourList};
 use rayon::prelude::*;
 
 /// `[grad phi]_i = sum_j V_j (phi_i + phi_j) F_ij x_ij`.
@@ -71,9 +71,9 @@ pub fn interpolate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::domain::Domain;
-    use crate::images::{ImageValues, Images};
-    use crate::particles::Particles;
+    use crate::boundary::images::{ImageValues, Images};
+    use crate::geometry::domain::Domain;
+    use crate::sph::particles::Particles;
 
     /// A periodic square lattice of `n x n` particles on the unit square.
     fn lattice(n: usize, k: f64) -> (Particles, NeighbourList, CubicSpline) {

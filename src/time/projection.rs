@@ -1,14 +1,14 @@
 //! The projection of METHOD.md §5 on one configuration: eqs. (5.1)–(5.4).
 
-use crate::boundary::FieldSet;
-use crate::configuration::Configuration;
+use crate::boundary::conditions::FieldSet;
+use crate::boundary::images::ImageValues;
 use crate::error::{Error, Result};
-use crate::ic0::Ic0;
-use crate::images::ImageValues;
-use crate::operators::{divergence, gradient};
-use crate::pcg;
-use crate::sparse::Csr;
-use crate::step::{Model, StepStats};
+use crate::linalg::csr::Csr;
+use crate::linalg::ic0::Ic0;
+use crate::linalg::pcg;
+use crate::sph::neighbourhood::Neighbourhood;
+use crate::sph::operators::{divergence, gradient};
+use crate::time::model::{Model, StepStats};
 use crate::timings::{Phase, Timings};
 
 /// Preconditioner slot of the pressure system (0 and 1 are the velocity components).
@@ -45,7 +45,7 @@ pub(crate) struct Projection<'a> {
     /// Fixed data.
     pub model: &'a Model,
     /// The configuration `x^{n,[k]}`.
-    pub conf: &'a Configuration,
+    pub conf: &'a Neighbourhood,
     /// Time per phase.
     pub timings: &'a mut Timings,
     /// IC(0) factors, reused while present.
@@ -143,7 +143,7 @@ impl Projection<'_> {
             .zip(&sys.rhs_shift)
             .map(|(d, s)| -d / dt + s)
             .collect();
-        if Configuration::phi_is_singular(&m.boundaries) {
+        if Neighbourhood::phi_is_singular(&m.boundaries) {
             subtract_mean(&mut rhs);
             matrix.add_to_diagonal(0, 1.0);
         }
@@ -175,7 +175,7 @@ impl Projection<'_> {
         let mut p: Vec<f64> = (0..phi.len())
             .map(|i| q.map_or(0.0, |q| q[i]) + re * phi[i] - 0.5 * div[i])
             .collect();
-        if Configuration::phi_is_singular(&self.model.boundaries) {
+        if Neighbourhood::phi_is_singular(&self.model.boundaries) {
             subtract_mean(&mut p);
         }
         p

@@ -1,8 +1,8 @@
 //! A small ParaView writer: ASCII `.vtu` point clouds and the `.pvd` series that lists them.
 
 use crate::error::Result;
-use crate::output::write_atomic;
-use crate::particles::Particles;
+use crate::io::output::write_atomic;
+use crate::sph::particles::Particles;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 

@@ -4,8 +4,8 @@
 //! for the fluid particles only. A pair stores everything the operators need: the neighbour's
 //! index, `x_ij = x_i - x_j` (periodic copies resolved), `F_ij` and the neighbour's volume.
 
-use crate::domain::Domain;
-use crate::kernel::CubicSpline;
+use crate::geometry::domain::Domain;
+use crate::sph::kernel::CubicSpline;
 use rayon::prelude::*;
 
 /// One neighbour `j` of a particle `i`.

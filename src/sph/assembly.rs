@@ -5,9 +5,9 @@
 //! `-B` has `alpha = 0`, `gamma = 2` (so `w_ij = -c_ij`). An image `j'` of parent `p` with value
 //! `s u_p + c` adds `w s` to column `p` and moves `-w c` to the right-hand side.
 
-use crate::images::{ImageValues, Images};
-use crate::neighbours::NeighbourList;
-use crate::sparse::Csr;
+use crate::boundary::images::{ImageValues, Images};
+use crate::linalg::csr::Csr;
+use crate::sph::neighbours::NeighbourList;
 use rayon::prelude::*;
 
 /// A matrix and the part of the right-hand side that its images' inhomogeneous values carry.
@@ -146,11 +146,11 @@ pub fn assemble(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::boundary::{Boundary, BoundaryKind, ScalarBc};
-    use crate::domain::Domain;
-    use crate::kernel::CubicSpline;
-    use crate::neighbours::CellList;
-    use crate::particles::Particles;
+    use crate::boundary::conditions::{Boundary, BoundaryKind, ScalarBc};
+    use crate::geometry::domain::Domain;
+    use crate::sph::kernel::CubicSpline;
+    use crate::sph::neighbours::CellList;
+    use crate::sph::particles::Particles;
 
     /// The Poiseuille half channel at `n`: wall on top, symmetry at the bottom, periodic in x.
     fn half_channel(n: usize, k: f64) -> (NeighbourList, Images, Vec<Boundary>) {
@@ -194,7 +194,7 @@ mod tests {
             let (list, images, walls) = half_channel(n, k);
             for comp in 0..2 {
                 let vals = images.values(|b, _| {
-                    walls[b].velocity_bc(crate::boundary::FieldSet::Velocity, 0.0)[comp]
+                    walls[b].velocity_bc(crate::boundary::conditions::FieldSet::Velocity, 0.0)[comp]
                 });
                 let sys = assemble(&list, &images, &vals, 1.0, 0.05);
                 let m = &sys.matrix;
@@ -253,15 +253,15 @@ mod tests {
         // compatibility holds for b = L x: its entries sum to zero
         assert!(b.iter().sum::<f64>().abs() < 1e-9 * b.iter().map(|v| v.abs()).sum::<f64>());
         m.add_to_diagonal(0, 1.0);
-        let pre = crate::ic0::Ic0::new(&m).unwrap();
+        let pre = crate::linalg::ic0::Ic0::new(&m).unwrap();
         let mut x = vec![0.0; n];
-        let params = crate::pcg::PcgParams {
+        let params = crate::linalg::pcg::PcgParams {
             tolerance: 1e-12,
             max_iterations: 500,
         };
-        let info = crate::pcg::solve(&m, &pre, &b, &mut x, params).unwrap();
+        let info = crate::linalg::pcg::solve(&m, &pre, &b, &mut x, params).unwrap();
         assert!(info.iterations < 200, "{} iterations", info.iterations);
-        let err = crate::sparse::max_abs_diff(&x, &x_true);
+        let err = crate::linalg::csr::max_abs_diff(&x, &x_true);
         assert!(err < 1e-8, "error {err}");
     }
 
@@ -273,7 +273,7 @@ mod tests {
         let pattern = Pattern::new(&list, &images);
         for comp in 0..2 {
             let vals = images.values(|b, _| {
-                walls[b].velocity_bc(crate::boundary::FieldSet::Velocity, 0.0)[comp]
+                walls[b].velocity_bc(crate::boundary::conditions::FieldSet::Velocity, 0.0)[comp]
             });
             let sys = pattern.assemble(&list, &vals, 1.0, 0.05);
             let n = list.len();
@@ -296,7 +296,7 @@ mod tests {
                 .collect();
             let direct = Csr::from_rows(rows);
             assert_eq!(direct.cols, sys.matrix.cols);
-            assert!(crate::sparse::max_abs_diff(&direct.vals, &sys.matrix.vals) < 1e-12);
+            assert!(crate::linalg::csr::max_abs_diff(&direct.vals, &sys.matrix.vals) < 1e-12);
         }
     }
 
@@ -314,13 +314,13 @@ mod tests {
         });
         let sys = assemble(&list, &images, &vals, 0.0, 2.0);
         let f: Vec<f64> = (0..list.len()).map(|i| (i as f64 * 0.37).cos()).collect();
-        let ext = crate::images::Extended {
+        let ext = crate::boundary::images::Extended {
             real: &f,
             images: &images,
             values: &vals,
         };
         // -lap f = M f - shift
-        let lap = crate::operators::laplacian(&list, ext);
+        let lap = crate::sph::operators::laplacian(&list, ext);
         let mf = sys.matrix.mul(&f);
         for i in 0..f.len() {
             assert!((mf[i] - sys.rhs_shift[i] + lap[i]).abs() < 1e-9 * lap[i].abs().max(1.0));

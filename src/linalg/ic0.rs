@@ -1,7 +1,7 @@
 //! Incomplete Cholesky factorisation with zero fill, IC(0).
 
 use crate::error::{Error, Result};
-use crate::sparse::Csr;
+use crate::linalg::csr::Csr;
 
 /// Which incomplete factorisation preconditions the conjugate gradients.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]

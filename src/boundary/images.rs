@@ -7,7 +7,7 @@
 //! an affine function `sign * f_parent + offset` of its parent's, so it folds into the parent's
 //! column of a sparse system and `A`, `-B` stay symmetric.
 
-use crate::boundary::{Boundary, ScalarBc};
+use crate::boundary::conditions::{Boundary, ScalarBc};
 
 /// At most this many successive reflections make an image.
 const MAX_CHAIN: usize = 2;
@@ -145,7 +145,7 @@ impl Extended<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::boundary::BoundaryKind;
+    use crate::boundary::conditions::BoundaryKind;
 
     fn wall(name: &str, point: [f64; 2], normal: [f64; 2]) -> Boundary {
         Boundary {

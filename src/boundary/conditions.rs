@@ -1,7 +1,7 @@
 //! Boundaries and the conditions they impose (METHOD.md §8).
 //!
 //! A boundary is a straight line with an outward unit normal and a kind. The kind says what each
-//! field must satisfy there; [`crate::images`] turns that into image particles. Curved walls
+//! field must satisfy there; [`crate::boundary::images`] turns that into image particles. Curved walls
 //! (multiple boundary tangents) and free surfaces will be further kinds and geometries here.
 
 /// A condition on one scalar field at a boundary point.

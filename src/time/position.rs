@@ -1,10 +1,10 @@
 //! The implicit position update of METHOD.md §6: Broyden's method per particle.
 
-use crate::configuration::Configuration;
-use crate::domain::Domain;
-use crate::images::Extended;
-use crate::kernel::CubicSpline;
-use crate::operators::interpolate;
+use crate::boundary::images::Extended;
+use crate::geometry::domain::Domain;
+use crate::sph::kernel::CubicSpline;
+use crate::sph::neighbourhood::Neighbourhood;
+use crate::sph::operators::interpolate;
 use rayon::prelude::*;
 
 /// Settings of the per-particle Broyden solve.
@@ -56,7 +56,7 @@ pub struct Trajectory<'a> {
 
 /// Solves `g_i(z) = 0` for every particle; returns the index of a particle that failed.
 pub fn update_positions(
-    conf: &Configuration,
+    conf: &Neighbourhood,
     domain: &Domain,
     kernel: &CubicSpline,
     traj: &Trajectory,

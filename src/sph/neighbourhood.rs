@@ -1,16 +1,16 @@
 //! One particle configuration: its images, cell list and neighbour list.
 
-use crate::assembly::Pattern;
-use crate::boundary::{Boundary, FieldSet, ScalarBc};
-use crate::domain::Domain;
-use crate::images::{Extended, ImageValues, Images};
-use crate::kernel::CubicSpline;
-use crate::neighbours::{CellList, NeighbourList};
+use crate::boundary::conditions::{Boundary, FieldSet, ScalarBc};
+use crate::boundary::images::{Extended, ImageValues, Images};
+use crate::geometry::domain::Domain;
+use crate::sph::assembly::Pattern;
+use crate::sph::kernel::CubicSpline;
+use crate::sph::neighbours::{CellList, NeighbourList};
 use std::sync::OnceLock;
 
 /// Everything the operators need about where the particles are.
 #[derive(Debug, Clone)]
-pub struct Configuration {
+pub struct Neighbourhood {
     /// Fluid particle positions.
     pub pos: Vec<[f64; 2]>,
     /// Their images across the boundaries.
@@ -23,7 +23,7 @@ pub struct Configuration {
     pattern: OnceLock<Pattern>,
 }
 
-impl Configuration {
+impl Neighbourhood {
     /// Builds images and neighbour lists for `pos`.
     pub fn new(
         pos: Vec<[f64; 2]>,

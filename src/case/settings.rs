@@ -1,14 +1,13 @@
-//! Case files: TOML read once, overridden by `--set key=value`, validated into [`CaseConfig`].
+//! Case files: TOML read once, overridden by `--set key=value`, validated into [`CaseSettings`].
 //!
 //! Every key is named in errors with the file (or the `--set` flag) it came from; unknown keys
 //! are rejected. See `cases/poiseuille.toml` for the full list of keys.
 
+use crate::case::toml_reader::{apply_override, Reader};
 use crate::error::{Error, Result};
-use crate::ic0::Preconditioner;
-use crate::position::PositionRule;
-use crate::step::{Motion, Scheme};
-use crate::toml_reader::{apply_override, Reader};
-use crate::units::Units;
+use crate::linalg::ic0::Preconditioner;
+use crate::time::model::{Motion, Scheme};
+use crate::time::position::PositionRule;
 use std::collections::HashSet;
 use std::path::Path;
 
@@ -23,10 +22,21 @@ pub enum Flow {
     Couette,
 }
 
+/// The unit system of the written fields.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Units {
+    /// `x*, u*, t*, p*, phi*` as the solver has them.
+    #[default]
+    Dimensionless,
+    /// SI: `x = H x*`, `u = U u*`, `t = (H/U) t*`, `p = (eta U / H) p*`, `phi = U^2 phi*`.
+    Physical,
+}
+
 /// A validated case. (`Default` is only the blank that the reader fills: every required key is
 /// checked to be present.)
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct CaseConfig {
+pub struct CaseSettings {
     /// Case name (`case.name`, default: the flow's name).
     pub name: String,
     /// `case.flow`.
@@ -75,7 +85,7 @@ pub struct CaseConfig {
     pub units: Units,
 }
 
-impl CaseConfig {
+impl CaseSettings {
     /// Reynolds number `rho U H / eta`.
     pub fn re(&self) -> f64 {
         self.rho * self.velocity * self.length / self.eta
@@ -122,8 +132,8 @@ fn fraction(x: f64) -> bool {
     x > 0.0 && x < 1.0
 }
 
-fn read(mut root: Reader) -> Result<CaseConfig> {
-    let mut cfg = CaseConfig::default();
+fn read(mut root: Reader) -> Result<CaseSettings> {
+    let mut cfg = CaseSettings::default();
     read_case(&mut root, &mut cfg)?;
     read_physics(&mut root, &mut cfg)?;
     read_resolution(&mut root, &mut cfg)?;
@@ -133,7 +143,7 @@ fn read(mut root: Reader) -> Result<CaseConfig> {
     Ok(cfg)
 }
 
-fn read_case(root: &mut Reader, cfg: &mut CaseConfig) -> Result<()> {
+fn read_case(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut case = root.section("case", true)?;
     let flows = [("poiseuille", Flow::Poiseuille), ("couette", Flow::Couette)];
     cfg.flow = case.choice("flow", None, &flows)?;
@@ -143,7 +153,7 @@ fn read_case(root: &mut Reader, cfg: &mut CaseConfig) -> Result<()> {
     case.finish()
 }
 
-fn read_physics(root: &mut Reader, cfg: &mut CaseConfig) -> Result<()> {
+fn read_physics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut phys = root.section("physics", true)?;
     cfg.rho = phys.f64("rho", None, "positive", positive)?;
     cfg.eta = phys.f64("eta", None, "positive", positive)?;
@@ -171,7 +181,7 @@ fn read_physics(root: &mut Reader, cfg: &mut CaseConfig) -> Result<()> {
     phys.finish()
 }
 
-fn read_resolution(root: &mut Reader, cfg: &mut CaseConfig) -> Result<()> {
+fn read_resolution(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut res = root.section("resolution", true)?;
     let n = res.usize("n", None, 2)?;
     if cfg.flow == Flow::Poiseuille && n % 2 == 1 {
@@ -191,7 +201,7 @@ fn read_resolution(root: &mut Reader, cfg: &mut CaseConfig) -> Result<()> {
     kern.finish()
 }
 
-fn read_time(root: &mut Reader, cfg: &mut CaseConfig) -> Result<()> {
+fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut time = root.section("time", true)?;
     let dt = time.f64("dt", None, "positive", positive)?;
     let t_end = time.f64("t_end", None, "positive", positive)?;
@@ -207,7 +217,7 @@ fn read_time(root: &mut Reader, cfg: &mut CaseConfig) -> Result<()> {
 }
 
 /// The optional sections: particles, solver, output.
-fn read_numerics(root: &mut Reader, cfg: &mut CaseConfig) -> Result<()> {
+fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut parts = root.section("particles", false)?;
     let motions = [
         ("lagrangian", Motion::Lagrangian),
@@ -246,16 +256,16 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseConfig) -> Result<()> {
 mod tests {
     use super::*;
 
-    const CASE: &str = include_str!("../cases/poiseuille.toml");
+    const CASE: &str = include_str!("../../cases/poiseuille.toml");
 
     #[test]
     fn seed_parameters_give_the_seed_reynolds_number() {
-        let cfg = CaseConfig::parse(CASE, "poiseuille.toml", &[]).unwrap();
+        let cfg = CaseSettings::parse(CASE, "poiseuille.toml", &[]).unwrap();
         assert!((cfg.re() - 1.25e-2).abs() < 1e-15);
         assert_eq!((cfg.n, cfg.n_steps(), cfg.scheme), (40, 100, Scheme::Pmiii));
         // the body force that drives U = 1.25e-5: f = 8 nu U / H^2 = 1e-4 m/s^2
         let text = CASE.replace("velocity = 1.25e-5", "body_force = 1.0e-4");
-        let by_force = CaseConfig::parse(&text, "poiseuille.toml", &[]).unwrap();
+        let by_force = CaseSettings::parse(&text, "poiseuille.toml", &[]).unwrap();
         assert!((by_force.velocity - 1.25e-5).abs() < 1e-18);
     }
 
@@ -265,17 +275,17 @@ mod tests {
             "resolution.n=80".to_string(),
             "time.scheme=pmii".to_string(),
         ];
-        let cfg = CaseConfig::parse(CASE, "p.toml", &sets).unwrap();
+        let cfg = CaseSettings::parse(CASE, "p.toml", &sets).unwrap();
         assert_eq!((cfg.n, cfg.scheme), (80, Scheme::Pmii));
-        let err = CaseConfig::parse(CASE, "p.toml", &["kernel.k=-1".into()]).unwrap_err();
+        let err = CaseSettings::parse(CASE, "p.toml", &["kernel.k=-1".into()]).unwrap_err();
         assert_eq!(
             err.to_string(),
             "--set: key `kernel.k`: must be positive, got -1"
         );
-        let err = CaseConfig::parse(CASE, "p.toml", &["time.extra=1".into()]).unwrap_err();
+        let err = CaseSettings::parse(CASE, "p.toml", &["time.extra=1".into()]).unwrap_err();
         assert_eq!(err.to_string(), "--set: key `time.extra`: unknown key");
         let text = CASE.replace("[output]", "[outputs]");
-        let err = CaseConfig::parse(&text, "p.toml", &[]).unwrap_err();
+        let err = CaseSettings::parse(&text, "p.toml", &[]).unwrap_err();
         assert_eq!(err.to_string(), "p.toml: key `outputs`: unknown key");
     }
 }

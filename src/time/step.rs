@@ -1,99 +1,17 @@
 //! One time step of METHOD.md §2, §5 and §6: PMIII or PMII projection with Crank–Nicolson
 //! viscosity and the implicit position update.
 
-use crate::boundary::{Boundary, FieldSet};
-use crate::configuration::Configuration;
-use crate::domain::Domain;
+use crate::boundary::conditions::FieldSet;
 use crate::error::{Error, Result};
-use crate::ic0::{Ic0, Preconditioner};
-use crate::kernel::CubicSpline;
-use crate::operators::{gradient, laplacian};
-use crate::particles::Particles;
-use crate::pcg::PcgParams;
-use crate::position::{update_positions, BroydenParams, PositionRule, Trajectory};
-use crate::projection::{check_finite, Projected, Projection, StepStart};
+use crate::geometry::domain::Domain;
+use crate::linalg::ic0::Ic0;
+use crate::sph::neighbourhood::Neighbourhood;
+use crate::sph::operators::{gradient, laplacian};
+use crate::sph::particles::Particles;
+use crate::time::model::{Model, Motion, Scheme, StepStats};
+use crate::time::position::{update_positions, Trajectory};
+use crate::time::projection::{check_finite, Projected, Projection, StepStart};
 use crate::timings::{Phase, Timings};
-
-/// The projection scheme (METHOD.md §2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Scheme {
-    /// `q^{n+1/2} = 0`.
-    #[default]
-    Pmiii,
-    /// `q^{n+1/2} = p^{n-1/2}`.
-    Pmii,
-}
-
-/// Whether particles move with the flow.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Motion {
-    /// Lagrangian: positions follow METHOD.md §6.
-    #[default]
-    Lagrangian,
-    /// Particles held at their initial positions (an Eulerian check of the spatial scheme).
-    Frozen,
-}
-
-/// Numerical settings of the step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepParams {
-    /// Time step (dimensionless).
-    pub dt: f64,
-    /// Projection scheme.
-    pub scheme: Scheme,
-    /// Particle motion.
-    pub motion: Motion,
-    /// Linear solver settings (both systems).
-    pub pcg: PcgParams,
-    /// Preconditioner of both systems.
-    pub preconditioner: Preconditioner,
-    /// Outer iterations stop when no particle moves more than this times `dx`.
-    pub position_tolerance: f64,
-    /// At most this many outer iterations per step.
-    pub max_position_iterations: usize,
-    /// Per-particle Broyden settings.
-    pub broyden: BroydenParams,
-    /// How the velocity at a trial position is evaluated in §6.
-    pub position_rule: PositionRule,
-}
-
-/// The fixed data of a run: geometry, boundaries and physics (dimensionless).
-#[derive(Debug, Clone)]
-pub struct Model {
-    /// The box and its periodic axes.
-    pub domain: Domain,
-    /// Straight boundaries.
-    pub boundaries: Vec<Boundary>,
-    /// The kernel, `h = k dx`.
-    pub kernel: CubicSpline,
-    /// Initial spacing.
-    pub dx: f64,
-    /// Reynolds number.
-    pub re: f64,
-    /// Body force `f` (dimensionless, constant in time).
-    pub body_force: [f64; 2],
-    /// Numerical settings.
-    pub params: StepParams,
-}
-
-/// Iteration counts of one step.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct StepStats {
-    /// PCG iterations over all viscous solves of the step.
-    pub viscous_iterations: usize,
-    /// Number of viscous solves (two per outer iteration).
-    pub viscous_solves: usize,
-    /// PCG iterations over all pressure solves.
-    pub pressure_iterations: usize,
-    /// Number of pressure solves.
-    pub pressure_solves: usize,
-    /// Outer position iterations (0 for frozen particles).
-    pub position_iterations: usize,
-    /// Largest per-particle Broyden iteration count.
-    pub broyden_iterations: usize,
-}
 
 /// The solver: model, particles and time.
 #[derive(Debug, Clone)]
@@ -108,7 +26,7 @@ pub struct Solver {
     pub steps: usize,
     /// Time spent per phase.
     pub timings: Timings,
-    frozen: Option<Configuration>,
+    frozen: Option<Neighbourhood>,
     /// IC(0) factors of the viscous x, viscous y and pressure matrices, reused by the later outer
     /// iterations of a step (and by every step when particles are frozen): PCG converges with any
     /// SPD preconditioner, and the configuration changes little between outer iterations.
@@ -129,11 +47,11 @@ impl Solver {
         }
     }
 
-    fn configure(&mut self, pos: Vec<[f64; 2]>) -> Configuration {
+    fn configure(&mut self, pos: Vec<[f64; 2]>) -> Neighbourhood {
         let m = &self.model;
         let v = self.particles.volume;
         self.timings.time(Phase::Neighbours, || {
-            Configuration::new(pos, &m.domain, &m.boundaries, &m.kernel, v)
+            Neighbourhood::new(pos, &m.domain, &m.boundaries, &m.kernel, v)
         })
     }
 
@@ -206,7 +124,7 @@ impl Solver {
 
     fn project(
         &mut self,
-        conf: &Configuration,
+        conf: &Neighbourhood,
         start: &StepStart,
         guess: Option<&Projected>,
         step: usize,
@@ -223,7 +141,7 @@ impl Solver {
         projection.run(start, guess)
     }
 
-    fn step_start(&mut self, conf_n: &Configuration) -> StepStart {
+    fn step_start(&mut self, conf_n: &Neighbourhood) -> StepStart {
         let rhs0 = self.explicit_rhs(conf_n);
         let dt_gphi = self.scaled_phi_gradient(conf_n, self.model.params.dt);
         let p = &self.particles;
@@ -238,7 +156,7 @@ impl Solver {
 
     /// `u^n + (dt / 2Re) [lap u^n] + dt f` per component, on configuration `n` with the wall
     /// values of `u^n`.
-    fn explicit_rhs(&mut self, conf: &Configuration) -> [Vec<f64>; 2] {
+    fn explicit_rhs(&mut self, conf: &Neighbourhood) -> [Vec<f64>; 2] {
         let m = &self.model;
         let u = &self.particles.vel;
         let coef = m.params.dt / (2.0 * m.re);
@@ -255,7 +173,7 @@ impl Solver {
         })
     }
 
-    fn scaled_phi_gradient(&mut self, conf: &Configuration, dt: f64) -> Vec<[f64; 2]> {
+    fn scaled_phi_gradient(&mut self, conf: &Neighbourhood, dt: f64) -> Vec<[f64; 2]> {
         let m = &self.model;
         let phi = &self.particles.phi;
         self.timings.time(Phase::Assembly, || {
@@ -270,7 +188,7 @@ impl Solver {
     /// METHOD.md §6 for every particle on configuration `conf`.
     fn move_particles(
         &mut self,
-        conf: &Configuration,
+        conf: &Neighbourhood,
         vel: &[[f64; 2]],
         step: usize,
         stats: &mut StepStats,

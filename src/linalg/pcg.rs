@@ -1,7 +1,7 @@
 //! Conjugate gradient preconditioned by IC(0), for the SPD systems of METHOD.md §5.
 
-use crate::ic0::Ic0;
-use crate::sparse::Csr;
+use crate::linalg::csr::Csr;
+use crate::linalg::ic0::Ic0;
 
 /// Settings of a solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -159,7 +159,7 @@ mod tests {
         assert!(res <= 1e-12 && (res - info.residual).abs() < 1e-13);
         // IC(0) on a 1600-unknown Laplacian: unpreconditioned CG needs ~120
         assert!(info.iterations < 60, "{} iterations", info.iterations);
-        let err = crate::sparse::max_abs_diff(&x, &x_true);
+        let err = crate::linalg::csr::max_abs_diff(&x, &x_true);
         assert!(err < 1e-8, "error {err}");
     }
 
@@ -175,12 +175,12 @@ mod tests {
         };
         let mut its = Vec::new();
         for pre in [
-            crate::ic0::Preconditioner::Ic0,
-            crate::ic0::Preconditioner::Mic0,
+            crate::linalg::ic0::Preconditioner::Ic0,
+            crate::linalg::ic0::Preconditioner::Mic0,
         ] {
             let mut x = vec![0.0; a.n()];
             let info = solve(&a, &pre.factor(&a).unwrap(), &b, &mut x, params).unwrap();
-            let err = crate::sparse::max_abs_diff(&x, &x_true);
+            let err = crate::linalg::csr::max_abs_diff(&x, &x_true);
             assert!(err < 1e-6, "{pre:?}: error {err}");
             its.push(info.iterations);
         }

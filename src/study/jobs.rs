@@ -1,8 +1,8 @@
 //! The error study of METHOD.md §10: many runs of one case over `k = h/dx`, `N`, scheme and
 //! particle motion, in parallel, with the error of each against the exact solution.
 
-use crate::cases::{setup, Setup};
-use crate::config::CaseConfig;
+use crate::case::settings::CaseSettings;
+use crate::case::setup::{setup, Setup};
 use crate::error::{Error, Result};
 use crate::run::{run, RunOptions};
 use rayon::prelude::*;
@@ -117,7 +117,7 @@ pub fn parse_list<T: std::str::FromStr>(flag: &str, text: &str) -> Result<Vec<T>
 }
 
 /// Validates every job on `case` with `sets` before anything runs; errors name the study flag.
-pub fn prepare(case: &Path, sets: &[String], jobs: &[Job]) -> Result<Vec<(Job, CaseConfig)>> {
+pub fn prepare(case: &Path, sets: &[String], jobs: &[Job]) -> Result<Vec<(Job, CaseSettings)>> {
     let mut out = Vec::with_capacity(jobs.len());
     for job in jobs {
         let mut all = sets.to_vec();
@@ -127,7 +127,7 @@ pub fn prepare(case: &Path, sets: &[String], jobs: &[Job]) -> Result<Vec<(Job, C
             format!("resolution.n={}", job.n),
             format!("kernel.k={}", job.k),
         ]);
-        let cfg = CaseConfig::load(case, &all).map_err(|e| to_flag(e, job))?;
+        let cfg = CaseSettings::load(case, &all).map_err(|e| to_flag(e, job))?;
         require_exact(case, &setup(&cfg))?;
         out.push((job.clone(), cfg));
     }
@@ -171,7 +171,7 @@ fn to_flag(e: Error, job: &Job) -> Error {
 /// Runs all prepared jobs in parallel (largest first); `tick` is called after each. A run that
 /// diverges is recorded with NaN errors and its reason, and the study goes on; it fails only
 /// if every run does.
-pub fn run_all(prepared: Vec<(Job, CaseConfig)>, tick: impl Fn() + Sync) -> Result<Vec<Point>> {
+pub fn run_all(prepared: Vec<(Job, CaseSettings)>, tick: impl Fn() + Sync) -> Result<Vec<Point>> {
     let mut prepared = prepared;
     prepared.sort_by(|a, b| cost(&b.1).total_cmp(&cost(&a.1)));
     let results: Vec<(Point, Option<Error>)> = prepared
@@ -230,7 +230,7 @@ pub fn run_all(prepared: Vec<(Job, CaseConfig)>, tick: impl Fn() + Sync) -> Resu
 }
 
 /// Relative cost of a run: particles x neighbours x steps.
-fn cost(cfg: &CaseConfig) -> f64 {
+fn cost(cfg: &CaseSettings) -> f64 {
     (cfg.n * cfg.n) as f64 * cfg.k * cfg.k * cfg.n_steps() as f64
 }
 
@@ -314,7 +314,7 @@ mod tests {
     #[test]
     fn a_case_without_exact_solution_is_rejected() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/poiseuille.toml");
-        let mut s = setup(&CaseConfig::load(&path, &[]).unwrap());
+        let mut s = setup(&CaseSettings::load(&path, &[]).unwrap());
         assert!(require_exact(&path, &s).is_ok());
         s.exact = None;
         let err = require_exact(&path, &s).unwrap_err();

@@ -1,19 +1,8 @@
 //! Output units (METHOD.md §1): the solver works in dimensionless variables; output can be
 //! written in them or converted back with the reference length `H`, velocity `U` and viscosity.
 
-use crate::config::CaseConfig;
-use crate::particles::Particles;
-
-/// The unit system of the written fields.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Units {
-    /// `x*, u*, t*, p*, phi*` as the solver has them.
-    #[default]
-    Dimensionless,
-    /// SI: `x = H x*`, `u = U u*`, `t = (H/U) t*`, `p = (eta U / H) p*`, `phi = U^2 phi*`.
-    Physical,
-}
+use crate::case::settings::{CaseSettings, Units};
+use crate::sph::particles::Particles;
 
 /// Factors from dimensionless to written values.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,7 +21,7 @@ pub struct Scales {
 
 impl Scales {
     /// The factors for the case's `output.units`.
-    pub fn of(cfg: &CaseConfig) -> Self {
+    pub fn of(cfg: &CaseSettings) -> Self {
         match cfg.units {
             Units::Dimensionless => Self {
                 length: 1.0,
@@ -70,8 +59,9 @@ mod tests {
 
     #[test]
     fn physical_scales_of_the_seed_case() {
-        let text = include_str!("../cases/poiseuille.toml");
-        let mut cfg = CaseConfig::parse(text, "p.toml", &["output.units=physical".into()]).unwrap();
+        let text = include_str!("../../cases/poiseuille.toml");
+        let mut cfg =
+            CaseSettings::parse(text, "p.toml", &["output.units=physical".into()]).unwrap();
         let s = Scales::of(&cfg);
         // H = 1e-3 m, U = 1.25e-5 m/s: t = 80 s per unit, p = 1.25e-5 Pa per unit
         assert!((s.length - 1e-3).abs() < 1e-18 && (s.velocity - 1.25e-5).abs() < 1e-20);

@@ -1,11 +1,11 @@
 //! Restart files: the solver state at a step, written atomically next to the outputs, from
 //! which `isph run --restart` continues bit for bit.
 
-use crate::config::CaseConfig;
+use crate::case::settings::CaseSettings;
 use crate::error::{Error, Result};
-use crate::output::write_atomic;
-use crate::particles::Particles;
-use crate::step::Solver;
+use crate::io::output::write_atomic;
+use crate::sph::particles::Particles;
+use crate::time::step::Solver;
 use std::path::Path;
 
 const FORMAT: &str = "isph-checkpoint-1";
@@ -39,7 +39,7 @@ pub struct Checkpoint {
 
 impl Checkpoint {
     /// The state of `solver`.
-    pub fn of(cfg: &CaseConfig, solver: &Solver) -> Self {
+    pub fn of(cfg: &CaseSettings, solver: &Solver) -> Self {
         let p = &solver.particles;
         Self {
             format: FORMAT.into(),
@@ -82,7 +82,7 @@ impl Checkpoint {
     }
 
     /// Puts the state into `solver` after checking that it belongs to this case.
-    pub fn restore(self, cfg: &CaseConfig, solver: &mut Solver, path: &Path) -> Result<()> {
+    pub fn restore(self, cfg: &CaseSettings, solver: &mut Solver, path: &Path) -> Result<()> {
         let bad = |m: String| Error::Argument {
             flag: format!("--restart {}", path.display()),
             message: m,

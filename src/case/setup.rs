@@ -1,14 +1,14 @@
-//! The shipped flows: geometry, boundaries, forcing and exact solution from a [`CaseConfig`].
+//! The shipped flows: geometry, boundaries, forcing and exact solution from a [`CaseSettings`].
 
-use crate::boundary::{Boundary, BoundaryKind};
-use crate::config::{CaseConfig, Flow};
-use crate::domain::Domain;
-use crate::exact::{Couette, ExactSolution, Poiseuille};
-use crate::kernel::CubicSpline;
-use crate::particles::Particles;
-use crate::pcg::PcgParams;
-use crate::position::BroydenParams;
-use crate::step::{Model, StepParams};
+use crate::boundary::conditions::{Boundary, BoundaryKind};
+use crate::case::settings::{CaseSettings, Flow};
+use crate::flows::exact::{Couette, ExactSolution, Poiseuille};
+use crate::geometry::domain::Domain;
+use crate::linalg::pcg::PcgParams;
+use crate::sph::kernel::CubicSpline;
+use crate::sph::particles::Particles;
+use crate::time::model::{Model, StepParams};
+use crate::time::position::BroydenParams;
 
 /// Everything a run starts from.
 pub struct Setup {
@@ -30,7 +30,7 @@ fn wall(name: &str, y: f64, outward: f64, kind: BoundaryKind) -> Boundary {
 }
 
 /// Builds the run described by `cfg`.
-pub fn setup(cfg: &CaseConfig) -> Setup {
+pub fn setup(cfg: &CaseSettings) -> Setup {
     let (n, dx, re) = (cfg.n, cfg.dx(), cfg.re());
     let (domain, boundaries, particles, body_force, exact): (_, _, _, _, Box<dyn ExactSolution>) =
         match cfg.flow {

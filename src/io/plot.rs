@@ -1,12 +1,12 @@
 //! PNG line plots for the error study (plotters, with the font shipped in `assets/`).
 
 use crate::error::{Error, Result};
-use crate::output::write_atomic;
+use crate::io::output::write_atomic;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 fn register_font() {
     static ONCE: Once = Once::new();

@@ -1,0 +1,3 @@
+//! Exact and reference solutions of the flows, for error measurement.
+
+pub mod exact;

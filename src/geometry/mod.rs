@@ -1,0 +1,3 @@
+//! Plane geometry: the periodic box.
+
+pub mod domain;

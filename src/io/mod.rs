@@ -1,0 +1,7 @@
+//! Files a run writes and reads: atomic writes, ParaView, checkpoints, output units, plots.
+
+pub mod checkpoint;
+pub mod output;
+pub mod plot;
+pub mod units;
+pub mod vtk;

@@ -1,0 +1,9 @@
+//! The SPH discretisation: kernel (§3), particles, neighbour search, operators (§4), the sparse
+//! systems of §5, and one particle configuration with its images (`Neighbourhood`).
+
+pub mod assembly;
+pub mod kernel;
+pub mod neighbourhood;
+pub mod neighbours;
+pub mod operators;
+pub mod particles;

@@ -1,0 +1,4 @@
+//! The error study of METHOD.md §10: jobs over (scheme, motion, N, k) and their reports.
+
+pub mod jobs;
+pub mod report;

@@ -1,0 +1,90 @@
+//! What a time step is given: the scheme, the particle motion, the numerical settings, the fixed
+//! model (geometry, boundaries, physics) and the iteration counts a step reports.
+
+use crate::boundary::conditions::Boundary;
+use crate::geometry::domain::Domain;
+use crate::linalg::ic0::Preconditioner;
+use crate::linalg::pcg::PcgParams;
+use crate::sph::kernel::CubicSpline;
+use crate::time::position::{BroydenParams, PositionRule};
+
+/// The projection scheme (METHOD.md §2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scheme {
+    /// `q^{n+1/2} = 0`.
+    #[default]
+    Pmiii,
+    /// `q^{n+1/2} = p^{n-1/2}`.
+    Pmii,
+}
+
+/// Whether particles move with the flow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Motion {
+    /// Lagrangian: positions follow METHOD.md §6.
+    #[default]
+    Lagrangian,
+    /// Particles held at their initial positions (an Eulerian check of the spatial scheme).
+    Frozen,
+}
+
+/// Numerical settings of the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepParams {
+    /// Time step (dimensionless).
+    pub dt: f64,
+    /// Projection scheme.
+    pub scheme: Scheme,
+    /// Particle motion.
+    pub motion: Motion,
+    /// Linear solver settings (both systems).
+    pub pcg: PcgParams,
+    /// Preconditioner of both systems.
+    pub preconditioner: Preconditioner,
+    /// Outer iterations stop when no particle moves more than this times `dx`.
+    pub position_tolerance: f64,
+    /// At most this many outer iterations per step.
+    pub max_position_iterations: usize,
+    /// Per-particle Broyden settings.
+    pub broyden: BroydenParams,
+    /// How the velocity at a trial position is evaluated in §6.
+    pub position_rule: PositionRule,
+}
+
+/// The fixed data of a run: geometry, boundaries and physics (dimensionless).
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// The box and its periodic axes.
+    pub domain: Domain,
+    /// Straight boundaries.
+    pub boundaries: Vec<Boundary>,
+    /// The kernel, `h = k dx`.
+    pub kernel: CubicSpline,
+    /// Initial spacing.
+    pub dx: f64,
+    /// Reynolds number.
+    pub re: f64,
+    /// Body force `f` (dimensionless, constant in time).
+    pub body_force: [f64; 2],
+    /// Numerical settings.
+    pub params: StepParams,
+}
+
+/// Iteration counts of one step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepStats {
+    /// PCG iterations over all viscous solves of the step.
+    pub viscous_iterations: usize,
+    /// Number of viscous solves (two per outer iteration).
+    pub viscous_solves: usize,
+    /// PCG iterations over all pressure solves.
+    pub pressure_iterations: usize,
+    /// Number of pressure solves.
+    pub pressure_solves: usize,
+    /// Outer position iterations (0 for frozen particles).
+    pub position_iterations: usize,
+    /// Largest per-particle Broyden iteration count.
+    pub broyden_iterations: usize,
+}
