@@ -7,6 +7,7 @@
 pub mod boundary;
 pub mod case;
 pub mod error;
+pub mod expression;
 pub mod flows;
 pub mod geometry;
 pub mod io;

@@ -64,6 +64,9 @@ struct StudyCommon {
     /// Particle motions, comma-separated: lagrangian,frozen (default: the case's).
     #[arg(long)]
     motion: Option<String>,
+    /// The error measured: velocity (RMS of |u - u_exact|) or pressure (means removed).
+    #[arg(long, default_value = "velocity")]
+    metric: String,
 }
 
 #[derive(Subcommand)]
@@ -145,12 +148,27 @@ fn execute(command: Command) -> anyhow::Result<()> {
             tracing::info!(case = %case.display(), n = cfg.n, k = cfg.k, "starting");
             let s = isph::run::run(&cfg, &opts)
                 .with_context(|| format!("running {}", case.display()))?;
+            let (vel, pres) = (s.velocity_error, s.pressure_error);
             println!(
-                "{}: {} {} N={} k={} particles={} steps={} rms_error_u={:.3e} max_error_u={:.3e} max|v|={:.1e} \
-                 cg(visc/pres)={:.1}/{:.1} outer={:.2} wall={:.2}s -> {}",
-                s.case, format!("{:?}", s.scheme).to_lowercase(), format!("{:?}", s.motion).to_lowercase(), s.n, s.k,
-                s.n_particles, s.n_steps, s.rms_error_u, s.max_error_u, s.max_abs_v, s.mean_cg_iterations_viscous,
-                s.mean_cg_iterations_pressure, s.mean_position_iterations, s.wall_seconds, out.display()
+                "{}: {} {} N={} k={} particles={} steps={} velocity_rms={:.3e} (relative {:.3e}) \
+                 pressure_rms={:.3e} max|div u|={:.1e} cg(visc/pres)={:.1}/{:.1} outer={:.2} \
+                 wall={:.2}s -> {}",
+                s.case,
+                format!("{:?}", s.scheme).to_lowercase(),
+                format!("{:?}", s.motion).to_lowercase(),
+                s.n,
+                s.k,
+                s.n_particles,
+                s.n_steps,
+                vel.map_or(f64::NAN, |e| e.rms),
+                vel.map_or(f64::NAN, |e| e.rms_relative),
+                pres.map_or(f64::NAN, |e| e.rms),
+                s.max_divergence,
+                s.mean_cg_iterations_viscous,
+                s.mean_cg_iterations_pressure,
+                s.mean_position_iterations,
+                s.wall_seconds,
+                out.display()
             );
             Ok(())
         }
@@ -167,11 +185,12 @@ fn make_output_dir(out: &std::path::Path) -> Result<(), isph::Error> {
 }
 
 fn study(kind: StudyKind) -> anyhow::Result<()> {
-    use isph::study::jobs::{parse_k, parse_list, prepare, run_all, Job};
+    use isph::study::jobs::{parse_k, parse_list, prepare, run_all, Job, Metric};
     let (name, common, k, n) = match kind {
         StudyKind::KScan { common, k, n } => ("kscan", common, k, n),
         StudyKind::Convergence { common, k, n } => ("convergence", common, k, n),
     };
+    let metric = Metric::parse(&common.metric)?;
     let ks = parse_k(&k)?;
     let ns: Vec<usize> = parse_list("--n", &n)?;
     let base = isph::case::settings::CaseSettings::load(&common.case, &common.set)?;
@@ -194,7 +213,7 @@ fn study(kind: StudyKind) -> anyhow::Result<()> {
     let bar = std::io::stderr()
         .is_terminal()
         .then(|| indicatif::ProgressBar::new(jobs.len() as u64));
-    let points = run_all(prepared, || {
+    let points = run_all(prepared, metric, || {
         if let Some(b) = &bar {
             b.inc(1);
         }

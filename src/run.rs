@@ -1,16 +1,17 @@
 //! A whole run: set up a case, step to `t_end`, measure errors, write outputs.
 
+use crate::case::settings::CaseSettings;
 use crate::case::settings::Units;
-use crate::case::settings::{CaseSettings, Flow};
 use crate::case::setup::setup;
 use crate::error::Result;
 use crate::flows::exact::ExactSolution;
+use crate::flows::metrics::{field_errors, FieldErrors, PressureError, VelocityError};
 use crate::io::checkpoint::Checkpoint;
+use crate::io::history::ErrorHistory;
 use crate::io::output::{create_dir, profile_csv, write_atomic};
 use crate::io::units::Scales;
 use crate::io::vtk::Series;
 use crate::linalg::ic0::Preconditioner;
-use crate::sph::particles::Particles;
 use crate::time::model::{Motion, Scheme, StepStats};
 use crate::time::position::PositionRule;
 use crate::time::step::Solver;
@@ -34,8 +35,6 @@ pub struct RunOptions {
 pub struct Summary {
     /// Case name.
     pub case: String,
-    /// The flow.
-    pub flow: Flow,
     /// PMIII or PMII.
     pub scheme: Scheme,
     /// Lagrangian or frozen particles.
@@ -66,12 +65,18 @@ pub struct Summary {
     pub dt: f64,
     /// Final time.
     pub t_end: f64,
-    /// RMS of `u - u_exact` over the particles at `t_end`.
-    pub rms_error_u: f64,
-    /// Largest `|u - u_exact|`.
-    pub max_error_u: f64,
-    /// Largest spurious cross-stream velocity `|v|`.
-    pub max_abs_v: f64,
+    /// Error of the velocity vector at `t_end` (absent without an exact solution).
+    pub velocity_error: Option<VelocityError>,
+    /// Error of `p^{n+1/2}` against the exact pressure at `t_end - dt/2`, means removed.
+    pub pressure_error: Option<PressureError>,
+    /// RMS error of `u_x` alone at `t_end` (NaN without an exact solution).
+    pub rms_error_ux: f64,
+    /// Largest error of `u_x`.
+    pub max_error_ux: f64,
+    /// Largest `|u_y|` (spurious cross-stream velocity of flows along x).
+    pub max_abs_uy: f64,
+    /// `max |div u^{n+1}|` of the last step.
+    pub max_divergence: f64,
     /// `max p - min p` at `t_end` (0 for uniform pressure).
     pub pressure_range: f64,
     /// Mean PCG iterations per viscous solve.
@@ -90,16 +95,11 @@ pub struct Summary {
     pub timings: Timings,
 }
 
-/// Errors of `u` against the exact solution: `(rms, max, max |v|)`.
-pub fn velocity_errors(p: &Particles, exact: &dyn ExactSolution, t: f64) -> (f64, f64, f64) {
-    let (mut s2, mut mx, mut mv) = (0.0, 0.0f64, 0.0f64);
-    for (x, u) in p.pos.iter().zip(&p.vel) {
-        let e = u[0] - exact.velocity(*x, t)[0];
-        s2 += e * e;
-        mx = mx.max(e.abs());
-        mv = mv.max(u[1].abs());
-    }
-    ((s2 / p.len() as f64).sqrt(), mx, mv)
+/// Errors of every field of `solver` against `exact` (pressure half a step back).
+pub fn errors_now(solver: &Solver, exact: &dyn ExactSolution) -> FieldErrors {
+    let t = solver.t;
+    let t_half = t - 0.5 * solver.model.params.dt;
+    field_errors(&solver.particles, exact, t, t_half)
 }
 
 /// Where a run writes, and in which units.
@@ -107,24 +107,29 @@ struct Writer {
     dir: PathBuf,
     series: Option<Series>,
     scales: Scales,
+    history: ErrorHistory,
 }
 
 impl Writer {
-    fn new(dir: &Path, cfg: &CaseSettings) -> Result<Self> {
+    fn new(dir: &Path, cfg: &CaseSettings, restart_step: usize) -> Result<Self> {
         create_dir(dir)?;
         let series = cfg.vtk.then(|| Series::new(dir, &cfg.name));
         Ok(Self {
             dir: dir.to_path_buf(),
             series,
             scales: Scales::of(cfg),
+            history: ErrorHistory::resume(&dir.join(ErrorHistory::FILE), restart_step),
         })
     }
 
-    /// A ParaView frame and the restart file.
+    /// A ParaView frame, the error history so far and the restart file.
     fn frame(&mut self, cfg: &CaseSettings, solver: &Solver) -> Result<()> {
         if let Some(ser) = self.series.as_mut() {
             let t = solver.t * self.scales.time;
             ser.write(solver.steps, t, &self.scales.particles(&solver.particles))?;
+        }
+        if !self.history.is_empty() {
+            self.history.write(&self.dir.join(ErrorHistory::FILE))?;
         }
         Checkpoint::of(cfg, solver).write(&self.dir.join("checkpoint.json"))
     }
@@ -137,18 +142,19 @@ impl Writer {
         exact: Option<&dyn ExactSolution>,
     ) -> Result<()> {
         if let Some(e) = exact {
-            let s = &self.scales;
+            let (l, v) = (self.scales.length, self.scales.velocity);
             let p = &solver.particles;
             let rows: Vec<_> = p
                 .pos
                 .iter()
                 .zip(&p.vel)
                 .map(|(x, u)| {
-                    (
-                        x[1] * s.length,
-                        u[0] * s.velocity,
-                        e.velocity(*x, solver.t)[0] * s.velocity,
-                    )
+                    [
+                        x[0] * l,
+                        x[1] * l,
+                        u[0] * v,
+                        e.velocity(*x, solver.t)[0] * v,
+                    ]
                 })
                 .collect();
             write_atomic(&self.dir.join("profile.csv"), &profile_csv(&rows))?;
@@ -172,7 +178,7 @@ pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let mut writer = opts
         .out
         .as_deref()
-        .map(|d| Writer::new(d, cfg))
+        .map(|d| Writer::new(d, cfg, first - 1))
         .transpose()?;
     if let Some(w) = writer.as_mut() {
         w.frame(cfg, &solver)?;
@@ -182,6 +188,10 @@ pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     for step in first..=n_steps {
         let st = solver.step()?;
         accumulate(&mut total, &st);
+        if let (Some(w), Some(e)) = (writer.as_mut(), exact.as_deref()) {
+            let errors = errors_now(&solver, e);
+            w.history.push(step, solver.t, &errors, st.max_divergence);
+        }
         let frame = step == n_steps || (cfg.output_interval > 0 && step % cfg.output_interval == 0);
         if let (Some(w), true) = (writer.as_mut(), frame) {
             w.frame(cfg, &solver)?;
@@ -200,14 +210,8 @@ pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         b.finish_and_clear();
     }
     let done = n_steps + 1 - first;
-    let summary = summarize(
-        cfg,
-        &solver,
-        exact.as_deref(),
-        &total,
-        done,
-        start.elapsed().as_secs_f64(),
-    );
+    let wall = start.elapsed().as_secs_f64();
+    let summary = summarize(cfg, &solver, exact.as_deref(), &total, done, wall);
     if let Some(w) = &writer {
         w.finish(&summary, &solver, exact.as_deref())?;
     }
@@ -223,13 +227,12 @@ fn summarize(
     done: usize,
     wall: f64,
 ) -> Summary {
-    let nan = (f64::NAN, f64::NAN, f64::NAN);
-    let (rms, max, max_v) = exact.map_or(nan, |e| velocity_errors(&solver.particles, e, solver.t));
+    let errors = exact.map(|e| errors_now(solver, e));
+    let nan = f64::NAN;
     let pr = &solver.particles.pressure;
     let ratio = |a: usize, b: usize| if b == 0 { 0.0 } else { a as f64 / b as f64 };
     Summary {
         case: cfg.name.clone(),
-        flow: cfg.flow,
         scheme: cfg.scheme,
         motion: cfg.motion,
         position_update: cfg.position_rule,
@@ -245,9 +248,12 @@ fn summarize(
         dx: cfg.dx(),
         dt: cfg.dt,
         t_end: solver.t,
-        rms_error_u: rms,
-        max_error_u: max,
-        max_abs_v: max_v,
+        velocity_error: errors.map(|e| e.velocity),
+        pressure_error: errors.and_then(|e| e.pressure),
+        rms_error_ux: errors.map_or(nan, |e| e.rms_ux),
+        max_error_ux: errors.map_or(nan, |e| e.max_ux),
+        max_abs_uy: errors.map_or(nan, |e| e.max_abs_uy),
+        max_divergence: total.max_divergence,
         pressure_range: pr.iter().copied().fold(f64::MIN, f64::max)
             - pr.iter().copied().fold(f64::MAX, f64::min),
         mean_cg_iterations_viscous: ratio(total.viscous_iterations, total.viscous_solves),
@@ -267,6 +273,8 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
     total.pressure_solves += st.pressure_solves;
     total.position_iterations += st.position_iterations;
     total.broyden_iterations = total.broyden_iterations.max(st.broyden_iterations);
+    // the last step's
+    total.max_divergence = st.max_divergence;
 }
 
 fn progress_bar(n: usize, done: usize) -> indicatif::ProgressBar {

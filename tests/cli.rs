@@ -89,7 +89,12 @@ fn bad_case_files_are_rejected_with_exit_code_2() {
             "dt = 0.0",
             vec!["time.dt", "positive"],
         ),
-        ("odd", "n = 40", "n = 41", vec!["resolution.n", "even"]),
+        (
+            "odd",
+            "n = 40",
+            "n = 41",
+            vec!["resolution.n", "wall[0]", "20.5 spacings"],
+        ),
         (
             "scheme",
             "\"pmiii\"",
@@ -165,9 +170,9 @@ fn a_run_writes_summary_profile_and_paraview_series() {
         "dx",
         "dt",
         "t_end",
-        "rms_error_u",
-        "max_error_u",
-        "max_abs_v",
+        "rms_error_ux",
+        "max_error_ux",
+        "max_abs_uy",
         "mean_cg_iterations_viscous",
         "mean_cg_iterations_pressure",
         "mean_position_iterations",
@@ -178,10 +183,10 @@ fn a_run_writes_summary_profile_and_paraview_series() {
     assert_eq!(v["n_particles"], 50);
     assert_eq!(v["n_steps"], 4);
     let profile = std::fs::read_to_string(dir.join("profile.csv")).unwrap();
-    assert!(profile.starts_with("y,u,u_exact\n") && profile.lines().count() == 51);
+    assert!(profile.starts_with("x,y,u,u_exact\n") && profile.lines().count() == 51);
     let pvd = std::fs::read_to_string(dir.join("poiseuille.pvd")).unwrap();
     assert_eq!(pvd.matches("<DataSet").count(), 3);
-    assert!(String::from_utf8_lossy(&out.stdout).contains("rms_error_u="));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("velocity_rms="));
 }
 
 #[test]
@@ -259,8 +264,8 @@ fn physical_units_scale_the_profile() {
     let (dimless, physical) = (read("dimensionless"), read("physical"));
     assert_eq!(dimless.len(), physical.len());
     for (a, b) in dimless.iter().zip(&physical) {
-        assert!((b[0] - a[0] * 1e-3).abs() < 1e-15);
-        assert!((b[1] - a[1] * 1.25e-5).abs() < 1e-17 && (b[2] - a[2] * 1.25e-5).abs() < 1e-17);
+        assert!((b[0] - a[0] * 1e-3).abs() < 1e-15 && (b[1] - a[1] * 1e-3).abs() < 1e-15);
+        assert!((b[2] - a[2] * 1.25e-5).abs() < 1e-17 && (b[3] - a[3] * 1.25e-5).abs() < 1e-17);
     }
 }
 

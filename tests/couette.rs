@@ -17,7 +17,7 @@ fn lagrangian_error_is_small() {
     let s = run_case("couette.toml", &sets(40, 1.544, "lagrangian"));
     eprintln!(
         "couette lagrangian N=40: rms {:.3e}, max |v| {:.2e}",
-        s.rms_error_u, s.max_abs_v
+        s.rms_error_ux, s.max_abs_uy
     );
-    assert!(s.rms_error_u < 6e-4 && s.max_abs_v < 3e-3);
+    assert!(s.rms_error_ux < 6e-4 && s.max_abs_uy < 3e-3);
 }

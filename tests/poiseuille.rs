@@ -19,15 +19,15 @@ fn lagrangian_best_k_error_and_order() {
     let k = 1.544;
     let s20 = run_case("poiseuille.toml", &sets(20, k, "lagrangian"));
     let s40 = run_case("poiseuille.toml", &sets(40, k, "lagrangian"));
-    let o = orders(&[s20.rms_error_u, s40.rms_error_u]);
+    let o = orders(&[s20.rms_error_ux, s40.rms_error_ux]);
     eprintln!(
         "lagrangian k = {k}: N=20 {:.3e}, N=40 {:.3e}, order {o:?}",
-        s20.rms_error_u, s40.rms_error_u
+        s20.rms_error_ux, s40.rms_error_ux
     );
-    assert!(s40.rms_error_u <= 1.5e-3, "{}", s40.rms_error_u);
+    assert!(s40.rms_error_ux <= 1.5e-3, "{}", s40.rms_error_ux);
     assert!(o[0] >= 1.8);
     // no spurious cross-stream flow to speak of, and the outer iterations converge quickly
-    assert!(s40.max_abs_v < 1e-4, "max |v| = {}", s40.max_abs_v);
+    assert!(s40.max_abs_uy < 1e-4, "max |v| = {}", s40.max_abs_uy);
     assert!(s40.mean_position_iterations <= 3.0);
 }
 
@@ -57,9 +57,9 @@ fn pmii_matches_pmiii_and_pressure_is_uniform() {
     let p2 = run_case("poiseuille.toml", &s);
     eprintln!(
         "PMIII {:.4e} (p range {:.2e}), PMII {:.4e} (p range {:.2e})",
-        p3.rms_error_u, p3.pressure_range, p2.rms_error_u, p2.pressure_range
+        p3.rms_error_ux, p3.pressure_range, p2.rms_error_ux, p2.pressure_range
     );
-    assert!((p3.rms_error_u - p2.rms_error_u).abs() < 0.05 * p3.rms_error_u);
+    assert!((p3.rms_error_ux - p2.rms_error_ux).abs() < 0.05 * p3.rms_error_ux);
     // The forcing is equivalent to a pressure drop of 8 per unit length. PMIII is uniform to
     // 2.5e-4 of it; PMII accumulates -(1/2) div u* in p^{n+1/2} over the steps: 2.5e-3 of it.
     assert!(
@@ -107,7 +107,7 @@ fn mic0_preconditioner_gives_the_same_solution_in_fewer_iterations() {
         "pressure iterations: IC(0) {:.1}, MIC(0) {:.1}",
         ic.mean_cg_iterations_pressure, mic.mean_cg_iterations_pressure
     );
-    assert!((ic.rms_error_u - mic.rms_error_u).abs() < 1e-8);
+    assert!((ic.rms_error_ux - mic.rms_error_ux).abs() < 1e-8);
     assert!(mic.mean_cg_iterations_pressure < ic.mean_cg_iterations_pressure);
 }
 

@@ -1,6 +1,6 @@
 //! The error study (METHOD.md §10): where the error minimum in k lies, and the study's CLI.
 
-use isph::study::jobs::{minima, parse_k, prepare, run_all, Job};
+use isph::study::jobs::{minima, parse_k, prepare, run_all, Job, Metric};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -28,7 +28,7 @@ fn jobs(n: usize, ks: &[f64], motion: &str) -> Vec<Job> {
 fn kscan_minimum_near_one_and_a_half_at_n40() {
     let ks = parse_k("1.3:1.8:0.02").unwrap();
     let prepared = prepare(&case("poiseuille.toml"), &[], &jobs(40, &ks, "lagrangian")).unwrap();
-    let points = run_all(prepared, || {}).unwrap();
+    let points = run_all(prepared, Metric::Velocity, || {}).unwrap();
     let e: Vec<f64> = points.iter().map(|p| p.rms_error).collect();
     let (g, local) = minima(&e);
     let k_min = points[g].job.k;

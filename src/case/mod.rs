@@ -1,5 +1,9 @@
-//! Case files: key-by-key TOML reading, validation into settings, and the set-up of a run.
+//! Case files: key-by-key TOML reading, the geometry and field sections, validation into
+//! settings checked against the lattice, and the set-up of a run.
 
+pub mod fields_reader;
+pub mod flow;
+pub mod geometry_reader;
 pub mod settings;
 pub mod setup;
 pub mod toml_reader;

@@ -3,6 +3,9 @@
 //! Every key is named in errors with the file (or the `--set` flag) it came from; unknown keys
 //! are rejected. See `cases/poiseuille.toml` for the full list of keys.
 
+use crate::case::fields_reader::{read_exact, read_forcing, read_initial};
+use crate::case::flow::{check, FlowSpec};
+use crate::case::geometry_reader::{read_domain, read_fluid, read_walls};
 use crate::case::toml_reader::{apply_override, Reader};
 use crate::error::{Error, Result};
 use crate::linalg::ic0::Preconditioner;
@@ -10,17 +13,6 @@ use crate::time::model::{Motion, Scheme};
 use crate::time::position::PositionRule;
 use std::collections::HashSet;
 use std::path::Path;
-
-/// The flow a case sets up (geometry, boundaries and exact solution).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Flow {
-    /// METHOD.md §9: half channel driven by a body force.
-    #[default]
-    Poiseuille,
-    /// Start-up Couette flow: fixed wall at `y = 0`, wall moving at `U` at `y = 1`.
-    Couette,
-}
 
 /// The unit system of the written fields.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -39,8 +31,8 @@ pub enum Units {
 pub struct CaseSettings {
     /// Case name (`case.name`, default: the flow's name).
     pub name: String,
-    /// `case.flow`.
-    pub flow: Flow,
+    /// Geometry, walls, initial fields, forcing and exact solution.
+    pub flow: FlowSpec,
     /// `physics.rho` (kg/m^3).
     pub rho: f64,
     /// `physics.eta` (Pa s).
@@ -53,8 +45,10 @@ pub struct CaseSettings {
     pub n: usize,
     /// `kernel.k = h / dx`.
     pub k: f64,
-    /// `time.dt` (dimensionless).
+    /// `time.dt` (dimensionless), given or from `time.cfl`.
     pub dt: f64,
+    /// `time.cfl`, when the step comes from the advective condition `dt <= C dx / max |u_0|`.
+    pub cfl: Option<f64>,
     /// `time.t_end` (dimensionless).
     pub t_end: f64,
     /// `time.scheme`.
@@ -132,24 +126,45 @@ fn fraction(x: f64) -> bool {
     x > 0.0 && x < 1.0
 }
 
+/// The file format this reader takes (`version` key).
+pub const VERSION: i64 = 1;
+
 fn read(mut root: Reader) -> Result<CaseSettings> {
     let mut cfg = CaseSettings::default();
+    let version = root.usize("version", None, 1)?;
+    if version as i64 != VERSION {
+        let msg = format!("this isph reads version {VERSION}, got {version}");
+        return Err(root.err("version", msg));
+    }
     read_case(&mut root, &mut cfg)?;
     read_physics(&mut root, &mut cfg)?;
     read_resolution(&mut root, &mut cfg)?;
+    let re = cfg.re();
+    let domain = read_domain(&mut root)?;
+    cfg.flow = FlowSpec {
+        region: read_fluid(&mut root, &domain)?,
+        walls: read_walls(&mut root)?,
+        initial: Some(read_initial(&mut root, re)?),
+        forcing: Some(read_forcing(&mut root, re)?),
+        exact: read_exact(&mut root, re)?,
+        domain,
+        boundaries: Vec::new(),
+    };
+    check_support(&root, &cfg)?;
     read_time(&mut root, &mut cfg)?;
     read_numerics(&mut root, &mut cfg)?;
+    let (dx, support) = (cfg.dx(), 2.0 * cfg.k * cfg.dx());
+    check(&root, &mut cfg.flow, dx, support)?;
+    if let Some(c) = cfg.cfl {
+        cfl_step(&root, &mut cfg, c)?;
+    }
     root.finish()?;
     Ok(cfg)
 }
 
 fn read_case(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
-    let mut case = root.section("case", true)?;
-    let flows = [("poiseuille", Flow::Poiseuille), ("couette", Flow::Couette)];
-    cfg.flow = case.choice("flow", None, &flows)?;
-    cfg.name = case
-        .string("name")?
-        .unwrap_or_else(|| format!("{:?}", cfg.flow).to_lowercase());
+    let mut case = root.section("case", false)?;
+    cfg.name = case.string("name")?.unwrap_or_else(|| "case".into());
     case.finish()
 }
 
@@ -158,62 +173,83 @@ fn read_physics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     cfg.rho = phys.f64("rho", None, "positive", positive)?;
     cfg.eta = phys.f64("eta", None, "positive", positive)?;
     cfg.length = phys.f64("length", None, "positive", positive)?;
-    let (v, f) = (phys.opt_f64("velocity")?, phys.opt_f64("body_force")?);
-    cfg.velocity = match (cfg.flow, v, f) {
-        (_, Some(_), Some(_)) => {
-            let msg = "give either physics.velocity or physics.body_force, not both";
-            return Err(phys.err("body_force", msg));
-        }
-        (Flow::Couette, None, Some(_)) => {
-            let msg = "Couette flow is driven by the wall: give physics.velocity";
-            return Err(phys.err("body_force", msg));
-        }
-        (_, Some(_), None) => phys.f64("velocity", None, "positive", positive)?,
-        // U = f H^2 / (8 nu)
-        (Flow::Poiseuille, None, Some(_)) => {
-            let f = phys.f64("body_force", None, "positive", positive)?;
-            f * cfg.length * cfg.length * cfg.rho / (8.0 * cfg.eta)
-        }
-        (_, None, None) => {
-            return Err(phys.err("velocity", "missing key (or give physics.body_force)"))
-        }
-    };
+    cfg.velocity = phys.f64("velocity", None, "positive", positive)?;
+    let re = cfg.re();
+    if !(re.is_finite() && re > 0.0) {
+        let msg = format!("Re = rho U L / eta = {re} is not a positive finite number");
+        return Err(phys.err("eta", msg));
+    }
     phys.finish()
 }
 
 fn read_resolution(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut res = root.section("resolution", true)?;
-    let n = res.usize("n", None, 2)?;
-    if cfg.flow == Flow::Poiseuille && n % 2 == 1 {
-        let msg = format!("must be even for the half channel (N/2 rows), got {n}");
-        return Err(res.err("n", msg));
-    }
+    cfg.n = res.usize("n", None, 2)?;
     res.finish()?;
     let mut kern = root.section("kernel", true)?;
-    let k = kern.f64("k", None, "positive", positive)?;
-    // the support 2h = 2 k / n must fit in the unit period along x
-    if 2.0 * k > n as f64 {
-        let h2 = 2.0 * k / n as f64;
-        let msg = format!("support 2h = {h2:.3} exceeds the periodic length 1 at n = {n}");
-        return Err(kern.err("k", msg));
-    }
-    (cfg.n, cfg.k) = (n, k);
+    cfg.k = kern.f64("k", None, "positive", positive)?;
     kern.finish()
+}
+
+/// The support `2h` must fit in every periodic length (one image of each neighbour).
+fn check_support(root: &Reader, cfg: &CaseSettings) -> Result<()> {
+    let d = &cfg.flow.domain;
+    let h2 = 2.0 * cfg.k * cfg.dx();
+    for a in (0..2).filter(|&a| d.periodic[a]) {
+        if h2 > d.length(a) {
+            let msg = format!(
+                "support 2h = {h2:.3} exceeds the periodic length {} at n = {}",
+                d.length(a),
+                cfg.n
+            );
+            return Err(root.err("kernel.k", msg));
+        }
+    }
+    Ok(())
 }
 
 fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut time = root.section("time", true)?;
-    let dt = time.f64("dt", None, "positive", positive)?;
     let t_end = time.f64("t_end", None, "positive", positive)?;
-    let steps = (t_end / dt).round();
-    if steps < 1.0 || ((steps * dt - t_end) / t_end).abs() > 1e-9 {
-        let msg = format!("must be a whole number of steps dt = {dt}, got {t_end}");
-        return Err(time.err("t_end", msg));
+    if time.has("cfl") {
+        if time.has("dt") {
+            return Err(time.err("cfl", "give time.dt or time.cfl, not both"));
+        }
+        cfg.cfl = Some(time.f64("cfl", None, "positive", positive)?);
+        cfg.dt = t_end;
+    } else {
+        cfg.dt = time.f64("dt", None, "positive", positive)?;
+        let steps = (t_end / cfg.dt).round();
+        if steps < 1.0 || ((steps * cfg.dt - t_end) / t_end).abs() > 1e-9 {
+            let msg = format!(
+                "must be a whole number of steps dt = {}, got {t_end}",
+                cfg.dt
+            );
+            return Err(time.err("t_end", msg));
+        }
     }
     let schemes = [("pmiii", Scheme::Pmiii), ("pmii", Scheme::Pmii)];
     cfg.scheme = time.choice("scheme", None, &schemes)?;
-    (cfg.dt, cfg.t_end) = (dt, t_end);
+    cfg.t_end = t_end;
     time.finish()
+}
+
+/// `dt = t_end / ceil(t_end max|u_0| / (C dx))`: the largest step of a whole number that keeps
+/// `max|u_0| dt <= C dx`; `max|u_0|` is at least the reference velocity 1 (a flow from rest is
+/// driven to speeds of order 1).
+fn cfl_step(root: &Reader, cfg: &mut CaseSettings, c: f64) -> Result<()> {
+    let init = cfg.flow.initial.as_ref().expect("read");
+    let nodes = cfg.flow.region.fill(&cfg.flow.domain, cfg.dx());
+    let umax = nodes
+        .iter()
+        .map(|p| init.u.eval(p.x, p.y, 0.0).hypot(init.v.eval(p.x, p.y, 0.0)))
+        .fold(1.0f64, f64::max);
+    let steps = (cfg.t_end * umax / (c * cfg.dx())).ceil();
+    if steps > 1e9 {
+        return Err(root.err("time.cfl", format!("gives {steps:.3e} steps")));
+    }
+    cfg.dt = cfg.t_end / steps.max(1.0);
+    Ok(())
 }
 
 /// The optional sections: particles, solver, output.
@@ -263,10 +299,12 @@ mod tests {
         let cfg = CaseSettings::parse(CASE, "poiseuille.toml", &[]).unwrap();
         assert!((cfg.re() - 1.25e-2).abs() < 1e-15);
         assert_eq!((cfg.n, cfg.n_steps(), cfg.scheme), (40, 100, Scheme::Pmiii));
-        // the body force that drives U = 1.25e-5: f = 8 nu U / H^2 = 1e-4 m/s^2
-        let text = CASE.replace("velocity = 1.25e-5", "body_force = 1.0e-4");
-        let by_force = CaseSettings::parse(&text, "poiseuille.toml", &[]).unwrap();
-        assert!((by_force.velocity - 1.25e-5).abs() < 1e-18);
+        // the dimensionless force 8/Re that drives the centre-line velocity 1 (METHOD.md §9)
+        let f = cfg.flow.forcing.as_ref().unwrap();
+        assert_eq!(f[0].eval(0.3, 0.1, 0.0), 8.0 / cfg.re());
+        // half-channel walls: the wall at y = 1/2 with normal +y, the symmetry line with -y
+        let normals: Vec<[f64; 2]> = cfg.flow.boundaries.iter().map(|b| b.normal).collect();
+        assert_eq!(normals, vec![[0.0, 1.0], [0.0, -1.0]]);
     }
 
     #[test]

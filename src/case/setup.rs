@@ -1,13 +1,12 @@
-//! The shipped flows: geometry, boundaries, forcing and exact solution from a [`CaseSettings`].
+//! A run's model and initial particles from its [`CaseSettings`].
 
-use crate::boundary::conditions::{Boundary, BoundaryKind};
-use crate::case::settings::{CaseSettings, Flow};
-use crate::flows::exact::{Couette, ExactSolution, Poiseuille};
-use crate::geometry::domain::Domain;
+use crate::case::fields_reader::ExactSpec;
+use crate::case::settings::CaseSettings;
+use crate::flows::exact::{Couette, ExactSolution, FieldSolution, Poiseuille};
 use crate::linalg::pcg::PcgParams;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::particles::Particles;
-use crate::time::model::{Model, StepParams};
+use crate::time::model::{BodyForce, Model, StepParams};
 use crate::time::position::BroydenParams;
 
 /// Everything a run starts from.
@@ -20,67 +19,47 @@ pub struct Setup {
     pub exact: Option<Box<dyn ExactSolution>>,
 }
 
-fn wall(name: &str, y: f64, outward: f64, kind: BoundaryKind) -> Boundary {
-    Boundary {
-        name: name.into(),
-        point: [0.0, y],
-        normal: [0.0, outward],
-        kind,
+/// Builds the run described by `cfg` (already checked when it was read).
+pub fn setup(cfg: &CaseSettings) -> Setup {
+    let (dx, re) = (cfg.dx(), cfg.re());
+    let flow = &cfg.flow;
+    let nodes = flow.region.fill(&flow.domain, dx);
+    let mut particles = Particles::at_rest(nodes.iter().map(|p| p.to_array()).collect(), dx * dx);
+    if let Some(init) = &flow.initial {
+        for (i, p) in nodes.iter().enumerate() {
+            particles.vel[i] = [init.u.eval(p.x, p.y, 0.0), init.v.eval(p.x, p.y, 0.0)];
+            particles.pressure[i] = init.p.as_ref().map_or(0.0, |q| q.eval(p.x, p.y, 0.0));
+        }
+    }
+    let body_force = flow
+        .forcing
+        .clone()
+        .map_or(BodyForce::Uniform([0.0; 2]), |f| {
+            BodyForce::from_expressions(f)
+        });
+    let exact: Option<Box<dyn ExactSolution>> = flow.exact.as_ref().map(|e| match e {
+        ExactSpec::Poiseuille => Box::new(Poiseuille { re }) as Box<dyn ExactSolution>,
+        ExactSpec::Couette => Box::new(Couette { re }),
+        ExactSpec::Fields(f) => Box::new(FieldSolution::clone(f)),
+    });
+    let model = Model {
+        domain: flow.domain,
+        boundaries: flow.boundaries.clone(),
+        kernel: CubicSpline::new(cfg.k * dx),
+        dx,
+        re,
+        body_force,
+        params: step_params(cfg),
+    };
+    Setup {
+        model,
+        particles,
+        exact,
     }
 }
 
-/// Builds the run described by `cfg`.
-pub fn setup(cfg: &CaseSettings) -> Setup {
-    let (n, dx, re) = (cfg.n, cfg.dx(), cfg.re());
-    let (domain, boundaries, particles, body_force, exact): (_, _, _, _, Box<dyn ExactSolution>) =
-        match cfg.flow {
-            Flow::Poiseuille => (
-                Domain {
-                    lo: [-1.0, 0.0],
-                    hi: [0.0, 0.5],
-                    periodic: [true, false],
-                },
-                vec![
-                    wall(
-                        "wall",
-                        0.5,
-                        1.0,
-                        BoundaryKind::RigidWall { velocity: [0.0; 2] },
-                    ),
-                    wall("symmetry", 0.0, -1.0, BoundaryKind::Symmetry),
-                ],
-                Particles::lattice(n, n / 2, dx, [-1.0, 0.0]),
-                [8.0 / re, 0.0],
-                Box::new(Poiseuille { re }),
-            ),
-            Flow::Couette => (
-                Domain {
-                    lo: [0.0, 0.0],
-                    hi: [1.0, 1.0],
-                    periodic: [true, false],
-                },
-                vec![
-                    wall(
-                        "fixed wall",
-                        0.0,
-                        -1.0,
-                        BoundaryKind::RigidWall { velocity: [0.0; 2] },
-                    ),
-                    wall(
-                        "moving wall",
-                        1.0,
-                        1.0,
-                        BoundaryKind::RigidWall {
-                            velocity: [1.0, 0.0],
-                        },
-                    ),
-                ],
-                Particles::lattice(n, n, dx, [0.0, 0.0]),
-                [0.0, 0.0],
-                Box::new(Couette { re }),
-            ),
-        };
-    let params = StepParams {
+fn step_params(cfg: &CaseSettings) -> StepParams {
+    StepParams {
         dt: cfg.dt,
         scheme: cfg.scheme,
         motion: cfg.motion,
@@ -96,19 +75,5 @@ pub fn setup(cfg: &CaseSettings) -> Setup {
             tolerance: cfg.broyden_tolerance,
             max_iterations: cfg.broyden_max_iterations,
         },
-    };
-    let model = Model {
-        domain,
-        boundaries,
-        kernel: CubicSpline::new(cfg.k * dx),
-        dx,
-        re,
-        body_force,
-        params,
-    };
-    Setup {
-        model,
-        particles,
-        exact: Some(exact),
     }
 }

@@ -2,6 +2,8 @@
 //! every error, and rejecting the keys nobody read.
 
 use crate::error::{Error, Result};
+use crate::expression::Expression;
+use crate::geometry::vec2::Vec2;
 use std::collections::HashSet;
 
 /// Applies `key=value` to `table`; returns the key.
@@ -187,6 +189,129 @@ impl<'a> Reader<'a> {
                 format!("expected true or false, found {} {v}", v.type_str()),
             )),
         }
+    }
+
+    /// The array of tables `[[k]]` as readers named `k[0]`, `k[1]`, ... (empty if absent).
+    pub(crate) fn sections(&mut self, k: &str) -> Result<Vec<Reader<'a>>> {
+        let items = match self.get(k) {
+            None => return Ok(Vec::new()),
+            Some(toml::Value::Array(a)) => a,
+            Some(v) => {
+                let msg = format!(
+                    "expected an array of tables [[{k}]], found {}",
+                    v.type_str()
+                );
+                return Err(self.err(k, msg));
+            }
+        };
+        let mut out = Vec::with_capacity(items.len());
+        for (i, item) in items.iter().enumerate() {
+            let toml::Value::Table(table) = item else {
+                let msg = format!("expected tables [[{k}]], found {}", item.type_str());
+                return Err(self.err(k, msg));
+            };
+            out.push(Reader {
+                source: self.source,
+                set: self.set,
+                prefix: self.key(&format!("{k}[{i}]")),
+                table,
+                used: HashSet::new(),
+            });
+        }
+        Ok(out)
+    }
+
+    /// A list of numbers of length `len` (any length if `len` is 0).
+    fn numbers(&self, k: &str, v: &toml::Value, len: usize) -> Result<Vec<f64>> {
+        let bad = || {
+            let what = if len == 0 {
+                "a list of numbers".to_string()
+            } else {
+                format!("a list of {len} numbers")
+            };
+            self.err(k, format!("expected {what}, found {v}"))
+        };
+        let toml::Value::Array(a) = v else {
+            return Err(bad());
+        };
+        let xs = a
+            .iter()
+            .map(|x| match x {
+                toml::Value::Float(f) => Some(*f),
+                toml::Value::Integer(i) => Some(*i as f64),
+                _ => None,
+            })
+            .collect::<Option<Vec<f64>>>()
+            .ok_or_else(bad)?;
+        if (len > 0 && xs.len() != len) || xs.iter().any(|x| !x.is_finite()) {
+            return Err(bad());
+        }
+        Ok(xs)
+    }
+
+    /// A point or vector `[x, y]`.
+    pub(crate) fn vec2(&mut self, k: &str, default: Option<Vec2>) -> Result<Vec2> {
+        match (self.get(k), default) {
+            (Some(v), _) => self.numbers(k, v, 2).map(|xs| Vec2::new(xs[0], xs[1])),
+            (None, Some(d)) => Ok(d),
+            (None, None) => Err(self.err(k, "missing key (a point [x, y])")),
+        }
+    }
+
+    /// A list of points `[[x0, y0], [x1, y1], ...]`.
+    pub(crate) fn points(&mut self, k: &str) -> Result<Vec<Vec2>> {
+        let Some(v) = self.get(k) else {
+            return Err(self.err(
+                k,
+                "missing key (a list of points [[x0, y0], [x1, y1], ...])",
+            ));
+        };
+        let toml::Value::Array(a) = v else {
+            return Err(self.err(k, format!("expected a list of points, found {v}")));
+        };
+        a.iter()
+            .map(|p| self.numbers(k, p, 2).map(|xs| Vec2::new(xs[0], xs[1])))
+            .collect()
+    }
+
+    /// A pair of booleans `[bx, by]`.
+    pub(crate) fn bool_pair(&mut self, k: &str, default: [bool; 2]) -> Result<[bool; 2]> {
+        match self.get(k) {
+            None => Ok(default),
+            Some(toml::Value::Array(a)) if a.len() == 2 => match (&a[0], &a[1]) {
+                (toml::Value::Boolean(x), toml::Value::Boolean(y)) => Ok([*x, *y]),
+                _ => Err(self.err(k, "expected [true|false, true|false]")),
+            },
+            Some(v) => Err(self.err(k, format!("expected [true|false, true|false], found {v}"))),
+        }
+    }
+
+    /// An expression (string) or a number; `time` allows `t`, `re` is the value of `Re`.
+    pub(crate) fn expression(
+        &mut self,
+        k: &str,
+        default: Option<f64>,
+        time: bool,
+        re: f64,
+    ) -> Result<Option<Expression>> {
+        match (self.get(k), default) {
+            (Some(toml::Value::String(s)), _) => Expression::parse(s, time, re)
+                .map(Some)
+                .map_err(|m| self.err(k, m)),
+            (Some(toml::Value::Float(x)), _) if x.is_finite() => Ok(Some(Expression::constant(*x))),
+            (Some(toml::Value::Integer(i)), _) => Ok(Some(Expression::constant(*i as f64))),
+            (Some(v), _) => Err(self.err(
+                k,
+                format!("expected an expression (string) or a number, found {v}"),
+            )),
+            (None, Some(d)) => Ok(Some(Expression::constant(d))),
+            (None, None) => Ok(None),
+        }
+    }
+
+    /// True when the key is present.
+    pub(crate) fn has(&self, k: &str) -> bool {
+        self.table.contains_key(k)
     }
 
     /// Rejects keys that were never read.

@@ -1,11 +1,39 @@
-//! Exact solutions of the shipped cases, for error measurement.
+//! Exact solutions for error measurement: the built-in series and expressions from case files.
 
+use crate::expression::Expression;
 use std::f64::consts::PI;
 
-/// A flow with a known velocity field.
+/// A flow with a known velocity field (and perhaps pressure).
 pub trait ExactSolution: Send + Sync {
     /// The exact velocity at `x`, time `t` (dimensionless).
     fn velocity(&self, x: [f64; 2], t: f64) -> [f64; 2];
+
+    /// The exact pressure at `x`, time `t`, in the solver's units `eta U / L`, up to a
+    /// constant; `None` when not known.
+    fn pressure(&self, _x: [f64; 2], _t: f64) -> Option<f64> {
+        None
+    }
+}
+
+/// An exact solution given by expressions in `x, y, t`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldSolution {
+    /// `u_x`.
+    pub u: Expression,
+    /// `u_y`.
+    pub v: Expression,
+    /// `p`, if given.
+    pub p: Option<Expression>,
+}
+
+impl ExactSolution for FieldSolution {
+    fn velocity(&self, x: [f64; 2], t: f64) -> [f64; 2] {
+        [self.u.eval(x[0], x[1], t), self.v.eval(x[0], x[1], t)]
+    }
+
+    fn pressure(&self, x: [f64; 2], t: f64) -> Option<f64> {
+        self.p.as_ref().map(|p| p.eval(x[0], x[1], t))
+    }
 }
 
 /// Sums `term(m)` for `m = 0, 1, ...` until terms stay below `1e-17` of the partial sum.
@@ -44,6 +72,11 @@ impl ExactSolution for Poiseuille {
         });
         [steady - 32.0 / PI.powi(3) * transient, 0.0]
     }
+
+    /// The body force drives the flow: the pressure is uniform.
+    fn pressure(&self, _x: [f64; 2], _t: f64) -> Option<f64> {
+        Some(0.0)
+    }
 }
 
 /// Start-up Couette flow: fluid at rest in `0 < y < 1`, wall `y = 0` fixed, wall `y = 1` moving
@@ -63,6 +96,11 @@ impl ExactSolution for Couette {
             2.0 * sign / (k * PI) * (k * PI * y).sin() * (-PI * PI * k * k * t / self.re).exp()
         });
         [y + transient, 0.0]
+    }
+
+    /// The wall drives the flow: the pressure is uniform.
+    fn pressure(&self, _x: [f64; 2], _t: f64) -> Option<f64> {
+        Some(0.0)
     }
 }
 

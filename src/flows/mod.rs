@@ -1,3 +1,4 @@
-//! Exact and reference solutions of the flows, for error measurement.
+//! Exact and reference solutions of the flows, and the errors measured against them.
 
 pub mod exact;
+pub mod metrics;

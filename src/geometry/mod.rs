@@ -1,3 +1,8 @@
-//! Plane geometry: the periodic box.
+//! Plane geometry: vectors, the periodic box, shapes and fluid regions with their lattice fill,
+//! wall pieces.
 
 pub mod domain;
+pub mod region;
+pub mod shapes;
+pub mod vec2;
+pub mod walls;

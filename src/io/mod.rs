@@ -1,6 +1,7 @@
 //! Files a run writes and reads: atomic writes, ParaView, checkpoints, output units, plots.
 
 pub mod checkpoint;
+pub mod history;
 pub mod output;
 pub mod plot;
 pub mod units;

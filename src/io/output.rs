@@ -29,15 +29,16 @@ pub fn create_dir(path: &Path) -> Result<()> {
     })
 }
 
-/// The final profile as CSV (`y,u,u_exact`), sorted by `y`.
-pub fn profile_csv(rows: &[(f64, f64, f64)]) -> Vec<u8> {
+/// The final profile as CSV (`x,y,u,u_exact`: one row per particle, `u` the x component),
+/// sorted by `y` then `x`.
+pub fn profile_csv(rows: &[[f64; 4]]) -> Vec<u8> {
     let mut sorted = rows.to_vec();
-    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    sorted.sort_by(|a, b| a[1].total_cmp(&b[1]).then(a[0].total_cmp(&b[0])));
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(["y", "u", "u_exact"])
+    w.write_record(["x", "y", "u", "u_exact"])
         .expect("in-memory write");
-    for (y, u, e) in sorted {
-        w.write_record([y, u, e].map(|v| format!("{v:.12e}")))
+    for row in sorted {
+        w.write_record(row.map(|v| format!("{v:.12e}")))
             .expect("in-memory write");
     }
     w.into_inner().expect("in-memory write")
@@ -61,10 +62,11 @@ mod tests {
 
     #[test]
     fn profile_is_sorted_with_header() {
-        let csv = String::from_utf8(profile_csv(&[(0.3, 1.0, 1.1), (0.1, 2.0, 2.1)])).unwrap();
+        let rows = [[0.5, 0.3, 1.0, 1.1], [0.5, 0.1, 2.0, 2.1]];
+        let csv = String::from_utf8(profile_csv(&rows)).unwrap();
         let lines: Vec<&str> = csv.lines().collect();
-        assert_eq!(lines[0], "y,u,u_exact");
-        assert!(lines[1].starts_with("1.0000"));
+        assert_eq!(lines[0], "x,y,u,u_exact");
+        assert!(lines[1].starts_with("5.0000") && lines[1].contains(",1.0000"));
         assert_eq!(lines.len(), 3);
     }
 }

@@ -46,6 +46,39 @@ impl Job {
     }
 }
 
+/// Which error a study measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Metric {
+    /// The velocity vector: RMS and max of `|u - u_exact|`.
+    #[default]
+    Velocity,
+    /// The pressure, means removed: RMS and max.
+    Pressure,
+}
+
+impl Metric {
+    /// Parses `--metric`.
+    pub fn parse(text: &str) -> Result<Self> {
+        match text {
+            "velocity" => Ok(Metric::Velocity),
+            "pressure" => Ok(Metric::Pressure),
+            _ => Err(Error::Argument {
+                flag: format!("--metric {text}"),
+                message: "expected velocity or pressure".into(),
+            }),
+        }
+    }
+
+    /// `(rms, max)` of this metric in a run's summary (NaN where the run has none).
+    fn of(self, s: &crate::run::Summary) -> (f64, f64) {
+        let nan = (f64::NAN, f64::NAN);
+        match self {
+            Metric::Velocity => s.velocity_error.map_or(nan, |e| (e.rms, e.max)),
+            Metric::Pressure => s.pressure_error.map_or(nan, |e| (e.rms, e.max)),
+        }
+    }
+}
+
 /// What one run measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Point {
@@ -55,9 +88,9 @@ pub struct Point {
     pub dx: f64,
     /// Smoothing length.
     pub h: f64,
-    /// RMS error of `u` at `t_end`.
+    /// RMS error of the study's metric at `t_end`.
     pub rms_error: f64,
-    /// Largest error of `u`.
+    /// Largest error of the metric.
     pub max_error: f64,
     /// Steps done.
     pub n_steps: usize,
@@ -171,7 +204,11 @@ fn to_flag(e: Error, job: &Job) -> Error {
 /// Runs all prepared jobs in parallel (largest first); `tick` is called after each. A run that
 /// diverges is recorded with NaN errors and its reason, and the study goes on; it fails only
 /// if every run does.
-pub fn run_all(prepared: Vec<(Job, CaseSettings)>, tick: impl Fn() + Sync) -> Result<Vec<Point>> {
+pub fn run_all(
+    prepared: Vec<(Job, CaseSettings)>,
+    metric: Metric,
+    tick: impl Fn() + Sync,
+) -> Result<Vec<Point>> {
     let mut prepared = prepared;
     prepared.sort_by(|a, b| cost(&b.1).total_cmp(&cost(&a.1)));
     let results: Vec<(Point, Option<Error>)> = prepared
@@ -183,11 +220,12 @@ pub fn run_all(prepared: Vec<(Job, CaseSettings)>, tick: impl Fn() + Sync) -> Re
             let nan = f64::NAN;
             match result {
                 Ok(s) => {
+                    let (rms_error, max_error) = metric.of(&s);
                     let point = Point {
                         dx,
                         h,
-                        rms_error: s.rms_error_u,
-                        max_error: s.max_error_u,
+                        rms_error,
+                        max_error,
                         n_steps: s.n_steps,
                         wall_seconds: s.wall_seconds,
                         failure: None,
@@ -337,7 +375,7 @@ mod tests {
             .collect();
         let mut prepared = prepare(&path, &sets, &jobs).unwrap();
         prepared[1].1.max_iterations = 1;
-        let points = run_all(prepared.clone(), || {}).unwrap();
+        let points = run_all(prepared.clone(), Metric::Velocity, || {}).unwrap();
         assert!(points[0].failure.is_none() && points[0].rms_error.is_finite());
         assert!(points[1]
             .failure
@@ -346,7 +384,10 @@ mod tests {
             .contains("did not converge"));
         assert!(points[1].rms_error.is_nan());
         prepared[0].1.max_iterations = 1;
-        assert!(matches!(run_all(prepared, || {}), Err(Error::Study { .. })));
+        assert!(matches!(
+            run_all(prepared, Metric::Velocity, || {}),
+            Err(Error::Study { .. })
+        ));
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! model (geometry, boundaries, physics) and the iteration counts a step reports.
 
 use crate::boundary::conditions::Boundary;
+use crate::expression::Expression;
 use crate::geometry::domain::Domain;
 use crate::linalg::ic0::Preconditioner;
 use crate::linalg::pcg::PcgParams;
@@ -66,8 +67,8 @@ pub struct Model {
     pub dx: f64,
     /// Reynolds number.
     pub re: f64,
-    /// Body force `f` (dimensionless, constant in time).
-    pub body_force: [f64; 2],
+    /// Body force `f` (dimensionless).
+    pub body_force: BodyForce,
     /// Numerical settings.
     pub params: StepParams,
 }
@@ -87,4 +88,34 @@ pub struct StepStats {
     pub position_iterations: usize,
     /// Largest per-particle Broyden iteration count.
     pub broyden_iterations: usize,
+    /// `max |div u^{n+1}|` on the last configuration of the step.
+    pub max_divergence: f64,
+}
+
+/// The body force `f` of (5.1) (dimensionless).
+#[derive(Debug, Clone, PartialEq)]
+pub enum BodyForce {
+    /// The same vector everywhere at all times.
+    Uniform([f64; 2]),
+    /// Components as expressions in `x, y, t`.
+    Field(Box<[Expression; 2]>),
+}
+
+impl BodyForce {
+    /// From expressions: uniform when neither depends on `x, y, t`.
+    pub fn from_expressions(f: [Expression; 2]) -> Self {
+        if f.iter().all(Expression::is_constant) {
+            BodyForce::Uniform([f[0].eval(0.0, 0.0, 0.0), f[1].eval(0.0, 0.0, 0.0)])
+        } else {
+            BodyForce::Field(Box::new(f))
+        }
+    }
+
+    /// `f(x, t)`.
+    pub fn at(&self, x: [f64; 2], t: f64) -> [f64; 2] {
+        match self {
+            BodyForce::Uniform(f) => *f,
+            BodyForce::Field(f) => [f[0].eval(x[0], x[1], t), f[1].eval(x[0], x[1], t)],
+        }
+    }
 }

@@ -38,6 +38,8 @@ pub(crate) struct Projected {
     pub phi: Vec<f64>,
     /// `p^{n+1/2}`.
     pub pressure: Vec<f64>,
+    /// `max_i |[div u^{n+1}]_i|`, with the wall values of `u^{n+1}`.
+    pub max_divergence: f64,
 }
 
 /// One projection's context: what it reads and the solver state it updates.
@@ -75,11 +77,13 @@ impl Projection<'_> {
         let vel = self.corrected_velocity(&ustar, &phi, &phi_vals)?;
         // (5.4) p^{n+1/2} = q + Re phi - sum_j g_ij . (u*_i + u*_j) + K
         let pressure = self.pressure(start.q.as_deref(), &phi, &div);
+        let max_divergence = self.max_divergence(&vel);
         Ok(Projected {
             ustar,
             vel,
             phi,
             pressure,
+            max_divergence,
         })
     }
 
@@ -167,6 +171,19 @@ impl Projection<'_> {
             .collect();
         check_finite(self.step, "u^{n+1}", 2, vel.iter().flatten().copied())?;
         Ok(vel)
+    }
+
+    fn max_divergence(&self, vel: &[[f64; 2]]) -> f64 {
+        let (m, conf) = (self.model, self.conf);
+        let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
+        let vals =
+            [0, 1].map(|c| conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0));
+        let div = divergence(
+            &conf.list,
+            conf.extend(&comps[0], &vals[0]),
+            conf.extend(&comps[1], &vals[1]),
+        );
+        div.iter().fold(0.0, |a, d| a.max(d.abs()))
     }
 
     /// `K` makes the mean pressure zero when the potential is fixed only up to a constant.

@@ -80,6 +80,7 @@ impl Solver {
         };
         // (6) accept x^{n+1}, u^{n+1}, phi^{n+1}, p^{n+1/2}
         check_finite(step, "position", 2, pos.iter().flatten().copied())?;
+        stats.max_divergence = out.max_divergence;
         self.particles.pos = pos;
         self.particles.vel = out.vel;
         self.particles.phi = out.phi;
@@ -158,16 +159,20 @@ impl Solver {
     /// values of `u^n`.
     fn explicit_rhs(&mut self, conf: &Neighbourhood) -> [Vec<f64>; 2] {
         let m = &self.model;
-        let u = &self.particles.vel;
-        let coef = m.params.dt / (2.0 * m.re);
+        let (u, x) = (&self.particles.vel, &self.particles.pos);
+        let (dt, coef) = (m.params.dt, m.params.dt / (2.0 * m.re));
+        // f^{n+1/2} at the particle's position x^n
+        let t_half = self.t + 0.5 * dt;
         self.timings.time(Phase::Assembly, || {
+            let force: Vec<[f64; 2]> = x.iter().map(|p| m.body_force.at(*p, t_half)).collect();
             [0, 1].map(|c| {
                 let real: Vec<f64> = u.iter().map(|v| v[c]).collect();
                 let vals = conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0);
                 let lap = laplacian(&conf.list, conf.extend(&real, &vals));
                 real.iter()
                     .zip(lap)
-                    .map(|(ui, l)| ui + coef * l + m.params.dt * m.body_force[c])
+                    .zip(&force)
+                    .map(|((ui, l), f)| ui + coef * l + dt * f[c])
                     .collect()
             })
         })

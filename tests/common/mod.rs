@@ -35,6 +35,6 @@ pub fn orders(errors: &[f64]) -> Vec<f64> {
 /// RMS errors of `case` at each N for one k and motion.
 pub fn errors(case: &str, ns: &[usize], k: f64, motion: &str) -> Vec<f64> {
     ns.iter()
-        .map(|&n| run_case(case, &sets(n, k, motion)).rms_error_u)
+        .map(|&n| run_case(case, &sets(n, k, motion)).rms_error_ux)
         .collect()
 }

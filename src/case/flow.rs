@@ -1,0 +1,244 @@
+//! A flow as a case file describes it, checked against the lattice it will be filled with:
+//! geometry, walls turned into the boundaries the solver handles today, and fields.
+
+use crate::boundary::conditions::{Boundary, BoundaryKind};
+use crate::case::fields_reader::{ExactSpec, InitialFields};
+use crate::case::toml_reader::Reader;
+use crate::error::Result;
+use crate::expression::Expression;
+use crate::geometry::domain::Domain;
+use crate::geometry::region::{Operation, Region};
+use crate::geometry::vec2::Vec2;
+use crate::geometry::walls::{Wall, WallCondition, WallMotion};
+
+/// Everything a case file says about its flow.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FlowSpec {
+    /// The box and its periodic axes.
+    pub domain: Domain,
+    /// Where the fluid is.
+    pub region: Region,
+    /// The wall pieces as given.
+    pub walls: Vec<Wall>,
+    /// The straight boundaries they make (one per straight piece).
+    pub boundaries: Vec<Boundary>,
+    /// Initial fields.
+    pub initial: Option<InitialFields>,
+    /// Body force `(f_x, f_y)` in `x, y, t`.
+    pub forcing: Option<[Expression; 2]>,
+    /// Exact solution, if any.
+    pub exact: Option<ExactSpec>,
+}
+
+impl Default for Domain {
+    fn default() -> Self {
+        Domain {
+            lo: [0.0; 2],
+            hi: [1.0; 2],
+            periodic: [false; 2],
+        }
+    }
+}
+
+/// Checks the flow on the lattice of spacing `dx` with kernel support `support`, and derives
+/// the boundaries. Errors name the key (`fluid[i]`, `wall[i]`, `initial.u`, ...).
+pub(crate) fn check(root: &Reader, flow: &mut FlowSpec, dx: f64, support: f64) -> Result<()> {
+    let nodes = flow.region.fill(&flow.domain, dx);
+    check_parts(root, &flow.region, &flow.domain, dx)?;
+    let mut boundaries = Vec::new();
+    for (i, wall) in flow.walls.iter().enumerate() {
+        let key = format!("wall[{i}]");
+        boundaries.extend(straight_boundaries(root, &key, wall, flow, dx)?);
+    }
+    for (b, bd) in boundaries.iter().enumerate() {
+        check_sides(root, &flow.walls, b, bd, &nodes, support, dx)?;
+    }
+    flow.boundaries = boundaries;
+    check_fields(root, flow, &nodes)
+}
+
+/// Every added part holds lattice nodes, and the periodic lengths hold whole spacings.
+fn check_parts(root: &Reader, region: &Region, domain: &Domain, dx: f64) -> Result<()> {
+    for a in 0..2 {
+        let cells = domain.length(a) / dx;
+        if domain.periodic[a] && (cells - cells.round()).abs() > 1e-9 * cells.max(1.0) {
+            let msg = format!(
+                "the periodic length {} along {} holds {cells} spacings dx = {dx}: it must be \
+                 a whole number (choose resolution.n accordingly)",
+                domain.length(a),
+                ["x", "y"][a]
+            );
+            return Err(root.err("resolution.n", msg));
+        }
+    }
+    let all = region.fill(domain, dx);
+    for (i, (shape, op)) in region.parts.iter().enumerate() {
+        let alone = Region {
+            parts: vec![(shape.clone(), Operation::Add)],
+        };
+        let own = all.iter().filter(|p| alone.contains(**p)).count();
+        if *op == Operation::Add && own == 0 {
+            let msg = format!("holds no particle of the lattice dx = {dx} (too small, or removed)");
+            return Err(root.err(&format!("fluid[{i}]"), msg));
+        }
+    }
+    Ok(())
+}
+
+/// The straight boundaries of one wall, with their outward normals found from the fluid.
+fn straight_boundaries(
+    root: &Reader,
+    key: &str,
+    wall: &Wall,
+    flow: &FlowSpec,
+    dx: f64,
+) -> Result<Vec<Boundary>> {
+    let not_yet = "curved walls (multiple boundary tangents, METHOD.md §7) are not implemented \
+                   yet: use straight axis-aligned segments";
+    let segments = wall
+        .shape
+        .segments()
+        .ok_or_else(|| root.err(&format!("{key}.shape"), not_yet))?;
+    let mut out = Vec::new();
+    for (s, (a, b)) in segments.iter().enumerate() {
+        let d = *b - *a;
+        if d.x.abs() > 1e-12 && d.y.abs() > 1e-12 {
+            let msg = format!(
+                "piece {s} from {:?} to {:?} is inclined: walls parallel to an axis only until \
+                 the multiple-boundary-tangent method lands",
+                a.to_array(),
+                b.to_array()
+            );
+            return Err(root.err(key, msg));
+        }
+        let normal = outward_normal(root, key, *a, *b, &flow.region)?;
+        let axis = if normal.x.abs() > 0.5 { 0 } else { 1 };
+        let offset = ([a.x, a.y][axis] - flow.domain.lo[axis]) / dx;
+        if (offset - offset.round()).abs() > 1e-6 {
+            let msg = format!(
+                "{key} (`{}`) lies {offset} spacings dx from domain.lo: a wall must lie on a \
+                 line domain.lo + m dx, half a spacing from the lattice (choose n accordingly)",
+                wall.name
+            );
+            return Err(root.err("resolution.n", msg));
+        }
+        let kind = boundary_kind(root, key, wall, normal)?;
+        let name = if segments.len() == 1 {
+            wall.name.clone()
+        } else {
+            format!("{} [{s}]", wall.name)
+        };
+        out.push(Boundary {
+            name,
+            point: a.to_array(),
+            normal: normal.to_array(),
+            kind,
+        });
+    }
+    Ok(out)
+}
+
+/// The unit normal of segment `a b` pointing away from the fluid: fluid on exactly one side.
+fn outward_normal(root: &Reader, key: &str, a: Vec2, b: Vec2, region: &Region) -> Result<Vec2> {
+    let n = (b - a).perp().unit();
+    let mid = (a + b) * 0.5;
+    let eps = 1e-7;
+    match (
+        region.contains(mid + n * eps),
+        region.contains(mid - n * eps),
+    ) {
+        (false, true) => Ok(n),
+        (true, false) => Ok(-n),
+        (true, true) => Err(root.err(key, "fluid on both sides: a wall inside the fluid")),
+        (false, false) => Err(root.err(key, "no fluid on either side of the wall")),
+    }
+}
+
+fn boundary_kind(root: &Reader, key: &str, wall: &Wall, normal: Vec2) -> Result<BoundaryKind> {
+    match wall.condition {
+        WallCondition::Symmetry => Ok(BoundaryKind::Symmetry),
+        WallCondition::NoSlip(WallMotion::Translation(v)) => {
+            if v.dot(normal).abs() > 1e-12 {
+                let msg = "has a component normal to the wall: walls stay in place";
+                return Err(root.err(&format!("{key}.velocity"), msg));
+            }
+            Ok(BoundaryKind::RigidWall {
+                velocity: v.to_array(),
+            })
+        }
+        WallCondition::NoSlip(WallMotion::Rotation { .. }) => {
+            let msg = "a rotating straight wall does not stay in place: rotation is for arcs \
+                       and circles";
+            Err(root.err(&format!("{key}.rotation_rate"), msg))
+        }
+    }
+}
+
+/// No fluid particle lies beyond the wall's line, and the particles that see the line see it
+/// within the piece (the images of a straight boundary extend its line).
+fn check_sides(
+    root: &Reader,
+    walls: &[Wall],
+    b: usize,
+    bd: &Boundary,
+    nodes: &[Vec2],
+    support: f64,
+    dx: f64,
+) -> Result<()> {
+    let (key, (from, to)) = piece(walls, b);
+    let len = (to - from).norm();
+    let along = (to - from) * (1.0 / len);
+    for p in nodes {
+        let d = bd.inside_distance(p.to_array());
+        if d <= 0.0 {
+            let msg = format!("fluid particle at {:?} lies beyond this wall", p.to_array());
+            return Err(root.err(&key, msg));
+        }
+        let s = (*p - from).dot(along);
+        if d < support && !(-dx..=len + dx).contains(&s) {
+            let msg = format!(
+                "the particle at {:?} sees the line of this wall beyond its end: walls ending \
+                 inside the fluid need the corner treatment (not yet implemented)",
+                p.to_array()
+            );
+            return Err(root.err(&key, msg));
+        }
+    }
+    Ok(())
+}
+
+/// The key `wall[i]` and the end points of straight piece `b`, counted over all walls.
+fn piece(walls: &[Wall], b: usize) -> (String, (Vec2, Vec2)) {
+    let pieces = walls.iter().enumerate().flat_map(|(i, w)| {
+        let segs = w.shape.segments().unwrap_or_default();
+        segs.into_iter().map(move |s| (format!("wall[{i}]"), s))
+    });
+    pieces.into_iter().nth(b).expect("one piece per boundary")
+}
+
+/// Every expression is finite at every particle (at `t = 0`).
+fn check_fields(root: &Reader, flow: &FlowSpec, nodes: &[Vec2]) -> Result<()> {
+    let mut named: Vec<(&str, &Expression)> = Vec::new();
+    if let Some(i) = &flow.initial {
+        named.extend([("initial.u", &i.u), ("initial.v", &i.v)]);
+        named.extend(i.p.iter().map(|p| ("initial.p", p)));
+    }
+    if let Some([fx, fy]) = &flow.forcing {
+        named.extend([("forcing.x", fx), ("forcing.y", fy)]);
+    }
+    if let Some(ExactSpec::Fields(f)) = &flow.exact {
+        named.extend([("exact.u", &f.u), ("exact.v", &f.v)]);
+        named.extend(f.p.iter().map(|p| ("exact.p", p)));
+    }
+    for (key, e) in named {
+        if let Some(p) = nodes.iter().find(|p| !e.eval(p.x, p.y, 0.0).is_finite()) {
+            let msg = format!(
+                "`{}` is not finite at the particle {:?} (t = 0)",
+                e.text(),
+                p.to_array()
+            );
+            return Err(root.err(key, msg));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,145 @@
+//! Walls as named pieces: segments, polylines, polygons, arcs and circles, each with the
+//! condition it imposes and how it moves.
+
+use crate::geometry::vec2::Vec2;
+
+/// The outline of one wall piece.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WallShape {
+    /// The segment from `from` to `to`.
+    Segment {
+        /// Start point.
+        from: Vec2,
+        /// End point.
+        to: Vec2,
+    },
+    /// Successive segments through `points`; `closed` joins the last to the first (a polygon).
+    Polyline {
+        /// Vertices in order.
+        points: Vec<Vec2>,
+        /// Whether the last point joins the first.
+        closed: bool,
+    },
+    /// The arc of `|p - centre| = radius` from angle `from` to angle `to` (radians,
+    /// counter-clockwise).
+    Arc {
+        /// Centre.
+        centre: Vec2,
+        /// Radius.
+        radius: f64,
+        /// Start angle.
+        from: f64,
+        /// End angle (greater than `from`).
+        to: f64,
+    },
+    /// The full circle `|p - centre| = radius`.
+    Circle {
+        /// Centre.
+        centre: Vec2,
+        /// Radius.
+        radius: f64,
+    },
+}
+
+/// How a no-slip wall moves (its surface stays in place).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WallMotion {
+    /// Every point moves with this velocity (tangential to a straight wall).
+    Translation(Vec2),
+    /// Rotation at `rate` (rad per time unit, counter-clockwise) about `centre`: the wall
+    /// velocity at `p` is `rate (p - centre)^perp`.
+    Rotation {
+        /// Angular velocity.
+        rate: f64,
+        /// Centre of rotation.
+        centre: Vec2,
+    },
+}
+
+impl WallMotion {
+    /// The wall velocity at the wall point `p`.
+    pub fn velocity_at(&self, p: Vec2) -> Vec2 {
+        match *self {
+            WallMotion::Translation(v) => v,
+            WallMotion::Rotation { rate, centre } => (p - centre).perp() * rate,
+        }
+    }
+}
+
+/// What a wall imposes (METHOD.md §8).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WallCondition {
+    /// Rigid wall: no penetration, no slip, moving as given.
+    NoSlip(WallMotion),
+    /// Symmetry line or free-slip wall: no penetration, zero shear.
+    Symmetry,
+}
+
+/// One named wall piece.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Wall {
+    /// Name for messages and output.
+    pub name: String,
+    /// Outline.
+    pub shape: WallShape,
+    /// Condition.
+    pub condition: WallCondition,
+}
+
+impl WallShape {
+    /// The straight pieces `(from, to)` of a segment or polyline; `None` for arcs and circles.
+    pub fn segments(&self) -> Option<Vec<(Vec2, Vec2)>> {
+        match self {
+            WallShape::Segment { from, to } => Some(vec![(*from, *to)]),
+            WallShape::Polyline { points, closed } => {
+                let mut segs: Vec<_> = points.windows(2).map(|w| (w[0], w[1])).collect();
+                if *closed {
+                    segs.push((points[points.len() - 1], points[0]));
+                }
+                Some(segs)
+            }
+            WallShape::Arc { .. } | WallShape::Circle { .. } => None,
+        }
+    }
+
+    /// Length of the outline.
+    pub fn length(&self) -> f64 {
+        match self {
+            WallShape::Arc {
+                radius, from, to, ..
+            } => radius * (to - from),
+            WallShape::Circle { radius, .. } => 2.0 * std::f64::consts::PI * radius,
+            _ => self
+                .segments()
+                .unwrap_or_default()
+                .iter()
+                .map(|(a, b)| (*b - *a).norm())
+                .sum(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closed_polyline_has_a_closing_segment_and_a_spinning_wall_moves_tangentially() {
+        let sq = WallShape::Polyline {
+            points: vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(1.0, 0.0),
+                Vec2::new(1.0, 1.0),
+                Vec2::new(0.0, 1.0),
+            ],
+            closed: true,
+        };
+        assert_eq!(sq.segments().unwrap().len(), 4);
+        assert_eq!(sq.length(), 4.0);
+        let spin = WallMotion::Rotation {
+            rate: 2.0,
+            centre: Vec2::new(1.0, 1.0),
+        };
+        assert_eq!(spin.velocity_at(Vec2::new(2.0, 1.0)), Vec2::new(0.0, 2.0));
+    }
+}

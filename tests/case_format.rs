@@ -1,0 +1,85 @@
+//! The shipped Poiseuille and Couette cases, now plain case files (geometry, walls, forcing and
+//! exact solution from the file), give the results of the hard-coded flows they replace.
+
+mod common;
+use common::run_case;
+
+/// `(case, scheme, motion, rms u_x error, max u_x error)` at N = 20, k = 1.5470663, printed with
+/// `{:?}` by the code before the case-file format (commit f1e7717, hard-coded flows).
+const BEFORE: [(&str, &str, &str, f64, f64); 8] = [
+    (
+        "poiseuille",
+        "pmiii",
+        "lagrangian",
+        0.004636127008902441,
+        0.005124229663491145,
+    ),
+    (
+        "poiseuille",
+        "pmiii",
+        "frozen",
+        0.004593763312042876,
+        0.0051299328782383885,
+    ),
+    (
+        "poiseuille",
+        "pmii",
+        "lagrangian",
+        0.0046360016321227455,
+        0.005123493214248723,
+    ),
+    (
+        "poiseuille",
+        "pmii",
+        "frozen",
+        0.0045937633120435376,
+        0.005129932882651164,
+    ),
+    (
+        "couette",
+        "pmiii",
+        "lagrangian",
+        0.0012018391267621354,
+        0.0018822864390875549,
+    ),
+    (
+        "couette",
+        "pmiii",
+        "frozen",
+        0.0009886377116841007,
+        0.0015475634276098105,
+    ),
+    (
+        "couette",
+        "pmii",
+        "lagrangian",
+        0.001201225323606961,
+        0.0018820639269139239,
+    ),
+    (
+        "couette",
+        "pmii",
+        "frozen",
+        0.0009886377116841373,
+        0.0015475634273612315,
+    ),
+];
+
+#[test]
+fn shipped_cases_reproduce_the_hard_coded_flows() {
+    for (case, scheme, motion, rms, max) in BEFORE {
+        let sets = [
+            "resolution.n=20".to_string(),
+            format!("time.scheme=\"{scheme}\""),
+            format!("particles.motion=\"{motion}\""),
+        ];
+        let s = run_case(&format!("{case}.toml"), &sets);
+        let rel = |a: f64, b: f64| ((a - b) / b).abs();
+        assert!(
+            rel(s.rms_error_ux, rms) < 1e-12 && rel(s.max_error_ux, max) < 1e-12,
+            "{case} {scheme} {motion}: {:?} {:?} vs {rms:?} {max:?}",
+            s.rms_error_ux,
+            s.max_error_ux
+        );
+    }
+}
