@@ -161,7 +161,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
                 s.n_particles,
                 s.n_steps,
                 vel.map_or(f64::NAN, |e| e.rms),
-                vel.map_or(f64::NAN, |e| e.rms_relative),
+                vel.and_then(|e| e.rms_relative).unwrap_or(f64::NAN),
                 pres.map_or(f64::NAN, |e| e.rms),
                 s.max_divergence,
                 s.mean_cg_iterations_viscous,

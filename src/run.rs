@@ -43,6 +43,8 @@ pub struct Summary {
     pub position_update: PositionRule,
     /// Preconditioner of the linear solves.
     pub preconditioner: Preconditioner,
+    /// Fickian shifting coefficient `A` (`None`: no shifting).
+    pub shifting_coefficient: Option<f64>,
     /// Units of the ParaView series and `profile.csv` (the numbers here are dimensionless).
     pub output_units: Units,
     /// Particles per reference length.
@@ -237,6 +239,7 @@ fn summarize(
         motion: cfg.motion,
         position_update: cfg.position_rule,
         preconditioner: cfg.preconditioner,
+        shifting_coefficient: cfg.shifting.map(|s| s.coefficient),
         output_units: cfg.units,
         n: cfg.n,
         n_particles: solver.particles.len(),

@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 use crate::linalg::ic0::Preconditioner;
 use crate::time::model::{Motion, Scheme};
 use crate::time::position::PositionRule;
+use crate::time::shifting::ShiftParams;
 use std::collections::HashSet;
 use std::path::Path;
 
@@ -57,6 +58,8 @@ pub struct CaseSettings {
     pub motion: Motion,
     /// `particles.position_update`: `interpolated` (METHOD.md §6) or `anchored`.
     pub position_rule: PositionRule,
+    /// `particles.shifting = "fickian"` with `particles.shifting_coefficient` (default none).
+    pub shifting: Option<ShiftParams>,
     /// `solver.tolerance`: relative residual of both linear solves.
     pub tolerance: f64,
     /// `solver.preconditioner`: `ic0` (METHOD.md §5) or `mic0`.
@@ -266,6 +269,13 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     ];
     cfg.position_rule =
         parts.choice("position_update", Some(PositionRule::Interpolated), &rules)?;
+    let shifting = [("none", false), ("fickian", true)];
+    let shift = parts.choice("shifting", Some(false), &shifting)?;
+    let coefficient = parts.f64("shifting_coefficient", Some(2.0), "positive", positive)?;
+    if shift && cfg.motion == Motion::Frozen {
+        return Err(parts.err("shifting", "frozen particles are not shifted: use \"none\""));
+    }
+    cfg.shifting = shift.then_some(ShiftParams { coefficient });
     parts.finish()?;
     let mut sol = root.section("solver", false)?;
     cfg.tolerance = sol.f64("tolerance", Some(1e-10), "in (0, 1)", fraction)?;

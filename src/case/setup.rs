@@ -71,6 +71,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
         max_position_iterations: cfg.max_position_iterations,
         position_rule: cfg.position_rule,
         preconditioner: cfg.preconditioner,
+        shifting: cfg.shifting,
         broyden: BroydenParams {
             tolerance: cfg.broyden_tolerance,
             max_iterations: cfg.broyden_max_iterations,

@@ -8,8 +8,8 @@ use crate::sph::particles::Particles;
 pub struct VelocityError {
     /// RMS over the particles of `|u - u_exact|`.
     pub rms: f64,
-    /// `rms` divided by the RMS of `|u_exact|`.
-    pub rms_relative: f64,
+    /// `rms` divided by the RMS of `|u_exact|` (`None` when the exact velocity is zero).
+    pub rms_relative: Option<f64>,
     /// Largest `|u - u_exact|`.
     pub max: f64,
 }
@@ -68,7 +68,7 @@ pub fn field_errors(
     FieldErrors {
         velocity: VelocityError {
             rms,
-            rms_relative: rms / (u2 / n).sqrt(),
+            rms_relative: (u2 > 0.0).then(|| rms / (u2 / n).sqrt()),
             max: emax,
         },
         rms_ux: (ex2 / n).sqrt(),

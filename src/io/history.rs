@@ -37,7 +37,8 @@ impl ErrorHistory {
     pub fn push(&mut self, step: usize, t: f64, e: &FieldErrors, max_divergence: f64) {
         let v = &e.velocity;
         let (prms, pmax) = e.pressure.map_or((f64::NAN, f64::NAN), |p| (p.rms, p.max));
-        let nums = [t, v.rms, v.rms_relative, v.max, prms, pmax, max_divergence];
+        let rel = v.rms_relative.unwrap_or(f64::NAN);
+        let nums = [t, v.rms, rel, v.max, prms, pmax, max_divergence];
         let line = std::iter::once(step.to_string())
             .chain(nums.iter().map(|x| format!("{x:.9e}")))
             .collect::<Vec<_>>()

@@ -4,4 +4,5 @@
 pub mod model;
 pub mod position;
 pub mod projection;
+pub mod shifting;
 pub mod step;

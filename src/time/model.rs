@@ -8,6 +8,7 @@ use crate::linalg::ic0::Preconditioner;
 use crate::linalg::pcg::PcgParams;
 use crate::sph::kernel::CubicSpline;
 use crate::time::position::{BroydenParams, PositionRule};
+use crate::time::shifting::ShiftParams;
 
 /// The projection scheme (METHOD.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -52,6 +53,8 @@ pub struct StepParams {
     pub broyden: BroydenParams,
     /// How the velocity at a trial position is evaluated in §6.
     pub position_rule: PositionRule,
+    /// Fickian particle shifting after each step (moving particles only), if any.
+    pub shifting: Option<ShiftParams>,
 }
 
 /// The fixed data of a run: geometry, boundaries and physics (dimensionless).

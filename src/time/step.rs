@@ -11,6 +11,7 @@ use crate::sph::particles::Particles;
 use crate::time::model::{Model, Motion, Scheme, StepStats};
 use crate::time::position::{update_positions, Trajectory};
 use crate::time::projection::{check_finite, Projected, Projection, StepStart};
+use crate::time::shifting::{carry, shifts, ShiftParams};
 use crate::timings::{Phase, Timings};
 
 /// The solver: model, particles and time.
@@ -76,7 +77,14 @@ impl Solver {
                 self.frozen = Some(conf_n);
                 (self.particles.pos.clone(), out)
             }
-            Motion::Lagrangian => self.iterate_positions(&start, step, &mut stats)?,
+            Motion::Lagrangian => {
+                let (pos, out, conf) = self.iterate_positions(&start, step, &mut stats)?;
+                match self.model.params.shifting {
+                    // (7) optional Fickian shifting on the last configuration (time::shifting)
+                    Some(sp) => self.shift(&conf, pos, out, sp),
+                    None => (pos, out),
+                }
+            }
         };
         // (6) accept x^{n+1}, u^{n+1}, phi^{n+1}, p^{n+1/2}
         check_finite(step, "position", 2, pos.iter().flatten().copied())?;
@@ -96,7 +104,7 @@ impl Solver {
         start: &StepStart,
         step: usize,
         stats: &mut StepStats,
-    ) -> Result<(Vec<[f64; 2]>, Projected)> {
+    ) -> Result<(Vec<[f64; 2]>, Projected, Neighbourhood)> {
         let (dt, dx) = (self.model.params.dt, self.model.dx);
         // (3) x^{n,[0]} = x^n + dt u^n
         let first = self.particles.pos.iter().zip(&self.particles.vel);
@@ -111,7 +119,7 @@ impl Solver {
             let next = self.move_particles(&conf, &out.vel, step, stats)?;
             let change = max_displacement(&self.model.domain, &next, &conf.pos);
             if change <= self.model.params.position_tolerance * dx {
-                return Ok((next, out));
+                return Ok((next, out, conf));
             }
             if stats.position_iterations >= self.model.params.max_position_iterations {
                 let n = stats.position_iterations;
@@ -121,6 +129,40 @@ impl Solver {
             conf = self.configure(next);
             previous = Some(out);
         }
+    }
+
+    /// Shifts the accepted particles and carries `u`, `p` and `phi` with them.
+    fn shift(
+        &mut self,
+        conf: &Neighbourhood,
+        pos: Vec<[f64; 2]>,
+        mut out: Projected,
+        params: ShiftParams,
+    ) -> (Vec<[f64; 2]>, Projected) {
+        let m = &self.model;
+        let (kernel, dx, dt) = (m.kernel, m.dx, m.params.dt);
+        self.timings.time(Phase::PositionUpdate, || {
+            let dr = shifts(&conf.list, &kernel, dx, dt, &out.vel, params);
+            let comps: [Vec<f64>; 2] = [0, 1].map(|c| out.vel.iter().map(|v| v[c]).collect());
+            let carried = [0, 1].map(|c| {
+                let vals = conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0);
+                carry(&conf.list, conf.extend(&comps[c], &vals), &dr)
+            });
+            out.vel = carried[0]
+                .iter()
+                .zip(&carried[1])
+                .map(|(a, b)| [*a, *b])
+                .collect();
+            let phi_vals = conf.phi_values(&m.boundaries);
+            out.pressure = carry(&conf.list, conf.extend(&out.pressure, &phi_vals), &dr);
+            out.phi = carry(&conf.list, conf.extend(&out.phi, &phi_vals), &dr);
+            let pos = pos
+                .iter()
+                .zip(&dr)
+                .map(|(x, d)| m.domain.wrap([x[0] + d[0], x[1] + d[1]]))
+                .collect();
+            (pos, out)
+        })
     }
 
     fn project(

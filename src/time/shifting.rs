@@ -1,0 +1,142 @@
+//! Particle shifting (an option beyond METHOD.md): Fickian shifting after each step to keep the
+//! particle distribution regular where the flow stretches it, with the fields carried to the
+//! shifted positions by a first-order Taylor expansion.
+//!
+//! Lind, Xu, Stansby & Rogers, J. Comput. Phys. 231 (2012) 1499: `dr_i = -D grad C_i`, with
+//! the concentration gradient `grad C_i = sum_j V_j (1 + R (W_ij / W(dx))^n) grad W_ij`
+//! (`R = 0.2`, `n = 4` keep pairs from clumping); the diffusion coefficient `D = A h |u_i| dt` of
+//! Skillen, Lind, Stansby & Rogers, Comput. Methods Appl. Mech. Engrg. 265 (2013) 163, so the
+//! shift per unit time stays bounded as `dt -> 0`. Each shift is capped at `0.2 dx`. Fields
+//! follow as `f_i + dr_i . grad f_i` with the difference-form gradient
+//! `sum_j V_j (f_j - f_i) F_ij x_ij` (images included).
+
+use crate::boundary::images::Extended;
+use crate::sph::kernel::CubicSpline;
+use crate::sph::neighbours::NeighbourList;
+use rayon::prelude::*;
+
+/// Settings of the shifting.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShiftParams {
+    /// `A` in `D = A h |u| dt`.
+    pub coefficient: f64,
+}
+
+/// Tensile-correction factor `R` of Lind et al.
+const TENSILE_R: f64 = 0.2;
+/// Its exponent `n`.
+const TENSILE_N: i32 = 4;
+/// Largest shift in one step, in units of `dx`.
+const MAX_SHIFT: f64 = 0.2;
+
+/// The shift `dr_i` of every fluid particle of `list`, whose velocities are `vel`.
+pub fn shifts(
+    list: &NeighbourList,
+    kernel: &CubicSpline,
+    dx: f64,
+    dt: f64,
+    vel: &[[f64; 2]],
+    params: ShiftParams,
+) -> Vec<[f64; 2]> {
+    let w_dx = kernel.w(dx);
+    let h = kernel.h();
+    let umax = vel.iter().fold(0.0f64, |m, u| m.max(u[0].hypot(u[1])));
+    let d = params.coefficient * h * umax * dt;
+    (0..list.len())
+        .into_par_iter()
+        .map(|i| {
+            let grad_c = list.row(i).iter().fold([0.0; 2], |g, p| {
+                let r = p.xij[0].hypot(p.xij[1]);
+                let tensile = 1.0 + TENSILE_R * (kernel.w(r) / w_dx).powi(TENSILE_N);
+                let s = p.v * tensile * p.f;
+                [g[0] + s * p.xij[0], g[1] + s * p.xij[1]]
+            });
+            let dr = [-d * grad_c[0], -d * grad_c[1]];
+            let len = dr[0].hypot(dr[1]);
+            let cap = MAX_SHIFT * dx;
+            if len > cap {
+                [dr[0] * cap / len, dr[1] * cap / len]
+            } else {
+                dr
+            }
+        })
+        .collect()
+}
+
+/// `f_i + dr_i . grad f_i` with the difference-form gradient.
+pub fn carry(list: &NeighbourList, f: Extended, dr: &[[f64; 2]]) -> Vec<f64> {
+    (0..list.len())
+        .into_par_iter()
+        .map(|i| {
+            let fi = f.real[i];
+            let g = list.row(i).iter().fold([0.0; 2], |g, p| {
+                let s = p.v * (f.at(p.j as usize) - fi) * p.f;
+                [g[0] + s * p.xij[0], g[1] + s * p.xij[1]]
+            });
+            fi + dr[i][0] * g[0] + dr[i][1] * g[1]
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::images::{ImageValues, Images};
+    use crate::geometry::domain::Domain;
+    use crate::sph::neighbours::CellList;
+
+    fn periodic_list(pos: Vec<[f64; 2]>, kernel: &CubicSpline, v: f64) -> NeighbourList {
+        let domain = Domain {
+            lo: [0.0, 0.0],
+            hi: [1.0, 1.0],
+            periodic: [true, true],
+        };
+        let n = pos.len();
+        let cells = CellList::new(pos, &domain, kernel.support());
+        NeighbourList::build(&cells, n, kernel, |_| v)
+    }
+
+    /// On the regular lattice nothing moves; a particle pushed towards a neighbour is pushed
+    /// back; a linear field is carried exactly (up to the lattice moment).
+    #[test]
+    fn lattice_is_a_fixed_point_and_a_linear_field_is_carried() {
+        let n = 20;
+        let dx = 1.0 / n as f64;
+        let kernel = CubicSpline::new(2.0 * dx);
+        let mut pos: Vec<[f64; 2]> = (0..n * n)
+            .map(|m| [((m % n) as f64 + 0.5) * dx, ((m / n) as f64 + 0.5) * dx])
+            .collect();
+        let vel = vec![[1.0, 0.0]; n * n];
+        let params = ShiftParams { coefficient: 2.0 };
+        let list = periodic_list(pos.clone(), &kernel, dx * dx);
+        let dr = shifts(&list, &kernel, dx, 0.01, &vel, params);
+        assert!(dr.iter().all(|d| d[0].hypot(d[1]) < 1e-15));
+        let moved = 210; // pushed by 0.3 dx towards its right neighbour
+        pos[moved][0] += 0.3 * dx;
+        let list = periodic_list(pos.clone(), &kernel, dx * dx);
+        let dr = shifts(&list, &kernel, dx, 0.01, &vel, params);
+        assert!(
+            dr[moved][0] < 0.0 && dr[moved][1].abs() < 1e-12,
+            "{:?}",
+            dr[moved]
+        );
+        // f = y on particles away from the moved one: carried by dr . (0, M)
+        let f: Vec<f64> = pos.iter().map(|p| p[1]).collect();
+        let (images, values) = (Images::default(), ImageValues::default());
+        let ext = Extended {
+            real: &f,
+            images: &images,
+            values: &values,
+        };
+        let shift = vec![[0.0, 0.1 * dx]; n * n];
+        let carried = carry(&list, ext, &shift);
+        let i = 5 * n + 5;
+        // interior of the periodic box: y_j - y_i wraps for j across y = 0, so pick row 5
+        let m = -list
+            .row(i)
+            .iter()
+            .map(|p| p.v * p.f * p.xij[1] * p.xij[1])
+            .sum::<f64>();
+        assert!((carried[i] - (f[i] + 0.1 * dx * m)).abs() < 1e-14);
+    }
+}
