@@ -163,7 +163,7 @@ fn trapezoidal_positions_are_exact_for_uniform_acceleration() {
     for _ in 0..steps {
         solver.step().unwrap();
     }
-    let (t, f) = (solver.t, [1.0, 0.5]);
+    let (t, f) = (solver.t, [1.0f64, 0.5]);
     let euler_error = 0.5 * t * 0.01 * f[0].hypot(f[1]);
     let wrap = |d: f64| d - d.round();
     let worst = start
