@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Hand-made mutations of the solver core (issue 6 §5): each breaks one equation; the default
+# test suite must fail on every one. Runs in a scratch git worktree; prints a table.
+#   scripts/mutants.sh [WORKTREE_DIR]
+set -uo pipefail
+repo="$(cd "$(dirname "$0")/.." && pwd)"
+work="${1:-/tmp/isph-mutants}"
+rm -rf "$work"; git -C "$repo" worktree prune
+git -C "$repo" worktree add --detach "$work" HEAD >/dev/null
+cd "$work"
+# name | file | perl substitution (applied once per line that matches)
+mutations=(
+  "skip the phi solve (u^{n+1} = u*)|src/time/projection.rs|s/let vel = self.corrected_velocity\(&ustar, &phi, &phi_vals\)\?;/let vel = self.corrected_velocity(&ustar, &vec![0.0; phi.len()], &phi_vals)?;/"
+  "p^{n+1/2} = 0|src/time/projection.rs|s/let pressure = self.pressure\(start.q.as_deref\(\), &phi, &div\);/let pressure = vec![0.0; phi.len()];/"
+  "PMII with q = 0|src/time/step.rs|s/\.then\(\|\| p\.pressure\.clone\(\)\)/.then(|| vec![0.0; p.pressure.len()])/"
+  "drop the wall term dt dphi~/dtau (§8)|src/time/projection.rs|s/start\.dt_gphi\[p\]\[1 - m\.boundaries\[b\]\.normal_axis\(\)\]/0.0/"
+  "one outer position iteration only|src/time/step.rs|s/if change <= self\.model\.params\.position_tolerance \* dx \{/if true {/"
+  "explicit Euler positions|src/time/position.rs|s/0\.5 \* traj\.dt \* \(un\[(\d)\] \+ u\[\d\] \+ shift\[\d\]\)/traj.dt * un[\$1]/"
+)
+printf '| mutation | applied | suite | failing tests |\n|---|---|---|---|\n'
+for m in "${mutations[@]}"; do
+  IFS='|' read -r name file sub <<<"$m"
+  git checkout -q -- .
+  before=$(md5sum "$file")
+  perl -pi -e "$sub" "$file"
+  if [ "$before" = "$(md5sum "$file")" ]; then
+    printf '| %s | NO (pattern not found) | - | - |\n' "$name"; continue
+  fi
+  log=$(cargo test --release --no-fail-fast 2>&1)
+  failed=$(grep -E '^test .* FAILED$' <<<"$log" | sed -E 's/^test (.*) \.\.\. FAILED$/\1/' | tr '\n' ' ')
+  if grep -q "could not compile" <<<"$log"; then
+    printf '| %s | yes | does not compile | - |\n' "$name"
+  elif [ -n "$failed" ]; then
+    printf '| %s | yes | FAILS (killed) | %s |\n' "$name" "$failed"
+  else
+    printf '| %s | yes | passes (SURVIVED) | - |\n' "$name"
+  fi
+done
+git checkout -q -- .
+cd "$repo"; git worktree remove --force "$work"
