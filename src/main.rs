@@ -185,7 +185,7 @@ fn make_output_dir(out: &std::path::Path) -> Result<(), isph::Error> {
 }
 
 fn study(kind: StudyKind) -> anyhow::Result<()> {
-    use isph::study::jobs::{parse_k, parse_list, prepare, run_all, Job, Metric};
+    use isph::study::jobs::{parse_k, parse_list, prepare, require_metric, run_all, Job, Metric};
     let (name, common, k, n) = match kind {
         StudyKind::KScan { common, k, n } => ("kscan", common, k, n),
         StudyKind::Convergence { common, k, n } => ("convergence", common, k, n),
@@ -205,6 +205,9 @@ fn study(kind: StudyKind) -> anyhow::Result<()> {
     };
     let jobs = Job::grid(&schemes, &motions, &ns, &ks);
     let prepared = prepare(&common.case, &common.set, &jobs)?;
+    if let Some((_, cfg)) = prepared.first() {
+        require_metric(&common.case, cfg, metric)?;
+    }
     let out = common
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{name}-{}", base.name)));
@@ -230,9 +233,9 @@ fn study(kind: StudyKind) -> anyhow::Result<()> {
         );
     }
     let lines = if name == "kscan" {
-        isph::study::report::kscan(&out, &points)?
+        isph::study::report::kscan(&out, &points, metric)?
     } else {
-        isph::study::report::convergence(&out, &points)?
+        isph::study::report::convergence(&out, &points, metric)?
     };
     for l in lines {
         println!("{l}");

@@ -83,3 +83,18 @@ fn shipped_cases_reproduce_the_hard_coded_flows() {
         );
     }
 }
+
+/// The worked example of `docs/cases.md` is a valid case and runs.
+#[test]
+fn the_documented_example_runs() {
+    let doc = include_str!("../docs/cases.md");
+    let start = doc.find("```toml\n").expect("an example") + "```toml\n".len();
+    let text = &doc[start..start + doc[start..].find("```").unwrap()];
+    let sets = [
+        "time.t_end=0.025".to_string(),
+        "resolution.n=20".to_string(),
+    ];
+    let cfg = isph::case::settings::CaseSettings::parse(text, "docs/cases.md", &sets).unwrap();
+    let s = isph::run::run(&cfg, &isph::run::RunOptions::default()).unwrap();
+    assert!(s.velocity_error.unwrap().rms_relative.unwrap() < 0.05);
+}

@@ -69,6 +69,14 @@ impl Metric {
         }
     }
 
+    /// `velocity` or `pressure`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::Velocity => "velocity",
+            Metric::Pressure => "pressure",
+        }
+    }
+
     /// `(rms, max)` of this metric in a run's summary (NaN where the run has none).
     fn of(self, s: &crate::run::Summary) -> (f64, f64) {
         let nan = (f64::NAN, f64::NAN);
@@ -176,6 +184,24 @@ pub fn require_exact(case: &Path, setup: &Setup) -> Result<()> {
             message: "this case has no exact solution to measure errors against".into(),
         }),
     }
+}
+
+/// A pressure study needs an exact pressure.
+pub fn require_metric(case: &Path, cfg: &CaseSettings, metric: Metric) -> Result<()> {
+    let s = setup(cfg);
+    let has_pressure = s.exact.as_ref().is_some_and(|e| {
+        s.particles
+            .pos
+            .first()
+            .is_some_and(|x| e.pressure(*x, 0.0).is_some())
+    });
+    if metric == Metric::Pressure && !has_pressure {
+        return Err(Error::Argument {
+            flag: format!("--metric pressure ({})", case.display()),
+            message: "this case's exact solution has no pressure (exact.p)".into(),
+        });
+    }
+    Ok(())
 }
 
 /// Maps a case error on a key the study sets to the flag that set it.

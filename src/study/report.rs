@@ -3,7 +3,7 @@
 use crate::error::Result;
 use crate::io::output::write_atomic;
 use crate::io::plot::{line_plot, Curve, PlotSpec};
-use crate::study::jobs::{curves, minima, orders, Point};
+use crate::study::jobs::{curves, minima, orders, Metric, Point};
 use plotters::chart::SeriesLabelPosition;
 use std::path::Path;
 
@@ -21,7 +21,8 @@ fn csv_bytes(header: &[&str], rows: impl Iterator<Item = Vec<String>>) -> Vec<u8
 }
 
 /// Writes `kscan.csv` and `kscan.png`; returns one line per curve with its minima.
-pub fn kscan(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
+pub fn kscan(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<String>> {
+    let name = metric.name();
     let header = [
         "scheme",
         "n",
@@ -59,9 +60,9 @@ pub fn kscan(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
         })
         .collect();
     let spec = PlotSpec {
-        title: "RMS error of u at T against k = h/dx",
+        title: &format!("RMS error of {name} at T against k = h/dx"),
         x_label: "k = h / dx",
-        y_label: "RMS error of u",
+        y_label: &format!("RMS error of {name}"),
         log_x: false,
         log_y: true,
         legend: SeriesLabelPosition::LowerRight,
@@ -74,7 +75,7 @@ pub fn kscan(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
             let (g, local) = minima(&e);
             let ks: Vec<String> = local.iter().map(|&i| format!("{}", c[i].job.k)).collect();
             format!(
-                "{}: global minimum at k = {} (rms {:.3e}); local minima at k = {}",
+                "{}: global minimum at k = {} ({name} rms {:.3e}); local minima at k = {}",
                 curve_label(c[0], format!("N={}", c[0].job.n)),
                 c[g].job.k,
                 e[g],
@@ -89,7 +90,8 @@ pub fn kscan(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
 }
 
 /// Writes `convergence.csv`, `convergence.png` and `order.png`; returns one line per curve.
-pub fn convergence(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
+pub fn convergence(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<String>> {
+    let name = metric.name();
     let groups = curves(points, |j| j.k.to_bits());
     let mut rows = Vec::new();
     let mut err_curves = Vec::new();
@@ -130,7 +132,7 @@ pub fn convergence(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
         let os: Vec<String> = o.iter().flatten().map(|v| format!("{v:.2}")).collect();
         let es: Vec<String> = e.iter().map(|v| format!("{v:.2e}")).collect();
         lines.push(format!(
-            "{label}: errors {} ; orders {}",
+            "{label}: {name} errors {} ; orders {}",
             es.join(", "),
             os.join(", ")
         ));
@@ -154,16 +156,16 @@ pub fn convergence(dir: &Path, points: &[Point]) -> Result<Vec<String>> {
         err_curves.push(guide);
     }
     let spec = PlotSpec {
-        title: "RMS error of u at T against dx",
+        title: &format!("RMS error of {name} at T against dx"),
         x_label: "dx",
-        y_label: "RMS error of u",
+        y_label: &format!("RMS error of {name}"),
         log_x: true,
         log_y: true,
         legend: SeriesLabelPosition::LowerRight,
     };
     line_plot(&dir.join("convergence.png"), &spec, &err_curves)?;
     let spec = PlotSpec {
-        title: "Observed order of convergence against dx",
+        title: &format!("Observed order of the {name} error against dx"),
         x_label: "dx",
         y_label: "observed order",
         log_x: true,
