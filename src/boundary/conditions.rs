@@ -4,6 +4,8 @@
 //! field must satisfy there; [`crate::boundary::images`] turns that into image particles. Curved walls
 //! (multiple boundary tangents) and free surfaces will be further kinds and geometries here.
 
+use crate::geometry::vec2::Vec2;
+
 /// A condition on one scalar field at a boundary point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ScalarBc {
@@ -41,9 +43,9 @@ pub struct Boundary {
     /// A name for messages and output.
     pub name: String,
     /// A point on the line.
-    pub point: [f64; 2],
+    pub point: Vec2,
     /// Outward unit normal (pointing out of the fluid).
-    pub normal: [f64; 2],
+    pub normal: Vec2,
     /// The physical condition.
     pub kind: BoundaryKind,
 }
@@ -60,22 +62,19 @@ pub enum FieldSet {
 impl Boundary {
     /// Signed distance of `p` from the line, positive on the fluid side.
     pub fn inside_distance(&self, p: [f64; 2]) -> f64 {
-        -((p[0] - self.point[0]) * self.normal[0] + (p[1] - self.point[1]) * self.normal[1])
+        -(Vec2::from(p) - self.point).dot(self.normal)
     }
 
     /// The mirror image of `p` across the line.
     pub fn reflect(&self, p: [f64; 2]) -> [f64; 2] {
         let d = self.inside_distance(p);
-        [
-            p[0] + 2.0 * d * self.normal[0],
-            p[1] + 2.0 * d * self.normal[1],
-        ]
+        (Vec2::from(p) + self.normal * (2.0 * d)).to_array()
     }
 
     /// The axis of the normal (0 for x, 1 for y). Straight walls are axis-aligned for now, so
     /// that each velocity component keeps its own system (METHOD.md §5).
     pub fn normal_axis(&self) -> usize {
-        if self.normal[0].abs() > 0.5 {
+        if self.normal.x.abs() > 0.5 {
             0
         } else {
             1

@@ -54,7 +54,7 @@ impl Images {
                 images.push(i, q, [Some(first), None]);
                 for (b2, wall2) in boundaries.iter().enumerate() {
                     let d2 = wall2.inside_distance(q);
-                    let commutes = dot(wall.normal, wall2.normal).abs() < 1e-12;
+                    let commutes = wall.normal.dot(wall2.normal).abs() < 1e-12;
                     if b2 == b || (commutes && b2 < b) || !(0.0..support).contains(&d2) {
                         continue;
                     }
@@ -112,10 +112,6 @@ impl Images {
     }
 }
 
-fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[0] + a[1] * b[1]
-}
-
 /// A scalar field on fluid particles seen through its images: index `j` runs over the fluid
 /// particles, then the images.
 #[derive(Debug, Clone, Copy)]
@@ -150,8 +146,8 @@ mod tests {
     fn wall(name: &str, point: [f64; 2], normal: [f64; 2]) -> Boundary {
         Boundary {
             name: name.into(),
-            point,
-            normal,
+            point: point.into(),
+            normal: normal.into(),
             kind: BoundaryKind::RigidWall { velocity: [0.0; 2] },
         }
     }

@@ -130,8 +130,8 @@ fn straight_boundaries(
         };
         out.push(Boundary {
             name,
-            point: a.to_array(),
-            normal: normal.to_array(),
+            point: *a,
+            normal,
             kind,
         });
     }

@@ -313,7 +313,12 @@ mod tests {
         let f = cfg.flow.forcing.as_ref().unwrap();
         assert_eq!(f[0].eval(0.3, 0.1, 0.0), 8.0 / cfg.re());
         // half-channel walls: the wall at y = 1/2 with normal +y, the symmetry line with -y
-        let normals: Vec<[f64; 2]> = cfg.flow.boundaries.iter().map(|b| b.normal).collect();
+        let normals: Vec<[f64; 2]> = cfg
+            .flow
+            .boundaries
+            .iter()
+            .map(|b| b.normal.into())
+            .collect();
         assert_eq!(normals, vec![[0.0, 1.0], [0.0, -1.0]]);
     }
 

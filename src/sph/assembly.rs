@@ -148,6 +148,7 @@ mod tests {
     use super::*;
     use crate::boundary::conditions::{Boundary, BoundaryKind, ScalarBc};
     use crate::geometry::domain::Domain;
+    use crate::geometry::vec2::Vec2;
     use crate::sph::kernel::CubicSpline;
     use crate::sph::neighbours::CellList;
     use crate::sph::particles::Particles;
@@ -165,14 +166,14 @@ mod tests {
         let walls = vec![
             Boundary {
                 name: "wall".into(),
-                point: [0.0, 0.5],
-                normal: [0.0, 1.0],
+                point: Vec2::new(0.0, 0.5),
+                normal: Vec2::new(0.0, 1.0),
                 kind: BoundaryKind::RigidWall { velocity: [0.0; 2] },
             },
             Boundary {
                 name: "axis".into(),
-                point: [0.0, 0.0],
-                normal: [0.0, -1.0],
+                point: Vec2::new(0.0, 0.0),
+                normal: Vec2::new(0.0, -1.0),
                 kind: BoundaryKind::Symmetry,
             },
         ];
