@@ -185,14 +185,16 @@ fn make_output_dir(out: &std::path::Path) -> Result<(), isph::Error> {
 }
 
 fn study(kind: StudyKind) -> anyhow::Result<()> {
-    use isph::study::jobs::{parse_k, parse_list, prepare, require_metric, run_all, Job, Metric};
+    use isph::study::jobs::{
+        parse_k, parse_list, parse_n, prepare, require_metric, run_all, Job, Metric,
+    };
     let (name, common, k, n) = match kind {
         StudyKind::KScan { common, k, n } => ("kscan", common, k, n),
         StudyKind::Convergence { common, k, n } => ("convergence", common, k, n),
     };
     let metric = Metric::parse(&common.metric)?;
     let ks = parse_k(&k)?;
-    let ns: Vec<usize> = parse_list("--n", &n)?;
+    let ns = parse_n(&n)?;
     let base = isph::case::settings::CaseSettings::load(&common.case, &common.set)?;
     let lower = |s: String| s.to_lowercase();
     let schemes: Vec<String> = match &common.scheme {

@@ -4,6 +4,7 @@
 pub mod fields_reader;
 pub mod flow;
 pub mod geometry_reader;
+pub mod limits;
 pub mod settings;
 pub mod setup;
 pub mod toml_reader;

@@ -6,6 +6,7 @@
 use crate::case::fields_reader::{read_exact, read_forcing, read_initial};
 use crate::case::flow::{check, FlowSpec};
 use crate::case::geometry_reader::{read_domain, read_fluid, read_walls};
+use crate::case::limits::{check_size, check_steps};
 use crate::case::toml_reader::{apply_override, Reader};
 use crate::error::{Error, Result};
 use crate::linalg::ic0::Preconditioner;
@@ -153,6 +154,7 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
         domain,
         boundaries: Vec::new(),
     };
+    check_size(&root, &cfg.flow.domain, cfg.n, cfg.k)?;
     check_support(&root, &cfg)?;
     read_time(&mut root, &mut cfg)?;
     read_numerics(&mut root, &mut cfg)?;
@@ -168,7 +170,21 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
 fn read_case(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut case = root.section("case", false)?;
     cfg.name = case.string("name")?.unwrap_or_else(|| "case".into());
+    if !safe_file_name(&cfg.name) {
+        let msg = format!(
+            "{:?} cannot name output files: use letters, digits, '_', '-' and '.', not \
+             starting with '.' (one path component)",
+            cfg.name
+        );
+        return Err(case.err("name", msg));
+    }
     case.finish()
+}
+
+/// One path component of letters, digits, `_`, `-` and `.`, not starting with `.`.
+fn safe_file_name(name: &str) -> bool {
+    let ok = |c: char| c.is_ascii_alphanumeric() || "_-.".contains(c);
+    !name.is_empty() && name.len() <= 100 && !name.starts_with('.') && name.chars().all(ok)
 }
 
 fn read_physics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
@@ -222,6 +238,7 @@ fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
         cfg.dt = t_end;
     } else {
         cfg.dt = time.f64("dt", None, "positive", positive)?;
+        check_steps(&time, "dt", t_end, cfg.dt)?;
         let steps = (t_end / cfg.dt).round();
         if steps < 1.0 || ((steps * cfg.dt - t_end) / t_end).abs() > 1e-9 {
             let msg = format!(
@@ -248,9 +265,7 @@ fn cfl_step(root: &Reader, cfg: &mut CaseSettings, c: f64) -> Result<()> {
         .map(|p| init.u.eval(p.x, p.y, 0.0).hypot(init.v.eval(p.x, p.y, 0.0)))
         .fold(1.0f64, f64::max);
     let steps = (cfg.t_end * umax / (c * cfg.dx())).ceil();
-    if steps > 1e9 {
-        return Err(root.err("time.cfl", format!("gives {steps:.3e} steps")));
-    }
+    check_steps(root, "time.cfl", cfg.t_end, cfg.t_end / steps)?;
     cfg.dt = cfg.t_end / steps.max(1.0);
     Ok(())
 }

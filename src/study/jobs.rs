@@ -108,6 +108,12 @@ pub struct Point {
     pub failure: Option<String>,
 }
 
+/// At most this many values of `k` in one study.
+pub const MAX_K_VALUES: usize = 2000;
+
+/// At most this many runs in one study.
+pub const MAX_RUNS: usize = 5000;
+
 /// Parses `--k`: `START:STOP:STEP` (inclusive) or a comma list; every k must be positive.
 pub fn parse_k(text: &str) -> Result<Vec<f64>> {
     let bad = |m: String| Error::Argument {
@@ -125,10 +131,18 @@ pub fn parse_k(text: &str) -> Result<Vec<f64>> {
             return Err(bad("expected START:STOP:STEP, e.g. 1.0:3.0:0.02".into()));
         };
         let (a, b, s) = (num(a)?, num(b)?, num(s)?);
+        if !(a.is_finite() && b.is_finite() && s.is_finite()) {
+            return Err(bad("START, STOP and STEP must be finite".into()));
+        }
         if s.is_nan() || s <= 0.0 || b < a {
             return Err(bad("empty range: need STOP >= START and STEP > 0".into()));
         }
-        let count = ((b - a) / s + 1e-9).floor() as usize + 1;
+        let count = ((b - a) / s + 1e-9).floor() + 1.0;
+        if !(count <= MAX_K_VALUES as f64) {
+            let msg = format!("gives {count:.3e} values of k; at most {MAX_K_VALUES}");
+            return Err(bad(msg));
+        }
+        let count = count as usize;
         (0..count)
             .map(|i| a + i as f64 * s)
             .map(|k| (k * 1e9).round() / 1e9)
@@ -145,6 +159,18 @@ pub fn parse_k(text: &str) -> Result<Vec<f64>> {
     Ok(ks)
 }
 
+/// Parses `--n`: distinct resolutions in increasing order.
+pub fn parse_n(text: &str) -> Result<Vec<usize>> {
+    let ns: Vec<usize> = parse_list("--n", text)?;
+    if ns.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(Error::Argument {
+            flag: format!("--n {text}"),
+            message: "resolutions must be distinct and increasing, e.g. 10,20,40".into(),
+        });
+    }
+    Ok(ns)
+}
+
 /// Parses a comma list for `flag`.
 pub fn parse_list<T: std::str::FromStr>(flag: &str, text: &str) -> Result<Vec<T>> {
     text.split(',')
@@ -159,6 +185,12 @@ pub fn parse_list<T: std::str::FromStr>(flag: &str, text: &str) -> Result<Vec<T>
 
 /// Validates every job on `case` with `sets` before anything runs; errors name the study flag.
 pub fn prepare(case: &Path, sets: &[String], jobs: &[Job]) -> Result<Vec<(Job, CaseSettings)>> {
+    if jobs.len() > MAX_RUNS {
+        return Err(Error::Argument {
+            flag: "--k/--n/--scheme/--motion".into(),
+            message: format!("{} runs; a study runs at most {MAX_RUNS}", jobs.len()),
+        });
+    }
     let mut out = Vec::with_capacity(jobs.len());
     for job in jobs {
         let mut all = sets.to_vec();

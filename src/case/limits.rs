@@ -1,0 +1,92 @@
+//! What a case may ask of the machine: particles, memory and steps, estimated before anything is
+//! allocated, so that a run that cannot finish is refused up front with the estimate.
+
+use crate::case::toml_reader::Reader;
+use crate::error::Result;
+use crate::geometry::domain::Domain;
+
+/// At most this many fluid particles.
+pub const MAX_PARTICLES: f64 = 5.0e7;
+/// At most this many time steps.
+pub const MAX_STEPS: f64 = 1.0e7;
+/// Memory a run may plan for (bytes): 20 GiB of the project machine's 24.
+pub const MAX_BYTES: f64 = 20.0 * 1024.0 * 1024.0 * 1024.0;
+/// Below this `k = h/dx` the support `2h` does not reach the nearest neighbours.
+pub const MIN_K: f64 = 0.5;
+
+/// Bytes per particle: fields, positions and cells (about 1 KiB), plus per neighbour a pair
+/// (32 B), three matrix entries and their IC(0) factors (about 100 B) and images (about 30 B).
+pub fn bytes_per_particle(k: f64) -> f64 {
+    let neighbours = std::f64::consts::PI * (2.0 * k) * (2.0 * k);
+    1024.0 + 160.0 * neighbours
+}
+
+/// An upper bound of the particle count: the domain's area over `dx^2`.
+pub fn particle_bound(domain: &Domain, dx: f64) -> f64 {
+    domain.length(0) * domain.length(1) / (dx * dx)
+}
+
+/// Refuses a resolution and kernel that cannot run: `k` too small to hold neighbours, too many
+/// particles, or more memory than the machine has.
+pub(crate) fn check_size(root: &Reader, domain: &Domain, n: usize, k: f64) -> Result<()> {
+    if k <= MIN_K {
+        let msg = format!(
+            "must exceed {MIN_K} (the support 2h = 2 k dx must reach the nearest neighbours), \
+             got {k:e}"
+        );
+        return Err(root.err("kernel.k", msg));
+    }
+    let dx = 1.0 / n as f64;
+    let particles = particle_bound(domain, dx);
+    if particles > MAX_PARTICLES {
+        let msg = format!(
+            "n = {n} gives up to {particles:.3e} particles; at most {MAX_PARTICLES:.0e} can run"
+        );
+        return Err(root.err("resolution.n", msg));
+    }
+    let bytes = particles * bytes_per_particle(k);
+    if bytes > MAX_BYTES {
+        let msg = format!(
+            "n = {n}, k = {k} need about {:.1} GiB ({particles:.3e} particles with {:.0} \
+             neighbours each); at most {:.0} GiB",
+            bytes / 1024f64.powi(3),
+            std::f64::consts::PI * 4.0 * k * k,
+            MAX_BYTES / 1024f64.powi(3)
+        );
+        return Err(root.err("resolution.n", msg));
+    }
+    Ok(())
+}
+
+/// Refuses more than [`MAX_STEPS`] steps.
+pub(crate) fn check_steps(root: &Reader, key: &str, t_end: f64, dt: f64) -> Result<()> {
+    let steps = t_end / dt;
+    if !(steps <= MAX_STEPS) {
+        let msg = format!(
+            "t_end / dt = {steps:.3e} steps; at most {MAX_STEPS:.0e} (raise dt or lower t_end)"
+        );
+        return Err(root.err(key, msg));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_million_particles_fit_and_a_billion_do_not() {
+        let unit = Domain {
+            lo: [0.0; 2],
+            hi: [1.0; 2],
+            periodic: [true; 2],
+        };
+        assert_eq!(particle_bound(&unit, 1e-3), 1e6);
+        let mb = 1e6 * bytes_per_particle(1.5) / 1024f64.powi(3);
+        assert!(
+            mb > 1.0 && mb < 5.0,
+            "{mb} GiB for 1e6 particles at k = 1.5"
+        );
+        assert!(particle_bound(&unit, 1e-5) > MAX_PARTICLES);
+    }
+}
