@@ -61,7 +61,7 @@ pub(crate) fn check_size(root: &Reader, domain: &Domain, n: usize, k: f64) -> Re
 /// Refuses more than [`MAX_STEPS`] steps.
 pub(crate) fn check_steps(root: &Reader, key: &str, t_end: f64, dt: f64) -> Result<()> {
     let steps = t_end / dt;
-    if !(steps <= MAX_STEPS) {
+    if steps.is_nan() || steps > MAX_STEPS {
         let msg = format!(
             "t_end / dt = {steps:.3e} steps; at most {MAX_STEPS:.0e} (raise dt or lower t_end)"
         );
@@ -81,7 +81,7 @@ mod tests {
             hi: [1.0; 2],
             periodic: [true; 2],
         };
-        assert_eq!(particle_bound(&unit, 1e-3), 1e6);
+        assert!((particle_bound(&unit, 1e-3) - 1e6).abs() < 1e-3);
         let mb = 1e6 * bytes_per_particle(1.5) / 1024f64.powi(3);
         assert!(
             mb > 1.0 && mb < 5.0,

@@ -138,7 +138,7 @@ pub fn parse_k(text: &str) -> Result<Vec<f64>> {
             return Err(bad("empty range: need STOP >= START and STEP > 0".into()));
         }
         let count = ((b - a) / s + 1e-9).floor() + 1.0;
-        if !(count <= MAX_K_VALUES as f64) {
+        if count.is_nan() || count > MAX_K_VALUES as f64 {
             let msg = format!("gives {count:.3e} values of k; at most {MAX_K_VALUES}");
             return Err(bad(msg));
         }
