@@ -82,10 +82,11 @@ mod tests {
             periodic: [true; 2],
         };
         assert!((particle_bound(&unit, 1e-3) - 1e6).abs() < 1e-3);
-        let mb = 1e6 * bytes_per_particle(1.5) / 1024f64.powi(3);
+        // measured (issue 9): 1.5 GB peak for 204,800 particles at k = 1.547, 7.3 kB each
+        let per = bytes_per_particle(1.547);
         assert!(
-            mb > 1.0 && mb < 5.0,
-            "{mb} GiB for 1e6 particles at k = 1.5"
+            per > 0.5 * 7.3e3 && per < 2.0 * 7.3e3,
+            "{per} bytes per particle"
         );
         assert!(particle_bound(&unit, 1e-5) > MAX_PARTICLES);
     }
