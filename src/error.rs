@@ -15,6 +15,18 @@ pub enum Error {
         /// What is wrong with it.
         message: String,
     },
+    /// A case file that is not valid TOML.
+    #[error("{source_name}: line {line}, column {column}: not valid TOML: {message}")]
+    Syntax {
+        /// The file.
+        source_name: String,
+        /// 1-based line of the error.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What the TOML parser says.
+        message: String,
+    },
     /// A command-line argument that is not a case key.
     #[error("argument `{flag}`: {message}")]
     Argument {
@@ -99,7 +111,10 @@ impl Error {
     pub fn is_input_error(&self) -> bool {
         matches!(
             self,
-            Error::Config { .. } | Error::Argument { .. } | Error::CaseFile { .. }
+            Error::Config { .. }
+                | Error::Syntax { .. }
+                | Error::Argument { .. }
+                | Error::CaseFile { .. }
         )
     }
 

@@ -6,14 +6,34 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+const EXIT_CODES: &str = "Exit codes:\n  \
+    0  the run (or study) finished\n  \
+    1  the run diverged or failed (the message names the step and the quantity)\n  \
+    2  bad input: case file, --set or another flag (the message names the file or flag and key)";
+
+const RUN_HELP: &str = "Examples:\n  \
+    isph run cases/poiseuille.toml\n  \
+    isph run cases/taylor_green.toml --out out/tg --set resolution.n=100 --set time.scheme=pmii\n  \
+    isph run cases/poiseuille.toml --out out/p --restart out/p/checkpoint.json\n\n\
+    Output files (in --out): summary.json (settings, errors, iterations, timings), errors.csv\n\
+    (errors per step, with an exact solution), profile.csv (x,y,u,u_exact at the end),\n\
+    <name>.pvd + <name>_<step>.vtu (ParaView), checkpoint.json (restart state).\n\n\
+    Every case key is described in docs/cases.md.\n\n\
+    Exit codes:\n  \
+    0  the run finished\n  \
+    1  the run diverged or failed (the message names the step and the quantity)\n  \
+    2  bad input: case file, --set or another flag (the message names the file or flag and key)";
+
 #[derive(Parser)]
+#[command(after_help = EXIT_CODES)]
 #[command(
     name = "isph",
     version,
     about = "Second-order implicit projection SPH for incompressible flow"
 )]
 struct Cli {
-    /// More log output (-v: per-step info).
+    /// More log output on stderr: -v one line per step (iterations, divergence), -vv solver
+    /// details. The progress bar is drawn only without -v, on a terminal.
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
     verbose: u8,
     #[command(subcommand)]
@@ -23,6 +43,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a case file to its final time.
+    #[command(after_help = RUN_HELP)]
     Run {
         /// The case file (TOML).
         case: PathBuf,
@@ -40,7 +61,12 @@ enum Command {
     #[command(after_help = "Examples:\n  \
         isph study k-scan cases/poiseuille.toml --k 1.0:3.0:0.02 --n 10,20,40,80 --out DIR\n  \
         isph study convergence cases/poiseuille.toml --k 1.2,1.52,2.0 --n 10,20,40,80,160 --out DIR\n  \
-        (add --scheme pmiii,pmii, --motion lagrangian,frozen, --set KEY=VALUE as needed)")]
+        isph study convergence cases/taylor_green.toml --k 2.0 --n 25,50,100 --metric pressure --set time.t_end=0.1\n  \
+        (add --scheme pmiii,pmii, --motion lagrangian,frozen, --set KEY=VALUE as needed)\n\n\
+        Output files (in --out): kscan.csv + kscan.png, or convergence.csv + convergence.png +\n\
+        order.png.\n\n\
+        Exit codes: 0 done (runs that diverge are recorded with NaN errors and a warning), 1 every\n\
+        run failed, 2 bad input.")]
     Study {
         #[command(subcommand)]
         kind: StudyKind,
@@ -114,9 +140,11 @@ fn main() -> ExitCode {
     };
     tracing_subscriber::fmt()
         .with_max_level(level)
+        .with_ansi(std::io::stderr().is_terminal())
         .with_writer(std::io::stderr)
         .init();
-    match execute(cli.command) {
+    let progress = cli.verbose == 0 && std::io::stderr().is_terminal();
+    match execute(cli.command, progress) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -129,7 +157,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn execute(command: Command) -> anyhow::Result<()> {
+fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
     match command {
         Command::Run {
             case,
@@ -142,7 +170,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
             make_output_dir(&out)?;
             let opts = isph::run::RunOptions {
                 out: Some(out.clone()),
-                progress: std::io::stderr().is_terminal(),
+                progress,
                 restart,
             };
             tracing::info!(case = %case.display(), n = cfg.n, k = cfg.k, "starting");
@@ -172,7 +200,7 @@ fn execute(command: Command) -> anyhow::Result<()> {
             );
             Ok(())
         }
-        Command::Study { kind } => study(kind),
+        Command::Study { kind } => study(kind, progress),
     }
 }
 
@@ -184,7 +212,7 @@ fn make_output_dir(out: &std::path::Path) -> Result<(), isph::Error> {
     })
 }
 
-fn study(kind: StudyKind) -> anyhow::Result<()> {
+fn study(kind: StudyKind, progress: bool) -> anyhow::Result<()> {
     use isph::study::jobs::{
         parse_k, parse_list, parse_n, prepare, require_metric, run_all, Job, Metric,
     };
@@ -215,9 +243,7 @@ fn study(kind: StudyKind) -> anyhow::Result<()> {
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{name}-{}", base.name)));
     make_output_dir(&out)?;
     let start = std::time::Instant::now();
-    let bar = std::io::stderr()
-        .is_terminal()
-        .then(|| indicatif::ProgressBar::new(jobs.len() as u64));
+    let bar = progress.then(|| indicatif::ProgressBar::new(jobs.len() as u64));
     let points = run_all(prepared, metric, || {
         if let Some(b) = &bar {
             b.inc(1);

@@ -8,7 +8,8 @@ use crate::flows::exact::ExactSolution;
 use crate::flows::metrics::{field_errors, FieldErrors, PressureError, VelocityError};
 use crate::io::checkpoint::Checkpoint;
 use crate::io::history::ErrorHistory;
-use crate::io::output::{create_dir, profile_csv, write_atomic};
+use crate::io::output::{profile_csv, write_atomic};
+use crate::io::run_folder::RunFolder;
 use crate::io::units::Scales;
 use crate::io::vtk::Series;
 use crate::linalg::ic0::Preconditioner;
@@ -81,7 +82,7 @@ pub struct Summary {
     pub max_divergence: f64,
     /// `max p - min p` at `t_end` (0 for uniform pressure).
     pub pressure_range: f64,
-    /// Mean PCG iterations per viscous solve.
+    /// Mean PCG iterations per viscous solve (over all steps, those before a restart too).
     pub mean_cg_iterations_viscous: f64,
     /// Mean PCG iterations per pressure solve.
     pub mean_cg_iterations_pressure: f64,
@@ -106,6 +107,7 @@ pub fn errors_now(solver: &Solver, exact: &dyn ExactSolution) -> FieldErrors {
 
 /// Where a run writes, and in which units.
 struct Writer {
+    _folder: RunFolder,
     dir: PathBuf,
     series: Option<Series>,
     scales: Scales,
@@ -114,9 +116,10 @@ struct Writer {
 
 impl Writer {
     fn new(dir: &Path, cfg: &CaseSettings, restart_step: usize) -> Result<Self> {
-        create_dir(dir)?;
+        let folder = RunFolder::claim(dir, &cfg.name, restart_step > 0)?;
         let series = cfg.vtk.then(|| Series::new(dir, &cfg.name));
         Ok(Self {
+            _folder: folder,
             dir: dir.to_path_buf(),
             series,
             scales: Scales::of(cfg),
@@ -125,7 +128,7 @@ impl Writer {
     }
 
     /// A ParaView frame, the error history so far and the restart file.
-    fn frame(&mut self, cfg: &CaseSettings, solver: &Solver) -> Result<()> {
+    fn frame(&mut self, cfg: &CaseSettings, solver: &Solver, totals: &StepStats) -> Result<()> {
         if let Some(ser) = self.series.as_mut() {
             let t = solver.t * self.scales.time;
             ser.write(solver.steps, t, &self.scales.particles(&solver.particles))?;
@@ -133,7 +136,7 @@ impl Writer {
         if !self.history.is_empty() {
             self.history.write(&self.dir.join(ErrorHistory::FILE))?;
         }
-        Checkpoint::of(cfg, solver).write(&self.dir.join("checkpoint.json"))
+        Checkpoint::of(cfg, solver, totals).write(&self.dir.join("checkpoint.json"))
     }
 
     /// `profile.csv` and `summary.json`.
@@ -172,8 +175,9 @@ pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let s = setup(cfg);
     let exact = s.exact;
     let mut solver = Solver::new(s.model, s.particles);
+    let mut total = StepStats::default();
     if let Some(path) = &opts.restart {
-        Checkpoint::read(path)?.restore(cfg, &mut solver, path)?;
+        total = Checkpoint::read(path)?.restore(cfg, &mut solver, path)?;
     }
     let first = solver.steps + 1;
     let n_steps = cfg.n_steps();
@@ -183,10 +187,9 @@ pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         .map(|d| Writer::new(d, cfg, first - 1))
         .transpose()?;
     if let Some(w) = writer.as_mut() {
-        w.frame(cfg, &solver)?;
+        w.frame(cfg, &solver, &total)?;
     }
     let bar = opts.progress.then(|| progress_bar(n_steps, first - 1));
-    let mut total = StepStats::default();
     for step in first..=n_steps {
         let st = solver.step()?;
         accumulate(&mut total, &st);
@@ -196,12 +199,15 @@ pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         }
         let frame = step == n_steps || (cfg.output_interval > 0 && step % cfg.output_interval == 0);
         if let (Some(w), true) = (writer.as_mut(), frame) {
-            w.frame(cfg, &solver)?;
+            w.frame(cfg, &solver, &total)?;
         }
-        tracing::debug!(
+        tracing::info!(
             step,
-            viscous = st.viscous_iterations,
-            pressure = st.pressure_iterations,
+            t = solver.t,
+            viscous_cg = st.viscous_iterations,
+            pressure_cg = st.pressure_iterations,
+            outer = st.position_iterations,
+            max_div = st.max_divergence,
             "step done"
         );
         if let Some(b) = &bar {
@@ -261,7 +267,7 @@ fn summarize(
             - pr.iter().copied().fold(f64::MAX, f64::min),
         mean_cg_iterations_viscous: ratio(total.viscous_iterations, total.viscous_solves),
         mean_cg_iterations_pressure: ratio(total.pressure_iterations, total.pressure_solves),
-        mean_position_iterations: ratio(total.position_iterations, done),
+        mean_position_iterations: ratio(total.position_iterations, solver.steps),
         max_broyden_iterations: total.broyden_iterations,
         wall_seconds: wall,
         particle_steps_per_second: (solver.particles.len() * done) as f64 / wall,

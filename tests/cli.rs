@@ -193,6 +193,10 @@ fn a_run_writes_summary_profile_and_paraview_series() {
 fn solver_failure_names_step_and_quantity_and_keeps_earlier_files() {
     let dir = scratch("fail");
     let case = case_path("poiseuille.toml");
+    // an earlier, successful run in the same folder: its outputs must not survive the failure
+    let first = isph_run(&case, &dir, &["resolution.n=10", "time.t_end=2.5e-4"], &[]);
+    assert!(first.status.success());
+    std::fs::write(dir.join(".summary.json.1.0.tmp"), "debris of a killed run").unwrap();
     let sets = ["resolution.n=20", "solver.max_iterations=3"];
     let out = isph_run(&case, &dir, &sets, &[]);
     let err = String::from_utf8_lossy(&out.stderr);
@@ -217,6 +221,17 @@ fn solver_failure_names_step_and_quantity_and_keeps_earlier_files() {
         })
         .count();
     assert_eq!(tmp, 0);
+    for stale in [
+        "summary.json",
+        "profile.csv",
+        "poiseuille_000002.vtu",
+        ".isph.lock",
+    ] {
+        assert!(
+            !dir.join(stale).exists(),
+            "{stale} is left from the earlier run"
+        );
+    }
 }
 
 /// Every shipped case file runs a few steps.
@@ -294,8 +309,12 @@ fn restart_from_a_checkpoint_is_bit_for_bit() {
         let full = run("full", "5e-4", None);
         let half = run("half", "2.5e-4", None);
         let resumed = run("resumed", "5e-4", Some(&half.join("checkpoint.json")));
-        let profile = |d: &Path| std::fs::read_to_string(d.join("profile.csv")).unwrap();
-        assert_eq!(profile(&full), profile(&resumed), "{scheme}");
+        // the whole solver state, bit for bit (serde_json writes floats that round-trip)
+        let state = |d: &Path| std::fs::read(d.join("checkpoint.json")).unwrap();
+        assert!(
+            state(&full) == state(&resumed),
+            "{scheme}: checkpoints differ"
+        );
         let summary: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(resumed.join("summary.json")).unwrap())
                 .unwrap();
@@ -318,7 +337,56 @@ fn a_checkpoint_of_another_resolution_is_rejected() {
     assert!(isph_run(&case, &dir, &sets, &[]).status.success());
     let cp = dir.join("checkpoint.json").display().to_string();
     let out = isph_run(&case, &dir, &["resolution.n=12"], &["--restart", &cp]);
-    assert_rejected(&out, &["--restart", "n = 10", "n = 12"]);
+    assert_rejected(
+        &out,
+        &[
+            "--restart",
+            "resolution.n = 10 in the checkpoint, 12 in the case",
+        ],
+    );
+    let out = isph_run(
+        &case,
+        &dir,
+        &["resolution.n=10", "time.scheme=pmii"],
+        &["--restart", &cp],
+    );
+    assert_rejected(
+        &out,
+        &["--restart", "time.scheme = Pmiii in the checkpoint, Pmii"],
+    );
+    let out = isph_run(
+        &case,
+        &dir,
+        &["resolution.n=10", "case.name=\"other\""],
+        &["--restart", &cp],
+    );
+    assert_rejected(
+        &out,
+        &[
+            "--restart",
+            "case.name = poiseuille in the checkpoint, other",
+        ],
+    );
+    // a tampered state: a wrong time, a particle far outside the box
+    let text = std::fs::read_to_string(dir.join("checkpoint.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["t"] = serde_json::json!(999.0);
+    std::fs::write(dir.join("t.json"), v.to_string()).unwrap();
+    let t = dir.join("t.json").display().to_string();
+    let out = isph_run(&case, &dir, &["resolution.n=10"], &["--restart", &t]);
+    assert_rejected(&out, &["--restart", "has t = 999 at step 2"]);
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["pos"][0] = serde_json::json!([100.0, 100.0]);
+    std::fs::write(dir.join("pos.json"), v.to_string()).unwrap();
+    let pos = dir.join("pos.json").display().to_string();
+    let out = isph_run(&case, &dir, &["resolution.n=10"], &["--restart", &pos]);
+    assert_rejected(
+        &out,
+        &[
+            "--restart",
+            "particle 0 at [100.0, 100.0] is outside the domain",
+        ],
+    );
     std::fs::write(dir.join("junk.json"), "{}").unwrap();
     let junk = dir.join("junk.json").display().to_string();
     assert_rejected(

@@ -112,7 +112,15 @@ impl CaseSettings {
     /// Parses case-file text named `source` and validates it.
     pub fn parse(text: &str, source: &str, overrides: &[String]) -> Result<Self> {
         let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            Error::config(source, "(file)", format!("not valid TOML: {}", e.message()))
+            let at = e.span().map_or(0, |s| s.start).min(text.len());
+            let line = text[..at].matches('\n').count() + 1;
+            let column = at - text[..at].rfind('\n').map_or(0, |i| i + 1) + 1;
+            Error::Syntax {
+                source_name: source.to_string(),
+                line,
+                column,
+                message: e.message().to_string(),
+            }
         })?;
         let mut set = HashSet::new();
         for o in overrides {

@@ -68,11 +68,10 @@ impl<'a> Reader<'a> {
 
     pub(crate) fn err(&self, k: &str, message: impl Into<String>) -> Error {
         let key = self.key(k);
-        let source = if self.set.contains(&key) {
-            "--set"
-        } else {
-            self.source
-        };
+        // a key that came from --set, or a section that only --set created
+        let prefix = format!("{key}.");
+        let from_set = self.set.contains(&key) || self.set.iter().any(|s| s.starts_with(&prefix));
+        let source = if from_set { "--set" } else { self.source };
         Error::config(source, &key, message)
     }
 

@@ -5,10 +5,12 @@ use crate::case::settings::CaseSettings;
 use crate::error::{Error, Result};
 use crate::io::output::write_atomic;
 use crate::sph::particles::Particles;
+use crate::time::model::StepStats;
 use crate::time::step::Solver;
+use std::collections::BTreeMap;
 use std::path::Path;
 
-const FORMAT: &str = "isph-checkpoint-1";
+const FORMAT: &str = "isph-checkpoint-2";
 
 /// The state of a run after `step` steps.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -17,12 +19,10 @@ pub struct Checkpoint {
     pub format: String,
     /// Case name, resolution and step of the run that wrote it (checked on restart).
     pub case: String,
-    /// `resolution.n`.
-    pub n: usize,
-    /// `kernel.k`.
-    pub k: f64,
-    /// `time.dt`.
-    pub dt: f64,
+    /// Every setting that affects the solution, by key (checked on restart).
+    pub settings: BTreeMap<String, String>,
+    /// Iteration counts summed over all steps so far (the summary's means continue).
+    pub totals: StepStats,
     /// Steps done.
     pub step: usize,
     /// Time reached.
@@ -39,14 +39,13 @@ pub struct Checkpoint {
 
 impl Checkpoint {
     /// The state of `solver`.
-    pub fn of(cfg: &CaseSettings, solver: &Solver) -> Self {
+    pub fn of(cfg: &CaseSettings, solver: &Solver, totals: &StepStats) -> Self {
         let p = &solver.particles;
         Self {
             format: FORMAT.into(),
             case: cfg.name.clone(),
-            n: cfg.n,
-            k: cfg.k,
-            dt: cfg.dt,
+            settings: solution_settings(cfg),
+            totals: *totals,
             step: solver.steps,
             t: solver.t,
             pos: p.pos.clone(),
@@ -81,19 +80,54 @@ impl Checkpoint {
         Ok(c)
     }
 
-    /// Puts the state into `solver` after checking that it belongs to this case.
-    pub fn restore(self, cfg: &CaseSettings, solver: &mut Solver, path: &Path) -> Result<()> {
+    /// Puts the state into `solver` after checking that it belongs to this case and is a valid
+    /// state; returns the iteration totals so far.
+    pub fn restore(
+        self,
+        cfg: &CaseSettings,
+        solver: &mut Solver,
+        path: &Path,
+    ) -> Result<StepStats> {
         let bad = |m: String| Error::Argument {
             flag: format!("--restart {}", path.display()),
             message: m,
         };
-        if (self.n, self.k, self.dt) != (cfg.n, cfg.k, cfg.dt) {
-            let msg = format!(
-                "written with n = {}, k = {}, dt = {}; the case has n = {}, k = {}, dt = {}",
-                self.n, self.k, self.dt, cfg.n, cfg.k, cfg.dt
-            );
-            return Err(bad(msg));
+        let ours = solution_settings(cfg);
+        let differ: Vec<String> = ours
+            .iter()
+            .filter(|(k, v)| self.settings.get(*k) != Some(v))
+            .map(|(k, v)| {
+                let theirs = self.settings.get(k).map_or("(absent)", |s| s.as_str());
+                format!("{k} = {theirs} in the checkpoint, {v} in the case")
+            })
+            .collect();
+        if !differ.is_empty() {
+            return Err(bad(format!(
+                "written by another case: {}",
+                differ.join("; ")
+            )));
         }
+        self.check_state(cfg, solver, &bad)?;
+        let volume = solver.particles.volume;
+        solver.particles = Particles {
+            pos: self.pos,
+            vel: self.vel,
+            pressure: self.pressure,
+            phi: self.phi,
+            volume,
+        };
+        solver.t = self.t;
+        solver.steps = self.step;
+        Ok(self.totals)
+    }
+
+    /// Lengths match the case, values are finite, particles are inside the box, `t = step dt`.
+    fn check_state(
+        &self,
+        cfg: &CaseSettings,
+        solver: &Solver,
+        bad: &dyn Fn(String) -> Error,
+    ) -> Result<()> {
         let len = solver.particles.len();
         let lens = [
             self.pos.len(),
@@ -107,22 +141,79 @@ impl Checkpoint {
             )));
         }
         if self.step > cfg.n_steps() {
-            return Err(bad(format!(
+            let msg = format!(
                 "is at step {}, past the case's {} steps",
                 self.step,
                 cfg.n_steps()
-            )));
+            );
+            return Err(bad(msg));
         }
-        let volume = solver.particles.volume;
-        solver.particles = Particles {
-            pos: self.pos,
-            vel: self.vel,
-            pressure: self.pressure,
-            phi: self.phi,
-            volume,
-        };
-        solver.t = self.t;
-        solver.steps = self.step;
+        if (self.t - self.step as f64 * cfg.dt).abs() > 1e-9 * cfg.t_end {
+            let msg = format!("has t = {} at step {} (dt = {})", self.t, self.step, cfg.dt);
+            return Err(bad(msg));
+        }
+        let fields = self.pos.iter().chain(&self.vel).flatten();
+        let scalars = self.pressure.iter().chain(&self.phi);
+        if !fields.chain(scalars).all(|v| v.is_finite()) {
+            return Err(bad("holds a value that is not finite".into()));
+        }
+        let d = &solver.model.domain;
+        let outside = self
+            .pos
+            .iter()
+            .position(|p| (0..2).any(|a| p[a] < d.lo[a] - 1e-9 || p[a] > d.hi[a] + 1e-9));
+        if let Some(i) = outside {
+            let msg = format!("particle {i} at {:?} is outside the domain", self.pos[i]);
+            return Err(bad(msg));
+        }
         Ok(())
     }
+}
+
+/// The settings a checkpoint must share with the case it restarts: everything that changes the
+/// solution (output options do not).
+pub fn solution_settings(cfg: &CaseSettings) -> BTreeMap<String, String> {
+    let f = &cfg.flow;
+    let entries = [
+        ("case.name", cfg.name.clone()),
+        (
+            "physics",
+            format!(
+                "rho {:e} eta {:e} length {:e} velocity {:e}",
+                cfg.rho, cfg.eta, cfg.length, cfg.velocity
+            ),
+        ),
+        ("domain", format!("{:?}", f.domain)),
+        ("fluid", format!("{:?}", f.region)),
+        ("wall", format!("{:?}", f.walls)),
+        ("initial", format!("{:?}", f.initial)),
+        ("forcing", format!("{:?}", f.forcing)),
+        ("resolution.n", cfg.n.to_string()),
+        ("kernel.k", format!("{:e}", cfg.k)),
+        ("time.dt", format!("{:e}", cfg.dt)),
+        ("time.scheme", format!("{:?}", cfg.scheme)),
+        ("particles.motion", format!("{:?}", cfg.motion)),
+        (
+            "particles.position_update",
+            format!("{:?}", cfg.position_rule),
+        ),
+        ("particles.shifting", format!("{:?}", cfg.shifting)),
+        (
+            "solver",
+            format!(
+                "tolerance {:e} max {} preconditioner {:?} position {:e} {} broyden {:e} {}",
+                cfg.tolerance,
+                cfg.max_iterations,
+                cfg.preconditioner,
+                cfg.position_tolerance,
+                cfg.max_position_iterations,
+                cfg.broyden_tolerance,
+                cfg.broyden_max_iterations
+            ),
+        ),
+    ];
+    entries
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect()
 }

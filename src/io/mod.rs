@@ -4,5 +4,6 @@ pub mod checkpoint;
 pub mod history;
 pub mod output;
 pub mod plot;
+pub mod run_folder;
 pub mod units;
 pub mod vtk;

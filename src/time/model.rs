@@ -76,8 +76,8 @@ pub struct Model {
     pub params: StepParams,
 }
 
-/// Iteration counts of one step.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+/// Iteration counts of one step (or summed over steps).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepStats {
     /// PCG iterations over all viscous solves of the step.
     pub viscous_iterations: usize,
