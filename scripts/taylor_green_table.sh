@@ -5,6 +5,7 @@
 set -uo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-out/taylor-green-table}"; shift || true
+mkdir -p "$out"
 bin=target/release/isph
 cargo build --release -q
 printf 'scheme,shifting,n,steps,velocity_rms_relative,pressure_rms,pressure_rms_relative,max_divergence,wall_seconds,mean_cg_viscous,mean_cg_pressure,mean_outer,status\n'
