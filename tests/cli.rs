@@ -164,22 +164,52 @@ fn a_run_writes_summary_profile_and_paraview_series() {
     for key in [
         "case",
         "scheme",
-        "n_particles",
-        "n_steps",
-        "k",
-        "dx",
-        "dt",
-        "t_end",
-        "rms_error_ux",
-        "max_error_ux",
-        "max_abs_uy",
-        "mean_cg_iterations_viscous",
-        "mean_cg_iterations_pressure",
-        "mean_position_iterations",
-        "wall_seconds",
+        "motion",
+        "position_update",
+        "preconditioner",
     ] {
-        assert!(v.get(key).is_some(), "summary lacks {key}");
+        assert!(
+            v[key].as_str().is_some_and(|s| !s.is_empty()),
+            "summary lacks {key}"
+        );
     }
+    let number = |path: &[&str]| {
+        let x = path.iter().fold(&v, |x, k| &x[*k]);
+        x.as_f64().filter(|f| f.is_finite())
+    };
+    for key in [
+        &["n_particles"][..],
+        &["n_steps"],
+        &["re"],
+        &["k"],
+        &["h"],
+        &["dx"],
+        &["dt"],
+        &["t_end"],
+        &["velocity_error", "rms"],
+        &["velocity_error", "rms_relative"],
+        &["velocity_error", "max"],
+        &["pressure_error", "rms"],
+        &["pressure_error", "max"],
+        &["rms_error_ux"],
+        &["max_error_ux"],
+        &["max_abs_uy"],
+        &["max_divergence"],
+        &["pressure_range"],
+        &["mean_cg_iterations_viscous"],
+        &["mean_cg_iterations_pressure"],
+        &["mean_position_iterations"],
+        &["wall_seconds"],
+        &["particle_steps_per_second"],
+        &["timings", "pressure_solve"],
+    ] {
+        assert!(
+            number(key).is_some(),
+            "summary key {key:?} is not a finite number"
+        );
+    }
+    // the exact pressure of Poiseuille is uniform: no relative pressure error to report
+    assert!(v["pressure_error"]["rms_relative"].is_null());
     assert_eq!(v["n_particles"], 50);
     assert_eq!(v["n_steps"], 4);
     let profile = std::fs::read_to_string(dir.join("profile.csv")).unwrap();

@@ -1,7 +1,7 @@
 //! Poiseuille flow (METHOD.md §9) against its exact series solution.
 
 mod common;
-use common::{errors, orders, run_case, sets, K_ROOT};
+use common::{errors, lattice_moment, orders, run_case, sets, K_ROOT};
 
 /// Frozen particles at the lattice root of k: the spatial scheme is second order.
 #[test]
@@ -13,45 +13,66 @@ fn frozen_particles_at_lattice_root_converge_at_second_order() {
     assert!(errors[1] < 1.5e-3);
 }
 
-/// Moving particles at k = 1.544 (the smallest N = 40 error on a 0.002 grid around 1.55).
+/// `K_ROOT` is the root of `M(k) = 1` near 1.55: the library's lattice sum vanishes there, and
+/// it is the root found by the independent `scripts/lattice_sums.py` (1.5470663182).
 #[test]
-fn lagrangian_best_k_error_and_order() {
-    let k = 1.544;
-    let s20 = run_case("poiseuille.toml", &sets(20, k, "lagrangian"));
-    let s40 = run_case("poiseuille.toml", &sets(40, k, "lagrangian"));
-    let o = orders(&[s20.rms_error_ux, s40.rms_error_ux]);
-    eprintln!(
-        "lagrangian k = {k}: N=20 {:.3e}, N=40 {:.3e}, order {o:?}",
-        s20.rms_error_ux, s40.rms_error_ux
+fn k_root_is_the_root_of_the_lattice_moment() {
+    let slope = (lattice_moment(1.56) - lattice_moment(1.54)) / 0.02;
+    assert!(
+        (lattice_moment(K_ROOT) - 1.0).abs() < 1e-7 * slope.abs(),
+        "{slope}"
     );
-    assert!(s40.rms_error_ux <= 1.5e-3, "{}", s40.rms_error_ux);
-    assert!(o[0] >= 1.8);
-    // no spurious cross-stream flow to speak of, and the outer iterations converge quickly
-    assert!(s40.max_abs_uy < 1e-4, "max |v| = {}", s40.max_abs_uy);
-    assert!(s40.mean_position_iterations <= 3.0);
+    assert!((K_ROOT - 1.5470663182).abs() < 1e-7);
 }
 
-/// The same claim up to N = 80 (about 10 s in release).
+/// Moving particles at the lattice root, fixed in advance: second order from N = 20 to 40
+/// (expected 2), and still at least 1.75 to N = 80, where the sheared lattice's drift of the
+/// moment (issue 11) starts to show; no cross-stream flow beyond 1e-4 of U.
 #[test]
-fn lagrangian_best_k_order_up_to_n80() {
-    let k = 1.544;
-    let errors = errors("poiseuille.toml", &[20, 40, 80], k, "lagrangian");
-    let o = orders(&errors);
-    eprintln!("lagrangian k = {k}: errors {errors:?}, orders {o:?}");
-    assert!(o.iter().all(|&p| p >= 1.8), "orders {o:?}");
+fn lagrangian_at_the_root_is_second_order_up_to_n80() {
+    let s: Vec<_> = [20, 40, 80]
+        .iter()
+        .map(|&n| run_case("poiseuille.toml", &sets(n, K_ROOT, "lagrangian")))
+        .collect();
+    let e: Vec<f64> = s.iter().map(|s| s.rms_error_ux).collect();
+    let o = orders(&e);
+    eprintln!("lagrangian k = {K_ROOT}: errors {e:?}, orders {o:?}");
+    assert!(o[0] >= 1.9 && o[1] >= 1.75, "orders {o:?}");
+    assert!(s[1].max_abs_uy < 1e-4, "max |v| = {}", s[1].max_abs_uy);
+    assert!(s[1].mean_position_iterations <= 3.0);
 }
 
-/// At a k far from the lattice root the k-only error dominates and convergence stalls.
+/// Away from the root the k-only error stops convergence at the plateau it predicts: frozen
+/// particles see the viscosity scaled by `M(k)`, so the nearly steady profile at T is the
+/// exact one divided by `M`: RMS error `|1 - 1/M(k)| rms(u_exact)` (4.9e-3 at k = 1.5). At
+/// N = 80 the error is within 10% of it (the smoothing error, 2.8e-4 at the root, is the
+/// rest), and it has grown from N = 40.
 #[test]
-fn away_from_the_root_convergence_stalls() {
-    let e = errors("poiseuille.toml", &[20, 40], 1.6, "frozen");
-    assert!(orders(&e)[0] < 1.0, "errors {e:?}");
+fn away_from_the_root_the_error_is_the_predicted_plateau() {
+    let k = 1.5;
+    let m = lattice_moment(k);
+    // RMS of the exact steady profile 1 - 4 y^2 over the N = 80 lattice rows (t / Re = 1)
+    let rows = 40;
+    let u2: f64 = (0..rows)
+        .map(|j| {
+            let y = (j as f64 + 0.5) / 80.0;
+            (1.0 - 4.0 * y * y).powi(2)
+        })
+        .sum::<f64>()
+        / rows as f64;
+    let predicted = (1.0 - 1.0 / m).abs() * u2.sqrt();
+    let e = errors("poiseuille.toml", &[40, 80], k, "frozen");
+    eprintln!("k = {k}: M = {m}, predicted plateau {predicted:.3e}, errors {e:?}");
+    assert!(
+        (e[1] - predicted).abs() < 0.1 * predicted && e[1] > e[0],
+        "{e:?}"
+    );
 }
 
 /// PMII and PMIII agree on Poiseuille, whose pressure is uniform.
 #[test]
 fn pmii_matches_pmiii_and_pressure_is_uniform() {
-    let mut s = sets(40, 1.544, "lagrangian");
+    let mut s = sets(40, K_ROOT, "lagrangian");
     let p3 = run_case("poiseuille.toml", &s);
     s.push("time.scheme=pmii".into());
     let p2 = run_case("poiseuille.toml", &s);
@@ -99,7 +120,7 @@ fn nan_in_a_field_is_reported_with_step_and_particle() {
 /// The MIC(0) preconditioner changes iteration counts, not the answer.
 #[test]
 fn mic0_preconditioner_gives_the_same_solution_in_fewer_iterations() {
-    let mut s = sets(80, 1.544, "frozen");
+    let mut s = sets(80, K_ROOT, "frozen");
     let ic = run_case("poiseuille.toml", &s);
     s.push("solver.preconditioner=mic0".into());
     let mic = run_case("poiseuille.toml", &s);

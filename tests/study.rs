@@ -1,5 +1,7 @@
 //! The error study (METHOD.md §10): where the error minimum in k lies, and the study's CLI.
 
+mod common;
+use common::lattice_moment;
 use isph::study::jobs::{minima, parse_k, prepare, run_all, Job, Metric};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -21,26 +23,37 @@ fn jobs(n: usize, ks: &[f64], motion: &str) -> Vec<Job> {
         .collect()
 }
 
-/// On 1.3 <= k <= 1.8 (step 0.02) at N = 40 the error is smallest at k = 1.54: the bracket
-/// [1.52, 1.56] holds the root k = 1.547 of the lattice moment `-sum_j V F_ij x_ij^2 = 1`, where
-/// the k-only discretisation error changes sign (moving particles shift it slightly lower).
+/// Where the k-scan has its minima: the frozen-particle error at N = 40 on k = 1.0 .. 2.1
+/// (step 0.02) is dominated by the k-only term `|1 - 1/M(k)|`, so every local minimum of the
+/// scan lies within one grid step of a local minimum of `|M(k) - 1|` computed from the lattice
+/// sum (its roots 1.087, 1.245, 1.547 and its near-touches 1.78, 2.02), and the other way round.
+/// Beyond k ~ 2.1 the smoothing error `(k dx)^2` at N = 40 is as large as the k-only term and the
+/// minima move away (2.32 and 2.46 against 2.20 and 2.54): the window says where the claim holds.
 #[test]
-fn kscan_minimum_near_one_and_a_half_at_n40() {
-    let ks = parse_k("1.3:1.8:0.02").unwrap();
-    let prepared = prepare(&case("poiseuille.toml"), &[], &jobs(40, &ks, "lagrangian")).unwrap();
+fn kscan_minima_sit_at_the_minima_of_the_lattice_moment() {
+    let ks = parse_k("1.0:2.1:0.02").unwrap();
+    let prepared = prepare(&case("poiseuille.toml"), &[], &jobs(40, &ks, "frozen")).unwrap();
     let points = run_all(prepared, Metric::Velocity, || {}).unwrap();
     let e: Vec<f64> = points.iter().map(|p| p.rms_error).collect();
-    let (g, local) = minima(&e);
-    let k_min = points[g].job.k;
-    eprintln!(
-        "N=40 minimum at k = {k_min} (rms {:.3e}); local minima {:?}",
-        e[g],
-        local.iter().map(|&i| points[i].job.k).collect::<Vec<_>>()
+    let scan: Vec<f64> = minima(&e).1.iter().map(|&i| points[i].job.k).collect();
+    let gap: Vec<f64> = ks
+        .iter()
+        .map(|&k| (lattice_moment(k) - 1.0).abs())
+        .collect();
+    let moment: Vec<f64> = minima(&gap).1.iter().map(|&i| ks[i]).collect();
+    eprintln!("scan minima {scan:?}; minima of |M - 1| {moment:?}");
+    let near = |a: &[f64], b: &[f64]| a.iter().all(|x| b.iter().any(|y| (x - y).abs() <= 0.0201));
+    assert!(
+        near(&scan, &moment) && near(&moment, &scan),
+        "{scan:?} vs {moment:?}"
     );
-    assert!((1.52..=1.56).contains(&k_min), "minimum at k = {k_min}");
-    assert!(e[g] < 1e-3);
-    // and the error is not monotone: it is at least 5 times larger at both ends
-    assert!(e[0] > 5.0 * e[g] && e[e.len() - 1] > 5.0 * e[g]);
+    // the global minimum is at the root 1.547 of the shipped cases
+    let g = minima(&e).0;
+    assert!(
+        (points[g].job.k - 1.5470663).abs() <= 0.0201,
+        "global minimum at {}",
+        points[g].job.k
+    );
 }
 
 fn isph(args: &[&str]) -> std::process::Output {

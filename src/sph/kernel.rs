@@ -128,7 +128,14 @@ mod tests {
     #[test]
     fn lattice_moments() {
         let dx = 0.1;
-        for kk in [1.2, 1.52, 2.0, 3.0] {
+        // kernel sums computed apart from this code (scripts/lattice_sums.py)
+        let oracle = [
+            (1.2, 0.9997573067322307),
+            (1.52, 1.0034864504084942),
+            (2.0, 0.9999576128739694),
+            (3.0, 0.9999728052415402),
+        ];
+        for (kk, sum) in oracle {
             let kernel = CubicSpline::new(kk * dx);
             let n = (2.0 * kk).ceil() as i32 + 1;
             let (mut s0, mut s1, mut s2) = (0.0, [0.0; 2], 0.0);
@@ -144,7 +151,10 @@ mod tests {
             }
             // continuous: int W x^2 dA = (1/2) int W r^2 dA
             let c2 = 0.5 * radial_integral(&kernel, |r| kernel.w(r) * r * r);
-            assert!((s0 - 1.0).abs() < 0.03, "k = {kk}: kernel sum {s0}");
+            assert!(
+                (s0 - sum).abs() < 1e-12,
+                "k = {kk}: kernel sum {s0} vs {sum}"
+            );
             assert!(s1[0].abs() < 1e-15 && s1[1].abs() < 1e-15);
             assert!((s2 - c2).abs() < 0.05 * c2, "k = {kk}: {s2} vs {c2}");
         }

@@ -110,15 +110,26 @@ mod tests {
         }
     }
 
+    /// `M(k) = -sum_j F_j x_j^2` on the unit lattice, computed apart from this code by
+    /// `scripts/lattice_sums.py`.
+    const MOMENTS: [(f64, f64); 3] = [
+        (1.2, 0.9907930613688712),
+        (1.52, 1.0037343586879737),
+        (2.0, 0.999100206588479),
+    ];
+
     /// On a periodic lattice, a linear field's gradient is the lattice moment times the exact
-    /// gradient, to round-off; the moment depends on k only and tends to 1.
+    /// gradient, to round-off; the moment (from the neighbour list) is the lattice sum.
     #[test]
     fn gradient_of_linear_field() {
         let e = empty();
-        for k in [1.2, 1.52, 2.0] {
+        for (k, oracle) in MOMENTS {
             let (parts, list, _) = lattice(40, k);
             let m = moment(&list);
-            assert!((m - 1.0).abs() < 0.02, "k = {k}: moment {m}");
+            assert!(
+                (m - oracle).abs() < 1e-12,
+                "k = {k}: moment {m} vs {oracle}"
+            );
             // periodic in both axes: use a field linear in the interior of the box
             let phi: Vec<f64> = parts.pos.iter().map(|p| 3.0 * p[0] - 2.0 * p[1]).collect();
             let g = gradient(&list, ext(&phi, &e));
@@ -190,6 +201,7 @@ mod tests {
             &[ext(&ones, &e)],
             &mut out,
         );
-        assert!((out[0] - 1.0).abs() < 0.02);
+        // half a spacing off the nodes in x and y: the lattice sum of scripts/lattice_sums.py
+        assert!((out[0] - 0.9960712930985548).abs() < 1e-12, "{}", out[0]);
     }
 }

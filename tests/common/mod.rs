@@ -38,3 +38,20 @@ pub fn errors(case: &str, ns: &[usize], k: f64, motion: &str) -> Vec<f64> {
         .map(|&n| run_case(case, &sets(n, k, motion)).rms_error_ux)
         .collect()
 }
+
+/// The lattice moment `M(k) = -sum_j V F_ij x_ij^2` of the square lattice (1 in the continuum),
+/// summed directly over the lattice with the library's kernel (`dx = 1`).
+pub fn lattice_moment(k: f64) -> f64 {
+    let kernel = isph::sph::kernel::CubicSpline::new(k);
+    let reach = (2.0 * k).ceil() as i32 + 1;
+    let mut m = 0.0;
+    for a in -reach..=reach {
+        for b in -reach..=reach {
+            if (a, b) != (0, 0) {
+                let r = ((a * a + b * b) as f64).sqrt();
+                m -= kernel.f(r) * (a * a) as f64;
+            }
+        }
+    }
+    m
+}
