@@ -12,7 +12,7 @@ cd "$work"
 mutations=(
   "skip the phi solve (u^{n+1} = u*)|src/time/projection.rs|s/let vel = self.corrected_velocity\(&ustar, &phi, &phi_vals\)\?;/let vel = self.corrected_velocity(&ustar, &vec![0.0; phi.len()], &phi_vals)?;/"
   "p^{n+1/2} = 0|src/time/projection.rs|s/let pressure = self.pressure\(start.q.as_deref\(\), &phi, &div\);/let pressure = vec![0.0; phi.len()];/"
-  "PMII with q = 0|src/time/step.rs|s/\.then\(\|\| p\.pressure\.clone\(\)\)/.then(|| vec![0.0; p.pressure.len()])/"
+  "PMII with q = 0|src/time/step.rs|s/\.then\(\|\| self\.particles\.pressure\.clone\(\)\)/.then(|| vec![0.0; self.particles.pressure.len()])/"
   "drop the wall term dt dphi~/dtau (§8)|src/time/projection.rs|s/start\.dt_gphi\[p\]\[1 - m\.boundaries\[b\]\.normal_axis\(\)\]/0.0/"
   "one outer position iteration only|src/time/step.rs|s/if change <= self\.model\.params\.position_tolerance \* dx \{/if true {/"
   "explicit Euler positions|src/time/position.rs|s/0\.5 \* traj\.dt \* \(un\[(\d)\] \+ u\[\d\] \+ shift\[\d\]\)/traj.dt * un[\$1]/"

@@ -75,8 +75,16 @@ fn shipped_cases_reproduce_the_hard_coded_flows() {
         ];
         let s = run_case(&format!("{case}.toml"), &sets);
         let rel = |a: f64, b: f64| ((a - b) / b).abs();
+        // PMII with moving particles takes grad q^{n+1/2} at the midpoint of the paths since
+        // the Taylor–Green work (it was on x^{n+1}): a deliberate change of 1e-7 relative here,
+        // where q is uniform; everything else is bit for bit
+        let tol = if (scheme, motion) == ("pmii", "lagrangian") {
+            1e-5
+        } else {
+            1e-12
+        };
         assert!(
-            rel(s.rms_error_ux, rms) < 1e-12 && rel(s.max_error_ux, max) < 1e-12,
+            rel(s.rms_error_ux, rms) < tol && rel(s.max_error_ux, max) < tol,
             "{case} {scheme} {motion}: {:?} {:?} vs {rms:?} {max:?}",
             s.rms_error_ux,
             s.max_error_ux

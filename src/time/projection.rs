@@ -22,6 +22,8 @@ pub(crate) struct StepStart {
     pub dt_gphi: Vec<[f64; 2]>,
     /// `q^{n+1/2}`: 0 for PMIII, `p^{n-1/2}` for PMII.
     pub q: Option<Vec<f64>>,
+    /// `grad q` on the configuration `x^n` (PMII).
+    pub grad_q_n: Option<Vec<[f64; 2]>>,
     /// Initial guesses of the first outer iteration: `u^n` per component and `phi^n`.
     pub u_n: [Vec<f64>; 2],
     /// See `u_n`.
@@ -95,11 +97,20 @@ impl Projection<'_> {
     ) -> Result<([Vec<f64>; 2], [ImageValues; 2])> {
         let (m, conf) = (self.model, self.conf);
         let coef = m.params.dt / m.re;
-        // PMII: -(dt/Re) grad q on the right, with Neumann images for q
+        // PMII: -(dt/Re) grad q^{n+1/2} on the right, with Neumann images for q. The particles
+        // move during the step, so grad q^{n+1/2} is taken at the midpoint of their paths: the
+        // mean of the gradients on x^n and on x^{n+1,[k]} (one configuration when frozen).
         let grad_q = start
             .q
             .as_ref()
-            .map(|q| gradient(&conf.list, conf.extend(q, phi_vals)));
+            .zip(start.grad_q_n.as_ref())
+            .map(|(q, g_n)| {
+                let g = gradient(&conf.list, conf.extend(q, phi_vals));
+                g.iter()
+                    .zip(g_n)
+                    .map(|(a, b)| [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])])
+                    .collect::<Vec<_>>()
+            });
         let mut ustar = [Vec::new(), Vec::new()];
         let mut values = [ImageValues::default(), ImageValues::default()];
         for c in 0..2 {

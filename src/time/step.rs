@@ -187,11 +187,18 @@ impl Solver {
     fn step_start(&mut self, conf_n: &Neighbourhood) -> StepStart {
         let rhs0 = self.explicit_rhs(conf_n);
         let dt_gphi = self.scaled_phi_gradient(conf_n, self.model.params.dt);
+        let q = (self.model.params.scheme == Scheme::Pmii).then(|| self.particles.pressure.clone());
+        // grad q on configuration n: with grad q on x^{n+1} it makes grad q at the midpoint
+        let grad_q_n = q.as_ref().map(|q| {
+            let vals = conf_n.phi_values(&self.model.boundaries);
+            gradient(&conf_n.list, conf_n.extend(q, &vals))
+        });
         let p = &self.particles;
         StepStart {
             rhs0,
             dt_gphi,
-            q: (self.model.params.scheme == Scheme::Pmii).then(|| p.pressure.clone()),
+            q,
+            grad_q_n,
             u_n: [0, 1].map(|c| p.vel.iter().map(|v| v[c]).collect()),
             phi_n: p.phi.clone(),
         }
