@@ -2,6 +2,8 @@
 
 use crate::error::{Error, Result};
 use crate::io::output::write_atomic;
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, KeyPointWeight};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -89,6 +91,48 @@ pub fn line_plot(path: &Path, spec: &PlotSpec, curves: &[Curve]) -> Result<()> {
 
 type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 
+/// An axis drawn linearly in `log10(value)` for a log axis, with its grid at decades (bold) and
+/// at 2..9 times a decade (light), or a plain linear axis.
+#[derive(Debug, Clone)]
+struct Axis {
+    lo: f64,
+    hi: f64,
+    log: bool,
+}
+
+impl Ranged for Axis {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        let t = (v - self.lo) / (self.hi - self.lo);
+        limit.0 + (t * (limit.1 - limit.0) as f64).round() as i32
+    }
+
+    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if !self.log {
+            return RangedCoordf64::from(self.lo..self.hi).key_points(hint);
+        }
+        let light = matches!(hint.weight(), KeyPointWeight::Any);
+        // a range narrower than two decades also labels 2 and 5 times each decade
+        let narrow = self.hi - self.lo < 2.0;
+        let mut pts = Vec::new();
+        for d in (self.lo.floor() as i32)..=(self.hi.ceil() as i32) {
+            for m in 1..=9 {
+                if m == 1 || light || (narrow && (m == 2 || m == 5)) {
+                    pts.push(d as f64 + (m as f64).log10());
+                }
+            }
+        }
+        pts.retain(|p| *p >= self.lo && *p <= self.hi);
+        pts
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.lo..self.hi
+    }
+}
+
 /// Maps a value onto the drawn (linear) axis: `log10` for a log axis.
 fn to_axis(v: f64, log: bool) -> f64 {
     if log {
@@ -98,10 +142,10 @@ fn to_axis(v: f64, log: bool) -> f64 {
     }
 }
 
-/// Labels a tick of the drawn axis with the value it stands for.
+/// Labels a tick of the drawn axis with the value it stands for (`1e-3`, `2e-3`, ...).
 fn tick_label(v: f64, log: bool) -> String {
     if log {
-        format!("{:.1e}", 10f64.powf(v))
+        format!("{:.0e}", 10f64.powf(v))
     } else {
         format!("{v:.2}")
     }
@@ -130,7 +174,18 @@ fn draw(path: &Path, spec: &PlotSpec, curves: &[Curve]) -> DrawResult {
         .margin(20)
         .x_label_area_size(55)
         .y_label_area_size(90)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
+        .build_cartesian_2d(
+            Axis {
+                lo: x0,
+                hi: x1,
+                log: spec.log_x,
+            },
+            Axis {
+                lo: y0,
+                hi: y1,
+                log: spec.log_y,
+            },
+        )?;
     let (lx, ly) = (spec.log_x, spec.log_y);
     chart
         .configure_mesh()
@@ -139,6 +194,8 @@ fn draw(path: &Path, spec: &PlotSpec, curves: &[Curve]) -> DrawResult {
         .x_label_formatter(&|v| tick_label(*v, lx))
         .y_label_formatter(&|v| tick_label(*v, ly))
         .label_style(("sans-serif", 18))
+        .bold_line_style(BLACK.mix(0.25))
+        .light_line_style(BLACK.mix(0.08))
         .draw()?;
     series(&mut chart, &drawn, spec.legend.clone())?;
     root.present()?;
@@ -156,7 +213,7 @@ where
     X: Ranged<ValueType = f64>,
     Y: Ranged<ValueType = f64>,
 {
-    let mut colour = 0;
+    let mut index = 0;
     for c in curves {
         let pts: Vec<(f64, f64)> = c
             .points
@@ -170,16 +227,24 @@ where
                 .draw_series(DashedLineSeries::new(pts, 10, 6, style))?
                 .label(c.label.clone())
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
-        } else {
-            let col = COLOURS[colour % COLOURS.len()].to_rgba();
-            colour += 1;
-            let style = ShapeStyle::from(&col).stroke_width(2);
-            chart
-                .draw_series(LineSeries::new(pts.clone(), style))?
-                .label(c.label.clone())
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
-            chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, style.filled())))?;
+            continue;
         }
+        // colour, dash and marker all change from curve to curve, so that curves that
+        // coincide stay visible: odd curves dashed, markers circle / triangle / cross,
+        // filled then hollow
+        let i = index;
+        index += 1;
+        let col = COLOURS[i % COLOURS.len()].to_rgba();
+        let style = ShapeStyle::from(&col).stroke_width(2);
+        let series = if i % 2 == 1 {
+            chart.draw_series(DashedLineSeries::new(pts.clone(), 12, 6, style))?
+        } else {
+            chart.draw_series(LineSeries::new(pts.clone(), style))?
+        };
+        series
+            .label(c.label.clone())
+            .legend(move |(x, y)| marker(i, (x + 10, y), style));
+        chart.draw_series(pts.into_iter().map(|p| marker(i, p, style)))?;
     }
     chart
         .configure_series_labels()
@@ -189,6 +254,24 @@ where
         .label_font(("sans-serif", 18))
         .draw()?;
     Ok(())
+}
+
+/// Marker `i` of the series: circle, triangle, cross; filled for the first three, then hollow.
+fn marker<DB, C>(i: usize, at: C, style: ShapeStyle) -> DynElement<'static, DB, C>
+where
+    DB: DrawingBackend,
+    C: Clone + 'static,
+{
+    let style = if (i / 3).is_multiple_of(2) {
+        style.filled()
+    } else {
+        style
+    };
+    match i % 3 {
+        0 => Circle::new(at, 5, style).into_dyn(),
+        1 => TriangleMarker::new(at, 6, style).into_dyn(),
+        _ => Cross::new(at, 5, style).into_dyn(),
+    }
 }
 
 #[cfg(test)]

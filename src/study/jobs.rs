@@ -102,6 +102,8 @@ pub struct Point {
     pub max_error: f64,
     /// Steps done.
     pub n_steps: usize,
+    /// The time the errors are measured at (`t_end`).
+    pub t_end: f64,
     /// Wall-clock time of the run.
     pub wall_seconds: f64,
     /// Why the run stopped early, if it did (its errors are then NaN).
@@ -285,6 +287,7 @@ pub fn run_all(
                         rms_error,
                         max_error,
                         n_steps: s.n_steps,
+                        t_end: s.t_end,
                         wall_seconds: s.wall_seconds,
                         failure: None,
                         job,
@@ -298,6 +301,7 @@ pub fn run_all(
                         rms_error: nan,
                         max_error: nan,
                         n_steps: 0,
+                        t_end: cfg.t_end,
                         wall_seconds: nan,
                         failure: Some(e.to_string()),
                         job,
@@ -394,6 +398,7 @@ mod tests {
             rms_error: 0.0,
             max_error: 0.0,
             n_steps: 1,
+            t_end: 1.0,
             wall_seconds: 0.0,
             failure: None,
         };

@@ -7,6 +7,15 @@ use crate::study::jobs::{curves, minima, orders, Metric, Point};
 use plotters::chart::SeriesLabelPosition;
 use std::path::Path;
 
+/// `T = ...` of the study (its runs share `t_end`).
+fn at_time(points: &[Point]) -> String {
+    // rounded to 9 digits: t_end = steps x dt carries round-off
+    let t = |p: &Point| (p.t_end * 1e9).round() / 1e9;
+    points
+        .first()
+        .map_or(String::new(), |p| format!("T = {}", t(p)))
+}
+
 fn curve_label(p: &Point, what: String) -> String {
     format!("{} {} {what}", p.job.scheme, p.job.motion)
 }
@@ -60,7 +69,10 @@ pub fn kscan(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<String>
         })
         .collect();
     let spec = PlotSpec {
-        title: &format!("RMS error of {name} at T against k = h/dx"),
+        title: &format!(
+            "RMS error of {name} at {} against k = h/dx",
+            at_time(points)
+        ),
         x_label: "k = h / dx",
         y_label: &format!("RMS error of {name}"),
         log_x: false,
@@ -156,7 +168,7 @@ pub fn convergence(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<S
         err_curves.push(guide);
     }
     let spec = PlotSpec {
-        title: &format!("RMS error of {name} at T against dx"),
+        title: &format!("RMS error of {name} at {} against dx", at_time(points)),
         x_label: "dx",
         y_label: &format!("RMS error of {name}"),
         log_x: true,
@@ -165,13 +177,23 @@ pub fn convergence(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<S
     };
     line_plot(&dir.join("convergence.png"), &spec, &err_curves)?;
     let spec = PlotSpec {
-        title: &format!("Observed order of the {name} error against dx"),
+        title: &format!("Observed order of the {name} error at {}", at_time(points)),
         x_label: "dx",
         y_label: "observed order",
         log_x: true,
         log_y: false,
         legend: SeriesLabelPosition::LowerRight,
     };
+    let (dmin, dmax) = points
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.dx), b.max(p.dx)));
+    if dmax > dmin {
+        order_curves.push(Curve {
+            label: "order 2".into(),
+            points: vec![(dmin, 2.0), (dmax, 2.0)],
+            guide: true,
+        });
+    }
     line_plot(&dir.join("order.png"), &spec, &order_curves)?;
     Ok(lines)
 }
