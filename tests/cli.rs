@@ -366,37 +366,25 @@ fn a_checkpoint_of_another_resolution_is_rejected() {
     let sets = ["resolution.n=10", "time.t_end=2.5e-4"];
     assert!(isph_run(&case, &dir, &sets, &[]).status.success());
     let cp = dir.join("checkpoint.json").display().to_string();
-    let out = isph_run(&case, &dir, &["resolution.n=12"], &["--restart", &cp]);
-    assert_rejected(
-        &out,
-        &[
-            "--restart",
+    // every setting that changes the solution is checked, naming the key
+    for (set, needle) in [
+        (
+            "resolution.n=12",
             "resolution.n = 10 in the checkpoint, 12 in the case",
-        ],
-    );
-    let out = isph_run(
-        &case,
-        &dir,
-        &["resolution.n=10", "time.scheme=pmii"],
-        &["--restart", &cp],
-    );
-    assert_rejected(
-        &out,
-        &["--restart", "time.scheme = Pmiii in the checkpoint, Pmii"],
-    );
-    let out = isph_run(
-        &case,
-        &dir,
-        &["resolution.n=10", "case.name=\"other\""],
-        &["--restart", &cp],
-    );
-    assert_rejected(
-        &out,
-        &[
-            "--restart",
+        ),
+        (
+            "time.scheme=pmii",
+            "time.scheme = Pmiii in the checkpoint, Pmii",
+        ),
+        (
+            "case.name=\"other\"",
             "case.name = poiseuille in the checkpoint, other",
-        ],
-    );
+        ),
+    ] {
+        let sets = ["resolution.n=10", set];
+        let out = isph_run(&case, &dir, &sets, &["--restart", &cp]);
+        assert_rejected(&out, &["--restart", needle]);
+    }
     // a tampered state: a wrong time, a particle far outside the box
     let text = std::fs::read_to_string(dir.join("checkpoint.json")).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
