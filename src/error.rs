@@ -97,7 +97,7 @@ pub enum Error {
         source: Box<Error>,
     },
     /// A preconditioner could not be built.
-    #[error("incomplete Cholesky breakdown at row {row} (pivot {pivot:.3e})")]
+    #[error("incomplete factorisation breakdown at row {row} (pivot {pivot:.3e})")]
     Breakdown {
         /// The row whose pivot was not positive.
         row: usize,

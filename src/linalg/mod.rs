@@ -1,5 +1,8 @@
-//! Sparse linear algebra: CSR matrices, incomplete Cholesky, preconditioned CG. Knows nothing of SPH.
+//! Sparse linear algebra: CSR matrices, incomplete Cholesky and ILU(0), preconditioned CG and
+//! BiCGSTAB. Knows nothing of SPH.
 
+pub mod bicgstab;
 pub mod csr;
 pub mod ic0;
+pub mod ilu0;
 pub mod pcg;
