@@ -2,6 +2,7 @@
 //! systems of §5, and one particle configuration with its images (`Neighbourhood`).
 
 pub mod assembly;
+pub mod corrected;
 pub mod kernel;
 pub mod neighbourhood;
 pub mod neighbours;

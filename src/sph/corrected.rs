@@ -1,0 +1,277 @@
+//! Consistent SPH operators (an option beyond METHOD.md §4, `kernel.operators = "corrected"`):
+//! exact for linear fields (gradient, divergence) and for quadratic fields (Laplacian) on any
+//! particle arrangement, so that their error does not depend on how regular the lattice is.
+//!
+//! - Gradient and divergence: the kernel-gradient correction of Bonet & Lok, Comput. Methods
+//!   Appl. Mech. Engrg. 180 (1999) 97: `grad f_i = L_i sum_j V_j (f_j - f_i) F_ij x_ij` with
+//!   `L_i = (-sum_j V_j F_ij x_ij x_ij^T)^{-1}` (the identity times `1/M(k)` on a lattice).
+//! - Laplacian: the weighted least-squares Taylor fit of the generalized finite-difference
+//!   method (Liszka & Orkisz, Comput. Struct. 11 (1980) 83): `f_j - f_i` fitted by
+//!   `g . d + d^T H d / 2` over the neighbours (`d = x_j - x_i`) with weights `-V_j F_ij`, and
+//!   `lap f_i = tr H = sum_j c_ij (f_j - f_i)`. Exact for quadratics whenever the neighbours span
+//!   the five monomials (at least five, not on one conic).
+//!
+//! Neighbours include the images, so the walls' conditions enter as for the standard operators.
+
+use crate::boundary::images::Extended;
+use crate::sph::neighbours::NeighbourList;
+use rayon::prelude::*;
+
+/// `L_i` of every particle (symmetric 2 x 2).
+pub fn gradient_corrections(list: &NeighbourList) -> Vec<[[f64; 2]; 2]> {
+    (0..list.len())
+        .into_par_iter()
+        .map(|i| {
+            let b = list.row(i).iter().fold([[0.0; 2]; 2], |mut b, p| {
+                let w = -p.v * p.f;
+                for (r, row) in b.iter_mut().enumerate() {
+                    for (c, e) in row.iter_mut().enumerate() {
+                        *e += w * p.xij[r] * p.xij[c];
+                    }
+                }
+                b
+            });
+            let det = b[0][0] * b[1][1] - b[0][1] * b[1][0];
+            [
+                [b[1][1] / det, -b[0][1] / det],
+                [-b[1][0] / det, b[0][0] / det],
+            ]
+        })
+        .collect()
+}
+
+fn apply(l: &[[f64; 2]; 2], v: [f64; 2]) -> [f64; 2] {
+    [
+        l[0][0] * v[0] + l[0][1] * v[1],
+        l[1][0] * v[0] + l[1][1] * v[1],
+    ]
+}
+
+/// Corrected gradient `L_i sum_j V_j (f_j - f_i) F_ij x_ij`.
+pub fn gradient(list: &NeighbourList, l: &[[[f64; 2]; 2]], f: Extended) -> Vec<[f64; 2]> {
+    (0..list.len())
+        .into_par_iter()
+        .map(|i| {
+            let fi = f.real[i];
+            let g = list.row(i).iter().fold([0.0; 2], |g, p| {
+                let s = p.v * (f.at(p.j as usize) - fi) * p.f;
+                [g[0] + s * p.xij[0], g[1] + s * p.xij[1]]
+            });
+            apply(&l[i], g)
+        })
+        .collect()
+}
+
+/// Corrected divergence `sum_j V_j F_ij (u_j - u_i) . (L_i x_ij)`.
+pub fn divergence(
+    list: &NeighbourList,
+    l: &[[[f64; 2]; 2]],
+    ux: Extended,
+    uy: Extended,
+) -> Vec<f64> {
+    (0..list.len())
+        .into_par_iter()
+        .map(|i| {
+            let (ui, vi) = (ux.real[i], uy.real[i]);
+            list.row(i)
+                .iter()
+                .map(|p| {
+                    let j = p.j as usize;
+                    let e = apply(&l[i], p.xij);
+                    p.v * p.f * ((ux.at(j) - ui) * e[0] + (uy.at(j) - vi) * e[1])
+                })
+                .sum()
+        })
+        .collect()
+}
+
+/// The Laplacian coefficients `c_ij` of every pair, in neighbour-list order:
+/// `lap f_i = sum_j c_ij (f_j - f_i)`, exact for quadratic `f`. `h` scales the fit.
+pub fn laplacian_coefficients(list: &NeighbourList, h: f64) -> Vec<f64> {
+    let rows: Vec<Vec<f64>> = (0..list.len())
+        .into_par_iter()
+        .map(|i| {
+            let row = list.row(i);
+            let monomials = |xij: [f64; 2]| {
+                let (x, y) = (-xij[0] / h, -xij[1] / h);
+                [x, y, 0.5 * x * x, x * y, 0.5 * y * y]
+            };
+            let mut m = [[0.0; 5]; 5];
+            for p in row {
+                let (w, q) = (-p.v * p.f, monomials(p.xij));
+                for (r, mr) in m.iter_mut().enumerate() {
+                    for (c, e) in mr.iter_mut().enumerate() {
+                        *e += w * q[r] * q[c];
+                    }
+                }
+            }
+            // tr H = a_2 + a_4 in scaled coordinates: q = M^{-1} (e_2 + e_4)
+            let t = solve5(m, [0.0, 0.0, 1.0, 0.0, 1.0]);
+            row.iter()
+                .map(|p| {
+                    let q = monomials(p.xij);
+                    let dot: f64 = t.iter().zip(q).map(|(a, b)| a * b).sum();
+                    -p.v * p.f * dot / (h * h)
+                })
+                .collect()
+        })
+        .collect();
+    rows.concat()
+}
+
+/// Corrected Laplacian from its coefficients.
+pub fn laplacian(list: &NeighbourList, coefficients: &[f64], f: Extended) -> Vec<f64> {
+    (0..list.len())
+        .into_par_iter()
+        .map(|i| {
+            let (start, fi) = (list.row_start(i), f.real[i]);
+            let c = &coefficients[start..start + list.row(i).len()];
+            list.row(i)
+                .iter()
+                .zip(c)
+                .map(|(p, c)| c * (f.at(p.j as usize) - fi))
+                .sum()
+        })
+        .collect()
+}
+
+/// Solves the 5 x 5 system `m x = b` by Gaussian elimination with partial pivoting.
+fn solve5(mut m: [[f64; 5]; 5], mut b: [f64; 5]) -> [f64; 5] {
+    for k in 0..5 {
+        let p = (k..5)
+            .max_by(|&a, &c| m[a][k].abs().total_cmp(&m[c][k].abs()))
+            .expect("rows left");
+        m.swap(k, p);
+        b.swap(k, p);
+        for r in k + 1..5 {
+            let f = m[r][k] / m[k][k];
+            for c in k..5 {
+                m[r][c] -= f * m[k][c];
+            }
+            b[r] -= f * b[k];
+        }
+    }
+    let mut x = [0.0; 5];
+    for k in (0..5).rev() {
+        let s: f64 = (k + 1..5).map(|c| m[k][c] * x[c]).sum();
+        x[k] = (b[k] - s) / m[k][k];
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::images::{ImageValues, Images};
+    use crate::geometry::domain::Domain;
+    use crate::sph::kernel::CubicSpline;
+    use crate::sph::neighbours::CellList;
+
+    /// A 20 x 20 lattice on the unit square, each particle moved by up to 0.3 dx (fixed seed),
+    /// not periodic: the particles away from the edges have full supports.
+    fn perturbed(seed: u64, k: f64) -> (Vec<[f64; 2]>, NeighbourList, f64) {
+        let n = 20;
+        let dx = 1.0 / n as f64;
+        let mut state = seed;
+        let mut rand = || {
+            // xorshift64*: a fixed, reproducible sequence in [-1, 1)
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        };
+        let pos: Vec<[f64; 2]> = (0..n * n)
+            .map(|m| {
+                let (i, j) = ((m % n) as f64, (m / n) as f64);
+                [(i + 0.5 + 0.3 * rand()) * dx, (j + 0.5 + 0.3 * rand()) * dx]
+            })
+            .collect();
+        let domain = Domain {
+            lo: [0.0; 2],
+            hi: [1.0; 2],
+            periodic: [false; 2],
+        };
+        let kernel = CubicSpline::new(k * dx);
+        let cells = CellList::new(pos.clone(), &domain, kernel.support());
+        let list = NeighbourList::build(&cells, pos.len(), &kernel, |_| dx * dx);
+        (pos, list, k * dx)
+    }
+
+    fn interior(p: &[f64; 2], h: f64) -> bool {
+        p.iter()
+            .all(|&c| c > 2.0 * h + 0.05 && c < 1.0 - 2.0 * h - 0.05)
+    }
+
+    #[test]
+    fn exact_for_linear_and_quadratic_fields_on_disordered_particles() {
+        let none = (Images::default(), ImageValues::default());
+        for (seed, k) in [(7, 1.5), (11, 2.0), (13, 1.3)] {
+            let (pos, list, h) = perturbed(seed, k);
+            let l = gradient_corrections(&list);
+            let c = laplacian_coefficients(&list, h);
+            let lin: Vec<f64> = pos.iter().map(|p| 3.0 * p[0] - 2.0 * p[1] + 0.5).collect();
+            let quad: Vec<f64> = pos
+                .iter()
+                .map(|p| 1.5 * p[0] * p[0] - 0.7 * p[0] * p[1] + 2.0 * p[1] * p[1] + p[0])
+                .collect();
+            let vy: Vec<f64> = pos.iter().map(|p| p[0] + 4.0 * p[1]).collect();
+            fn e<'a>(f: &'a [f64], none: &'a (Images, ImageValues)) -> Extended<'a> {
+                Extended {
+                    real: f,
+                    images: &none.0,
+                    values: &none.1,
+                }
+            }
+            let g = gradient(&list, &l, e(&lin, &none));
+            let d = divergence(&list, &l, e(&lin, &none), e(&vy, &none));
+            let lap = laplacian(&list, &c, e(&quad, &none));
+            let mut checked = 0;
+            for (i, p) in pos.iter().enumerate().filter(|(_, p)| interior(p, h)) {
+                assert!(
+                    (g[i][0] - 3.0).abs() < 1e-10 && (g[i][1] + 2.0).abs() < 1e-10,
+                    "{:?}",
+                    g[i]
+                );
+                // div (3x - 2y + 0.5, x + 4y) = 3 + 4
+                assert!((d[i] - 7.0).abs() < 1e-10, "{}", d[i]);
+                // lap = 2 (1.5) + 2 (2.0)
+                assert!(
+                    (lap[i] - 7.0).abs() < 1e-8,
+                    "seed {seed} k {k} at {p:?}: {}",
+                    lap[i]
+                );
+                checked += 1;
+            }
+            assert!(checked > 20, "{checked} interior particles");
+        }
+    }
+
+    /// On the regular lattice the corrected gradient is the standard one divided by `M(k)`.
+    #[test]
+    fn on_a_lattice_the_correction_is_one_over_the_moment() {
+        let (_, list, _) = perturbed(1, 1.5);
+        let l = gradient_corrections(&list);
+        assert!(l.iter().all(|m| m[0][0].is_finite() && m[0][0] > 0.0));
+        let (pos, list, _) = {
+            let n = 20;
+            let dx = 1.0 / n as f64;
+            let pos: Vec<[f64; 2]> = (0..n * n)
+                .map(|m| [((m % n) as f64 + 0.5) * dx, ((m / n) as f64 + 0.5) * dx])
+                .collect();
+            let domain = Domain {
+                lo: [0.0; 2],
+                hi: [1.0; 2],
+                periodic: [true; 2],
+            };
+            let kernel = CubicSpline::new(1.52 * dx);
+            let cells = CellList::new(pos.clone(), &domain, kernel.support());
+            let list = NeighbourList::build(&cells, pos.len(), &kernel, |_| dx * dx);
+            (pos, list, 0.0)
+        };
+        let l = gradient_corrections(&list);
+        // M(1.52) from scripts/lattice_sums.py
+        let m = 1.0037343586879737;
+        assert!((l[0][0][0] - 1.0 / m).abs() < 1e-12 && l[0][0][1].abs() < 1e-12);
+        assert_eq!(pos.len(), l.len());
+    }
+}
