@@ -143,10 +143,11 @@ fn solve5(mut m: [[f64; 5]; 5], mut b: [f64; 5]) -> [f64; 5] {
             .expect("rows left");
         m.swap(k, p);
         b.swap(k, p);
+        let pivot_row = m[k];
         for r in k + 1..5 {
-            let f = m[r][k] / m[k][k];
-            for c in k..5 {
-                m[r][c] -= f * m[k][c];
+            let f = m[r][k] / pivot_row[k];
+            for (e, pk) in m[r][k..].iter_mut().zip(&pivot_row[k..]) {
+                *e -= f * pk;
             }
             b[r] -= f * b[k];
         }
