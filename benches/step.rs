@@ -89,7 +89,7 @@ mod parts {
         let (c, b) = configuration();
         let vals = c.phi_values(&b);
         let pattern = Pattern::new(&c.list, &c.images);
-        bencher.bench_local(|| pattern.assemble(&c.list, &vals, 0.0, 2.0));
+        bencher.bench_local(|| pattern.assemble(&c.list, &vals, 0.0, 2.0, None));
     }
 
     /// One pressure solve from a zero guess (IC(0)-PCG to 1e-10).

@@ -13,6 +13,7 @@ use crate::io::run_folder::RunFolder;
 use crate::io::units::Scales;
 use crate::io::vtk::Series;
 use crate::linalg::ic0::Preconditioner;
+use crate::sph::neighbourhood::Operators;
 use crate::time::model::{Motion, Scheme, StepStats};
 use crate::time::position::PositionRule;
 use crate::time::step::Solver;
@@ -44,6 +45,12 @@ pub struct Summary {
     pub position_update: PositionRule,
     /// Preconditioner of the linear solves.
     pub preconditioner: Preconditioner,
+    /// `standard` (METHOD.md §4) or `corrected` operators.
+    pub operators: Operators,
+    /// `pcg` (IC(0) or MIC(0), symmetric matrices) or `bicgstab` (ILU(0), corrected operators).
+    pub linear_solver: &'static str,
+    /// Largest `max |B_ij - B_ji| / max |B_ij|` of the pressure matrix over the run.
+    pub pressure_matrix_asymmetry: f64,
     /// Fickian shifting coefficient `A` (`None`: no shifting).
     pub shifting_coefficient: Option<f64>,
     /// Units of the ParaView series and `profile.csv` (the numbers here are dimensionless).
@@ -246,6 +253,12 @@ fn summarize(
         position_update: cfg.position_rule,
         preconditioner: cfg.preconditioner,
         shifting_coefficient: cfg.shifting.map(|s| s.coefficient),
+        operators: cfg.operators,
+        linear_solver: match cfg.operators {
+            Operators::Standard => "pcg",
+            Operators::Corrected => "bicgstab",
+        },
+        pressure_matrix_asymmetry: total.pressure_matrix_asymmetry,
         output_units: cfg.units,
         n: cfg.n,
         n_particles: solver.particles.len(),
@@ -282,8 +295,11 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
     total.pressure_solves += st.pressure_solves;
     total.position_iterations += st.position_iterations;
     total.broyden_iterations = total.broyden_iterations.max(st.broyden_iterations);
-    // the last step's
+    // the last step's, and the largest
     total.max_divergence = st.max_divergence;
+    total.pressure_matrix_asymmetry = total
+        .pressure_matrix_asymmetry
+        .max(st.pressure_matrix_asymmetry);
 }
 
 fn progress_bar(n: usize, done: usize) -> indicatif::ProgressBar {

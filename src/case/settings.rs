@@ -10,6 +10,7 @@ use crate::case::limits::{check_size, check_steps};
 use crate::case::toml_reader::{apply_override, Reader};
 use crate::error::{Error, Result};
 use crate::linalg::ic0::Preconditioner;
+use crate::sph::neighbourhood::Operators;
 use crate::time::model::{Motion, Scheme};
 use crate::time::position::PositionRule;
 use crate::time::shifting::ShiftParams;
@@ -47,6 +48,8 @@ pub struct CaseSettings {
     pub n: usize,
     /// `kernel.k = h / dx`.
     pub k: f64,
+    /// `kernel.operators`: `standard` (METHOD.md §4) or `corrected`.
+    pub operators: Operators,
     /// `time.dt` (dimensionless), given or from `time.cfl`.
     pub dt: f64,
     /// `time.cfl`, when the step comes from the advective condition `dt <= C dx / max |u_0|`.
@@ -215,6 +218,11 @@ fn read_resolution(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     res.finish()?;
     let mut kern = root.section("kernel", true)?;
     cfg.k = kern.f64("k", None, "positive", positive)?;
+    let ops = [
+        ("standard", Operators::Standard),
+        ("corrected", Operators::Corrected),
+    ];
+    cfg.operators = kern.choice("operators", Some(Operators::Standard), &ops)?;
     kern.finish()
 }
 

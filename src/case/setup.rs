@@ -72,6 +72,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
         position_rule: cfg.position_rule,
         preconditioner: cfg.preconditioner,
         shifting: cfg.shifting,
+        operators: cfg.operators,
         broyden: BroydenParams {
             tolerance: cfg.broyden_tolerance,
             max_iterations: cfg.broyden_max_iterations,

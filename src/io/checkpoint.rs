@@ -190,6 +190,7 @@ pub fn solution_settings(cfg: &CaseSettings) -> BTreeMap<String, String> {
         ("forcing", format!("{:?}", f.forcing)),
         ("resolution.n", cfg.n.to_string()),
         ("kernel.k", format!("{:e}", cfg.k)),
+        ("kernel.operators", format!("{:?}", cfg.operators)),
         ("time.dt", format!("{:e}", cfg.dt)),
         ("time.scheme", format!("{:?}", cfg.scheme)),
         ("particles.motion", format!("{:?}", cfg.motion)),

@@ -23,16 +23,9 @@ impl Preconditioner {
     pub fn factor(self, a: &Csr) -> Result<Ic0> {
         match self {
             Preconditioner::Ic0 => Ic0::new(a),
-            Preconditioner::Mic0 => Ic0::modified(a, omega()),
+            Preconditioner::Mic0 => Ic0::modified(a, MIC_OMEGA),
         }
     }
-}
-
-fn omega() -> f64 {
-    std::env::var("ISPH_OMEGA")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(MIC_OMEGA)
 }
 
 /// `A ~ L L^T` with `L` on the lower-triangular pattern of `A`.

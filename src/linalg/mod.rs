@@ -5,4 +5,5 @@ pub mod bicgstab;
 pub mod csr;
 pub mod ic0;
 pub mod ilu0;
+pub mod krylov;
 pub mod pcg;

@@ -87,13 +87,16 @@ impl Pattern {
         }
     }
 
-    /// Assembles `alpha I + sum_j gamma V_j F_ij (e_j - e_i)` on this pattern.
+    /// Assembles `alpha I + sum_j gamma V_j F_ij (e_j - e_i)` on this pattern, or with the
+    /// Laplacian coefficients `c_ij` of [`crate::sph::corrected`] in place of `2 V_j F_ij`:
+    /// `alpha I - (gamma / 2) sum_j c_ij (e_j - e_i)` (not symmetric).
     pub fn assemble(
         &self,
         list: &NeighbourList,
         values: &ImageValues,
         alpha: f64,
         gamma: f64,
+        coefficients: Option<&[f64]>,
     ) -> System {
         let n = list.len();
         let mut matrix = self.structure.clone();
@@ -113,8 +116,12 @@ impl Pattern {
                 let slots = &self.slots[start..start + list.row(i).len()];
                 let mut shift = 0.0;
                 row[self.diag[i] as usize] = alpha;
-                for (p, &slot) in list.row(i).iter().zip(slots) {
-                    let w = gamma * p.v * p.f;
+                let c = coefficients.map(|c| &c[start..start + slots.len()]);
+                for (k, (p, &slot)) in list.row(i).iter().zip(slots).enumerate() {
+                    let w = match c {
+                        None => gamma * p.v * p.f,
+                        Some(c) => -0.5 * gamma * c[k],
+                    };
                     row[self.diag[i] as usize] -= w;
                     let j = p.j as usize;
                     if j < n {
@@ -140,7 +147,7 @@ pub fn assemble(
     alpha: f64,
     gamma: f64,
 ) -> System {
-    Pattern::new(list, images).assemble(list, values, alpha, gamma)
+    Pattern::new(list, images).assemble(list, values, alpha, gamma, None)
 }
 
 #[cfg(test)]
@@ -276,7 +283,7 @@ mod tests {
             let vals = images.values(|b, _| {
                 walls[b].velocity_bc(crate::boundary::conditions::FieldSet::Velocity, 0.0)[comp]
             });
-            let sys = pattern.assemble(&list, &vals, 1.0, 0.05);
+            let sys = pattern.assemble(&list, &vals, 1.0, 0.05, None);
             let n = list.len();
             let rows: Vec<Vec<(u32, f64)>> = (0..n)
                 .map(|i| {

@@ -6,7 +6,29 @@ use crate::geometry::domain::Domain;
 use crate::sph::assembly::Pattern;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::{CellList, NeighbourList};
+use crate::sph::{corrected, operators};
 use std::sync::OnceLock;
+
+/// Which discrete operators the step uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Operators {
+    /// METHOD.md §4 (symmetric matrices, PCG).
+    #[default]
+    Standard,
+    /// `sph::corrected`: exact for linear (gradient, divergence) and quadratic (Laplacian)
+    /// fields on any arrangement (non-symmetric matrices, BiCGSTAB).
+    Corrected,
+}
+
+/// The corrections of one configuration: `L_i` per particle, Laplacian coefficients per pair.
+#[derive(Debug, Clone)]
+pub struct Corrections {
+    /// Gradient corrections `L_i`.
+    pub l: Vec<[[f64; 2]; 2]>,
+    /// `lap f_i = sum_j c_ij (f_j - f_i)`, per pair in neighbour-list order.
+    pub laplacian: Vec<f64>,
+}
 
 /// Everything the operators need about where the particles are.
 #[derive(Debug, Clone)]
@@ -20,7 +42,9 @@ pub struct Neighbourhood {
     /// Neighbours of each fluid particle.
     pub list: NeighbourList,
     volume: f64,
+    h: f64,
     pattern: OnceLock<Pattern>,
+    corrections: OnceLock<Corrections>,
 }
 
 impl Neighbourhood {
@@ -43,7 +67,9 @@ impl Neighbourhood {
             cells,
             list,
             volume,
+            h: kernel.h(),
             pattern: OnceLock::new(),
+            corrections: OnceLock::new(),
         }
     }
 
@@ -51,6 +77,47 @@ impl Neighbourhood {
     pub fn pattern(&self) -> &Pattern {
         self.pattern
             .get_or_init(|| Pattern::new(&self.list, &self.images))
+    }
+
+    /// The consistent-operator corrections (computed on first use).
+    pub fn corrections(&self) -> &Corrections {
+        self.corrections.get_or_init(|| Corrections {
+            l: corrected::gradient_corrections(&self.list),
+            laplacian: corrected::laplacian_coefficients(&self.list, self.h),
+        })
+    }
+
+    /// `grad f` with the chosen operators.
+    pub fn gradient(&self, ops: Operators, f: Extended) -> Vec<[f64; 2]> {
+        match ops {
+            Operators::Standard => operators::gradient(&self.list, f),
+            Operators::Corrected => corrected::gradient(&self.list, &self.corrections().l, f),
+        }
+    }
+
+    /// `div u` with the chosen operators.
+    pub fn divergence(&self, ops: Operators, ux: Extended, uy: Extended) -> Vec<f64> {
+        match ops {
+            Operators::Standard => operators::divergence(&self.list, ux, uy),
+            Operators::Corrected => {
+                corrected::divergence(&self.list, &self.corrections().l, ux, uy)
+            }
+        }
+    }
+
+    /// `lap f` with the chosen operators.
+    pub fn laplacian(&self, ops: Operators, f: Extended) -> Vec<f64> {
+        match ops {
+            Operators::Standard => operators::laplacian(&self.list, f),
+            Operators::Corrected => {
+                corrected::laplacian(&self.list, &self.corrections().laplacian, f)
+            }
+        }
+    }
+
+    /// The Laplacian coefficients for assembly: `None` for the standard `2 V F`.
+    pub fn laplacian_coefficients(&self, ops: Operators) -> Option<&[f64]> {
+        (ops == Operators::Corrected).then(|| self.corrections().laplacian.as_slice())
     }
 
     /// Number of fluid particles.

@@ -7,6 +7,7 @@ use crate::geometry::domain::Domain;
 use crate::linalg::ic0::Preconditioner;
 use crate::linalg::pcg::PcgParams;
 use crate::sph::kernel::CubicSpline;
+use crate::sph::neighbourhood::Operators;
 use crate::time::position::{BroydenParams, PositionRule};
 use crate::time::shifting::ShiftParams;
 
@@ -55,6 +56,8 @@ pub struct StepParams {
     pub position_rule: PositionRule,
     /// Fickian particle shifting after each step (moving particles only), if any.
     pub shifting: Option<ShiftParams>,
+    /// Standard (METHOD.md §4) or corrected operators.
+    pub operators: Operators,
 }
 
 /// The fixed data of a run: geometry, boundaries and physics (dimensionless).
@@ -93,6 +96,9 @@ pub struct StepStats {
     pub broyden_iterations: usize,
     /// `max |div u^{n+1}|` on the last configuration of the step.
     pub max_divergence: f64,
+    /// `max |B_ij - B_ji| / max |B_ij|` of the pressure matrix (0 with standard operators).
+    #[serde(default)]
+    pub pressure_matrix_asymmetry: f64,
 }
 
 /// The body force `f` of (5.1) (dimensionless).

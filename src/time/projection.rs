@@ -4,10 +4,8 @@ use crate::boundary::conditions::FieldSet;
 use crate::boundary::images::ImageValues;
 use crate::error::{Error, Result};
 use crate::linalg::csr::Csr;
-use crate::linalg::ic0::Ic0;
-use crate::linalg::pcg;
-use crate::sph::neighbourhood::Neighbourhood;
-use crate::sph::operators::{divergence, gradient};
+use crate::linalg::krylov::Factor;
+use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use crate::time::model::{Model, StepStats};
 use crate::timings::{Phase, Timings};
 
@@ -53,7 +51,7 @@ pub(crate) struct Projection<'a> {
     /// Time per phase.
     pub timings: &'a mut Timings,
     /// IC(0) factors, reused while present.
-    pub preconditioners: &'a mut [Option<Ic0>; 3],
+    pub preconditioners: &'a mut [Option<Factor>; 3],
     /// Iteration counts.
     pub stats: &'a mut StepStats,
     /// The step, for error messages.
@@ -67,8 +65,9 @@ impl Projection<'_> {
         let phi_vals = self.conf.phi_values(&self.model.boundaries);
         // (5.1) A u* = a, one SPD system per velocity component
         let (ustar, ustar_vals) = self.intermediate_velocity(start, guess, &phi_vals)?;
-        let div = divergence(
-            &self.conf.list,
+        let ops = self.model.params.operators;
+        let div = self.conf.divergence(
+            ops,
             self.conf.extend(&ustar[0], &ustar_vals[0]),
             self.conf.extend(&ustar[1], &ustar_vals[1]),
         );
@@ -105,7 +104,7 @@ impl Projection<'_> {
             .as_ref()
             .zip(start.grad_q_n.as_ref())
             .map(|(q, g_n)| {
-                let g = gradient(&conf.list, conf.extend(q, phi_vals));
+                let g = conf.gradient(m.params.operators, conf.extend(q, phi_vals));
                 g.iter()
                     .zip(g_n)
                     .map(|(a, b)| [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])])
@@ -118,7 +117,8 @@ impl Projection<'_> {
                 start.dt_gphi[p][1 - m.boundaries[b].normal_axis()]
             });
             let sys = self.timings.time(Phase::Assembly, || {
-                conf.pattern().assemble(&conf.list, &vals, 1.0, coef)
+                let c = conf.laplacian_coefficients(m.params.operators);
+                conf.pattern().assemble(&conf.list, &vals, 1.0, coef, c)
             });
             let mut rhs: Vec<f64> = start.rhs0[c]
                 .iter()
@@ -149,7 +149,8 @@ impl Projection<'_> {
     ) -> Result<Vec<f64>> {
         let (m, conf) = (self.model, self.conf);
         let sys = self.timings.time(Phase::Assembly, || {
-            conf.pattern().assemble(&conf.list, vals, 0.0, 2.0)
+            let c = conf.laplacian_coefficients(m.params.operators);
+            conf.pattern().assemble(&conf.list, vals, 0.0, 2.0, c)
         });
         let mut matrix = sys.matrix;
         let dt = m.params.dt;
@@ -158,6 +159,12 @@ impl Projection<'_> {
             .zip(&sys.rhs_shift)
             .map(|(d, s)| -d / dt + s)
             .collect();
+        if m.params.operators == Operators::Corrected {
+            let scale = matrix.vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let asym = matrix.asymmetry() / scale;
+            let stats = &mut self.stats;
+            stats.pressure_matrix_asymmetry = stats.pressure_matrix_asymmetry.max(asym);
+        }
         if Neighbourhood::phi_is_singular(&m.boundaries) {
             subtract_mean(&mut rhs);
             matrix.add_to_diagonal(0, 1.0);
@@ -175,7 +182,9 @@ impl Projection<'_> {
         phi: &[f64],
         vals: &ImageValues,
     ) -> Result<Vec<[f64; 2]>> {
-        let g = gradient(&self.conf.list, self.conf.extend(phi, vals));
+        let g = self
+            .conf
+            .gradient(self.model.params.operators, self.conf.extend(phi, vals));
         let dt = self.model.params.dt;
         let vel: Vec<[f64; 2]> = (0..self.conf.n())
             .map(|i| [ustar[0][i] - dt * g[i][0], ustar[1][i] - dt * g[i][1]])
@@ -189,8 +198,8 @@ impl Projection<'_> {
         let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
         let vals =
             [0, 1].map(|c| conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0));
-        let div = divergence(
-            &conf.list,
+        let div = conf.divergence(
+            m.params.operators,
             conf.extend(&comps[0], &vals[0]),
             conf.extend(&comps[1], &vals[1]),
         );
@@ -209,7 +218,8 @@ impl Projection<'_> {
         p
     }
 
-    /// IC(0) + PCG on system `slot`, naming the step and system if it fails.
+    /// PCG (standard operators: symmetric) or BiCGSTAB (corrected: non-symmetric) on system
+    /// `slot`, with its factor reused while present; names the step and system if it fails.
     fn solve(
         &mut self,
         a: &Csr,
@@ -222,7 +232,9 @@ impl Projection<'_> {
             Some(p) => p,
             None => {
                 let kind = self.model.params.preconditioner;
-                self.timings.time(Phase::Assembly, || kind.factor(a))?
+                let symmetric = self.model.params.operators == Operators::Standard;
+                self.timings
+                    .time(Phase::Assembly, || Factor::new(a, symmetric, kind))?
             }
         };
         let params = self.model.params.pcg;
@@ -231,16 +243,14 @@ impl Projection<'_> {
         } else {
             Phase::ViscousSolve
         };
-        let info = self
-            .timings
-            .time(phase, || pcg::solve(a, &pre, b, x, params));
+        let info = self.timings.time(phase, || pre.solve(a, b, x, params));
         self.preconditioners[slot] = Some(pre);
         info.map(|i| i.iterations)
             .map_err(|e| Error::SolverDiverged {
                 step: self.step,
                 system: name.to_string(),
-                iterations: e.info.iterations,
-                residual: e.info.residual,
+                iterations: e.iterations,
+                residual: e.residual,
                 tolerance: params.tolerance,
             })
     }

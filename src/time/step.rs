@@ -4,9 +4,8 @@
 use crate::boundary::conditions::FieldSet;
 use crate::error::{Error, Result};
 use crate::geometry::domain::Domain;
-use crate::linalg::ic0::Ic0;
+use crate::linalg::krylov::Factor;
 use crate::sph::neighbourhood::Neighbourhood;
-use crate::sph::operators::{gradient, laplacian};
 use crate::sph::particles::Particles;
 use crate::time::model::{Model, Motion, Scheme, StepStats};
 use crate::time::position::{update_positions, Trajectory};
@@ -31,7 +30,7 @@ pub struct Solver {
     /// IC(0) factors of the viscous x, viscous y and pressure matrices, reused by the later outer
     /// iterations of a step (and by every step when particles are frozen): PCG converges with any
     /// SPD preconditioner, and the configuration changes little between outer iterations.
-    preconditioners: [Option<Ic0>; 3],
+    preconditioners: [Option<Factor>; 3],
 }
 
 impl Solver {
@@ -191,7 +190,7 @@ impl Solver {
         // grad q on configuration n: with grad q on x^{n+1} it makes grad q at the midpoint
         let grad_q_n = q.as_ref().map(|q| {
             let vals = conf_n.phi_values(&self.model.boundaries);
-            gradient(&conf_n.list, conf_n.extend(q, &vals))
+            conf_n.gradient(self.model.params.operators, conf_n.extend(q, &vals))
         });
         let p = &self.particles;
         StepStart {
@@ -217,7 +216,7 @@ impl Solver {
             [0, 1].map(|c| {
                 let real: Vec<f64> = u.iter().map(|v| v[c]).collect();
                 let vals = conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0);
-                let lap = laplacian(&conf.list, conf.extend(&real, &vals));
+                let lap = conf.laplacian(m.params.operators, conf.extend(&real, &vals));
                 real.iter()
                     .zip(lap)
                     .zip(&force)
@@ -232,7 +231,7 @@ impl Solver {
         let phi = &self.particles.phi;
         self.timings.time(Phase::Assembly, || {
             let vals = conf.phi_values(&m.boundaries);
-            gradient(&conf.list, conf.extend(phi, &vals))
+            conf.gradient(m.params.operators, conf.extend(phi, &vals))
                 .into_iter()
                 .map(|g| [dt * g[0], dt * g[1]])
                 .collect()
