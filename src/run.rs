@@ -49,6 +49,8 @@ pub struct Summary {
     pub operators: Operators,
     /// `pcg` (IC(0) or MIC(0), symmetric matrices) or `bicgstab` (ILU(0), corrected operators).
     pub linear_solver: &'static str,
+    /// Largest final relative residual of any linear solve of the run.
+    pub max_linear_residual: f64,
     /// Largest `max |B_ij - B_ji| / max |B_ij|` of the pressure matrix over the run.
     pub pressure_matrix_asymmetry: f64,
     /// Fickian shifting coefficient `A` (`None`: no shifting).
@@ -259,6 +261,7 @@ fn summarize(
             Operators::Corrected => "bicgstab",
         },
         pressure_matrix_asymmetry: total.pressure_matrix_asymmetry,
+        max_linear_residual: total.max_residual,
         output_units: cfg.units,
         n: cfg.n,
         n_particles: solver.particles.len(),
@@ -297,6 +300,7 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
     total.broyden_iterations = total.broyden_iterations.max(st.broyden_iterations);
     // the last step's, and the largest
     total.max_divergence = st.max_divergence;
+    total.max_residual = total.max_residual.max(st.max_residual);
     total.pressure_matrix_asymmetry = total
         .pressure_matrix_asymmetry
         .max(st.pressure_matrix_asymmetry);

@@ -195,6 +195,8 @@ fn a_run_writes_summary_profile_and_paraview_series() {
         &["max_error_ux"],
         &["max_abs_uy"],
         &["max_divergence"],
+        &["max_linear_residual"],
+        &["pressure_matrix_asymmetry"],
         &["pressure_range"],
         &["mean_cg_iterations_viscous"],
         &["mean_cg_iterations_pressure"],

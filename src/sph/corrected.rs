@@ -244,6 +244,21 @@ mod tests {
                 checked += 1;
             }
             assert!(checked > 20, "{checked} interior particles");
+            // the standard operators of METHOD.md §4 fail the same checks on these particles
+            let gs = crate::sph::operators::gradient(&list, e(&lin, &none));
+            let ls = crate::sph::operators::laplacian(&list, e(&quad, &none));
+            let (worst_g, worst_l) = pos
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| interior(p, h))
+                .fold((0.0f64, 0.0f64), |(a, b), (i, _)| {
+                    (a.max((gs[i][0] - 3.0).abs()), b.max((ls[i] - 7.0).abs()))
+                });
+            eprintln!("standard operators, seed {seed}, k {k}: gradient {worst_g:.3}, Laplacian {worst_l:.3}");
+            assert!(
+                worst_g > 0.1 && worst_l > 0.1,
+                "standard: {worst_g} {worst_l}"
+            );
         }
     }
 

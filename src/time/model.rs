@@ -96,6 +96,9 @@ pub struct StepStats {
     pub broyden_iterations: usize,
     /// `max |div u^{n+1}|` on the last configuration of the step.
     pub max_divergence: f64,
+    /// Largest final relative residual of the step's linear solves.
+    #[serde(default)]
+    pub max_residual: f64,
     /// `max |B_ij - B_ji| / max |B_ij|` of the pressure matrix (0 with standard operators).
     #[serde(default)]
     pub pressure_matrix_asymmetry: f64,

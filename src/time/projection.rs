@@ -245,6 +245,9 @@ impl Projection<'_> {
         };
         let info = self.timings.time(phase, || pre.solve(a, b, x, params));
         self.preconditioners[slot] = Some(pre);
+        if let Ok(i) = &info {
+            self.stats.max_residual = self.stats.max_residual.max(i.residual);
+        }
         info.map(|i| i.iterations)
             .map_err(|e| Error::SolverDiverged {
                 step: self.step,
