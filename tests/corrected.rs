@@ -73,3 +73,22 @@ fn taylor_green_pressure_converges() {
     eprintln!("corrected TG pressure: {p20:.3e} {p40:.3e}, order {o:.2}, exact rms {exact:.2}");
     assert!(o >= 1.8 && p40 < 0.05 * exact, "{p20} {p40}");
 }
+
+/// Poiseuille with moving particles at two k fixed in advance: second order from N = 10 to 40
+/// with `corrected` (the standard operators' orders fall to 1.70 and 1.14 at k = 2 here).
+#[test]
+fn poiseuille_moving_particles_second_order_at_two_k() {
+    for k in [K_ROOT, 2.0] {
+        let e: Vec<f64> = [10, 20, 40]
+            .iter()
+            .map(|&n| {
+                let mut s = sets(n, k, "lagrangian");
+                s.push("kernel.operators=corrected".into());
+                run_case("poiseuille.toml", &s).velocity_error.unwrap().rms
+            })
+            .collect();
+        let o = orders(&e);
+        eprintln!("corrected Poiseuille k = {k}: {e:?}, orders {o:?}");
+        assert!(o.iter().all(|&p| p >= 1.9), "k = {k}: orders {o:?}");
+    }
+}
