@@ -92,3 +92,20 @@ fn poiseuille_moving_particles_second_order_at_two_k() {
         assert!(o.iter().all(|&p| p >= 1.9), "k = {k}: orders {o:?}");
     }
 }
+
+/// The k-only error is gone: at N = 20 the corrected Poiseuille error grows monotonically with
+/// `h = k dx` over k = 1.0 .. 2.5, where the standard operators' error has local minima at the
+/// roots of the lattice moment (1.087, 1.245, 1.547, ...).
+#[test]
+fn error_grows_monotonically_with_k() {
+    let e: Vec<f64> = (0..11)
+        .map(|i| 1.0 + 0.15 * i as f64)
+        .map(|k| {
+            let mut s = sets(20, k, "lagrangian");
+            s.push("kernel.operators=corrected".into());
+            run_case("poiseuille.toml", &s).velocity_error.unwrap().rms
+        })
+        .collect();
+    eprintln!("corrected Poiseuille N = 20 against k: {e:?}");
+    assert!(e.windows(2).all(|w| w[1] > w[0]), "{e:?}");
+}
