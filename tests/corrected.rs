@@ -109,3 +109,23 @@ fn error_grows_monotonically_with_k() {
     eprintln!("corrected Poiseuille N = 20 against k: {e:?}");
     assert!(e.windows(2).all(|w| w[1] > w[0]), "{e:?}");
 }
+
+/// Taylor–Green at t = 0.1 with PMII and corrected operators: the velocity order
+/// (>= 1.8) holds from N = 20 to 40 and the relative error at N = 40 is below 5e-3.
+#[test]
+fn taylor_green_pmii_velocity_order() {
+    let run = |n: usize| {
+        let sets = [
+            format!("resolution.n={n}"),
+            "time.t_end=0.1".to_string(),
+            "time.scheme=pmii".to_string(),
+            "kernel.operators=corrected".to_string(),
+        ];
+        let s = run_case("taylor_green.toml", &sets);
+        s.velocity_error.unwrap().rms_relative.unwrap()
+    };
+    let (e20, e40) = (run(20), run(40));
+    let o = (e20 / e40).log2();
+    eprintln!("corrected PMII TG velocity: {e20:.3e} {e40:.3e}, order {o:.2}");
+    assert!(o >= 1.8 && e40 < 5e-3, "{e20} {e40}");
+}
