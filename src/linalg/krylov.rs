@@ -26,6 +26,13 @@ pub struct SolveInfo {
     pub residual: f64,
 }
 
+fn info(iterations: usize, residual: f64) -> SolveInfo {
+    SolveInfo {
+        iterations,
+        residual,
+    }
+}
+
 impl Factor {
     /// Factors `a`: `preconditioner` for a symmetric matrix, ILU(0) otherwise.
     pub fn new(a: &Csr, symmetric: bool, preconditioner: Preconditioner) -> Result<Self> {
@@ -54,28 +61,16 @@ impl Factor {
     ) -> std::result::Result<SolveInfo, SolveInfo> {
         match self {
             Factor::Cholesky(ic) => pcg::solve(a, ic, b, x, params)
-                .map(|i| SolveInfo {
-                    iterations: i.iterations,
-                    residual: i.residual,
-                })
-                .map_err(|e| SolveInfo {
-                    iterations: e.info.iterations,
-                    residual: e.info.residual,
-                }),
+                .map(|i| info(i.iterations, i.residual))
+                .map_err(|e| info(e.info.iterations, e.info.residual)),
             Factor::Lu(lu) => {
                 let p = BicgstabParams {
                     tolerance: params.tolerance,
                     max_iterations: params.max_iterations,
                 };
                 bicgstab::solve(a, |r, z| lu.apply(r, z), b, x, p)
-                    .map(|i| SolveInfo {
-                        iterations: i.iterations,
-                        residual: i.residual,
-                    })
-                    .map_err(|e| SolveInfo {
-                        iterations: e.info.iterations,
-                        residual: e.info.residual,
-                    })
+                    .map(|i| info(i.iterations, i.residual))
+                    .map_err(|e| info(e.info.iterations, e.info.residual))
             }
         }
     }

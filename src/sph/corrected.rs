@@ -47,18 +47,21 @@ fn apply(l: &[[f64; 2]; 2], v: [f64; 2]) -> [f64; 2] {
     ]
 }
 
+/// The difference-form gradient sum `sum_j V_j (f_j - f_i) F_ij x_ij` of particle `i`
+/// (uncorrected: the lattice moment times the gradient on a lattice).
+pub fn difference_gradient(list: &NeighbourList, i: usize, f: &Extended) -> [f64; 2] {
+    let fi = f.real[i];
+    list.row(i).iter().fold([0.0; 2], |g, p| {
+        let s = p.v * (f.at(p.j as usize) - fi) * p.f;
+        [g[0] + s * p.xij[0], g[1] + s * p.xij[1]]
+    })
+}
+
 /// Corrected gradient `L_i sum_j V_j (f_j - f_i) F_ij x_ij`.
 pub fn gradient(list: &NeighbourList, l: &[[[f64; 2]; 2]], f: Extended) -> Vec<[f64; 2]> {
     (0..list.len())
         .into_par_iter()
-        .map(|i| {
-            let fi = f.real[i];
-            let g = list.row(i).iter().fold([0.0; 2], |g, p| {
-                let s = p.v * (f.at(p.j as usize) - fi) * p.f;
-                [g[0] + s * p.xij[0], g[1] + s * p.xij[1]]
-            });
-            apply(&l[i], g)
-        })
+        .map(|i| apply(&l[i], difference_gradient(list, i, &f)))
         .collect()
 }
 

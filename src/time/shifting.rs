@@ -11,6 +11,7 @@
 //! `sum_j V_j (f_j - f_i) F_ij x_ij` (images included).
 
 use crate::boundary::images::Extended;
+use crate::sph::corrected::difference_gradient;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::NeighbourList;
 use rayon::prelude::*;
@@ -68,12 +69,8 @@ pub fn carry(list: &NeighbourList, f: Extended, dr: &[[f64; 2]]) -> Vec<f64> {
     (0..list.len())
         .into_par_iter()
         .map(|i| {
-            let fi = f.real[i];
-            let g = list.row(i).iter().fold([0.0; 2], |g, p| {
-                let s = p.v * (f.at(p.j as usize) - fi) * p.f;
-                [g[0] + s * p.xij[0], g[1] + s * p.xij[1]]
-            });
-            fi + dr[i][0] * g[0] + dr[i][1] * g[1]
+            let g = difference_gradient(list, i, &f);
+            f.real[i] + dr[i][0] * g[0] + dr[i][1] * g[1]
         })
         .collect()
 }
