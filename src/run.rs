@@ -105,6 +105,8 @@ pub struct Summary {
     pub particle_steps_per_second: f64,
     /// Time split of the steps.
     pub timings: Timings,
+    /// Every setting of the case, by key (those that change the solution and the output ones).
+    pub settings: std::collections::BTreeMap<String, String>,
 }
 
 /// Errors of every field of `solver` against `exact` (pressure half a step back).
@@ -288,7 +290,19 @@ fn summarize(
         wall_seconds: wall,
         particle_steps_per_second: (solver.particles.len() * done) as f64 / wall,
         timings: solver.timings,
+        settings: all_settings(cfg),
     }
+}
+
+/// The settings recorded in `summary.json`.
+fn all_settings(cfg: &CaseSettings) -> std::collections::BTreeMap<String, String> {
+    let mut s = crate::io::checkpoint::solution_settings(cfg);
+    s.insert("time.t_end".into(), format!("{:e}", cfg.t_end));
+    s.insert("time.cfl".into(), format!("{:?}", cfg.cfl));
+    s.insert("output.interval".into(), cfg.output_interval.to_string());
+    s.insert("output.vtk".into(), cfg.vtk.to_string());
+    s.insert("output.units".into(), format!("{:?}", cfg.units));
+    s
 }
 
 fn accumulate(total: &mut StepStats, st: &StepStats) {
