@@ -128,7 +128,7 @@ struct Writer {
 impl Writer {
     fn new(dir: &Path, cfg: &CaseSettings, restart_step: usize) -> Result<Self> {
         let folder = RunFolder::claim(dir, &cfg.name, restart_step > 0)?;
-        let series = cfg.vtk.then(|| Series::new(dir, &cfg.name));
+        let series = cfg.vtk.then(|| Series::new(dir, &cfg.name, cfg.vtk_format));
         Ok(Self {
             _folder: folder,
             dir: dir.to_path_buf(),
@@ -301,6 +301,7 @@ fn all_settings(cfg: &CaseSettings) -> std::collections::BTreeMap<String, String
     s.insert("time.cfl".into(), format!("{:?}", cfg.cfl));
     s.insert("output.interval".into(), cfg.output_interval.to_string());
     s.insert("output.vtk".into(), cfg.vtk.to_string());
+    s.insert("output.vtk_format".into(), format!("{:?}", cfg.vtk_format));
     s.insert("output.units".into(), format!("{:?}", cfg.units));
     s
 }

@@ -17,6 +17,18 @@ use crate::time::shifting::ShiftParams;
 use std::collections::HashSet;
 use std::path::Path;
 
+/// How the `.vtu` arrays are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VtkFormat {
+    /// Inline base64 of little-endian values, each array preceded by its UInt32 byte count
+    /// (VTK XML `format="binary"`): about 2.7 times smaller than ASCII and much faster to write.
+    #[default]
+    Binary,
+    /// Decimal text, 10 significant digits.
+    Ascii,
+}
+
 /// The unit system of the written fields.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -82,6 +94,8 @@ pub struct CaseSettings {
     pub output_interval: usize,
     /// `output.vtk`: write the ParaView series.
     pub vtk: bool,
+    /// `output.vtk_format`: `binary` (default) or `ascii` `.vtu` arrays.
+    pub vtk_format: VtkFormat,
     /// `output.units`: units of the ParaView series and the profile.
     pub units: Units,
 }
@@ -321,6 +335,8 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut out = root.section("output", false)?;
     cfg.output_interval = out.usize("interval", Some(10), 0)?;
     cfg.vtk = out.bool("vtk", true)?;
+    let formats = [("binary", VtkFormat::Binary), ("ascii", VtkFormat::Ascii)];
+    cfg.vtk_format = out.choice("vtk_format", Some(VtkFormat::Binary), &formats)?;
     let units = [
         ("dimensionless", Units::Dimensionless),
         ("physical", Units::Physical),

@@ -1,5 +1,7 @@
-//! A small ParaView writer: ASCII `.vtu` point clouds and the `.pvd` series that lists them.
+//! A small ParaView writer: `.vtu` point clouds (inline base64 binary by default, ASCII as an
+//! option) and the `.pvd` series that lists them.
 
+pub use crate::case::settings::VtkFormat;
 use crate::error::Result;
 use crate::io::output::write_atomic;
 use crate::sph::particles::Particles;
@@ -8,34 +10,60 @@ use std::path::{Path, PathBuf};
 
 /// The `.vtu` text of the particles: points with velocity, pressure and phi.
 pub fn vtu(particles: &Particles) -> String {
+    vtu_as(particles, VtkFormat::Ascii)
+}
+
+/// The `.vtu` text of the particles in `format`.
+pub fn vtu_as(particles: &Particles, format: VtkFormat) -> String {
     let n = particles.len();
     let mut s = String::with_capacity(200 * n + 1000);
     s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n");
     let _ = writeln!(s, "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">");
     s.push_str("<PointData Vectors=\"velocity\" Scalars=\"pressure\">\n");
-    data_array(
-        &mut s,
-        "velocity",
-        3,
-        particles.vel.iter().flat_map(|v| [v[0], v[1], 0.0]),
-    );
-    data_array(&mut s, "pressure", 1, particles.pressure.iter().copied());
-    data_array(&mut s, "phi", 1, particles.phi.iter().copied());
+    let arr = |s: &mut String, name: &str, comps, values: Vec<f64>| match format {
+        VtkFormat::Ascii => data_array(s, name, comps, values.into_iter()),
+        VtkFormat::Binary => binary_array(s, name, comps, &values),
+    };
+    let vel = particles
+        .vel
+        .iter()
+        .flat_map(|v| [v[0], v[1], 0.0])
+        .collect();
+    arr(&mut s, "velocity", 3, vel);
+    arr(&mut s, "pressure", 1, particles.pressure.clone());
+    arr(&mut s, "phi", 1, particles.phi.clone());
     s.push_str("</PointData>\n<Points>\n");
-    data_array(
-        &mut s,
-        "position",
-        3,
-        particles.pos.iter().flat_map(|p| [p[0], p[1], 0.0]),
-    );
-    s.push_str(
-        "</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n",
-    );
-    ints(&mut s, 0..n);
-    s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
-    ints(&mut s, 1..n + 1);
-    s.push_str("</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
-    ints(&mut s, std::iter::repeat_n(1, n));
+    let pos = particles
+        .pos
+        .iter()
+        .flat_map(|p| [p[0], p[1], 0.0])
+        .collect();
+    arr(&mut s, "position", 3, pos);
+    s.push_str("</Points>\n<Cells>\n");
+    match format {
+        VtkFormat::Ascii => {
+            s.push_str("<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
+            ints(&mut s, 0..n);
+            s.push_str(
+                "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n",
+            );
+            ints(&mut s, 1..n + 1);
+            s.push_str(
+                "</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n",
+            );
+            ints(&mut s, std::iter::repeat_n(1, n));
+        }
+        VtkFormat::Binary => {
+            let int64 = |r: std::ops::Range<usize>| -> Vec<u8> {
+                r.flat_map(|v| (v as i64).to_le_bytes()).collect()
+            };
+            binary_bytes(&mut s, "Int64", "connectivity", &int64(0..n));
+            binary_bytes(&mut s, "Int64", "offsets", &int64(1..n + 1));
+            s.push_str("<DataArray type=\"UInt8\" Name=\"types\" format=\"binary\">\n");
+            base64_block(&vec![1u8; n], &mut s);
+            s.push('\n');
+        }
+    }
     s.push_str("</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
     s
 }
@@ -49,6 +77,51 @@ fn data_array(s: &mut String, name: &str, comps: usize, values: impl Iterator<It
     s.push_str("</DataArray>\n");
 }
 
+fn binary_array(s: &mut String, name: &str, comps: usize, values: &[f64]) {
+    let _ = writeln!(s, "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"binary\">");
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    base64_block(&bytes, s);
+    s.push_str("\n</DataArray>\n");
+}
+
+/// A whole binary `DataArray` of raw little-endian `bytes` of VTK type `ty`.
+fn binary_bytes(s: &mut String, ty: &str, name: &str, bytes: &[u8]) {
+    let _ = writeln!(
+        s,
+        "<DataArray type=\"{ty}\" Name=\"{name}\" format=\"binary\">"
+    );
+    base64_block(bytes, s);
+    s.push_str("\n</DataArray>\n");
+}
+
+/// The UInt32 byte count of `bytes` followed by `bytes`, base64-encoded together.
+fn base64_block(bytes: &[u8], s: &mut String) {
+    let mut all = Vec::with_capacity(4 + bytes.len());
+    all.extend_from_slice(&(bytes.len() as u32).to_le_bytes());
+    all.extend_from_slice(bytes);
+    base64(&all, s);
+}
+
+/// Standard base64 (RFC 4648, with padding) of `bytes`, appended to `out`.
+fn base64(bytes: &[u8], out: &mut String) {
+    const TABLE: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
+        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
+        for k in 0..4 {
+            if k <= chunk.len() {
+                out.push(TABLE[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+}
+
 fn ints(s: &mut String, values: impl Iterator<Item = usize>) {
     for v in values {
         let _ = writeln!(s, "{v}");
@@ -60,15 +133,17 @@ fn ints(s: &mut String, values: impl Iterator<Item = usize>) {
 pub struct Series {
     dir: PathBuf,
     name: String,
+    format: VtkFormat,
     frames: Vec<(f64, String)>,
 }
 
 impl Series {
-    /// An empty series `dir/name.pvd`.
-    pub fn new(dir: &Path, name: &str) -> Self {
+    /// An empty series `dir/name.pvd` of frames in `format`.
+    pub fn new(dir: &Path, name: &str, format: VtkFormat) -> Self {
         Self {
             dir: dir.to_path_buf(),
             name: name.to_string(),
+            format,
             frames: Vec::new(),
         }
     }
@@ -76,7 +151,8 @@ impl Series {
     /// Writes a frame at time `t`, then rewrites the `.pvd` so that it lists only complete frames.
     pub fn write(&mut self, step: usize, t: f64, particles: &Particles) -> Result<()> {
         let file = format!("{}_{step:06}.vtu", self.name);
-        write_atomic(&self.dir.join(&file), vtu(particles).as_bytes())?;
+        let text = vtu_as(particles, self.format);
+        write_atomic(&self.dir.join(&file), text.as_bytes())?;
         self.frames.push((t, file));
         write_atomic(
             &self.dir.join(format!("{}.pvd", self.name)),
@@ -117,11 +193,31 @@ mod tests {
         assert_eq!(s.matches("<DataArray").count(), 7);
     }
 
+    /// RFC 4648 test vectors, and a binary array that decodes to its byte count and values.
+    #[test]
+    fn base64_and_binary_arrays() {
+        for (raw, enc) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            let mut s = String::new();
+            base64(raw.as_bytes(), &mut s);
+            assert_eq!(s, enc);
+        }
+        let mut s = String::new();
+        binary_array(&mut s, "x", 1, &[1.0]);
+        // UInt32 8 then the bytes of 1.0: 08 00 00 00 00 00 00 00 00 00 f0 3f
+        assert!(s.contains("CAAAAAAAAAAAAPA/"), "{s}");
+    }
+
     #[test]
     fn series_lists_frames_in_order() {
         let dir = std::env::temp_dir().join(format!("isph-vtk-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let mut s = Series::new(&dir, "run");
+        let mut s = Series::new(&dir, "run", VtkFormat::Binary);
         let p = Particles::lattice(2, 2, 0.5, [0.0, 0.0]);
         s.write(0, 0.0, &p).unwrap();
         s.write(5, 0.5, &p).unwrap();
