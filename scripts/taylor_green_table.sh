@@ -15,6 +15,7 @@ for scheme in pmiii pmii; do
       dir="$out/$scheme-$shift-$n"
       if $bin run cases/taylor_green.toml --out "$dir" --set resolution.n=$n \
           --set time.scheme=$scheme --set particles.shifting=$shift --set output.vtk=false \
+          --set kernel.operators=standard \
           "$@" >/dev/null 2>"$dir.err"; then status=ok; else status="failed: $(tail -1 "$dir.err" | tr ',' ';')"; fi
       python3 - "$dir/summary.json" "$scheme" "$shift" "$n" "$status" <<'PY'
 import json, sys

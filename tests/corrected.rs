@@ -60,6 +60,8 @@ fn taylor_green_pressure_converges() {
             format!("resolution.n={n}"),
             "time.t_end=0.1".to_string(),
             "kernel.operators=corrected".to_string(),
+            "time.scheme=pmiii".to_string(),
+            "particles.shifting=none".to_string(),
         ];
         run_case("taylor_green.toml", &sets)
             .pressure_error
@@ -120,6 +122,7 @@ fn taylor_green_pmii_velocity_order() {
             "time.t_end=0.1".to_string(),
             "time.scheme=pmii".to_string(),
             "kernel.operators=corrected".to_string(),
+            "particles.shifting=none".to_string(),
         ];
         let s = run_case("taylor_green.toml", &sets);
         s.velocity_error.unwrap().rms_relative.unwrap()

@@ -24,8 +24,15 @@ fn solver(case: &str, sets: &[String]) -> (Solver, usize) {
     (Solver::new(s.model, s.particles), cfg.n_steps())
 }
 
+/// `list` after the settings of METHOD.md (the shipped case picks consistent operators, PMII and
+/// shifting): standard operators, no shifting, PMIII unless `list` says otherwise.
 fn sets(list: &[&str]) -> Vec<String> {
-    list.iter().map(|s| s.to_string()).collect()
+    let method = [
+        "kernel.operators=standard",
+        "particles.shifting=none",
+        "time.scheme=pmiii",
+    ];
+    method.iter().chain(list).map(|s| s.to_string()).collect()
 }
 
 /// With moving particles the pressure comes from their acceleration: at N = 40, t = 0.1 it is
