@@ -44,7 +44,7 @@ impl Default for Domain {
 /// the boundaries. Errors name the key (`fluid[i]`, `wall[i]`, `initial.u`, ...).
 pub(crate) fn check(root: &Reader, flow: &mut FlowSpec, dx: f64, support: f64) -> Result<()> {
     let nodes = flow.region.fill(&flow.domain, dx);
-    check_parts(root, &flow.region, &flow.domain, dx)?;
+    check_parts(root, &flow.region, &flow.domain, dx, &nodes)?;
     let mut boundaries = Vec::new();
     for (i, wall) in flow.walls.iter().enumerate() {
         let key = format!("wall[{i}]");
@@ -58,7 +58,13 @@ pub(crate) fn check(root: &Reader, flow: &mut FlowSpec, dx: f64, support: f64) -
 }
 
 /// Every added part holds lattice nodes, and the periodic lengths hold whole spacings.
-fn check_parts(root: &Reader, region: &Region, domain: &Domain, dx: f64) -> Result<()> {
+fn check_parts(
+    root: &Reader,
+    region: &Region,
+    domain: &Domain,
+    dx: f64,
+    all: &[Vec2],
+) -> Result<()> {
     for a in 0..2 {
         let cells = domain.length(a) / dx;
         if domain.periodic[a] && (cells - cells.round()).abs() > 1e-9 * cells.max(1.0) {
@@ -71,7 +77,6 @@ fn check_parts(root: &Reader, region: &Region, domain: &Domain, dx: f64) -> Resu
             return Err(root.err("resolution.n", msg));
         }
     }
-    let all = region.fill(domain, dx);
     for (i, (shape, op)) in region.parts.iter().enumerate() {
         let alone = Region {
             parts: vec![(shape.clone(), Operation::Add)],

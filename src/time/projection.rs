@@ -38,8 +38,6 @@ pub(crate) struct Projected {
     pub phi: Vec<f64>,
     /// `p^{n+1/2}`.
     pub pressure: Vec<f64>,
-    /// `max_i |[div u^{n+1}]_i|`, with the wall values of `u^{n+1}`.
-    pub max_divergence: f64,
 }
 
 /// One projection's context: what it reads and the solver state it updates.
@@ -50,7 +48,7 @@ pub(crate) struct Projection<'a> {
     pub conf: &'a Neighbourhood,
     /// Time per phase.
     pub timings: &'a mut Timings,
-    /// IC(0) factors, reused while present.
+    /// Preconditioner factors (IC(0)/MIC(0) or ILU(0)), reused while present.
     pub preconditioners: &'a mut [Option<Factor>; 3],
     /// Iteration counts.
     pub stats: &'a mut StepStats,
@@ -78,13 +76,11 @@ impl Projection<'_> {
         let vel = self.corrected_velocity(&ustar, &phi, &phi_vals)?;
         // (5.4) p^{n+1/2} = q + Re phi - sum_j g_ij . (u*_i + u*_j) + K
         let pressure = self.pressure(start.q.as_deref(), &phi, &div);
-        let max_divergence = self.max_divergence(&vel);
         Ok(Projected {
             ustar,
             vel,
             phi,
             pressure,
-            max_divergence,
         })
     }
 
@@ -159,7 +155,8 @@ impl Projection<'_> {
             .zip(&sys.rhs_shift)
             .map(|(d, s)| -d / dt + s)
             .collect();
-        if m.params.operators == Operators::Corrected {
+        // a diagnostic of the corrected operators, measured once per step (first outer iteration)
+        if m.params.operators == Operators::Corrected && self.stats.pressure_solves == 0 {
             let scale = matrix.vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             let asym = matrix.asymmetry() / scale;
             let stats = &mut self.stats;
@@ -191,19 +188,6 @@ impl Projection<'_> {
             .collect();
         check_finite(self.step, "u^{n+1}", 2, vel.iter().flatten().copied())?;
         Ok(vel)
-    }
-
-    fn max_divergence(&self, vel: &[[f64; 2]]) -> f64 {
-        let (m, conf) = (self.model, self.conf);
-        let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
-        let vals =
-            [0, 1].map(|c| conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0));
-        let div = conf.divergence(
-            m.params.operators,
-            conf.extend(&comps[0], &vals[0]),
-            conf.extend(&comps[1], &vals[1]),
-        );
-        div.iter().fold(0.0, |a, d| a.max(d.abs()))
     }
 
     /// `K` makes the mean pressure zero when the potential is fixed only up to a constant.

@@ -73,11 +73,13 @@ impl Solver {
         let (pos, out) = match self.model.params.motion {
             Motion::Frozen => {
                 let out = self.project(&conf_n, &start, None, step, &mut stats)?;
+                stats.max_divergence = self.max_divergence(&conf_n, &out.vel);
                 self.frozen = Some(conf_n);
                 (self.particles.pos.clone(), out)
             }
             Motion::Lagrangian => {
                 let (pos, out, conf) = self.iterate_positions(&start, step, &mut stats)?;
+                stats.max_divergence = self.max_divergence(&conf, &out.vel);
                 match self.model.params.shifting {
                     // (7) optional Fickian shifting on the last configuration (time::shifting)
                     Some(sp) => self.shift(&conf, pos, out, sp),
@@ -87,7 +89,6 @@ impl Solver {
         };
         // (6) accept x^{n+1}, u^{n+1}, phi^{n+1}, p^{n+1/2}
         check_finite(step, "position", 2, pos.iter().flatten().copied())?;
-        stats.max_divergence = out.max_divergence;
         self.particles.pos = pos;
         self.particles.vel = out.vel;
         self.particles.phi = out.phi;
@@ -128,6 +129,21 @@ impl Solver {
             conf = self.configure(next);
             previous = Some(out);
         }
+    }
+
+    /// `max_i |[div u^{n+1}]_i|` on the configuration the last projection ran on, with the wall
+    /// values of `u^{n+1}`.
+    fn max_divergence(&self, conf: &Neighbourhood, vel: &[[f64; 2]]) -> f64 {
+        let m = &self.model;
+        let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
+        let vals =
+            [0, 1].map(|c| conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0));
+        let div = conf.divergence(
+            m.params.operators,
+            conf.extend(&comps[0], &vals[0]),
+            conf.extend(&comps[1], &vals[1]),
+        );
+        div.iter().fold(0.0, |a, d| a.max(d.abs()))
     }
 
     /// Shifts the accepted particles and carries `u`, `p` and `phi` with them.
