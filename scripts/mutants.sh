@@ -15,6 +15,7 @@ mutations=(
   "PMII with q = 0|src/time/step.rs|s/\.then\(\|\| self\.particles\.pressure\.clone\(\)\)/.then(|| vec![0.0; self.particles.pressure.len()])/"
   "drop the wall term dt dphi~/dtau (§8)|src/time/projection.rs|s/start\.dt_gphi\[p\]\[1 - m\.boundaries\[b\]\.normal_axis\(\)\]/0.0/"
   "one outer position iteration only|src/time/step.rs|s/if change <= self\.model\.params\.position_tolerance \* dx \{/if true {/"
+  "PMII grad q on x^{n+1} only (no path midpoint)|src/time/projection.rs|s/\.map\(\|\(a, b\)\| \[0\.5 \* \(a\[0\] \+ b\[0\]\), 0\.5 \* \(a\[1\] \+ b\[1\]\)\]\)/.map(|(a, _b)| [a[0], a[1]])/"
   "explicit Euler positions|src/time/position.rs|s/0\.5 \* traj\.dt \* \(un\[(\d)\] \+ u\[\d\] \+ shift\[\d\]\)/traj.dt * un[\$1]/"
 )
 printf '| mutation | applied | suite | failing tests |\n|---|---|---|---|\n'
