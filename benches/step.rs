@@ -48,6 +48,7 @@ mod parts {
             s.particles.pos.clone(),
             &m.domain,
             &m.boundaries,
+            &m.images,
             &m.kernel,
             s.particles.volume,
         );
@@ -72,6 +73,7 @@ mod parts {
                 s.particles.pos.clone(),
                 &m.domain,
                 &m.boundaries,
+                &m.images,
                 &m.kernel,
                 s.particles.volume,
             )

@@ -47,8 +47,15 @@ pub struct Summary {
     pub preconditioner: Preconditioner,
     /// `standard` (METHOD.md §4) or `corrected` operators.
     pub operators: Operators,
-    /// `pcg` (IC(0) or MIC(0), symmetric matrices) or `bicgstab` (ILU(0), corrected operators).
+    /// `pcg` (IC(0) or MIC(0), symmetric matrices), `bicgstab` (ILU(0), non-symmetric: corrected
+    /// operators, or images weighted per particle on curved walls), or `pcg+bicgstab`.
     pub linear_solver: &'static str,
+    /// Solves done by PCG over the run (factor builds choose; a factor serves one step).
+    pub pcg_solves: usize,
+    /// Solves done by BiCGSTAB.
+    pub bicgstab_solves: usize,
+    /// Largest `max |A_ij - A_ji| / max |A_ij|` of the viscous matrices over the run.
+    pub viscous_matrix_asymmetry: f64,
     /// Largest final relative residual of any linear solve of the run.
     pub max_linear_residual: f64,
     /// Largest `max |B_ij - B_ji| / max |B_ij|` of the pressure matrix over the run.
@@ -258,11 +265,15 @@ fn summarize(
         preconditioner: cfg.preconditioner,
         shifting_coefficient: cfg.shifting.map(|s| s.coefficient),
         operators: cfg.operators,
-        linear_solver: match cfg.operators {
-            Operators::Standard => "pcg",
-            Operators::Corrected => "bicgstab",
+        linear_solver: match (total.pcg_solves > 0, total.bicgstab_solves > 0) {
+            (true, true) => "pcg+bicgstab",
+            (false, true) => "bicgstab",
+            _ => "pcg",
         },
+        pcg_solves: total.pcg_solves,
+        bicgstab_solves: total.bicgstab_solves,
         pressure_matrix_asymmetry: total.pressure_matrix_asymmetry,
+        viscous_matrix_asymmetry: total.viscous_matrix_asymmetry,
         max_linear_residual: total.max_residual,
         output_units: cfg.units,
         n: cfg.n,
@@ -319,6 +330,11 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
     total.pressure_matrix_asymmetry = total
         .pressure_matrix_asymmetry
         .max(st.pressure_matrix_asymmetry);
+    total.viscous_matrix_asymmetry = total
+        .viscous_matrix_asymmetry
+        .max(st.viscous_matrix_asymmetry);
+    total.pcg_solves += st.pcg_solves;
+    total.bicgstab_solves += st.bicgstab_solves;
 }
 
 fn progress_bar(n: usize, done: usize) -> indicatif::ProgressBar {

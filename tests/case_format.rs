@@ -65,13 +65,23 @@ const BEFORE: [(&str, &str, &str, f64, f64); 8] = [
     ),
 ];
 
+/// Mirror images reproduce the hard-coded flows bit for bit; the multiple boundary tangents
+/// (the default), whose images of a straight wall coincide and share their parent's mass, to
+/// 1e-10 relative (the straight-wall regression check; measured 2e-12).
 #[test]
 fn shipped_cases_reproduce_the_hard_coded_flows() {
+    for images in ["mirror", "tangents"] {
+        straight_walls_reproduce(images, if images == "mirror" { 1e-12 } else { 1e-10 });
+    }
+}
+
+fn straight_walls_reproduce(images: &str, bit_tol: f64) {
     for (case, scheme, motion, rms, max) in BEFORE {
         let sets = [
             "resolution.n=20".to_string(),
             format!("time.scheme=\"{scheme}\""),
             format!("particles.motion=\"{motion}\""),
+            format!("boundary.images=\"{images}\""),
         ];
         let s = run_case(&format!("{case}.toml"), &sets);
         let rel = |a: f64, b: f64| ((a - b) / b).abs();
@@ -81,11 +91,11 @@ fn shipped_cases_reproduce_the_hard_coded_flows() {
         let tol = if (scheme, motion) == ("pmii", "lagrangian") {
             1e-5
         } else {
-            1e-12
+            bit_tol
         };
         assert!(
             rel(s.rms_error_ux, rms) < tol && rel(s.max_error_ux, max) < tol,
-            "{case} {scheme} {motion}: {:?} {:?} vs {rms:?} {max:?}",
+            "{images}: {case} {scheme} {motion}: {:?} {:?} vs {rms:?} {max:?}",
             s.rms_error_ux,
             s.max_error_ux
         );

@@ -93,7 +93,7 @@ fn bad_case_files_are_rejected_with_exit_code_2() {
             "odd",
             "n = 40",
             "n = 41",
-            vec!["resolution.n", "wall[0]", "20.5 spacings"],
+            vec!["resolution.n", "box length 0.5", "20.5 spacings"],
         ),
         (
             "scheme",

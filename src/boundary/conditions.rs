@@ -5,6 +5,7 @@
 //! (multiple boundary tangents) and free surfaces will be further kinds and geometries here.
 
 use crate::geometry::vec2::Vec2;
+use crate::geometry::walls::WallMotion;
 
 /// A condition on one scalar field at a boundary point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,26 +29,29 @@ impl ScalarBc {
 /// What a boundary is, physically.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum BoundaryKind {
-    /// Rigid wall moving with `velocity` (no penetration, no slip).
+    /// Rigid wall (no penetration, no slip), its surface moving as `motion` says.
     RigidWall {
-        /// Wall velocity (dimensionless).
-        velocity: [f64; 2],
+        /// Wall motion (dimensionless): its velocity is taken at each image's foot point.
+        motion: WallMotion,
     },
     /// Symmetry line: no penetration, zero shear.
     Symmetry,
 }
 
-/// A straight boundary: the line through `point` with outward unit `normal`.
+/// A reflection line: a straight boundary (mirror images), or the tangent line at one boundary
+/// marker (multiple boundary tangents): the line through `point` with outward unit `normal`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Boundary {
     /// A name for messages and output.
     pub name: String,
-    /// A point on the line.
+    /// A point on the line (the marker, for a tangent line).
     pub point: Vec2,
     /// Outward unit normal (pointing out of the fluid).
     pub normal: Vec2,
     /// The physical condition.
     pub kind: BoundaryKind,
+    /// Weight of the images made across this line: 1, or 1/2 for a split marker (§7, corners).
+    pub weight: f64,
 }
 
 /// Which fields the image values are for.
@@ -71,8 +75,7 @@ impl Boundary {
         (Vec2::from(p) + self.normal * (2.0 * d)).to_array()
     }
 
-    /// The axis of the normal (0 for x, 1 for y). Straight walls are axis-aligned for now, so
-    /// that each velocity component keeps its own system (METHOD.md §5).
+    /// The axis of the normal (0 for x, 1 for y) of an axis-aligned line.
     pub fn normal_axis(&self) -> usize {
         if self.normal.x.abs() > 0.5 {
             0
@@ -81,28 +84,32 @@ impl Boundary {
         }
     }
 
-    /// Conditions on `(u_x, u_y)`. `tangential_extra` is `dt dphi~/dt` at the foot point, used
-    /// only for `u*` at a rigid wall.
-    pub fn velocity_bc(&self, set: FieldSet, tangential_extra: f64) -> [ScalarBc; 2] {
-        let na = self.normal_axis();
-        let ta = 1 - na;
-        let mut bc = [ScalarBc::Neumann(0.0); 2];
+    /// True when the normal is along an axis (to round-off).
+    pub fn is_axis_aligned(&self) -> bool {
+        self.normal.x.abs() < 1e-12 || self.normal.y.abs() < 1e-12
+    }
+
+    /// Conditions on `(u_x, u_y)` at the foot point `foot` of an image. `dt_grad_phi` is
+    /// `dt grad phi~` there; its tangential part enters `u*` at a rigid wall (§8). A rigid wall
+    /// fixes both components, so they stay uncoupled on any line; a symmetry line keeps them
+    /// apart only when it is axis-aligned (the case reader refuses other symmetry lines).
+    pub fn velocity_bc(&self, set: FieldSet, dt_grad_phi: Vec2, foot: Vec2) -> [ScalarBc; 2] {
         match self.kind {
-            BoundaryKind::RigidWall { velocity } => {
-                bc[na] = ScalarBc::Dirichlet(velocity[na]);
-                let extra = if set == FieldSet::Intermediate {
-                    tangential_extra
-                } else {
-                    0.0
-                };
-                bc[ta] = ScalarBc::Dirichlet(velocity[ta] + extra);
+            BoundaryKind::RigidWall { motion } => {
+                let mut value = motion.velocity_at(foot);
+                if set == FieldSet::Intermediate {
+                    let t = self.normal.perp();
+                    value += t * dt_grad_phi.dot(t);
+                }
+                [ScalarBc::Dirichlet(value.x), ScalarBc::Dirichlet(value.y)]
             }
             BoundaryKind::Symmetry => {
+                let na = self.normal_axis();
+                let mut bc = [ScalarBc::Neumann(0.0); 2];
                 bc[na] = ScalarBc::Dirichlet(0.0);
-                bc[ta] = ScalarBc::Neumann(0.0);
+                bc
             }
         }
-        bc
     }
 
     /// Condition on `phi` (and on the pressure `q` of PMII): `dphi/dn = 0` at walls and symmetry.

@@ -1,6 +1,7 @@
-//! Image (mirror) particles for straight boundaries (METHOD.md §7).
+//! Image particles (METHOD.md §7): mirrors across straight boundaries, or reflections across the
+//! tangent lines of boundary markers (multiple boundary tangents).
 //!
-//! Every fluid particle within `2h` of a boundary line gets its mirror image across it. Near two
+//! Mirror images: every fluid particle within `2h` of a boundary line gets its mirror image across it. Near two
 //! boundaries (a corner, or a channel thinner than the support) images are reflected again, up to
 //! two reflections: across perpendicular lines the two orders give one corner image; across
 //! parallel lines both orders are kept. An image never carries unknowns of its own: its value is
@@ -8,15 +9,32 @@
 //! column of a sparse system and `A`, `-B` stay symmetric.
 
 use crate::boundary::conditions::{Boundary, ScalarBc};
+use crate::geometry::cells::CellList;
+use crate::geometry::domain::Domain;
+use crate::geometry::region::Region;
+use crate::geometry::vec2::Vec2;
 
 /// At most this many successive reflections make an image.
 const MAX_CHAIN: usize = 2;
 
-/// One reflection in an image's history: across `boundary`, of a point at distance `r`.
+/// One reflection in an image's history: across `boundary`, of a point at distance `r` whose
+/// foot point on the line is `foot`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Reflection {
     boundary: usize,
     r: f64,
+    foot: Vec2,
+}
+
+impl Reflection {
+    fn of(boundary: usize, wall: &Boundary, p: [f64; 2]) -> Self {
+        let r = wall.inside_distance(p);
+        Reflection {
+            boundary,
+            r,
+            foot: Vec2::from(p) + wall.normal * r,
+        }
+    }
 }
 
 /// The images of one configuration.
@@ -49,7 +67,7 @@ impl Images {
                 if !(0.0..support).contains(&d) {
                     continue;
                 }
-                let first = Reflection { boundary: b, r: d };
+                let first = Reflection::of(b, wall, p);
                 let q = wall.reflect(p);
                 images.push(i, q, [Some(first), None]);
                 for (b2, wall2) in boundaries.iter().enumerate() {
@@ -60,22 +78,46 @@ impl Images {
                     }
                     let q2 = wall2.reflect(q);
                     if boundaries.iter().all(|w| w.inside_distance(q2) > -support) {
-                        images.push(
-                            i,
-                            q2,
-                            [
-                                Some(first),
-                                Some(Reflection {
-                                    boundary: b2,
-                                    r: d2,
-                                }),
-                            ],
-                        );
+                        images.push(i, q2, [Some(first), Some(Reflection::of(b2, wall2, q))]);
                     }
                 }
             }
         }
         images
+    }
+
+    /// Multiple-boundary-tangent images: for every marker line `k` and every particle `j` on its
+    /// fluid side within `support` of the marker, the reflection `j_k` of `j` across the line,
+    /// kept only if it falls outside the fluid `region` (§7 step 4, the filter that does not
+    /// depend on the particle of interest). Positions are wrapped into the periodic box.
+    pub fn build_tangents(
+        pos: &[[f64; 2]],
+        lines: &[Boundary],
+        support: f64,
+        domain: &Domain,
+        region: &Region,
+    ) -> Self {
+        let mut images = Images::default();
+        let cells = CellList::new(pos.to_vec(), domain, support);
+        for (k, line) in lines.iter().enumerate() {
+            cells.for_each_within(line.point.to_array(), support, |j, d| {
+                // the copy of j next to the marker
+                let p = [line.point.x - d[0], line.point.y - d[1]];
+                if line.inside_distance(p) <= 0.0 {
+                    return;
+                }
+                let q = domain.wrap(line.reflect(p));
+                if !region.contains(Vec2::from(q)) {
+                    images.push(j, q, [Some(Reflection::of(k, line, p)), None]);
+                }
+            });
+        }
+        images
+    }
+
+    /// The line (marker) the image was last reflected across.
+    pub fn line(&self, m: usize) -> usize {
+        self.chain[m][0].map_or(usize::MAX, |r| r.boundary)
     }
 
     fn push(&mut self, parent: usize, pos: [f64; 2], chain: [Option<Reflection>; MAX_CHAIN]) {
@@ -94,16 +136,16 @@ impl Images {
         self.pos.is_empty()
     }
 
-    /// Image values for one scalar field: `bc(boundary, parent)` is the condition the field
-    /// satisfies on `boundary` next to `parent`.
-    pub fn values(&self, bc: impl Fn(usize, usize) -> ScalarBc) -> ImageValues {
+    /// Image values for one scalar field: `bc(boundary, parent, foot)` is the condition the
+    /// field satisfies on `boundary` at the foot point `foot` of the reflection of `parent`.
+    pub fn values(&self, bc: impl Fn(usize, usize, Vec2) -> ScalarBc) -> ImageValues {
         let (sign, offset) = self
             .chain
             .iter()
             .zip(&self.parent)
             .map(|(chain, &parent)| {
                 chain.iter().flatten().fold((1.0, 0.0), |(s, c), refl| {
-                    let (s2, c2) = bc(refl.boundary, parent).affine(refl.r);
+                    let (s2, c2) = bc(refl.boundary, parent, refl.foot).affine(refl.r);
                     (s2 * s, s2 * c + c2)
                 })
             })
@@ -142,13 +184,17 @@ impl Extended<'_> {
 mod tests {
     use super::*;
     use crate::boundary::conditions::BoundaryKind;
+    use crate::geometry::walls::WallMotion;
 
     fn wall(name: &str, point: [f64; 2], normal: [f64; 2]) -> Boundary {
         Boundary {
             name: name.into(),
             point: point.into(),
             normal: normal.into(),
-            kind: BoundaryKind::RigidWall { velocity: [0.0; 2] },
+            kind: BoundaryKind::RigidWall {
+                motion: WallMotion::Translation(Vec2::default()),
+            },
+            weight: 1.0,
         }
     }
 
@@ -164,7 +210,7 @@ mod tests {
         pos.sort_by(|a, b| a.partial_cmp(b).unwrap());
         assert_eq!(pos, vec![[-0.1, -0.2], [-0.1, 0.2], [0.1, -0.2]]);
         // Dirichlet f = 1 on the bottom, Neumann df/dn = 0 on the left
-        let vals = images.values(|b, _| {
+        let vals = images.values(|b, _, _| {
             if b == 0 {
                 ScalarBc::Dirichlet(1.0)
             } else {
@@ -187,7 +233,7 @@ mod tests {
         let walls = [wall("bottom", [0.0, 0.0], [0.0, -1.0])];
         let images = Images::build(&[[0.3, 0.7], [0.3, 0.1]], &walls, 0.5);
         assert_eq!(images.parent, vec![1]);
-        let vals = images.values(|_, _| ScalarBc::Neumann(2.0));
+        let vals = images.values(|_, _, _| ScalarBc::Neumann(2.0));
         // f' = f + 2 r g with r = 0.1
         assert!((vals.offset[0] - 0.4).abs() < 1e-15 && vals.sign[0] == 1.0);
     }

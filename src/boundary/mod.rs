@@ -3,3 +3,5 @@
 
 pub mod conditions;
 pub mod images;
+pub mod markers;
+pub mod tangents;

@@ -2,7 +2,10 @@
 //! geometry, walls turned into the boundaries the solver handles today, and fields.
 
 use crate::boundary::conditions::{Boundary, BoundaryKind};
+use crate::boundary::markers::MarkerSet;
+use crate::boundary::tangents::{ImageMethod, Weighting};
 use crate::case::fields_reader::{ExactSpec, InitialFields};
+use crate::case::tangent_walls::tangent_walls;
 use crate::case::toml_reader::Reader;
 use crate::error::Result;
 use crate::expression::Expression;
@@ -20,14 +23,42 @@ pub struct FlowSpec {
     pub region: Region,
     /// The wall pieces as given.
     pub walls: Vec<Wall>,
-    /// The straight boundaries they make (one per straight piece).
+    /// How walls make images (`[boundary]`).
+    pub options: BoundaryOptions,
+    /// The reflection lines they make: one per straight piece (mirror images) or one per
+    /// marker (multiple boundary tangents).
     pub boundaries: Vec<Boundary>,
+    /// The markers (empty for mirror images).
+    pub markers: MarkerSet,
+    /// The image method with its filter data.
+    pub images: ImageMethod,
     /// Initial fields.
     pub initial: Option<InitialFields>,
     /// Body force `(f_x, f_y)` in `x, y, t`.
     pub forcing: Option<[Expression; 2]>,
     /// Exact solution, if any.
     pub exact: Option<ExactSpec>,
+}
+
+/// `[boundary]`: the image method (METHOD.md §7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundaryOptions {
+    /// `images`: `true` for multiple boundary tangents, `false` for mirror images.
+    pub tangents: bool,
+    /// `weighting`: how images of one parent share its mass.
+    pub weighting: Weighting,
+    /// `marker_spacing`, in units of `dx`.
+    pub marker_spacing: f64,
+}
+
+impl Default for BoundaryOptions {
+    fn default() -> Self {
+        Self {
+            tangents: true,
+            weighting: Weighting::Kernel,
+            marker_spacing: 1.0,
+        }
+    }
 }
 
 impl Default for Domain {
@@ -45,6 +76,16 @@ impl Default for Domain {
 pub(crate) fn check(root: &Reader, flow: &mut FlowSpec, dx: f64, support: f64) -> Result<()> {
     let nodes = flow.region.fill(&flow.domain, dx);
     check_parts(root, &flow.region, &flow.domain, dx, &nodes)?;
+    if flow.options.tangents {
+        let opts = (flow.options.marker_spacing, flow.options.weighting);
+        let (region, domain) = (&flow.region, &flow.domain);
+        let (lines, markers, filter) =
+            tangent_walls(root, &flow.walls, region, domain, &nodes, dx, support, opts)?;
+        flow.boundaries = lines;
+        flow.markers = markers;
+        flow.images = ImageMethod::Tangents(std::sync::Arc::new(filter));
+        return check_fields(root, flow, &nodes);
+    }
     let mut boundaries = Vec::new();
     for (i, wall) in flow.walls.iter().enumerate() {
         let key = format!("wall[{i}]");
@@ -67,10 +108,15 @@ fn check_parts(
 ) -> Result<()> {
     for a in 0..2 {
         let cells = domain.length(a) / dx;
-        if domain.periodic[a] && (cells - cells.round()).abs() > 1e-9 * cells.max(1.0) {
+        if (cells - cells.round()).abs() > 1e-9 * cells.max(1.0) {
+            let what = if domain.periodic[a] {
+                "periodic length"
+            } else {
+                "box length"
+            };
             let msg = format!(
-                "the periodic length {} along {} holds {cells} spacings dx = {dx}: it must be \
-                 a whole number (choose resolution.n accordingly)",
+                "the {what} {} along {} holds {cells} spacings dx = {dx}: it must be a whole \
+                 number, the lattice fills whole spacings (choose resolution.n accordingly)",
                 domain.length(a),
                 ["x", "y"][a]
             );
@@ -98,8 +144,8 @@ fn straight_boundaries(
     flow: &FlowSpec,
     dx: f64,
 ) -> Result<Vec<Boundary>> {
-    let not_yet = "curved walls (multiple boundary tangents, METHOD.md §7) are not implemented \
-                   yet: use straight axis-aligned segments";
+    let not_yet = "mirror images (boundary.images = \"mirror\") take straight axis-aligned \
+                   walls: use boundary.images = \"tangents\" for curved walls";
     let segments = wall
         .shape
         .segments()
@@ -109,8 +155,8 @@ fn straight_boundaries(
         let d = *b - *a;
         if d.x.abs() > 1e-12 && d.y.abs() > 1e-12 {
             let msg = format!(
-                "piece {s} from {:?} to {:?} is inclined: walls parallel to an axis only until \
-                 the multiple-boundary-tangent method lands",
+                "piece {s} from {:?} to {:?} is inclined: mirror images take walls parallel \
+                 to an axis (use boundary.images = \"tangents\")",
                 a.to_array(),
                 b.to_array()
             );
@@ -138,6 +184,7 @@ fn straight_boundaries(
             point: *a,
             normal,
             kind,
+            weight: 1.0,
         });
     }
     Ok(out)
@@ -168,7 +215,7 @@ fn boundary_kind(root: &Reader, key: &str, wall: &Wall, normal: Vec2) -> Result<
                 return Err(root.err(&format!("{key}.velocity"), msg));
             }
             Ok(BoundaryKind::RigidWall {
-                velocity: v.to_array(),
+                motion: WallMotion::Translation(v),
             })
         }
         WallCondition::NoSlip(WallMotion::Rotation { .. }) => {
@@ -202,8 +249,8 @@ fn check_sides(
         let s = (*p - from).dot(along);
         if d < support && !(-dx..=len + dx).contains(&s) {
             let msg = format!(
-                "the particle at {:?} sees the line of this wall beyond its end: walls ending \
-                 inside the fluid need the corner treatment (not yet implemented)",
+                "the particle at {:?} sees the line of this wall beyond its end: mirror images \
+                 extend the line (use boundary.images = \"tangents\")",
                 p.to_array()
             );
             return Err(root.err(&key, msg));

@@ -7,4 +7,5 @@ pub mod geometry_reader;
 pub mod limits;
 pub mod settings;
 pub mod setup;
+pub mod tangent_walls;
 pub mod toml_reader;

@@ -3,8 +3,9 @@
 //! Every key is named in errors with the file (or the `--set` flag) it came from; unknown keys
 //! are rejected. See `cases/poiseuille.toml` for the full list of keys.
 
+use crate::boundary::tangents::Weighting;
 use crate::case::fields_reader::{read_exact, read_forcing, read_initial};
-use crate::case::flow::{check, FlowSpec};
+use crate::case::flow::{check, BoundaryOptions, FlowSpec};
 use crate::case::geometry_reader::{read_domain, read_fluid, read_walls};
 use crate::case::limits::{check_size, check_steps};
 use crate::case::toml_reader::{apply_override, Reader};
@@ -177,8 +178,9 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
         forcing: Some(read_forcing(&mut root, re)?),
         exact: read_exact(&mut root, re)?,
         domain,
-        boundaries: Vec::new(),
+        ..Default::default()
     };
+    cfg.flow.options = read_boundary(&mut root)?;
     check_size(&root, &cfg.flow.domain, cfg.n, cfg.k)?;
     check_support(&root, &cfg)?;
     read_time(&mut root, &mut cfg)?;
@@ -300,6 +302,33 @@ fn cfl_step(root: &Reader, cfg: &mut CaseSettings, c: f64) -> Result<()> {
     Ok(())
 }
 
+/// `[boundary]`: the image method of METHOD.md §7.
+fn read_boundary(root: &mut Reader) -> Result<BoundaryOptions> {
+    let mut sec = root.section("boundary", false)?;
+    let methods = [("tangents", true), ("mirror", false)];
+    let tangents = sec.choice("images", Some(true), &methods)?;
+    let rules = [("kernel", Weighting::Kernel), ("count", Weighting::Count)];
+    let weighting = sec.choice("weighting", Some(Weighting::Kernel), &rules)?;
+    let marker_spacing = sec.f64("marker_spacing", Some(1.0), "positive", positive)?;
+    if !tangents && (sec.has("weighting") || sec.has("marker_spacing")) {
+        let key = if sec.has("weighting") {
+            "weighting"
+        } else {
+            "marker_spacing"
+        };
+        return Err(sec.err(
+            key,
+            "mirror images have no markers: remove it or use images = \"tangents\"",
+        ));
+    }
+    sec.finish()?;
+    Ok(BoundaryOptions {
+        tangents,
+        weighting,
+        marker_spacing,
+    })
+}
+
 /// The optional sections: particles, solver, output.
 fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut parts = root.section("particles", false)?;
@@ -359,14 +388,21 @@ mod tests {
         // the dimensionless force 8/Re that drives the centre-line velocity 1 (METHOD.md §9)
         let f = cfg.flow.forcing.as_ref().unwrap();
         assert_eq!(f[0].eval(0.3, 0.1, 0.0), 8.0 / cfg.re());
-        // half-channel walls: the wall at y = 1/2 with normal +y, the symmetry line with -y
-        let normals: Vec<[f64; 2]> = cfg
-            .flow
-            .boundaries
-            .iter()
-            .map(|b| b.normal.into())
-            .collect();
-        assert_eq!(normals, vec![[0.0, 1.0], [0.0, -1.0]]);
+        // half-channel walls: the wall at y = 1/2 with normal +y, the symmetry line with -y;
+        // with markers (the default) one per dx along each (the ends meet across the period)
+        let normals = |cfg: &CaseSettings| -> Vec<[f64; 2]> {
+            cfg.flow
+                .boundaries
+                .iter()
+                .map(|b| b.normal.into())
+                .collect()
+        };
+        let up = normals(&cfg).iter().filter(|n| **n == [0.0, 1.0]).count();
+        let down = normals(&cfg).iter().filter(|n| **n == [0.0, -1.0]).count();
+        assert_eq!((up, down, cfg.flow.boundaries.len()), (40, 40, 80));
+        let set = ["boundary.images=\"mirror\"".to_string()];
+        let mirror = CaseSettings::parse(CASE, "poiseuille.toml", &set).unwrap();
+        assert_eq!(normals(&mirror), vec![[0.0, 1.0], [0.0, -1.0]]);
     }
 
     #[test]

@@ -45,6 +45,7 @@ pub fn setup(cfg: &CaseSettings) -> Setup {
     let model = Model {
         domain: flow.domain,
         boundaries: flow.boundaries.clone(),
+        images: flow.images.clone(),
         kernel: CubicSpline::new(cfg.k * dx),
         dx,
         re,

@@ -1,6 +1,7 @@
 //! Plane geometry: vectors, the periodic box, shapes and fluid regions with their lattice fill,
 //! wall pieces.
 
+pub mod cells;
 pub mod domain;
 pub mod region;
 pub mod shapes;

@@ -186,6 +186,7 @@ pub fn solution_settings(cfg: &CaseSettings) -> BTreeMap<String, String> {
         ("domain", format!("{:?}", f.domain)),
         ("fluid", format!("{:?}", f.region)),
         ("wall", format!("{:?}", f.walls)),
+        ("boundary", format!("{:?}", f.options)),
         ("initial", format!("{:?}", f.initial)),
         ("forcing", format!("{:?}", f.forcing)),
         ("resolution.n", cfg.n.to_string()),

@@ -175,13 +175,17 @@ mod tests {
                 name: "wall".into(),
                 point: Vec2::new(0.0, 0.5),
                 normal: Vec2::new(0.0, 1.0),
-                kind: BoundaryKind::RigidWall { velocity: [0.0; 2] },
+                kind: BoundaryKind::RigidWall {
+                    motion: crate::geometry::walls::WallMotion::Translation(Vec2::default()),
+                },
+                weight: 1.0,
             },
             Boundary {
                 name: "axis".into(),
                 point: Vec2::new(0.0, 0.0),
                 normal: Vec2::new(0.0, -1.0),
                 kind: BoundaryKind::Symmetry,
+                weight: 1.0,
             },
         ];
         let images = Images::build(&parts.pos, &walls, kernel.support());
@@ -201,8 +205,12 @@ mod tests {
         for (n, k) in [(10, 3.0), (20, 1.52), (16, 2.2)] {
             let (list, images, walls) = half_channel(n, k);
             for comp in 0..2 {
-                let vals = images.values(|b, _| {
-                    walls[b].velocity_bc(crate::boundary::conditions::FieldSet::Velocity, 0.0)[comp]
+                let vals = images.values(|b, _, _| {
+                    walls[b].velocity_bc(
+                        crate::boundary::conditions::FieldSet::Velocity,
+                        Vec2::default(),
+                        Vec2::default(),
+                    )[comp]
                 });
                 let sys = assemble(&list, &images, &vals, 1.0, 0.05);
                 let m = &sys.matrix;
@@ -231,7 +239,7 @@ mod tests {
     #[test]
     fn pressure_matrix_is_symmetric_semidefinite_with_constant_null_space() {
         let (list, images, _) = half_channel(20, 1.52);
-        let vals = images.values(|_, _| ScalarBc::Neumann(0.0));
+        let vals = images.values(|_, _, _| ScalarBc::Neumann(0.0));
         let sys = assemble(&list, &images, &vals, 0.0, 2.0);
         let m = &sys.matrix;
         let scale = m.vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
@@ -252,7 +260,7 @@ mod tests {
     #[test]
     fn pinned_neumann_poisson_problem_recovers_the_manufactured_solution() {
         let (list, images, _) = half_channel(20, 1.52);
-        let vals = images.values(|_, _| ScalarBc::Neumann(0.0));
+        let vals = images.values(|_, _, _| ScalarBc::Neumann(0.0));
         let mut m = assemble(&list, &images, &vals, 0.0, 2.0).matrix;
         let n = m.n();
         let raw: Vec<f64> = (0..n).map(|i| (i as f64 * 0.21).sin() + 0.5).collect();
@@ -280,8 +288,12 @@ mod tests {
         let (list, images, walls) = half_channel(16, 2.2);
         let pattern = Pattern::new(&list, &images);
         for comp in 0..2 {
-            let vals = images.values(|b, _| {
-                walls[b].velocity_bc(crate::boundary::conditions::FieldSet::Velocity, 0.0)[comp]
+            let vals = images.values(|b, _, _| {
+                walls[b].velocity_bc(
+                    crate::boundary::conditions::FieldSet::Velocity,
+                    Vec2::default(),
+                    Vec2::default(),
+                )[comp]
             });
             let sys = pattern.assemble(&list, &vals, 1.0, 0.05, None);
             let n = list.len();
@@ -313,7 +325,7 @@ mod tests {
     #[test]
     fn inhomogeneous_images_move_to_the_rhs() {
         let (list, images, _) = half_channel(12, 1.52);
-        let vals = images.values(|b, _| {
+        let vals = images.values(|b, _, _| {
             if b == 0 {
                 ScalarBc::Dirichlet(2.0)
             } else {

@@ -2,12 +2,15 @@
 
 use crate::boundary::conditions::{Boundary, FieldSet, ScalarBc};
 use crate::boundary::images::{Extended, ImageValues, Images};
+use crate::boundary::tangents::{ImageMethod, TangentWalls};
 use crate::geometry::domain::Domain;
+use crate::geometry::vec2::Vec2;
 use crate::sph::assembly::Pattern;
+use crate::sph::image_filter::TangentFilter;
 use crate::sph::kernel::CubicSpline;
-use crate::sph::neighbours::{CellList, NeighbourList};
+use crate::sph::neighbours::{CellList, NeighbourList, Pair};
 use crate::sph::{corrected, operators};
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 /// Which discrete operators the step uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -43,24 +46,46 @@ pub struct Neighbourhood {
     pub list: NeighbourList,
     volume: f64,
     h: f64,
+    kernel: CubicSpline,
+    domain: Domain,
+    tangents: Option<Arc<TangentWalls>>,
     pattern: OnceLock<Pattern>,
     corrections: OnceLock<Corrections>,
 }
 
 impl Neighbourhood {
-    /// Builds images and neighbour lists for `pos`.
+    /// Builds images and neighbour lists for `pos`, images made by `method` (§7).
     pub fn new(
         pos: Vec<[f64; 2]>,
         domain: &Domain,
         boundaries: &[Boundary],
+        method: &ImageMethod,
         kernel: &CubicSpline,
         volume: f64,
     ) -> Self {
-        let images = Images::build(&pos, boundaries, kernel.support());
+        let support = kernel.support();
+        let (images, tangents) = match method {
+            ImageMethod::Mirror => (Images::build(&pos, boundaries, support), None),
+            ImageMethod::Tangents(t) => {
+                let images = Images::build_tangents(&pos, boundaries, support, domain, &t.region);
+                (images, Some(t.clone()))
+            }
+        };
         let mut points = pos.clone();
         points.extend_from_slice(&images.pos);
-        let cells = CellList::new(points, domain, kernel.support());
-        let list = NeighbourList::build(&cells, pos.len(), kernel, |_| volume);
+        let cells = CellList::new(points, domain, support);
+        let mut list = NeighbourList::build(&cells, pos.len(), kernel, |_| volume);
+        if let Some(walls) = &tangents {
+            let filter = TangentFilter {
+                walls,
+                images: &images,
+                n: pos.len(),
+                kernel,
+                domain,
+                volume,
+            };
+            list = list.rewrite(|i, row| filter.apply(pos[i], Some(i), row));
+        }
         Self {
             pos,
             images,
@@ -68,6 +93,9 @@ impl Neighbourhood {
             list,
             volume,
             h: kernel.h(),
+            kernel: *kernel,
+            domain: *domain,
+            tangents,
             pattern: OnceLock::new(),
             corrections: OnceLock::new(),
         }
@@ -125,27 +153,59 @@ impl Neighbourhood {
         self.pos.len()
     }
 
-    /// Volume carried by searched point `j`.
-    pub fn volume(&self, _j: usize) -> f64 {
-        self.volume
+    /// The SPH interpolant `sum_j V_j f_j W(z - x_j)` of `fields` at any point `z` (inside the
+    /// box), images filtered and weighted for `z` as for a particle.
+    pub fn interpolate(&self, z: [f64; 2], fields: &[Extended], out: &mut [f64]) {
+        let Some(walls) = &self.tangents else {
+            let volume = |_| self.volume;
+            operators::interpolate(&self.cells, &self.kernel, volume, z, fields, out);
+            return;
+        };
+        let mut pairs = Vec::with_capacity(64);
+        self.cells
+            .for_each_within(z, self.kernel.support(), |j, d| {
+                let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                pairs.push(Pair {
+                    j: j as u32,
+                    xij: d,
+                    f: r,
+                    v: self.volume,
+                });
+            });
+        let filter = TangentFilter {
+            walls,
+            images: &self.images,
+            n: self.n(),
+            kernel: &self.kernel,
+            domain: &self.domain,
+            volume: self.volume,
+        };
+        filter.apply(z, None, &mut pairs);
+        out.iter_mut().for_each(|o| *o = 0.0);
+        for p in &pairs {
+            let w = p.v * self.kernel.w(p.f);
+            for (o, f) in out.iter_mut().zip(fields) {
+                *o += w * f.at(p.j as usize);
+            }
+        }
     }
 
-    /// Image values of velocity component `comp` for the field set `set`; `extra(b, parent)` is
-    /// the tangential correction of `u*` at a rigid wall.
+    /// Image values of velocity component `comp` for the field set `set`; `dt_grad_phi(b,
+    /// parent)` is `dt grad phi~` for the tangential correction of `u*` at a rigid wall.
     pub fn velocity_values(
         &self,
         boundaries: &[Boundary],
         set: FieldSet,
         comp: usize,
-        extra: impl Fn(usize, usize) -> f64,
+        dt_grad_phi: impl Fn(usize, usize) -> Vec2,
     ) -> ImageValues {
         self.images
-            .values(|b, p| boundaries[b].velocity_bc(set, extra(b, p))[comp])
+            .values(|b, p, foot| boundaries[b].velocity_bc(set, dt_grad_phi(b, p), foot)[comp])
     }
 
     /// Image values of `phi` (and of the pressure).
     pub fn phi_values(&self, boundaries: &[Boundary]) -> ImageValues {
-        self.images.values(|b, _| boundaries[b].phi_bc())
+        self.images.values(|b, _, _| boundaries[b].phi_bc())
     }
 
     /// A field seen through this configuration's images.

@@ -2,6 +2,7 @@
 //! model (geometry, boundaries, physics) and the iteration counts a step reports.
 
 use crate::boundary::conditions::Boundary;
+use crate::boundary::tangents::ImageMethod;
 use crate::expression::Expression;
 use crate::geometry::domain::Domain;
 use crate::linalg::ic0::Preconditioner;
@@ -65,8 +66,10 @@ pub struct StepParams {
 pub struct Model {
     /// The box and its periodic axes.
     pub domain: Domain,
-    /// Straight boundaries.
+    /// Reflection lines: straight boundaries (mirror images) or marker tangents.
     pub boundaries: Vec<Boundary>,
+    /// How images are made across them (§7).
+    pub images: ImageMethod,
     /// The kernel, `h = k dx`.
     pub kernel: CubicSpline,
     /// Initial spacing.
@@ -99,9 +102,19 @@ pub struct StepStats {
     /// Largest final relative residual of the step's linear solves.
     #[serde(default)]
     pub max_residual: f64,
-    /// `max |B_ij - B_ji| / max |B_ij|` of the pressure matrix (0 with standard operators).
+    /// `max |B_ij - B_ji| / max |B_ij|` of the pressure matrix, measured when its factor is
+    /// built.
     #[serde(default)]
     pub pressure_matrix_asymmetry: f64,
+    /// The same for the viscous matrices `A`.
+    #[serde(default)]
+    pub viscous_matrix_asymmetry: f64,
+    /// Solves done by PCG (symmetric matrices).
+    #[serde(default)]
+    pub pcg_solves: usize,
+    /// Solves done by BiCGSTAB (non-symmetric matrices).
+    #[serde(default)]
+    pub bicgstab_solves: usize,
 }
 
 /// The body force `f` of (5.1) (dimensionless).

@@ -2,9 +2,7 @@
 
 use crate::boundary::images::Extended;
 use crate::geometry::domain::Domain;
-use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbourhood::Neighbourhood;
-use crate::sph::operators::interpolate;
 use rayon::prelude::*;
 
 /// Settings of the per-particle Broyden solve.
@@ -58,7 +56,6 @@ pub struct Trajectory<'a> {
 pub fn update_positions(
     conf: &Neighbourhood,
     domain: &Domain,
-    kernel: &CubicSpline,
     traj: &Trajectory,
     dx: f64,
     params: BroydenParams,
@@ -68,15 +65,7 @@ pub fn update_positions(
         .map(|i| {
             let field = |z: [f64; 2]| {
                 let mut u = [0.0; 2];
-                let volume = |j| conf.volume(j);
-                interpolate(
-                    &conf.cells,
-                    kernel,
-                    volume,
-                    domain.wrap(z),
-                    &traj.u_next,
-                    &mut u,
-                );
+                conf.interpolate(domain.wrap(z), &traj.u_next, &mut u);
                 u
             };
             // anchored: shift the interpolant so that it equals u_i^{n+1} at x_i^{n,[k]}

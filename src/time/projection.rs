@@ -3,6 +3,7 @@
 use crate::boundary::conditions::FieldSet;
 use crate::boundary::images::ImageValues;
 use crate::error::{Error, Result};
+use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::Csr;
 use crate::linalg::krylov::Factor;
 use crate::sph::neighbourhood::{Neighbourhood, Operators};
@@ -109,8 +110,8 @@ impl Projection<'_> {
         let mut ustar = [Vec::new(), Vec::new()];
         let mut values = [ImageValues::default(), ImageValues::default()];
         for c in 0..2 {
-            let vals = conf.velocity_values(&m.boundaries, FieldSet::Intermediate, c, |b, p| {
-                start.dt_gphi[p][1 - m.boundaries[b].normal_axis()]
+            let vals = conf.velocity_values(&m.boundaries, FieldSet::Intermediate, c, |_, p| {
+                Vec2::from(start.dt_gphi[p])
             });
             let sys = self.timings.time(Phase::Assembly, || {
                 let c = conf.laplacian_coefficients(m.params.operators);
@@ -155,13 +156,6 @@ impl Projection<'_> {
             .zip(&sys.rhs_shift)
             .map(|(d, s)| -d / dt + s)
             .collect();
-        // a diagnostic of the corrected operators, measured once per step (first outer iteration)
-        if m.params.operators == Operators::Corrected && self.stats.pressure_solves == 0 {
-            let scale = matrix.vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            let asym = matrix.asymmetry() / scale;
-            let stats = &mut self.stats;
-            stats.pressure_matrix_asymmetry = stats.pressure_matrix_asymmetry.max(asym);
-        }
         if Neighbourhood::phi_is_singular(&m.boundaries) {
             subtract_mean(&mut rhs);
             matrix.add_to_diagonal(0, 1.0);
@@ -216,11 +210,16 @@ impl Projection<'_> {
             Some(p) => p,
             None => {
                 let kind = self.model.params.preconditioner;
-                let symmetric = self.model.params.operators == Operators::Standard;
+                let symmetric = self.measure_symmetry(a, slot);
                 self.timings
                     .time(Phase::Assembly, || Factor::new(a, symmetric, kind))?
             }
         };
+        let stats = &mut self.stats;
+        match pre {
+            Factor::Cholesky(_) => stats.pcg_solves += 1,
+            Factor::Lu(_) => stats.bicgstab_solves += 1,
+        }
         let params = self.model.params.pcg;
         let phase = if slot == PRESSURE {
             Phase::PressureSolve
@@ -240,6 +239,30 @@ impl Projection<'_> {
                 residual: e.residual,
                 tolerance: params.tolerance,
             })
+    }
+}
+
+/// Matrices with `max |a_ij - a_ji| <= SYMMETRIC max |a_ij|` are solved by PCG.
+const SYMMETRIC: f64 = 1e-12;
+
+impl Projection<'_> {
+    /// `max |a_ij - a_ji| / max |a_ij|` of a system whose factor is built, recorded per system;
+    /// true when PCG applies (standard operators and a symmetric matrix: images of curved
+    /// walls weighted per particle are not symmetric).
+    fn measure_symmetry(&mut self, a: &Csr, slot: usize) -> bool {
+        let scale = a.vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let asym = if scale > 0.0 {
+            a.asymmetry() / scale
+        } else {
+            0.0
+        };
+        let stats = &mut self.stats;
+        if slot == PRESSURE {
+            stats.pressure_matrix_asymmetry = stats.pressure_matrix_asymmetry.max(asym);
+        } else {
+            stats.viscous_matrix_asymmetry = stats.viscous_matrix_asymmetry.max(asym);
+        }
+        self.model.params.operators == Operators::Standard && asym <= SYMMETRIC
     }
 }
 

@@ -4,6 +4,7 @@
 use crate::boundary::conditions::FieldSet;
 use crate::error::{Error, Result};
 use crate::geometry::domain::Domain;
+use crate::geometry::vec2::Vec2;
 use crate::linalg::krylov::Factor;
 use crate::sph::neighbourhood::Neighbourhood;
 use crate::sph::particles::Particles;
@@ -51,7 +52,7 @@ impl Solver {
         let m = &self.model;
         let v = self.particles.volume;
         self.timings.time(Phase::Neighbours, || {
-            Neighbourhood::new(pos, &m.domain, &m.boundaries, &m.kernel, v)
+            Neighbourhood::new(pos, &m.domain, &m.boundaries, &m.images, &m.kernel, v)
         })
     }
 
@@ -136,8 +137,9 @@ impl Solver {
     fn max_divergence(&self, conf: &Neighbourhood, vel: &[[f64; 2]]) -> f64 {
         let m = &self.model;
         let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
-        let vals =
-            [0, 1].map(|c| conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0));
+        let vals = [0, 1].map(|c| {
+            conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| Vec2::default())
+        });
         let div = conf.divergence(
             m.params.operators,
             conf.extend(&comps[0], &vals[0]),
@@ -160,7 +162,8 @@ impl Solver {
             let dr = shifts(&conf.list, &kernel, dx, dt, &out.vel, params);
             let comps: [Vec<f64>; 2] = [0, 1].map(|c| out.vel.iter().map(|v| v[c]).collect());
             let carried = [0, 1].map(|c| {
-                let vals = conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0);
+                let vals = conf
+                    .velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| Vec2::default());
                 carry(&conf.list, conf.extend(&comps[c], &vals), &dr)
             });
             out.vel = carried[0]
@@ -231,7 +234,8 @@ impl Solver {
             let force: Vec<[f64; 2]> = x.iter().map(|p| m.body_force.at(*p, t_half)).collect();
             [0, 1].map(|c| {
                 let real: Vec<f64> = u.iter().map(|v| v[c]).collect();
-                let vals = conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0);
+                let vals = conf
+                    .velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| Vec2::default());
                 let lap = conf.laplacian(m.params.operators, conf.extend(&real, &vals));
                 real.iter()
                     .zip(lap)
@@ -264,8 +268,9 @@ impl Solver {
     ) -> Result<Vec<[f64; 2]>> {
         let m = &self.model;
         let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
-        let vals =
-            [0, 1].map(|c| conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| 0.0));
+        let vals = [0, 1].map(|c| {
+            conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| Vec2::default())
+        });
         let traj = Trajectory {
             x_n: &self.particles.pos,
             u_n: &self.particles.vel,
@@ -277,9 +282,9 @@ impl Solver {
             rule: m.params.position_rule,
         };
         let params = m.params.broyden;
-        let (domain, kernel, dx) = (m.domain, m.kernel, m.dx);
+        let (domain, dx) = (m.domain, m.dx);
         let update = self.timings.time(Phase::PositionUpdate, || {
-            update_positions(conf, &domain, &kernel, &traj, dx, params)
+            update_positions(conf, &domain, &traj, dx, params)
         });
         let update = update.map_err(|i| Error::PositionDiverged {
             step,

@@ -1,0 +1,355 @@
+//! Boundary markers along wall pieces (METHOD.md §7, multiple boundary tangents).
+//!
+//! Every wall piece carries markers at a spacing of at most `spacing` (both ends included), each
+//! with its outward unit normal (exact on arcs and circles) and the piece's condition. Where two
+//! pieces meet (a corner, a polyline vertex, or a jump of condition on a straight wall) the
+//! marker is split into `k-` and `k+`: both at the joint, both reflecting across the mean tangent
+//! (normal `n_- + n_+` normalised), each with its own side's condition and half the weight. The
+//! two ends of a straight wall that meet across a periodic side make one plain marker.
+
+use crate::geometry::domain::Domain;
+use crate::geometry::region::Region;
+use crate::geometry::vec2::Vec2;
+use crate::geometry::walls::{Wall, WallCondition, WallShape};
+
+/// One boundary marker.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Marker {
+    /// Position on the wall.
+    pub pos: Vec2,
+    /// Outward unit normal (away from the fluid); the tangent is `normal.perp()`.
+    pub normal: Vec2,
+    /// Index of the wall piece (in the case's `[[wall]]` order).
+    pub wall: usize,
+    /// The condition this marker imposes.
+    pub condition: WallCondition,
+    /// Half of a split pair (corner or condition jump): its images carry half the weight.
+    pub split: bool,
+}
+
+/// The markers of all walls and the wall outline as chords between successive markers.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MarkerSet {
+    /// The markers.
+    pub markers: Vec<Marker>,
+    /// Chords `[a, b]` (marker indices) that approximate the walls, for the path test of §7.
+    pub chords: Vec<[u32; 2]>,
+    /// Largest distance between successive markers.
+    pub spacing: f64,
+}
+
+/// Why markers could not be placed: the wall and the reason.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarkerError {
+    /// Index of the offending wall.
+    pub wall: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// The smallest fluid angle at a corner the method is used for (degrees).
+pub const MIN_CORNER_ANGLE_DEG: f64 = 90.0;
+
+/// One end of a piece: the marker there, and the direction from the end into the piece.
+#[derive(Debug, Clone, Copy)]
+struct End {
+    marker: Marker,
+    into: Vec2,
+    index: u32,
+}
+
+/// Places the markers of `walls` (spacing at most `spacing`) around the fluid `region`.
+pub fn place(
+    walls: &[Wall],
+    region: &Region,
+    domain: &Domain,
+    spacing: f64,
+) -> Result<MarkerSet, MarkerError> {
+    let mut set = MarkerSet::default();
+    let mut ends = Vec::new();
+    for (w, wall) in walls.iter().enumerate() {
+        for piece in pieces(&wall.shape) {
+            place_piece(
+                &piece,
+                w,
+                wall.condition,
+                region,
+                spacing,
+                &mut set,
+                &mut ends,
+            )?;
+        }
+    }
+    join_ends(&ends, region, domain, &mut set)?;
+    Ok(set)
+}
+
+/// A straight or circular piece of a wall outline.
+#[derive(Debug, Clone, Copy)]
+enum Piece {
+    Segment(Vec2, Vec2),
+    Arc {
+        centre: Vec2,
+        radius: f64,
+        from: f64,
+        to: f64,
+        closed: bool,
+    },
+}
+
+fn pieces(shape: &WallShape) -> Vec<Piece> {
+    match shape {
+        WallShape::Arc {
+            centre,
+            radius,
+            from,
+            to,
+        } => vec![Piece::Arc {
+            centre: *centre,
+            radius: *radius,
+            from: *from,
+            to: *to,
+            closed: false,
+        }],
+        WallShape::Circle { centre, radius } => vec![Piece::Arc {
+            centre: *centre,
+            radius: *radius,
+            from: 0.0,
+            to: 2.0 * std::f64::consts::PI,
+            closed: true,
+        }],
+        _ => shape
+            .segments()
+            .unwrap_or_default()
+            .into_iter()
+            .map(|(a, b)| Piece::Segment(a, b))
+            .collect(),
+    }
+}
+
+impl Piece {
+    fn length(&self) -> f64 {
+        match *self {
+            Piece::Segment(a, b) => (b - a).norm(),
+            Piece::Arc {
+                radius, from, to, ..
+            } => radius * (to - from),
+        }
+    }
+
+    /// Point and unit direction of travel at parameter `s` in `[0, 1]`.
+    fn at(&self, s: f64) -> (Vec2, Vec2) {
+        match *self {
+            Piece::Segment(a, b) => (a + (b - a) * s, (b - a).unit()),
+            Piece::Arc {
+                centre,
+                radius,
+                from,
+                to,
+                ..
+            } => {
+                let t = from + (to - from) * s;
+                let radial = Vec2::new(t.cos(), t.sin());
+                (centre + radial * radius, radial.perp())
+            }
+        }
+    }
+}
+
+/// The outward side of a piece: the sign `+1` if `direction.perp()` points out of the fluid.
+fn outward_sign(piece: &Piece, region: &Region, w: usize) -> Result<f64, MarkerError> {
+    let (p, d) = piece.at(0.5);
+    let eps = 1e-7 * piece.length().max(1e-3);
+    let n = d.perp();
+    match (region.contains(p + n * eps), region.contains(p - n * eps)) {
+        (false, true) => Ok(1.0),
+        (true, false) => Ok(-1.0),
+        (true, true) => Err(err(w, "fluid on both sides: a wall inside the fluid")),
+        (false, false) => Err(err(w, "no fluid on either side of the wall")),
+    }
+}
+
+fn err(wall: usize, message: impl Into<String>) -> MarkerError {
+    MarkerError {
+        wall,
+        message: message.into(),
+    }
+}
+
+fn place_piece(
+    piece: &Piece,
+    w: usize,
+    condition: WallCondition,
+    region: &Region,
+    spacing: f64,
+    set: &mut MarkerSet,
+    ends: &mut Vec<End>,
+) -> Result<(), MarkerError> {
+    let sign = outward_sign(piece, region, w)?;
+    let len = piece.length();
+    let intervals = ((len / spacing) - 1e-9).ceil().max(1.0) as usize;
+    set.spacing = set.spacing.max(len / intervals as f64);
+    let closed = matches!(piece, Piece::Arc { closed: true, .. });
+    let marker_at = |s: f64| {
+        let (pos, d) = piece.at(s);
+        let marker = Marker {
+            pos,
+            normal: d.perp() * sign,
+            wall: w,
+            condition,
+            split: false,
+        };
+        (marker, d)
+    };
+    let first = set.markers.len() as u32;
+    // interior markers; the ends are placed when the joints are known
+    let (lo, hi) = if closed {
+        (0, intervals)
+    } else {
+        (1, intervals)
+    };
+    for m in lo..hi {
+        set.markers.push(marker_at(m as f64 / intervals as f64).0);
+    }
+    let count = (hi - lo) as u32;
+    for m in 0..count.saturating_sub(1) {
+        set.chords.push([first + m, first + m + 1]);
+    }
+    if closed {
+        set.chords.push([first + count - 1, first]);
+        return Ok(());
+    }
+    // the ends, with the index of the interior marker next to each (or of the other end)
+    let (start, d0) = marker_at(0.0);
+    let (stop, d1) = marker_at(1.0);
+    let next_to_start = if count > 0 { first } else { u32::MAX };
+    let next_to_stop = if count > 0 {
+        first + count - 1
+    } else {
+        u32::MAX
+    };
+    ends.push(End {
+        marker: start,
+        into: d0,
+        index: next_to_start,
+    });
+    ends.push(End {
+        marker: stop,
+        into: -d1,
+        index: next_to_stop,
+    });
+    Ok(())
+}
+
+/// Groups the piece ends by position (across periodic sides) and places the joint markers.
+fn join_ends(
+    ends: &[End],
+    region: &Region,
+    domain: &Domain,
+    set: &mut MarkerSet,
+) -> Result<(), MarkerError> {
+    let tol = 1e-9 * set.spacing.max(1e-12) * 1e3;
+    let mut used = vec![false; ends.len()];
+    // which joint marker each end ended up on, for the chords of one-interval pieces
+    let mut end_marker = vec![u32::MAX; ends.len()];
+    for a in 0..ends.len() {
+        if used[a] {
+            continue;
+        }
+        let group: Vec<usize> = (a..ends.len())
+            .filter(|&b| {
+                let d =
+                    domain.min_image(ends[a].marker.pos.to_array(), ends[b].marker.pos.to_array());
+                !used[b] && Vec2::from(d).norm() <= tol
+            })
+            .collect();
+        group.iter().for_each(|&g| used[g] = true);
+        let placed = match group.as_slice() {
+            [e] => vec![push(set, ends[*e].marker)],
+            [e1, e2] => joint(&ends[*e1], &ends[*e2], region, set)?,
+            _ => {
+                let msg = format!(
+                    "{} wall ends meet at {:?}: at most two pieces may meet at a point",
+                    group.len(),
+                    ends[a].marker.pos.to_array()
+                );
+                return Err(err(ends[a].marker.wall, msg));
+            }
+        };
+        for (k, &g) in group.iter().enumerate() {
+            let own = placed[k.min(placed.len() - 1)];
+            end_marker[g] = own;
+            if ends[g].index != u32::MAX {
+                set.chords.push([own, ends[g].index]);
+            }
+        }
+    }
+    // pieces of a single interval: a chord from end to end
+    for pair in (0..ends.len()).step_by(2) {
+        if ends[pair].index == u32::MAX {
+            set.chords.push([end_marker[pair], end_marker[pair + 1]]);
+        }
+    }
+    Ok(())
+}
+
+fn push(set: &mut MarkerSet, m: Marker) -> u32 {
+    set.markers.push(m);
+    (set.markers.len() - 1) as u32
+}
+
+/// The marker(s) where two piece ends meet: one plain marker on a straight joint with one
+/// condition, else a split pair on the mean tangent.
+fn joint(
+    e1: &End,
+    e2: &End,
+    region: &Region,
+    set: &mut MarkerSet,
+) -> Result<Vec<u32>, MarkerError> {
+    let (m1, m2) = (e1.marker, e2.marker);
+    let straight = (e1.into + e2.into).norm() < 1e-9 && m1.normal.dot(m2.normal) > 1.0 - 1e-12;
+    if straight && m1.condition == m2.condition {
+        return Ok(vec![push(set, m1)]);
+    }
+    let sum = m1.normal + m2.normal;
+    if sum.norm() < 1e-6 {
+        let msg = format!(
+            "the walls fold back on themselves at {:?} (a cusp): the method cannot handle it",
+            m1.pos.to_array()
+        );
+        return Err(err(m1.wall, msg));
+    }
+    let angle = fluid_angle(e1, e2, region);
+    if angle < MIN_CORNER_ANGLE_DEG.to_radians() - 1e-9 {
+        let msg = format!(
+            "the corner at {:?} has a fluid angle of {:.1} degrees: corners sharper than {} \
+             degrees are not supported by the split-marker treatment",
+            m1.pos.to_array(),
+            angle.to_degrees(),
+            MIN_CORNER_ANGLE_DEG
+        );
+        return Err(err(m1.wall, msg));
+    }
+    let normal = sum.unit();
+    let half = |m: Marker| Marker {
+        normal,
+        split: true,
+        ..m
+    };
+    Ok(vec![push(set, half(m1)), push(set, half(m2))])
+}
+
+/// The angle of the fluid wedge between two pieces leaving a joint (pi on a straight joint).
+fn fluid_angle(e1: &End, e2: &End, region: &Region) -> f64 {
+    let bisector = e1.into + e2.into;
+    if bisector.norm() < 1e-9 {
+        return std::f64::consts::PI;
+    }
+    let between = e1.into.dot(e2.into).clamp(-1.0, 1.0).acos();
+    let probe = e1.marker.pos + bisector.unit() * 1e-7;
+    if region.contains(probe) {
+        between
+    } else {
+        2.0 * std::f64::consts::PI - between
+    }
+}

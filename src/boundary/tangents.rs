@@ -1,0 +1,156 @@
+//! How images are made: mirrors across straight boundaries, or the weighted multiple boundary
+//! tangents of METHOD.md §7 with what their per-particle filters need (marker lookup, the wall
+//! outline for the path test, the fluid region).
+
+use crate::boundary::conditions::{Boundary, BoundaryKind};
+use crate::boundary::markers::{Marker, MarkerSet};
+use crate::geometry::cells::CellList;
+use crate::geometry::domain::Domain;
+use crate::geometry::region::Region;
+use crate::geometry::vec2::Vec2;
+use crate::geometry::walls::WallCondition;
+use std::sync::Arc;
+
+/// How the images of one parent seen by one particle share the parent's mass (§7 step 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Weighting {
+    /// `alpha = W(x_i - x_{j_k}) / sum_l W(x_i - x_{j_l})` (the method's default).
+    #[default]
+    Kernel,
+    /// The original method: the mass divided by the number of images.
+    Count,
+}
+
+/// The image method of a run.
+#[derive(Debug, Clone, Default)]
+pub enum ImageMethod {
+    /// Mirror images across straight, infinite boundary lines (double reflections at corners).
+    #[default]
+    Mirror,
+    /// One reflection per boundary marker, filtered and weighted per particle.
+    Tangents(Arc<TangentWalls>),
+}
+
+impl PartialEq for ImageMethod {
+    /// Same method (the markers themselves are compared where they are kept, in the case).
+    fn eq(&self, other: &Self) -> bool {
+        matches!(
+            (self, other),
+            (ImageMethod::Mirror, ImageMethod::Mirror)
+                | (ImageMethod::Tangents(_), ImageMethod::Tangents(_))
+        )
+    }
+}
+
+/// The markers as the per-particle filters use them.
+#[derive(Debug, Clone)]
+pub struct TangentWalls {
+    /// Marker positions, binned with cells of side `support + spacing`.
+    pub cells: CellList,
+    /// Image weight factor of each marker (1, or 1/2 for split markers).
+    pub weight: Vec<f64>,
+    /// Chords of the wall outline (marker indices).
+    pub chords: Vec<[u32; 2]>,
+    /// The chords that touch each marker.
+    pub incident: Vec<Vec<u32>>,
+    /// Where the fluid is.
+    pub region: Region,
+    /// Mass sharing rule.
+    pub weighting: Weighting,
+    /// Largest marker spacing.
+    pub spacing: f64,
+}
+
+impl TangentWalls {
+    /// The filter data of `markers` for a kernel of support `support`.
+    pub fn new(
+        markers: &MarkerSet,
+        domain: &Domain,
+        region: Region,
+        support: f64,
+        weighting: Weighting,
+    ) -> Self {
+        let points = markers.markers.iter().map(|m| m.pos.to_array()).collect();
+        let mut incident = vec![Vec::new(); markers.markers.len()];
+        for (c, ch) in markers.chords.iter().enumerate() {
+            for &k in ch {
+                incident[k as usize].push(c as u32);
+            }
+        }
+        Self {
+            cells: CellList::new(points, domain, support + markers.spacing),
+            weight: markers
+                .markers
+                .iter()
+                .map(|m| if m.split { 0.5 } else { 1.0 })
+                .collect(),
+            chords: markers.chords.clone(),
+            incident,
+            region,
+            weighting,
+            spacing: markers.spacing,
+        }
+    }
+}
+
+/// The reflection line (tangent line at the marker) of each marker, named after its wall.
+pub fn marker_lines(markers: &MarkerSet, wall_names: &[String]) -> Vec<Boundary> {
+    markers
+        .markers
+        .iter()
+        .enumerate()
+        .map(|(k, m)| marker_line(k, m, wall_names))
+        .collect()
+}
+
+fn marker_line(k: usize, m: &Marker, wall_names: &[String]) -> Boundary {
+    let kind = match m.condition {
+        WallCondition::NoSlip(motion) => BoundaryKind::RigidWall { motion },
+        WallCondition::Symmetry => BoundaryKind::Symmetry,
+    };
+    Boundary {
+        name: format!("{} marker {k}", wall_names[m.wall]),
+        point: m.pos,
+        normal: m.normal,
+        kind,
+        weight: if m.split { 0.5 } else { 1.0 },
+    }
+}
+
+/// True when the segments `a b` and `c d` cross at a point interior to both.
+pub fn segments_cross(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
+    let side = |p: Vec2, q: Vec2, r: Vec2| (q - p).cross(r - p);
+    let (d1, d2) = (side(c, d, a), side(c, d, b));
+    let (d3, d4) = (side(a, b, c), side(a, b, d));
+    d1 * d2 < 0.0 && d3 * d4 < 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crossing_segments_and_touching_ones() {
+        let v = Vec2::new;
+        assert!(segments_cross(
+            v(0.0, 0.0),
+            v(1.0, 1.0),
+            v(0.0, 1.0),
+            v(1.0, 0.0)
+        ));
+        // sharing an end point is not a crossing, nor are parallel segments
+        assert!(!segments_cross(
+            v(0.0, 0.0),
+            v(1.0, 0.0),
+            v(1.0, 0.0),
+            v(1.0, 1.0)
+        ));
+        assert!(!segments_cross(
+            v(0.0, 0.0),
+            v(1.0, 0.0),
+            v(0.0, 0.1),
+            v(1.0, 0.1)
+        ));
+    }
+}

@@ -1,0 +1,186 @@
+//! Walls of any shape for the multiple-boundary-tangent images (`boundary.images = "tangents"`):
+//! markers placed and checked against the fluid lattice, errors naming the key.
+
+use crate::boundary::conditions::Boundary;
+use crate::boundary::markers::{place, MarkerSet};
+use crate::boundary::tangents::{marker_lines, segments_cross, TangentWalls, Weighting};
+use crate::case::toml_reader::Reader;
+use crate::error::Result;
+use crate::geometry::domain::Domain;
+use crate::geometry::region::Region;
+use crate::geometry::vec2::Vec2;
+use crate::geometry::walls::{Wall, WallCondition, WallMotion, WallShape};
+
+/// The marker lines and filter data of `walls` around `region`, checked on the lattice `nodes`.
+#[allow(clippy::too_many_arguments)] // reason: each argument is one independent case input
+pub(crate) fn tangent_walls(
+    root: &Reader,
+    walls: &[Wall],
+    region: &Region,
+    domain: &Domain,
+    nodes: &[Vec2],
+    dx: f64,
+    support: f64,
+    options: (f64, Weighting),
+) -> Result<(Vec<Boundary>, MarkerSet, TangentWalls)> {
+    let (spacing_dx, weighting) = options;
+    let spacing = spacing_dx * dx;
+    if spacing >= support {
+        let msg = format!(
+            "{spacing_dx} dx is not smaller than the kernel support 2h = {:.3} dx: particles \
+             would see no marker",
+            support / dx
+        );
+        return Err(root.err("boundary.marker_spacing", msg));
+    }
+    for (i, wall) in walls.iter().enumerate() {
+        check_condition(root, i, wall)?;
+    }
+    let markers = place(walls, region, domain, spacing).map_err(|e| {
+        let msg = format!("(`{}`) {}", walls[e.wall].name, e.message);
+        root.err(&format!("wall[{}]", e.wall), msg)
+    })?;
+    check_crossings(root, walls, &markers)?;
+    check_leaks(root, region, domain, nodes, &markers, dx)?;
+    let names: Vec<String> = walls.iter().map(|w| w.name.clone()).collect();
+    let lines = marker_lines(&markers, &names);
+    let filter = TangentWalls::new(&markers, domain, region.clone(), support, weighting);
+    Ok((lines, markers, filter))
+}
+
+/// Conditions the method handles: walls stay in place; symmetry only on axis-aligned segments
+/// (elsewhere its images would couple the velocity components).
+fn check_condition(root: &Reader, i: usize, wall: &Wall) -> Result<()> {
+    let key = format!("wall[{i}]");
+    let straight = wall.shape.segments();
+    match (wall.condition, &straight) {
+        (WallCondition::Symmetry, Some(segs)) => {
+            let inclined = segs.iter().any(|(a, b)| {
+                let d = *b - *a;
+                d.x.abs() > 1e-12 && d.y.abs() > 1e-12
+            });
+            if inclined {
+                let msg = "symmetry on an inclined wall couples the velocity components: \
+                           not supported yet (use no_slip, or an axis-aligned wall)";
+                return Err(root.err(&format!("{key}.condition"), msg));
+            }
+        }
+        (WallCondition::Symmetry, None) => {
+            let msg = "symmetry on a curved wall couples the velocity components: not \
+                       supported yet (use no_slip)";
+            return Err(root.err(&format!("{key}.condition"), msg));
+        }
+        (WallCondition::NoSlip(WallMotion::Translation(v)), Some(segs)) => {
+            for (a, b) in segs {
+                if v.dot((*b - *a).perp().unit()).abs() > 1e-12 {
+                    let msg = "has a component normal to the wall: walls stay in place";
+                    return Err(root.err(&format!("{key}.velocity"), msg));
+                }
+            }
+        }
+        (WallCondition::NoSlip(WallMotion::Translation(v)), None) => {
+            if v.norm() > 0.0 {
+                let msg = "a translating arc or circle does not stay in place: use \
+                           rotation_rate about its centre";
+                return Err(root.err(&format!("{key}.velocity"), msg));
+            }
+        }
+        (WallCondition::NoSlip(WallMotion::Rotation { .. }), Some(_)) => {
+            let msg = "a rotating straight wall does not stay in place: rotation is for arcs \
+                       and circles";
+            return Err(root.err(&format!("{key}.rotation_rate"), msg));
+        }
+        (WallCondition::NoSlip(WallMotion::Rotation { centre, .. }), None) => {
+            let own = match wall.shape {
+                WallShape::Arc { centre, .. } | WallShape::Circle { centre, .. } => centre,
+                _ => unreachable!("curved"),
+            };
+            if (centre - own).norm() > 1e-12 {
+                let msg = "an arc or circle turning about another point than its centre does \
+                           not stay in place";
+                return Err(root.err(&format!("{key}.rotation_centre"), msg));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// No chord of one wall crosses a chord of another.
+fn check_crossings(root: &Reader, walls: &[Wall], markers: &MarkerSet) -> Result<()> {
+    let m = &markers.markers;
+    let seg = |c: &[u32; 2]| (m[c[0] as usize].pos, m[c[1] as usize].pos);
+    for (a, ca) in markers.chords.iter().enumerate() {
+        let (p, q) = seg(ca);
+        for cb in &markers.chords[a + 1..] {
+            let (r, s) = seg(cb);
+            let (wa, wb) = (m[ca[0] as usize].wall, m[cb[0] as usize].wall);
+            if segments_cross(p, q, r, s) {
+                let msg = format!(
+                    "(`{}`) crosses wall[{wb}] (`{}`) near {:?}",
+                    walls[wa].name,
+                    walls[wb].name,
+                    p.to_array()
+                );
+                return Err(root.err(&format!("wall[{wa}]"), msg));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every fluid particle next to the edge of the fluid (a lattice neighbour outside it, periodic
+/// sides wrapped) has a marker within `2 dx`: otherwise the fluid leaks.
+fn check_leaks(
+    root: &Reader,
+    region: &Region,
+    domain: &Domain,
+    nodes: &[Vec2],
+    markers: &MarkerSet,
+    dx: f64,
+) -> Result<()> {
+    let reach = 2.0 * dx.max(markers.spacing);
+    let cells = crate::geometry::cells::CellList::new(
+        markers.markers.iter().map(|m| m.pos.to_array()).collect(),
+        domain,
+        reach,
+    );
+    let steps = [[dx, 0.0], [-dx, 0.0], [0.0, dx], [0.0, -dx]];
+    for p in nodes {
+        let edge = steps.iter().any(|s| {
+            let q = domain.wrap([p.x + s[0], p.y + s[1]]);
+            let inside_box =
+                (0..2).all(|a| domain.periodic[a] || (domain.lo[a]..=domain.hi[a]).contains(&q[a]));
+            !inside_box || !region.contains(Vec2::from(q))
+        });
+        let mut on_wall = None;
+        cells.for_each_within(p.to_array(), reach, |k, d| {
+            let m = &markers.markers[k];
+            let d = Vec2::from(d);
+            if d.dot(m.normal).abs() < 1e-6 * dx && d.dot(m.normal.perp()).abs() <= markers.spacing
+            {
+                on_wall = Some(m.wall);
+            }
+        });
+        if let Some(w) = on_wall {
+            let msg = format!(
+                "the lattice puts the particle {:?} on wall[{w}]: move the wall or choose \
+                 another resolution.n",
+                p.to_array()
+            );
+            return Err(root.err("resolution.n", msg));
+        }
+        let mut seen = false;
+        if edge {
+            cells.for_each_within(p.to_array(), reach, |_, _| seen = true);
+            if !seen {
+                let msg = format!(
+                    "the fluid leaks at {:?}: no wall between it and the outside (add a \
+                     [[wall]] or make that side periodic)",
+                    p.to_array()
+                );
+                return Err(root.err("fluid", msg));
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,146 @@
+//! Uniform cell list over points in the box, with periodic wrap: O(1) lookup of the points
+//! within a radius, any number of cells per period.
+
+use crate::geometry::domain::Domain;
+
+/// Points binned into square cells of side at least the kernel support.
+#[derive(Debug, Clone)]
+pub struct CellList {
+    lo: [f64; 2],
+    width: [f64; 2],
+    n: [usize; 2],
+    periodic: [bool; 2],
+    period: [f64; 2],
+    start: Vec<usize>,
+    sorted: Vec<u32>,
+    points: Vec<[f64; 2]>,
+}
+
+impl CellList {
+    /// Bins `points` into cells no smaller than `radius`. Periodic axes of `domain` are split
+    /// into whole cells of the period; other axes span the points' bounding box.
+    pub fn new(points: Vec<[f64; 2]>, domain: &Domain, radius: f64) -> Self {
+        let mut lo = [0.0; 2];
+        let mut width = [0.0; 2];
+        let mut n = [0usize; 2];
+        let mut period = [0.0; 2];
+        for a in 0..2 {
+            if domain.periodic[a] {
+                period[a] = domain.length(a);
+                n[a] = ((period[a] / radius).floor() as usize).max(1);
+                lo[a] = domain.lo[a];
+                width[a] = period[a] / n[a] as f64;
+            } else {
+                let (mn, mx) = points.iter().fold((f64::MAX, f64::MIN), |(mn, mx), p| {
+                    (mn.min(p[a]), mx.max(p[a]))
+                });
+                let (mn, mx) = if points.is_empty() {
+                    (0.0, 0.0)
+                } else {
+                    (mn, mx)
+                };
+                lo[a] = mn;
+                width[a] = radius;
+                n[a] = ((mx - mn) / radius).floor() as usize + 1;
+            }
+        }
+        let mut list = Self {
+            lo,
+            width,
+            n,
+            periodic: domain.periodic,
+            period,
+            start: Vec::new(),
+            sorted: Vec::new(),
+            points,
+        };
+        list.bin();
+        list
+    }
+
+    fn cell_coord(&self, p: [f64; 2], a: usize) -> isize {
+        let c = ((p[a] - self.lo[a]) / self.width[a]).floor() as isize;
+        if self.periodic[a] {
+            c.rem_euclid(self.n[a] as isize)
+        } else {
+            c
+        }
+    }
+
+    /// Counting sort of the points by cell.
+    fn bin(&mut self) {
+        let ncell = self.n[0] * self.n[1];
+        let cell_of: Vec<usize> = self
+            .points
+            .iter()
+            .map(|&p| {
+                let cx = self.cell_coord(p, 0).clamp(0, self.n[0] as isize - 1) as usize;
+                let cy = self.cell_coord(p, 1).clamp(0, self.n[1] as isize - 1) as usize;
+                cx + self.n[0] * cy
+            })
+            .collect();
+        let mut start = vec![0usize; ncell + 1];
+        for &c in &cell_of {
+            start[c + 1] += 1;
+        }
+        for c in 0..ncell {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut sorted = vec![0u32; self.points.len()];
+        for (i, &c) in cell_of.iter().enumerate() {
+            sorted[fill[c]] = i as u32;
+            fill[c] += 1;
+        }
+        self.start = start;
+        self.sorted = sorted;
+    }
+
+    /// The binned points.
+    pub fn points(&self) -> &[[f64; 2]] {
+        &self.points
+    }
+
+    /// Calls `visit(j, z - x_j)` for every point copy `j` within `radius` of `z` (`r < radius`).
+    pub fn for_each_within(
+        &self,
+        z: [f64; 2],
+        radius: f64,
+        mut visit: impl FnMut(usize, [f64; 2]),
+    ) {
+        let r2 = radius * radius;
+        let c = [self.cell_coord(z, 0), self.cell_coord(z, 1)];
+        for oy in -1..=1isize {
+            let Some((cy, sy)) = self.neighbour_cell(c[1] + oy, 1) else {
+                continue;
+            };
+            for ox in -1..=1isize {
+                let Some((cx, sx)) = self.neighbour_cell(c[0] + ox, 0) else {
+                    continue;
+                };
+                let cell = cx + self.n[0] * cy;
+                for &j in &self.sorted[self.start[cell]..self.start[cell + 1]] {
+                    let p = self.points[j as usize];
+                    let d = [z[0] - (p[0] + sx), z[1] - (p[1] + sy)];
+                    if d[0] * d[0] + d[1] * d[1] < r2 {
+                        visit(j as usize, d);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Maps a cell coordinate to a stored cell and the shift to apply to its points.
+    fn neighbour_cell(&self, c: isize, a: usize) -> Option<(usize, f64)> {
+        let n = self.n[a] as isize;
+        if self.periodic[a] {
+            let wrapped = c.rem_euclid(n);
+            let shift = (c - wrapped) / n;
+            Some((wrapped as usize, shift as f64 * self.period[a]))
+        } else if (0..n).contains(&c) {
+            Some((c as usize, 0.0))
+        } else {
+            None
+        }
+    }
+}
