@@ -5,10 +5,12 @@ use crate::case::settings::Units;
 use crate::case::setup::setup;
 use crate::error::Result;
 use crate::flows::exact::ExactSolution;
+use crate::flows::loads::{loads_csv_rows, wall_loads, FluidState, WallLoad, LOADS_HEADER};
 use crate::flows::metrics::{field_errors, FieldErrors, PressureError, VelocityError};
 use crate::io::checkpoint::Checkpoint;
 use crate::io::history::ErrorHistory;
 use crate::io::output::{profile_csv, write_atomic};
+use crate::io::probes::{probe_rows, sample, PROBE_HEADER};
 use crate::io::run_folder::RunFolder;
 use crate::io::units::Scales;
 use crate::io::vtk::Series;
@@ -50,6 +52,8 @@ pub struct Summary {
     /// `pcg` (IC(0) or MIC(0), symmetric matrices), `bicgstab` (ILU(0), non-symmetric: corrected
     /// operators, or images weighted per particle on curved walls), or `pcg+bicgstab`.
     pub linear_solver: &'static str,
+    /// Particles put back at the minimum distance from a wall over the run (marker walls).
+    pub wall_corrections: usize,
     /// Solves done by PCG over the run (factor builds choose; a factor serves one step).
     pub pcg_solves: usize,
     /// Solves done by BiCGSTAB.
@@ -112,6 +116,11 @@ pub struct Summary {
     pub particle_steps_per_second: f64,
     /// Time split of the steps.
     pub timings: Timings,
+    /// The time the run stopped at because `|d KE / dt| < time.steady_tolerance`.
+    pub steady_at: Option<f64>,
+    /// Force and torque on each wall piece at the end (walls with markers; dimensionless, units
+    /// `eta U` per unit depth for forces, `eta U L` for torques).
+    pub wall_loads: Vec<WallLoad>,
     /// Every setting of the case, by key (those that change the solution and the output ones).
     pub settings: std::collections::BTreeMap<String, String>,
 }
@@ -123,6 +132,30 @@ pub fn errors_now(solver: &Solver, exact: &dyn ExactSolution) -> FieldErrors {
     field_errors(&solver.particles, exact, t, t_half)
 }
 
+/// Force and torque on every wall piece with markers (dimensionless).
+pub fn loads_now(cfg: &CaseSettings, solver: &Solver) -> Vec<WallLoad> {
+    let p = &solver.particles;
+    let fluid = FluidState {
+        pos: &p.pos,
+        vel: &p.vel,
+        pressure: &p.pressure,
+    };
+    let m = &solver.model;
+    wall_loads(
+        &cfg.flow.walls,
+        &cfg.flow.markers,
+        &fluid,
+        &m.domain,
+        &m.kernel,
+    )
+}
+
+/// `sum_i V |u_i|^2 / 2` (dimensionless).
+fn kinetic_energy(solver: &Solver) -> f64 {
+    let p = &solver.particles;
+    0.5 * p.volume * p.vel.iter().map(|u| u[0] * u[0] + u[1] * u[1]).sum::<f64>()
+}
+
 /// Where a run writes, and in which units.
 struct Writer {
     _folder: RunFolder,
@@ -130,6 +163,10 @@ struct Writer {
     series: Option<Series>,
     scales: Scales,
     history: ErrorHistory,
+    /// `walls.csv` so far (walls with markers only).
+    loads: Option<String>,
+    /// Each probe's CSV so far.
+    probes: Vec<String>,
 }
 
 impl Writer {
@@ -142,6 +179,8 @@ impl Writer {
             series,
             scales: Scales::of(cfg),
             history: ErrorHistory::resume(&dir.join(ErrorHistory::FILE), restart_step),
+            loads: (!cfg.flow.markers.markers.is_empty()).then(|| LOADS_HEADER.to_string()),
+            probes: vec![PROBE_HEADER.to_string(); cfg.probes.len()],
         })
     }
 
@@ -153,6 +192,22 @@ impl Writer {
         }
         if !self.history.is_empty() {
             self.history.write(&self.dir.join(ErrorHistory::FILE))?;
+        }
+        for (probe, csv) in cfg.probes.iter().zip(&mut self.probes) {
+            let p = &solver.particles;
+            let (m, t) = (&solver.model, solver.t);
+            let values = sample(probe, &p.pos, &p.vel, &p.pressure, &m.domain, &m.kernel);
+            csv.push_str(&probe_rows(solver.steps, t, probe, &values));
+            let file = self.dir.join(format!("probe_{}.csv", probe.name));
+            write_atomic(&file, csv.as_bytes())?;
+        }
+        if let Some(csv) = self.loads.as_mut() {
+            csv.push_str(&loads_csv_rows(
+                solver.steps,
+                solver.t,
+                &loads_now(cfg, solver),
+            ));
+            write_atomic(&self.dir.join("walls.csv"), csv.as_bytes())?;
         }
         Checkpoint::of(cfg, solver, totals).write(&self.dir.join("checkpoint.json"))
     }
@@ -208,14 +263,23 @@ pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         w.frame(cfg, &solver, &total)?;
     }
     let bar = opts.progress.then(|| progress_bar(n_steps, first - 1));
+    let mut energy = kinetic_energy(&solver);
+    let mut steady_at = None;
     for step in first..=n_steps {
         let st = solver.step()?;
         accumulate(&mut total, &st);
+        let e = kinetic_energy(&solver);
+        let rate = (e - energy).abs() / solver.model.params.dt;
+        energy = e;
+        if cfg.steady_tolerance.is_some_and(|tol| rate < tol) {
+            steady_at = Some(solver.t);
+        }
         if let (Some(w), Some(e)) = (writer.as_mut(), exact.as_deref()) {
             let errors = errors_now(&solver, e);
             w.history.push(step, solver.t, &errors, st.max_divergence);
         }
-        let frame = step == n_steps || (cfg.output_interval > 0 && step % cfg.output_interval == 0);
+        let last = step == n_steps || steady_at.is_some();
+        let frame = last || (cfg.output_interval > 0 && step % cfg.output_interval == 0);
         if let (Some(w), true) = (writer.as_mut(), frame) {
             w.frame(cfg, &solver, &total)?;
         }
@@ -231,13 +295,17 @@ pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         if let Some(b) = &bar {
             b.inc(1);
         }
+        if steady_at.is_some() {
+            break;
+        }
     }
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let done = n_steps + 1 - first;
+    let done = solver.steps + 1 - first;
     let wall = start.elapsed().as_secs_f64();
-    let summary = summarize(cfg, &solver, exact.as_deref(), &total, done, wall);
+    let mut summary = summarize(cfg, &solver, exact.as_deref(), &total, done, wall);
+    summary.steady_at = steady_at;
     if let Some(w) = &writer {
         w.finish(&summary, &solver, exact.as_deref())?;
     }
@@ -271,6 +339,7 @@ fn summarize(
             _ => "pcg",
         },
         pcg_solves: total.pcg_solves,
+        wall_corrections: total.wall_corrections,
         bicgstab_solves: total.bicgstab_solves,
         pressure_matrix_asymmetry: total.pressure_matrix_asymmetry,
         viscous_matrix_asymmetry: total.viscous_matrix_asymmetry,
@@ -301,6 +370,12 @@ fn summarize(
         wall_seconds: wall,
         particle_steps_per_second: (solver.particles.len() * done) as f64 / wall,
         timings: solver.timings,
+        steady_at: None,
+        wall_loads: if cfg.flow.markers.markers.is_empty() {
+            Vec::new()
+        } else {
+            loads_now(cfg, solver)
+        },
         settings: all_settings(cfg),
     }
 }
@@ -334,6 +409,7 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
         .viscous_matrix_asymmetry
         .max(st.viscous_matrix_asymmetry);
     total.pcg_solves += st.pcg_solves;
+    total.wall_corrections += st.wall_corrections;
     total.bicgstab_solves += st.bicgstab_solves;
 }
 

@@ -67,15 +67,19 @@ const BEFORE: [(&str, &str, &str, f64, f64); 8] = [
 
 /// Mirror images reproduce the hard-coded flows bit for bit; the multiple boundary tangents
 /// (the default), whose images of a straight wall coincide and share their parent's mass, to
-/// 1e-10 relative (the straight-wall regression check; measured 2e-12).
+/// 1e-10 relative with frozen particles (measured 2e-12). With moving particles the tangent
+/// images are chosen once per step on `x^n` and the trial points of §6 see the images of their
+/// particle's row (so that the outer iterations converge, `sph::neighbourhood`): images that
+/// enter the support at its edge during the step, where `W` is nearly zero, are left out.
+/// Measured 3.6e-9 relative on Couette at N = 20; the bound is 1e-8.
 #[test]
 fn shipped_cases_reproduce_the_hard_coded_flows() {
     for images in ["mirror", "tangents"] {
-        straight_walls_reproduce(images, if images == "mirror" { 1e-12 } else { 1e-10 });
+        straight_walls_reproduce(images, if images == "mirror" { 1e-12 } else { 1e-10 }, 1e-8);
     }
 }
 
-fn straight_walls_reproduce(images: &str, bit_tol: f64) {
+fn straight_walls_reproduce(images: &str, bit_tol: f64, moving_tol: f64) {
     for (case, scheme, motion, rms, max) in BEFORE {
         let sets = [
             "resolution.n=20".to_string(),
@@ -88,10 +92,10 @@ fn straight_walls_reproduce(images: &str, bit_tol: f64) {
         // PMII with moving particles takes grad q^{n+1/2} at the midpoint of the paths since
         // the Taylor–Green work (it was on x^{n+1}): a deliberate change of 1e-7 relative here,
         // where q is uniform; everything else is bit for bit
-        let tol = if (scheme, motion) == ("pmii", "lagrangian") {
-            1e-5
-        } else {
-            bit_tol
+        let tol = match (scheme, motion) {
+            ("pmii", "lagrangian") => 1e-5,
+            (_, "lagrangian") if images == "tangents" => moving_tol,
+            _ => bit_tol,
         };
         assert!(
             rel(s.rms_error_ux, rms) < tol && rel(s.max_error_ux, max) < tol,

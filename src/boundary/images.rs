@@ -115,6 +115,26 @@ impl Images {
         images
     }
 
+    /// The images `(parent, line)` listed in `pairs`, each the reflection of the copy of its
+    /// parent next to the marker (no filter: the pairs were chosen on another configuration).
+    pub fn build_selected(
+        pos: &[[f64; 2]],
+        lines: &[Boundary],
+        pairs: &[(u32, u32)],
+        domain: &Domain,
+    ) -> Self {
+        let mut images = Images::default();
+        for &(j, k) in pairs {
+            let line = &lines[k as usize];
+            let d = domain.min_image(pos[j as usize], line.point.to_array());
+            let p = [line.point.x + d[0], line.point.y + d[1]];
+            let q = domain.wrap(line.reflect(p));
+            let k = k as usize;
+            images.push(j as usize, q, [Some(Reflection::of(k, line, p)), None]);
+        }
+        images
+    }
+
     /// The line (marker) the image was last reflected across.
     pub fn line(&self, m: usize) -> usize {
         self.chain[m][0].map_or(usize::MAX, |r| r.boundary)

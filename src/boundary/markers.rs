@@ -6,6 +6,9 @@
 //! marker is split into `k-` and `k+`: both at the joint, both reflecting across the mean tangent
 //! (normal `n_- + n_+` normalised), each with its own side's condition and half the weight. The
 //! two ends of a straight wall that meet across a periodic side make one plain marker.
+//!
+//! Markers are grouped into faces (see [`Marker::face`]): near a corner a particle needs one
+//! image per face (across each wall and across the corner), as mirror images give it.
 
 use crate::geometry::domain::Domain;
 use crate::geometry::region::Region;
@@ -25,6 +28,10 @@ pub struct Marker {
     pub condition: WallCondition,
     /// Half of a split pair (corner or condition jump): its images carry half the weight.
     pub split: bool,
+    /// The face the marker belongs to: the pieces of a wall joined smoothly with one condition
+    /// form one face, and each split pair is a face of its own. The images of one parent
+    /// across the markers of one face are versions of one mirror image and share its mass.
+    pub face: usize,
 }
 
 /// The markers of all walls and the wall outline as chords between successive markers.
@@ -36,6 +43,8 @@ pub struct MarkerSet {
     pub chords: Vec<[u32; 2]>,
     /// Largest distance between successive markers.
     pub spacing: f64,
+    /// Face ids handed out so far (while placing).
+    faces: usize,
 }
 
 /// Why markers could not be placed: the wall and the reason.
@@ -80,8 +89,37 @@ pub fn place(
             )?;
         }
     }
-    join_ends(&ends, region, domain, &mut set)?;
+    let merged = join_ends(&ends, region, domain, &mut set)?;
+    number_faces(&mut set, &merged);
     Ok(set)
+}
+
+/// Faces: pieces merged at plain joints share one (union-find), renumbered from 0.
+fn number_faces(set: &mut MarkerSet, merged: &[(usize, usize)]) {
+    let count = set.markers.iter().map(|m| m.face + 1).max().unwrap_or(0);
+    let mut root: Vec<usize> = (0..count).collect();
+    fn find(root: &mut [usize], a: usize) -> usize {
+        let mut r = a;
+        while root[r] != r {
+            r = root[r];
+        }
+        root[a] = r;
+        r
+    }
+    for &(a, b) in merged {
+        let (ra, rb) = (find(&mut root, a), find(&mut root, b));
+        root[ra.max(rb)] = ra.min(rb);
+    }
+    let mut number = vec![usize::MAX; count];
+    let mut next = 0;
+    for m in &mut set.markers {
+        let r = find(&mut root, m.face);
+        if number[r] == usize::MAX {
+            number[r] = next;
+            next += 1;
+        }
+        m.face = number[r];
+    }
 }
 
 /// A straight or circular piece of a wall outline.
@@ -186,6 +224,8 @@ fn place_piece(
     ends: &mut Vec<End>,
 ) -> Result<(), MarkerError> {
     let sign = outward_sign(piece, region, w)?;
+    let face = set.faces;
+    set.faces += 1;
     let len = piece.length();
     let intervals = ((len / spacing) - 1e-9).ceil().max(1.0) as usize;
     set.spacing = set.spacing.max(len / intervals as f64);
@@ -198,6 +238,7 @@ fn place_piece(
             wall: w,
             condition,
             split: false,
+            face,
         };
         (marker, d)
     };
@@ -247,7 +288,8 @@ fn join_ends(
     region: &Region,
     domain: &Domain,
     set: &mut MarkerSet,
-) -> Result<(), MarkerError> {
+) -> Result<Vec<(usize, usize)>, MarkerError> {
+    let mut merged = Vec::new();
     let tol = 1e-9 * set.spacing.max(1e-12) * 1e3;
     let mut used = vec![false; ends.len()];
     // which joint marker each end ended up on, for the chords of one-interval pieces
@@ -266,7 +308,13 @@ fn join_ends(
         group.iter().for_each(|&g| used[g] = true);
         let placed = match group.as_slice() {
             [e] => vec![push(set, ends[*e].marker)],
-            [e1, e2] => joint(&ends[*e1], &ends[*e2], region, set)?,
+            [e1, e2] => {
+                let placed = joint(&ends[*e1], &ends[*e2], region, set)?;
+                if placed.len() == 1 {
+                    merged.push((ends[*e1].marker.face, ends[*e2].marker.face));
+                }
+                placed
+            }
             _ => {
                 let msg = format!(
                     "{} wall ends meet at {:?}: at most two pieces may meet at a point",
@@ -290,7 +338,7 @@ fn join_ends(
             set.chords.push([end_marker[pair], end_marker[pair + 1]]);
         }
     }
-    Ok(())
+    Ok(merged)
 }
 
 fn push(set: &mut MarkerSet, m: Marker) -> u32 {
@@ -331,9 +379,12 @@ fn joint(
         return Err(err(m1.wall, msg));
     }
     let normal = sum.unit();
+    let face = set.faces;
+    set.faces += 1;
     let half = |m: Marker| Marker {
         normal,
         split: true,
+        face,
         ..m
     };
     Ok(vec![push(set, half(m1)), push(set, half(m2))])

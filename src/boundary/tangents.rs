@@ -50,6 +50,10 @@ pub struct TangentWalls {
     pub cells: CellList,
     /// Image weight factor of each marker (1, or 1/2 for split markers).
     pub weight: Vec<f64>,
+    /// Outward unit normal of each marker.
+    pub normal: Vec<Vec2>,
+    /// Face of each marker: images of one parent share its mass within a face.
+    pub face: Vec<u32>,
     /// Chords of the wall outline (marker indices).
     pub chords: Vec<[u32; 2]>,
     /// The chords that touch each marker.
@@ -85,12 +89,53 @@ impl TangentWalls {
                 .iter()
                 .map(|m| if m.split { 0.5 } else { 1.0 })
                 .collect(),
+            normal: markers.markers.iter().map(|m| m.normal).collect(),
+            face: markers.markers.iter().map(|m| m.face as u32).collect(),
             chords: markers.chords.clone(),
             incident,
             region,
             weighting,
             spacing: markers.spacing,
         }
+    }
+}
+
+impl TangentWalls {
+    /// `dr` without its component towards the wall of the nearest marker within `radius` of
+    /// `p` (particle shifting: no shift through a wall).
+    pub fn tangential_shift(&self, p: [f64; 2], dr: [f64; 2], radius: f64) -> [f64; 2] {
+        let mut nearest: Option<(f64, usize)> = None;
+        self.cells.for_each_within(p, radius, |k, d| {
+            let r = d[0].hypot(d[1]);
+            if nearest.is_none_or(|(best, _)| r < best) {
+                nearest = Some((r, k));
+            }
+        });
+        let Some((_, k)) = nearest else { return dr };
+        let n = self.normal[k];
+        let towards = dr[0] * n.x + dr[1] * n.y;
+        if towards > 0.0 {
+            [dr[0] - towards * n.x, dr[1] - towards * n.y]
+        } else {
+            dr
+        }
+    }
+}
+
+impl TangentWalls {
+    /// The distance of `p` from the tangent line of its nearest marker within `radius`
+    /// (positive on the fluid side) and that marker's outward normal.
+    pub fn wall_distance(&self, p: [f64; 2], radius: f64) -> Option<(f64, Vec2)> {
+        let mut nearest: Option<(f64, usize, [f64; 2])> = None;
+        self.cells.for_each_within(p, radius, |k, d| {
+            let r = d[0].hypot(d[1]);
+            if nearest.is_none_or(|(best, _, _)| r < best) {
+                nearest = Some((r, k, d));
+            }
+        });
+        let (_, k, d) = nearest?;
+        let n = self.normal[k];
+        Some((-(d[0] * n.x + d[1] * n.y), n))
     }
 }
 

@@ -5,6 +5,7 @@ pub mod fields_reader;
 pub mod flow;
 pub mod geometry_reader;
 pub mod limits;
+pub mod probes_reader;
 pub mod settings;
 pub mod setup;
 pub mod tangent_walls;

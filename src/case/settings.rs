@@ -8,6 +8,7 @@ use crate::case::fields_reader::{read_exact, read_forcing, read_initial};
 use crate::case::flow::{check, BoundaryOptions, FlowSpec};
 use crate::case::geometry_reader::{read_domain, read_fluid, read_walls};
 use crate::case::limits::{check_size, check_steps};
+use crate::case::probes_reader::{read_probes, Probe};
 use crate::case::toml_reader::{apply_override, Reader};
 use crate::error::{Error, Result};
 use crate::linalg::ic0::Preconditioner;
@@ -61,6 +62,11 @@ pub struct CaseSettings {
     pub n: usize,
     /// `kernel.k = h / dx`.
     pub k: f64,
+    /// `[[probe]]`: where fields are sampled at every output step.
+    pub probes: Vec<Probe>,
+    /// `time.steady_tolerance`: stop once `|d KE / dt|` (kinetic energy `sum V |u|^2 / 2`)
+    /// falls below it; `None` runs to `t_end`.
+    pub steady_tolerance: Option<f64>,
     /// `kernel.operators`: `standard` (METHOD.md §4) or `corrected`.
     pub operators: Operators,
     /// `time.dt` (dimensionless), given or from `time.cfl`.
@@ -181,6 +187,7 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
         ..Default::default()
     };
     cfg.flow.options = read_boundary(&mut root)?;
+    cfg.probes = read_probes(&mut root, &cfg.flow.domain)?;
     check_size(&root, &cfg.flow.domain, cfg.n, cfg.k)?;
     check_support(&root, &cfg)?;
     read_time(&mut root, &mut cfg)?;
@@ -279,6 +286,10 @@ fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
             );
             return Err(time.err("t_end", msg));
         }
+    }
+    if time.has("steady_tolerance") {
+        let tol = time.f64("steady_tolerance", None, "positive", positive)?;
+        cfg.steady_tolerance = Some(tol);
     }
     let schemes = [("pmiii", Scheme::Pmiii), ("pmii", Scheme::Pmii)];
     cfg.scheme = time.choice("scheme", None, &schemes)?;

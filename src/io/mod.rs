@@ -4,6 +4,7 @@ pub mod checkpoint;
 pub mod history;
 pub mod output;
 pub mod plot;
+pub mod probes;
 pub mod run_folder;
 pub mod units;
 pub mod vtk;

@@ -12,9 +12,13 @@
 //!    is the path tested: the support is a disc, so a bent path inside it exists only around a
 //!    wall end, which the segment test conservatively rejects.
 //!
-//! The kept images of one parent then share its volume: `alpha_k = w_k W(z - x_{j_k}) /
+//! The kept images of one parent across the markers of one face (a smooth wall, or a split
+//! pair; `boundary::markers`) then share its volume: `alpha_k = w_k W(z - x_{j_k}) /
 //! sum_l w_l W(z - x_{j_l})` (weighted) or `w_k / sum_l w_l` (by count), `w = 1/2` for images
-//! of split markers (the pair `k-`, `k+` counts as one marker).
+//! of split markers (the pair `k-`, `k+` counts as one marker). Sharing per face rather than
+//! per parent is this project's reading of §7 at corners: there a particle's support misses
+//! the regions beyond both walls and beyond the corner, and each needs a whole image (as
+//! mirror images give it); shared per parent, the three would carry one image's mass.
 
 use crate::boundary::images::Images;
 use crate::boundary::tangents::{segments_cross, TangentWalls, Weighting};
@@ -111,6 +115,23 @@ impl TangentFilter<'_> {
             .collect()
     }
 
+    /// Keeps the fluid neighbours not in `blocked` and the images `(parent, line)` listed in
+    /// `chosen` (both sorted), then shares the volumes: the filters of a configuration applied
+    /// to a nearby one, so that fields vary smoothly with the positions (outer iterations).
+    pub fn apply_chosen(&self, chosen: &[(u32, u32)], blocked: &[u32], pairs: &mut Vec<Pair>) {
+        let n = self.n;
+        pairs.retain(|p| {
+            let j = p.j as usize;
+            if j < n {
+                return blocked.binary_search(&p.j).is_err();
+            }
+            let m = j - n;
+            let key = (self.images.parent[m] as u32, self.images.line(m) as u32);
+            chosen.binary_search(&key).is_ok()
+        });
+        self.share_volumes(pairs);
+    }
+
     /// Volumes of the kept images: each parent's volume shared among its images.
     fn share_volumes(&self, pairs: &mut [Pair]) {
         let n = self.n;
@@ -126,17 +147,22 @@ impl TangentFilter<'_> {
                 Weighting::Count => w,
             }
         };
-        let mut sums: Vec<(usize, f64)> = Vec::new();
+        // the images of one parent across the markers of one face share its volume
+        let key = |p: &Pair| {
+            let m = p.j as usize - n;
+            (self.images.parent[m], self.walls.face[self.images.line(m)])
+        };
+        let mut sums: Vec<((usize, u32), f64)> = Vec::new();
         for p in pairs.iter().filter(|p| p.j as usize >= n) {
-            let parent = self.images.parent[p.j as usize - n];
-            match sums.iter_mut().find(|(q, _)| *q == parent) {
+            let k = key(p);
+            match sums.iter_mut().find(|(q, _)| *q == k) {
                 Some(s) => s.1 += weight(p),
-                None => sums.push((parent, weight(p))),
+                None => sums.push((k, weight(p))),
             }
         }
         for p in pairs.iter_mut().filter(|p| p.j as usize >= n) {
-            let parent = self.images.parent[p.j as usize - n];
-            let total = sums.iter().find(|(q, _)| *q == parent).expect("summed").1;
+            let k = key(p);
+            let total = sums.iter().find(|(q, _)| *q == k).expect("summed").1;
             p.v = self.volume * weight(p) / total;
         }
     }

@@ -9,3 +9,4 @@ pub mod neighbourhood;
 pub mod neighbours;
 pub mod operators;
 pub mod particles;
+pub mod sampling;

@@ -8,8 +8,9 @@ use crate::geometry::vec2::Vec2;
 use crate::sph::assembly::Pattern;
 use crate::sph::image_filter::TangentFilter;
 use crate::sph::kernel::CubicSpline;
-use crate::sph::neighbours::{CellList, NeighbourList, Pair};
+use crate::sph::neighbours::{CellList, NeighbourList};
 use crate::sph::{corrected, operators};
+use rayon::prelude::*;
 use std::sync::{Arc, OnceLock};
 
 /// Which discrete operators the step uses.
@@ -32,6 +33,18 @@ pub struct Corrections {
     /// `lap f_i = sum_j c_ij (f_j - f_i)`, per pair in neighbour-list order.
     pub laplacian: Vec<f64>,
 }
+
+/// The image choices of one configuration, per row: images `(parent, marker)` kept and fluid
+/// neighbours rejected by the path test; `all` is every chosen image once.
+#[derive(Debug, Clone, Default)]
+pub struct ImageChoices {
+    chosen: Vec<Vec<(u32, u32)>>,
+    blocked: Vec<Vec<u32>>,
+    all: Vec<(u32, u32)>,
+}
+
+/// One row's choices: images `(parent, marker)` kept, fluid neighbours rejected.
+type RowChoices = (Vec<(u32, u32)>, Vec<u32>);
 
 /// Everything the operators need about where the particles are.
 #[derive(Debug, Clone)]
@@ -63,11 +76,51 @@ impl Neighbourhood {
         kernel: &CubicSpline,
         volume: f64,
     ) -> Self {
+        Self::build(pos, domain, boundaries, method, kernel, volume, None)
+    }
+
+    /// As [`Neighbourhood::new`], with the image choices of another configuration (the
+    /// configuration `x^n` of the step, for its outer iterations): with marker tangents the
+    /// filters of §7 switch images on and off as particles move, which would keep the outer
+    /// iterations of §6 from converging; chosen once per step the fields vary smoothly.
+    pub fn new_like(
+        pos: Vec<[f64; 2]>,
+        domain: &Domain,
+        boundaries: &[Boundary],
+        method: &ImageMethod,
+        kernel: &CubicSpline,
+        volume: f64,
+        choices: &ImageChoices,
+    ) -> Self {
+        Self::build(
+            pos,
+            domain,
+            boundaries,
+            method,
+            kernel,
+            volume,
+            Some(choices),
+        )
+    }
+
+    fn build(
+        pos: Vec<[f64; 2]>,
+        domain: &Domain,
+        boundaries: &[Boundary],
+        method: &ImageMethod,
+        kernel: &CubicSpline,
+        volume: f64,
+        choices: Option<&ImageChoices>,
+    ) -> Self {
         let support = kernel.support();
-        let (images, tangents) = match method {
-            ImageMethod::Mirror => (Images::build(&pos, boundaries, support), None),
-            ImageMethod::Tangents(t) => {
+        let (images, tangents) = match (method, choices) {
+            (ImageMethod::Mirror, _) => (Images::build(&pos, boundaries, support), None),
+            (ImageMethod::Tangents(t), None) => {
                 let images = Images::build_tangents(&pos, boundaries, support, domain, &t.region);
+                (images, Some(t.clone()))
+            }
+            (ImageMethod::Tangents(t), Some(c)) => {
+                let images = Images::build_selected(&pos, boundaries, &c.all, domain);
                 (images, Some(t.clone()))
             }
         };
@@ -84,7 +137,12 @@ impl Neighbourhood {
                 domain,
                 volume,
             };
-            list = list.rewrite(|i, row| filter.apply(pos[i], Some(i), row));
+            list = match choices {
+                None => list.rewrite(|i, row| filter.apply(pos[i], Some(i), row)),
+                Some(c) => {
+                    list.rewrite(|i, row| filter.apply_chosen(&c.chosen[i], &c.blocked[i], row))
+                }
+            };
         }
         Self {
             pos,
@@ -99,6 +157,48 @@ impl Neighbourhood {
             pattern: OnceLock::new(),
             corrections: OnceLock::new(),
         }
+    }
+
+    /// The images each row keeps and the fluid neighbours it rejects (marker tangents only).
+    pub fn image_choices(&self) -> Option<ImageChoices> {
+        self.tangents.as_ref()?;
+        let n = self.n();
+        let support = self.kernel.support();
+        let rows: Vec<RowChoices> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let row = self.list.row(i);
+                let mut chosen: Vec<(u32, u32)> = row
+                    .iter()
+                    .filter(|p| p.j as usize >= n)
+                    .map(|p| {
+                        let m = p.j as usize - n;
+                        (self.images.parent[m] as u32, self.images.line(m) as u32)
+                    })
+                    .collect();
+                chosen.sort_unstable();
+                chosen.dedup();
+                let mut blocked = Vec::new();
+                self.cells.for_each_within(self.pos[i], support, |j, _| {
+                    let kept = row.iter().any(|p| p.j as usize == j);
+                    if j < n && j != i && !kept {
+                        blocked.push(j as u32);
+                    }
+                });
+                blocked.sort_unstable();
+                blocked.dedup();
+                (chosen, blocked)
+            })
+            .collect();
+        let mut all: Vec<(u32, u32)> = rows.iter().flat_map(|r| r.0.iter().copied()).collect();
+        all.sort_unstable();
+        all.dedup();
+        let (chosen, blocked) = rows.into_iter().unzip();
+        Some(ImageChoices {
+            chosen,
+            blocked,
+            all,
+        })
     }
 
     /// The sparsity pattern shared by this configuration's systems (built on first use).
@@ -153,39 +253,38 @@ impl Neighbourhood {
         self.pos.len()
     }
 
-    /// The SPH interpolant `sum_j V_j f_j W(z - x_j)` of `fields` at any point `z` (inside the
-    /// box), images filtered and weighted for `z` as for a particle.
-    pub fn interpolate(&self, z: [f64; 2], fields: &[Extended], out: &mut [f64]) {
-        let Some(walls) = &self.tangents else {
-            let volume = |_| self.volume;
+    /// The SPH interpolant `sum_j V_j f_j W(z - x_j)` of `fields` at a trial position `z` of
+    /// particle `i` (§6). With marker tangents the images are those kept for `i`'s own row, with
+    /// its weights, and `W` is taken at `z`: the filters of §7 switch images on and off as a
+    /// point moves, which would make the interpolant (and Broyden's residual) discontinuous;
+    /// fixed this way it is smooth in `z`. Fluid neighbours are searched at `z`.
+    pub fn interpolate(&self, i: usize, z: [f64; 2], fields: &[Extended], out: &mut [f64]) {
+        let volume = |_| self.volume;
+        let n = self.n();
+        if self.tangents.is_none() {
             operators::interpolate(&self.cells, &self.kernel, volume, z, fields, out);
             return;
-        };
-        let mut pairs = Vec::with_capacity(64);
-        self.cells
-            .for_each_within(z, self.kernel.support(), |j, d| {
-                let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
-                pairs.push(Pair {
-                    j: j as u32,
-                    xij: d,
-                    f: r,
-                    v: self.volume,
-                });
-            });
-        let filter = TangentFilter {
-            walls,
-            images: &self.images,
-            n: self.n(),
-            kernel: &self.kernel,
-            domain: &self.domain,
-            volume: self.volume,
-        };
-        filter.apply(z, None, &mut pairs);
+        }
         out.iter_mut().for_each(|o| *o = 0.0);
-        for p in &pairs {
-            let w = p.v * self.kernel.w(p.f);
+        let support = self.kernel.support();
+        let mut add = |w: f64, j: usize| {
             for (o, f) in out.iter_mut().zip(fields) {
-                *o += w * f.at(p.j as usize);
+                *o += w * f.at(j);
+            }
+        };
+        self.cells.for_each_within(z, support, |j, d| {
+            if j < n {
+                add(
+                    self.volume * self.kernel.w((d[0] * d[0] + d[1] * d[1]).sqrt()),
+                    j,
+                );
+            }
+        });
+        for p in self.list.row(i).iter().filter(|p| p.j as usize >= n) {
+            let d = self.domain.min_image(z, self.cells.points()[p.j as usize]);
+            let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            if r < support {
+                add(p.v * self.kernel.w(r), p.j as usize);
             }
         }
     }

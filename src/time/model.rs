@@ -109,6 +109,9 @@ pub struct StepStats {
     /// The same for the viscous matrices `A`.
     #[serde(default)]
     pub viscous_matrix_asymmetry: f64,
+    /// Particles put back at the minimum distance from a wall after the step.
+    #[serde(default)]
+    pub wall_corrections: usize,
     /// Solves done by PCG (symmetric matrices).
     #[serde(default)]
     pub pcg_solves: usize,

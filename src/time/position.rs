@@ -65,7 +65,7 @@ pub fn update_positions(
         .map(|i| {
             let field = |z: [f64; 2]| {
                 let mut u = [0.0; 2];
-                conf.interpolate(domain.wrap(z), &traj.u_next, &mut u);
+                conf.interpolate(i, domain.wrap(z), &traj.u_next, &mut u);
                 u
             };
             // anchored: shift the interpolant so that it equals u_i^{n+1} at x_i^{n,[k]}

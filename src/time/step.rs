@@ -2,17 +2,21 @@
 //! viscosity and the implicit position update.
 
 use crate::boundary::conditions::FieldSet;
+use crate::boundary::tangents::ImageMethod;
 use crate::error::{Error, Result};
 use crate::geometry::domain::Domain;
 use crate::geometry::vec2::Vec2;
 use crate::linalg::krylov::Factor;
-use crate::sph::neighbourhood::Neighbourhood;
+use crate::sph::neighbourhood::{ImageChoices, Neighbourhood};
 use crate::sph::particles::Particles;
 use crate::time::model::{Model, Motion, Scheme, StepStats};
 use crate::time::position::{update_positions, Trajectory};
 use crate::time::projection::{check_finite, Projected, Projection, StepStart};
 use crate::time::shifting::{carry, shifts, ShiftParams};
 use crate::timings::{Phase, Timings};
+
+/// Closest approach to a wall a step may end at (units of `dx`), see `Solver::keep_inside`.
+const MIN_WALL_DISTANCE: f64 = 0.1;
 
 /// The solver: model, particles and time.
 #[derive(Debug, Clone)]
@@ -48,11 +52,14 @@ impl Solver {
         }
     }
 
-    fn configure(&mut self, pos: Vec<[f64; 2]>) -> Neighbourhood {
+    /// The configuration of `pos`, its images chosen on `like` if given (outer iterations).
+    fn configure(&mut self, pos: Vec<[f64; 2]>, like: Option<&ImageChoices>) -> Neighbourhood {
         let m = &self.model;
         let v = self.particles.volume;
-        self.timings.time(Phase::Neighbours, || {
-            Neighbourhood::new(pos, &m.domain, &m.boundaries, &m.images, &m.kernel, v)
+        let (d, b, i, k) = (&m.domain, &m.boundaries, &m.images, &m.kernel);
+        self.timings.time(Phase::Neighbours, || match like {
+            None => Neighbourhood::new(pos, d, b, i, k, v),
+            Some(c) => Neighbourhood::new_like(pos, d, b, i, k, v, c),
         })
     }
 
@@ -66,7 +73,7 @@ impl Solver {
             Some(c) => c,
             None => {
                 self.preconditioners = Default::default();
-                self.configure(self.particles.pos.clone())
+                self.configure(self.particles.pos.clone(), None)
             }
         };
         // (2) explicit half of Crank–Nicolson (5.1), dt grad phi^n (§8) and q^{n+1/2} (§2)
@@ -79,7 +86,9 @@ impl Solver {
                 (self.particles.pos.clone(), out)
             }
             Motion::Lagrangian => {
-                let (pos, out, conf) = self.iterate_positions(&start, step, &mut stats)?;
+                let choices = conf_n.image_choices();
+                let (pos, out, conf) =
+                    self.iterate_positions(&start, choices.as_ref(), step, &mut stats)?;
                 stats.max_divergence = self.max_divergence(&conf, &out.vel);
                 match self.model.params.shifting {
                     // (7) optional Fickian shifting on the last configuration (time::shifting)
@@ -90,6 +99,7 @@ impl Solver {
         };
         // (6) accept x^{n+1}, u^{n+1}, phi^{n+1}, p^{n+1/2}
         check_finite(step, "position", 2, pos.iter().flatten().copied())?;
+        let pos = self.keep_inside(pos, &mut stats);
         self.particles.pos = pos;
         self.particles.vel = out.vel;
         self.particles.phi = out.phi;
@@ -99,10 +109,38 @@ impl Solver {
         Ok(stats)
     }
 
+    /// A safeguard beyond METHOD.md, for walls with markers: a particle may not end a step
+    /// closer to the tangent of its nearest marker than `MIN_WALL_DISTANCE dx` (or than it
+    /// started the step, if the lattice put it closer); one that does is put back at that
+    /// distance along the marker's normal, and counted in the step's statistics.
+    fn keep_inside(&self, mut pos: Vec<[f64; 2]>, stats: &mut StepStats) -> Vec<[f64; 2]> {
+        let ImageMethod::Tangents(walls) = &self.model.images else {
+            return pos;
+        };
+        let (dx, reach) = (self.model.dx, self.model.kernel.support());
+        for (p, start) in pos.iter_mut().zip(&self.particles.pos) {
+            let Some((d, n)) = walls.wall_distance(*p, reach) else {
+                continue;
+            };
+            let before = walls.wall_distance(*start, reach).map_or(f64::MAX, |b| b.0);
+            let least = (MIN_WALL_DISTANCE * dx).min(before.max(1e-3 * dx));
+            if d < least {
+                let push = least - d;
+                *p = self
+                    .model
+                    .domain
+                    .wrap([p[0] - push * n.x, p[1] - push * n.y]);
+                stats.wall_corrections += 1;
+            }
+        }
+        pos
+    }
+
     /// The outer iterations of METHOD.md §6.
     fn iterate_positions(
         &mut self,
         start: &StepStart,
+        choices: Option<&ImageChoices>,
         step: usize,
         stats: &mut StepStats,
     ) -> Result<(Vec<[f64; 2]>, Projected, Neighbourhood)> {
@@ -111,7 +149,7 @@ impl Solver {
         let first = self.particles.pos.iter().zip(&self.particles.vel);
         let first =
             first.map(|(x, u)| self.model.domain.wrap([x[0] + dt * u[0], x[1] + dt * u[1]]));
-        let mut conf = self.configure(first.collect());
+        let mut conf = self.configure(first.collect(), choices);
         let mut previous: Option<Projected> = None;
         loop {
             // (4) eqs. (5.1)-(5.4) on x^{n,[k]}, warm-started from iteration k-1
@@ -127,7 +165,7 @@ impl Solver {
                 let message = format!("{n} outer iterations, last change {:.3e} dx", change / dx);
                 return Err(Error::PositionDiverged { step, message });
             }
-            conf = self.configure(next);
+            conf = self.configure(next, choices);
             previous = Some(out);
         }
     }
@@ -159,7 +197,14 @@ impl Solver {
         let m = &self.model;
         let (kernel, dx, dt) = (m.kernel, m.dx, m.params.dt);
         self.timings.time(Phase::PositionUpdate, || {
-            let dr = shifts(&conf.list, &kernel, dx, dt, &out.vel, params);
+            let mut dr = shifts(&conf.list, &kernel, dx, dt, &out.vel, params);
+            // no shift through a wall: the part towards the nearest marker's wall is removed
+            if let ImageMethod::Tangents(walls) = &m.images {
+                let reach = kernel.support();
+                for (d, p) in dr.iter_mut().zip(&pos) {
+                    *d = walls.tangential_shift(*p, *d, reach);
+                }
+            }
             let comps: [Vec<f64>; 2] = [0, 1].map(|c| out.vel.iter().map(|v| v[c]).collect());
             let carried = [0, 1].map(|c| {
                 let vals = conf

@@ -1,0 +1,146 @@
+//! Fields at arbitrary points (probes, wall markers): a kernel-weighted least-squares quadratic
+//! fit over the fluid particles around the point, exact for quadratic fields on any arrangement
+//! (so a value is second-order accurate and a gradient first-order, up to the field's own error).
+//! Images are not used: a point on a wall sees only fluid, and a wall value can be imposed.
+
+use crate::geometry::cells::CellList;
+use crate::sph::kernel::CubicSpline;
+
+/// `f(z + d) ~ c[0] + c[1] d_x + c[2] d_y + c[3] d_x^2 / 2 + c[4] d_x d_y + c[5] d_y^2 / 2`.
+pub type Quadratic = [f64; 6];
+
+/// The fluid particles (indices below `n` among `cells`' points) within the support of `z`,
+/// with `x_j - z` and their weights `W`.
+pub fn around(
+    cells: &CellList,
+    n: usize,
+    kernel: &CubicSpline,
+    z: [f64; 2],
+) -> Vec<(usize, [f64; 2], f64)> {
+    let mut out = Vec::new();
+    cells.for_each_within(z, kernel.support(), |j, d| {
+        if j < n {
+            let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            out.push((j, [-d[0], -d[1]], kernel.w(r)));
+        }
+    });
+    out
+}
+
+fn basis(d: [f64; 2], h: f64) -> [f64; 6] {
+    let (x, y) = (d[0] / h, d[1] / h);
+    [1.0, x, y, 0.5 * x * x, x * y, 0.5 * y * y]
+}
+
+/// Fits `values` (one per fluid particle) around `z` from the points `near` (see [`around`]).
+/// With `fixed = Some(v)` the value at `z` is imposed (a wall's Dirichlet value) and only the
+/// derivatives are fitted. `None` when the points do not determine the fit.
+pub fn fit(
+    near: &[(usize, [f64; 2], f64)],
+    h: f64,
+    values: &[f64],
+    fixed: Option<f64>,
+) -> Option<Quadratic> {
+    let first = usize::from(fixed.is_some());
+    let m = 6 - first;
+    let mut a = vec![vec![0.0; m + 1]; m];
+    for &(j, d, w) in near {
+        let b = basis(d, h);
+        let f = values[j] - fixed.unwrap_or(0.0);
+        for r in 0..m {
+            for c in 0..m {
+                a[r][c] += w * b[first + r] * b[first + c];
+            }
+            a[r][m] += w * b[first + r] * f;
+        }
+    }
+    let x = solve_dense(a)?;
+    let mut q = [0.0; 6];
+    q[0] = fixed.unwrap_or(0.0);
+    for (r, v) in x.into_iter().enumerate() {
+        q[first + r] = v;
+    }
+    // back from the scaled basis (d / h) to physical derivatives
+    q[1] /= h;
+    q[2] /= h;
+    for c in &mut q[3..] {
+        *c /= h * h;
+    }
+    Some(q)
+}
+
+/// Gaussian elimination with partial pivoting on the augmented matrix `a` (`m x (m + 1)`).
+fn solve_dense(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
+    let m = a.len();
+    let scale = a
+        .iter()
+        .flat_map(|r| r[..m].iter())
+        .fold(0.0f64, |s, v| s.max(v.abs()));
+    for col in 0..m {
+        let piv = (col..m).max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))?;
+        if a[piv][col].abs() <= 1e-12 * scale {
+            return None;
+        }
+        a.swap(col, piv);
+        let pivot_row = a[col].clone();
+        for row in a.iter_mut().skip(col + 1) {
+            let f = row[col] / pivot_row[col];
+            for (x, p) in row.iter_mut().zip(&pivot_row).skip(col) {
+                *x -= f * p;
+            }
+        }
+    }
+    let mut x = vec![0.0; m];
+    for r in (0..m).rev() {
+        let s: f64 = (r + 1..m).map(|c| a[r][c] * x[c]).sum();
+        x[r] = (a[r][m] - s) / a[r][r];
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::domain::Domain;
+
+    #[test]
+    fn quadratic_fields_are_fitted_exactly_on_a_half_disc() {
+        // particles of a jittered lattice on one side of the line y = 0, as next to a wall
+        let dx = 0.1;
+        let mut pts = Vec::new();
+        for i in 0..20 {
+            for j in 0..6 {
+                let jitter = 0.2 * dx * ((i * 7 + j * 3) as f64).sin();
+                pts.push([i as f64 * dx + jitter, (j as f64 + 0.5) * dx - 0.3 * jitter]);
+            }
+        }
+        let f = |p: [f64; 2]| {
+            1.0 + 2.0 * p[0] - p[1] + 3.0 * p[0] * p[0] - p[0] * p[1] + 0.5 * p[1] * p[1]
+        };
+        let values: Vec<f64> = pts.iter().map(|&p| f(p)).collect();
+        let domain = Domain {
+            lo: [0.0; 2],
+            hi: [2.0, 1.0],
+            periodic: [false; 2],
+        };
+        let kernel = CubicSpline::new(1.5 * dx);
+        let cells = CellList::new(pts.clone(), &domain, kernel.support());
+        let z = [1.0, 0.0];
+        let near = around(&cells, pts.len(), &kernel, z);
+        let q = fit(&near, kernel.h(), &values, None).unwrap();
+        let expect = [
+            f(z),
+            2.0 + 6.0 * z[0] - z[1],
+            -1.0 - z[0] + z[1],
+            6.0,
+            -1.0,
+            1.0,
+        ];
+        for (a, b) in q.iter().zip(expect) {
+            assert!((a - b).abs() < 1e-9, "{q:?} vs {expect:?}");
+        }
+        // imposing the right wall value gives the same derivatives
+        let q2 = fit(&near, kernel.h(), &values, Some(f(z))).unwrap();
+        assert!((q2[1] - expect[1]).abs() < 1e-9 && (q2[2] - expect[2]).abs() < 1e-9);
+    }
+}
