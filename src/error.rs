@@ -79,6 +79,23 @@ pub enum Error {
         /// The first offending particle.
         particle: usize,
     },
+    /// A field grew beyond its case-file bound (the run diverges).
+    #[error(
+        "step {step}: {quantity} reached {value:.3e} at particle {particle}, beyond \
+         solver.max_speed = {limit:e}: the run diverges"
+    )]
+    Diverged {
+        /// The time step (1-based) where it happened.
+        step: usize,
+        /// The quantity.
+        quantity: String,
+        /// Its value.
+        value: f64,
+        /// The bound.
+        limit: f64,
+        /// The first offending particle.
+        particle: usize,
+    },
     /// The implicit position update did not converge.
     #[error("step {step}: position update did not converge: {message}")]
     PositionDiverged {

@@ -9,6 +9,7 @@ use crate::flows::loads::{loads_csv_rows, wall_loads, FluidState, WallLoad, LOAD
 use crate::flows::metrics::{field_errors, FieldErrors, PressureError, VelocityError};
 use crate::io::checkpoint::Checkpoint;
 use crate::io::history::ErrorHistory;
+use crate::io::markers_vtk::markers_vtu;
 use crate::io::output::{profile_csv, write_atomic};
 use crate::io::probes::{probe_rows, sample, PROBE_HEADER};
 use crate::io::run_folder::RunFolder;
@@ -150,6 +151,27 @@ pub fn loads_now(cfg: &CaseSettings, solver: &Solver) -> Vec<WallLoad> {
     )
 }
 
+/// Stops a diverging run: the step where some particle's speed first exceeds `limit`.
+fn check_speed(solver: &Solver, limit: f64) -> Result<()> {
+    let p = &solver.particles;
+    let fastest = p
+        .vel
+        .iter()
+        .enumerate()
+        .map(|(i, u)| (i, u[0].hypot(u[1])))
+        .fold((0, 0.0f64), |a, b| if b.1 > a.1 { b } else { a });
+    if fastest.1 > limit {
+        return Err(crate::error::Error::Diverged {
+            step: solver.steps,
+            quantity: "speed |u|".into(),
+            value: fastest.1,
+            limit,
+            particle: fastest.0,
+        });
+    }
+    Ok(())
+}
+
 /// `sum_i V |u_i|^2 / 2` (dimensionless).
 fn kinetic_energy(solver: &Solver) -> f64 {
     let p = &solver.particles;
@@ -172,12 +194,17 @@ struct Writer {
 impl Writer {
     fn new(dir: &Path, cfg: &CaseSettings, restart_step: usize) -> Result<Self> {
         let folder = RunFolder::claim(dir, &cfg.name, restart_step > 0)?;
+        let scales = Scales::of(cfg);
+        if !cfg.flow.markers.markers.is_empty() {
+            let text = markers_vtu(&cfg.flow.markers, scales.length, scales.velocity);
+            write_atomic(&dir.join("markers.vtu"), text.as_bytes())?;
+        }
         let series = cfg.vtk.then(|| Series::new(dir, &cfg.name, cfg.vtk_format));
         Ok(Self {
             _folder: folder,
             dir: dir.to_path_buf(),
             series,
-            scales: Scales::of(cfg),
+            scales,
             history: ErrorHistory::resume(&dir.join(ErrorHistory::FILE), restart_step),
             loads: (!cfg.flow.markers.markers.is_empty()).then(|| LOADS_HEADER.to_string()),
             probes: vec![PROBE_HEADER.to_string(); cfg.probes.len()],
@@ -268,6 +295,7 @@ pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     for step in first..=n_steps {
         let st = solver.step()?;
         accumulate(&mut total, &st);
+        check_speed(&solver, cfg.max_speed)?;
         let e = kinetic_energy(&solver);
         let rate = (e - energy).abs() / solver.model.params.dt;
         energy = e;
@@ -384,6 +412,12 @@ fn summarize(
 fn all_settings(cfg: &CaseSettings) -> std::collections::BTreeMap<String, String> {
     let mut s = crate::io::checkpoint::solution_settings(cfg);
     s.insert("time.t_end".into(), format!("{:e}", cfg.t_end));
+    s.insert(
+        "time.steady_tolerance".into(),
+        format!("{:?}", cfg.steady_tolerance),
+    );
+    s.insert("solver.max_speed".into(), format!("{:e}", cfg.max_speed));
+    s.insert("probes".into(), format!("{:?}", cfg.probes));
     s.insert("time.cfl".into(), format!("{:?}", cfg.cfl));
     s.insert("output.interval".into(), cfg.output_interval.to_string());
     s.insert("output.vtk".into(), cfg.vtk.to_string());

@@ -62,6 +62,9 @@ pub struct CaseSettings {
     pub n: usize,
     /// `kernel.k = h / dx`.
     pub k: f64,
+    /// `solver.max_speed`: a run stops (exit 1) at the step where a particle goes faster
+    /// (dimensionless, units of the reference velocity).
+    pub max_speed: f64,
     /// `[[probe]]`: where fields are sampled at every output step.
     pub probes: Vec<Probe>,
     /// `time.steady_tolerance`: stop once `|d KE / dt|` (kinetic energy `sum V |u|^2 / 2`)
@@ -365,6 +368,7 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut sol = root.section("solver", false)?;
     cfg.tolerance = sol.f64("tolerance", Some(1e-10), "in (0, 1)", fraction)?;
     cfg.max_iterations = sol.usize("max_iterations", Some(2000), 1)?;
+    cfg.max_speed = sol.f64("max_speed", Some(1e3), "positive", positive)?;
     let pres = [("ic0", Preconditioner::Ic0), ("mic0", Preconditioner::Mic0)];
     cfg.preconditioner = sol.choice("preconditioner", Some(Preconditioner::Ic0), &pres)?;
     cfg.position_tolerance = sol.f64("position_tolerance", Some(1e-9), "positive", positive)?;

@@ -40,7 +40,7 @@ pub(crate) fn tangent_walls(
         let msg = format!("(`{}`) {}", walls[e.wall].name, e.message);
         root.err(&format!("wall[{}]", e.wall), msg)
     })?;
-    check_crossings(root, walls, &markers)?;
+    check_crossings(root, walls, &markers, domain)?;
     check_leaks(root, region, domain, nodes, &markers, dx)?;
     let names: Vec<String> = walls.iter().map(|w| w.name.clone()).collect();
     let lines = marker_lines(&markers, &names);
@@ -106,9 +106,14 @@ fn check_condition(root: &Reader, i: usize, wall: &Wall) -> Result<()> {
 }
 
 /// No chord of one wall crosses a chord of another.
-fn check_crossings(root: &Reader, walls: &[Wall], markers: &MarkerSet) -> Result<()> {
+fn check_crossings(
+    root: &Reader,
+    walls: &[Wall],
+    markers: &MarkerSet,
+    domain: &Domain,
+) -> Result<()> {
     let m = &markers.markers;
-    let seg = |c: &[u32; 2]| (m[c[0] as usize].pos, m[c[1] as usize].pos);
+    let seg = |c: &[u32; 2]| markers.chord_ends(c, domain);
     for (a, ca) in markers.chords.iter().enumerate() {
         let (p, q) = seg(ca);
         for cb in &markers.chords[a + 1..] {

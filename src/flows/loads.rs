@@ -59,7 +59,7 @@ pub fn wall_loads(
             ..Default::default()
         })
         .collect();
-    let lengths = marker_lengths(markers);
+    let lengths = marker_lengths(markers, domain);
     let n = fluid.pos.len();
     for (k, m) in markers.markers.iter().enumerate() {
         let near = around(&cells, n, kernel, m.pos.to_array());
@@ -113,12 +113,13 @@ fn torque_centre(shape: &WallShape) -> [f64; 2] {
 }
 
 /// Each marker's share of the wall length: half of each chord it ends.
-fn marker_lengths(markers: &MarkerSet) -> Vec<f64> {
+fn marker_lengths(markers: &MarkerSet, domain: &Domain) -> Vec<f64> {
     let mut len = vec![0.0; markers.markers.len()];
-    for &[a, b] in &markers.chords {
-        let l = (markers.markers[a as usize].pos - markers.markers[b as usize].pos).norm();
-        len[a as usize] += 0.5 * l;
-        len[b as usize] += 0.5 * l;
+    for c in &markers.chords {
+        let (a, b) = markers.chord_ends(c, domain);
+        let l = (b - a).norm();
+        len[c[0] as usize] += 0.5 * l;
+        len[c[1] as usize] += 0.5 * l;
     }
     len
 }

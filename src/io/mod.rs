@@ -2,6 +2,7 @@
 
 pub mod checkpoint;
 pub mod history;
+pub mod markers_vtk;
 pub mod output;
 pub mod plot;
 pub mod probes;

@@ -7,10 +7,10 @@
 //! 2. marker `k` is within the support of `z`;
 //! 3. the parent `j` is within the support of `z` (or is the particle itself);
 //! 4. the image is outside the fluid (checked once, when the image is made);
-//! 5. the straight path from `z` to `j` crosses no wall chord; otherwise `j` is dropped as a
-//!    neighbour too (a parent seen across a thin wall or around a corner). The straight segment
-//!    is the path tested: the support is a disc, so a bent path inside it exists only around a
-//!    wall end, which the segment test conservatively rejects.
+//! 5. a path from `z` to `j` exists inside the support and the fluid; otherwise `j` is dropped
+//!    as a neighbour too (a parent seen across a thin plate or around a corner). The path
+//!    tested is the straight segment, allowed to graze a convex wall: it may cross the wall
+//!    chords where it stays within a quarter marker spacing of them (see `hidden`).
 //!
 //! The kept images of one parent across the markers of one face (a smooth wall, or a split
 //! pair; `boundary::markers`) then share its volume: `alpha_k = w_k W(z - x_{j_k}) /
@@ -26,6 +26,45 @@ use crate::geometry::domain::Domain;
 use crate::geometry::vec2::Vec2;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::Pair;
+
+/// A path dipping behind the wall outline by less than this many marker spacings is taken to
+/// go round it inside the fluid (a convex wall seen along a chord), see [`hidden`].
+const SHALLOW: f64 = 0.25;
+
+/// True when the straight path from the origin to `xj` leaves the fluid: it crosses the chords
+/// an odd number of times (it ends behind a wall), or one of its stretches behind the outline
+/// reaches deeper than `depth` (a thin plate, or round a corner). A stretch that only grazes a
+/// convex wall, whose chords it crosses twice close to the outline, keeps the pair: a path
+/// round the wall inside the support exists there.
+fn hidden(xj: Vec2, chords: &[[Vec2; 2]], depth: f64) -> bool {
+    let mut ts: Vec<f64> = chords
+        .iter()
+        .filter(|c| segments_cross(Vec2::default(), xj, c[0], c[1]))
+        .map(|c| {
+            let (d, e) = (c[1] - c[0], xj);
+            // origin + t e = c0 + s d
+            c[0].cross(d) / e.cross(d)
+        })
+        .collect();
+    if ts.len() % 2 == 1 {
+        return true;
+    }
+    ts.sort_by(f64::total_cmp);
+    ts.chunks(2).any(|w| {
+        let mid = xj * (0.5 * (w[0] + w[1]));
+        let nearest = chords
+            .iter()
+            .map(|c| distance_to_segment(mid, c[0], c[1]))
+            .fold(f64::MAX, f64::min);
+        nearest > depth
+    })
+}
+
+fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let d = b - a;
+    let t = ((p - a).dot(d) / d.dot(d)).clamp(0.0, 1.0);
+    (p - (a + d * t)).norm()
+}
 
 /// The filter of one configuration.
 pub struct TangentFilter<'a> {
@@ -62,15 +101,10 @@ impl TangentFilter<'_> {
         }
         let chords = self.chords_near(z, &near);
         let n = self.n;
+        let depth = SHALLOW * walls.spacing;
         let blocked: Vec<u32> = pairs
             .iter()
-            .filter(|p| (p.j as usize) < n)
-            .filter(|p| {
-                let xj = -Vec2::from(p.xij);
-                chords
-                    .iter()
-                    .any(|c| segments_cross(Vec2::default(), xj, c[0], c[1]))
-            })
+            .filter(|p| (p.j as usize) < n && hidden(-Vec2::from(p.xij), &chords, depth))
             .map(|p| p.j)
             .collect();
         let seen = |j: u32| {
@@ -165,5 +199,134 @@ impl TangentFilter<'_> {
             let total = sums.iter().find(|(q, _)| *q == k).expect("summed").1;
             p.v = self.volume * weight(p) / total;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::boundary::markers::place;
+    use crate::boundary::tangents::{marker_lines, ImageMethod, TangentWalls, Weighting};
+    use crate::geometry::domain::Domain;
+    use crate::geometry::region::{Operation, Region};
+    use crate::geometry::shapes::Shape;
+    use crate::geometry::vec2::Vec2;
+    use crate::geometry::walls::{Wall, WallCondition, WallMotion, WallShape};
+    use crate::sph::kernel::CubicSpline;
+    use crate::sph::neighbourhood::Neighbourhood;
+    use std::sync::Arc;
+
+    fn rect(lo: [f64; 2], hi: [f64; 2]) -> Vec<Vec2> {
+        vec![
+            Vec2::new(lo[0], lo[1]),
+            Vec2::new(hi[0], lo[1]),
+            Vec2::new(hi[0], hi[1]),
+            Vec2::new(lo[0], hi[1]),
+        ]
+    }
+
+    /// The configuration of the lattice of `region` with walls `outlines` (closed polygons).
+    fn configuration(region: Region, outlines: &[Vec<Vec2>], dx: f64, k: f64) -> Neighbourhood {
+        let domain = Domain {
+            lo: [0.0; 2],
+            hi: [1.0; 2],
+            periodic: [false; 2],
+        };
+        let walls: Vec<Wall> = outlines
+            .iter()
+            .map(|p| Wall {
+                name: "wall".into(),
+                shape: WallShape::Polyline {
+                    points: p.clone(),
+                    closed: true,
+                },
+                condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
+            })
+            .collect();
+        let kernel = CubicSpline::new(k * dx);
+        let markers = place(&walls, &region, &domain, dx).unwrap();
+        let lines = marker_lines(&markers, &vec!["wall".to_string(); walls.len()]);
+        let filter = TangentWalls::new(
+            &markers,
+            &domain,
+            region.clone(),
+            kernel.support(),
+            Weighting::Kernel,
+        );
+        let pos: Vec<[f64; 2]> = region
+            .fill(&domain, dx)
+            .iter()
+            .map(|p| p.to_array())
+            .collect();
+        let method = ImageMethod::Tangents(Arc::new(filter));
+        Neighbourhood::new(pos, &domain, &lines, &method, &kernel, dx * dx)
+    }
+
+    /// Next to a corner of a box a particle gets a whole image (volume `V`) beyond each wall
+    /// and one beyond the corner, as mirror images give it.
+    #[test]
+    fn a_corner_particle_has_one_whole_image_per_face() {
+        let (dx, v) = (0.1, 0.01);
+        let region = Region {
+            parts: vec![(
+                Shape::Rectangle {
+                    lo: Vec2::new(0.0, 0.0),
+                    hi: Vec2::new(1.0, 1.0),
+                },
+                Operation::Add,
+            )],
+        };
+        let conf = configuration(region, &[rect([0.0, 0.0], [1.0, 1.0])], dx, 1.5);
+        let i = conf.pos.iter().position(|p| p == &[0.05, 0.05]).unwrap();
+        let n = conf.n();
+        let own: Vec<_> = conf
+            .list
+            .row(i)
+            .iter()
+            .filter(|p| p.j as usize >= n && conf.images.parent[p.j as usize - n] == i)
+            .collect();
+        let total: f64 = own.iter().map(|p| p.v).sum();
+        assert!((total - 3.0 * v).abs() < 1e-12, "own images carry {total}");
+        // and every image volume is at most V
+        assert!(conf.list.row(i).iter().all(|p| p.v <= v * (1.0 + 1e-12)));
+    }
+
+    /// Across a thin plate (the fluid on both sides, the support wider than the plate) a
+    /// particle does not see the particles on the other side, nor their images.
+    #[test]
+    fn a_thin_plate_hides_the_other_side() {
+        let dx = 0.05;
+        let plate = rect([0.45, 0.2], [0.55, 0.8]);
+        let region = Region {
+            parts: vec![
+                (
+                    Shape::Rectangle {
+                        lo: Vec2::new(0.0, 0.0),
+                        hi: Vec2::new(1.0, 1.0),
+                    },
+                    Operation::Add,
+                ),
+                (
+                    Shape::Polygon {
+                        vertices: plate.clone(),
+                    },
+                    Operation::Subtract,
+                ),
+            ],
+        };
+        let conf = configuration(region, &[plate, rect([0.0, 0.0], [1.0, 1.0])], dx, 2.5);
+        let n = conf.n();
+        let i = conf
+            .pos
+            .iter()
+            .position(|p| (p[0] - 0.425).abs() < 1e-12 && (p[1] - 0.525).abs() < 1e-12)
+            .unwrap();
+        let seen_beyond = conf.list.row(i).iter().any(|p| {
+            let j = p.j as usize;
+            let parent = if j < n { j } else { conf.images.parent[j - n] };
+            conf.pos[parent][0] > 0.5
+        });
+        assert!(!seen_beyond, "a particle behind the plate is a neighbour");
+        // without the plate's chords it would be: the lattice spacing across is 0.15 < 2h
+        assert!(0.15 < 2.0 * 2.5 * dx);
     }
 }

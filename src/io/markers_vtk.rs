@@ -1,0 +1,84 @@
+//! `markers.vtu`: the boundary markers for ParaView, so that a user can check the walls: each
+//! marker's position, outward normal, wall index, condition (0 no-slip, 1 symmetry), wall
+//! velocity, whether it is half of a split pair (corner or condition jump) and its face.
+
+use crate::boundary::markers::MarkerSet;
+use crate::geometry::walls::WallCondition;
+use std::fmt::Write;
+
+/// The `.vtu` text (ASCII) of `markers`, lengths and velocities scaled by `length`, `velocity`.
+pub fn markers_vtu(markers: &MarkerSet, length: f64, velocity: f64) -> String {
+    let m = &markers.markers;
+    let n = m.len();
+    let mut s = String::with_capacity(120 * n + 1000);
+    s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n");
+    let _ = writeln!(s, "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">");
+    s.push_str("<PointData Vectors=\"normal\">\n");
+    let array = |s: &mut String, name: &str, comps: usize, values: Vec<f64>| {
+        let _ = writeln!(s, "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"ascii\">");
+        for row in values.chunks(comps) {
+            let text: Vec<String> = row.iter().map(|v| format!("{v:.10e}")).collect();
+            let _ = writeln!(s, "{}", text.join(" "));
+        }
+        s.push_str("</DataArray>\n");
+    };
+    array(
+        &mut s,
+        "normal",
+        3,
+        m.iter()
+            .flat_map(|k| [k.normal.x, k.normal.y, 0.0])
+            .collect(),
+    );
+    let wall_velocity = |k: &crate::boundary::markers::Marker| match k.condition {
+        WallCondition::NoSlip(motion) => motion.velocity_at(k.pos) * velocity,
+        WallCondition::Symmetry => Default::default(),
+    };
+    array(
+        &mut s,
+        "wall_velocity",
+        3,
+        m.iter()
+            .flat_map(|k| {
+                let v = wall_velocity(k);
+                [v.x, v.y, 0.0]
+            })
+            .collect(),
+    );
+    array(&mut s, "wall", 1, m.iter().map(|k| k.wall as f64).collect());
+    let condition = |k: &crate::boundary::markers::Marker| match k.condition {
+        WallCondition::NoSlip(_) => 0.0,
+        WallCondition::Symmetry => 1.0,
+    };
+    array(&mut s, "condition", 1, m.iter().map(condition).collect());
+    array(
+        &mut s,
+        "split",
+        1,
+        m.iter().map(|k| f64::from(u8::from(k.split))).collect(),
+    );
+    array(&mut s, "face", 1, m.iter().map(|k| k.face as f64).collect());
+    s.push_str("</PointData>\n<Points>\n");
+    array(
+        &mut s,
+        "position",
+        3,
+        m.iter()
+            .flat_map(|k| [k.pos.x * length, k.pos.y * length, 0.0])
+            .collect(),
+    );
+    s.push_str(
+        "</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n",
+    );
+    let ints = |s: &mut String, r: std::ops::Range<usize>| {
+        let text: Vec<String> = r.map(|v| v.to_string()).collect();
+        let _ = writeln!(s, "{}", text.join(" "));
+    };
+    ints(&mut s, 0..n);
+    s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
+    ints(&mut s, 1..n + 1);
+    s.push_str("</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
+    let _ = writeln!(s, "{}", vec!["1"; n].join(" "));
+    s.push_str("</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+    s
+}

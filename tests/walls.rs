@@ -1,0 +1,134 @@
+//! Walls of any shape (issue 8): Taylor–Couette between turning circles against its exact
+//! steady state, what the standard operators do next to a curved wall, the wall outputs.
+
+mod common;
+use common::{orders, run_case};
+use isph::case::settings::CaseSettings;
+use isph::run::{run, RunOptions};
+use std::path::Path;
+
+fn tc(n: usize, extra: &[&str]) -> isph::run::Summary {
+    let mut s = vec![format!("resolution.n={n}")];
+    s.extend(extra.iter().map(|e| e.to_string()));
+    run_case("taylor_couette.toml", &s)
+}
+
+/// Taylor–Couette from rest to the steady state (shipped settings: marker tangents, corrected
+/// operators, moving particles): the velocity error falls at second order from N = 10 to 20
+/// (expected 2, target 1.8; measured 2.08), the matrices are not symmetric and BiCGSTAB ran,
+/// and the torque on the inner cylinder converges to `-4 pi B = -16 pi / 3` at first order at
+/// least (it is the wall stress of a fit of the particle velocities: its error is the velocity
+/// error over `h`; measured 24% and 12%).
+#[test]
+fn taylor_couette_converges_to_the_exact_steady_state() {
+    let s: Vec<_> = [10, 20].iter().map(|&n| tc(n, &[])).collect();
+    let e: Vec<f64> = s.iter().map(|s| s.velocity_error.unwrap().rms).collect();
+    let o = orders(&e);
+    let exact = -16.0 * std::f64::consts::PI / 3.0;
+    let torque: Vec<f64> = s
+        .iter()
+        .map(|s| {
+            let inner = s.wall_loads.iter().find(|l| l.name == "inner cylinder");
+            (inner.expect("inner cylinder load").torque - exact).abs() / exact.abs()
+        })
+        .collect();
+    eprintln!("Taylor-Couette: errors {e:?} orders {o:?}, torque errors {torque:?}");
+    assert!(o[0] >= 1.8, "velocity order {o:?}");
+    assert!(orders(&torque)[0] >= 0.8, "torque errors {torque:?}");
+    assert_eq!(s[1].linear_solver, "bicgstab");
+    assert!(s[1].pressure_matrix_asymmetry > 1e-6 && s[1].viscous_matrix_asymmetry > 1e-6);
+}
+
+/// The standard operators of METHOD.md §4 next to a curved wall: their gradient of a constant,
+/// `2 phi_i sum_j V F_ij x_ij`, is not zero on a lattice cut by a circle, and the projection
+/// amplifies it step after step (measured: relative error 5e3 after four steps). The run stops
+/// at the step where the speed passes `solver.max_speed`, naming step and quantity.
+#[test]
+fn standard_operators_next_to_a_curved_wall_diverge_and_the_run_stops() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/taylor_couette.toml");
+    let sets = [
+        "resolution.n=10".to_string(),
+        "kernel.operators=\"standard\"".to_string(),
+        "particles.motion=\"frozen\"".to_string(),
+        "particles.shifting=\"none\"".to_string(),
+        "solver.max_speed=100".to_string(),
+    ];
+    let cfg = CaseSettings::load(&path, &sets).unwrap();
+    let err = run(&cfg, &RunOptions::default()).expect_err("diverges");
+    let msg = err.to_string();
+    assert!(
+        msg.contains("speed |u|") && msg.contains("diverges"),
+        "{msg}"
+    );
+    assert!(!err.is_input_error());
+}
+
+/// What a user sees of the walls: `markers.vtu` (positions, normals, conditions, split pairs),
+/// `walls.csv` (force and torque per wall at each output step) and one CSV per probe.
+#[test]
+fn wall_markers_loads_and_probes_are_written() {
+    let dir = std::env::temp_dir().join(format!("isph-walls-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/cavity.toml");
+    let sets = [
+        "resolution.n=12".to_string(),
+        "time.t_end=0.125".to_string(),
+    ];
+    let cfg = CaseSettings::load(&path, &sets).unwrap();
+    let opts = RunOptions {
+        out: Some(dir.clone()),
+        ..Default::default()
+    };
+    let summary = run(&cfg, &opts).unwrap();
+    let markers = std::fs::read_to_string(dir.join("markers.vtu")).unwrap();
+    let count = cfg.flow.markers.markers.len();
+    assert!(markers.contains(&format!("NumberOfPoints=\"{count}\"")));
+    for name in ["normal", "wall_velocity", "condition", "split", "face"] {
+        assert!(markers.contains(&format!("Name=\"{name}\"")), "{name}");
+    }
+    // 4 corners, each a split pair: 8 split markers
+    let split = cfg.flow.markers.markers.iter().filter(|m| m.split).count();
+    assert_eq!(split, 8);
+    let loads = std::fs::read_to_string(dir.join("walls.csv")).unwrap();
+    let frames = 2; // t = 0 and the end
+    assert_eq!(loads.lines().count(), 1 + 2 * frames, "{loads}");
+    assert!(loads.contains("\"lid\"") && loads.contains("\"fixed walls\""));
+    assert_eq!(summary.wall_loads.len(), 2);
+    for probe in ["u_vertical_centreline", "v_horizontal_centreline"] {
+        let csv = std::fs::read_to_string(dir.join(format!("probe_{probe}.csv"))).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 17 * frames, "{probe}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The stress integration of `walls.csv` on an exact field: plane Couette flow `u = y` between
+/// a fixed wall at `y = 0` and a wall at `y = 1` moving at 1 (periodic in x), `p = 0`: the
+/// fluid drags the fixed wall forward with force 1 per unit length, the moving one back.
+#[test]
+fn wall_loads_of_an_exact_shear_flow() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/couette.toml");
+    let cfg = CaseSettings::load(&path, &["resolution.n=10".to_string()]).unwrap();
+    let s = isph::case::setup::setup(&cfg);
+    let pos = s.particles.pos.clone();
+    let vel: Vec<[f64; 2]> = pos.iter().map(|p| [p[1], 0.0]).collect();
+    let pressure = vec![0.0; pos.len()];
+    let fluid = isph::flows::loads::FluidState {
+        pos: &pos,
+        vel: &vel,
+        pressure: &pressure,
+    };
+    let m = &s.model;
+    let loads = isph::flows::loads::wall_loads(
+        &cfg.flow.walls,
+        &cfg.flow.markers,
+        &fluid,
+        &m.domain,
+        &m.kernel,
+    );
+    let (fixed, moving) = (&loads[0], &loads[1]);
+    assert!(
+        (fixed.force[0] - 1.0).abs() < 1e-9 && fixed.force[1].abs() < 1e-9,
+        "{fixed:?}"
+    );
+    assert!((moving.force[0] + 1.0).abs() < 1e-9, "{moving:?}");
+}
