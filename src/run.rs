@@ -55,6 +55,8 @@ pub struct Summary {
     pub linear_solver: &'static str,
     /// Particles put back at the minimum distance from a wall over the run (marker walls).
     pub wall_corrections: usize,
+    /// Viscous solves over both components at once (symmetry on inclined or curved walls).
+    pub coupled_viscous_solves: usize,
     /// Solves done by PCG over the run (factor builds choose; a factor serves one step).
     pub pcg_solves: usize,
     /// Solves done by BiCGSTAB.
@@ -170,6 +172,19 @@ fn check_speed(solver: &Solver, limit: f64) -> Result<()> {
         });
     }
     Ok(())
+}
+
+/// The time over which the kinetic energy must change by less than `time.steady_tolerance`
+/// per unit time (dimensionless): one step's change can vanish while the energy oscillates.
+const STEADY_WINDOW: f64 = 1.0;
+
+/// `|KE(t) - KE(t - window)| / window` from the history `(t, KE)`; infinite before `window`.
+fn energy_rate(history: &[(f64, f64)], window: f64) -> f64 {
+    let &(t, e) = history.last().expect("at least the start");
+    let Some(&(t0, e0)) = history.iter().rev().find(|(s, _)| t - s >= window - 1e-12) else {
+        return f64::INFINITY;
+    };
+    (e - e0).abs() / (t - t0)
 }
 
 /// `sum_i V |u_i|^2 / 2` (dimensionless).
@@ -290,16 +305,17 @@ pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         w.frame(cfg, &solver, &total)?;
     }
     let bar = opts.progress.then(|| progress_bar(n_steps, first - 1));
-    let mut energy = kinetic_energy(&solver);
+    let mut energy = vec![(solver.t, kinetic_energy(&solver))];
     let mut steady_at = None;
     for step in first..=n_steps {
         let st = solver.step()?;
         accumulate(&mut total, &st);
         check_speed(&solver, cfg.max_speed)?;
-        let e = kinetic_energy(&solver);
-        let rate = (e - energy).abs() / solver.model.params.dt;
-        energy = e;
-        if cfg.steady_tolerance.is_some_and(|tol| rate < tol) {
+        energy.push((solver.t, kinetic_energy(&solver)));
+        if cfg
+            .steady_tolerance
+            .is_some_and(|tol| energy_rate(&energy, STEADY_WINDOW) < tol)
+        {
             steady_at = Some(solver.t);
         }
         if let (Some(w), Some(e)) = (writer.as_mut(), exact.as_deref()) {
@@ -367,6 +383,7 @@ fn summarize(
             _ => "pcg",
         },
         pcg_solves: total.pcg_solves,
+        coupled_viscous_solves: total.coupled_viscous_solves,
         wall_corrections: total.wall_corrections,
         bicgstab_solves: total.bicgstab_solves,
         pressure_matrix_asymmetry: total.pressure_matrix_asymmetry,
@@ -443,6 +460,7 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
         .viscous_matrix_asymmetry
         .max(st.viscous_matrix_asymmetry);
     total.pcg_solves += st.pcg_solves;
+    total.coupled_viscous_solves += st.coupled_viscous_solves;
     total.wall_corrections += st.wall_corrections;
     total.bicgstab_solves += st.bicgstab_solves;
 }

@@ -36,6 +36,8 @@ fn taylor_couette_converges_to_the_exact_steady_state() {
     assert!(o[0] >= 1.8, "velocity order {o:?}");
     assert!(orders(&torque)[0] >= 0.8, "torque errors {torque:?}");
     assert_eq!(s[1].linear_solver, "bicgstab");
+    // no-slip walls keep the components apart, whatever their shape
+    assert_eq!(s[1].coupled_viscous_solves, 0);
     assert!(s[1].pressure_matrix_asymmetry > 1e-6 && s[1].viscous_matrix_asymmetry > 1e-6);
 }
 
@@ -131,4 +133,30 @@ fn wall_loads_of_an_exact_shear_flow() {
         "{fixed:?}"
     );
     assert!((moving.force[0] + 1.0).abs() < 1e-9, "{moving:?}");
+}
+
+/// A symmetry (free-slip) outer circle: its mirror images mix the velocity components, and
+/// (5.1) is solved as one system over both. Started on its exact steady state
+/// `u_theta = r / 5 + 4 / (5 r)` the run holds it to 1.7% at N = 10 and 1.2% at N = 20: the
+/// mirror of `d(u.t)/dn = 0` across a tangent line ignores the wall's curvature (the normal
+/// component of a rotating field, odd across the line, is even across the circle), a
+/// first-order inconsistency; measured orders 0.54 (10 to 20) and 0.63 (20 to 40).
+#[test]
+fn a_free_slip_circle_couples_the_components_and_holds_its_steady_state() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/taylor_couette_free_outer.toml");
+    let s: Vec<_> = [10, 20]
+        .iter()
+        .map(|n| {
+            let cfg = CaseSettings::load(&path, &[format!("resolution.n={n}")]).unwrap();
+            run(&cfg, &RunOptions::default()).unwrap()
+        })
+        .collect();
+    let e: Vec<f64> = s
+        .iter()
+        .map(|s| s.velocity_error.unwrap().rms_relative.unwrap())
+        .collect();
+    eprintln!("free-slip outer circle: relative errors {e:?}");
+    assert!(s.iter().all(|s| s.coupled_viscous_solves > 0));
+    assert!(e[1] < e[0] && e[1] < 0.02, "{e:?}");
 }

@@ -26,6 +26,40 @@ impl ScalarBc {
     }
 }
 
+/// An image velocity as an affine map of its parent's: `u' = m u + c`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VelocityMap {
+    /// The linear part.
+    pub m: [[f64; 2]; 2],
+    /// The offset.
+    pub c: [f64; 2],
+}
+
+impl VelocityMap {
+    /// `self` after `first`: `m2 (m1 u + c1) + c2`.
+    pub fn after(&self, first: &VelocityMap) -> VelocityMap {
+        let (a, b) = (self.m, first.m);
+        let mut m = [[0.0; 2]; 2];
+        for (r, row) in m.iter_mut().enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = a[r][0] * b[0][c] + a[r][1] * b[1][c];
+            }
+        }
+        let c = [0, 1].map(|r| a[r][0] * first.c[0] + a[r][1] * first.c[1] + self.c[r]);
+        VelocityMap { m, c }
+    }
+
+    /// True when the map mixes the components.
+    pub fn mixes(&self) -> bool {
+        self.m[0][1] != 0.0 || self.m[1][0] != 0.0
+    }
+
+    /// `m u + c`.
+    pub fn apply(&self, u: [f64; 2]) -> [f64; 2] {
+        [0, 1].map(|r| self.m[r][0] * u[0] + self.m[r][1] * u[1] + self.c[r])
+    }
+}
+
 /// What a boundary is, physically.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum BoundaryKind {
@@ -108,6 +142,33 @@ impl Boundary {
                 let mut bc = [ScalarBc::Neumann(0.0); 2];
                 bc[na] = ScalarBc::Dirichlet(0.0);
                 bc
+            }
+        }
+    }
+
+    /// The image velocity as an affine map of the parent's, `u' = m u + c`, at the foot point
+    /// `foot` (the vector form of [`Boundary::velocity_bc`], valid on any line): a rigid wall
+    /// gives `m = -I`, `c = 2 U (+ 2 (dt grad phi . t) t for u*)`; a symmetry line the mirror
+    /// `m = I - 2 n n^T`, `c = 0`, which mixes the components unless `n` is along an axis.
+    pub fn velocity_map(&self, set: FieldSet, dt_grad_phi: Vec2, foot: Vec2) -> VelocityMap {
+        match self.kind {
+            BoundaryKind::RigidWall { .. } => {
+                let bc = self.velocity_bc(set, dt_grad_phi, foot);
+                let c = bc.map(|b| b.affine(0.0).1);
+                VelocityMap {
+                    m: [[-1.0, 0.0], [0.0, -1.0]],
+                    c,
+                }
+            }
+            BoundaryKind::Symmetry => {
+                let n = self.normal;
+                VelocityMap {
+                    m: [
+                        [1.0 - 2.0 * n.x * n.x, -2.0 * n.x * n.y],
+                        [-2.0 * n.y * n.x, 1.0 - 2.0 * n.y * n.y],
+                    ],
+                    c: [0.0; 2],
+                }
             }
         }
     }

@@ -8,7 +8,7 @@
 //! an affine function `sign * f_parent + offset` of its parent's, so it folds into the parent's
 //! column of a sparse system and `A`, `-B` stay symmetric.
 
-use crate::boundary::conditions::{Boundary, ScalarBc};
+use crate::boundary::conditions::{Boundary, ScalarBc, VelocityMap};
 use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
 use crate::geometry::region::Region;
@@ -171,6 +171,29 @@ impl Images {
             })
             .unzip();
         ImageValues { sign, offset }
+    }
+}
+
+impl Images {
+    /// Image velocity maps: `map(boundary, parent, foot)` is the map of one reflection; chains
+    /// compose.
+    pub fn vector_values(
+        &self,
+        map: impl Fn(usize, usize, Vec2) -> VelocityMap,
+    ) -> Vec<VelocityMap> {
+        let identity = VelocityMap {
+            m: [[1.0, 0.0], [0.0, 1.0]],
+            c: [0.0; 2],
+        };
+        self.chain
+            .iter()
+            .zip(&self.parent)
+            .map(|(chain, &parent)| {
+                chain.iter().flatten().fold(identity, |acc, refl| {
+                    map(refl.boundary, parent, refl.foot).after(&acc)
+                })
+            })
+            .collect()
     }
 }
 

@@ -67,8 +67,8 @@ pub struct CaseSettings {
     pub max_speed: f64,
     /// `[[probe]]`: where fields are sampled at every output step.
     pub probes: Vec<Probe>,
-    /// `time.steady_tolerance`: stop once `|d KE / dt|` (kinetic energy `sum V |u|^2 / 2`)
-    /// falls below it; `None` runs to `t_end`.
+    /// `time.steady_tolerance`: stop once the kinetic energy `sum V |u|^2 / 2` changes by less
+    /// than this per unit time over the last time unit; `None` runs to `t_end`.
     pub steady_tolerance: Option<f64>,
     /// `kernel.operators`: `standard` (METHOD.md §4) or `corrected`.
     pub operators: Operators,

@@ -48,28 +48,13 @@ pub(crate) fn tangent_walls(
     Ok((lines, markers, filter))
 }
 
-/// Conditions the method handles: walls stay in place; symmetry only on axis-aligned segments
-/// (elsewhere its images would couple the velocity components).
+/// Conditions the method handles: walls stay in place (symmetry on any wall: its images mix
+/// the velocity components, solved as one system).
 fn check_condition(root: &Reader, i: usize, wall: &Wall) -> Result<()> {
     let key = format!("wall[{i}]");
     let straight = wall.shape.segments();
     match (wall.condition, &straight) {
-        (WallCondition::Symmetry, Some(segs)) => {
-            let inclined = segs.iter().any(|(a, b)| {
-                let d = *b - *a;
-                d.x.abs() > 1e-12 && d.y.abs() > 1e-12
-            });
-            if inclined {
-                let msg = "symmetry on an inclined wall couples the velocity components: \
-                           not supported yet (use no_slip, or an axis-aligned wall)";
-                return Err(root.err(&format!("{key}.condition"), msg));
-            }
-        }
-        (WallCondition::Symmetry, None) => {
-            let msg = "symmetry on a curved wall couples the velocity components: not \
-                       supported yet (use no_slip)";
-            return Err(root.err(&format!("{key}.condition"), msg));
-        }
+        (WallCondition::Symmetry, _) => {}
         (WallCondition::NoSlip(WallMotion::Translation(v)), Some(segs)) => {
             for (a, b) in segs {
                 if v.dot((*b - *a).perp().unit()).abs() > 1e-12 {

@@ -5,6 +5,7 @@
 //! `-B` has `alpha = 0`, `gamma = 2` (so `w_ij = -c_ij`). An image `j'` of parent `p` with value
 //! `s u_p + c` adds `w s` to column `p` and moves `-w c` to the right-hand side.
 
+use crate::boundary::conditions::VelocityMap;
 use crate::boundary::images::{ImageValues, Images};
 use crate::linalg::csr::Csr;
 use crate::sph::neighbours::NeighbourList;
@@ -135,6 +136,55 @@ impl Pattern {
             })
             .collect();
         System { matrix, rhs_shift }
+    }
+}
+
+/// The viscous system over both velocity components at once, for images whose velocity mixes
+/// the components (symmetry on an inclined or curved wall): unknown `c n + i` is component `c`
+/// of particle `i`, and an image `u' = m u_p + c` adds `w m_cd` to column `d n + p` of row
+/// `c n + i` and moves `-w c_c` to the right-hand side. Otherwise as [`Pattern::assemble`].
+pub fn assemble_coupled(
+    list: &NeighbourList,
+    images: &Images,
+    maps: &[VelocityMap],
+    alpha: f64,
+    gamma: f64,
+    coefficients: Option<&[f64]>,
+) -> System {
+    let n = list.len();
+    let rows: Vec<(Vec<(u32, f64)>, f64)> = (0..2 * n)
+        .into_par_iter()
+        .map(|r| {
+            let (c, i) = (r / n, r % n);
+            let start = list.row_start(i);
+            let mut row = Vec::with_capacity(2 * list.row(i).len() + 1);
+            let mut diag = alpha;
+            let mut shift = 0.0;
+            for (k, p) in list.row(i).iter().enumerate() {
+                let w = match coefficients {
+                    None => gamma * p.v * p.f,
+                    Some(cf) => -0.5 * gamma * cf[start + k],
+                };
+                diag -= w;
+                let j = p.j as usize;
+                if j < n {
+                    row.push(((c * n + j) as u32, w));
+                } else {
+                    let (map, parent) = (&maps[j - n], images.parent[j - n]);
+                    for d in 0..2 {
+                        row.push(((d * n + parent) as u32, w * map.m[c][d]));
+                    }
+                    shift -= w * map.c[c];
+                }
+            }
+            row.push(((c * n + i) as u32, diag));
+            (row, shift)
+        })
+        .collect();
+    let (rows, rhs_shift): (Vec<_>, Vec<_>) = rows.into_iter().unzip();
+    System {
+        matrix: Csr::from_rows(rows),
+        rhs_shift,
     }
 }
 
@@ -344,6 +394,78 @@ mod tests {
         let mf = sys.matrix.mul(&f);
         for i in 0..f.len() {
             assert!((mf[i] - sys.rhs_shift[i] + lap[i]).abs() < 1e-9 * lap[i].abs().max(1.0));
+        }
+    }
+
+    /// The coupled system agrees with the explicit operators: with images across an inclined
+    /// symmetry line (their velocity mixes the components), `A u + shift` equals
+    /// `u - gamma/2 lap u` computed component by component with the images' known values.
+    #[test]
+    fn coupled_system_matches_the_explicit_laplacian_on_an_inclined_symmetry_line() {
+        let dx = 0.1;
+        let parts = Particles::lattice(10, 10, dx, [0.0, 0.0]);
+        let domain = Domain {
+            lo: [-1.0, -1.0],
+            hi: [2.0, 2.0],
+            periodic: [false, false],
+        };
+        let (a, b) = (30f64.to_radians().sin(), 30f64.to_radians().cos());
+        let line = Boundary {
+            name: "inclined".into(),
+            point: Vec2::new(0.0, -0.05),
+            normal: Vec2::new(a, -b),
+            kind: BoundaryKind::Symmetry,
+            weight: 1.0,
+        };
+        let kernel = CubicSpline::new(1.5 * dx);
+        let keep: Vec<[f64; 2]> = parts
+            .pos
+            .iter()
+            .copied()
+            .filter(|p| line.inside_distance(*p) > 0.0)
+            .collect();
+        let images = Images::build(&keep, std::slice::from_ref(&line), kernel.support());
+        let mut points = keep.clone();
+        points.extend_from_slice(&images.pos);
+        let cells = CellList::new(points, &domain, kernel.support());
+        let list = NeighbourList::build(&cells, keep.len(), &kernel, |_| dx * dx);
+        let set = crate::boundary::conditions::FieldSet::Velocity;
+        let maps = images.vector_values(|_, _, foot| line.velocity_map(set, Vec2::default(), foot));
+        assert!(maps.iter().any(|m| m.mixes()));
+        let n = keep.len();
+        let u: Vec<[f64; 2]> = keep
+            .iter()
+            .map(|p| [1.0 + p[0] * p[1], p[0] - 2.0 * p[1]])
+            .collect();
+        let gamma = 0.3;
+        let sys = assemble_coupled(&list, &images, &maps, 1.0, gamma, None);
+        let x: Vec<f64> = (0..2 * n).map(|r| u[r % n][r / n]).collect();
+        let ax = sys.matrix.mul(&x);
+        for c in 0..2 {
+            let real: Vec<f64> = u.iter().map(|v| v[c]).collect();
+            let values: Vec<[f64; 2]> = maps
+                .iter()
+                .zip(&images.parent)
+                .map(|(m, &p)| m.apply(u[p]))
+                .collect();
+            let vals = ImageValues {
+                sign: vec![0.0; values.len()],
+                offset: values.iter().map(|v| v[c]).collect(),
+            };
+            let ext = crate::boundary::images::Extended {
+                real: &real,
+                images: &images,
+                values: &vals,
+            };
+            let lap = crate::sph::operators::laplacian(&list, ext);
+            for i in 0..n {
+                let expect = real[i] - 0.5 * gamma * lap[i];
+                let got = ax[c * n + i] - sys.rhs_shift[c * n + i];
+                assert!(
+                    (got - expect).abs() < 1e-10 * (1.0 + expect.abs()),
+                    "{c} {i}: {got} vs {expect}"
+                );
+            }
         }
     }
 }

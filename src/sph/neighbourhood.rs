@@ -1,6 +1,6 @@
 //! One particle configuration: its images, cell list and neighbour list.
 
-use crate::boundary::conditions::{Boundary, FieldSet, ScalarBc};
+use crate::boundary::conditions::{Boundary, FieldSet, ScalarBc, VelocityMap};
 use crate::boundary::images::{Extended, ImageValues, Images};
 use crate::boundary::tangents::{ImageMethod, TangentWalls};
 use crate::geometry::domain::Domain;
@@ -300,6 +300,48 @@ impl Neighbourhood {
     ) -> ImageValues {
         self.images
             .values(|b, p, foot| boundaries[b].velocity_bc(set, dt_grad_phi(b, p), foot)[comp])
+    }
+
+    /// Image velocity maps for the field set `set` (the vector form of `velocity_values`).
+    pub fn velocity_maps(
+        &self,
+        boundaries: &[Boundary],
+        set: FieldSet,
+        dt_grad_phi: impl Fn(usize, usize) -> Vec2,
+    ) -> Vec<VelocityMap> {
+        self.images
+            .vector_values(|b, p, foot| boundaries[b].velocity_map(set, dt_grad_phi(b, p), foot))
+    }
+
+    /// Image values of both components of a known velocity field `u` through `maps`, as
+    /// offsets (sign 0): for the explicit operators when the maps mix the components.
+    pub fn known_velocity_values(&self, maps: &[VelocityMap], u: &[[f64; 2]]) -> [ImageValues; 2] {
+        let values: Vec<[f64; 2]> = maps
+            .iter()
+            .zip(&self.images.parent)
+            .map(|(m, &p)| m.apply(u[p]))
+            .collect();
+        [0, 1].map(|c| ImageValues {
+            sign: vec![0.0; values.len()],
+            offset: values.iter().map(|v| v[c]).collect(),
+        })
+    }
+
+    /// Image values of both components of the known velocity field `u` (the wall values of
+    /// `u^n` or `u^{n+1}`): per component as [`Neighbourhood::velocity_values`] when no image
+    /// mixes the components, else from the full maps.
+    pub fn wall_velocity_values(
+        &self,
+        boundaries: &[Boundary],
+        u: &[[f64; 2]],
+    ) -> [ImageValues; 2] {
+        let maps = self.velocity_maps(boundaries, FieldSet::Velocity, |_, _| Vec2::default());
+        if maps.iter().any(VelocityMap::mixes) {
+            return self.known_velocity_values(&maps, u);
+        }
+        [0, 1].map(|c| {
+            self.velocity_values(boundaries, FieldSet::Velocity, c, |_, _| Vec2::default())
+        })
     }
 
     /// Image values of `phi` (and of the pressure).

@@ -112,6 +112,9 @@ pub struct StepStats {
     /// Particles put back at the minimum distance from a wall after the step.
     #[serde(default)]
     pub wall_corrections: usize,
+    /// Viscous solves over both components at once (images mixing the components).
+    #[serde(default)]
+    pub coupled_viscous_solves: usize,
     /// Solves done by PCG (symmetric matrices).
     #[serde(default)]
     pub pcg_solves: usize,

@@ -1,11 +1,12 @@
 //! The projection of METHOD.md §5 on one configuration: eqs. (5.1)–(5.4).
 
-use crate::boundary::conditions::FieldSet;
+use crate::boundary::conditions::{FieldSet, VelocityMap};
 use crate::boundary::images::ImageValues;
 use crate::error::{Error, Result};
 use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::Csr;
 use crate::linalg::krylov::Factor;
+use crate::sph::assembly::assemble_coupled;
 use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use crate::time::model::{Model, StepStats};
 use crate::timings::{Phase, Timings};
@@ -107,6 +108,12 @@ impl Projection<'_> {
                     .map(|(a, b)| [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])])
                     .collect::<Vec<_>>()
             });
+        let maps = conf.velocity_maps(&m.boundaries, FieldSet::Intermediate, |_, p| {
+            Vec2::from(start.dt_gphi[p])
+        });
+        if maps.iter().any(VelocityMap::mixes) {
+            return self.coupled_intermediate_velocity(start, guess, &maps, grad_q.as_deref());
+        }
         let mut ustar = [Vec::new(), Vec::new()];
         let mut values = [ImageValues::default(), ImageValues::default()];
         for c in 0..2 {
@@ -133,6 +140,46 @@ impl Projection<'_> {
             ustar[c] = x;
             values[c] = vals;
         }
+        Ok((ustar, values))
+    }
+
+    /// (5.1) as one system over both components, when images mix them (symmetry on an
+    /// inclined or curved wall).
+    fn coupled_intermediate_velocity(
+        &mut self,
+        start: &StepStart,
+        guess: Option<&Projected>,
+        maps: &[VelocityMap],
+        grad_q: Option<&[[f64; 2]]>,
+    ) -> Result<([Vec<f64>; 2], [ImageValues; 2])> {
+        let (m, conf) = (self.model, self.conf);
+        let coef = m.params.dt / m.re;
+        let n = conf.n();
+        let sys = self.timings.time(Phase::Assembly, || {
+            let c = conf.laplacian_coefficients(m.params.operators);
+            assemble_coupled(&conf.list, &conf.images, maps, 1.0, coef, c)
+        });
+        let mut rhs: Vec<f64> = start.rhs0.concat();
+        for (r, s) in rhs.iter_mut().zip(&sys.rhs_shift) {
+            *r += s;
+        }
+        if let Some(g) = grad_q {
+            for (r, value) in rhs.iter_mut().enumerate() {
+                *value -= coef * g[r % n][r / n];
+            }
+        }
+        let mut x = match guess {
+            Some(g) => g.ustar.concat(),
+            None => start.u_n.concat(),
+        };
+        let its = self.solve(&sys.matrix, &rhs, &mut x, 0, "viscous (coupled)")?;
+        self.stats.viscous_iterations += its;
+        self.stats.viscous_solves += 1;
+        self.stats.coupled_viscous_solves += 1;
+        check_finite(self.step, "u*", 1, x.iter().copied())?;
+        let ustar = [x[..n].to_vec(), x[n..].to_vec()];
+        let field: Vec<[f64; 2]> = (0..n).map(|i| [ustar[0][i], ustar[1][i]]).collect();
+        let values = conf.known_velocity_values(maps, &field);
         Ok((ustar, values))
     }
 

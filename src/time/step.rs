@@ -1,11 +1,9 @@
 //! One time step of METHOD.md §2, §5 and §6: PMIII or PMII projection with Crank–Nicolson
 //! viscosity and the implicit position update.
 
-use crate::boundary::conditions::FieldSet;
 use crate::boundary::tangents::ImageMethod;
 use crate::error::{Error, Result};
 use crate::geometry::domain::Domain;
-use crate::geometry::vec2::Vec2;
 use crate::linalg::krylov::Factor;
 use crate::sph::neighbourhood::{ImageChoices, Neighbourhood};
 use crate::sph::particles::Particles;
@@ -175,9 +173,7 @@ impl Solver {
     fn max_divergence(&self, conf: &Neighbourhood, vel: &[[f64; 2]]) -> f64 {
         let m = &self.model;
         let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
-        let vals = [0, 1].map(|c| {
-            conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| Vec2::default())
-        });
+        let vals = conf.wall_velocity_values(&m.boundaries, vel);
         let div = conf.divergence(
             m.params.operators,
             conf.extend(&comps[0], &vals[0]),
@@ -206,11 +202,8 @@ impl Solver {
                 }
             }
             let comps: [Vec<f64>; 2] = [0, 1].map(|c| out.vel.iter().map(|v| v[c]).collect());
-            let carried = [0, 1].map(|c| {
-                let vals = conf
-                    .velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| Vec2::default());
-                carry(&conf.list, conf.extend(&comps[c], &vals), &dr)
-            });
+            let vals = conf.wall_velocity_values(&m.boundaries, &out.vel);
+            let carried = [0, 1].map(|c| carry(&conf.list, conf.extend(&comps[c], &vals[c]), &dr));
             out.vel = carried[0]
                 .iter()
                 .zip(&carried[1])
@@ -277,11 +270,10 @@ impl Solver {
         let t_half = self.t + 0.5 * dt;
         self.timings.time(Phase::Assembly, || {
             let force: Vec<[f64; 2]> = x.iter().map(|p| m.body_force.at(*p, t_half)).collect();
+            let vals = conf.wall_velocity_values(&m.boundaries, u);
             [0, 1].map(|c| {
                 let real: Vec<f64> = u.iter().map(|v| v[c]).collect();
-                let vals = conf
-                    .velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| Vec2::default());
-                let lap = conf.laplacian(m.params.operators, conf.extend(&real, &vals));
+                let lap = conf.laplacian(m.params.operators, conf.extend(&real, &vals[c]));
                 real.iter()
                     .zip(lap)
                     .zip(&force)
@@ -313,9 +305,7 @@ impl Solver {
     ) -> Result<Vec<[f64; 2]>> {
         let m = &self.model;
         let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
-        let vals = [0, 1].map(|c| {
-            conf.velocity_values(&m.boundaries, FieldSet::Velocity, c, |_, _| Vec2::default())
-        });
+        let vals = conf.wall_velocity_values(&m.boundaries, vel);
         let traj = Trajectory {
             x_n: &self.particles.pos,
             u_n: &self.particles.vel,
