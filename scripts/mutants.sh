@@ -13,9 +13,14 @@ mutations=(
   "skip the phi solve (u^{n+1} = u*)|src/time/projection.rs|s/let vel = self.corrected_velocity\(&ustar, &phi, &phi_vals\)\?;/let vel = self.corrected_velocity(&ustar, &vec![0.0; phi.len()], &phi_vals)?;/"
   "p^{n+1/2} = 0|src/time/projection.rs|s/let pressure = self.pressure\(start.q.as_deref\(\), &phi, &div\);/let pressure = vec![0.0; phi.len()];/"
   "PMII with q = 0|src/time/step.rs|s/\.then\(\|\| self\.particles\.pressure\.clone\(\)\)/.then(|| vec![0.0; self.particles.pressure.len()])/"
-  "drop the wall term dt dphi~/dtau (§8)|src/time/projection.rs|s/start\.dt_gphi\[p\]\[1 - m\.boundaries\[b\]\.normal_axis\(\)\]/0.0/"
+  "drop the wall term dt dphi~/dtau (§8)|src/time/projection.rs|s/Vec2::from\(start\.dt_gphi\[p\]\)/Vec2::default()/"
   "one outer position iteration only|src/time/step.rs|s/if change <= self\.model\.params\.position_tolerance \* dx \{/if true {/"
   "PMII grad q on x^{n+1} only (no path midpoint)|src/time/projection.rs|s/\.map\(\|\(a, b\)\| \[0\.5 \* \(a\[0\] \+ b\[0\]\), 0\.5 \* \(a\[1\] \+ b\[1\]\)\]\)/.map(|(a, _b)| [a[0], a[1]])/"
+  "tangent images shared per parent, not per face (§7 step 5)|src/sph/image_filter.rs|s/\(self\.images\.parent\[m\], self\.walls\.face\[self\.images\.line\(m\)\]\)/(self.images.parent[m], 0)/"
+  "no path test (§7 step 4)|src/sph/image_filter.rs|s/\.filter\(\|p\| \(p\.j as usize\) < n && hidden\(/.filter(|p| (p.j as usize) < n \&\& false \&\& hidden(/"
+  "no marker-in-support filter (§7 step 4)|src/sph/image_filter.rs|s/in_support\(k\) && seen/seen/"
+  "coupled system without its mixing terms|src/sph/assembly.rs|s/row\.push\(\(\(d \* n \+ parent\) as u32, w \* map\.m\[c\]\[d\]\)\);/row.push(((d * n + parent) as u32, if c == d { w * map.m[c][d] } else { 0.0 }));/"
+  "wall motion ignored at the image foot point (§8)|src/boundary/conditions.rs|s/let mut value = motion\.velocity_at\(foot\);/let mut value = Vec2::default();/"
   "explicit Euler positions|src/time/position.rs|s/0\.5 \* traj\.dt \* \(un\[(\d)\] \+ u\[\d\] \+ shift\[\d\]\)/traj.dt * un[\$1]/"
 )
 printf '| mutation | applied | suite | failing tests |\n|---|---|---|---|\n'
