@@ -5,7 +5,9 @@ use crate::case::settings::Units;
 use crate::case::setup::setup;
 use crate::error::Result;
 use crate::flows::exact::ExactSolution;
-use crate::flows::loads::{loads_csv_rows, wall_loads, FluidState, WallLoad, LOADS_HEADER};
+use crate::flows::loads::{
+    loads_csv_rows, steady_volume_loads, wall_loads, Balance, FluidState, WallLoad, LOADS_HEADER,
+};
 use crate::flows::metrics::{field_errors, FieldErrors, PressureError, VelocityError};
 use crate::io::checkpoint::Checkpoint;
 use crate::io::history::ErrorHistory;
@@ -142,15 +144,19 @@ pub fn loads_now(cfg: &CaseSettings, solver: &Solver) -> Vec<WallLoad> {
         pos: &p.pos,
         vel: &p.vel,
         pressure: &p.pressure,
+        volume: p.volume,
     };
     let m = &solver.model;
-    wall_loads(
-        &cfg.flow.walls,
-        &cfg.flow.markers,
-        &fluid,
-        &m.domain,
-        &m.kernel,
-    )
+    let (walls, markers) = (&cfg.flow.walls, &cfg.flow.markers);
+    let mut loads = wall_loads(walls, markers, &fluid, &m.domain, &m.kernel);
+    let t = solver.t;
+    let force = |x: [f64; 2]| m.body_force.at(x, t);
+    let balance = Balance {
+        re: m.re,
+        force: &force,
+    };
+    steady_volume_loads(&mut loads, markers, &fluid, &m.domain, &m.kernel, &balance);
+    loads
 }
 
 /// Stops a diverging run: the step where some particle's speed first exceeds `limit`.

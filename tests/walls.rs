@@ -18,21 +18,34 @@ fn tc(n: usize, extra: &[&str]) -> isph::run::Summary {
 /// (expected 2, target 1.8; measured 2.08), the matrices are not symmetric and BiCGSTAB ran,
 /// and the torque on the inner cylinder converges to `-4 pi B = -16 pi / 3` at first order at
 /// least (it is the wall stress of a fit of the particle velocities: its error is the velocity
-/// error over `h`; measured 24% and 12%).
+/// error over `h`; measured 24% and 12%), while its volume form converges at second order.
 #[test]
 fn taylor_couette_converges_to_the_exact_steady_state() {
     let s: Vec<_> = [10, 20].iter().map(|&n| tc(n, &[])).collect();
     let e: Vec<f64> = s.iter().map(|s| s.velocity_error.unwrap().rms).collect();
     let o = orders(&e);
     let exact = -16.0 * std::f64::consts::PI / 3.0;
+    let inner = |s: &isph::run::Summary| {
+        s.wall_loads
+            .iter()
+            .find(|l| l.name == "inner cylinder")
+            .expect("inner cylinder load")
+            .clone()
+    };
     let torque: Vec<f64> = s
         .iter()
-        .map(|s| {
-            let inner = s.wall_loads.iter().find(|l| l.name == "inner cylinder");
-            (inner.expect("inner cylinder load").torque - exact).abs() / exact.abs()
-        })
+        .map(|s| (inner(s).torque - exact).abs() / exact.abs())
         .collect();
-    eprintln!("Taylor-Couette: errors {e:?} orders {o:?}, torque errors {torque:?}");
+    // the volume form of the steady balance: second order (measured 2.9%, 0.23%: order 3.6)
+    let volume: Vec<f64> = s
+        .iter()
+        .map(|s| (inner(s).volume_torque - exact).abs() / exact.abs())
+        .collect();
+    eprintln!("Taylor-Couette: errors {e:?} orders {o:?}, torque errors {torque:?} {volume:?}");
+    assert!(
+        orders(&volume)[0] >= 1.8 && volume[1] < 0.01,
+        "volume torque errors {volume:?}"
+    );
     assert!(o[0] >= 1.8, "velocity order {o:?}");
     assert!(orders(&torque)[0] >= 0.8, "torque errors {torque:?}");
     assert_eq!(s[1].linear_solver, "bicgstab");
@@ -118,21 +131,27 @@ fn wall_loads_of_an_exact_shear_flow() {
         pos: &pos,
         vel: &vel,
         pressure: &pressure,
+        volume: s.particles.volume,
     };
     let m = &s.model;
-    let loads = isph::flows::loads::wall_loads(
-        &cfg.flow.walls,
-        &cfg.flow.markers,
-        &fluid,
-        &m.domain,
-        &m.kernel,
-    );
+    let (walls, markers) = (&cfg.flow.walls, &cfg.flow.markers);
+    let mut loads = isph::flows::loads::wall_loads(walls, markers, &fluid, &m.domain, &m.kernel);
+    let no_force = |_: [f64; 2]| [0.0; 2];
+    let balance = isph::flows::loads::Balance {
+        re: m.re,
+        force: &no_force,
+    };
+    use isph::flows::loads::steady_volume_loads;
+    steady_volume_loads(&mut loads, markers, &fluid, &m.domain, &m.kernel, &balance);
     let (fixed, moving) = (&loads[0], &loads[1]);
     assert!(
         (fixed.force[0] - 1.0).abs() < 1e-9 && fixed.force[1].abs() < 1e-9,
         "{fixed:?}"
     );
     assert!((moving.force[0] + 1.0).abs() < 1e-9, "{moving:?}");
+    // the volume form: exact too (the test weight is linear between straight walls)
+    assert!((fixed.volume_force[0] - 1.0).abs() < 1e-9, "{fixed:?}");
+    assert!((moving.volume_force[0] + 1.0).abs() < 1e-9, "{moving:?}");
 }
 
 /// A symmetry (free-slip) outer circle: its mirror images mix the velocity components, and

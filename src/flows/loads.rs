@@ -3,6 +3,12 @@
 //! least-squares quadratic fit of the fluid particles around it (the wall velocity imposed at
 //! the marker on a no-slip wall), integrated with the marker's share of the wall length.
 //! Torques are about the centre of an arc or circle, about the origin for straight pieces.
+//!
+//! The wall stress inherits the velocity error divided by `h` (first order where the velocity
+//! is second order). For steady flows the loads also come from the volume form of the
+//! momentum balance (a test field `W = psi e` equal to the direction `e` on the wall and 0 on
+//! the others): `F . e = -sum_i V_i [sigma_i : grad W_i + Re (u_i . grad u_i - f_i) . W_i]`,
+//! whose particle errors average out (second order where the velocity is).
 
 use crate::boundary::markers::MarkerSet;
 use crate::geometry::cells::CellList;
@@ -29,6 +35,11 @@ pub struct WallLoad {
     pub centre: [f64; 2],
     /// Markers whose fit failed (too few fluid neighbours); they add nothing.
     pub markers_skipped: usize,
+    /// The force from the volume (weak) form of the steady momentum balance, see
+    /// [`steady_volume_loads`].
+    pub volume_force: [f64; 2],
+    /// The torque from the same.
+    pub volume_torque: f64,
 }
 
 /// The fluid particles of one instant.
@@ -39,6 +50,8 @@ pub struct FluidState<'a> {
     pub vel: &'a [[f64; 2]],
     /// Pressures.
     pub pressure: &'a [f64],
+    /// Volume of a particle.
+    pub volume: f64,
 }
 
 /// The loads on every wall of `walls`, from `fluid` and the `markers` placed on the walls.
@@ -103,6 +116,112 @@ pub fn wall_loads(
         ];
     }
     loads
+}
+
+/// The fluid's momentum balance data: Reynolds number and body force `f(x)`.
+pub struct Balance<'a> {
+    /// Reynolds number.
+    pub re: f64,
+    /// Body force at a position (dimensionless).
+    pub force: &'a (dyn Fn([f64; 2]) -> [f64; 2] + Sync),
+}
+
+/// Fills `volume_force` and `volume_torque` of `loads` (steady flows): see the module text.
+/// `psi = d_other / (d_this + d_other)` from the distances to the nearest marker of the wall
+/// and of every other wall (outlines; `1 - d_this / L` with `L` the box diagonal when there is no other).
+pub fn steady_volume_loads(
+    loads: &mut [WallLoad],
+    markers: &MarkerSet,
+    fluid: &FluidState,
+    domain: &Domain,
+    kernel: &CubicSpline,
+    balance: &Balance,
+) {
+    let cells = CellList::new(fluid.pos.to_vec(), domain, kernel.support());
+    let n = fluid.pos.len();
+    let (ux, uy): (Vec<f64>, Vec<f64>) = fluid.vel.iter().map(|u| (u[0], u[1])).unzip();
+    let h = kernel.h();
+    // velocity gradients, pressure and neighbours of every particle
+    let local: Vec<Option<([[f64; 2]; 2], f64, Vec<(usize, [f64; 2], f64)>)>> = (0..n)
+        .map(|i| {
+            let near = around(&cells, n, kernel, fluid.pos[i]);
+            let (fx, fy) = (fit(&near, h, &ux, None)?, fit(&near, h, &uy, None)?);
+            Some(([[fx[1], fx[2]], [fy[1], fy[2]]], fluid.pressure[i], near))
+        })
+        .collect();
+    let diagonal = Vec2::new(domain.length(0), domain.length(1)).norm();
+    for (w, load) in loads.iter_mut().enumerate() {
+        let psi: Vec<f64> = fluid
+            .pos
+            .iter()
+            .map(|p| test_weight(markers, w, *p, domain, diagonal))
+            .collect();
+        let centre = Vec2::from(load.centre);
+        let mut totals = [0.0; 3];
+        for (i, loc) in local.iter().enumerate() {
+            let Some((g, p, near)) = loc else { continue };
+            let Some(fp) = fit(near, h, &psi, None) else {
+                continue;
+            };
+            let x = Vec2::from(fluid.pos[i]);
+            let u = fluid.vel[i];
+            let accel = [0, 1].map(|a| u[0] * g[a][0] + u[1] * g[a][1]);
+            let f = (balance.force)(fluid.pos[i]);
+            let grad_psi = [fp[1], fp[2]];
+            let arm = x - centre;
+            // test directions: e_x, e_y and the rotation (x - c)^perp, with their gradients
+            let rot = [-arm.y, arm.x];
+            let rot_grad = [[0.0, -1.0], [1.0, 0.0]];
+            let dirs: [([f64; 2], [[f64; 2]; 2]); 3] = [
+                ([1.0, 0.0], [[0.0; 2]; 2]),
+                ([0.0, 1.0], [[0.0; 2]; 2]),
+                (rot, rot_grad),
+            ];
+            for (k, (e, de)) in dirs.iter().enumerate() {
+                // W = psi e: grad W_ab = e_a d_b psi + psi d_b e_a
+                let gw = |a: usize, b: usize| e[a] * grad_psi[b] + psi[i] * de[a][b];
+                let div_w = gw(0, 0) + gw(1, 1);
+                let shear: f64 = (0..2)
+                    .flat_map(|a| (0..2).map(move |b| (a, b)))
+                    .map(|(a, b)| (g[a][b] + g[b][a]) * gw(a, b))
+                    .sum();
+                let inertia: f64 = (0..2).map(|a| (accel[a] - f[a]) * psi[i] * e[a]).sum();
+                totals[k] -= fluid_volume(fluid) * (-p * div_w + shear + balance.re * inertia);
+            }
+        }
+        load.volume_force = [totals[0], totals[1]];
+        load.volume_torque = totals[2];
+    }
+}
+
+/// Every particle's volume (uniform).
+fn fluid_volume(fluid: &FluidState) -> f64 {
+    fluid.volume
+}
+
+/// `psi` of wall `w` at `p`: 1 on it, 0 on the other walls; distances to the wall outline
+/// (the chords between markers).
+fn test_weight(markers: &MarkerSet, w: usize, p: [f64; 2], domain: &Domain, diagonal: f64) -> f64 {
+    let (mut own, mut other) = (f64::MAX, f64::MAX);
+    for c in &markers.chords {
+        let wall = markers.markers[c[0] as usize].wall;
+        let (a, b) = markers.chord_ends(c, domain);
+        // the copy of p next to the chord
+        let q = a + Vec2::from(domain.min_image(p, a.to_array()));
+        let d = b - a;
+        let t = ((q - a).dot(d) / d.dot(d)).clamp(0.0, 1.0);
+        let dist = (q - (a + d * t)).norm();
+        if wall == w {
+            own = own.min(dist);
+        } else {
+            other = other.min(dist);
+        }
+    }
+    if other == f64::MAX {
+        (1.0 - own / diagonal).max(0.0)
+    } else {
+        other / (own + other)
+    }
 }
 
 fn torque_centre(shape: &WallShape) -> [f64; 2] {
