@@ -57,6 +57,18 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         restart: Option<PathBuf>,
     },
+    /// Compare cavity runs (cases/cavity.toml) with Ghia, Ghia & Shin (1982): the largest
+    /// deviation on each centre-line, cavity_u.png and cavity_v.png.
+    #[command(after_help = "Example:\n  \
+        isph validate-cavity out/cavity50 out/cavity100 --out docs/walls")]
+    ValidateCavity {
+        /// Run folders (each with its probe_*.csv), labelled by their folder name.
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Where the PNGs go.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// The error study of METHOD.md §10 on a case with an exact solution.
     #[command(after_help = "Examples:\n  \
         isph study k-scan cases/poiseuille.toml --k 1.0:3.0:0.02 --n 10,20,40,80 --out DIR\n  \
@@ -201,7 +213,27 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Study { kind } => study(kind, progress),
+        Command::ValidateCavity { runs, out } => validate_cavity(&runs, &out),
     }
+}
+
+fn validate_cavity(runs: &[PathBuf], out: &std::path::Path) -> anyhow::Result<()> {
+    use isph::study::ghia::{compare, plot};
+    make_output_dir(out)?;
+    let mut all = Vec::new();
+    println!("run | step | max |u - Ghia| on x = 0.5 | max |v - Ghia| on y = 0.5");
+    for dir in runs {
+        let c = compare(dir)?;
+        let label = dir
+            .file_name()
+            .map_or("run".into(), |n| n.to_string_lossy().to_string());
+        let [du, dv] = c.max_deviation;
+        println!("{label} | {} | {du:.4} | {dv:.4}", c.step);
+        all.push((label, c));
+    }
+    plot(out, &all)?;
+    println!("wrote {}/cavity_u.png and cavity_v.png", out.display());
+    Ok(())
 }
 
 /// Creates the output folder up front: a path that cannot be one is bad input (exit code 2).

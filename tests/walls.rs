@@ -113,6 +113,13 @@ fn wall_markers_loads_and_probes_are_written() {
         let csv = std::fs::read_to_string(dir.join(format!("probe_{probe}.csv"))).unwrap();
         assert_eq!(csv.lines().count(), 1 + 17 * frames, "{probe}");
     }
+    // the comparison with Ghia et al. reads them back (deviations at this resolution and time
+    // are large: the flow has barely started)
+    let c = isph::study::ghia::compare(&dir).unwrap();
+    assert_eq!((c.u.len(), c.v.len()), (17, 17));
+    assert!(c.max_deviation.iter().all(|d| d.is_finite() && *d > 0.0));
+    isph::study::ghia::plot(&dir, &[("n12".into(), c)]).unwrap();
+    assert!(dir.join("cavity_u.png").exists() && dir.join("cavity_v.png").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -126,6 +126,9 @@ pub struct Balance<'a> {
     pub force: &'a (dyn Fn([f64; 2]) -> [f64; 2] + Sync),
 }
 
+/// A particle's velocity gradient, pressure and fluid neighbours.
+type Local = ([[f64; 2]; 2], f64, Vec<(usize, [f64; 2], f64)>);
+
 /// Fills `volume_force` and `volume_torque` of `loads` (steady flows): see the module text.
 /// `psi = d_other / (d_this + d_other)` from the distances to the nearest marker of the wall
 /// and of every other wall (outlines; `1 - d_this / L` with `L` the box diagonal when there is no other).
@@ -142,7 +145,7 @@ pub fn steady_volume_loads(
     let (ux, uy): (Vec<f64>, Vec<f64>) = fluid.vel.iter().map(|u| (u[0], u[1])).unzip();
     let h = kernel.h();
     // velocity gradients, pressure and neighbours of every particle
-    let local: Vec<Option<([[f64; 2]; 2], f64, Vec<(usize, [f64; 2], f64)>)>> = (0..n)
+    let local: Vec<Option<Local>> = (0..n)
         .map(|i| {
             let near = around(&cells, n, kernel, fluid.pos[i]);
             let (fx, fy) = (fit(&near, h, &ux, None)?, fit(&near, h, &uy, None)?);

@@ -1,4 +1,5 @@
 //! The error study of METHOD.md §10: jobs over (scheme, motion, N, k) and their reports.
 
+pub mod ghia;
 pub mod jobs;
 pub mod report;

@@ -1,0 +1,155 @@
+//! The lid-driven cavity against Ghia, Ghia & Shin (1982), J. Comput. Phys. 48:387-411,
+//! Tables I and II (Re = 100; `validation/cavity/`): the last frame of a run's centre-line
+//! probes, the deviation at each of the 17 + 17 points, and a PNG of both profiles.
+
+use crate::error::{Error, Result};
+use crate::io::plot::{line_plot, Curve, PlotSpec};
+use plotters::prelude::SeriesLabelPosition;
+use std::path::Path;
+
+const GHIA_U: &str =
+    include_str!("../../validation/cavity/ghia1982_re100_u_vertical_centreline.csv");
+const GHIA_V: &str =
+    include_str!("../../validation/cavity/ghia1982_re100_v_horizontal_centreline.csv");
+
+/// `(coordinate, value)` rows of a reference table (comment lines start with `#`).
+pub fn reference(text: &str) -> Vec<(f64, f64)> {
+    text.lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .filter_map(|l| {
+            let (a, b) = l.split_once(',')?;
+            Some((a.trim().parse().ok()?, b.trim().parse().ok()?))
+        })
+        .collect()
+}
+
+/// Ghia's `u` on `x = 0.5` (by `y`) and `v` on `y = 0.5` (by `x`).
+pub fn ghia() -> [Vec<(f64, f64)>; 2] {
+    [reference(GHIA_U), reference(GHIA_V)]
+}
+
+/// One run's comparison.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CavityComparison {
+    /// `(y, u)` of the run on `x = 0.5`, Ghia's points in order.
+    pub u: Vec<(f64, f64)>,
+    /// `(x, v)` on `y = 0.5`.
+    pub v: Vec<(f64, f64)>,
+    /// Largest `|u - u_Ghia|` and `|v - v_Ghia|` (lid speeds).
+    pub max_deviation: [f64; 2],
+    /// The step of the frame compared.
+    pub step: usize,
+}
+
+/// The last frame of `probe_<name>.csv` in `dir`: `(step, [(x, y, u, v)])`.
+fn last_frame(dir: &Path, name: &str) -> Result<(usize, Vec<[f64; 4]>)> {
+    let path = dir.join(format!("probe_{name}.csv"));
+    let bad = |message: String| Error::Argument {
+        flag: path.display().to_string(),
+        message,
+    };
+    let text = std::fs::read_to_string(&path).map_err(|e| bad(format!("cannot read: {e}")))?;
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let last = rows.iter().map(|r| r[0]).fold(f64::NAN, f64::max);
+    let frame: Vec<[f64; 4]> = rows
+        .iter()
+        .filter(|r| r.len() >= 7 && r[0] == last)
+        .map(|r| [r[3], r[4], r[5], r[6]])
+        .collect();
+    if frame.is_empty() {
+        return Err(bad("no probe rows (not a cavity run?)".into()));
+    }
+    Ok((last as usize, frame))
+}
+
+/// Compares the run in `dir` (written by `cases/cavity.toml`) with Ghia's tables.
+pub fn compare(dir: &Path) -> Result<CavityComparison> {
+    let [gu, gv] = ghia();
+    let (step, pu) = last_frame(dir, "u_vertical_centreline")?;
+    let (_, pv) = last_frame(dir, "v_horizontal_centreline")?;
+    if pu.len() != gu.len() || pv.len() != gv.len() {
+        return Err(Error::Argument {
+            flag: dir.display().to_string(),
+            message: format!(
+                "probes have {} and {} points, Ghia's tables 17 and 17",
+                pu.len(),
+                pv.len()
+            ),
+        });
+    }
+    let u: Vec<(f64, f64)> = pu.iter().map(|r| (r[1], r[2])).collect();
+    let v: Vec<(f64, f64)> = pv.iter().map(|r| (r[0], r[3])).collect();
+    let dev = |run: &[(f64, f64)], g: &[(f64, f64)]| {
+        run.iter()
+            .zip(g)
+            .map(|(a, b)| (a.1 - b.1).abs())
+            .fold(0.0, f64::max)
+    };
+    Ok(CavityComparison {
+        max_deviation: [dev(&u, &gu), dev(&v, &gv)],
+        u,
+        v,
+        step,
+    })
+}
+
+/// `cavity_u.png` and `cavity_v.png` in `out`: each run's profile (labelled) and Ghia's points.
+pub fn plot(out: &Path, runs: &[(String, CavityComparison)]) -> Result<()> {
+    let [gu, gv] = ghia();
+    let sorted = |mut p: Vec<(f64, f64)>| {
+        p.sort_by(|a, b| a.0.total_cmp(&b.0));
+        p
+    };
+    for (k, (name, reference, axis)) in [("u", gu, "y"), ("v", gv, "x")].into_iter().enumerate() {
+        let mut curves: Vec<Curve> = runs
+            .iter()
+            .map(|(label, c)| Curve {
+                label: label.clone(),
+                points: sorted(if k == 0 { c.u.clone() } else { c.v.clone() }),
+                guide: false,
+            })
+            .collect();
+        curves.push(Curve {
+            label: "Ghia, Ghia & Shin (1982)".into(),
+            points: sorted(reference),
+            guide: true,
+        });
+        let title =
+            format!("lid-driven cavity, Re = 100: {name} on the centre-line ({axis} along it)");
+        let spec = PlotSpec {
+            title: &title,
+            x_label: axis,
+            y_label: name,
+            log_x: false,
+            log_y: false,
+            legend: SeriesLabelPosition::LowerRight,
+        };
+        line_plot(&out.join(format!("cavity_{name}.png")), &spec, &curves)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tables_hold_seventeen_points_each_with_the_lid_and_the_walls() {
+        let [u, v] = ghia();
+        assert_eq!((u.len(), v.len()), (17, 17));
+        assert_eq!(u[0], (1.0, 1.0));
+        assert_eq!(*u.last().unwrap(), (0.0, 0.0));
+        assert_eq!(v[0], (1.0, 0.0));
+        // Ghia's minimum of u on x = 0.5
+        assert!(u.iter().any(|p| p.1 == -0.21090));
+    }
+}
