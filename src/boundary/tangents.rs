@@ -174,6 +174,50 @@ pub fn segments_cross(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::boundary::markers::place;
+    use crate::geometry::region::Operation;
+    use crate::geometry::shapes::Shape;
+    use crate::geometry::walls::{Wall, WallMotion, WallShape};
+
+    /// Shifting next to a wall: the part of a shift towards the wall goes, the rest stays;
+    /// a particle put at `0.01` beyond the floor is seen beyond it (negative distance).
+    #[test]
+    fn shifts_never_point_through_a_wall() {
+        let domain = Domain {
+            lo: [0.0; 2],
+            hi: [1.0; 2],
+            periodic: [true, false],
+        };
+        let region = Region {
+            parts: vec![(
+                Shape::Rectangle {
+                    lo: Vec2::new(0.0, 0.0),
+                    hi: Vec2::new(1.0, 1.0),
+                },
+                Operation::Add,
+            )],
+        };
+        let walls = [Wall {
+            name: "floor".into(),
+            shape: WallShape::Segment {
+                from: Vec2::new(0.0, 0.0),
+                to: Vec2::new(1.0, 0.0),
+            },
+            condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
+        }];
+        let markers = place(&walls, &region, &domain, 0.1).unwrap();
+        let t = TangentWalls::new(&markers, &domain, region, 0.3, Weighting::Kernel);
+        let near = [0.43, 0.05];
+        assert_eq!(t.tangential_shift(near, [0.01, -0.02], 0.3), [0.01, 0.0]);
+        assert_eq!(t.tangential_shift(near, [0.01, 0.02], 0.3), [0.01, 0.02]);
+        // far from every marker nothing changes
+        assert_eq!(
+            t.tangential_shift([0.43, 0.8], [0.0, -0.02], 0.3),
+            [0.0, -0.02]
+        );
+        let (d, n) = t.wall_distance([0.43, -0.01], 0.3).unwrap();
+        assert!((d + 0.01).abs() < 1e-12 && n == Vec2::new(0.0, -1.0));
+    }
 
     #[test]
     fn crossing_segments_and_touching_ones() {
