@@ -193,6 +193,22 @@ fn energy_rate(history: &[(f64, f64)], window: f64) -> f64 {
     (e - e0).abs() / (t - t0)
 }
 
+/// `row_<i>.vtu` of the current configuration.
+fn write_row(solver: &Solver, i: usize, dir: &Path, length: f64) -> Result<()> {
+    let p = &solver.particles;
+    let m = &solver.model;
+    let conf = crate::sph::neighbourhood::Neighbourhood::new(
+        p.pos.clone(),
+        &m.domain,
+        &m.boundaries,
+        &m.images,
+        &m.kernel,
+        p.volume,
+    );
+    let text = crate::io::markers_vtk::row_vtu(&conf, i, length);
+    write_atomic(&dir.join(format!("row_{i}.vtu")), text.as_bytes())
+}
+
 /// `sum_i V |u_i|^2 / 2` (dimensionless).
 fn kinetic_energy(solver: &Solver) -> f64 {
     let p = &solver.particles;
@@ -309,6 +325,9 @@ pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         .transpose()?;
     if let Some(w) = writer.as_mut() {
         w.frame(cfg, &solver, &total)?;
+        if let Some(i) = cfg.images_of_particle {
+            write_row(&solver, i, &w.dir, w.scales.length)?;
+        }
     }
     let bar = opts.progress.then(|| progress_bar(n_steps, first - 1));
     let mut energy = vec![(solver.t, kinetic_energy(&solver))];
@@ -441,6 +460,8 @@ fn all_settings(cfg: &CaseSettings) -> std::collections::BTreeMap<String, String
     );
     s.insert("solver.max_speed".into(), format!("{:e}", cfg.max_speed));
     s.insert("probes".into(), format!("{:?}", cfg.probes));
+    let row = format!("{:?}", cfg.images_of_particle);
+    s.insert("output.images_of_particle".into(), row);
     s.insert("time.cfl".into(), format!("{:?}", cfg.cfl));
     s.insert("output.interval".into(), cfg.output_interval.to_string());
     s.insert("output.vtk".into(), cfg.vtk.to_string());

@@ -65,6 +65,9 @@ pub struct CaseSettings {
     /// `solver.max_speed`: a run stops (exit 1) at the step where a particle goes faster
     /// (dimensionless, units of the reference velocity).
     pub max_speed: f64,
+    /// `output.images_of_particle`: write `row_<i>.vtu` (neighbours and images of particle
+    /// `i` at `t = 0`).
+    pub images_of_particle: Option<usize>,
     /// `[[probe]]`: where fields are sampled at every output step.
     pub probes: Vec<Probe>,
     /// `time.steady_tolerance`: stop once the kinetic energy `sum V |u|^2 / 2` changes by less
@@ -197,6 +200,16 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
     read_numerics(&mut root, &mut cfg)?;
     let (dx, support) = (cfg.dx(), 2.0 * cfg.k * cfg.dx());
     check(&root, &mut cfg.flow, dx, support)?;
+    if let Some(i) = cfg.images_of_particle {
+        let count = cfg.flow.region.fill(&cfg.flow.domain, dx).len();
+        if i >= count {
+            let msg = format!(
+                "particle {i} does not exist: the lattice holds {count} (0 to {})",
+                count - 1
+            );
+            return Err(root.err("output.images_of_particle", msg));
+        }
+    }
     if let Some(c) = cfg.cfl {
         cfl_step(&root, &mut cfg, c)?;
     }
@@ -379,6 +392,9 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut out = root.section("output", false)?;
     cfg.output_interval = out.usize("interval", Some(10), 0)?;
     cfg.vtk = out.bool("vtk", true)?;
+    if out.has("images_of_particle") {
+        cfg.images_of_particle = Some(out.usize("images_of_particle", None, 0)?);
+    }
     let formats = [("binary", VtkFormat::Binary), ("ascii", VtkFormat::Ascii)];
     cfg.vtk_format = out.choice("vtk_format", Some(VtkFormat::Binary), &formats)?;
     let units = [

@@ -82,3 +82,60 @@ pub fn markers_vtu(markers: &MarkerSet, length: f64, velocity: f64) -> String {
     s.push_str("</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
     s
 }
+
+/// `row_<i>.vtu`: particle `i`, its fluid neighbours and the images it keeps, with `kind`
+/// (0 the particle, 1 fluid, 2 image), the volume each carries in `i`'s sums (image weights
+/// included) and the parent of each point, so that a user can check the images of §7.
+pub fn row_vtu(conf: &crate::sph::neighbourhood::Neighbourhood, i: usize, length: f64) -> String {
+    let n = conf.n();
+    let mut pts = vec![(conf.pos[i], 0.0, conf.volume_of_fluid(), i)];
+    for p in conf.list.row(i) {
+        let j = p.j as usize;
+        let (kind, parent) = if j < n {
+            (1.0, j)
+        } else {
+            (2.0, conf.images.parent[j - n])
+        };
+        pts.push((conf.cells.points()[j], kind, p.v, parent));
+    }
+    let m = pts.len();
+    let mut s = String::new();
+    s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n");
+    let _ = writeln!(
+        s,
+        "<Piece NumberOfPoints=\"{m}\" NumberOfCells=\"{m}\">\n<PointData Scalars=\"kind\">"
+    );
+    let mut array = |name: &str, values: Vec<String>| {
+        let _ = writeln!(
+            s,
+            "<DataArray type=\"Float64\" Name=\"{name}\" format=\"ascii\">\n{}\n</DataArray>",
+            values.join(" ")
+        );
+    };
+    array("kind", pts.iter().map(|p| p.1.to_string()).collect());
+    array(
+        "volume",
+        pts.iter().map(|p| format!("{:.10e}", p.2)).collect(),
+    );
+    array("parent", pts.iter().map(|p| p.3.to_string()).collect());
+    s.push_str("</PointData>\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+    for p in &pts {
+        let _ = writeln!(s, "{:.10e} {:.10e} 0", p.0[0] * length, p.0[1] * length);
+    }
+    s.push_str("</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
+    let _ = writeln!(
+        s,
+        "{}",
+        (0..m).map(|v| v.to_string()).collect::<Vec<_>>().join(" ")
+    );
+    s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
+    let _ = writeln!(
+        s,
+        "{}",
+        (1..=m).map(|v| v.to_string()).collect::<Vec<_>>().join(" ")
+    );
+    s.push_str("</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
+    let _ = writeln!(s, "{}", vec!["1"; m].join(" "));
+    s.push_str("</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+    s
+}

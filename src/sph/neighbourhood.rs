@@ -248,6 +248,11 @@ impl Neighbourhood {
         (ops == Operators::Corrected).then(|| self.corrections().laplacian.as_slice())
     }
 
+    /// The volume of a fluid particle.
+    pub fn volume_of_fluid(&self) -> f64 {
+        self.volume
+    }
+
     /// Number of fluid particles.
     pub fn n(&self) -> usize {
         self.pos.len()
