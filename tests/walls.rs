@@ -106,11 +106,7 @@ fn wall_markers_loads_and_probes_are_written() {
     let split = cfg.flow.markers.markers.iter().filter(|m| m.split).count();
     assert_eq!(split, 8);
     // the corner particle's row: itself, fluid neighbours and images
-    let listing: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
-    let row = std::fs::read_to_string(dir.join("row_0.vtu")).expect(&format!("{listing:?}"));
+    let row = std::fs::read_to_string(dir.join("row_0.vtu")).unwrap();
     assert!(row.contains("Name=\"kind\"") && row.contains(" 2 ") && row.contains(" 1 "));
     let loads = std::fs::read_to_string(dir.join("walls.csv")).unwrap();
     let frames = 2; // t = 0 and the end
