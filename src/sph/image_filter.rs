@@ -329,4 +329,74 @@ mod tests {
         // without the plate's chords it would be: the lattice spacing across is 0.15 < 2h
         assert!(0.15 < 2.0 * 2.5 * dx);
     }
+
+    /// §7 step 4 on a circle: images whose marker is beyond the support of the particle exist
+    /// among the candidates (their tangent lines are far from the particle's part of the wall),
+    /// and no row keeps one.
+    #[test]
+    fn rows_keep_only_images_of_markers_inside_their_support() {
+        let dx = 0.05;
+        let c = Vec2::new(0.5, 0.5);
+        let region = Region {
+            parts: vec![(
+                Shape::Circle {
+                    centre: c,
+                    radius: 0.4,
+                },
+                Operation::Add,
+            )],
+        };
+        let domain = Domain {
+            lo: [0.0; 2],
+            hi: [1.0; 2],
+            periodic: [false; 2],
+        };
+        let walls = [Wall {
+            name: "drum".into(),
+            shape: WallShape::Circle {
+                centre: c,
+                radius: 0.4,
+            },
+            condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
+        }];
+        let kernel = CubicSpline::new(1.5 * dx);
+        let support = kernel.support();
+        let markers = place(&walls, &region, &domain, dx).unwrap();
+        let lines = marker_lines(&markers, &["drum".to_string()]);
+        let filter = TangentWalls::new(
+            &markers,
+            &domain,
+            region.clone(),
+            support,
+            Weighting::Kernel,
+        );
+        let pos: Vec<[f64; 2]> = region
+            .fill(&domain, dx)
+            .iter()
+            .map(|p| p.to_array())
+            .collect();
+        let method = ImageMethod::Tangents(Arc::new(filter));
+        let conf = Neighbourhood::new(pos, &domain, &lines, &method, &kernel, dx * dx);
+        let n = conf.n();
+        let dist = |a: [f64; 2], b: Vec2| (Vec2::from(a) - b).norm();
+        let mut far_candidates = 0;
+        for i in 0..n {
+            for (m, q) in conf.images.pos.iter().enumerate() {
+                let marker = lines[conf.images.line(m)].point;
+                if dist(*q, Vec2::from(conf.pos[i])) < support
+                    && dist(conf.pos[i], marker) >= support
+                {
+                    far_candidates += 1;
+                }
+            }
+            for p in conf.list.row(i).iter().filter(|p| p.j as usize >= n) {
+                let marker = lines[conf.images.line(p.j as usize - n)].point;
+                assert!(
+                    dist(conf.pos[i], marker) < support,
+                    "row {i} keeps a far marker's image"
+                );
+            }
+        }
+        assert!(far_candidates > 0, "the filter has nothing to remove here");
+    }
 }
