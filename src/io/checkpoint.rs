@@ -200,17 +200,13 @@ pub fn solution_settings(cfg: &CaseSettings) -> BTreeMap<String, String> {
             format!("{:?}", cfg.position_rule),
         ),
         ("particles.shifting", format!("{:?}", cfg.shifting)),
+        // iteration caps are left out: they decide whether a solve fails, not what it gives,
+        // so a run stopped by one can be restarted with a higher cap
         (
             "solver",
             format!(
-                "tolerance {:e} max {} preconditioner {:?} position {:e} {} broyden {:e} {}",
-                cfg.tolerance,
-                cfg.max_iterations,
-                cfg.preconditioner,
-                cfg.position_tolerance,
-                cfg.max_position_iterations,
-                cfg.broyden_tolerance,
-                cfg.broyden_max_iterations
+                "tolerance {:e} preconditioner {:?} position {:e} broyden {:e}",
+                cfg.tolerance, cfg.preconditioner, cfg.position_tolerance, cfg.broyden_tolerance,
             ),
         ),
     ];
