@@ -109,7 +109,11 @@ pub fn plot(out: &Path, runs: &[(String, CavityComparison)]) -> Result<()> {
         p.sort_by(|a, b| a.0.total_cmp(&b.0));
         p
     };
-    for (k, (name, reference, axis)) in [("u", gu, "y"), ("v", gv, "x")].into_iter().enumerate() {
+    let panels = [
+        ("u", gu, "y", SeriesLabelPosition::UpperLeft),
+        ("v", gv, "x", SeriesLabelPosition::UpperRight),
+    ];
+    for (k, (name, reference, axis, legend)) in panels.into_iter().enumerate() {
         let mut curves: Vec<Curve> = runs
             .iter()
             .map(|(label, c)| Curve {
@@ -131,7 +135,7 @@ pub fn plot(out: &Path, runs: &[(String, CavityComparison)]) -> Result<()> {
             y_label: name,
             log_x: false,
             log_y: false,
-            legend: SeriesLabelPosition::LowerRight,
+            legend,
         };
         line_plot(&out.join(format!("cavity_{name}.png")), &spec, &curves)?;
     }
