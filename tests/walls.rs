@@ -190,3 +190,46 @@ fn a_free_slip_circle_couples_the_components_and_holds_its_steady_state() {
     assert!(s.iter().all(|s| s.coupled_viscous_solves > 0));
     assert!(e[1] < e[0] && e[1] < 0.02, "{e:?}");
 }
+
+fn cavity_deviation(n: usize) -> ([f64; 2], Option<f64>) {
+    let dir = std::env::temp_dir().join(format!("isph-cavity-{n}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/cavity.toml");
+    let sets = [format!("resolution.n={n}"), "output.vtk=false".to_string()];
+    let cfg = CaseSettings::load(&path, &sets).unwrap();
+    let opts = RunOptions {
+        out: Some(dir.clone()),
+        ..Default::default()
+    };
+    let summary = run(&cfg, &opts).unwrap();
+    let c = isph::study::ghia::compare(&dir).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    (c.max_deviation, summary.steady_at)
+}
+
+/// The cavity at 20 x 20 particles reaches its steady state and follows Ghia, Ghia & Shin
+/// (1982) on both centre-lines to a tenth of the lid speed (measured 0.073 and 0.056; 0.0225
+/// and 0.0163 at 50 x 50, see docs/walls.md).
+#[test]
+fn the_coarse_cavity_reaches_a_steady_state_close_to_ghia() {
+    let (dev, steady) = cavity_deviation(20);
+    eprintln!("cavity N = 20: deviations {dev:?}, steady at {steady:?}");
+    assert!(steady.is_some(), "no steady state by t_end");
+    assert!(dev.iter().all(|d| *d < 0.1), "{dev:?}");
+}
+
+/// 50 x 50 (about 6 minutes): `cargo test --release --test walls -- --ignored`. The deviation
+/// falls from N = 20 at an order of at least 1 (measured 1.29 and 1.35).
+#[test]
+#[ignore]
+fn the_cavity_converges_towards_ghia() {
+    let (coarse, _) = cavity_deviation(20);
+    let (fine, steady) = cavity_deviation(50);
+    let order: Vec<f64> = (0..2)
+        .map(|k| (coarse[k] / fine[k]).ln() / 2.5f64.ln())
+        .collect();
+    eprintln!(
+        "cavity: N = 20 {coarse:?}, N = 50 {fine:?} (steady at {steady:?}), orders {order:?}"
+    );
+    assert!(order.iter().all(|o| *o >= 1.0), "{order:?}");
+}
