@@ -204,6 +204,7 @@ impl TangentFilter<'_> {
 
 #[cfg(test)]
 mod tests {
+    use crate::boundary::conditions::Boundary;
     use crate::boundary::markers::place;
     use crate::boundary::tangents::{marker_lines, ImageMethod, TangentWalls, Weighting};
     use crate::geometry::domain::Domain;
@@ -226,11 +227,6 @@ mod tests {
 
     /// The configuration of the lattice of `region` with walls `outlines` (closed polygons).
     fn configuration(region: Region, outlines: &[Vec<Vec2>], dx: f64, k: f64) -> Neighbourhood {
-        let domain = Domain {
-            lo: [0.0; 2],
-            hi: [1.0; 2],
-            periodic: [false; 2],
-        };
         let walls: Vec<Wall> = outlines
             .iter()
             .map(|p| Wall {
@@ -242,14 +238,31 @@ mod tests {
                 condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
             })
             .collect();
+        configured(region, &walls, dx, k).0
+    }
+
+    /// The configuration of the lattice of `region` (unit box) with `walls`, and its marker
+    /// lines.
+    fn configured(
+        region: Region,
+        walls: &[Wall],
+        dx: f64,
+        k: f64,
+    ) -> (Neighbourhood, Vec<Boundary>) {
+        let domain = Domain {
+            lo: [0.0; 2],
+            hi: [1.0; 2],
+            periodic: [false; 2],
+        };
         let kernel = CubicSpline::new(k * dx);
-        let markers = place(&walls, &region, &domain, dx).unwrap();
+        let markers = place(walls, &region, &domain, dx).unwrap();
         let lines = marker_lines(&markers, &vec!["wall".to_string(); walls.len()]);
+        let support = kernel.support();
         let filter = TangentWalls::new(
             &markers,
             &domain,
             region.clone(),
-            kernel.support(),
+            support,
             Weighting::Kernel,
         );
         let pos: Vec<[f64; 2]> = region
@@ -258,7 +271,8 @@ mod tests {
             .map(|p| p.to_array())
             .collect();
         let method = ImageMethod::Tangents(Arc::new(filter));
-        Neighbourhood::new(pos, &domain, &lines, &method, &kernel, dx * dx)
+        let conf = Neighbourhood::new(pos, &domain, &lines, &method, &kernel, dx * dx);
+        (conf, lines)
     }
 
     /// Next to a corner of a box a particle gets a whole image (volume `V`) beyond each wall
@@ -346,11 +360,6 @@ mod tests {
                 Operation::Add,
             )],
         };
-        let domain = Domain {
-            lo: [0.0; 2],
-            hi: [1.0; 2],
-            periodic: [false; 2],
-        };
         let walls = [Wall {
             name: "drum".into(),
             shape: WallShape::Circle {
@@ -359,24 +368,8 @@ mod tests {
             },
             condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
         }];
-        let kernel = CubicSpline::new(1.5 * dx);
-        let support = kernel.support();
-        let markers = place(&walls, &region, &domain, dx).unwrap();
-        let lines = marker_lines(&markers, &["drum".to_string()]);
-        let filter = TangentWalls::new(
-            &markers,
-            &domain,
-            region.clone(),
-            support,
-            Weighting::Kernel,
-        );
-        let pos: Vec<[f64; 2]> = region
-            .fill(&domain, dx)
-            .iter()
-            .map(|p| p.to_array())
-            .collect();
-        let method = ImageMethod::Tangents(Arc::new(filter));
-        let conf = Neighbourhood::new(pos, &domain, &lines, &method, &kernel, dx * dx);
+        let support = 2.0 * 1.5 * dx;
+        let (conf, lines) = configured(region, &walls, dx, 1.5);
         let n = conf.n();
         let dist = |a: [f64; 2], b: Vec2| (Vec2::from(a) - b).norm();
         let mut far_candidates = 0;
