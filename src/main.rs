@@ -219,20 +219,30 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
 
 fn validate_cavity(runs: &[PathBuf], out: &std::path::Path) -> anyhow::Result<()> {
     use isph::study::ghia::{compare, plot};
+    use std::io::Write;
     make_output_dir(out)?;
     let mut all = Vec::new();
-    println!("run | step | max |u - Ghia| on x = 0.5 | max |v - Ghia| on y = 0.5");
+    // a closed stdout (a pipe into `head`) is not an error of the comparison
+    let mut stdout = std::io::stdout().lock();
+    let _ = writeln!(
+        stdout,
+        "run | step | max |u - Ghia| on x = 0.5 | max |v - Ghia| on y = 0.5"
+    );
     for dir in runs {
         let c = compare(dir)?;
         let label = dir
             .file_name()
             .map_or("run".into(), |n| n.to_string_lossy().to_string());
         let [du, dv] = c.max_deviation;
-        println!("{label} | {} | {du:.4} | {dv:.4}", c.step);
+        let _ = writeln!(stdout, "{label} | {} | {du:.4} | {dv:.4}", c.step);
         all.push((label, c));
     }
     plot(out, &all)?;
-    println!("wrote {}/cavity_u.png and cavity_v.png", out.display());
+    let _ = writeln!(
+        stdout,
+        "wrote {}/cavity_u.png and cavity_v.png",
+        out.display()
+    );
     Ok(())
 }
 
