@@ -13,7 +13,7 @@
 use crate::boundary::markers::MarkerSet;
 use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
-use crate::geometry::vec2::Vec2;
+use crate::geometry::vec2::{distance_to_segment, Vec2};
 use crate::geometry::walls::{Wall, WallCondition, WallShape};
 use crate::sph::kernel::CubicSpline;
 use crate::sph::sampling::{around, fit};
@@ -189,17 +189,12 @@ pub fn steady_volume_loads(
                     .map(|(a, b)| (g[a][b] + g[b][a]) * gw(a, b))
                     .sum();
                 let inertia: f64 = (0..2).map(|a| (accel[a] - f[a]) * psi[i] * e[a]).sum();
-                totals[k] -= fluid_volume(fluid) * (-p * div_w + shear + balance.re * inertia);
+                totals[k] -= fluid.volume * (-p * div_w + shear + balance.re * inertia);
             }
         }
         load.volume_force = [totals[0], totals[1]];
         load.volume_torque = totals[2];
     }
-}
-
-/// Every particle's volume (uniform).
-fn fluid_volume(fluid: &FluidState) -> f64 {
-    fluid.volume
 }
 
 /// `psi` of wall `w` at `p`: 1 on it, 0 on the other walls; distances to the wall outline
@@ -211,9 +206,7 @@ fn test_weight(markers: &MarkerSet, w: usize, p: [f64; 2], domain: &Domain, diag
         let (a, b) = markers.chord_ends(c, domain);
         // the copy of p next to the chord
         let q = a + Vec2::from(domain.min_image(p, a.to_array()));
-        let d = b - a;
-        let t = ((q - a).dot(d) / d.dot(d)).clamp(0.0, 1.0);
-        let dist = (q - (a + d * t)).norm();
+        let dist = distance_to_segment(q, a, b);
         if wall == w {
             own = own.min(dist);
         } else {

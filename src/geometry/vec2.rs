@@ -53,6 +53,13 @@ impl Vec2 {
     }
 }
 
+/// The distance from `p` to the segment `a b` (`a != b`).
+pub fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let d = b - a;
+    let t = ((p - a).dot(d) / d.dot(d)).clamp(0.0, 1.0);
+    (p - (a + d * t)).norm()
+}
+
 impl From<[f64; 2]> for Vec2 {
     fn from(a: [f64; 2]) -> Self {
         Vec2::new(a[0], a[1])

@@ -23,7 +23,7 @@
 use crate::boundary::images::Images;
 use crate::boundary::tangents::{segments_cross, TangentWalls, Weighting};
 use crate::geometry::domain::Domain;
-use crate::geometry::vec2::Vec2;
+use crate::geometry::vec2::{distance_to_segment, Vec2};
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::Pair;
 
@@ -58,12 +58,6 @@ fn hidden(xj: Vec2, chords: &[[Vec2; 2]], depth: f64) -> bool {
             .fold(f64::MAX, f64::min);
         nearest > depth
     })
-}
-
-fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f64 {
-    let d = b - a;
-    let t = ((p - a).dot(d) / d.dot(d)).clamp(0.0, 1.0);
-    (p - (a + d * t)).norm()
 }
 
 /// The filter of one configuration.

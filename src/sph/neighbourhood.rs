@@ -58,7 +58,6 @@ pub struct Neighbourhood {
     /// Neighbours of each fluid particle.
     pub list: NeighbourList,
     volume: f64,
-    h: f64,
     kernel: CubicSpline,
     domain: Domain,
     tangents: Option<Arc<TangentWalls>>,
@@ -150,7 +149,6 @@ impl Neighbourhood {
             cells,
             list,
             volume,
-            h: kernel.h(),
             kernel: *kernel,
             domain: *domain,
             tangents,
@@ -211,7 +209,7 @@ impl Neighbourhood {
     pub fn corrections(&self) -> &Corrections {
         self.corrections.get_or_init(|| Corrections {
             l: corrected::gradient_corrections(&self.list),
-            laplacian: corrected::laplacian_coefficients(&self.list, self.h),
+            laplacian: corrected::laplacian_coefficients(&self.list, self.kernel.h()),
         })
     }
 
