@@ -110,7 +110,7 @@ mod parts {
         };
         bencher.bench_local(|| {
             let mut x = vec![0.0; m.n()];
-            isph::linalg::pcg::solve(&m, &pre, &rhs, &mut x, params).unwrap()
+            isph::linalg::pcg::solve(&m, |r, z| pre.apply(r, z), &rhs, &mut x, params).unwrap()
         });
     }
 

@@ -69,6 +69,24 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// The matrices of a case's first step (viscous x component and pressure) as Matrix Market
+    /// files, each solved with IC(0) and AMG from b = A x_true: solves.json (setup and solve
+    /// times, iterations). scripts/pyamg_compare.py solves the same files with pyamg.
+    #[command(after_help = "Example:\n  \
+        isph matrices cases/poiseuille.toml --set resolution.n=448 --out out/matrices")]
+    Matrices {
+        /// The case file (TOML).
+        case: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Override a case key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Relative residual of the solves.
+        #[arg(long, default_value_t = 1e-10)]
+        tolerance: f64,
+    },
     /// The error study of METHOD.md §10 on a case with an exact solution.
     #[command(after_help = "Examples:\n  \
         isph study k-scan cases/poiseuille.toml --k 1.0:3.0:0.02 --n 10,20,40,80 --out DIR\n  \
@@ -214,7 +232,60 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
         }
         Command::Study { kind } => study(kind, progress),
         Command::ValidateCavity { runs, out } => validate_cavity(&runs, &out),
+        Command::Matrices {
+            case,
+            out,
+            set,
+            tolerance,
+        } => matrices(&case, &out, &set, tolerance),
     }
+}
+
+fn matrices(
+    case: &std::path::Path,
+    out: &std::path::Path,
+    set: &[String],
+    tolerance: f64,
+) -> anyhow::Result<()> {
+    use isph::linalg::krylov::Preconditioner;
+    use isph::study::solvers::{first_systems, trial};
+    if !(tolerance > 0.0 && tolerance < 1.0) {
+        return Err(isph::Error::Argument {
+            flag: "--tolerance".into(),
+            message: format!("must be in (0, 1), got {tolerance}"),
+        }
+        .into());
+    }
+    let cfg = isph::case::settings::CaseSettings::load(case, set)?;
+    make_output_dir(out)?;
+    let s = isph::case::setup::setup(&cfg);
+    let mut report = serde_json::Map::new();
+    for sys in first_systems(&s.model, &s.particles) {
+        let path = out.join(format!("{}.mtx", sys.name));
+        let text = isph::io::matrix_market::matrix_market(&sys.matrix);
+        isph::io::output::write_atomic(&path, text.as_bytes())?;
+        let mut trials = Vec::new();
+        for kind in [Preconditioner::Ic0, Preconditioner::Amg] {
+            let t = trial(&sys.matrix, kind, tolerance)?;
+            println!(
+                "{} n={} nnz={} {:?}: {} its, setup {:.3} s, solve {:.3} s, levels {}, complexity {:.2}",
+                sys.name,
+                sys.matrix.n(),
+                sys.matrix.nnz(),
+                kind,
+                t.iterations,
+                t.setup_s,
+                t.solve_s,
+                t.levels,
+                t.operator_complexity
+            );
+            trials.push(serde_json::to_value(t)?);
+        }
+        report.insert(sys.name.to_string(), trials.into());
+    }
+    let json = serde_json::to_string_pretty(&report)?;
+    isph::io::output::write_atomic(&out.join("solves.json"), json.as_bytes())?;
+    Ok(())
 }
 
 fn validate_cavity(runs: &[PathBuf], out: &std::path::Path) -> anyhow::Result<()> {

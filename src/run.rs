@@ -17,7 +17,7 @@ use crate::io::probes::{probe_rows, sample, PROBE_HEADER};
 use crate::io::run_folder::RunFolder;
 use crate::io::units::Scales;
 use crate::io::vtk::Series;
-use crate::linalg::ic0::Preconditioner;
+use crate::linalg::krylov::Preconditioner;
 use crate::sph::neighbourhood::Operators;
 use crate::time::model::{Motion, Scheme, StepStats};
 use crate::time::position::PositionRule;

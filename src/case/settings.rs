@@ -11,7 +11,7 @@ use crate::case::limits::{check_size, check_steps};
 use crate::case::probes_reader::{read_probes, Probe};
 use crate::case::toml_reader::{apply_override, Reader};
 use crate::error::{Error, Result};
-use crate::linalg::ic0::Preconditioner;
+use crate::linalg::krylov::Preconditioner;
 use crate::sph::neighbourhood::Operators;
 use crate::time::model::{Motion, Scheme};
 use crate::time::position::PositionRule;
@@ -382,7 +382,11 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     cfg.tolerance = sol.f64("tolerance", Some(1e-10), "in (0, 1)", fraction)?;
     cfg.max_iterations = sol.usize("max_iterations", Some(2000), 1)?;
     cfg.max_speed = sol.f64("max_speed", Some(1e3), "positive", positive)?;
-    let pres = [("ic0", Preconditioner::Ic0), ("mic0", Preconditioner::Mic0)];
+    let pres = [
+        ("ic0", Preconditioner::Ic0),
+        ("mic0", Preconditioner::Mic0),
+        ("amg", Preconditioner::Amg),
+    ];
     cfg.preconditioner = sol.choice("preconditioner", Some(Preconditioner::Ic0), &pres)?;
     cfg.position_tolerance = sol.f64("position_tolerance", Some(1e-9), "positive", positive)?;
     cfg.max_position_iterations = sol.usize("max_position_iterations", Some(20), 1)?;

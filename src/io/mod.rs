@@ -3,6 +3,7 @@
 pub mod checkpoint;
 pub mod history;
 pub mod markers_vtk;
+pub mod matrix_market;
 pub mod output;
 pub mod plot;
 pub mod probes;

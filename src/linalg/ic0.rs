@@ -3,30 +3,9 @@
 use crate::error::{Error, Result};
 use crate::linalg::csr::Csr;
 
-/// Which incomplete factorisation preconditions the conjugate gradients.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Preconditioner {
-    /// IC(0), as in METHOD.md §5.
-    #[default]
-    Ic0,
-    /// Relaxed modified IC(0), `omega = MIC_OMEGA`: same pattern, fewer iterations.
-    Mic0,
-}
-
-/// Relaxation of [`Preconditioner::Mic0`] (1 would be full MIC(0), fragile on the pinned
-/// singular pressure matrix).
+/// Relaxation of the modified IC(0) (1 would be full MIC(0), fragile on the pinned singular
+/// pressure matrix).
 pub const MIC_OMEGA: f64 = 0.97;
-
-impl Preconditioner {
-    /// Factors `a`.
-    pub fn factor(self, a: &Csr) -> Result<Ic0> {
-        match self {
-            Preconditioner::Ic0 => Ic0::new(a),
-            Preconditioner::Mic0 => Ic0::modified(a, MIC_OMEGA),
-        }
-    }
-}
 
 /// `A ~ L L^T` with `L` on the lower-triangular pattern of `A`.
 #[derive(Debug, Clone)]

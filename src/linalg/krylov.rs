@@ -2,11 +2,25 @@
 //! matrices, BiCGSTAB with ILU(0) for non-symmetric ones, with factors that can be reused.
 
 use crate::error::{Error, Result};
+use crate::linalg::amg::{Amg, AmgParams};
 use crate::linalg::bicgstab::{self, BicgstabParams};
 use crate::linalg::csr::Csr;
-use crate::linalg::ic0::{Ic0, Preconditioner};
+use crate::linalg::ic0::{Ic0, MIC_OMEGA};
 use crate::linalg::ilu0::Ilu0;
 use crate::linalg::pcg::{self, PcgParams};
+
+/// Which preconditioner the Krylov solves use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preconditioner {
+    /// IC(0), as in METHOD.md §5 (ILU(0) for a non-symmetric matrix).
+    #[default]
+    Ic0,
+    /// Relaxed modified IC(0), `omega = MIC_OMEGA`: same pattern, fewer iterations.
+    Mic0,
+    /// Smoothed-aggregation algebraic multigrid, one V-cycle per application.
+    Amg,
+}
 
 /// `a + s |diag(a)|` (a zero diagonal entry shifted by `s max_i |a_ii|`).
 fn shifted(a: &Csr, s: f64) -> Csr {
@@ -26,6 +40,13 @@ pub enum Factor {
     Cholesky(Ic0),
     /// ILU(0): BiCGSTAB, for non-symmetric matrices.
     Lu(Ilu0),
+    /// A multigrid hierarchy: PCG when the matrix is symmetric, BiCGSTAB otherwise.
+    Multigrid {
+        /// The hierarchy.
+        amg: Amg,
+        /// Whether PCG applies.
+        symmetric: bool,
+    },
 }
 
 /// What a solve did: iterations and final relative residual.
@@ -51,11 +72,15 @@ impl Factor {
     /// `s = 1e-2, 1e-1, 1` (shifted incomplete factorisation, Manteuffel 1980): only the
     /// preconditioner changes, the system solved is `a`.
     pub fn new(a: &Csr, symmetric: bool, preconditioner: Preconditioner) -> Result<Self> {
+        if preconditioner == Preconditioner::Amg {
+            let amg = Amg::new(a, AmgParams::default())?;
+            return Ok(Factor::Multigrid { amg, symmetric });
+        }
         let factor = |m: &Csr| -> Result<Self> {
-            Ok(if symmetric {
-                Factor::Cholesky(preconditioner.factor(m)?)
-            } else {
-                Factor::Lu(Ilu0::new(m)?)
+            Ok(match (symmetric, preconditioner) {
+                (false, _) => Factor::Lu(Ilu0::new(m)?),
+                (true, Preconditioner::Mic0) => Factor::Cholesky(Ic0::modified(m, MIC_OMEGA)?),
+                (true, _) => Factor::Cholesky(Ic0::new(m)?),
             })
         };
         let mut result = factor(a);
@@ -77,8 +102,11 @@ impl Factor {
     /// `"pcg"` or `"bicgstab"`.
     pub fn method(&self) -> &'static str {
         match self {
-            Factor::Cholesky(_) => "pcg",
-            Factor::Lu(_) => "bicgstab",
+            Factor::Cholesky(_)
+            | Factor::Multigrid {
+                symmetric: true, ..
+            } => "pcg",
+            Factor::Lu(_) | Factor::Multigrid { .. } => "bicgstab",
         }
     }
 
@@ -90,18 +118,30 @@ impl Factor {
         x: &mut [f64],
         params: PcgParams,
     ) -> std::result::Result<SolveInfo, SolveInfo> {
-        match self {
-            Factor::Cholesky(ic) => pcg::solve(a, ic, b, x, params)
+        let cg = |pre: &dyn Fn(&[f64], &mut [f64]), x: &mut [f64]| {
+            pcg::solve(a, pre, b, x, params)
                 .map(|i| info(i.iterations, i.residual))
-                .map_err(|e| info(e.info.iterations, e.info.residual)),
-            Factor::Lu(lu) => {
-                let p = BicgstabParams {
-                    tolerance: params.tolerance,
-                    max_iterations: params.max_iterations,
-                };
-                bicgstab::solve(a, |r, z| lu.apply(r, z), b, x, p)
-                    .map(|i| info(i.iterations, i.residual))
-                    .map_err(|e| info(e.info.iterations, e.info.residual))
+                .map_err(|e| info(e.info.iterations, e.info.residual))
+        };
+        let p = BicgstabParams {
+            tolerance: params.tolerance,
+            max_iterations: params.max_iterations,
+        };
+        let bicg = |pre: &dyn Fn(&[f64], &mut [f64]), x: &mut [f64]| {
+            bicgstab::solve(a, pre, b, x, p)
+                .map(|i| info(i.iterations, i.residual))
+                .map_err(|e| info(e.info.iterations, e.info.residual))
+        };
+        match self {
+            Factor::Cholesky(ic) => cg(&|r, z| ic.apply(r, z), x),
+            Factor::Lu(lu) => bicg(&|r, z| lu.apply(r, z), x),
+            Factor::Multigrid { amg, symmetric } => {
+                let v_cycle = |r: &[f64], z: &mut [f64]| amg.apply(a, r, z);
+                if *symmetric {
+                    cg(&v_cycle, x)
+                } else {
+                    bicg(&v_cycle, x)
+                }
             }
         }
     }

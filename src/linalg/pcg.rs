@@ -1,7 +1,6 @@
 //! Conjugate gradient preconditioned by IC(0), for the SPD systems of METHOD.md §5.
 
 use crate::linalg::csr::Csr;
-use crate::linalg::ic0::Ic0;
 
 /// Settings of a solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,10 +41,11 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Solves `A x = b` from the initial guess in `x`.
+/// Solves `A x = b` from the initial guess in `x`; `pre(r, z)` applies the symmetric positive
+/// definite preconditioner `z = M^-1 r` (IC(0), a multigrid cycle).
 pub fn solve(
     a: &Csr,
-    pre: &Ic0,
+    pre: impl Fn(&[f64], &mut [f64]),
     b: &[f64],
     x: &mut [f64],
     params: PcgParams,
@@ -72,7 +72,7 @@ pub fn solve(
             },
         });
     }
-    pre.apply(&r, &mut z);
+    pre(&r, &mut z);
     let mut p = z.clone();
     let mut rz = dot(&r, &z);
     let mut iterations = 0;
@@ -90,7 +90,7 @@ pub fn solve(
         x.iter_mut().zip(&p).for_each(|(xi, pi)| *xi += alpha * pi);
         r.iter_mut().zip(&q).for_each(|(ri, qi)| *ri -= alpha * qi);
         residual = dot(&r, &r).sqrt() / bnorm;
-        pre.apply(&r, &mut z);
+        pre(&r, &mut z);
         let rz_new = dot(&r, &z);
         let beta = rz_new / rz;
         rz = rz_new;
@@ -108,6 +108,7 @@ pub fn solve(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::ic0::Ic0;
 
     /// The 5-point Laplacian plus `shift` on an `m x m` grid: SPD for `shift > 0`.
     fn grid_matrix(m: usize, shift: f64) -> Csr {
@@ -147,7 +148,7 @@ mod tests {
             tolerance: 1e-12,
             max_iterations: 500,
         };
-        let info = solve(&a, &pre, &b, &mut x, params).unwrap();
+        let info = solve(&a, |r, z| pre.apply(r, z), &b, &mut x, params).unwrap();
         let r = a.mul(&x);
         let res = r
             .iter()
@@ -174,14 +175,12 @@ mod tests {
             max_iterations: 1000,
         };
         let mut its = Vec::new();
-        for pre in [
-            crate::linalg::ic0::Preconditioner::Ic0,
-            crate::linalg::ic0::Preconditioner::Mic0,
-        ] {
+        for omega in [0.0, crate::linalg::ic0::MIC_OMEGA] {
             let mut x = vec![0.0; a.n()];
-            let info = solve(&a, &pre.factor(&a).unwrap(), &b, &mut x, params).unwrap();
+            let ic = Ic0::modified(&a, omega).unwrap();
+            let info = solve(&a, |r, z| ic.apply(r, z), &b, &mut x, params).unwrap();
             let err = crate::linalg::csr::max_abs_diff(&x, &x_true);
-            assert!(err < 1e-6, "{pre:?}: error {err}");
+            assert!(err < 1e-6, "omega {omega}: error {err}");
             its.push(info.iterations);
         }
         assert!(
@@ -199,10 +198,17 @@ mod tests {
         let x_true = vec![1.0; a.n()];
         let b = a.mul(&x_true);
         let mut x = x_true.clone();
-        let info = solve(&a, &pre, &b, &mut x, PcgParams::default()).unwrap();
+        let info = solve(&a, |r, z| pre.apply(r, z), &b, &mut x, PcgParams::default()).unwrap();
         assert_eq!(info.iterations, 0);
         let mut x = vec![3.0; a.n()];
-        let info = solve(&a, &pre, &vec![0.0; a.n()], &mut x, PcgParams::default()).unwrap();
+        let info = solve(
+            &a,
+            |r, z| pre.apply(r, z),
+            &vec![0.0; a.n()],
+            &mut x,
+            PcgParams::default(),
+        )
+        .unwrap();
         assert_eq!((info.iterations, x[5]), (0, 0.0));
     }
 
@@ -216,7 +222,7 @@ mod tests {
             tolerance: 1e-14,
             max_iterations: 3,
         };
-        let err = solve(&a, &pre, &b, &mut x, params).unwrap_err();
+        let err = solve(&a, |r, z| pre.apply(r, z), &b, &mut x, params).unwrap_err();
         assert_eq!(err.info.iterations, 3);
         assert!(err.info.residual > 1e-14);
     }

@@ -325,7 +325,8 @@ mod tests {
             tolerance: 1e-12,
             max_iterations: 500,
         };
-        let info = crate::linalg::pcg::solve(&m, &pre, &b, &mut x, params).unwrap();
+        let info =
+            crate::linalg::pcg::solve(&m, |r, z| pre.apply(r, z), &b, &mut x, params).unwrap();
         assert!(info.iterations < 200, "{} iterations", info.iterations);
         let err = crate::linalg::csr::max_abs_diff(&x, &x_true);
         assert!(err < 1e-8, "error {err}");

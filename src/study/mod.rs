@@ -3,3 +3,4 @@
 pub mod ghia;
 pub mod jobs;
 pub mod report;
+pub mod solvers;

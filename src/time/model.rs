@@ -5,7 +5,7 @@ use crate::boundary::conditions::Boundary;
 use crate::boundary::tangents::ImageMethod;
 use crate::expression::Expression;
 use crate::geometry::domain::Domain;
-use crate::linalg::ic0::Preconditioner;
+use crate::linalg::krylov::Preconditioner;
 use crate::linalg::pcg::PcgParams;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbourhood::Operators;

@@ -263,9 +263,9 @@ impl Projection<'_> {
             }
         };
         let stats = &mut self.stats;
-        match pre {
-            Factor::Cholesky(_) => stats.pcg_solves += 1,
-            Factor::Lu(_) => stats.bicgstab_solves += 1,
+        match pre.method() {
+            "pcg" => stats.pcg_solves += 1,
+            _ => stats.bicgstab_solves += 1,
         }
         let params = self.model.params.pcg;
         let phase = if slot == PRESSURE {

@@ -1,0 +1,171 @@
+//! Smoothed aggregation (Vaněk, Mandel & Brezina, Computing 56, 1996): strength of connection,
+//! standard aggregation, the tentative prolongator for the constant near-null space and its
+//! Jacobi smoothing.
+
+use crate::linalg::amg::product::{product, transpose};
+use crate::linalg::csr::Csr;
+
+/// Not yet in an aggregate.
+const FREE: u32 = u32::MAX;
+
+/// The symmetric strength graph: `j` is a strong neighbour of `i` when
+/// `|a_ij| >= theta sqrt(|a_ii a_jj|)` in `a` or in `a^T` (diagonal left out).
+pub fn strength(a: &Csr, theta: f64) -> Vec<Vec<u32>> {
+    let diag: Vec<f64> = (0..a.n()).map(|i| a.get(i, i).abs()).collect();
+    let strong = |i: usize, j: u32, v: f64| {
+        j as usize != i && v != 0.0 && v.abs() >= theta * (diag[i] * diag[j as usize]).sqrt()
+    };
+    let mut graph: Vec<Vec<u32>> = (0..a.n())
+        .map(|i| {
+            let (c, v) = a.row(i);
+            c.iter()
+                .zip(v)
+                .filter(|(&j, &x)| strong(i, j, x))
+                .map(|(&j, _)| j)
+                .collect()
+        })
+        .collect();
+    let reverse: Vec<(u32, u32)> = graph
+        .iter()
+        .enumerate()
+        .flat_map(|(i, row)| row.iter().map(move |&j| (j, i as u32)))
+        .collect();
+    for (j, i) in reverse {
+        graph[j as usize].push(i);
+    }
+    for row in &mut graph {
+        row.sort_unstable();
+        row.dedup();
+    }
+    graph
+}
+
+/// Standard aggregation: (1) a node whose strong neighbours are all free forms an aggregate with
+/// them; (2) a free node joins the aggregate of a neighbour from pass 1; (3) what is left forms
+/// aggregates with its free neighbours. Returns the aggregate of each node and their count.
+pub fn aggregate(graph: &[Vec<u32>]) -> (Vec<u32>, usize) {
+    let n = graph.len();
+    let mut agg = vec![FREE; n];
+    let mut count = 0u32;
+    for i in 0..n {
+        if agg[i] == FREE && graph[i].iter().all(|&j| agg[j as usize] == FREE) {
+            agg[i] = count;
+            graph[i].iter().for_each(|&j| agg[j as usize] = count);
+            count += 1;
+        }
+    }
+    let first_pass = agg.clone();
+    for i in 0..n {
+        if agg[i] == FREE {
+            if let Some(&j) = graph[i].iter().find(|&&j| first_pass[j as usize] != FREE) {
+                agg[i] = first_pass[j as usize];
+            }
+        }
+    }
+    for i in 0..n {
+        if agg[i] == FREE {
+            agg[i] = count;
+            for &j in &graph[i] {
+                if agg[j as usize] == FREE {
+                    agg[j as usize] = count;
+                }
+            }
+            count += 1;
+        }
+    }
+    (agg, count as usize)
+}
+
+/// The tentative prolongator for the constant vector: `T_{i, agg(i)} = 1 / sqrt(|agg(i)|)`
+/// (orthonormal columns).
+pub fn tentative(agg: &[u32], count: usize) -> Csr {
+    let mut size = vec![0usize; count];
+    agg.iter().for_each(|&a| size[a as usize] += 1);
+    Csr {
+        offsets: (0..=agg.len()).collect(),
+        cols: agg.to_vec(),
+        vals: agg
+            .iter()
+            .map(|&a| 1.0 / (size[a as usize] as f64).sqrt())
+            .collect(),
+    }
+}
+
+/// `P = (I - (omega / rho) D^-1 A) T`, `rho` the spectral radius of `D^-1 A`.
+pub fn smoothed(a: &Csr, t: &Csr, omega: f64, rho: f64) -> Csr {
+    let mut at = product(a, t);
+    for i in 0..at.n() {
+        let s = omega / rho / a.get(i, i);
+        at.vals[at.offsets[i]..at.offsets[i + 1]]
+            .iter_mut()
+            .for_each(|v| *v *= -s);
+    }
+    let mut p = Csr::default();
+    p.offsets.push(0);
+    for i in 0..t.n() {
+        let mut row: Vec<(u32, f64)> = t
+            .row(i)
+            .0
+            .iter()
+            .copied()
+            .zip(t.row(i).1.iter().copied())
+            .collect();
+        row.extend(at.row(i).0.iter().copied().zip(at.row(i).1.iter().copied()));
+        row.sort_unstable_by_key(|e| e.0);
+        for (c, v) in row {
+            if p.cols.len() > *p.offsets.last().unwrap() && *p.cols.last().unwrap() == c {
+                *p.vals.last_mut().unwrap() += v;
+            } else {
+                p.cols.push(c);
+                p.vals.push(v);
+            }
+        }
+        p.offsets.push(p.cols.len());
+    }
+    p
+}
+
+/// `P` and `R = P^T` of one level.
+pub fn transfer(a: &Csr, theta: f64, omega: f64, rho: f64) -> (Csr, Csr, usize) {
+    let (agg, count) = aggregate(&strength(a, theta));
+    let p = smoothed(a, &tentative(&agg, count), omega, rho);
+    let r = transpose(&p, count);
+    (p, r, count)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 1D Laplacian's path graph aggregates into triples, every node exactly once, and `T`
+    /// reproduces the constant on the fine grid from `sqrt(size)` on the coarse one.
+    #[test]
+    fn a_path_aggregates_into_triples_and_t_carries_the_constant() {
+        let n = 9;
+        let rows = (0..n)
+            .map(|i| {
+                let mut r = vec![(i as u32, 2.0)];
+                if i > 0 {
+                    r.push((i as u32 - 1, -1.0));
+                }
+                if i + 1 < n {
+                    r.push((i as u32 + 1, -1.0));
+                }
+                r
+            })
+            .collect();
+        let a = Csr::from_rows(rows);
+        let (agg, count) = aggregate(&strength(&a, 0.0));
+        assert_eq!(agg, vec![0, 0, 1, 1, 1, 2, 2, 2, 2]);
+        assert_eq!(count, 3);
+        let t = tentative(&agg, count);
+        let mut sizes = vec![0.0; count];
+        agg.iter().for_each(|&g| sizes[g as usize] += 1.0);
+        let coarse: Vec<f64> = sizes.iter().map(|s: &f64| s.sqrt()).collect();
+        for i in 0..n {
+            let (c, v) = t.row(i);
+            let fine: f64 = c.iter().zip(v).map(|(&j, &x)| x * coarse[j as usize]).sum();
+            assert!((fine - 1.0).abs() < 1e-15);
+        }
+    }
+}

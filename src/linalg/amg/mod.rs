@@ -1,0 +1,328 @@
+//! Smoothed-aggregation algebraic multigrid (Vaněk, Mandel & Brezina 1996) as a preconditioner:
+//! one V-cycle per application, Chebyshev smoothing (parallel), a dense LU on the coarsest level.
+
+pub mod aggregation;
+pub mod dense;
+pub mod product;
+pub mod smoother;
+
+use crate::error::{Error, Result};
+use crate::linalg::csr::Csr;
+use dense::DenseLu;
+use smoother::{Chebyshev, Work};
+use std::sync::Mutex;
+
+/// Settings of the hierarchy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AmgParams {
+    /// Strength threshold `theta` of [`aggregation::strength`] (pyamg's default 0).
+    pub strength: f64,
+    /// Stop coarsening at this many unknowns or fewer.
+    pub max_coarse: usize,
+    /// At most this many levels.
+    pub max_levels: usize,
+    /// Jacobi weight of the prolongator smoothing, over the spectral radius (4/3 as pyamg).
+    pub omega: f64,
+    /// Chebyshev degree of each pre- and post-smoothing.
+    pub degree: usize,
+    /// The smoother damps the eigenvalues of `D^-1 A` in `[rho / ratio, rho]` (7 measured best on
+    /// the SPH pressure matrices: 14 iterations at 1e5 unknowns, against 25 with 20).
+    pub ratio: f64,
+}
+
+impl Default for AmgParams {
+    fn default() -> Self {
+        Self {
+            strength: 0.0,
+            max_coarse: 300,
+            max_levels: 20,
+            omega: 4.0 / 3.0,
+            degree: 2,
+            ratio: 7.0,
+        }
+    }
+}
+
+/// A coarsest level above this size is smoothed, not factored (dense LU is cubic).
+const DIRECT_LIMIT: usize = 1500;
+/// Coarsening that keeps more than this fraction of the unknowns has stalled.
+const STALLED: f64 = 0.9;
+/// Smoothing sweeps standing in for the solve on a coarsest level too large to factor.
+const COARSE_SWEEPS: usize = 10;
+
+/// One level above the coarsest: its smoother, transfers and the next level's matrix.
+#[derive(Debug, Clone)]
+struct Level {
+    smoother: Chebyshev,
+    /// Prolongator `P` (this level's unknowns x the next level's).
+    p: Csr,
+    /// Restriction `R = P^T`.
+    r: Csr,
+    /// `R A P`, the next level's matrix.
+    coarse: Csr,
+}
+
+#[derive(Debug, Clone)]
+enum Coarsest {
+    Direct(DenseLu),
+    Smoothed(Chebyshev),
+}
+
+/// A smoothed-aggregation hierarchy for one matrix (the finest matrix is not stored: it is
+/// passed to [`Amg::apply`], as to the Krylov solver).
+#[derive(Debug)]
+pub struct Amg {
+    levels: Vec<Level>,
+    coarsest: Coarsest,
+    /// Unknowns and stored entries per level, finest first.
+    sizes: Vec<(usize, usize)>,
+    work: Mutex<Vec<LevelWork>>,
+}
+
+impl Clone for Amg {
+    fn clone(&self) -> Self {
+        Self {
+            levels: self.levels.clone(),
+            coarsest: self.coarsest.clone(),
+            sizes: self.sizes.clone(),
+            work: Mutex::new(Vec::new()),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Default)]
+struct LevelWork {
+    smooth: Work,
+    residual: Vec<f64>,
+    coarse_b: Vec<f64>,
+    coarse_x: Vec<f64>,
+}
+
+fn inverse_diagonal(a: &Csr) -> Result<Vec<f64>> {
+    (0..a.n())
+        .map(|i| match a.get(i, i) {
+            d if d != 0.0 && d.is_finite() => Ok(1.0 / d),
+            d => Err(Error::Breakdown { row: i, pivot: d }),
+        })
+        .collect()
+}
+
+fn chebyshev(a: &Csr, params: &AmgParams) -> Result<Chebyshev> {
+    let inv = inverse_diagonal(a)?;
+    let rho = smoother::spectral_radius(a, &inv);
+    Ok(Chebyshev::new(inv, rho, params.ratio, params.degree))
+}
+
+impl Amg {
+    /// Builds the hierarchy of `a` (square, non-zero diagonal).
+    pub fn new(a: &Csr, params: AmgParams) -> Result<Self> {
+        let mut levels: Vec<Level> = Vec::new();
+        let mut sizes = vec![(a.n(), a.nnz())];
+        loop {
+            let current = levels.last().map_or(a, |l| &l.coarse);
+            let n = current.n();
+            if n <= params.max_coarse || levels.len() + 1 >= params.max_levels {
+                break;
+            }
+            let smoother = chebyshev(current, &params)?;
+            let (p, r, count) =
+                aggregation::transfer(current, params.strength, params.omega, smoother.hi);
+            if count as f64 > STALLED * n as f64 || count == 0 {
+                break;
+            }
+            let coarse = product::galerkin(&r, current, &p);
+            sizes.push((coarse.n(), coarse.nnz()));
+            levels.push(Level {
+                smoother,
+                p,
+                r,
+                coarse,
+            });
+        }
+        let last = levels.last().map_or(a, |l| &l.coarse);
+        let coarsest = if last.n() <= DIRECT_LIMIT {
+            Coarsest::Direct(DenseLu::new(last)?)
+        } else {
+            Coarsest::Smoothed(chebyshev(last, &params)?)
+        };
+        Ok(Self {
+            levels,
+            coarsest,
+            sizes,
+            work: Mutex::new(Vec::new()),
+        })
+    }
+
+    /// Number of levels, the coarsest included.
+    pub fn levels(&self) -> usize {
+        self.sizes.len()
+    }
+
+    /// Unknowns and stored entries per level, finest first.
+    pub fn sizes(&self) -> &[(usize, usize)] {
+        &self.sizes
+    }
+
+    /// Stored entries of all levels over those of the finest (the operator complexity).
+    pub fn operator_complexity(&self) -> f64 {
+        let total: usize = self.sizes.iter().map(|s| s.1).sum();
+        total as f64 / self.sizes[0].1.max(1) as f64
+    }
+
+    /// `z = M^-1 r`: one V-cycle on `a x = r` from `x = 0` (`a` the matrix of [`Amg::new`]).
+    pub fn apply(&self, a: &Csr, r: &[f64], z: &mut [f64]) {
+        let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
+        if work.len() != self.levels.len() + 1 {
+            let n = |l: usize| self.sizes.get(l).map_or(0, |s| s.0);
+            *work = (0..self.sizes.len())
+                .map(|l| level_work(n(l), n(l + 1)))
+                .collect();
+        }
+        self.cycle(0, a, r, z, &mut work);
+    }
+
+    fn cycle(&self, l: usize, a: &Csr, b: &[f64], x: &mut [f64], work: &mut [LevelWork]) {
+        let (here, below) = work.split_at_mut(1);
+        let w = &mut here[0];
+        let Some(level) = self.levels.get(l) else {
+            return self.coarse_solve(a, b, x, &mut w.smooth);
+        };
+        x.iter_mut().for_each(|v| *v = 0.0);
+        level.smoother.smooth(a, b, x, true, &mut w.smooth);
+        a.mul_into(x, &mut w.residual);
+        w.residual
+            .iter_mut()
+            .zip(b)
+            .for_each(|(q, bi)| *q = bi - *q);
+        level.r.mul_into(&w.residual, &mut w.coarse_b);
+        self.cycle(l + 1, &level.coarse, &w.coarse_b, &mut w.coarse_x, below);
+        level.p.mul_into(&w.coarse_x, &mut w.residual);
+        x.iter_mut().zip(&w.residual).for_each(|(xi, c)| *xi += c);
+        level.smoother.smooth(a, b, x, false, &mut w.smooth);
+    }
+
+    fn coarse_solve(&self, a: &Csr, b: &[f64], x: &mut [f64], work: &mut Work) {
+        match &self.coarsest {
+            Coarsest::Direct(lu) => lu.solve(b, x),
+            Coarsest::Smoothed(s) => {
+                x.iter_mut().for_each(|v| *v = 0.0);
+                for sweep in 0..COARSE_SWEEPS {
+                    s.smooth(a, b, x, sweep == 0, work);
+                }
+            }
+        }
+    }
+}
+
+fn level_work(n: usize, coarse: usize) -> LevelWork {
+    LevelWork {
+        smooth: Work::new(n),
+        residual: vec![0.0; n],
+        coarse_b: vec![0.0; coarse],
+        coarse_x: vec![0.0; coarse],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::krylov::{Factor, Preconditioner};
+    use crate::linalg::pcg::PcgParams;
+
+    /// The 5-point Laplacian on an `m x m` grid, Dirichlet (`shift = 0`) or with every boundary
+    /// row's missing neighbours dropped (Neumann) and row 0 pinned.
+    fn laplacian(m: usize, neumann: bool) -> Csr {
+        let id = |i: usize, j: usize| (i + m * j) as u32;
+        let rows = (0..m * m)
+            .map(|k| {
+                let (i, j) = (k % m, k / m);
+                let mut row = Vec::new();
+                let mut link = |ok: bool, c: u32| {
+                    if ok {
+                        row.push((c, -1.0));
+                    }
+                    if ok || !neumann {
+                        row.push((k as u32, 1.0));
+                    }
+                };
+                link(i > 0, id(i.wrapping_sub(1), j));
+                link(i + 1 < m, id(i + 1, j));
+                link(j > 0, id(i, j.wrapping_sub(1)));
+                link(j + 1 < m, id(i, j + 1));
+                row
+            })
+            .collect();
+        let mut a = Csr::from_rows(rows);
+        if neumann {
+            a.add_to_diagonal(0, 1.0);
+        }
+        a
+    }
+
+    fn solve(a: &Csr, symmetric: bool) -> (usize, f64) {
+        let x_true: Vec<f64> = (0..a.n()).map(|i| (i as f64).sin() + 1.0).collect();
+        let b = a.mul(&x_true);
+        let factor = Factor::new(a, symmetric, Preconditioner::Amg).unwrap();
+        let mut x = vec![0.0; a.n()];
+        let params = PcgParams {
+            tolerance: 1e-10,
+            max_iterations: 200,
+        };
+        let info = factor.solve(a, &b, &mut x, params).expect("converges");
+        let err = x
+            .iter()
+            .zip(&x_true)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        (info.iterations, err)
+    }
+
+    /// Multigrid's defining property: the iteration count does not grow with the grid (IC(0)
+    /// grows as `m`). Dirichlet and pinned Neumann Laplacians from 32^2 to 128^2 unknowns.
+    #[test]
+    fn iterations_do_not_grow_with_the_grid() {
+        for neumann in [false, true] {
+            let its: Vec<usize> = [32, 64, 128]
+                .iter()
+                .map(|&m| {
+                    let (its, err) = solve(&laplacian(m, neumann), true);
+                    let cond = (m * m) as f64; // the error is at most cond(A) times the residual
+                    assert!(err < 1e-10 * cond * 10.0, "m {m}: error {err}");
+                    its
+                })
+                .collect();
+            assert!(its[2] <= 25, "neumann {neumann}: {its:?}");
+            assert!(its[2] * 2 <= its[0] * 3, "neumann {neumann}: {its:?} grows");
+        }
+    }
+
+    /// The hierarchy coarsens to the direct solve and its coarse matrices stay sparse.
+    #[test]
+    fn the_hierarchy_coarsens_geometrically() {
+        let a = laplacian(64, false);
+        let amg = Amg::new(&a, AmgParams::default()).unwrap();
+        let sizes = amg.sizes();
+        assert!(sizes.last().unwrap().0 <= AmgParams::default().max_coarse);
+        for w in sizes.windows(2) {
+            assert!(w[1].0 * 4 <= w[0].0, "{sizes:?}");
+        }
+        assert!(amg.operator_complexity() < 1.6, "{sizes:?}");
+    }
+
+    /// A non-symmetric matrix (upwind convection-diffusion) through BiCGSTAB with the V-cycle.
+    #[test]
+    fn a_non_symmetric_system_is_solved_through_bicgstab() {
+        let mut a = laplacian(48, false);
+        for i in 0..a.n() {
+            let (start, end) = (a.offsets[i], a.offsets[i + 1]);
+            for p in start..end {
+                if a.cols[p] as usize + 1 == i {
+                    a.vals[p] -= 0.5; // upwind in x
+                }
+            }
+            a.add_to_diagonal(i, 0.5);
+        }
+        assert!(a.asymmetry() > 0.1);
+        let (its, err) = solve(&a, false);
+        assert!(its < 40 && err < 1e-6, "{its} iterations, error {err}");
+    }
+}
