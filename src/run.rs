@@ -63,6 +63,11 @@ pub struct Summary {
     pub pcg_solves: usize,
     /// Solves done by BiCGSTAB.
     pub bicgstab_solves: usize,
+    /// Preconditioners built over the run (with `solver.reuse_hierarchy` an AMG hierarchy
+    /// serves several steps).
+    pub preconditioner_builds: usize,
+    /// `solver.reuse_hierarchy`.
+    pub reuse_hierarchy: bool,
     /// Largest `max |A_ij - A_ji| / max |A_ij|` of the viscous matrices over the run.
     pub viscous_matrix_asymmetry: f64,
     /// Largest final relative residual of any linear solve of the run.
@@ -411,6 +416,8 @@ fn summarize(
         coupled_viscous_solves: total.coupled_viscous_solves,
         wall_corrections: total.wall_corrections,
         bicgstab_solves: total.bicgstab_solves,
+        preconditioner_builds: total.preconditioner_builds,
+        reuse_hierarchy: cfg.reuse_hierarchy,
         pressure_matrix_asymmetry: total.pressure_matrix_asymmetry,
         viscous_matrix_asymmetry: total.viscous_matrix_asymmetry,
         max_linear_residual: total.max_residual,
@@ -490,6 +497,7 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
     total.coupled_viscous_solves += st.coupled_viscous_solves;
     total.wall_corrections += st.wall_corrections;
     total.bicgstab_solves += st.bicgstab_solves;
+    total.preconditioner_builds += st.preconditioner_builds;
 }
 
 fn progress_bar(n: usize, done: usize) -> indicatif::ProgressBar {

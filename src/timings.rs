@@ -7,8 +7,10 @@ use std::time::{Duration, Instant};
 pub struct Timings {
     /// Image generation and neighbour search.
     pub neighbours: f64,
-    /// Sparse assembly, explicit operators and IC(0) factorisation.
+    /// Sparse assembly and explicit operators.
     pub assembly: f64,
+    /// Preconditioner setup: incomplete factorisations, multigrid hierarchies.
+    pub setup: f64,
     /// PCG on the two viscous systems.
     pub viscous_solve: f64,
     /// PCG on the pressure system.
@@ -24,6 +26,8 @@ pub enum Phase {
     Neighbours,
     /// See [`Timings::assembly`].
     Assembly,
+    /// See [`Timings::setup`].
+    Setup,
     /// See [`Timings::viscous_solve`].
     ViscousSolve,
     /// See [`Timings::pressure_solve`].
@@ -46,6 +50,7 @@ impl Timings {
         match phase {
             Phase::Neighbours => self.neighbours += s,
             Phase::Assembly => self.assembly += s,
+            Phase::Setup => self.setup += s,
             Phase::ViscousSolve => self.viscous_solve += s,
             Phase::PressureSolve => self.pressure_solve += s,
             Phase::PositionUpdate => self.position_update += s,
@@ -56,6 +61,7 @@ impl Timings {
     pub fn total(&self) -> f64 {
         self.neighbours
             + self.assembly
+            + self.setup
             + self.viscous_solve
             + self.pressure_solve
             + self.position_update

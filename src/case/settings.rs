@@ -93,6 +93,8 @@ pub struct CaseSettings {
     pub tolerance: f64,
     /// `solver.preconditioner`: `ic0` (METHOD.md §5) or `mic0`.
     pub preconditioner: Preconditioner,
+    /// `solver.reuse_hierarchy`: keep AMG hierarchies across steps until they slow down.
+    pub reuse_hierarchy: bool,
     /// `solver.max_iterations`.
     pub max_iterations: usize,
     /// `solver.position_tolerance` (in units of dx).
@@ -388,6 +390,7 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
         ("amg", Preconditioner::Amg),
     ];
     cfg.preconditioner = sol.choice("preconditioner", Some(Preconditioner::Ic0), &pres)?;
+    cfg.reuse_hierarchy = sol.bool("reuse_hierarchy", true)?;
     cfg.position_tolerance = sol.f64("position_tolerance", Some(1e-9), "positive", positive)?;
     cfg.max_position_iterations = sol.usize("max_position_iterations", Some(20), 1)?;
     cfg.broyden_tolerance = sol.f64("broyden_tolerance", Some(1e-12), "positive", positive)?;

@@ -72,6 +72,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
         max_position_iterations: cfg.max_position_iterations,
         position_rule: cfg.position_rule,
         preconditioner: cfg.preconditioner,
+        reuse_hierarchy: cfg.reuse_hierarchy,
         shifting: cfg.shifting,
         operators: cfg.operators,
         broyden: BroydenParams {

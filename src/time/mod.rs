@@ -3,6 +3,7 @@
 
 pub mod model;
 pub mod position;
+pub mod preconditioners;
 pub mod projection;
 pub mod shifting;
 pub mod step;

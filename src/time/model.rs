@@ -47,6 +47,8 @@ pub struct StepParams {
     pub pcg: PcgParams,
     /// Preconditioner of both systems.
     pub preconditioner: Preconditioner,
+    /// Keep multigrid hierarchies across steps (`time::preconditioners`).
+    pub reuse_hierarchy: bool,
     /// Outer iterations stop when no particle moves more than this times `dx`.
     pub position_tolerance: f64,
     /// At most this many outer iterations per step.
@@ -121,6 +123,9 @@ pub struct StepStats {
     /// Solves done by BiCGSTAB (non-symmetric matrices).
     #[serde(default)]
     pub bicgstab_solves: usize,
+    /// Preconditioners built (factorisations, hierarchies).
+    #[serde(default)]
+    pub preconditioner_builds: usize,
 }
 
 /// The body force `f` of (5.1) (dimensionless).

@@ -9,6 +9,7 @@ use crate::linalg::krylov::Factor;
 use crate::sph::assembly::assemble_coupled;
 use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use crate::time::model::{Model, StepStats};
+use crate::time::preconditioners::{Kept, Preconditioners};
 use crate::timings::{Phase, Timings};
 
 /// Preconditioner slot of the pressure system (0 and 1 are the velocity components).
@@ -50,8 +51,8 @@ pub(crate) struct Projection<'a> {
     pub conf: &'a Neighbourhood,
     /// Time per phase.
     pub timings: &'a mut Timings,
-    /// Preconditioner factors (IC(0)/MIC(0) or ILU(0)), reused while present.
-    pub preconditioners: &'a mut [Option<Factor>; 3],
+    /// Preconditioner factors (IC(0)/MIC(0), ILU(0) or AMG), reused while present.
+    pub preconditioners: &'a mut Preconditioners,
     /// Iteration counts.
     pub stats: &'a mut StepStats,
     /// The step, for error messages.
@@ -253,15 +254,22 @@ impl Projection<'_> {
         slot: usize,
         name: &str,
     ) -> Result<usize> {
-        let pre = match self.preconditioners[slot].take() {
-            Some(p) => p,
+        let kept = match self.preconditioners.take(slot) {
+            Some(k) => k,
             None => {
                 let kind = self.model.params.preconditioner;
                 let symmetric = self.measure_symmetry(a, slot);
-                self.timings
-                    .time(Phase::Assembly, || Factor::new(a, symmetric, kind))?
+                let factor = self
+                    .timings
+                    .time(Phase::Setup, || Factor::new(a, symmetric, kind))?;
+                self.stats.preconditioner_builds += 1;
+                Kept {
+                    factor,
+                    first_iterations: None,
+                }
             }
         };
+        let pre = &kept.factor;
         let stats = &mut self.stats;
         match pre.method() {
             "pcg" => stats.pcg_solves += 1,
@@ -274,9 +282,9 @@ impl Projection<'_> {
             Phase::ViscousSolve
         };
         let info = self.timings.time(phase, || pre.solve(a, b, x, params));
-        self.preconditioners[slot] = Some(pre);
         if let Ok(i) = &info {
             self.stats.max_residual = self.stats.max_residual.max(i.residual);
+            self.preconditioners.put_back(slot, kept, i.iterations);
         }
         info.map(|i| i.iterations)
             .map_err(|e| Error::SolverDiverged {

@@ -4,11 +4,11 @@
 use crate::boundary::tangents::ImageMethod;
 use crate::error::{Error, Result};
 use crate::geometry::domain::Domain;
-use crate::linalg::krylov::Factor;
 use crate::sph::neighbourhood::{ImageChoices, Neighbourhood};
 use crate::sph::particles::Particles;
 use crate::time::model::{Model, Motion, Scheme, StepStats};
 use crate::time::position::{update_positions, Trajectory};
+use crate::time::preconditioners::Preconditioners;
 use crate::time::projection::{check_finite, Projected, Projection, StepStart};
 use crate::time::shifting::{carry, shifts, ShiftParams};
 use crate::timings::{Phase, Timings};
@@ -30,23 +30,21 @@ pub struct Solver {
     /// Time spent per phase.
     pub timings: Timings,
     frozen: Option<Neighbourhood>,
-    /// IC(0) factors of the viscous x, viscous y and pressure matrices, reused by the later outer
-    /// iterations of a step (and by every step when particles are frozen): PCG converges with any
-    /// SPD preconditioner, and the configuration changes little between outer iterations.
-    preconditioners: [Option<Factor>; 3],
+    /// Factors of the viscous x, viscous y and pressure matrices (`time::preconditioners`).
+    preconditioners: Preconditioners,
 }
 
 impl Solver {
     /// A solver at `t = 0` for `particles`.
     pub fn new(model: Model, particles: Particles) -> Self {
         Self {
+            preconditioners: Preconditioners::new(model.params.reuse_hierarchy),
             model,
             particles,
             t: 0.0,
             steps: 0,
             timings: Timings::default(),
             frozen: None,
-            preconditioners: Default::default(),
         }
     }
 
@@ -70,7 +68,7 @@ impl Solver {
         let conf_n = match self.frozen.take() {
             Some(c) => c,
             None => {
-                self.preconditioners = Default::default();
+                self.preconditioners.new_configuration();
                 self.configure(self.particles.pos.clone(), None)
             }
         };

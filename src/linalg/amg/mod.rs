@@ -15,7 +15,8 @@ use std::sync::Mutex;
 /// Settings of the hierarchy.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AmgParams {
-    /// Strength threshold `theta` of [`aggregation::strength`] (pyamg's default 0).
+    /// Strength threshold `theta` of [`aggregation::strength`]: 0.03 on the SPH matrices keeps the
+    /// iterations flat with N (0, pyamg's default, lets them grow: 10, 14, 17 at 1e4, 1e5, 4e5).
     pub strength: f64,
     /// Stop coarsening at this many unknowns or fewer.
     pub max_coarse: usize,
@@ -33,7 +34,7 @@ pub struct AmgParams {
 impl Default for AmgParams {
     fn default() -> Self {
         Self {
-            strength: 0.0,
+            strength: 0.03,
             max_coarse: 300,
             max_levels: 20,
             omega: 4.0 / 3.0,
