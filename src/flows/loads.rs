@@ -13,10 +13,12 @@
 use crate::boundary::markers::MarkerSet;
 use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
-use crate::geometry::vec2::{distance_to_segment, Vec2};
+use crate::geometry::segment_tree::{Segment, SegmentTree};
+use crate::geometry::vec2::Vec2;
 use crate::geometry::walls::{Wall, WallCondition, WallShape};
 use crate::sph::kernel::CubicSpline;
 use crate::sph::sampling::{around, fit};
+use rayon::prelude::*;
 
 /// The load on one wall piece (dimensionless; per unit depth).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
@@ -146,6 +148,7 @@ pub fn steady_volume_loads(
     let h = kernel.h();
     // velocity gradients, pressure and neighbours of every particle
     let local: Vec<Option<Local>> = (0..n)
+        .into_par_iter()
         .map(|i| {
             let near = around(&cells, n, kernel, fluid.pos[i]);
             let (fx, fy) = (fit(&near, h, &ux, None)?, fit(&near, h, &uy, None)?);
@@ -153,11 +156,12 @@ pub fn steady_volume_loads(
         })
         .collect();
     let diagonal = Vec2::new(domain.length(0), domain.length(1)).norm();
+    let outline = outline_tree(markers, domain);
     for (w, load) in loads.iter_mut().enumerate() {
         let psi: Vec<f64> = fluid
             .pos
-            .iter()
-            .map(|p| test_weight(markers, w, *p, domain, diagonal))
+            .par_iter()
+            .map(|p| test_weight(&outline, w, *p, domain, diagonal))
             .collect();
         let centre = Vec2::from(load.centre);
         let mut totals = [0.0; 3];
@@ -197,22 +201,52 @@ pub fn steady_volume_loads(
     }
 }
 
-/// `psi` of wall `w` at `p`: 1 on it, 0 on the other walls; distances to the wall outline
-/// (the chords between markers).
-fn test_weight(markers: &MarkerSet, w: usize, p: [f64; 2], domain: &Domain, diagonal: f64) -> f64 {
-    let (mut own, mut other) = (f64::MAX, f64::MAX);
-    for c in &markers.chords {
-        let wall = markers.markers[c[0] as usize].wall;
-        let (a, b) = markers.chord_ends(c, domain);
-        // the copy of p next to the chord
-        let q = a + Vec2::from(domain.min_image(p, a.to_array()));
-        let dist = distance_to_segment(q, a, b);
-        if wall == w {
-            own = own.min(dist);
+/// The wall outlines (the chords between markers), tagged by wall.
+fn outline_tree(markers: &MarkerSet, domain: &Domain) -> SegmentTree {
+    let segments = markers
+        .chords
+        .iter()
+        .map(|c| {
+            let (a, b) = markers.chord_ends(c, domain);
+            let tag = markers.markers[c[0] as usize].wall;
+            Segment { a, b, tag }
+        })
+        .collect();
+    SegmentTree::new(segments)
+}
+
+/// `p` and its copies one box length away along the periodic axes.
+fn periodic_copies(p: [f64; 2], domain: &Domain) -> Vec<Vec2> {
+    let shifts = |a: usize| {
+        if domain.periodic[a] {
+            vec![0.0, -domain.length(a), domain.length(a)]
         } else {
-            other = other.min(dist);
+            vec![0.0]
         }
-    }
+    };
+    let (sx, sy) = (shifts(0), shifts(1));
+    sx.iter()
+        .flat_map(|dx| sy.iter().map(move |dy| Vec2::new(p[0] + dx, p[1] + dy)))
+        .collect()
+}
+
+/// `psi` of wall `w` at `p`: 1 on it, 0 on the other walls; distances to the wall outlines.
+fn test_weight(
+    outline: &SegmentTree,
+    w: usize,
+    p: [f64; 2],
+    domain: &Domain,
+    diagonal: f64,
+) -> f64 {
+    let copies = periodic_copies(p, domain);
+    let nearest = |accept: &dyn Fn(usize) -> bool| {
+        copies
+            .iter()
+            .map(|&q| outline.nearest(q, accept))
+            .fold(f64::MAX, f64::min)
+    };
+    let own = nearest(&|t| t == w);
+    let other = nearest(&|t| t != w);
     if other == f64::MAX {
         (1.0 - own / diagonal).max(0.0)
     } else {

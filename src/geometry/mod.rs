@@ -4,6 +4,7 @@
 pub mod cells;
 pub mod domain;
 pub mod region;
+pub mod segment_tree;
 pub mod shapes;
 pub mod vec2;
 pub mod walls;
