@@ -68,6 +68,10 @@ pub struct Summary {
     pub preconditioner_builds: usize,
     /// `solver.reuse_hierarchy`.
     pub reuse_hierarchy: bool,
+    /// `particles.sort_interval`.
+    pub sort_interval: usize,
+    /// Re-sorts of the particle memory order over the run.
+    pub resorts: usize,
     /// Largest `max |A_ij - A_ji| / max |A_ij|` of the viscous matrices over the run.
     pub viscous_matrix_asymmetry: f64,
     /// Largest final relative residual of any linear solve of the run.
@@ -198,10 +202,11 @@ fn energy_rate(history: &[(f64, f64)], window: f64) -> f64 {
     (e - e0).abs() / (t - t0)
 }
 
-/// `row_<i>.vtu` of the current configuration.
-fn write_row(solver: &Solver, i: usize, dir: &Path, length: f64) -> Result<()> {
+/// `row_<i>.vtu` of the current configuration, `i` a particle identity.
+fn write_row(solver: &Solver, id: usize, dir: &Path, length: f64) -> Result<()> {
     let p = &solver.particles;
     let m = &solver.model;
+    let i = p.id.iter().position(|&k| k as usize == id).unwrap_or(id);
     let conf = crate::sph::neighbourhood::Neighbourhood::new(
         p.pos.clone(),
         &m.domain,
@@ -210,8 +215,8 @@ fn write_row(solver: &Solver, i: usize, dir: &Path, length: f64) -> Result<()> {
         &m.kernel,
         p.volume,
     );
-    let text = crate::io::markers_vtk::row_vtu(&conf, i, length);
-    write_atomic(&dir.join(format!("row_{i}.vtu")), text.as_bytes())
+    let text = crate::io::markers_vtk::row_vtu(&conf, &p.id, i, length);
+    write_atomic(&dir.join(format!("row_{id}.vtu")), text.as_bytes())
 }
 
 /// `sum_i V |u_i|^2 / 2` (dimensionless).
@@ -290,7 +295,7 @@ impl Writer {
     ) -> Result<()> {
         if let Some(e) = exact {
             let (l, v) = (self.scales.length, self.scales.velocity);
-            let p = &solver.particles;
+            let p = &solver.particles.in_id_order();
             let rows: Vec<_> = p
                 .pos
                 .iter()
@@ -418,6 +423,8 @@ fn summarize(
         bicgstab_solves: total.bicgstab_solves,
         preconditioner_builds: total.preconditioner_builds,
         reuse_hierarchy: cfg.reuse_hierarchy,
+        sort_interval: cfg.sort_interval,
+        resorts: total.resorts,
         pressure_matrix_asymmetry: total.pressure_matrix_asymmetry,
         viscous_matrix_asymmetry: total.viscous_matrix_asymmetry,
         max_linear_residual: total.max_residual,
@@ -498,6 +505,7 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
     total.wall_corrections += st.wall_corrections;
     total.bicgstab_solves += st.bicgstab_solves;
     total.preconditioner_builds += st.preconditioner_builds;
+    total.resorts += st.resorts;
 }
 
 fn progress_bar(n: usize, done: usize) -> indicatif::ProgressBar {

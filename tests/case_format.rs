@@ -86,6 +86,8 @@ fn straight_walls_reproduce(images: &str, bit_tol: f64, moving_tol: f64) {
             format!("time.scheme=\"{scheme}\""),
             format!("particles.motion=\"{motion}\""),
             format!("boundary.images=\"{images}\""),
+            // the lattice order of the hard-coded flows (a re-sort changes sums' order: round-off)
+            "particles.sort_interval=0".to_string(),
         ];
         let s = run_case(&format!("{case}.toml"), &sets);
         let rel = |a: f64, b: f64| ((a - b) / b).abs();

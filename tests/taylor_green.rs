@@ -113,7 +113,9 @@ fn final_state(cfl: f64, extra: &[&str]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
     for _ in 0..steps {
         solver.step().unwrap();
     }
-    (solver.particles.vel, solver.particles.pos)
+    // identity order: the memory order is re-sorted during the run
+    let p = solver.particles.in_id_order();
+    (p.vel, p.pos)
 }
 
 fn rms_diff(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
@@ -170,6 +172,7 @@ fn trapezoidal_positions_are_exact_for_uniform_acceleration() {
     for _ in 0..steps {
         solver.step().unwrap();
     }
+    solver.particles = solver.particles.in_id_order();
     let (t, f) = (solver.t, [1.0f64, 0.5]);
     let euler_error = 0.5 * t * 0.01 * f[0].hypot(f[1]);
     let wrap = |d: f64| d - d.round();

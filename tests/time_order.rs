@@ -19,7 +19,8 @@ fn final_state(case: &str, dt: f64, sets: &[&str]) -> (Vec<[f64; 2]>, Vec<[f64; 
     for _ in 0..cfg.n_steps() {
         solver.step().unwrap();
     }
-    (solver.particles.vel, solver.particles.pos)
+    let p = solver.particles.in_id_order();
+    (p.vel, p.pos)
 }
 
 fn rms_diff(a: &[[f64; 2]], b: &[[f64; 2]], period: f64) -> f64 {

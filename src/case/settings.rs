@@ -89,6 +89,8 @@ pub struct CaseSettings {
     pub position_rule: PositionRule,
     /// `particles.shifting = "fickian"` with `particles.shifting_coefficient` (default none).
     pub shifting: Option<ShiftParams>,
+    /// `particles.sort_interval`: steps between re-sorts along the Morton curve (0: never).
+    pub sort_interval: usize,
     /// `solver.tolerance`: relative residual of both linear solves.
     pub tolerance: f64,
     /// `solver.preconditioner`: `ic0` (METHOD.md §5) or `mic0`.
@@ -372,6 +374,7 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     ];
     cfg.position_rule =
         parts.choice("position_update", Some(PositionRule::Interpolated), &rules)?;
+    cfg.sort_interval = parts.usize("sort_interval", Some(20), 0)?;
     let shifting = [("none", false), ("fickian", true)];
     let shift = parts.choice("shifting", Some(false), &shifting)?;
     let coefficient = parts.f64("shifting_coefficient", Some(2.0), "positive", positive)?;

@@ -73,6 +73,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
         position_rule: cfg.position_rule,
         preconditioner: cfg.preconditioner,
         reuse_hierarchy: cfg.reuse_hierarchy,
+        sort_interval: cfg.sort_interval,
         shifting: cfg.shifting,
         operators: cfg.operators,
         broyden: BroydenParams {

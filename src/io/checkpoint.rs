@@ -35,6 +35,10 @@ pub struct Checkpoint {
     pub pressure: Vec<f64>,
     /// `phi^n` (needed by the wall condition of `u*`).
     pub phi: Vec<f64>,
+    /// Particle identities, in the memory order of the arrays above (a restart continues with
+    /// the same order, bit for bit); absent in older checkpoints: the initial order.
+    #[serde(default)]
+    pub id: Vec<u32>,
 }
 
 impl Checkpoint {
@@ -52,6 +56,7 @@ impl Checkpoint {
             vel: p.vel.clone(),
             pressure: p.pressure.clone(),
             phi: p.phi.clone(),
+            id: p.id.clone(),
         }
     }
 
@@ -109,12 +114,18 @@ impl Checkpoint {
         }
         self.check_state(cfg, solver, &bad)?;
         let volume = solver.particles.volume;
+        let id = if self.id.is_empty() {
+            (0..self.pos.len() as u32).collect()
+        } else {
+            self.id
+        };
         solver.particles = Particles {
             pos: self.pos,
             vel: self.vel,
             pressure: self.pressure,
             phi: self.phi,
             volume,
+            id,
         };
         solver.t = self.t;
         solver.steps = self.step;
@@ -138,6 +149,19 @@ impl Checkpoint {
         if lens.iter().any(|&l| l != len) {
             return Err(bad(format!(
                 "holds {lens:?} values, the case has {len} particles"
+            )));
+        }
+        let mut seen = vec![false; if self.id.is_empty() { 0 } else { len }];
+        for &i in &self.id {
+            match seen.get_mut(i as usize) {
+                Some(s) if !*s => *s = true,
+                _ => return Err(bad(format!("particle ids are not a permutation (id {i})"))),
+            }
+        }
+        if !self.id.is_empty() && self.id.len() != len {
+            return Err(bad(format!(
+                "holds {} ids for {len} particles",
+                self.id.len()
             )));
         }
         if self.step > cfg.n_steps() {

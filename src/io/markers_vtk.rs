@@ -85,8 +85,14 @@ pub fn markers_vtu(markers: &MarkerSet, length: f64, velocity: f64) -> String {
 
 /// `row_<i>.vtu`: particle `i`, its fluid neighbours and the images it keeps, with `kind`
 /// (0 the particle, 1 fluid, 2 image), the volume each carries in `i`'s sums (image weights
-/// included) and the parent of each point, so that a user can check the images of §7.
-pub fn row_vtu(conf: &crate::sph::neighbourhood::Neighbourhood, i: usize, length: f64) -> String {
+/// included) and the parent of each point (its identity, `ids[index]`), so that a user can check
+/// the images of §7.
+pub fn row_vtu(
+    conf: &crate::sph::neighbourhood::Neighbourhood,
+    ids: &[u32],
+    i: usize,
+    length: f64,
+) -> String {
     let n = conf.n();
     let mut pts = vec![(conf.pos[i], 0.0, conf.volume_of_fluid(), i)];
     for p in conf.list.row(i) {
@@ -117,7 +123,7 @@ pub fn row_vtu(conf: &crate::sph::neighbourhood::Neighbourhood, i: usize, length
         "volume",
         pts.iter().map(|p| format!("{:.10e}", p.2)).collect(),
     );
-    array("parent", pts.iter().map(|p| p.3.to_string()).collect());
+    array("parent", pts.iter().map(|p| ids[p.3].to_string()).collect());
     s.push_str("</PointData>\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
     for p in &pts {
         let _ = writeln!(s, "{:.10e} {:.10e} 0", p.0[0] * length, p.0[1] * length);

@@ -40,15 +40,17 @@ impl Scales {
         }
     }
 
-    /// A copy of `p` in these units.
+    /// A copy of `p` in these units, in identity order (stable across the memory re-sorts).
     pub fn particles(&self, p: &Particles) -> Particles {
         let v2 = |v: &[f64; 2], s: f64| [v[0] * s, v[1] * s];
+        let p = &p.in_id_order();
         Particles {
             pos: p.pos.iter().map(|x| v2(x, self.length)).collect(),
             vel: p.vel.iter().map(|u| v2(u, self.velocity)).collect(),
             pressure: p.pressure.iter().map(|q| q * self.pressure).collect(),
             phi: p.phi.iter().map(|q| q * self.phi).collect(),
             volume: p.volume * self.length * self.length,
+            id: p.id.clone(),
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Fluid particles as a struct of arrays.
 
 /// The fluid particles: one entry per particle in every array.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Particles {
     /// Positions `x_i`.
     pub pos: Vec<[f64; 2]>,
@@ -13,6 +13,10 @@ pub struct Particles {
     pub phi: Vec<f64>,
     /// Volume `V = m / rho` carried by each particle (uniform here).
     pub volume: f64,
+    /// Each particle's identity: its index in the initial fill. The arrays above are kept in
+    /// memory order (sorted along a space-filling curve, [`Particles::sort_by_cells`]); outputs are
+    /// written in identity order ([`Particles::in_id_order`]).
+    pub id: Vec<u32>,
 }
 
 impl Particles {
@@ -25,7 +29,48 @@ impl Particles {
             pressure: vec![0.0; n],
             phi: vec![0.0; n],
             volume,
+            id: (0..n as u32).collect(),
         }
+    }
+
+    /// Every array reordered so that entry `k` is the old entry `order[k]`.
+    pub fn permute(&mut self, order: &[u32]) {
+        fn take<T: Copy>(v: &[T], order: &[u32]) -> Vec<T> {
+            order.iter().map(|&k| v[k as usize]).collect()
+        }
+        self.pos = take(&self.pos, order);
+        self.vel = take(&self.vel, order);
+        self.pressure = take(&self.pressure, order);
+        self.phi = take(&self.phi, order);
+        self.id = take(&self.id, order);
+    }
+
+    /// Sorts the particles along the Morton (Z-order) curve of the cells of size `cell` over the
+    /// box from `lo`, so that neighbours in space are near in memory; returns whether the order
+    /// changed.
+    pub fn sort_by_cells(&mut self, lo: [f64; 2], cell: f64) -> bool {
+        let key = |p: &[f64; 2]| {
+            let c = |a: usize| ((p[a] - lo[a]) / cell).floor().max(0.0) as u32;
+            morton(c(0), c(1))
+        };
+        let keys: Vec<u64> = self.pos.iter().map(key).collect();
+        let mut order: Vec<u32> = (0..self.len() as u32).collect();
+        // stable: equal cells keep their relative order, so a sorted state sorts to itself
+        order.sort_by_key(|&k| keys[k as usize]);
+        if order.iter().enumerate().all(|(k, &o)| k as u32 == o) {
+            return false;
+        }
+        self.permute(&order);
+        true
+    }
+
+    /// A copy in identity order (the order of the initial fill), for outputs.
+    pub fn in_id_order(&self) -> Particles {
+        let mut order: Vec<u32> = (0..self.len() as u32).collect();
+        order.sort_unstable_by_key(|&k| self.id[k as usize]);
+        let mut p = self.clone();
+        p.permute(&order);
+        p
     }
 
     /// Number of particles.
@@ -51,5 +96,58 @@ impl Particles {
             })
             .collect();
         Self::at_rest(pos, dx * dx)
+    }
+}
+
+/// The Morton code of cell `(x, y)`: the bits of `x` and `y` interleaved.
+fn morton(x: u32, y: u32) -> u64 {
+    fn spread(v: u32) -> u64 {
+        let mut v = v as u64;
+        v = (v | (v << 16)) & 0x0000_ffff_0000_ffff;
+        v = (v | (v << 8)) & 0x00ff_00ff_00ff_00ff;
+        v = (v | (v << 4)) & 0x0f0f_0f0f_0f0f_0f0f;
+        v = (v | (v << 2)) & 0x3333_3333_3333_3333;
+        v = (v | (v << 1)) & 0x5555_5555_5555_5555;
+        v
+    }
+    spread(x) | (spread(y) << 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn morton_interleaves_the_bits() {
+        assert_eq!(morton(0b11, 0b00), 0b0101);
+        assert_eq!(morton(0b00, 0b11), 0b1010);
+        assert_eq!(morton(u32::MAX, 0), 0x5555_5555_5555_5555);
+    }
+
+    /// Sorting keeps every particle's state with its identity, is idempotent, and the identity
+    /// order gives the initial arrays back bit for bit.
+    #[test]
+    fn sorting_permutes_whole_particles_and_the_id_order_undoes_it() {
+        let mut p = Particles::lattice(13, 7, 0.1, [0.0, 0.0]);
+        for i in 0..p.len() {
+            p.vel[i] = [i as f64, -(i as f64)];
+            p.pressure[i] = 0.5 * i as f64;
+            p.phi[i] = 2.0 * i as f64;
+        }
+        let before = p.clone();
+        assert!(p.sort_by_cells([0.0, 0.0], 0.2));
+        assert_ne!(p.pos, before.pos);
+        for k in 0..p.len() {
+            let i = p.id[k] as usize;
+            assert_eq!((p.pos[k], p.vel[k]), (before.pos[i], before.vel[i]));
+            assert_eq!(
+                (p.pressure[k], p.phi[k]),
+                (before.pressure[i], before.phi[i])
+            );
+        }
+        // the first four entries are the 2 x 2 particles of cell (0, 0)
+        assert_eq!(&p.id[..4], &[0, 1, 13, 14]);
+        assert!(!p.sort_by_cells([0.0, 0.0], 0.2));
+        assert_eq!(p.in_id_order(), before);
     }
 }

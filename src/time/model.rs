@@ -49,6 +49,8 @@ pub struct StepParams {
     pub preconditioner: Preconditioner,
     /// Keep multigrid hierarchies across steps (`time::preconditioners`).
     pub reuse_hierarchy: bool,
+    /// Steps between re-sorts of the particles along the Morton curve of the cells (0: never).
+    pub sort_interval: usize,
     /// Outer iterations stop when no particle moves more than this times `dx`.
     pub position_tolerance: f64,
     /// At most this many outer iterations per step.
@@ -126,6 +128,9 @@ pub struct StepStats {
     /// Preconditioners built (factorisations, hierarchies).
     #[serde(default)]
     pub preconditioner_builds: usize,
+    /// Re-sorts of the particle memory order that changed it.
+    #[serde(default)]
+    pub resorts: usize,
 }
 
 /// The body force `f` of (5.1) (dimensionless).

@@ -64,6 +64,8 @@ impl Solver {
         let step = self.steps + 1;
         let mut stats = StepStats::default();
         check_finite(step, "u^n", 2, self.particles.vel.iter().flatten().copied())?;
+        // (0) memory order along the Morton curve, every `sort_interval` steps
+        self.resort(&mut stats);
         // (1) configuration at t^n (kept, with its preconditioners, when particles are frozen)
         let conf_n = match self.frozen.take() {
             Some(c) => c,
@@ -103,6 +105,21 @@ impl Solver {
         self.t += self.model.params.dt;
         self.steps = step;
         Ok(stats)
+    }
+
+    /// Re-sorts the particles by cell (Morton order) when the step count is a multiple of
+    /// `sort_interval`; a changed order drops the kept configuration and factors.
+    fn resort(&mut self, stats: &mut StepStats) {
+        let every = self.model.params.sort_interval;
+        if every == 0 || !self.steps.is_multiple_of(every) {
+            return;
+        }
+        let (lo, cell) = (self.model.domain.lo, self.model.kernel.support());
+        if self.particles.sort_by_cells(lo, cell) {
+            self.frozen = None;
+            self.preconditioners.clear();
+            stats.resorts += 1;
+        }
     }
 
     /// A safeguard beyond METHOD.md, for walls with markers: a particle may not end a step

@@ -1,0 +1,98 @@
+//! The machinery of scale must not change the solution: re-sorting the particles in memory, the
+//! multigrid preconditioner and its hierarchies kept across steps. Each run solves the same
+//! equations to a relative residual of 1e-13, so two runs may differ by that residual carried
+//! through a few steps (well below 1e-9 of the velocity scale), and by nothing else.
+
+use isph::case::settings::CaseSettings;
+use isph::case::setup::setup;
+use isph::sph::particles::Particles;
+use isph::time::step::Solver;
+use std::path::Path;
+
+/// Relative residual of every linear solve in these runs.
+const TOLERANCE: &str = "solver.tolerance=1e-13";
+/// Largest difference allowed between two runs, relative to the largest speed.
+const AGREE: f64 = 1e-9;
+
+/// The particles at the end of `case` with `sets` (identity order), the preconditioner builds
+/// and re-sorts over the run, and its steps.
+fn final_state(case: &str, sets: &[&str]) -> (Particles, usize, usize, usize) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(case);
+    let mut list: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    list.push(TOLERANCE.into());
+    let cfg = CaseSettings::load(&path, &list).expect("valid case");
+    let s = setup(&cfg);
+    let mut solver = Solver::new(s.model, s.particles);
+    let (mut builds, mut resorts) = (0, 0);
+    for _ in 0..cfg.n_steps() {
+        let st = solver.step().expect("step");
+        builds += st.preconditioner_builds;
+        resorts += st.resorts;
+    }
+    (
+        solver.particles.in_id_order(),
+        builds,
+        resorts,
+        cfg.n_steps(),
+    )
+}
+
+fn max_difference(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+        .fold(0.0, f64::max)
+}
+
+fn assert_same(a: &Particles, b: &Particles, what: &str) {
+    let speed = a.vel.iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
+    let du = max_difference(&a.vel, &b.vel);
+    let dx = max_difference(&a.pos, &b.pos);
+    eprintln!("{what}: max |du| {du:.2e} (speed {speed:.2e}), max |dx| {dx:.2e}");
+    assert!(du <= AGREE * speed, "{what}: velocities differ by {du}");
+    assert!(dx <= AGREE, "{what}: positions differ by {dx}");
+}
+
+/// Taylor–Green (moving particles, shifting, consistent operators: BiCGSTAB) re-sorted at every
+/// step against never: the same particles end in the same state, and the outputs' identity
+/// order is the initial one.
+#[test]
+fn resorting_the_memory_order_leaves_the_solution_unchanged() {
+    let base = ["resolution.n=20", "time.t_end=0.1"];
+    let never = [&base[..], &["particles.sort_interval=0"]].concat();
+    let every = [&base[..], &["particles.sort_interval=1"]].concat();
+    let (a, _, none, _) = final_state("cases/taylor_green.toml", &never);
+    let (b, _, resorts, _) = final_state("cases/taylor_green.toml", &every);
+    assert_eq!(none, 0);
+    assert!(resorts >= 1, "the particles were never re-sorted");
+    assert!(b.id.iter().enumerate().all(|(k, &i)| k as u32 == i));
+    assert_same(&a, &b, "re-sorted every step");
+}
+
+/// Poiseuille (PCG) and Taylor–Green (BiCGSTAB) with AMG, hierarchies kept across steps, against
+/// IC(0)/ILU(0) rebuilt every step: the same solution, with fewer preconditioner builds than
+/// one per system and step.
+#[test]
+fn multigrid_and_kept_hierarchies_leave_the_solution_unchanged() {
+    let cases = [
+        (
+            "cases/poiseuille.toml",
+            vec!["resolution.n=40", "time.t_end=2.5e-3"],
+        ),
+        (
+            "cases/taylor_green.toml",
+            vec!["resolution.n=20", "time.t_end=0.1"],
+        ),
+    ];
+    for (case, base) in cases {
+        let ic0 = [&base[..], &["solver.preconditioner=\"ic0\""]].concat();
+        let amg = [&base[..], &["solver.preconditioner=\"amg\""]].concat();
+        let (a, _, _, _) = final_state(case, &ic0);
+        let (b, builds, _, steps) = final_state(case, &amg);
+        assert!(
+            steps >= 4 && builds < 3 * steps,
+            "{case}: {builds} hierarchies in {steps} steps"
+        );
+        assert_same(&a, &b, case);
+    }
+}
