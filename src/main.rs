@@ -87,6 +87,32 @@ enum Command {
         #[arg(long, default_value_t = 1e-10)]
         tolerance: f64,
     },
+    /// The scaling benchmark: a few steps of the Poiseuille half channel per particle count,
+    /// preconditioner and thread count, each its own process; bench.md and bench.json with
+    /// s/step, its split by phase, iterations and peak memory.
+    #[command(after_help = "Examples:\n  \
+        isph bench --out out/bench\n  \
+        isph bench --n 448 --preconditioners amg --threads 1,2 --out out/threads")]
+    Bench {
+        /// Output folder (one run folder per configuration inside).
+        #[arg(long)]
+        out: PathBuf,
+        /// The case file (the half channel by default).
+        #[arg(long, default_value = "cases/poiseuille.toml")]
+        case: PathBuf,
+        /// Resolutions N (N^2 / 2 particles): about 1e4, 1e5 and 1e6 particles by default.
+        #[arg(long, default_value = "142,448,1414")]
+        n: String,
+        /// Preconditioners, comma-separated (ic0, mic0, amg).
+        #[arg(long, default_value = "ic0,amg")]
+        preconditioners: String,
+        /// Thread counts, comma-separated (0: all cores).
+        #[arg(long, default_value = "0")]
+        threads: String,
+        /// Steps per configuration.
+        #[arg(long, default_value_t = 3)]
+        steps: usize,
+    },
     /// The error study of METHOD.md §10 on a case with an exact solution.
     #[command(after_help = "Examples:\n  \
         isph study k-scan cases/poiseuille.toml --k 1.0:3.0:0.02 --n 10,20,40,80 --out DIR\n  \
@@ -232,6 +258,14 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
         }
         Command::Study { kind } => study(kind, progress),
         Command::ValidateCavity { runs, out } => validate_cavity(&runs, &out),
+        Command::Bench {
+            out,
+            case,
+            n,
+            preconditioners,
+            threads,
+            steps,
+        } => bench(&out, &case, &n, &preconditioners, &threads, steps),
         Command::Matrices {
             case,
             out,
@@ -239,6 +273,77 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
             tolerance,
         } => matrices(&case, &out, &set, tolerance),
     }
+}
+
+fn bench(
+    out: &std::path::Path,
+    case: &std::path::Path,
+    n: &str,
+    preconditioners: &str,
+    threads: &str,
+    steps: usize,
+) -> anyhow::Result<()> {
+    use isph::study::bench::{exponent, measure, table, BenchConfig};
+    use isph::study::jobs::{parse_list, parse_n};
+    let ns = parse_n(n)?;
+    let pres: Vec<String> = parse_list("--preconditioners", preconditioners)?;
+    if let Some(p) = pres
+        .iter()
+        .find(|p| !["ic0", "mic0", "amg"].contains(&p.as_str()))
+    {
+        return Err(isph::Error::Argument {
+            flag: format!("--preconditioners {preconditioners}"),
+            message: format!("`{p}` is not one of ic0, mic0, amg"),
+        }
+        .into());
+    }
+    let threads: Vec<usize> = parse_list("--threads", threads)?;
+    if steps == 0 {
+        return Err(isph::Error::Argument {
+            flag: "--steps 0".into(),
+            message: "at least one step".into(),
+        }
+        .into());
+    }
+    isph::case::settings::CaseSettings::load(case, &[])?;
+    make_output_dir(out)?;
+    let exe = std::env::current_exe().context("locating the isph executable")?;
+    let mut rows = Vec::new();
+    for &t in &threads {
+        for p in &pres {
+            for &n in &ns {
+                let config = BenchConfig {
+                    n,
+                    preconditioner: p.clone(),
+                    threads: t,
+                };
+                let row = measure(&exe, case, &config, steps, out)?;
+                eprintln!(
+                    "N = {n} {p} threads {}: {:.3} s/step",
+                    row.threads, row.s_per_step
+                );
+                rows.push(row);
+            }
+        }
+    }
+    let mut text = table(&rows);
+    for w in rows.windows(2) {
+        if w[0].preconditioner == w[1].preconditioner && w[0].threads == w[1].threads {
+            text.push_str(&format!(
+                "\n{} threads {}: cost ~ N^{:.2} from {} to {} particles",
+                w[0].preconditioner,
+                w[0].threads,
+                exponent(&w[0], &w[1]),
+                w[0].particles,
+                w[1].particles
+            ));
+        }
+    }
+    println!("{text}");
+    isph::io::output::write_atomic(&out.join("bench.md"), text.as_bytes())?;
+    let json = serde_json::to_string_pretty(&rows)?;
+    isph::io::output::write_atomic(&out.join("bench.json"), json.as_bytes())?;
+    Ok(())
 }
 
 fn matrices(

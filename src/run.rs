@@ -68,6 +68,10 @@ pub struct Summary {
     pub preconditioner_builds: usize,
     /// `solver.reuse_hierarchy`.
     pub reuse_hierarchy: bool,
+    /// Threads of the parallel loops (`solver.threads`, 0: all cores).
+    pub threads: usize,
+    /// Peak resident memory of the process (MB; absent where `/proc` is not available).
+    pub peak_memory_mb: Option<f64>,
     /// `particles.sort_interval`.
     pub sort_interval: usize,
     /// Re-sorts of the particle memory order over the run.
@@ -126,6 +130,8 @@ pub struct Summary {
     pub max_broyden_iterations: usize,
     /// Wall-clock time of the run.
     pub wall_seconds: f64,
+    /// Wall-clock time of the steps alone (no setup, errors or outputs) of this invocation.
+    pub step_seconds: f64,
     /// Particle-steps per second.
     pub particle_steps_per_second: f64,
     /// Time split of the steps.
@@ -318,6 +324,26 @@ impl Writer {
 
 /// Runs the case to `t_end` (from `opts.restart` if given).
 pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
+    if cfg.threads == 0 {
+        return run_here(cfg, opts);
+    }
+    match rayon::ThreadPoolBuilder::new()
+        .num_threads(cfg.threads)
+        .build()
+    {
+        Ok(pool) => pool.install(|| run_here(cfg, opts)),
+        Err(e) => {
+            tracing::warn!(
+                "solver.threads = {}: no thread pool ({e}); using the current one",
+                cfg.threads
+            );
+            run_here(cfg, opts)
+        }
+    }
+}
+
+/// [`run`] on the current thread pool.
+fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let start = Instant::now();
     let s = setup(cfg);
     let exact = s.exact;
@@ -342,8 +368,11 @@ pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let bar = opts.progress.then(|| progress_bar(n_steps, first - 1));
     let mut energy = vec![(solver.t, kinetic_energy(&solver))];
     let mut steady_at = None;
+    let mut step_seconds = 0.0;
     for step in first..=n_steps {
+        let clock = Instant::now();
         let st = solver.step()?;
+        step_seconds += clock.elapsed().as_secs_f64();
         accumulate(&mut total, &st);
         check_speed(&solver, cfg.max_speed)?;
         energy.push((solver.t, kinetic_energy(&solver)));
@@ -385,6 +414,7 @@ pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let wall = start.elapsed().as_secs_f64();
     let mut summary = summarize(cfg, &solver, exact.as_deref(), &total, done, wall);
     summary.steady_at = steady_at;
+    summary.step_seconds = step_seconds;
     if let Some(w) = &writer {
         w.finish(&summary, &solver, exact.as_deref())?;
     }
@@ -423,6 +453,8 @@ fn summarize(
         bicgstab_solves: total.bicgstab_solves,
         preconditioner_builds: total.preconditioner_builds,
         reuse_hierarchy: cfg.reuse_hierarchy,
+        threads: rayon::current_num_threads(),
+        peak_memory_mb: crate::timings::peak_memory_mb(),
         sort_interval: cfg.sort_interval,
         resorts: total.resorts,
         pressure_matrix_asymmetry: total.pressure_matrix_asymmetry,
@@ -452,6 +484,7 @@ fn summarize(
         mean_position_iterations: ratio(total.position_iterations, solver.steps),
         max_broyden_iterations: total.broyden_iterations,
         wall_seconds: wall,
+        step_seconds: wall,
         particle_steps_per_second: (solver.particles.len() * done) as f64 / wall,
         timings: solver.timings,
         steady_at: None,

@@ -67,3 +67,12 @@ impl Timings {
             + self.position_update
     }
 }
+
+/// The peak resident memory of this process in MB (`VmHWM` of `/proc/self/status`; `None`
+/// where that is not available).
+pub fn peak_memory_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}

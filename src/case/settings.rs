@@ -97,6 +97,8 @@ pub struct CaseSettings {
     pub preconditioner: Preconditioner,
     /// `solver.reuse_hierarchy`: keep AMG hierarchies across steps until they slow down.
     pub reuse_hierarchy: bool,
+    /// `solver.threads`: threads of the parallel loops (0: the current pool, all cores).
+    pub threads: usize,
     /// `solver.max_iterations`.
     pub max_iterations: usize,
     /// `solver.position_tolerance` (in units of dx).
@@ -394,6 +396,13 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     ];
     cfg.preconditioner = sol.choice("preconditioner", Some(Preconditioner::Ic0), &pres)?;
     cfg.reuse_hierarchy = sol.bool("reuse_hierarchy", true)?;
+    cfg.threads = sol.usize("threads", Some(0), 0)?;
+    if cfg.threads > 1024 {
+        return Err(sol.err(
+            "threads",
+            format!("at most 1024 threads, got {}", cfg.threads),
+        ));
+    }
     cfg.position_tolerance = sol.f64("position_tolerance", Some(1e-9), "positive", positive)?;
     cfg.max_position_iterations = sol.usize("max_position_iterations", Some(20), 1)?;
     cfg.broyden_tolerance = sol.f64("broyden_tolerance", Some(1e-12), "positive", positive)?;

@@ -1,0 +1,149 @@
+//! The scaling benchmark (`isph bench`): the Poiseuille half channel at several particle counts,
+//! preconditioners and thread counts, each a separate `isph run` process (so that its peak
+//! memory is its own), a few steps each; s/step, its split by phase, iterations, memory.
+
+use crate::error::{Error, Result};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// One configuration of the benchmark.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchConfig {
+    /// `resolution.n`.
+    pub n: usize,
+    /// `solver.preconditioner`.
+    pub preconditioner: String,
+    /// `solver.threads`.
+    pub threads: usize,
+}
+
+/// What one configuration measured.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BenchRow {
+    /// `resolution.n`.
+    pub n: usize,
+    /// Particles.
+    pub particles: usize,
+    /// `solver.preconditioner`.
+    pub preconditioner: String,
+    /// Threads used.
+    pub threads: usize,
+    /// Steps run.
+    pub steps: usize,
+    /// Seconds per step (wall clock of the steps, outputs excluded).
+    pub s_per_step: f64,
+    /// Particle-steps per second.
+    pub particle_steps_per_s: f64,
+    /// Seconds per step in each phase: neighbours, assembly, setup, viscous, pressure, position.
+    pub phases: [f64; 6],
+    /// Mean iterations per viscous and per pressure solve.
+    pub iterations: [f64; 2],
+    /// Mean outer (position) iterations per step.
+    pub outer: f64,
+    /// Peak resident memory (MB).
+    pub peak_memory_mb: f64,
+}
+
+/// Runs `config` for `steps` steps of `case` with `exe run`, in `out/<label>`.
+pub fn measure(
+    exe: &Path,
+    case: &Path,
+    config: &BenchConfig,
+    steps: usize,
+    out: &Path,
+) -> Result<BenchRow> {
+    let label = format!(
+        "n{}-{}-t{}",
+        config.n, config.preconditioner, config.threads
+    );
+    let dir = out.join(&label);
+    let sets = [
+        format!("resolution.n={}", config.n),
+        format!("time.t_end={}", steps as f64 * 1.25e-4),
+        "time.dt=1.25e-4".to_string(),
+        "output.vtk=false".to_string(),
+        format!("solver.preconditioner=\"{}\"", config.preconditioner),
+        format!("solver.threads={}", config.threads),
+    ];
+    let mut cmd = Command::new(exe);
+    cmd.arg("run").arg(case).arg("--out").arg(&dir);
+    sets.iter().for_each(|s| {
+        cmd.arg("--set").arg(s);
+    });
+    let status = cmd.output().map_err(|e| Error::Io {
+        path: exe.to_path_buf(),
+        source: e,
+    })?;
+    if !status.status.success() {
+        return Err(Error::Argument {
+            flag: label,
+            message: String::from_utf8_lossy(&status.stderr).trim().to_string(),
+        });
+    }
+    row(config, &dir.join("summary.json"))
+}
+
+fn row(config: &BenchConfig, summary: &Path) -> Result<BenchRow> {
+    let text = std::fs::read_to_string(summary).map_err(|e| Error::Io {
+        path: PathBuf::from(summary),
+        source: e,
+    })?;
+    let s: Value = serde_json::from_str(&text).map_err(|e| Error::Argument {
+        flag: summary.display().to_string(),
+        message: format!("not a summary: {e}"),
+    })?;
+    let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
+    let t = |k: &str| s["timings"][k].as_f64().unwrap_or(f64::NAN);
+    let steps = s["n_steps"].as_u64().unwrap_or(0) as usize;
+    let per = |v: f64| v / steps.max(1) as f64;
+    let phases = [
+        "neighbours",
+        "assembly",
+        "setup",
+        "viscous_solve",
+        "pressure_solve",
+        "position_update",
+    ]
+    .map(|k| per(t(k)));
+    let particles = s["n_particles"].as_u64().unwrap_or(0) as usize;
+    let s_per_step = per(f("step_seconds"));
+    Ok(BenchRow {
+        n: config.n,
+        particles,
+        preconditioner: config.preconditioner.clone(),
+        threads: s["threads"].as_u64().unwrap_or(0) as usize,
+        steps,
+        s_per_step,
+        particle_steps_per_s: particles as f64 / s_per_step,
+        phases,
+        iterations: [
+            f("mean_cg_iterations_viscous"),
+            f("mean_cg_iterations_pressure"),
+        ],
+        outer: f("mean_position_iterations"),
+        peak_memory_mb: f("peak_memory_mb"),
+    })
+}
+
+/// The exponent `b` of `cost ~ N^b` between two rows.
+pub fn exponent(a: &BenchRow, b: &BenchRow) -> f64 {
+    (b.s_per_step / a.s_per_step).ln() / (b.particles as f64 / a.particles as f64).ln()
+}
+
+/// A Markdown table of the rows.
+pub fn table(rows: &[BenchRow]) -> String {
+    let mut s = String::from(
+        "| particles | preconditioner | threads | s/step | particle-steps/s | neighbours | assembly | setup | viscous | pressure | position | its visc/pres | outer | peak MB | B/particle |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let p = r.phases;
+        s.push_str(&format!(
+            "| {} | {} | {} | {:.3} | {:.0} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1}/{:.1} | {:.2} | {:.0} | {:.0} |\n",
+            r.particles, r.preconditioner, r.threads, r.s_per_step, r.particle_steps_per_s,
+            p[0], p[1], p[2], p[3], p[4], p[5], r.iterations[0], r.iterations[1], r.outer,
+            r.peak_memory_mb, r.peak_memory_mb * 1048576.0 / r.particles.max(1) as f64
+        ));
+    }
+    s
+}
