@@ -8,8 +8,8 @@ smoothed_aggregation_solver (a development-time reference, not a dependency of i
 
 Same right side as isph (b = A x_true, x_i = sin(i) + cos(0.37 i)), zero initial guess, CG
 acceleration for symmetric matrices (BiCGSTAB otherwise), relative residual `tolerance`.
-Prints pyamg's defaults and pyamg with isph's smoother (Chebyshev degree 2) beside isph's
-solves.json, and writes pyamg.json.
+Prints pyamg's defaults, pyamg with isph's smoother (Chebyshev degree 2), with isph's strength
+threshold (0.03) and with both, beside isph's solves.json, and writes pyamg.json.
 """
 import json
 import sys
@@ -52,6 +52,9 @@ def main():
     variants = {
         "pyamg default": {},
         "pyamg chebyshev": {"presmoother": chebyshev, "postsmoother": chebyshev},
+        "pyamg theta 0.03": {"strength": ("symmetric", {"theta": 0.03})},
+        "pyamg theta 0.03 chebyshev": {"strength": ("symmetric", {"theta": 0.03}),
+                                        "presmoother": chebyshev, "postsmoother": chebyshev},
     }
     for name in isph:
         a = scipy.sparse.csr_matrix(scipy.io.mmread(f"{folder}/{name}.mtx"))

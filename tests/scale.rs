@@ -96,3 +96,31 @@ fn multigrid_and_kept_hierarchies_leave_the_solution_unchanged() {
         assert_same(&a, &b, case);
     }
 }
+
+/// The multigrid preconditioner is what scales: on the pressure matrix (5.2) of the half channel
+/// its PCG iterations stay flat from 3,200 to 51,200 particles (at most 1.3x, the scaling
+/// target), where IC(0)'s grow with the resolution (O(1/h) in theory, 4x here; at least 2x).
+#[test]
+fn multigrid_iterations_stay_flat_as_the_channel_is_refined() {
+    use isph::linalg::krylov::Preconditioner;
+    use isph::study::solvers::{first_systems, trial};
+    let its = |n: usize, kind| {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/poiseuille.toml");
+        let cfg = CaseSettings::load(&path, &[format!("resolution.n={n}")]).expect("case");
+        let s = setup(&cfg);
+        let systems = first_systems(&s.model, &s.particles);
+        let pressure = systems
+            .iter()
+            .find(|s| s.name == "pressure")
+            .expect("pressure");
+        let t = trial(&pressure.matrix, kind, 1e-10).expect("solves");
+        // the pinned Neumann matrix is ill-conditioned: the residual is the measure, not x - x_true
+        assert!(t.residual <= 1e-10, "{t:?}");
+        t.iterations
+    };
+    let amg = [its(80, Preconditioner::Amg), its(320, Preconditioner::Amg)];
+    let ic0 = [its(80, Preconditioner::Ic0), its(320, Preconditioner::Ic0)];
+    eprintln!("AMG {amg:?}, IC(0) {ic0:?}");
+    assert!(amg[1] as f64 <= 1.3 * amg[0] as f64, "AMG {amg:?}");
+    assert!(ic0[1] >= 2 * ic0[0], "IC(0) {ic0:?} should grow with 1/h");
+}
