@@ -21,6 +21,9 @@ mutations=(
   "no marker-in-support filter (§7 step 4)|src/sph/image_filter.rs|s/in_support\(k\) && seen/seen/"
   "coupled system without its mixing terms|src/sph/assembly.rs|s/row\.push\(\(\(d \* n \+ parent\) as u32, w \* map\.m\[c\]\[d\]\)\);/row.push(((d * n + parent) as u32, if c == d { w * map.m[c][d] } else { 0.0 }));/"
   "wall motion ignored at the image foot point (§8)|src/boundary/conditions.rs|s/let mut value = motion\.velocity_at\(foot\);/let mut value = Vec2::default();/"
+  "AMG without its coarse-grid correction|src/linalg/amg/mod.rs|s/x\.iter_mut\(\)\.zip\(&w\.residual\)\.for_each\(\|\(xi, c\)\| \*xi \+= c\);//"
+  "AMG with the unsmoothed prolongator P = T|src/linalg/amg/aggregation.rs|s/let p = smoothed\(a, &tentative\(&agg, count\), omega, rho\);/let p = tentative(&agg, count);/"
+  "memory re-sort leaves the velocities behind|src/sph/particles.rs|s/self\.vel = take\(&self\.vel, order\);//"
   "explicit Euler positions|src/time/position.rs|s/0\.5 \* traj\.dt \* \(un\[(\d)\] \+ u\[\d\] \+ shift\[\d\]\)/traj.dt * un[\$1]/"
 )
 printf '| mutation | applied | suite | failing tests |\n|---|---|---|---|\n'
