@@ -9,7 +9,7 @@ use crate::sph::kernel::CubicSpline;
 use rayon::prelude::*;
 
 /// One neighbour `j` of a particle `i`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Pair {
     /// Index of `j` among the searched points (fluid particles first, then images).
     pub j: u32,
@@ -93,16 +93,28 @@ impl NeighbourList {
         Self::from_chunks(n_rows, chunks)
     }
 
+    /// Concatenates the chunks' rows; the pairs are copied in parallel, each chunk into its own
+    /// slice of the list (one pass over memory instead of a serial copy).
     fn from_chunks(n_rows: usize, chunks: Vec<(Vec<usize>, Vec<Pair>)>) -> Self {
         let mut offsets = Vec::with_capacity(n_rows + 1);
         offsets.push(0);
-        let mut pairs = Vec::with_capacity(chunks.iter().map(|c| c.1.len()).sum());
-        for (lens, chunk) in chunks {
+        for (lens, _) in &chunks {
             for l in lens {
                 offsets.push(offsets.last().unwrap() + l);
             }
-            pairs.extend_from_slice(&chunk);
         }
+        let mut pairs = vec![Pair::default(); *offsets.last().unwrap()];
+        let mut rest = pairs.as_mut_slice();
+        let mut slices = Vec::with_capacity(chunks.len());
+        for (_, chunk) in &chunks {
+            let (head, tail) = rest.split_at_mut(chunk.len());
+            slices.push(head);
+            rest = tail;
+        }
+        slices
+            .into_par_iter()
+            .zip(chunks.par_iter())
+            .for_each(|(dst, (_, src))| dst.copy_from_slice(src));
         Self { offsets, pairs }
     }
 

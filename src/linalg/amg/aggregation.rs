@@ -4,6 +4,7 @@
 
 use crate::linalg::amg::product::{product, transpose};
 use crate::linalg::csr::Csr;
+use rayon::prelude::*;
 
 /// Not yet in an aggregate.
 const FREE: u32 = u32::MAX;
@@ -16,6 +17,7 @@ pub fn strength(a: &Csr, theta: f64) -> Vec<Vec<u32>> {
         j as usize != i && v != 0.0 && v.abs() >= theta * (diag[i] * diag[j as usize]).sqrt()
     };
     let mut graph: Vec<Vec<u32>> = (0..a.n())
+        .into_par_iter()
         .map(|i| {
             let (c, v) = a.row(i);
             c.iter()
@@ -33,10 +35,10 @@ pub fn strength(a: &Csr, theta: f64) -> Vec<Vec<u32>> {
     for (j, i) in reverse {
         graph[j as usize].push(i);
     }
-    for row in &mut graph {
+    graph.par_iter_mut().for_each(|row| {
         row.sort_unstable();
         row.dedup();
-    }
+    });
     graph
 }
 
