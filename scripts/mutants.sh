@@ -24,6 +24,7 @@ mutations=(
   "AMG without its coarse-grid correction|src/linalg/amg/mod.rs|s/x\.iter_mut\(\)\.zip\(&w\.residual\)\.for_each\(\|\(xi, c\)\| \*xi \+= c\);//"
   "AMG with the unsmoothed prolongator P = T|src/linalg/amg/aggregation.rs|s/let p = smoothed\(a, &tentative\(&agg, count\), omega, rho\);/let p = tentative(&agg, count);/"
   "memory re-sort leaves the velocities behind|src/sph/particles.rs|s/self\.vel = take\(&self\.vel, order\);//"
+  "Verlet candidates ignore periodic jumps|src/sph/skin.rs|s/let shift = \[0, 1\]\.map\(\|a\| c\.shift\[a\] \+ jj\[a\] - ji\[a\]\);/let shift = c.shift;/"
   "explicit Euler positions|src/time/position.rs|s/0\.5 \* traj\.dt \* \(un\[(\d)\] \+ u\[\d\] \+ shift\[\d\]\)/traj.dt * un[\$1]/"
 )
 printf '| mutation | applied | suite | failing tests |\n|---|---|---|---|\n'

@@ -74,6 +74,12 @@ pub struct Summary {
     pub peak_memory_mb: Option<f64>,
     /// `particles.sort_interval`.
     pub sort_interval: usize,
+    /// `particles.neighbour_skin` (units of `dx`).
+    pub neighbour_skin: f64,
+    /// Neighbour candidate searches in this invocation (with a skin).
+    pub neighbour_searches: usize,
+    /// Neighbour lists built from the candidates without a search.
+    pub neighbour_reuses: usize,
     /// Re-sorts of the particle memory order over the run.
     pub resorts: usize,
     /// Largest `max |A_ij - A_ji| / max |A_ij|` of the viscous matrices over the run.
@@ -456,6 +462,9 @@ fn summarize(
         threads: rayon::current_num_threads(),
         peak_memory_mb: crate::timings::peak_memory_mb(),
         sort_interval: cfg.sort_interval,
+        neighbour_skin: cfg.neighbour_skin,
+        neighbour_searches: solver.neighbour_searches().0,
+        neighbour_reuses: solver.neighbour_searches().1,
         resorts: total.resorts,
         pressure_matrix_asymmetry: total.pressure_matrix_asymmetry,
         viscous_matrix_asymmetry: total.viscous_matrix_asymmetry,

@@ -124,3 +124,54 @@ fn multigrid_iterations_stay_flat_as_the_channel_is_refined() {
     assert!(amg[1] as f64 <= 1.3 * amg[0] as f64, "AMG {amg:?}");
     assert!(ic0[1] >= 2 * ic0[0], "IC(0) {ic0:?} should grow with 1/h");
 }
+
+/// Neighbour lists from Verlet candidates are the fresh search's: with and without a skin the
+/// runs end bit for bit in the same state (periodic Taylor–Green, mirror images of Poiseuille,
+/// marker tangents of Taylor–Couette, Couette's particles crossing the periodic side), and the
+/// candidates did serve.
+#[test]
+fn verlet_candidates_leave_the_solution_bit_for_bit_unchanged() {
+    let cases = [
+        (
+            "cases/taylor_green.toml",
+            vec!["resolution.n=20", "time.t_end=0.1"],
+        ),
+        (
+            "cases/poiseuille.toml",
+            vec!["resolution.n=40", "time.t_end=2.5e-3"],
+        ),
+        (
+            "cases/taylor_couette.toml",
+            vec!["resolution.n=10", "time.t_end=0.1"],
+        ),
+        // particles crossing the periodic side: candidates follow their copies across it
+        (
+            "cases/couette.toml",
+            vec!["resolution.n=20", "particles.sort_interval=0"],
+        ),
+    ];
+    for (case, base) in cases {
+        let run = |skin: &str| {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(case);
+            let mut list: Vec<String> = base.iter().map(|s| s.to_string()).collect();
+            list.push(format!("particles.neighbour_skin={skin}"));
+            let cfg = CaseSettings::load(&path, &list).expect("valid case");
+            let s = setup(&cfg);
+            let mut solver = Solver::new(s.model, s.particles);
+            for _ in 0..cfg.n_steps() {
+                solver.step().expect("step");
+            }
+            (solver.particles.in_id_order(), solver.neighbour_searches())
+        };
+        let (fresh, none) = run("0");
+        let (reused, (searches, reuses)) = run("0.3");
+        assert_eq!(none, (0, 0));
+        assert!(
+            reuses > searches,
+            "{case}: {searches} searches, {reuses} reuses"
+        );
+        assert_eq!(fresh.pos, reused.pos, "{case}");
+        assert_eq!(fresh.vel, reused.vel, "{case}");
+        assert_eq!(fresh.pressure, reused.pressure, "{case}");
+    }
+}

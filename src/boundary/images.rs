@@ -140,6 +140,15 @@ impl Images {
         self.chain[m][0].map_or(usize::MAX, |r| r.boundary)
     }
 
+    /// What identifies each image: its parent and the lines it is reflected across (`usize::MAX`
+    /// for none), so that two configurations with the same keys have the same images.
+    pub fn keys(&self) -> Vec<[usize; 3]> {
+        let line = |r: &Option<Reflection>| r.as_ref().map_or(usize::MAX, |r| r.boundary);
+        (self.parent.iter().zip(&self.chain))
+            .map(|(&p, c)| [p, line(&c[0]), line(&c[1])])
+            .collect()
+    }
+
     fn push(&mut self, parent: usize, pos: [f64; 2], chain: [Option<Reflection>; MAX_CHAIN]) {
         self.pos.push(pos);
         self.parent.push(parent);

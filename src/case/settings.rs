@@ -91,6 +91,8 @@ pub struct CaseSettings {
     pub shifting: Option<ShiftParams>,
     /// `particles.sort_interval`: steps between re-sorts along the Morton curve (0: never).
     pub sort_interval: usize,
+    /// `particles.neighbour_skin`: skin of the Verlet candidates in `dx` (0: search every time).
+    pub neighbour_skin: f64,
     /// `solver.tolerance`: relative residual of both linear solves.
     pub tolerance: f64,
     /// `solver.preconditioner`: `ic0` (METHOD.md §5) or `mic0`.
@@ -377,6 +379,9 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     cfg.position_rule =
         parts.choice("position_update", Some(PositionRule::Interpolated), &rules)?;
     cfg.sort_interval = parts.usize("sort_interval", Some(20), 0)?;
+    cfg.neighbour_skin = parts.f64("neighbour_skin", Some(0.3), "in [0, 2]", |v| {
+        (0.0..=2.0).contains(&v)
+    })?;
     let shifting = [("none", false), ("fickian", true)];
     let shift = parts.choice("shifting", Some(false), &shifting)?;
     let coefficient = parts.f64("shifting_coefficient", Some(2.0), "positive", positive)?;

@@ -74,6 +74,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
         preconditioner: cfg.preconditioner,
         reuse_hierarchy: cfg.reuse_hierarchy,
         sort_interval: cfg.sort_interval,
+        neighbour_skin: cfg.neighbour_skin,
         shifting: cfg.shifting,
         operators: cfg.operators,
         broyden: BroydenParams {

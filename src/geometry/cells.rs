@@ -108,37 +108,57 @@ impl CellList {
         radius: f64,
         mut visit: impl FnMut(usize, [f64; 2]),
     ) {
+        self.for_each_copy_within(z, radius, |j, d, _| visit(j, d));
+    }
+
+    /// As [`CellList::for_each_within`], with the periodic copy of each point: `visit(j, d,
+    /// shift)` where the copy is `x_j + shift * period` ([`CellList::offset`] recomputes `d`).
+    pub fn for_each_copy_within(
+        &self,
+        z: [f64; 2],
+        radius: f64,
+        mut visit: impl FnMut(usize, [f64; 2], [i8; 2]),
+    ) {
         let r2 = radius * radius;
         let c = [self.cell_coord(z, 0), self.cell_coord(z, 1)];
-        for oy in -1..=1isize {
-            let Some((cy, sy)) = self.neighbour_cell(c[1] + oy, 1) else {
+        // cells are at least the binning radius wide: one ring, more for a larger radius
+        let reach = |a: usize| ((radius / self.width[a]).ceil() as isize).max(1);
+        let (rx, ry) = (reach(0), reach(1));
+        for oy in -ry..=ry {
+            let Some((cy, ky)) = self.neighbour_cell(c[1] + oy, 1) else {
                 continue;
             };
-            for ox in -1..=1isize {
-                let Some((cx, sx)) = self.neighbour_cell(c[0] + ox, 0) else {
+            for ox in -rx..=rx {
+                let Some((cx, kx)) = self.neighbour_cell(c[0] + ox, 0) else {
                     continue;
                 };
                 let cell = cx + self.n[0] * cy;
                 for &j in &self.sorted[self.start[cell]..self.start[cell + 1]] {
-                    let p = self.points[j as usize];
-                    let d = [z[0] - (p[0] + sx), z[1] - (p[1] + sy)];
+                    let d = self.offset(z, j as usize, [kx, ky]);
                     if d[0] * d[0] + d[1] * d[1] < r2 {
-                        visit(j as usize, d);
+                        visit(j as usize, d, [kx, ky]);
                     }
                 }
             }
         }
     }
 
-    /// Maps a cell coordinate to a stored cell and the shift to apply to its points.
-    fn neighbour_cell(&self, c: isize, a: usize) -> Option<(usize, f64)> {
+    /// `z - (x_j + shift * period)`: the offset from the copy `shift` of point `j`.
+    pub fn offset(&self, z: [f64; 2], j: usize, shift: [i8; 2]) -> [f64; 2] {
+        let p = self.points[j];
+        let s = |a: usize| f64::from(shift[a]) * self.period[a];
+        [z[0] - (p[0] + s(0)), z[1] - (p[1] + s(1))]
+    }
+
+    /// Maps a cell coordinate to a stored cell and the periods to shift its points by.
+    fn neighbour_cell(&self, c: isize, a: usize) -> Option<(usize, i8)> {
         let n = self.n[a] as isize;
         if self.periodic[a] {
             let wrapped = c.rem_euclid(n);
             let shift = (c - wrapped) / n;
-            Some((wrapped as usize, shift as f64 * self.period[a]))
+            Some((wrapped as usize, shift as i8))
         } else if (0..n).contains(&c) {
-            Some((c as usize, 0.0))
+            Some((c as usize, 0))
         } else {
             None
         }

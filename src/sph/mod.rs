@@ -10,3 +10,4 @@ pub mod neighbours;
 pub mod operators;
 pub mod particles;
 pub mod sampling;
+pub mod skin;

@@ -9,6 +9,7 @@ use crate::sph::assembly::Pattern;
 use crate::sph::image_filter::TangentFilter;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::{CellList, NeighbourList};
+use crate::sph::skin::SkinList;
 use crate::sph::{corrected, operators};
 use rayon::prelude::*;
 use std::sync::{Arc, OnceLock};
@@ -65,6 +66,16 @@ pub struct Neighbourhood {
     corrections: OnceLock<Corrections>,
 }
 
+/// What a configuration may take from earlier ones: the image choices of the step's first
+/// configuration, and neighbour candidates within a skin.
+#[derive(Debug, Default)]
+pub struct Reuse<'a> {
+    /// Image choices of `x^n` (marker tangents, outer iterations).
+    pub choices: Option<&'a ImageChoices>,
+    /// Verlet candidates.
+    pub skin: Option<&'a mut SkinList>,
+}
+
 impl Neighbourhood {
     /// Builds images and neighbour lists for `pos`, images made by `method` (§7).
     pub fn new(
@@ -75,7 +86,15 @@ impl Neighbourhood {
         kernel: &CubicSpline,
         volume: f64,
     ) -> Self {
-        Self::build(pos, domain, boundaries, method, kernel, volume, None)
+        Self::build(
+            pos,
+            domain,
+            boundaries,
+            method,
+            kernel,
+            volume,
+            Reuse::default(),
+        )
     }
 
     /// As [`Neighbourhood::new`], with the image choices of another configuration (the
@@ -98,19 +117,26 @@ impl Neighbourhood {
             method,
             kernel,
             volume,
-            Some(choices),
+            Reuse {
+                choices: Some(choices),
+                skin: None,
+            },
         )
     }
 
-    fn build(
+    /// As [`Neighbourhood::new`] or [`Neighbourhood::new_like`] (`reuse.choices`), the neighbour
+    /// list taken from the candidates of `reuse.skin` while they hold (`sph::skin`): the same
+    /// list as a fresh search.
+    pub fn build(
         pos: Vec<[f64; 2]>,
         domain: &Domain,
         boundaries: &[Boundary],
         method: &ImageMethod,
         kernel: &CubicSpline,
         volume: f64,
-        choices: Option<&ImageChoices>,
+        reuse: Reuse,
     ) -> Self {
+        let Reuse { choices, skin } = reuse;
         let support = kernel.support();
         let (images, tangents) = match (method, choices) {
             (ImageMethod::Mirror, _) => (Images::build(&pos, boundaries, support), None),
@@ -126,7 +152,10 @@ impl Neighbourhood {
         let mut points = pos.clone();
         points.extend_from_slice(&images.pos);
         let cells = CellList::new(points, domain, support);
-        let mut list = NeighbourList::build(&cells, pos.len(), kernel, |_| volume);
+        let mut list = match skin {
+            Some(skin) => skin.list(&cells, pos.len(), kernel, |_| volume, images.keys(), domain),
+            None => NeighbourList::build(&cells, pos.len(), kernel, |_| volume),
+        };
         if let Some(walls) = &tangents {
             let filter = TangentFilter {
                 walls,

@@ -30,15 +30,33 @@ pub struct NeighbourList {
 
 impl NeighbourList {
     /// Neighbours within the support of `kernel` of the first `n_rows` points of `cells`.
-    /// `volume(j)` gives the volume each point carries.
+    /// `volume(j)` gives the volume each point carries. Rows are sorted by neighbour (then by
+    /// offset), so that a list built from candidates (`sph::skin`) is the same list.
     pub fn build(
         cells: &CellList,
         n_rows: usize,
         kernel: &CubicSpline,
         volume: impl Fn(usize) -> f64 + Sync,
     ) -> Self {
-        const CHUNK: usize = 256;
         let radius = kernel.support();
+        Self::from_rows(
+            n_rows,
+            |i, visit| cells.for_each_within(cells.points()[i], radius, &mut *visit),
+            kernel,
+            volume,
+        )
+    }
+
+    /// The list whose row `i` holds what `search(i, visit)` visits (point, offset `x_i - x_j`),
+    /// kept within the support (and without the particle itself), sorted.
+    pub fn from_rows(
+        n_rows: usize,
+        search: impl Fn(usize, &mut dyn FnMut(usize, [f64; 2])) + Sync,
+        kernel: &CubicSpline,
+        volume: impl Fn(usize) -> f64 + Sync,
+    ) -> Self {
+        const CHUNK: usize = 256;
+        let r2 = kernel.support() * kernel.support();
         // rows in parallel chunks: one allocation per chunk, not per particle
         let starts: Vec<usize> = (0..n_rows).step_by(CHUNK).collect();
         let chunks: Vec<(Vec<usize>, Vec<Pair>)> = starts
@@ -49,9 +67,10 @@ impl NeighbourList {
                 let mut pairs = Vec::with_capacity(rows.len() * 48);
                 for i in rows {
                     let before = pairs.len();
-                    cells.for_each_within(cells.points()[i], radius, |j, d| {
-                        let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
-                        if j != i || r != 0.0 {
+                    search(i, &mut |j, d| {
+                        let rr = d[0] * d[0] + d[1] * d[1];
+                        if rr < r2 && (j != i || rr != 0.0) {
+                            let r = rr.sqrt();
                             let (f, v) = (kernel.f(r), volume(j));
                             pairs.push(Pair {
                                 j: j as u32,
@@ -61,6 +80,7 @@ impl NeighbourList {
                             });
                         }
                     });
+                    sort_row(&mut pairs[before..]);
                     lens.push(pairs.len() - before);
                 }
                 (lens, pairs)
@@ -142,6 +162,15 @@ impl NeighbourList {
     pub fn n_pairs(&self) -> usize {
         self.pairs.len()
     }
+}
+
+/// Orders a row by neighbour index, then by offset (two periodic copies of one point).
+fn sort_row(row: &mut [Pair]) {
+    row.sort_unstable_by(|a, b| {
+        a.j.cmp(&b.j)
+            .then(a.xij[0].total_cmp(&b.xij[0]))
+            .then(a.xij[1].total_cmp(&b.xij[1]))
+    });
 }
 
 #[cfg(test)]

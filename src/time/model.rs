@@ -51,6 +51,8 @@ pub struct StepParams {
     pub reuse_hierarchy: bool,
     /// Steps between re-sorts of the particles along the Morton curve of the cells (0: never).
     pub sort_interval: usize,
+    /// Skin of the Verlet neighbour candidates, in units of `dx` (0: a fresh search each time).
+    pub neighbour_skin: f64,
     /// Outer iterations stop when no particle moves more than this times `dx`.
     pub position_tolerance: f64,
     /// At most this many outer iterations per step.

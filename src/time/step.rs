@@ -4,8 +4,10 @@
 use crate::boundary::tangents::ImageMethod;
 use crate::error::{Error, Result};
 use crate::geometry::domain::Domain;
+use crate::sph::neighbourhood::Reuse;
 use crate::sph::neighbourhood::{ImageChoices, Neighbourhood};
 use crate::sph::particles::Particles;
+use crate::sph::skin::SkinList;
 use crate::time::model::{Model, Motion, Scheme, StepStats};
 use crate::time::position::{update_positions, Trajectory};
 use crate::time::preconditioners::Preconditioners;
@@ -32,6 +34,10 @@ pub struct Solver {
     frozen: Option<Neighbourhood>,
     /// Factors of the viscous x, viscous y and pressure matrices (`time::preconditioners`).
     preconditioners: Preconditioners,
+    /// Verlet candidates of the neighbour search (`particles.neighbour_skin > 0`): one for the
+    /// configurations `x^n`, one for the outer iterations (whose images follow the choices made
+    /// on `x^n`, in another order).
+    skins: Option<[SkinList; 2]>,
 }
 
 impl Solver {
@@ -39,6 +45,8 @@ impl Solver {
     pub fn new(model: Model, particles: Particles) -> Self {
         Self {
             preconditioners: Preconditioners::new(model.params.reuse_hierarchy),
+            skins: (model.params.neighbour_skin > 0.0)
+                .then(|| [0, 1].map(|_| SkinList::new(model.params.neighbour_skin * model.dx))),
             model,
             particles,
             t: 0.0,
@@ -53,9 +61,20 @@ impl Solver {
         let m = &self.model;
         let v = self.particles.volume;
         let (d, b, i, k) = (&m.domain, &m.boundaries, &m.images, &m.kernel);
-        self.timings.time(Phase::Neighbours, || match like {
-            None => Neighbourhood::new(pos, d, b, i, k, v),
-            Some(c) => Neighbourhood::new_like(pos, d, b, i, k, v, c),
+        let slot = usize::from(like.is_some());
+        let reuse = Reuse {
+            choices: like,
+            skin: self.skins.as_mut().map(|s| &mut s[slot]),
+        };
+        self.timings.time(Phase::Neighbours, || {
+            Neighbourhood::build(pos, d, b, i, k, v, reuse)
+        })
+    }
+
+    /// Neighbour candidate searches and lists built from candidates without one, so far.
+    pub fn neighbour_searches(&self) -> (usize, usize) {
+        self.skins.as_ref().map_or((0, 0), |s| {
+            (s[0].searches + s[1].searches, s[0].reuses + s[1].reuses)
         })
     }
 
@@ -118,6 +137,7 @@ impl Solver {
         if self.particles.sort_by_cells(lo, cell) {
             self.frozen = None;
             self.preconditioners.clear();
+            self.skins.iter_mut().flatten().for_each(SkinList::forget);
             stats.resorts += 1;
         }
     }

@@ -1,0 +1,200 @@
+//! Verlet lists: the candidates of every row within `support + skin` on a reference
+//! configuration, searched again (in `O(candidates)`, no cell search) for every configuration
+//! whose points have all moved less than `skin / 2` from the reference and whose images are the
+//! same ones. The lists are exactly those of a fresh search: the same pairs, in the same order
+//! (rows sorted by neighbour), with the same arithmetic for every offset.
+
+use crate::geometry::cells::CellList;
+use crate::geometry::domain::Domain;
+use crate::sph::kernel::CubicSpline;
+use crate::sph::neighbours::NeighbourList;
+use rayon::prelude::*;
+
+/// A point copy near a row's particle: point `j` shifted by `shift` periods.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Candidate {
+    j: u32,
+    shift: [i8; 2],
+}
+
+/// The candidates of a reference configuration and how often they served.
+#[derive(Debug, Clone, Default)]
+pub struct SkinList {
+    /// Extra search radius (dimensionless length).
+    skin: f64,
+    /// Searched points (particles, then images) of the reference configuration.
+    reference: Vec<[f64; 2]>,
+    /// What identifies each image (parent and reflection lines) in the reference.
+    image_key: Vec<[usize; 3]>,
+    offsets: Vec<usize>,
+    candidates: Vec<Candidate>,
+    /// Candidate searches done (reference configurations).
+    pub searches: usize,
+    /// Lists built from the candidates without a search.
+    pub reuses: usize,
+}
+
+impl SkinList {
+    /// Empty, with skin `skin`.
+    pub fn new(skin: f64) -> Self {
+        Self {
+            skin,
+            ..Default::default()
+        }
+    }
+
+    /// Drops the candidates (the particles were renumbered).
+    pub fn forget(&mut self) {
+        self.offsets.clear();
+    }
+
+    /// The periodic jumps of every point since the reference (`x_now + jump * period` continues
+    /// `x_ref`), when the candidates still hold every neighbour of `points` (images keyed `key`):
+    /// no point has moved more than half the skin.
+    fn jumps(
+        &self,
+        points: &[[f64; 2]],
+        key: &[[usize; 3]],
+        domain: &Domain,
+    ) -> Option<Vec<[i8; 2]>> {
+        if self.offsets.is_empty()
+            || points.len() != self.reference.len()
+            || key != self.image_key.as_slice()
+        {
+            return None;
+        }
+        let limit = 0.25 * self.skin * self.skin;
+        let period = [0, 1].map(|a| domain.periodic[a].then(|| domain.length(a)));
+        points
+            .par_iter()
+            .zip(&self.reference)
+            .map(|(p, q)| {
+                let d = domain.min_image(*p, *q);
+                let jump = |a: usize| period[a].map_or(0, |l| ((q[a] - p[a]) / l).round() as i8);
+                (d[0] * d[0] + d[1] * d[1] < limit).then(|| [jump(0), jump(1)])
+            })
+            .collect()
+    }
+
+    /// The neighbour list of the first `n_rows` points of `cells`, from the candidates when
+    /// they are valid, after a new candidate search otherwise.
+    pub fn list(
+        &mut self,
+        cells: &CellList,
+        n_rows: usize,
+        kernel: &CubicSpline,
+        volume: impl Fn(usize) -> f64 + Sync,
+        key: Vec<[usize; 3]>,
+        domain: &Domain,
+    ) -> NeighbourList {
+        let jumps = match self.jumps(cells.points(), &key, domain) {
+            Some(j) => {
+                self.reuses += 1;
+                j
+            }
+            None => {
+                self.search(cells, n_rows, kernel.support() + self.skin);
+                self.image_key = key;
+                self.searches += 1;
+                vec![[0, 0]; cells.points().len()]
+            }
+        };
+        let (offsets, candidates) = (&self.offsets, &self.candidates);
+        NeighbourList::from_rows(
+            n_rows,
+            |i, visit| {
+                let z = cells.points()[i];
+                let ji = jumps[i];
+                for c in &candidates[offsets[i]..offsets[i + 1]] {
+                    let jj = jumps[c.j as usize];
+                    // the copy that continues the reference's copy across periodic jumps
+                    let shift = [0, 1].map(|a| c.shift[a] + jj[a] - ji[a]);
+                    visit(c.j as usize, cells.offset(z, c.j as usize, shift));
+                }
+            },
+            kernel,
+            volume,
+        )
+    }
+
+    fn search(&mut self, cells: &CellList, n_rows: usize, radius: f64) {
+        let rows: Vec<Vec<Candidate>> = (0..n_rows)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|i| {
+                let mut row = Vec::new();
+                cells.for_each_copy_within(cells.points()[i], radius, |j, _, shift| {
+                    row.push(Candidate { j: j as u32, shift });
+                });
+                row
+            })
+            .collect();
+        self.offsets = Vec::with_capacity(n_rows + 1);
+        self.offsets.push(0);
+        self.candidates = Vec::with_capacity(rows.iter().map(Vec::len).sum());
+        for row in rows {
+            self.candidates.extend_from_slice(&row);
+            self.offsets.push(self.candidates.len());
+        }
+        self.reference = cells.points().to_vec();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn domain() -> Domain {
+        Domain {
+            lo: [0.0, 0.0],
+            hi: [1.0, 0.6],
+            periodic: [true, false],
+        }
+    }
+
+    /// A jittered lattice, moved by `step` along a swirl.
+    fn points(step: f64) -> Vec<[f64; 2]> {
+        (0..400)
+            .map(|k| {
+                let (i, j) = ((k % 25) as f64, (k / 25) as f64);
+                let (x, y) = ((i + 0.5) / 25.0, (j + 0.5) / 27.0);
+                let jitter = 0.01 * ((k * 7919) % 13) as f64 / 13.0;
+                let p = [
+                    x + jitter + step * (6.0 * y).sin(),
+                    y + step * (6.0 * x).cos(),
+                ];
+                [p[0].rem_euclid(1.0), p[1]]
+            })
+            .collect()
+    }
+
+    fn assert_same_lists(a: &NeighbourList, b: &NeighbourList) {
+        assert_eq!(a.len(), b.len());
+        for i in 0..a.len() {
+            assert_eq!(a.row(i), b.row(i), "row {i}");
+        }
+    }
+
+    /// Lists from the candidates are the fresh search's, pair for pair and bit for bit, while the
+    /// points stay within half the skin; beyond it the candidates are searched again.
+    #[test]
+    fn candidate_lists_equal_fresh_searches() {
+        let kernel = CubicSpline::new(0.04);
+        let dx = 0.04;
+        let mut skin = SkinList::new(0.3 * dx);
+        // displacements up to sqrt(2) step: 0.14 dx < 0.15 dx for step 0.1 dx
+        for (k, step) in [0.0, 0.02 * dx, 0.06 * dx, 0.1 * dx, 0.4 * dx]
+            .iter()
+            .enumerate()
+        {
+            let cells = CellList::new(points(*step), &domain(), kernel.support());
+            let fresh = NeighbourList::build(&cells, 400, &kernel, |_| 1.0);
+            let reused = skin.list(&cells, 400, &kernel, |_| 1.0, Vec::new(), &domain());
+            assert_same_lists(&fresh, &reused);
+            // a search at the start and again once the swirl moved a point past 0.15 dx
+            let searches = if k < 4 { 1 } else { 2 };
+            assert_eq!(skin.searches, searches, "configuration {k}");
+        }
+        assert_eq!(skin.reuses, 3);
+    }
+}
