@@ -39,19 +39,19 @@ impl NeighbourList {
         volume: impl Fn(usize) -> f64 + Sync,
     ) -> Self {
         let radius = kernel.support();
-        Self::from_rows(
-            n_rows,
-            |i, visit| cells.for_each_within(cells.points()[i], radius, &mut *visit),
-            kernel,
-            volume,
-        )
+        let search = |i: usize, visit: &mut dyn FnMut(usize, [f64; 2])| {
+            cells.for_each_within(cells.points()[i], radius, &mut *visit)
+        };
+        Self::from_rows(n_rows, search, true, kernel, volume)
     }
 
     /// The list whose row `i` holds what `search(i, visit)` visits (point, offset `x_i - x_j`),
-    /// kept within the support (and without the particle itself), sorted.
+    /// kept within the support (and without the particle itself), sorted if `sort` (a search
+    /// that visits in neighbour order need not).
     pub fn from_rows(
         n_rows: usize,
         search: impl Fn(usize, &mut dyn FnMut(usize, [f64; 2])) + Sync,
+        sort: bool,
         kernel: &CubicSpline,
         volume: impl Fn(usize) -> f64 + Sync,
     ) -> Self {
@@ -80,7 +80,9 @@ impl NeighbourList {
                             });
                         }
                     });
-                    sort_row(&mut pairs[before..]);
+                    if sort {
+                        sort_row(&mut pairs[before..]);
+                    }
                     lens.push(pairs.len() - before);
                 }
                 (lens, pairs)
@@ -164,12 +166,14 @@ impl NeighbourList {
     }
 }
 
-/// Orders a row by neighbour index, then by offset (two periodic copies of one point).
+/// Orders a row by neighbour index, then by periodic copy: the copy shifted by fewer periods
+/// first, which is the one with the larger offset (`x_i - x_j - k L`), so that the order is that of
+/// `sph::skin`'s candidates sorted by `(j, shift)`.
 fn sort_row(row: &mut [Pair]) {
     row.sort_unstable_by(|a, b| {
         a.j.cmp(&b.j)
-            .then(a.xij[0].total_cmp(&b.xij[0]))
-            .then(a.xij[1].total_cmp(&b.xij[1]))
+            .then(b.xij[0].total_cmp(&a.xij[0]))
+            .then(b.xij[1].total_cmp(&a.xij[1]))
     });
 }
 

@@ -112,6 +112,7 @@ impl SkinList {
                     visit(c.j as usize, cells.offset(z, c.j as usize, shift));
                 }
             },
+            false,
             kernel,
             volume,
         )
@@ -126,6 +127,8 @@ impl SkinList {
                 cells.for_each_copy_within(cells.points()[i], radius, |j, _, shift| {
                     row.push(Candidate { j: j as u32, shift });
                 });
+                // neighbour order, as the rows of a fresh search (`NeighbourList::build`)
+                row.sort_unstable_by_key(|c| (c.j, c.shift));
                 row
             })
             .collect();
