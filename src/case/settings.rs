@@ -398,8 +398,9 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
         ("ic0", Preconditioner::Ic0),
         ("mic0", Preconditioner::Mic0),
         ("amg", Preconditioner::Amg),
+        ("auto", Preconditioner::Auto),
     ];
-    cfg.preconditioner = sol.choice("preconditioner", Some(Preconditioner::Ic0), &pres)?;
+    cfg.preconditioner = sol.choice("preconditioner", Some(Preconditioner::Auto), &pres)?;
     cfg.reuse_hierarchy = sol.bool("reuse_hierarchy", true)?;
     cfg.threads = sol.usize("threads", Some(0), 0)?;
     if cfg.threads > 1024 {

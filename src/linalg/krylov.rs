@@ -20,7 +20,14 @@ pub enum Preconditioner {
     Mic0,
     /// Smoothed-aggregation algebraic multigrid, one V-cycle per application.
     Amg,
+    /// IC(0) / ILU(0) below [`AUTO_AMG_UNKNOWNS`] unknowns, AMG from there (the measured
+    /// crossover of `isph bench`, docs/scale.md).
+    Auto,
 }
+
+/// Systems with at least this many unknowns are preconditioned by AMG under
+/// [`Preconditioner::Auto`]: on the half channel IC(0) wins at 3,200 particles, AMG at 10,082.
+pub const AUTO_AMG_UNKNOWNS: usize = 6000;
 
 /// `a + s |diag(a)|` (a zero diagonal entry shifted by `s max_i |a_ii|`).
 fn shifted(a: &Csr, s: f64) -> Csr {
@@ -72,6 +79,11 @@ impl Factor {
     /// `s = 1e-2, 1e-1, 1` (shifted incomplete factorisation, Manteuffel 1980): only the
     /// preconditioner changes, the system solved is `a`.
     pub fn new(a: &Csr, symmetric: bool, preconditioner: Preconditioner) -> Result<Self> {
+        let preconditioner = match preconditioner {
+            Preconditioner::Auto if a.n() >= AUTO_AMG_UNKNOWNS => Preconditioner::Amg,
+            Preconditioner::Auto => Preconditioner::Ic0,
+            p => p,
+        };
         if preconditioner == Preconditioner::Amg {
             let amg = Amg::new(a, AmgParams::default())?;
             return Ok(Factor::Multigrid { amg, symmetric });

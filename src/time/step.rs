@@ -104,6 +104,8 @@ impl Solver {
             }
             Motion::Lagrangian => {
                 let choices = conf_n.image_choices();
+                // x^n's configuration has served: freed before the outer iterations build theirs
+                drop(conf_n);
                 let (pos, out, conf) =
                     self.iterate_positions(&start, choices.as_ref(), step, &mut stats)?;
                 stats.max_divergence = self.max_divergence(&conf, &out.vel);
@@ -198,6 +200,8 @@ impl Solver {
                 let message = format!("{n} outer iterations, last change {:.3e} dx", change / dx);
                 return Err(Error::PositionDiverged { step, message });
             }
+            // the old configuration is freed before the next one is built (peak memory)
+            drop(conf);
             conf = self.configure(next, choices);
             previous = Some(out);
         }
