@@ -8,7 +8,7 @@ use crate::geometry::vec2::Vec2;
 use crate::sph::assembly::Pattern;
 use crate::sph::image_filter::TangentFilter;
 use crate::sph::kernel::CubicSpline;
-use crate::sph::neighbours::{CellList, NeighbourList};
+use crate::sph::neighbours::{CellList, NeighbourList, Pair};
 use crate::sph::skin::SkinList;
 use crate::sph::{corrected, operators};
 use rayon::prelude::*;
@@ -152,26 +152,27 @@ impl Neighbourhood {
         let mut points = pos.clone();
         points.extend_from_slice(&images.pos);
         let cells = CellList::new(points, domain, support);
-        let mut list = match skin {
-            Some(skin) => skin.list(&cells, pos.len(), kernel, |_| volume, images.keys(), domain),
-            None => NeighbourList::build(&cells, pos.len(), kernel, |_| volume),
+        // the tangent filters of §7 step 4 edit each row as it is built
+        let filter = tangents.as_ref().map(|walls| TangentFilter {
+            walls,
+            images: &images,
+            n: pos.len(),
+            kernel,
+            domain,
+            volume,
+        });
+        let edit = |i: usize, row: &mut Vec<Pair>| match (&filter, choices) {
+            (None, _) => {}
+            (Some(f), None) => f.apply(pos[i], Some(i), row),
+            (Some(f), Some(c)) => f.apply_chosen(&c.chosen[i], &c.blocked[i], row),
         };
-        if let Some(walls) = &tangents {
-            let filter = TangentFilter {
-                walls,
-                images: &images,
-                n: pos.len(),
-                kernel,
-                domain,
-                volume,
-            };
-            list = match choices {
-                None => list.rewrite(|i, row| filter.apply(pos[i], Some(i), row)),
-                Some(c) => {
-                    list.rewrite(|i, row| filter.apply_chosen(&c.chosen[i], &c.blocked[i], row))
-                }
-            };
-        }
+        let list = match skin {
+            Some(skin) => {
+                let keys = images.keys();
+                skin.list(&cells, pos.len(), kernel, |_| volume, keys, &edit)
+            }
+            None => NeighbourList::build_edited(&cells, pos.len(), kernel, |_| volume, &edit),
+        };
         Self {
             pos,
             images,

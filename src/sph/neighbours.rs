@@ -38,22 +38,34 @@ impl NeighbourList {
         kernel: &CubicSpline,
         volume: impl Fn(usize) -> f64 + Sync,
     ) -> Self {
+        Self::build_edited(cells, n_rows, kernel, volume, &|_, _| {})
+    }
+
+    /// As [`NeighbourList::build`], each row then edited by `edit(i, row)` (the image filters).
+    pub fn build_edited(
+        cells: &CellList,
+        n_rows: usize,
+        kernel: &CubicSpline,
+        volume: impl Fn(usize) -> f64 + Sync,
+        edit: &RowEdit,
+    ) -> Self {
         let radius = kernel.support();
         let search = |i: usize, visit: &mut dyn FnMut(usize, [f64; 2])| {
             cells.for_each_within(cells.points()[i], radius, &mut *visit)
         };
-        Self::from_rows(n_rows, search, true, kernel, volume)
+        Self::from_rows(n_rows, search, true, kernel, volume, edit)
     }
 
     /// The list whose row `i` holds what `search(i, visit)` visits (point, offset `x_i - x_j`),
     /// kept within the support (and without the particle itself), sorted if `sort` (a search
-    /// that visits in neighbour order need not).
+    /// that visits in neighbour order need not), then edited by `edit(i, row)`.
     pub fn from_rows(
         n_rows: usize,
         search: impl Fn(usize, &mut dyn FnMut(usize, [f64; 2])) + Sync,
         sort: bool,
         kernel: &CubicSpline,
         volume: impl Fn(usize) -> f64 + Sync,
+        edit: &RowEdit,
     ) -> Self {
         const CHUNK: usize = 256;
         let r2 = kernel.support() * kernel.support();
@@ -65,14 +77,15 @@ impl NeighbourList {
                 let rows = s..(s + CHUNK).min(n_rows);
                 let mut lens = Vec::with_capacity(rows.len());
                 let mut pairs = Vec::with_capacity(rows.len() * 48);
+                let mut row: Vec<Pair> = Vec::with_capacity(64);
                 for i in rows {
-                    let before = pairs.len();
+                    row.clear();
                     search(i, &mut |j, d| {
                         let rr = d[0] * d[0] + d[1] * d[1];
                         if rr < r2 && (j != i || rr != 0.0) {
                             let r = rr.sqrt();
                             let (f, v) = (kernel.f(r), volume(j));
-                            pairs.push(Pair {
+                            row.push(Pair {
                                 j: j as u32,
                                 xij: d,
                                 f,
@@ -81,9 +94,11 @@ impl NeighbourList {
                         }
                     });
                     if sort {
-                        sort_row(&mut pairs[before..]);
+                        sort_row(&mut row);
                     }
-                    lens.push(pairs.len() - before);
+                    edit(i, &mut row);
+                    lens.push(row.len());
+                    pairs.extend_from_slice(&row);
                 }
                 (lens, pairs)
             })
@@ -165,6 +180,9 @@ impl NeighbourList {
         self.pairs.len()
     }
 }
+
+/// An edit of row `i` after its search (the tangent filters of §7).
+pub type RowEdit<'a> = dyn Fn(usize, &mut Vec<Pair>) + Sync + 'a;
 
 /// Orders a row by neighbour index, then by periodic copy: the copy shifted by fewer periods
 /// first, which is the one with the larger offset (`x_i - x_j - k L`), so that the order is that of

@@ -7,7 +7,7 @@
 use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
 use crate::sph::kernel::CubicSpline;
-use crate::sph::neighbours::NeighbourList;
+use crate::sph::neighbours::{NeighbourList, RowEdit};
 use rayon::prelude::*;
 
 /// A point copy near a row's particle: point `j` shifted by `shift` periods.
@@ -18,10 +18,12 @@ struct Candidate {
 }
 
 /// The candidates of a reference configuration and how often they served.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct SkinList {
     /// Extra search radius (dimensionless length).
     skin: f64,
+    /// The box, for the periodic jumps.
+    domain: Domain,
     /// Searched points (particles, then images) of the reference configuration.
     reference: Vec<[f64; 2]>,
     /// What identifies each image (parent and reflection lines) in the reference.
@@ -35,11 +37,17 @@ pub struct SkinList {
 }
 
 impl SkinList {
-    /// Empty, with skin `skin`.
-    pub fn new(skin: f64) -> Self {
+    /// Empty, with skin `skin`, for points in `domain`.
+    pub fn new(skin: f64, domain: Domain) -> Self {
         Self {
             skin,
-            ..Default::default()
+            domain,
+            reference: Vec::new(),
+            image_key: Vec::new(),
+            offsets: Vec::new(),
+            candidates: Vec::new(),
+            searches: 0,
+            reuses: 0,
         }
     }
 
@@ -51,12 +59,8 @@ impl SkinList {
     /// The periodic jumps of every point since the reference (`x_now + jump * period` continues
     /// `x_ref`), when the candidates still hold every neighbour of `points` (images keyed `key`):
     /// no point has moved more than half the skin.
-    fn jumps(
-        &self,
-        points: &[[f64; 2]],
-        key: &[[usize; 3]],
-        domain: &Domain,
-    ) -> Option<Vec<[i8; 2]>> {
+    fn jumps(&self, points: &[[f64; 2]], key: &[[usize; 3]]) -> Option<Vec<[i8; 2]>> {
+        let domain = &self.domain;
         if self.offsets.is_empty()
             || points.len() != self.reference.len()
             || key != self.image_key.as_slice()
@@ -85,9 +89,9 @@ impl SkinList {
         kernel: &CubicSpline,
         volume: impl Fn(usize) -> f64 + Sync,
         key: Vec<[usize; 3]>,
-        domain: &Domain,
+        edit: &RowEdit,
     ) -> NeighbourList {
-        let jumps = match self.jumps(cells.points(), &key, domain) {
+        let jumps = match self.jumps(cells.points(), &key) {
             Some(j) => {
                 self.reuses += 1;
                 j
@@ -115,6 +119,7 @@ impl SkinList {
             false,
             kernel,
             volume,
+            edit,
         )
     }
 
@@ -184,7 +189,7 @@ mod tests {
     fn candidate_lists_equal_fresh_searches() {
         let kernel = CubicSpline::new(0.04);
         let dx = 0.04;
-        let mut skin = SkinList::new(0.3 * dx);
+        let mut skin = SkinList::new(0.3 * dx, domain());
         // displacements up to sqrt(2) step: 0.14 dx < 0.15 dx for step 0.1 dx
         for (k, step) in [0.0, 0.02 * dx, 0.06 * dx, 0.1 * dx, 0.4 * dx]
             .iter()
@@ -192,7 +197,7 @@ mod tests {
         {
             let cells = CellList::new(points(*step), &domain(), kernel.support());
             let fresh = NeighbourList::build(&cells, 400, &kernel, |_| 1.0);
-            let reused = skin.list(&cells, 400, &kernel, |_| 1.0, Vec::new(), &domain());
+            let reused = skin.list(&cells, 400, &kernel, |_| 1.0, Vec::new(), &|_, _| {});
             assert_same_lists(&fresh, &reused);
             // a search at the start and again once the swirl moved a point past 0.15 dx
             let searches = if k < 4 { 1 } else { 2 };

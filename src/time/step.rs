@@ -45,8 +45,9 @@ impl Solver {
     pub fn new(model: Model, particles: Particles) -> Self {
         Self {
             preconditioners: Preconditioners::new(model.params.reuse_hierarchy),
-            skins: (model.params.neighbour_skin > 0.0)
-                .then(|| [0, 1].map(|_| SkinList::new(model.params.neighbour_skin * model.dx))),
+            skins: (model.params.neighbour_skin > 0.0).then(|| {
+                [0, 1].map(|_| SkinList::new(model.params.neighbour_skin * model.dx, model.domain))
+            }),
             model,
             particles,
             t: 0.0,
