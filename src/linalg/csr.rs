@@ -104,6 +104,25 @@ impl Csr {
     }
 }
 
+/// The tridiagonal matrix `(-1, diagonal, -1)` of order `n` (test helper: `diagonal = 2` is
+/// the 1D Dirichlet Laplacian).
+#[cfg(test)]
+pub(crate) fn tridiagonal(n: usize, diagonal: f64) -> Csr {
+    let rows = (0..n)
+        .map(|i| {
+            let mut r = vec![(i as u32, diagonal)];
+            if i > 0 {
+                r.push((i as u32 - 1, -1.0));
+            }
+            if i + 1 < n {
+                r.push((i as u32 + 1, -1.0));
+            }
+            r
+        })
+        .collect();
+    Csr::from_rows(rows)
+}
+
 /// Largest `|a_i - b_i|` (test helper).
 #[cfg(test)]
 pub(crate) fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {

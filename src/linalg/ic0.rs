@@ -155,19 +155,7 @@ mod tests {
     #[test]
     fn exact_on_tridiagonal() {
         let n = 50;
-        let rows = (0..n)
-            .map(|i| {
-                let mut r = vec![(i as u32, 2.5)];
-                if i > 0 {
-                    r.push((i as u32 - 1, -1.0));
-                }
-                if i + 1 < n {
-                    r.push((i as u32 + 1, -1.0));
-                }
-                r
-            })
-            .collect();
-        let a = Csr::from_rows(rows);
+        let a = crate::linalg::csr::tridiagonal(n, 2.5);
         let ic = Ic0::new(&a).unwrap();
         let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
         let b = a.mul(&x_true);

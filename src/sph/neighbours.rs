@@ -106,30 +106,6 @@ impl NeighbourList {
         Self::from_chunks(n_rows, chunks)
     }
 
-    /// The list with every row rewritten by `edit(i, row)`, rows in parallel.
-    pub fn rewrite(&self, edit: impl Fn(usize, &mut Vec<Pair>) + Sync) -> Self {
-        const CHUNK: usize = 256;
-        let n_rows = self.len();
-        let starts: Vec<usize> = (0..n_rows).step_by(CHUNK).collect();
-        let chunks: Vec<(Vec<usize>, Vec<Pair>)> = starts
-            .par_iter()
-            .map(|&s| {
-                let mut lens = Vec::new();
-                let mut pairs = Vec::new();
-                let mut row = Vec::new();
-                for i in s..(s + CHUNK).min(n_rows) {
-                    row.clear();
-                    row.extend_from_slice(self.row(i));
-                    edit(i, &mut row);
-                    lens.push(row.len());
-                    pairs.extend_from_slice(&row);
-                }
-                (lens, pairs)
-            })
-            .collect();
-        Self::from_chunks(n_rows, chunks)
-    }
-
     /// Concatenates the chunks' rows; the pairs are copied in parallel, each chunk into its own
     /// slice of the list (one pass over memory instead of a serial copy).
     fn from_chunks(n_rows: usize, chunks: Vec<(Vec<usize>, Vec<Pair>)>) -> Self {

@@ -102,29 +102,14 @@ pub fn smoothed(a: &Csr, t: &Csr, omega: f64, rho: f64) -> Csr {
             .iter_mut()
             .for_each(|v| *v *= -s);
     }
-    let mut p = Csr::default();
-    p.offsets.push(0);
-    for i in 0..t.n() {
-        let mut row: Vec<(u32, f64)> = t
-            .row(i)
-            .0
-            .iter()
-            .copied()
-            .zip(t.row(i).1.iter().copied())
-            .collect();
-        row.extend(at.row(i).0.iter().copied().zip(at.row(i).1.iter().copied()));
-        row.sort_unstable_by_key(|e| e.0);
-        for (c, v) in row {
-            if p.cols.len() > *p.offsets.last().unwrap() && *p.cols.last().unwrap() == c {
-                *p.vals.last_mut().unwrap() += v;
-            } else {
-                p.cols.push(c);
-                p.vals.push(v);
-            }
-        }
-        p.offsets.push(p.cols.len());
-    }
-    p
+    let entries = |m: &Csr, i: usize| {
+        let (c, v) = m.row(i);
+        c.iter().copied().zip(v.iter().copied()).collect::<Vec<_>>()
+    };
+    let rows = (0..t.n())
+        .map(|i| [entries(t, i), entries(&at, i)].concat())
+        .collect();
+    Csr::from_rows(rows)
 }
 
 /// `P` and `R = P^T` of one level.
@@ -144,19 +129,7 @@ mod tests {
     #[test]
     fn a_path_aggregates_into_triples_and_t_carries_the_constant() {
         let n = 9;
-        let rows = (0..n)
-            .map(|i| {
-                let mut r = vec![(i as u32, 2.0)];
-                if i > 0 {
-                    r.push((i as u32 - 1, -1.0));
-                }
-                if i + 1 < n {
-                    r.push((i as u32 + 1, -1.0));
-                }
-                r
-            })
-            .collect();
-        let a = Csr::from_rows(rows);
+        let a = crate::linalg::csr::tridiagonal(n, 2.0);
         let (agg, count) = aggregate(&strength(&a, 0.0));
         assert_eq!(agg, vec![0, 0, 1, 1, 1, 2, 2, 2, 2]);
         assert_eq!(count, 3);

@@ -137,19 +137,7 @@ mod tests {
     #[test]
     fn the_estimate_bounds_the_laplacian_spectrum_from_above() {
         let n = 50;
-        let rows = (0..n)
-            .map(|i| {
-                let mut r = vec![(i as u32, 2.0)];
-                if i > 0 {
-                    r.push((i as u32 - 1, -1.0));
-                }
-                if i + 1 < n {
-                    r.push((i as u32 + 1, -1.0));
-                }
-                r
-            })
-            .collect();
-        let a = Csr::from_rows(rows);
+        let a = crate::linalg::csr::tridiagonal(n, 2.0);
         let inv = vec![0.5; n];
         let exact = 1.0 + (std::f64::consts::PI / (n as f64 + 1.0)).cos();
         let rho = spectral_radius(&a, &inv);
