@@ -3,6 +3,7 @@
 
 pub mod assembly;
 pub mod corrected;
+pub mod free_surface;
 pub mod image_filter;
 pub mod kernel;
 pub mod neighbourhood;

@@ -1,0 +1,127 @@
+//! Free-surface detection (groundwork of the free-surface issue, METHOD.md §8, not yet used by
+//! the step): the divergence of position `div r_i = -sum_j V_j F_ij |x_ij|^2` (2 inside a full
+//! support, about 1 on a flat surface) flags candidates below a threshold, and Marrone et al.'s
+//! scan of the umbrella-shaped region above each candidate (J. Comput. Phys. 229, 2010) keeps
+//! only those with no neighbour there. Images count as neighbours, so walls are not surfaces.
+
+use crate::geometry::vec2::Vec2;
+use crate::sph::kernel::CubicSpline;
+use crate::sph::neighbours::NeighbourList;
+
+/// Thresholds of the detection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceParams {
+    /// Particles with `div r` below this are candidates (2D: 1.5, Lee et al. 2008).
+    pub divergence: f64,
+}
+
+impl Default for SurfaceParams {
+    fn default() -> Self {
+        Self { divergence: 1.5 }
+    }
+}
+
+/// `div r_i` for every row of `list`.
+pub fn position_divergence(list: &NeighbourList) -> Vec<f64> {
+    (0..list.len())
+        .map(|i| {
+            list.row(i)
+                .iter()
+                .map(|p| -p.v * p.f * (p.xij[0] * p.xij[0] + p.xij[1] * p.xij[1]))
+                .sum()
+        })
+        .collect()
+}
+
+/// The outward normal estimate at row `i`: minus the kernel gradient sum `sum_j V_j grad W_ij`
+/// (which points into the fluid), normalised; `None` where it vanishes (a full support).
+fn normal(list: &NeighbourList, i: usize) -> Option<Vec2> {
+    let g = list.row(i).iter().fold(Vec2::default(), |g, p| {
+        g + Vec2::new(p.xij[0], p.xij[1]) * (p.v * p.f)
+    });
+    (g.norm() > 1e-12).then(|| (-g).unit())
+}
+
+/// Marrone's scan: no neighbour in the umbrella of radius `h` around `x_i + h n` (farther than
+/// `sqrt(2) h`), nor in the band `|tau . x_jT| + |n . x_jT| < h` (nearer).
+fn umbrella_is_empty(list: &NeighbourList, i: usize, n: Vec2, h: f64) -> bool {
+    let tau = n.perp();
+    list.row(i).iter().all(|p| {
+        let x_ji = -Vec2::new(p.xij[0], p.xij[1]);
+        let x_jt = x_ji - n * h;
+        if x_ji.norm() >= std::f64::consts::SQRT_2 * h {
+            x_jt.norm() >= h
+        } else {
+            tau.dot(x_jt).abs() + n.dot(x_jt).abs() >= h
+        }
+    })
+}
+
+/// Which rows are on the free surface.
+pub fn detect(list: &NeighbourList, kernel: &CubicSpline, params: SurfaceParams) -> Vec<bool> {
+    let div = position_divergence(list);
+    (0..list.len())
+        .map(|i| {
+            div[i] < params.divergence
+                && normal(list, i).is_some_and(|n| umbrella_is_empty(list, i, n, kernel.h()))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::cells::CellList;
+    use crate::geometry::domain::Domain;
+
+    /// A 20 x 12 block of lattice particles in open space: the outer ring is the surface, the
+    /// inside is not, and `div r` is 2 (to the lattice moment) in the interior.
+    #[test]
+    fn the_outer_ring_of_a_block_is_the_surface() {
+        block(0.0);
+    }
+
+    /// The same block with every particle moved by up to 0.1 dx: still the ring, and only it.
+    #[test]
+    fn a_disordered_block_keeps_its_ring_and_only_it() {
+        block(0.1);
+    }
+
+    fn block(jitter: f64) {
+        let (nx, ny, dx) = (20usize, 12usize, 0.05);
+        let shake = |k: usize, a: usize| {
+            jitter * dx * ((((k * 7919 + a * 104_729) % 997) as f64 / 498.5) - 1.0)
+        };
+        let pos: Vec<[f64; 2]> = (0..nx * ny)
+            .map(|k| {
+                let x = ((k % nx) as f64 + 0.5) * dx + shake(k, 0);
+                [x, ((k / nx) as f64 + 0.5) * dx + shake(k, 1)]
+            })
+            .collect();
+        let kernel = CubicSpline::new(1.5470663 * dx);
+        let domain = Domain {
+            lo: [-1.0, -1.0],
+            hi: [2.0, 2.0],
+            periodic: [false, false],
+        };
+        let cells = CellList::new(pos.clone(), &domain, kernel.support());
+        let list = NeighbourList::build(&cells, pos.len(), &kernel, |_| dx * dx);
+        let div = position_divergence(&list);
+        let surface = detect(&list, &kernel, SurfaceParams::default());
+        for k in 0..nx * ny {
+            let (i, j) = (k % nx, k / nx);
+            let ring = i == 0 || j == 0 || i + 1 == nx || j + 1 == ny;
+            // the support 2h = 3.09 dx reaches three rows
+            let deep = i >= 3 && j >= 3 && i + 3 < nx && j + 3 < ny;
+            if deep && jitter == 0.0 {
+                // the lattice root k = 1.547 makes the moment exactly 1 per dimension
+                assert!(
+                    (div[k] - 2.0).abs() < 1e-6,
+                    "div r = {} at ({i}, {j})",
+                    div[k]
+                );
+            }
+            assert_eq!(surface[k], ring, "particle ({i}, {j}), div r = {}", div[k]);
+        }
+    }
+}
