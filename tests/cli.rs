@@ -414,3 +414,61 @@ fn a_checkpoint_of_another_resolution_is_rejected() {
         &["--restart", "not a checkpoint"],
     );
 }
+
+/// The benchmark and matrix-export commands refuse bad flags with exit code 2, naming the flag.
+#[test]
+fn bench_and_matrices_flags_are_checked() {
+    let dir = scratch("bench-flags");
+    let out = dir.display().to_string();
+    let poiseuille = case_path("poiseuille.toml");
+    let bad: [(Vec<&str>, &[&str]); 4] = [
+        (
+            vec!["bench", "--out", &out, "--preconditioners", "jacobi"],
+            &["--preconditioners", "jacobi"],
+        ),
+        (
+            vec!["bench", "--out", &out, "--n", "448,142"],
+            &["--n", "increasing"],
+        ),
+        (vec!["bench", "--out", &out, "--steps", "0"], &["--steps"]),
+        (
+            vec!["matrices", &poiseuille, "--out", &out, "--tolerance", "2"],
+            &["--tolerance"],
+        ),
+    ];
+    for (args, needles) in bad {
+        assert_rejected(&isph(&args), needles);
+    }
+}
+
+/// `isph matrices` writes Matrix Market files that read back, and both solves reach the
+/// tolerance on the manufactured right side.
+#[test]
+fn matrices_are_exported_and_solved() {
+    let dir = scratch("matrices");
+    let out = dir.display().to_string();
+    let poiseuille = case_path("poiseuille.toml");
+    let o = isph(&[
+        "matrices",
+        &poiseuille,
+        "--out",
+        &out,
+        "--set",
+        "resolution.n=20",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(dir.join("pressure.mtx")).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('%'));
+    let size: Vec<usize> = lines
+        .next()
+        .unwrap()
+        .split(' ')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!((size[0], size[1], lines.count()), (200, 200, size[2]));
+    let solves: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("solves.json")).unwrap()).unwrap();
+    for trial in solves["pressure"].as_array().unwrap() {
+        assert!(trial["residual"].as_f64().unwrap() <= 1e-10, "{trial}");
+    }
+}
