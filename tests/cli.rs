@@ -472,3 +472,55 @@ fn matrices_are_exported_and_solved() {
         assert!(trial["residual"].as_f64().unwrap() <= 1e-10, "{trial}");
     }
 }
+
+/// The numbers of the `Points` array of an ASCII `.vtu` file.
+fn vtu_points(path: &Path) -> Vec<f64> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let start = text.find("<Points>").expect("points");
+    let block = &text[start..];
+    let body = &block[block.find('>').unwrap() + 1..block.find("</Points>").unwrap()];
+    let data = &body[body.find('>').unwrap() + 1..body.find("</DataArray>").unwrap()];
+    data.split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect()
+}
+
+/// ParaView frames keep the particles' initial order while the memory order is re-sorted at
+/// every step: the last frame of a re-sorted run lists the same particles, in the same order, at
+/// the same places (to round-off) as a run never re-sorted.
+#[test]
+fn paraview_frames_keep_the_particle_order_across_re_sorts() {
+    let case = case_path("taylor_green.toml");
+    let frames = |sort: &str| {
+        let dir = scratch(&format!("order-{sort}"));
+        let sets = [
+            "resolution.n=16",
+            "time.t_end=0.1",
+            "output.interval=1",
+            "output.vtk_format=\"ascii\"",
+        ];
+        let extra = format!("particles.sort_interval={sort}");
+        let sets: Vec<&str> = sets.iter().copied().chain([extra.as_str()]).collect();
+        let out = isph_run(&case, &dir, &sets, &[]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let mut last: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "vtu"))
+            .collect();
+        last.sort();
+        vtu_points(last.last().unwrap())
+    };
+    let (never, every) = (frames("0"), frames("1"));
+    assert_eq!(never.len(), every.len());
+    let worst = never
+        .iter()
+        .zip(&every)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-12, "positions differ by {worst}");
+}
