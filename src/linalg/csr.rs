@@ -91,6 +91,16 @@ impl Csr {
         y
     }
 
+    /// `max |A_ij - A_ji| / max |A_ij|` (0 for a zero matrix).
+    pub fn relative_asymmetry(&self) -> f64 {
+        let scale = self.vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if scale > 0.0 {
+            self.asymmetry() / scale
+        } else {
+            0.0
+        }
+    }
+
     /// Largest `|A_ij - A_ji|`.
     pub fn asymmetry(&self) -> f64 {
         (0..self.n())

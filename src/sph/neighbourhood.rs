@@ -70,7 +70,9 @@ pub struct Neighbourhood {
 /// configuration, and neighbour candidates within a skin.
 #[derive(Debug, Default)]
 pub struct Reuse<'a> {
-    /// Image choices of `x^n` (marker tangents, outer iterations).
+    /// Image choices of `x^n` for the outer iterations (marker tangents): the filters of §7
+    /// switch images on and off as particles move, which would keep the outer iterations of §6
+    /// from converging; chosen once per step the fields vary smoothly.
     pub choices: Option<&'a ImageChoices>,
     /// Verlet candidates.
     pub skin: Option<&'a mut SkinList>,
@@ -97,36 +99,9 @@ impl Neighbourhood {
         )
     }
 
-    /// As [`Neighbourhood::new`], with the image choices of another configuration (the
-    /// configuration `x^n` of the step, for its outer iterations): with marker tangents the
-    /// filters of §7 switch images on and off as particles move, which would keep the outer
-    /// iterations of §6 from converging; chosen once per step the fields vary smoothly.
-    pub fn new_like(
-        pos: Vec<[f64; 2]>,
-        domain: &Domain,
-        boundaries: &[Boundary],
-        method: &ImageMethod,
-        kernel: &CubicSpline,
-        volume: f64,
-        choices: &ImageChoices,
-    ) -> Self {
-        Self::build(
-            pos,
-            domain,
-            boundaries,
-            method,
-            kernel,
-            volume,
-            Reuse {
-                choices: Some(choices),
-                skin: None,
-            },
-        )
-    }
-
-    /// As [`Neighbourhood::new`] or [`Neighbourhood::new_like`] (`reuse.choices`), the neighbour
-    /// list taken from the candidates of `reuse.skin` while they hold (`sph::skin`): the same
-    /// list as a fresh search.
+    /// As [`Neighbourhood::new`], with the image choices of `x^n` (`reuse.choices`) and the
+    /// neighbour list taken from the candidates of `reuse.skin` while they hold (`sph::skin`):
+    /// the same list as a fresh search.
     pub fn build(
         pos: Vec<[f64; 2]>,
         domain: &Domain,

@@ -2,6 +2,7 @@
 //! preconditioners and thread counts, each a separate `isph run` process (so that its peak
 //! memory is its own), a few steps each; s/step, its split by phase, iterations, memory.
 
+use crate::case::settings::CaseSettings;
 use crate::error::{Error, Result};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -58,10 +59,12 @@ pub fn measure(
         config.n, config.preconditioner, config.threads
     );
     let dir = out.join(&label);
+    // the case's own step at this resolution (a `dt` or a `cfl`), `steps` of it
+    let resolution = format!("resolution.n={}", config.n);
+    let dt = CaseSettings::load(case, std::slice::from_ref(&resolution))?.dt;
     let sets = [
-        format!("resolution.n={}", config.n),
-        format!("time.t_end={}", steps as f64 * 1.25e-4),
-        "time.dt=1.25e-4".to_string(),
+        resolution,
+        format!("time.t_end={}", steps as f64 * dt),
         "output.vtk=false".to_string(),
         format!("solver.preconditioner=\"{}\"", config.preconditioner),
         format!("solver.threads={}", config.threads),
@@ -76,9 +79,19 @@ pub fn measure(
         source: e,
     })?;
     if !status.status.success() {
-        return Err(Error::Argument {
-            flag: label,
-            message: String::from_utf8_lossy(&status.stderr).trim().to_string(),
+        let message = String::from_utf8_lossy(&status.stderr).trim().to_string();
+        let failure = Error::Argument {
+            flag: format!("isph bench ({label})"),
+            message,
+        };
+        // bad input stays bad input (exit 2); a run that failed is a failed study run (exit 1)
+        return Err(if status.status.code() == Some(2) {
+            failure
+        } else {
+            Error::Study {
+                job: label,
+                source: Box::new(failure),
+            }
         });
     }
     row(config, &dir.join("summary.json"))

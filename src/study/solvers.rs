@@ -92,7 +92,8 @@ pub struct Trial {
 
 /// Solves `a x = A x_true` from zero with `kind` to the relative residual `tolerance`.
 pub fn trial(a: &Csr, kind: Preconditioner, tolerance: f64) -> Result<Trial> {
-    let symmetric = a.asymmetry() <= 1e-12 * a.vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    // the projection's rule (`time::projection`), without its operator check
+    let symmetric = a.relative_asymmetry() <= crate::time::projection::SYMMETRIC;
     let (x_true, b) = manufactured(a);
     let clock = Instant::now();
     let factor = Factor::new(a, symmetric, kind)?;

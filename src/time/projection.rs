@@ -298,19 +298,14 @@ impl Projection<'_> {
 }
 
 /// Matrices with `max |a_ij - a_ji| <= SYMMETRIC max |a_ij|` are solved by PCG.
-const SYMMETRIC: f64 = 1e-12;
+pub(crate) const SYMMETRIC: f64 = 1e-12;
 
 impl Projection<'_> {
     /// `max |a_ij - a_ji| / max |a_ij|` of a system whose factor is built, recorded per system;
     /// true when PCG applies (standard operators and a symmetric matrix: images of curved
     /// walls weighted per particle are not symmetric).
     fn measure_symmetry(&mut self, a: &Csr, slot: usize) -> bool {
-        let scale = a.vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let asym = if scale > 0.0 {
-            a.asymmetry() / scale
-        } else {
-            0.0
-        };
+        let asym = a.relative_asymmetry();
         let stats = &mut self.stats;
         if slot == PRESSURE {
             stats.pressure_matrix_asymmetry = stats.pressure_matrix_asymmetry.max(asym);

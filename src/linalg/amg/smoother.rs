@@ -143,4 +143,21 @@ mod tests {
         let rho = spectral_radius(&a, &inv);
         assert!(rho >= exact && rho <= 2.0, "{rho} vs {exact}");
     }
+
+    /// Where Gershgorin's bound is loose the estimate is the power iteration's, times the safety
+    /// factor: blocks `[[2, 1, 1], [1, 2, -1], [1, -1, 2]]` give `D^-1 A` the eigenvalues 1.5
+    /// (twice) and 0, Gershgorin 2; the estimate must be `1.5 * RHO_SAFETY`.
+    #[test]
+    fn the_estimate_follows_the_spectrum_not_the_bound() {
+        let block = [[2.0, 1.0, 1.0], [1.0, 2.0, -1.0], [1.0, -1.0, 2.0]];
+        let rows = (0..300)
+            .map(|i| {
+                let (b, r) = (i / 3 * 3, i % 3);
+                (0..3).map(|c| ((b + c) as u32, block[r][c])).collect()
+            })
+            .collect();
+        let a = Csr::from_rows(rows);
+        let rho = spectral_radius(&a, &vec![0.5; 300]);
+        assert!((rho - 1.5 * RHO_SAFETY).abs() < 1e-9, "{rho}");
+    }
 }
