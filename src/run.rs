@@ -10,7 +10,7 @@ use crate::flows::loads::{
 };
 use crate::flows::metrics::{field_errors, FieldErrors, PressureError, VelocityError};
 use crate::io::checkpoint::Checkpoint;
-use crate::io::history::ErrorHistory;
+use crate::io::history::{StepTable, ERRORS, STEPS};
 use crate::io::markers_vtk::markers_vtu;
 use crate::io::output::{profile_csv, write_atomic};
 use crate::io::probes::{probe_rows, sample, PROBE_HEADER};
@@ -22,6 +22,7 @@ use crate::sph::neighbourhood::Operators;
 use crate::time::model::{Motion, Scheme, StepStats};
 use crate::time::position::PositionRule;
 use crate::time::step::Solver;
+use crate::time::step_size::{AdaptiveStep, StepInputs};
 use crate::timings::Timings;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -108,8 +109,22 @@ pub struct Summary {
     pub h: f64,
     /// Initial spacing.
     pub dx: f64,
-    /// Time step.
+    /// Time step (`time.dt` or the step of `time.cfl`; with `time.adaptive` the largest allowed).
     pub dt: f64,
+    /// Smallest step taken in this invocation.
+    pub dt_min: f64,
+    /// Largest step taken in this invocation.
+    pub dt_max: f64,
+    /// `time.adaptive`.
+    pub adaptive: bool,
+    /// `physics.gravity` (m/s^2, along `-y`).
+    pub gravity: f64,
+    /// Froude number `U / sqrt(g H)` (absent without gravity).
+    pub froude: Option<f64>,
+    /// Largest number of free-surface particles in a step (0 without a free surface).
+    pub surface_particles: usize,
+    /// What the case set-up warned about (also printed).
+    pub warnings: Vec<String>,
     /// Final time.
     pub t_end: f64,
     /// Error of the velocity vector at `t_end` (absent without an exact solution).
@@ -171,7 +186,10 @@ pub fn loads_now(cfg: &CaseSettings, solver: &Solver) -> Vec<WallLoad> {
     let (walls, markers) = (&cfg.flow.walls, &cfg.flow.markers);
     let mut loads = wall_loads(walls, markers, &fluid, &m.domain, &m.kernel);
     let t = solver.t;
-    let force = |x: [f64; 2]| m.body_force.at(x, t);
+    let force = |x: [f64; 2]| {
+        let f = m.body_force.at(x, t);
+        [f[0] + m.gravity[0], f[1] + m.gravity[1]]
+    };
     let balance = Balance {
         re: m.re,
         force: &force,
@@ -243,7 +261,9 @@ struct Writer {
     dir: PathBuf,
     series: Option<Series>,
     scales: Scales,
-    history: ErrorHistory,
+    history: StepTable,
+    /// `steps.csv` so far.
+    steps: StepTable,
     /// `walls.csv` so far (walls with markers only).
     loads: Option<String>,
     /// Each probe's CSV so far.
@@ -264,7 +284,8 @@ impl Writer {
             dir: dir.to_path_buf(),
             series,
             scales,
-            history: ErrorHistory::resume(&dir.join(ErrorHistory::FILE), restart_step),
+            history: StepTable::resume(&dir.join(ERRORS.0), ERRORS.1, restart_step),
+            steps: StepTable::resume(&dir.join(STEPS.0), STEPS.1, restart_step),
             loads: (!cfg.flow.markers.markers.is_empty()).then(|| LOADS_HEADER.to_string()),
             probes: vec![PROBE_HEADER.to_string(); cfg.probes.len()],
         })
@@ -277,7 +298,10 @@ impl Writer {
             ser.write(solver.steps, t, &self.scales.particles(&solver.particles))?;
         }
         if !self.history.is_empty() {
-            self.history.write(&self.dir.join(ErrorHistory::FILE))?;
+            self.history.write(&self.dir.join(ERRORS.0))?;
+        }
+        if !self.steps.is_empty() {
+            self.steps.write(&self.dir.join(STEPS.0))?;
         }
         for (probe, csv) in cfg.probes.iter().zip(&mut self.probes) {
             let p = &solver.particles;
@@ -375,7 +399,14 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let mut energy = vec![(solver.t, kinetic_energy(&solver))];
     let mut steady_at = None;
     let mut step_seconds = 0.0;
-    for step in first..=n_steps {
+    let mut dt_range = (f64::INFINITY, 0.0f64);
+    let mut step = first;
+    while !finished(cfg, &solver, step) {
+        if let Some(rule) = cfg.adaptive {
+            solver.model.params.dt = next_step_size(&rule, cfg, &solver);
+        }
+        let dt = solver.model.params.dt;
+        dt_range = (dt_range.0.min(dt), dt_range.1.max(dt));
         let clock = Instant::now();
         let st = solver.step()?;
         step_seconds += clock.elapsed().as_secs_f64();
@@ -388,30 +419,40 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         {
             steady_at = Some(solver.t);
         }
-        if let (Some(w), Some(e)) = (writer.as_mut(), exact.as_deref()) {
-            let errors = errors_now(&solver, e);
-            w.history.push(step, solver.t, &errors, st.max_divergence);
+        if let Some(w) = writer.as_mut() {
+            if let Some(e) = exact.as_deref() {
+                let errors = errors_now(&solver, e);
+                w.history
+                    .push_errors(step, solver.t, &errors, st.max_divergence);
+            }
+            w.steps.push(step, &step_row(&solver, dt, &st));
         }
-        let last = step == n_steps || steady_at.is_some();
-        let frame = last || (cfg.output_interval > 0 && step % cfg.output_interval == 0);
+        let last = finished(cfg, &solver, step + 1) || steady_at.is_some();
+        let frame = last || (cfg.output_interval > 0 && step.is_multiple_of(cfg.output_interval));
         if let (Some(w), true) = (writer.as_mut(), frame) {
             w.frame(cfg, &solver, &total)?;
         }
         tracing::info!(
             step,
             t = solver.t,
+            dt,
             viscous_cg = st.viscous_iterations,
             pressure_cg = st.pressure_iterations,
             outer = st.position_iterations,
+            surface = st.surface_particles,
             max_div = st.max_divergence,
             "step done"
         );
         if let Some(b) = &bar {
-            b.inc(1);
+            match cfg.adaptive {
+                None => b.inc(1),
+                Some(_) => b.set_position((solver.t / cfg.t_end * n_steps as f64) as u64),
+            }
         }
         if steady_at.is_some() {
             break;
         }
+        step += 1;
     }
     if let Some(b) = bar {
         b.finish_and_clear();
@@ -421,10 +462,59 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let mut summary = summarize(cfg, &solver, exact.as_deref(), &total, done, wall);
     summary.steady_at = steady_at;
     summary.step_seconds = step_seconds;
+    if done > 0 {
+        summary.dt_min = dt_range.0;
+        summary.dt_max = dt_range.1;
+    }
     if let Some(w) = &writer {
         w.finish(&summary, &solver, exact.as_deref())?;
     }
     Ok(summary)
+}
+
+/// True before step `step` when the run is over: `t_end` reached (adaptive steps) or the
+/// fixed number of steps done.
+fn finished(cfg: &CaseSettings, solver: &Solver, step: usize) -> bool {
+    match cfg.adaptive {
+        Some(_) => solver.t >= cfg.t_end * (1.0 - 1e-12),
+        None => step > cfg.n_steps(),
+    }
+}
+
+/// The adaptive step from the current state (`time::step_size`), at most the case's step.
+fn next_step_size(rule: &AdaptiveStep, cfg: &CaseSettings, solver: &Solver) -> f64 {
+    let (p, m) = (&solver.particles, &solver.model);
+    let inputs = StepInputs {
+        pos: &p.pos,
+        vel: &p.vel,
+        force: &m.body_force,
+        gravity: m.gravity,
+        t: solver.t,
+        dx: m.dx,
+        h: m.kernel.h(),
+    };
+    rule.next(&inputs, cfg.dt, cfg.t_end)
+}
+
+/// The row of `steps.csv` after a step of size `dt`.
+fn step_row(solver: &Solver, dt: f64, st: &StepStats) -> Vec<f64> {
+    let p = &solver.particles;
+    let speed = p.vel.iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
+    let (x_min, x_max, y_max) = p.pos.iter().fold(
+        (f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY),
+        |(a, b, c), x| (a.min(x[0]), b.max(x[0]), c.max(x[1])),
+    );
+    let surface = st.surface_particles as f64;
+    vec![
+        solver.t,
+        dt,
+        surface,
+        speed,
+        x_min,
+        x_max,
+        y_max,
+        st.max_divergence,
+    ]
 }
 
 /// The summary of a run that did `done` steps in `wall` seconds.
@@ -479,6 +569,13 @@ fn summarize(
         h: cfg.k * cfg.dx(),
         dx: cfg.dx(),
         dt: cfg.dt,
+        dt_min: cfg.dt,
+        dt_max: cfg.dt,
+        adaptive: cfg.adaptive.is_some(),
+        gravity: cfg.gravity,
+        froude: cfg.froude(),
+        surface_particles: total.surface_particles,
+        warnings: cfg.warnings.clone(),
         t_end: solver.t,
         velocity_error: errors.map(|e| e.velocity),
         pressure_error: errors.and_then(|e| e.pressure),
@@ -548,6 +645,7 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
     total.bicgstab_solves += st.bicgstab_solves;
     total.preconditioner_builds += st.preconditioner_builds;
     total.resorts += st.resorts;
+    total.surface_particles = total.surface_particles.max(st.surface_particles);
 }
 
 fn progress_bar(n: usize, done: usize) -> indicatif::ProgressBar {

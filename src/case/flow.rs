@@ -38,6 +38,8 @@ pub struct FlowSpec {
     pub forcing: Option<[Expression; 2]>,
     /// Exact solution, if any.
     pub exact: Option<ExactSpec>,
+    /// `[free_surface]` present: edges of the fluid without a wall are its free surface.
+    pub free_surface: bool,
 }
 
 /// `[boundary]`: the image method (METHOD.md §7).
@@ -77,7 +79,11 @@ pub(crate) fn check(root: &Reader, flow: &mut FlowSpec, dx: f64, support: f64) -
     let nodes = flow.region.fill(&flow.domain, dx);
     check_parts(root, &flow.region, &flow.domain, dx, &nodes)?;
     if flow.options.tangents {
-        let opts = (flow.options.marker_spacing, flow.options.weighting);
+        let opts = (
+            flow.options.marker_spacing,
+            flow.options.weighting,
+            flow.free_surface,
+        );
         let (region, domain) = (&flow.region, &flow.domain);
         let (lines, markers, filter) =
             tangent_walls(root, &flow.walls, region, domain, &nodes, dx, support, opts)?;

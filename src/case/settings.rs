@@ -12,10 +12,12 @@ use crate::case::probes_reader::{read_probes, Probe};
 use crate::case::toml_reader::{apply_override, Reader};
 use crate::error::{Error, Result};
 use crate::linalg::krylov::Preconditioner;
+use crate::sph::free_surface::SurfaceParams;
 use crate::sph::neighbourhood::Operators;
 use crate::time::model::{Motion, Scheme};
 use crate::time::position::PositionRule;
 use crate::time::shifting::ShiftParams;
+use crate::time::step_size::AdaptiveStep;
 use std::collections::HashSet;
 use std::path::Path;
 
@@ -119,12 +121,32 @@ pub struct CaseSettings {
     pub vtk_format: VtkFormat,
     /// `output.units`: units of the ParaView series and the profile.
     pub units: Units,
+    /// `[free_surface]`: the fluid has a free surface, found by these thresholds (METHOD.md §8).
+    pub free_surface: Option<SurfaceParams>,
+    /// `physics.gravity` (m/s^2, along `-y`; 0 without).
+    pub gravity: f64,
+    /// `time.adaptive`: the step of each step from the advective and gravity-wave conditions,
+    /// at most `dt` (`time.dt` or the step of `time.cfl`).
+    pub adaptive: Option<AdaptiveStep>,
+    /// What the set-up warns about (the fluid above nothing under gravity, ...): printed when
+    /// the run starts and recorded in `summary.json`.
+    pub warnings: Vec<String>,
 }
 
 impl CaseSettings {
     /// Reynolds number `rho U H / eta`.
     pub fn re(&self) -> f64 {
         self.rho * self.velocity * self.length / self.eta
+    }
+
+    /// Gravity as a dimensionless body force `g H / U^2 = 1 / Fr^2` (along `-y`).
+    pub fn gravity_dimensionless(&self) -> f64 {
+        self.gravity * self.length / (self.velocity * self.velocity)
+    }
+
+    /// Froude number `U / sqrt(g H)` (`None` without gravity).
+    pub fn froude(&self) -> Option<f64> {
+        (self.gravity > 0.0).then(|| self.velocity / (self.gravity * self.length).sqrt())
     }
 
     /// Number of steps to reach `t_end`.
@@ -204,6 +226,7 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
     cfg.probes = read_probes(&mut root, &cfg.flow.domain)?;
     check_size(&root, &cfg.flow.domain, cfg.n, cfg.k)?;
     check_support(&root, &cfg)?;
+    read_free_surface(&mut root, &mut cfg)?;
     read_time(&mut root, &mut cfg)?;
     read_numerics(&mut root, &mut cfg)?;
     let (dx, support) = (cfg.dx(), 2.0 * cfg.k * cfg.dx());
@@ -250,7 +273,15 @@ fn read_physics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     cfg.rho = phys.f64("rho", None, "positive", positive)?;
     cfg.eta = phys.f64("eta", None, "positive", positive)?;
     cfg.length = phys.f64("length", None, "positive", positive)?;
-    cfg.velocity = phys.f64("velocity", None, "positive", positive)?;
+    cfg.gravity = phys.f64(
+        "gravity",
+        Some(0.0),
+        "zero or positive (m/s^2, along -y)",
+        |g| g >= 0.0,
+    )?;
+    // with gravity the reference velocity defaults to sqrt(g H) (Froude number 1)
+    let default_velocity = (cfg.gravity > 0.0).then(|| (cfg.gravity * cfg.length).sqrt());
+    cfg.velocity = phys.f64("velocity", default_velocity, "positive", positive)?;
     let re = cfg.re();
     if !(re.is_finite() && re > 0.0) {
         let msg = format!("Re = rho U L / eta = {re} is not a positive finite number");
@@ -317,8 +348,39 @@ fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     }
     let schemes = [("pmiii", Scheme::Pmiii), ("pmii", Scheme::Pmii)];
     cfg.scheme = time.choice("scheme", None, &schemes)?;
+    // free-surface cases adapt their step by default
+    if time.bool("adaptive", cfg.free_surface.is_some())? {
+        let c = time.f64("cfl", Some(0.25), "in (0, 1]", |c| c > 0.0 && c <= 1.0)?;
+        let cg = time.f64("gravity_wave", Some(0.25), "in (0, 1]", |c| {
+            c > 0.0 && c <= 1.0
+        })?;
+        cfg.adaptive = Some(AdaptiveStep {
+            cfl: c,
+            gravity_wave: cg,
+        });
+    }
     cfg.t_end = t_end;
     time.finish()
+}
+
+/// `[free_surface]`: its presence says the fluid has one (METHOD.md §8);
+/// `divergence_threshold` of the detection, in (1, 2) (2D: `div r` is 2 inside, about 1 on a
+/// flat surface).
+fn read_free_surface(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
+    if !root.has("free_surface") {
+        return Ok(());
+    }
+    let mut sec = root.section("free_surface", false)?;
+    let what = "in (1, 2): div r is 2 inside the fluid and about 1 on a flat surface";
+    let divergence = sec.f64("divergence_threshold", Some(1.5), what, |d| {
+        d > 1.0 && d < 2.0
+    })?;
+    let what = "in [0, 1] (dx beyond the surface particles)";
+    let offset = sec.f64("offset", Some(0.5), what, |d| (0.0..=1.0).contains(&d))?;
+    sec.finish()?;
+    cfg.free_surface = Some(SurfaceParams { divergence, offset });
+    cfg.flow.free_surface = true;
+    Ok(())
 }
 
 /// `dt = t_end / ceil(t_end max|u_0| / (C dx))`: the largest step of a whole number that keeps

@@ -50,6 +50,8 @@ pub fn setup(cfg: &CaseSettings) -> Setup {
         dx,
         re,
         body_force,
+        gravity: [0.0, -cfg.gravity_dimensionless()],
+        free_surface: cfg.free_surface,
         params: step_params(cfg),
     };
     Setup {

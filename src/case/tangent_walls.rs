@@ -21,9 +21,9 @@ pub(crate) fn tangent_walls(
     nodes: &[Vec2],
     dx: f64,
     support: f64,
-    options: (f64, Weighting),
+    options: (f64, Weighting, bool),
 ) -> Result<(Vec<Boundary>, MarkerSet, TangentWalls)> {
-    let (spacing_dx, weighting) = options;
+    let (spacing_dx, weighting, free_surface) = options;
     let spacing = spacing_dx * dx;
     if spacing >= support {
         let msg = format!(
@@ -41,7 +41,7 @@ pub(crate) fn tangent_walls(
         root.err(&format!("wall[{}]", e.wall), msg)
     })?;
     check_crossings(root, walls, &markers, domain)?;
-    check_leaks(root, region, domain, nodes, &markers, dx)?;
+    check_leaks(root, region, domain, nodes, &markers, dx, free_surface)?;
     let names: Vec<String> = walls.iter().map(|w| w.name.clone()).collect();
     let lines = marker_lines(&markers, &names);
     let filter = TangentWalls::new(&markers, domain, region.clone(), support, weighting);
@@ -119,7 +119,8 @@ fn check_crossings(
 }
 
 /// Every fluid particle next to the edge of the fluid (a lattice neighbour outside it, periodic
-/// sides wrapped) has a marker within `2 dx`: otherwise the fluid leaks.
+/// sides wrapped) has a marker within `2 dx`: otherwise the fluid leaks (unless the case has a
+/// free surface: such an edge is part of it).
 fn check_leaks(
     root: &Reader,
     region: &Region,
@@ -127,6 +128,7 @@ fn check_leaks(
     nodes: &[Vec2],
     markers: &MarkerSet,
     dx: f64,
+    free_surface: bool,
 ) -> Result<()> {
     let reach = 2.0 * dx.max(markers.spacing);
     let cells = crate::geometry::cells::CellList::new(
@@ -160,7 +162,7 @@ fn check_leaks(
             return Err(root.err("resolution.n", msg));
         }
         let mut seen = false;
-        if edge {
+        if edge && !free_surface {
             cells.for_each_within(p.to_array(), reach, |_, _| seen = true);
             if !seen {
                 let msg = format!(

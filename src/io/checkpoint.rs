@@ -126,6 +126,8 @@ impl Checkpoint {
             phi: self.phi,
             volume,
             id,
+            // found again on x^n at the next step
+            surface: Vec::new(),
         };
         solver.t = self.t;
         solver.steps = self.step;
@@ -164,7 +166,7 @@ impl Checkpoint {
                 self.id.len()
             )));
         }
-        if self.step > cfg.n_steps() {
+        if cfg.adaptive.is_none() && self.step > cfg.n_steps() {
             let msg = format!(
                 "is at step {}, past the case's {} steps",
                 self.step,
@@ -172,7 +174,8 @@ impl Checkpoint {
             );
             return Err(bad(msg));
         }
-        if (self.t - self.step as f64 * cfg.dt).abs() > 1e-9 * cfg.t_end {
+        // adaptive steps: t is whatever the steps added up to
+        if cfg.adaptive.is_none() && (self.t - self.step as f64 * cfg.dt).abs() > 1e-9 * cfg.t_end {
             let msg = format!("has t = {} at step {} (dt = {})", self.t, self.step, cfg.dt);
             return Err(bad(msg));
         }
@@ -203,10 +206,12 @@ pub fn solution_settings(cfg: &CaseSettings) -> BTreeMap<String, String> {
         (
             "physics",
             format!(
-                "rho {:e} eta {:e} length {:e} velocity {:e}",
-                cfg.rho, cfg.eta, cfg.length, cfg.velocity
+                "rho {:e} eta {:e} length {:e} velocity {:e} gravity {:e}",
+                cfg.rho, cfg.eta, cfg.length, cfg.velocity, cfg.gravity
             ),
         ),
+        ("free_surface", format!("{:?}", cfg.free_surface)),
+        ("time.adaptive", format!("{:?}", cfg.adaptive)),
         ("domain", format!("{:?}", f.domain)),
         ("fluid", format!("{:?}", f.region)),
         ("wall", format!("{:?}", f.walls)),

@@ -1,26 +1,35 @@
-//! The error history of a run: one CSV row per step against the exact solution.
+//! Per-step tables of a run: `errors.csv` (errors against the exact solution) and `steps.csv`
+//! (time, step size, free-surface particles, fastest particle, extent of the fluid).
 
 use crate::error::Result;
 use crate::flows::metrics::FieldErrors;
 use crate::io::output::write_atomic;
 use std::path::Path;
 
-const HEADER: &str = "step,t,velocity_rms,velocity_rms_relative,velocity_max,\
-                      pressure_rms,pressure_max,max_divergence";
+/// `errors.csv`.
+pub const ERRORS: (&str, &str) = (
+    "errors.csv",
+    "step,t,velocity_rms,velocity_rms_relative,velocity_max,pressure_rms,pressure_max,\
+     max_divergence",
+);
 
-/// Rows of `errors.csv`, kept in memory and rewritten whole (atomically).
-#[derive(Debug, Clone, Default)]
-pub struct ErrorHistory {
+/// `steps.csv` (`x_min`, `x_max`, `y_max`: extent of the fluid particles).
+pub const STEPS: (&str, &str) = (
+    "steps.csv",
+    "step,t,dt,surface_particles,max_speed,x_min,x_max,y_max,max_divergence",
+);
+
+/// Rows of one per-step CSV, kept in memory and rewritten whole (atomically).
+#[derive(Debug, Clone)]
+pub struct StepTable {
+    header: &'static str,
     rows: Vec<(usize, String)>,
 }
 
-impl ErrorHistory {
-    /// The file name in the output folder.
-    pub const FILE: &'static str = "errors.csv";
-
+impl StepTable {
     /// The rows of an earlier run in `path` up to `step` (none if there is no such file), so a
-    /// restarted run continues its history.
-    pub fn resume(path: &Path, step: usize) -> Self {
+    /// restarted run continues its history; `header` names the columns.
+    pub fn resume(path: &Path, header: &'static str, step: usize) -> Self {
         let text = std::fs::read_to_string(path).unwrap_or_default();
         let rows = text
             .lines()
@@ -30,15 +39,19 @@ impl ErrorHistory {
                 (s <= step).then(|| (s, l.to_string()))
             })
             .collect();
-        Self { rows }
+        Self { header, rows }
     }
 
-    /// Adds step `step` at time `t`.
-    pub fn push(&mut self, step: usize, t: f64, e: &FieldErrors, max_divergence: f64) {
+    /// Adds the errors of step `step` at time `t`.
+    pub fn push_errors(&mut self, step: usize, t: f64, e: &FieldErrors, max_divergence: f64) {
         let v = &e.velocity;
         let (prms, pmax) = e.pressure.map_or((f64::NAN, f64::NAN), |p| (p.rms, p.max));
         let rel = v.rms_relative.unwrap_or(f64::NAN);
-        let nums = [t, v.rms, rel, v.max, prms, pmax, max_divergence];
+        self.push(step, &[t, v.rms, rel, v.max, prms, pmax, max_divergence]);
+    }
+
+    /// Adds the row of step `step`.
+    pub fn push(&mut self, step: usize, nums: &[f64]) {
         let line = std::iter::once(step.to_string())
             .chain(nums.iter().map(|x| format!("{x:.9e}")))
             .collect::<Vec<_>>()
@@ -53,7 +66,7 @@ impl ErrorHistory {
 
     /// Writes the CSV.
     pub fn write(&self, path: &Path) -> Result<()> {
-        let mut text = String::from(HEADER);
+        let mut text = String::from(self.header);
         text.push('\n');
         for (_, l) in &self.rows {
             text.push_str(l);

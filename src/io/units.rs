@@ -51,6 +51,7 @@ impl Scales {
             phi: p.phi.iter().map(|q| q * self.phi).collect(),
             volume: p.volume * self.length * self.length,
             id: p.id.clone(),
+            surface: p.surface.clone(),
         }
     }
 }

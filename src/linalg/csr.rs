@@ -91,6 +91,42 @@ impl Csr {
         y
     }
 
+    /// Imposes `x_i = value_i` for every `fixed[i] = Some(value_i)` (Dirichlet rows) keeping a
+    /// symmetric matrix symmetric: a fixed row becomes `a_ii x_i = a_ii value_i` (its diagonal
+    /// kept, for the scaling of the preconditioner), and every other row moves its known
+    /// `a_ij value_j` to the right side and drops the entry. Returns the number of fixed rows.
+    pub fn impose_dirichlet(&mut self, fixed: &[Option<f64>], rhs: &mut [f64]) -> usize {
+        let n = self.n();
+        let mut count = 0;
+        for i in 0..n {
+            let (start, end) = (self.offsets[i], self.offsets[i + 1]);
+            if let Some(value) = fixed[i] {
+                let mut diag = 1.0;
+                for k in start..end {
+                    if self.cols[k] as usize == i {
+                        diag = if self.vals[k] != 0.0 {
+                            self.vals[k]
+                        } else {
+                            1.0
+                        };
+                    }
+                    self.vals[k] = 0.0;
+                }
+                self.add_to_diagonal(i, diag);
+                rhs[i] = diag * value;
+                count += 1;
+                continue;
+            }
+            for k in start..end {
+                if let Some(value) = fixed[self.cols[k] as usize] {
+                    rhs[i] -= self.vals[k] * value;
+                    self.vals[k] = 0.0;
+                }
+            }
+        }
+        count
+    }
+
     /// `max |A_ij - A_ji| / max |A_ij|` (0 for a zero matrix).
     pub fn relative_asymmetry(&self) -> f64 {
         let scale = self.vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -155,5 +191,24 @@ mod tests {
         assert_eq!(m.get(1, 1), 7.0);
         assert_eq!(m.mul(&[1.0, 1.0]), vec![6.0, 12.0]);
         assert_eq!(m.asymmetry(), 0.0);
+    }
+
+    /// `rhs = A x_true` with two values fixed at their true values: the reduced system gives
+    /// `x_true` back, and stays symmetric.
+    #[test]
+    fn dirichlet_rows_keep_the_solution_and_the_symmetry() {
+        let mut a = tridiagonal(6, 2.5);
+        let x_true = [1.0, -2.0, 0.5, 3.0, -1.0, 2.0];
+        let mut rhs = a.mul(&x_true);
+        let fixed = [None, Some(-2.0), None, None, Some(-1.0), None];
+        assert_eq!(a.impose_dirichlet(&fixed, &mut rhs), 2);
+        assert_eq!(a.asymmetry(), 0.0);
+        assert_eq!(a.get(1, 0), 0.0);
+        assert_eq!(a.get(1, 1), 2.5);
+        // the reduced matrix times x_true is the new right side
+        let ax = a.mul(&x_true);
+        for (l, r) in ax.iter().zip(&rhs) {
+            assert!((l - r).abs() < 1e-14, "{l} vs {r}");
+        }
     }
 }

@@ -1,11 +1,14 @@
-//! Free-surface detection (groundwork of the free-surface issue, METHOD.md §8, not yet used by
-//! the step): the divergence of position `div r_i = -sum_j V_j F_ij |x_ij|^2` (2 inside a full
+//! The free surface of METHOD.md §8. Detection: the divergence of position `div r_i = -sum_j V_j F_ij |x_ij|^2` (2 inside a full
 //! support, about 1 on a flat surface) flags candidates below a threshold, and Marrone et al.'s
 //! scan of the umbrella-shaped region above each candidate (J. Comput. Phys. 229, 2010) keeps
 //! only those with no neighbour there. Images count as neighbours, so walls are not surfaces.
+//! Near the surface (a surface particle and every particle with one in its support) the
+//! Laplacian of (5.1) uses the normalised kernel `W_ij / sum_j V_j W_ij` (Shepard): its
+//! coefficients are divided by the row's kernel sum.
 
 use crate::geometry::vec2::Vec2;
 use crate::sph::kernel::CubicSpline;
+use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use crate::sph::neighbours::NeighbourList;
 
 /// Thresholds of the detection.
@@ -13,12 +16,91 @@ use crate::sph::neighbours::NeighbourList;
 pub struct SurfaceParams {
     /// Particles with `div r` below this are candidates (2D: 1.5, Lee et al. 2008).
     pub divergence: f64,
+    /// Where `p = 0` is imposed: this many `dx` beyond the surface particle along its normal
+    /// (0.5: the edge of the fluid the particle stands for; 0: at the particle, §8 as written).
+    pub offset: f64,
 }
 
 impl Default for SurfaceParams {
     fn default() -> Self {
-        Self { divergence: 1.5 }
+        Self {
+            divergence: 1.5,
+            offset: 0.5,
+        }
     }
+}
+
+/// The surface of one step: found on the configuration `x^n` and kept for its outer iterations.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Surface {
+    /// Surface particles (Dirichlet `phi`).
+    pub on: Vec<bool>,
+    /// Surface particles and those with one in their support (normalised kernel).
+    pub near: Vec<bool>,
+    /// Outward unit normal of each surface particle (zero elsewhere).
+    pub normal: Vec<[f64; 2]>,
+}
+
+impl Surface {
+    /// Detection on `list` (rows of the fluid particles, images included).
+    pub fn find(list: &NeighbourList, kernel: &CubicSpline, params: SurfaceParams) -> Self {
+        let on = detect(list, kernel, params);
+        let n = on.len();
+        let near = (0..n)
+            .map(|i| {
+                on[i]
+                    || list
+                        .row(i)
+                        .iter()
+                        .any(|p| (p.j as usize) < n && on[p.j as usize])
+            })
+            .collect();
+        let normal = (0..n)
+            .map(|i| match on[i] {
+                true => normal(list, i).map_or([0.0; 2], Vec2::to_array),
+                false => [0.0; 2],
+            })
+            .collect();
+        Self { on, near, normal }
+    }
+
+    /// Number of surface particles.
+    pub fn count(&self) -> usize {
+        self.on.iter().filter(|&&s| s).count()
+    }
+}
+
+/// `sum_j V_j W_ij`, the particle's own term included, for every row.
+pub fn kernel_sums(list: &NeighbourList, kernel: &CubicSpline, volume: f64) -> Vec<f64> {
+    (0..list.len())
+        .map(|i| {
+            let others: f64 = list
+                .row(i)
+                .iter()
+                .map(|p| p.v * kernel.w(p.xij[0].hypot(p.xij[1])))
+                .sum();
+            volume * kernel.w(0.0) + others
+        })
+        .collect()
+}
+
+/// The Laplacian coefficients `c_ij` (`lap f_i = sum_j c_ij (f_j - f_i)`; standard:
+/// `c_ij = -2 V_j F_ij`) of `conf`, divided by the row's kernel sum on the rows `near` the
+/// surface.
+pub fn normalised_laplacian(conf: &Neighbourhood, ops: Operators, near: &[bool]) -> Vec<f64> {
+    let list = &conf.list;
+    let base = conf.laplacian_coefficients(ops);
+    let sums = kernel_sums(list, conf.kernel(), conf.volume_of_fluid());
+    let mut c = Vec::with_capacity(list.n_pairs());
+    for (i, near_i) in near.iter().enumerate() {
+        let start = list.row_start(i);
+        let scale = if *near_i { 1.0 / sums[i] } else { 1.0 };
+        for (k, p) in list.row(i).iter().enumerate() {
+            let cij = base.map_or(-2.0 * p.v * p.f, |b| b[start + k]);
+            c.push(scale * cij);
+        }
+    }
+    c
 }
 
 /// `div r_i` for every row of `list`.

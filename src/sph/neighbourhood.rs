@@ -251,6 +251,11 @@ impl Neighbourhood {
         (ops == Operators::Corrected).then(|| self.corrections().laplacian.as_slice())
     }
 
+    /// The kernel of this configuration.
+    pub fn kernel(&self) -> &CubicSpline {
+        &self.kernel
+    }
+
     /// The volume of a fluid particle.
     pub fn volume_of_fluid(&self) -> f64 {
         self.volume

@@ -17,6 +17,8 @@ pub struct Particles {
     /// memory order (sorted along a space-filling curve, [`Particles::sort_by_cells`]); outputs are
     /// written in identity order ([`Particles::in_id_order`]).
     pub id: Vec<u32>,
+    /// Free-surface flags of the last step (empty without a free surface).
+    pub surface: Vec<bool>,
 }
 
 impl Particles {
@@ -30,6 +32,7 @@ impl Particles {
             phi: vec![0.0; n],
             volume,
             id: (0..n as u32).collect(),
+            surface: Vec::new(),
         }
     }
 
@@ -43,6 +46,9 @@ impl Particles {
         self.pressure = take(&self.pressure, order);
         self.phi = take(&self.phi, order);
         self.id = take(&self.id, order);
+        if !self.surface.is_empty() {
+            self.surface = take(&self.surface, order);
+        }
     }
 
     /// Sorts the particles along the Morton (Z-order) curve of the cells of size `cell` over the

@@ -7,3 +7,4 @@ pub mod preconditioners;
 pub mod projection;
 pub mod shifting;
 pub mod step;
+pub mod step_size;

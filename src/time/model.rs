@@ -7,6 +7,7 @@ use crate::expression::Expression;
 use crate::geometry::domain::Domain;
 use crate::linalg::krylov::Preconditioner;
 use crate::linalg::pcg::PcgParams;
+use crate::sph::free_surface::SurfaceParams;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbourhood::Operators;
 use crate::time::position::{BroydenParams, PositionRule};
@@ -82,8 +83,14 @@ pub struct Model {
     pub dx: f64,
     /// Reynolds number.
     pub re: f64,
-    /// Body force `f` (dimensionless).
+    /// Body force `f` of (5.1) (dimensionless), gravity apart.
     pub body_force: BodyForce,
+    /// Uniform gravity `g` (dimensionless, `1 / Fr^2` along `-y`): it enters through the
+    /// pressure, `p = P + Re g . x`, so that (5.1)-(5.4) solve for `P` with no body force and
+    /// the walls' `dphi/dn = 0` of §8 holds for a fluid at rest (`time::projection`).
+    pub gravity: [f64; 2],
+    /// Free-surface detection (METHOD.md §8), when the fluid has a free surface.
+    pub free_surface: Option<SurfaceParams>,
     /// Numerical settings.
     pub params: StepParams,
 }
@@ -133,6 +140,9 @@ pub struct StepStats {
     /// Re-sorts of the particle memory order that changed it.
     #[serde(default)]
     pub resorts: usize,
+    /// Free-surface particles of the step (Dirichlet `phi`); over a run, the largest count.
+    #[serde(default)]
+    pub surface_particles: usize,
 }
 
 /// The body force `f` of (5.1) (dimensionless).
@@ -160,5 +170,12 @@ impl BodyForce {
             BodyForce::Uniform(f) => *f,
             BodyForce::Field(f) => [f[0].eval(x[0], x[1], t), f[1].eval(x[0], x[1], t)],
         }
+    }
+}
+
+impl Model {
+    /// `Re g . x`: the part of the pressure that balances gravity at `x` (`p = P + Re g . x`).
+    pub fn gravity_pressure(&self, x: [f64; 2]) -> f64 {
+        self.re * (self.gravity[0] * x[0] + self.gravity[1] * x[1])
     }
 }

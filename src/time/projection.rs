@@ -7,6 +7,7 @@ use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::Csr;
 use crate::linalg::krylov::Factor;
 use crate::sph::assembly::assemble_coupled;
+use crate::sph::free_surface::{normalised_laplacian, Surface};
 use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use crate::time::model::{Model, StepStats};
 use crate::time::preconditioners::{Kept, Preconditioners};
@@ -21,7 +22,7 @@ pub(crate) struct StepStart {
     pub rhs0: [Vec<f64>; 2],
     /// `dt grad phi^n`, for the tangential `u*` at rigid walls (§8).
     pub dt_gphi: Vec<[f64; 2]>,
-    /// `q^{n+1/2}`: 0 for PMIII, `p^{n-1/2}` for PMII.
+    /// `q^{n+1/2}`: 0 for PMIII, `P^{n-1/2} = p^{n-1/2} - Re g . x^n` for PMII.
     pub q: Option<Vec<f64>>,
     /// `grad q` on the configuration `x^n` (PMII).
     pub grad_q_n: Option<Vec<[f64; 2]>>,
@@ -29,6 +30,8 @@ pub(crate) struct StepStart {
     pub u_n: [Vec<f64>; 2],
     /// See `u_n`.
     pub phi_n: Vec<f64>,
+    /// The free surface found on `x^n` (METHOD.md §8), kept for the outer iterations.
+    pub surface: Option<Surface>,
 }
 
 /// Fields produced by one projection.
@@ -74,11 +77,11 @@ impl Projection<'_> {
         );
         // (5.2) -B phi = -b, b = (1/dt) div u*
         let phi_n = guess.map_or(&start.phi_n, |g| &g.phi);
-        let phi = self.potential(&div, phi_n.clone(), &phi_vals)?;
+        let phi = self.potential(&div, start, phi_n.clone(), &phi_vals)?;
         // (5.3) u^{n+1} = u* - sum_j e_ij (phi_i + phi_j)
         let vel = self.corrected_velocity(&ustar, &phi, &phi_vals)?;
         // (5.4) p^{n+1/2} = q + Re phi - sum_j g_ij . (u*_i + u*_j) + K
-        let pressure = self.pressure(start.q.as_deref(), &phi, &div);
+        let pressure = self.pressure(start, &phi, &div);
         Ok(Projected {
             ustar,
             vel,
@@ -115,6 +118,12 @@ impl Projection<'_> {
         if maps.iter().any(VelocityMap::mixes) {
             return self.coupled_intermediate_velocity(start, guess, &maps, grad_q.as_deref());
         }
+        let ops = m.params.operators;
+        // §8: the normalised kernel near the free surface
+        let normalised = start
+            .surface
+            .as_ref()
+            .map(|s| normalised_laplacian(conf, ops, &s.near));
         let mut ustar = [Vec::new(), Vec::new()];
         let mut values = [ImageValues::default(), ImageValues::default()];
         for c in 0..2 {
@@ -122,7 +131,7 @@ impl Projection<'_> {
                 Vec2::from(start.dt_gphi[p])
             });
             let sys = self.timings.time(Phase::Assembly, || {
-                let c = conf.laplacian_coefficients(m.params.operators);
+                let c = normalised.as_deref().or(conf.laplacian_coefficients(ops));
                 conf.pattern().assemble(&conf.list, &vals, 1.0, coef, c)
             });
             let mut rhs: Vec<f64> = start.rhs0[c]
@@ -156,8 +165,13 @@ impl Projection<'_> {
         let (m, conf) = (self.model, self.conf);
         let coef = m.params.dt / m.re;
         let n = conf.n();
+        let ops = m.params.operators;
+        let normalised = start
+            .surface
+            .as_ref()
+            .map(|s| normalised_laplacian(conf, ops, &s.near));
         let sys = self.timings.time(Phase::Assembly, || {
-            let c = conf.laplacian_coefficients(m.params.operators);
+            let c = normalised.as_deref().or(conf.laplacian_coefficients(ops));
             assemble_coupled(&conf.list, &conf.images, maps, 1.0, coef, c)
         });
         let mut rhs: Vec<f64> = start.rhs0.concat();
@@ -184,11 +198,13 @@ impl Projection<'_> {
         Ok((ustar, values))
     }
 
-    /// Solves for `phi^{n+1}`; compatibility (zero-mean right side) and a pinned entry when no
-    /// boundary fixes `phi`.
+    /// Solves for `phi^{n+1}`: with a free surface, the Dirichlet values of §8 on its particles
+    /// (`p^{n+1/2} = 0`); otherwise compatibility (zero-mean right side) and a pinned entry when
+    /// no boundary fixes `phi`.
     fn potential(
         &mut self,
         div: &[f64],
+        start: &StepStart,
         mut phi: Vec<f64>,
         vals: &ImageValues,
     ) -> Result<Vec<f64>> {
@@ -204,7 +220,12 @@ impl Projection<'_> {
             .zip(&sys.rhs_shift)
             .map(|(d, s)| -d / dt + s)
             .collect();
-        if Neighbourhood::phi_is_singular(&m.boundaries) {
+        let fixed = surface_potential(m, &conf.pos, start, div);
+        let dirichlet = fixed
+            .as_ref()
+            .map_or(0, |f| matrix.impose_dirichlet(f, &mut rhs));
+        self.stats.surface_particles = dirichlet;
+        if dirichlet == 0 && Neighbourhood::phi_is_singular(&m.boundaries) {
             subtract_mean(&mut rhs);
             matrix.add_to_diagonal(0, 1.0);
         }
@@ -232,13 +253,20 @@ impl Projection<'_> {
         Ok(vel)
     }
 
-    /// `K` makes the mean pressure zero when the potential is fixed only up to a constant.
-    fn pressure(&self, q: Option<&[f64]>, phi: &[f64], div: &[f64]) -> Vec<f64> {
-        let re = self.model.re;
+    /// `K` makes the mean pressure zero when the potential is fixed only up to a constant (no
+    /// free surface, no boundary fixing `phi`); a free surface fixes it (`K = 0`).
+    fn pressure(&self, start: &StepStart, phi: &[f64], div: &[f64]) -> Vec<f64> {
+        let (m, q) = (self.model, start.q.as_deref());
+        let pos = &self.conf.pos;
+        // P^{n+1/2} of (5.4), plus Re g . x: the pressure p
         let mut p: Vec<f64> = (0..phi.len())
-            .map(|i| q.map_or(0.0, |q| q[i]) + re * phi[i] - 0.5 * div[i])
+            .map(|i| {
+                let big_p = q.map_or(0.0, |q| q[i]) + m.re * phi[i] - 0.5 * div[i];
+                big_p + m.gravity_pressure(pos[i])
+            })
             .collect();
-        if Neighbourhood::phi_is_singular(&self.model.boundaries) {
+        let fixed = start.surface.as_ref().is_some_and(|s| s.count() > 0);
+        if !fixed && Neighbourhood::phi_is_singular(&self.model.boundaries) {
             subtract_mean(&mut p);
         }
         p
@@ -314,6 +342,36 @@ impl Projection<'_> {
         }
         self.model.params.operators == Operators::Standard && asym <= SYMMETRIC
     }
+}
+
+/// §8 on the surface particles: `p^{n+1/2} = 0` on the surface, `delta = offset dx` beyond the
+/// particle along its normal `n`, with the hydrostatic gradient in between: `p_i = -Re delta
+/// g . n`. With `p = P + Re g . x` and `P = q + Re phi - (1/2) div u*` this is
+/// `phi_i = ((1/2) div u*_i - q_i) / Re - g . (x_i + delta n_i)` (PMIII: `q = 0`, and without
+/// gravity `phi = div u* / (2 Re)` as §8 writes it; PMII: `q = P^{n-1/2}`).
+fn surface_potential(
+    m: &Model,
+    pos: &[[f64; 2]],
+    start: &StepStart,
+    div: &[f64],
+) -> Option<Vec<Option<f64>>> {
+    let surface = start.surface.as_ref()?;
+    let delta = m.free_surface.map_or(0.0, |f| f.offset) * m.dx;
+    let q = start.q.as_deref();
+    let value = |i: usize| {
+        let q_i = q.map_or(0.0, |q| q[i]);
+        let n = surface.normal[i];
+        let edge = [pos[i][0] + delta * n[0], pos[i][1] + delta * n[1]];
+        (0.5 * div[i] - q_i - m.gravity_pressure(edge)) / m.re
+    };
+    Some(
+        surface
+            .on
+            .iter()
+            .enumerate()
+            .map(|(i, &on)| on.then(|| value(i)))
+            .collect(),
+    )
 }
 
 fn subtract_mean(v: &mut [f64]) {

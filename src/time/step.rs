@@ -4,6 +4,8 @@
 use crate::boundary::tangents::ImageMethod;
 use crate::error::{Error, Result};
 use crate::geometry::domain::Domain;
+use crate::sph::corrected;
+use crate::sph::free_surface::{normalised_laplacian, Surface};
 use crate::sph::neighbourhood::Reuse;
 use crate::sph::neighbourhood::{ImageChoices, Neighbourhood};
 use crate::sph::particles::Particles;
@@ -96,6 +98,7 @@ impl Solver {
         };
         // (2) explicit half of Crank–Nicolson (5.1), dt grad phi^n (§8) and q^{n+1/2} (§2)
         let start = self.step_start(&conf_n);
+        stats.surface_particles = start.surface.as_ref().map_or(0, Surface::count);
         let (pos, out) = match self.model.params.motion {
             Motion::Frozen => {
                 let out = self.project(&conf_n, &start, None, step, &mut stats)?;
@@ -124,6 +127,7 @@ impl Solver {
         self.particles.vel = out.vel;
         self.particles.phi = out.phi;
         self.particles.pressure = out.pressure;
+        self.particles.surface = start.surface.map(|s| s.on).unwrap_or_default();
         self.t += self.model.params.dt;
         self.steps = step;
         Ok(stats)
@@ -281,9 +285,24 @@ impl Solver {
     }
 
     fn step_start(&mut self, conf_n: &Neighbourhood) -> StepStart {
-        let rhs0 = self.explicit_rhs(conf_n);
+        // §8: the free surface of x^n, kept for the outer iterations of the step
+        let m = &self.model;
+        let surface = m.free_surface.map(|params| {
+            self.timings.time(Phase::Neighbours, || {
+                Surface::find(&conf_n.list, &m.kernel, params)
+            })
+        });
+        let rhs0 = self.explicit_rhs(conf_n, surface.as_ref());
         let dt_gphi = self.scaled_phi_gradient(conf_n, self.model.params.dt);
-        let q = (self.model.params.scheme == Scheme::Pmii).then(|| self.particles.pressure.clone());
+        // PMII: q = P^{n-1/2}, the pressure without its gravity part (model.gravity)
+        let q = (self.model.params.scheme == Scheme::Pmii).then(|| {
+            let p = &self.particles;
+            p.pressure
+                .iter()
+                .zip(&p.pos)
+                .map(|(q, x)| q - self.model.gravity_pressure(*x))
+                .collect::<Vec<f64>>()
+        });
         // grad q on configuration n: with grad q on x^{n+1} it makes grad q at the midpoint
         let grad_q_n = q.as_ref().map(|q| {
             let vals = conf_n.phi_values(&self.model.boundaries);
@@ -297,12 +316,13 @@ impl Solver {
             grad_q_n,
             u_n: [0, 1].map(|c| p.vel.iter().map(|v| v[c]).collect()),
             phi_n: p.phi.clone(),
+            surface,
         }
     }
 
     /// `u^n + (dt / 2Re) [lap u^n] + dt f` per component, on configuration `n` with the wall
     /// values of `u^n`.
-    fn explicit_rhs(&mut self, conf: &Neighbourhood) -> [Vec<f64>; 2] {
+    fn explicit_rhs(&mut self, conf: &Neighbourhood, surface: Option<&Surface>) -> [Vec<f64>; 2] {
         let m = &self.model;
         let (u, x) = (&self.particles.vel, &self.particles.pos);
         let (dt, coef) = (m.params.dt, m.params.dt / (2.0 * m.re));
@@ -311,9 +331,16 @@ impl Solver {
         self.timings.time(Phase::Assembly, || {
             let force: Vec<[f64; 2]> = x.iter().map(|p| m.body_force.at(*p, t_half)).collect();
             let vals = conf.wall_velocity_values(&m.boundaries, u);
+            let ops = m.params.operators;
+            // §8: the normalised kernel near the free surface
+            let normalised = surface.map(|s| normalised_laplacian(conf, ops, &s.near));
             [0, 1].map(|c| {
                 let real: Vec<f64> = u.iter().map(|v| v[c]).collect();
-                let lap = conf.laplacian(m.params.operators, conf.extend(&real, &vals[c]));
+                let f = conf.extend(&real, &vals[c]);
+                let lap = match &normalised {
+                    Some(coefs) => corrected::laplacian(&conf.list, coefs, f),
+                    None => conf.laplacian(ops, f),
+                };
                 real.iter()
                     .zip(lap)
                     .zip(&force)

@@ -1,0 +1,112 @@
+//! The adaptive time step (`time.adaptive`): each step's size from the advective condition and
+//! the gravity-wave condition (Monaghan 1992), never above the case's step and landing on
+//! `t_end`. Crank–Nicolson viscosity is implicit: no viscous condition.
+
+use crate::time::model::BodyForce;
+
+/// `dt = min(dt_max, C dx / max |u|, C_g sqrt(h / max |f|))`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveStep {
+    /// `C`: `time.cfl` (default 0.25).
+    pub cfl: f64,
+    /// `C_g`: `time.gravity_wave` (default 0.25).
+    pub gravity_wave: f64,
+}
+
+/// What the step size is taken from.
+pub struct StepInputs<'a> {
+    /// Particle positions (where a non-uniform force is evaluated).
+    pub pos: &'a [[f64; 2]],
+    /// Particle velocities.
+    pub vel: &'a [[f64; 2]],
+    /// The body force.
+    pub force: &'a BodyForce,
+    /// Uniform gravity.
+    pub gravity: [f64; 2],
+    /// Current time.
+    pub t: f64,
+    /// Initial spacing and smoothing length.
+    pub dx: f64,
+    /// See `dx`.
+    pub h: f64,
+}
+
+impl AdaptiveStep {
+    /// The next step: at most `dt_max`, landing on `t_end` (the last two steps share what is
+    /// left when it is less than two steps).
+    pub fn next(&self, s: &StepInputs, dt_max: f64, t_end: f64) -> f64 {
+        let speed = s.vel.iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
+        let force = s
+            .pos
+            .iter()
+            .map(|x| {
+                let f = s.force.at(*x, s.t);
+                (f[0] + s.gravity[0]).hypot(f[1] + s.gravity[1])
+            })
+            .fold(0.0, f64::max);
+        let mut dt = dt_max;
+        if speed > 0.0 {
+            dt = dt.min(self.cfl * s.dx / speed);
+        }
+        if force > 0.0 {
+            dt = dt.min(self.gravity_wave * (s.h / force).sqrt());
+        }
+        let left = t_end - s.t;
+        // the last two steps share what is left: no sliver of a step at the end
+        if left <= dt {
+            left
+        } else if left < 2.0 * dt {
+            0.5 * left
+        } else {
+            dt
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inputs<'a>(
+        vel: &'a [[f64; 2]],
+        force: &'a BodyForce,
+        pos: &'a [[f64; 2]],
+    ) -> StepInputs<'a> {
+        StepInputs {
+            pos,
+            vel,
+            force,
+            gravity: [0.0; 2],
+            t: 0.0,
+            dx: 0.1,
+            h: 0.15,
+        }
+    }
+
+    #[test]
+    fn the_tightest_condition_wins() {
+        let pos = [[0.0; 2]; 2];
+        let g = BodyForce::Uniform([0.0, -1.0]);
+        let rule = AdaptiveStep {
+            cfl: 0.25,
+            gravity_wave: 0.25,
+        };
+        // at rest: gravity waves, 0.25 sqrt(0.15)
+        let rest = [[0.0; 2]; 2];
+        let dt = rule.next(&inputs(&rest, &g, &pos), 1.0, 100.0);
+        assert!((dt - 0.25 * 0.15f64.sqrt()).abs() < 1e-15);
+        // fast: advection, 0.25 * 0.1 / 5
+        let fast = [[3.0, 4.0], [0.0, 0.0]];
+        let dt = rule.next(&inputs(&fast, &g, &pos), 1.0, 100.0);
+        assert!((dt - 0.005).abs() < 1e-15);
+        // no force, at rest: the cap
+        let none = BodyForce::Uniform([0.0; 2]);
+        assert_eq!(rule.next(&inputs(&rest, &none, &pos), 0.01, 100.0), 0.01);
+        // the end is reached exactly
+        assert_eq!(
+            rule.next(&inputs(&rest, &none, &pos), 0.01, 0.0105),
+            0.00525
+        );
+        assert_eq!(rule.next(&inputs(&rest, &none, &pos), 0.01, 0.0095), 0.0095);
+    }
+}
