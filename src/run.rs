@@ -15,6 +15,7 @@ use crate::io::markers_vtk::markers_vtu;
 use crate::io::output::{profile_csv, write_atomic};
 use crate::io::probes::{probe_rows, sample, PROBE_HEADER};
 use crate::io::run_folder::RunFolder;
+use crate::io::surface::{surface_rows, SURFACE_HEADER};
 use crate::io::units::Scales;
 use crate::io::vtk::Series;
 use crate::linalg::krylov::Preconditioner;
@@ -268,6 +269,8 @@ struct Writer {
     loads: Option<String>,
     /// Each probe's CSV so far.
     probes: Vec<String>,
+    /// `surface.csv` so far (free-surface cases only).
+    surface: Option<String>,
 }
 
 impl Writer {
@@ -288,14 +291,21 @@ impl Writer {
             steps: StepTable::resume(&dir.join(STEPS.0), STEPS.1, restart_step),
             loads: (!cfg.flow.markers.markers.is_empty()).then(|| LOADS_HEADER.to_string()),
             probes: vec![PROBE_HEADER.to_string(); cfg.probes.len()],
+            surface: cfg.free_surface.map(|_| SURFACE_HEADER.to_string()),
         })
     }
 
     /// A ParaView frame, the error history so far and the restart file.
     fn frame(&mut self, cfg: &CaseSettings, solver: &Solver, totals: &StepStats) -> Result<()> {
+        let scaled = self.scales.particles(&solver.particles);
+        let t = solver.t * self.scales.time;
         if let Some(ser) = self.series.as_mut() {
-            let t = solver.t * self.scales.time;
-            ser.write(solver.steps, t, &self.scales.particles(&solver.particles))?;
+            ser.write(solver.steps, t, &scaled)?;
+        }
+        if let Some(csv) = self.surface.as_mut() {
+            let reach = solver.model.kernel.support() * self.scales.length;
+            csv.push_str(&surface_rows(solver.steps, t, &scaled, reach));
+            write_atomic(&self.dir.join("surface.csv"), csv.as_bytes())?;
         }
         if !self.history.is_empty() {
             self.history.write(&self.dir.join(ERRORS.0))?;
@@ -377,11 +387,15 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let start = Instant::now();
     let s = setup(cfg);
     let exact = s.exact;
+    for w in &cfg.warnings {
+        tracing::warn!("{}: {w}", cfg.name);
+    }
     let mut solver = Solver::new(s.model, s.particles);
     let mut total = StepStats::default();
     if let Some(path) = &opts.restart {
         total = Checkpoint::read(path)?.restore(cfg, &mut solver, path)?;
     }
+    solver.find_surface();
     let first = solver.steps + 1;
     let n_steps = cfg.n_steps();
     let mut writer = opts
@@ -482,7 +496,7 @@ fn finished(cfg: &CaseSettings, solver: &Solver, step: usize) -> bool {
 }
 
 /// The adaptive step from the current state (`time::step_size`), at most the case's step.
-fn next_step_size(rule: &AdaptiveStep, cfg: &CaseSettings, solver: &Solver) -> f64 {
+pub fn next_step_size(rule: &AdaptiveStep, cfg: &CaseSettings, solver: &Solver) -> f64 {
     let (p, m) = (&solver.particles, &solver.model);
     let inputs = StepInputs {
         pos: &p.pos,

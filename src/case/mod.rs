@@ -8,5 +8,6 @@ pub mod limits;
 pub mod probes_reader;
 pub mod settings;
 pub mod setup;
+pub mod surface_checks;
 pub mod tangent_walls;
 pub mod toml_reader;

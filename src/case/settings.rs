@@ -9,6 +9,7 @@ use crate::case::flow::{check, BoundaryOptions, FlowSpec};
 use crate::case::geometry_reader::{read_domain, read_fluid, read_walls};
 use crate::case::limits::{check_size, check_steps};
 use crate::case::probes_reader::{read_probes, Probe};
+use crate::case::surface_checks;
 use crate::case::toml_reader::{apply_override, Reader};
 use crate::error::{Error, Result};
 use crate::linalg::krylov::Preconditioner;
@@ -244,6 +245,10 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
     if let Some(c) = cfg.cfl {
         cfl_step(&root, &mut cfg, c)?;
     }
+    surface_checks::check_detection(&root, &cfg)?;
+    cfg.warnings
+        .extend(surface_checks::fluid_above_nothing(&cfg));
+    cfg.warnings.extend(free_surface_warnings(&cfg));
     root.finish()?;
     Ok(cfg)
 }
@@ -361,6 +366,30 @@ fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     }
     cfg.t_end = t_end;
     time.finish()
+}
+
+/// Free-surface choices that are allowed but known to be poor (docs/free_surface.md).
+fn free_surface_warnings(cfg: &CaseSettings) -> Vec<String> {
+    let mut w = Vec::new();
+    if cfg.free_surface.is_none() {
+        return w;
+    }
+    if cfg.operators == Operators::Standard {
+        w.push(
+            "free surface with kernel.operators = \"standard\": the symmetric gradient of §4 is \
+             not consistent where the surface cuts the support (spurious surface acceleration \
+             of order phi / h); \"corrected\" is"
+                .to_string(),
+        );
+    }
+    if cfg.position_rule == PositionRule::Interpolated {
+        w.push(
+            "free surface with particles.position_update = \"interpolated\": the kernel sum \
+             below 1 at the surface slows the surface particles; \"anchored\" is not biased"
+                .to_string(),
+        );
+    }
+    w
 }
 
 /// `[free_surface]`: its presence says the fluid has one (METHOD.md §8);

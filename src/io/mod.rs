@@ -8,5 +8,6 @@ pub mod output;
 pub mod plot;
 pub mod probes;
 pub mod run_folder;
+pub mod surface;
 pub mod units;
 pub mod vtk;

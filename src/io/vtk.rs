@@ -32,6 +32,10 @@ pub fn vtu_as(particles: &Particles, format: VtkFormat) -> String {
     arr(&mut s, "velocity", 3, vel);
     arr(&mut s, "pressure", 1, particles.pressure.clone());
     arr(&mut s, "phi", 1, particles.phi.clone());
+    if !particles.surface.is_empty() {
+        let flags = particles.surface.iter().map(|&f| f64::from(u8::from(f)));
+        arr(&mut s, "free_surface", 1, flags.collect());
+    }
     s.push_str("</PointData>\n<Points>\n");
     let pos = particles
         .pos

@@ -74,6 +74,16 @@ impl Solver {
         })
     }
 
+    /// The free-surface flags of the current particles (METHOD.md §8; for the first frame: each
+    /// step finds them again on its `x^n`).
+    pub fn find_surface(&mut self) {
+        let Some(params) = self.model.free_surface else {
+            return;
+        };
+        let conf = self.configure(self.particles.pos.clone(), None);
+        self.particles.surface = Surface::find(&conf.list, &self.model.kernel, params).on;
+    }
+
     /// Neighbour candidate searches and lists built from candidates without one, so far.
     pub fn neighbour_searches(&self) -> (usize, usize) {
         self.skins.as_ref().map_or((0, 0), |s| {

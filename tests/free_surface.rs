@@ -1,0 +1,158 @@
+//! The free surface of METHOD.md §8: the hydrostatic tank (exact: at rest, `p = rho g (H - y)`),
+//! the surface detection over a run, and the pressure system with Dirichlet rows.
+
+use isph::case::settings::CaseSettings;
+use isph::case::setup::setup;
+use isph::geometry::domain::Domain;
+use isph::linalg::pcg::{solve, PcgParams};
+use isph::run::next_step_size;
+use isph::sph::free_surface::{Surface, SurfaceParams};
+use isph::sph::kernel::CubicSpline;
+use isph::sph::neighbourhood::Neighbourhood;
+use isph::time::step::Solver;
+use std::path::Path;
+
+fn case(file: &str, sets: &[String]) -> CaseSettings {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases")
+        .join(file);
+    CaseSettings::load(&path, sets).expect("valid case")
+}
+
+/// What a hydrostatic run measured.
+struct Rest {
+    /// Largest particle speed over the run (units `sqrt(g H)`).
+    max_speed: f64,
+    /// RMS of `p - rho g (H - y)` at the end, over `rho g H`.
+    pressure_error: f64,
+    /// Interior particles (below the top row) flagged as surface, over all steps.
+    false_surface: usize,
+    /// Top-row particles not flagged, over all steps.
+    missed_surface: usize,
+}
+
+/// The tank at `n` particles per `H` for `t_end` (units `sqrt(H / g)`).
+fn hydrostatic(n: usize, t_end: f64) -> Rest {
+    let sets = [format!("resolution.n={n}"), format!("time.t_end={t_end}")];
+    let cfg = case("hydrostatic.toml", &sets);
+    let s = setup(&cfg);
+    let rule = cfg.adaptive.expect("free-surface cases adapt their step");
+    let mut solver = Solver::new(s.model, s.particles);
+    let dx = cfg.dx();
+    let top = |y: f64| y > 1.0 - dx;
+    let mut rest = Rest {
+        max_speed: 0.0,
+        pressure_error: 0.0,
+        false_surface: 0,
+        missed_surface: 0,
+    };
+    while solver.t < cfg.t_end * (1.0 - 1e-12) {
+        solver.model.params.dt = next_step_size(&rule, &cfg, &solver);
+        solver.step().expect("step");
+        let p = &solver.particles;
+        for ((x, u), &on) in p.pos.iter().zip(&p.vel).zip(&p.surface) {
+            rest.max_speed = rest.max_speed.max(u[0].hypot(u[1]));
+            rest.false_surface += usize::from(on && !top(x[1]));
+            rest.missed_surface += usize::from(!on && top(x[1]));
+        }
+    }
+    // p in units of eta U / H: rho g (H - y) is Re (1 - y) (Froude number 1)
+    let (p, re) = (&solver.particles, cfg.re());
+    let sum: f64 = p
+        .pos
+        .iter()
+        .zip(&p.pressure)
+        .map(|(x, q)| ((q - re * (1.0 - x[1])) / re).powi(2))
+        .sum();
+    rest.pressure_error = (sum / p.len() as f64).sqrt();
+    rest
+}
+
+/// Water at rest for 20 `sqrt(H/g)` at 20 particles per `H`: the targets of the issue at 40
+/// (speed <= 1e-3 `sqrt(gH)`, pressure within 1% of `rho g H`) hold already at 20; the top
+/// row is the surface at every step and nothing else is.
+#[test]
+fn water_at_rest_stays_at_rest_with_hydrostatic_pressure() {
+    let rest = hydrostatic(20, 20.0);
+    assert!(rest.max_speed <= 1e-3, "max speed {:.3e}", rest.max_speed);
+    assert!(
+        rest.pressure_error <= 1e-2,
+        "pressure error {:.3e}",
+        rest.pressure_error
+    );
+    assert_eq!(rest.false_surface, 0, "interior particles flagged");
+    assert_eq!(rest.missed_surface, 0, "top-row particles not flagged");
+}
+
+/// The study of the issue (N = 20, 40, 80): `cargo test --release --test free_surface --
+/// --ignored --nocapture` prints the table of docs/free_surface.md.
+#[test]
+#[ignore = "about 3 minutes"]
+fn hydrostatic_study() {
+    println!("| N | max speed / sqrt(gH) | RMS p error / rho g H | false | missed |");
+    for n in [20, 40, 80] {
+        let r = hydrostatic(n, 20.0);
+        println!(
+            "| {n} | {:.3e} | {:.3e} | {} | {} |",
+            r.max_speed, r.pressure_error, r.false_surface, r.missed_surface
+        );
+        assert!(r.max_speed <= 1e-3 && r.pressure_error <= 1e-2);
+        assert_eq!(r.false_surface + r.missed_surface, 0);
+    }
+}
+
+/// A block of fluid in open space: `-B` is singular (constants in its null space) until the
+/// surface rows are Dirichlet; then `rhs = B x_true` gives `x_true` back by PCG, with no pin.
+#[test]
+fn surface_rows_make_the_pressure_matrix_non_singular() {
+    let (nx, ny, dx) = (16usize, 10usize, 0.1);
+    let pos: Vec<[f64; 2]> = (0..nx * ny)
+        .map(|k| [((k % nx) as f64 + 0.5) * dx, ((k / nx) as f64 + 0.5) * dx])
+        .collect();
+    let domain = Domain {
+        lo: [-1.0, -1.0],
+        hi: [3.0, 3.0],
+        periodic: [false, false],
+    };
+    let kernel = CubicSpline::new(1.5470663 * dx);
+    let images = isph::boundary::tangents::ImageMethod::Mirror;
+    let conf = Neighbourhood::new(pos.clone(), &domain, &[], &images, &kernel, dx * dx);
+    let vals = conf.phi_values(&[]);
+    let mut b = conf
+        .pattern()
+        .assemble(&conf.list, &vals, 0.0, 2.0, None)
+        .matrix;
+    let ones = vec![1.0; pos.len()];
+    let null = b.mul(&ones).iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(
+        null < 1e-9,
+        "constants are in the null space of -B: {null:.3e}"
+    );
+    let surface = Surface::find(&conf.list, &kernel, SurfaceParams::default());
+    assert_eq!(surface.count(), 2 * (nx + ny) - 4);
+    let x_true: Vec<f64> = pos
+        .iter()
+        .map(|p| (3.0 * p[0]).sin() + p[1] * p[1])
+        .collect();
+    let mut rhs = b.mul(&x_true);
+    let fixed: Vec<Option<f64>> = (0..pos.len())
+        .map(|i| surface.on[i].then_some(x_true[i]))
+        .collect();
+    b.impose_dirichlet(&fixed, &mut rhs);
+    let reduced_null = b.mul(&ones).iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(
+        reduced_null > 1.0,
+        "constants are no longer in the null space"
+    );
+    let mut x = vec![0.0; pos.len()];
+    let params = PcgParams {
+        tolerance: 1e-13,
+        max_iterations: 1000,
+    };
+    solve(&b, |r, z| z.copy_from_slice(r), &rhs, &mut x, params).expect("PCG converges");
+    let err = x
+        .iter()
+        .zip(&x_true)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(err < 1e-9, "max error {err:.3e}");
+}
