@@ -15,7 +15,7 @@ use crate::io::markers_vtk::markers_vtu;
 use crate::io::output::{profile_csv, write_atomic};
 use crate::io::probes::{probe_rows, sample, PROBE_HEADER};
 use crate::io::run_folder::RunFolder;
-use crate::io::surface::{surface_rows, SURFACE_HEADER};
+use crate::io::surface::{resume as resume_surface, surface_rows};
 use crate::io::units::Scales;
 use crate::io::vtk::Series;
 use crate::linalg::krylov::Preconditioner;
@@ -122,6 +122,8 @@ pub struct Summary {
     pub gravity: f64,
     /// Froude number `U / sqrt(g H)` (absent without gravity).
     pub froude: Option<f64>,
+    /// Outer iterations that stopped contracting and halved the under-relaxation (§6).
+    pub relaxed_iterations: usize,
     /// Largest number of free-surface particles in a step (0 without a free surface).
     pub surface_particles: usize,
     /// What the case set-up warned about (also printed).
@@ -291,7 +293,9 @@ impl Writer {
             steps: StepTable::resume(&dir.join(STEPS.0), STEPS.1, restart_step),
             loads: (!cfg.flow.markers.markers.is_empty()).then(|| LOADS_HEADER.to_string()),
             probes: vec![PROBE_HEADER.to_string(); cfg.probes.len()],
-            surface: cfg.free_surface.map(|_| SURFACE_HEADER.to_string()),
+            surface: cfg
+                .free_surface
+                .map(|_| resume_surface(&dir.join("surface.csv"), restart_step)),
         })
     }
 
@@ -589,6 +593,7 @@ fn summarize(
         gravity: cfg.gravity,
         froude: cfg.froude(),
         surface_particles: total.surface_particles,
+        relaxed_iterations: total.relaxed_iterations,
         warnings: cfg.warnings.clone(),
         t_end: solver.t,
         velocity_error: errors.map(|e| e.velocity),
@@ -660,6 +665,7 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
     total.preconditioner_builds += st.preconditioner_builds;
     total.resorts += st.resorts;
     total.surface_particles = total.surface_particles.max(st.surface_particles);
+    total.relaxed_iterations += st.relaxed_iterations;
 }
 
 fn progress_bar(n: usize, done: usize) -> indicatif::ProgressBar {

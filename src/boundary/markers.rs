@@ -94,7 +94,7 @@ pub fn place(
                 &piece,
                 w,
                 wall.condition,
-                region,
+                (region, domain),
                 spacing,
                 &mut set,
                 &mut ends,
@@ -207,15 +207,37 @@ impl Piece {
 }
 
 /// The outward side of a piece: the sign `+1` if `direction.perp()` points out of the fluid.
-fn outward_sign(piece: &Piece, region: &Region, w: usize) -> Result<f64, MarkerError> {
-    let (p, d) = piece.at(0.5);
+/// Looked for at the piece's midpoint, then along it; a piece with no fluid next to it (a tank
+/// wall the fluid of a free-surface case reaches later) faces the inside of the box `domain`.
+fn outward_sign(
+    piece: &Piece,
+    region: &Region,
+    domain: &Domain,
+    w: usize,
+) -> Result<f64, MarkerError> {
     let eps = 1e-7 * piece.length().max(1e-3);
-    let n = d.perp();
-    match (region.contains(p + n * eps), region.contains(p - n * eps)) {
+    let samples = std::iter::once(0.5).chain((0..=20).map(|k| 0.025 + 0.0475 * k as f64));
+    for s in samples {
+        let (p, d) = piece.at(s);
+        let n = d.perp();
+        match (region.contains(p + n * eps), region.contains(p - n * eps)) {
+            (false, true) => return Ok(1.0),
+            (true, false) => return Ok(-1.0),
+            (true, true) => return Err(err(w, "fluid on both sides: a wall inside the fluid")),
+            (false, false) => {}
+        }
+    }
+    let (p, d) = piece.at(0.5);
+    let inside = |q: Vec2| (0..2).all(|a| (domain.lo[a]..=domain.hi[a]).contains(&q.to_array()[a]));
+    let n = d.perp() * (1e-3 * piece.length());
+    match (inside(p + n), inside(p - n)) {
         (false, true) => Ok(1.0),
         (true, false) => Ok(-1.0),
-        (true, true) => Err(err(w, "fluid on both sides: a wall inside the fluid")),
-        (false, false) => Err(err(w, "no fluid on either side of the wall")),
+        _ => Err(err(
+            w,
+            "no fluid on either side of the wall (a wall away from the initial fluid must lie \
+             on an edge of the domain, which says its inside)",
+        )),
     }
 }
 
@@ -230,12 +252,12 @@ fn place_piece(
     piece: &Piece,
     w: usize,
     condition: WallCondition,
-    region: &Region,
+    (region, domain): (&Region, &Domain),
     spacing: f64,
     set: &mut MarkerSet,
     ends: &mut Vec<End>,
 ) -> Result<(), MarkerError> {
-    let sign = outward_sign(piece, region, w)?;
+    let sign = outward_sign(piece, region, domain, w)?;
     let face = set.faces;
     set.faces += 1;
     let len = piece.length();

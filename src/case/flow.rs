@@ -51,6 +51,8 @@ pub struct BoundaryOptions {
     pub weighting: Weighting,
     /// `marker_spacing`, in units of `dx`.
     pub marker_spacing: f64,
+    /// `min_wall_distance`: closest approach of a particle to a marker wall after a step (`dx`).
+    pub min_wall_distance: f64,
 }
 
 impl Default for BoundaryOptions {
@@ -59,6 +61,7 @@ impl Default for BoundaryOptions {
             tangents: true,
             weighting: Weighting::Kernel,
             marker_spacing: 1.0,
+            min_wall_distance: 0.1,
         }
     }
 }

@@ -304,6 +304,7 @@ fn read_resolution(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let ops = [
         ("standard", Operators::Standard),
         ("corrected", Operators::Corrected),
+        ("corrected_gradient", Operators::CorrectedGradient),
     ];
     cfg.operators = kern.choice("operators", Some(Operators::Standard), &ops)?;
     kern.finish()
@@ -329,7 +330,10 @@ fn check_support(root: &Reader, cfg: &CaseSettings) -> Result<()> {
 fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut time = root.section("time", true)?;
     let t_end = time.f64("t_end", None, "positive", positive)?;
-    if time.has("cfl") {
+    // free-surface cases adapt their step by default; then time.dt (if given) caps the step
+    // and time.cfl is the advective coefficient
+    let adaptive = time.bool("adaptive", cfg.free_surface.is_some())?;
+    if time.has("cfl") && !(adaptive && time.has("dt")) {
         if time.has("dt") {
             return Err(time.err("cfl", "give time.dt or time.cfl, not both"));
         }
@@ -353,8 +357,7 @@ fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     }
     let schemes = [("pmiii", Scheme::Pmiii), ("pmii", Scheme::Pmii)];
     cfg.scheme = time.choice("scheme", None, &schemes)?;
-    // free-surface cases adapt their step by default
-    if time.bool("adaptive", cfg.free_surface.is_some())? {
+    if adaptive {
         let c = time.f64("cfl", Some(0.25), "in (0, 1]", |c| c > 0.0 && c <= 1.0)?;
         let cg = time.f64("gravity_wave", Some(0.25), "in (0, 1]", |c| {
             c > 0.0 && c <= 1.0
@@ -436,6 +439,10 @@ fn read_boundary(root: &mut Reader) -> Result<BoundaryOptions> {
     let rules = [("kernel", Weighting::Kernel), ("count", Weighting::Count)];
     let weighting = sec.choice("weighting", Some(Weighting::Kernel), &rules)?;
     let marker_spacing = sec.f64("marker_spacing", Some(1.0), "positive", positive)?;
+    let what = "in [0, 0.5] (dx; the lattice puts particles dx/2 from a wall)";
+    let min_wall_distance = sec.f64("min_wall_distance", Some(0.1), what, |d| {
+        (0.0..=0.5).contains(&d)
+    })?;
     if !tangents && (sec.has("weighting") || sec.has("marker_spacing")) {
         let key = if sec.has("weighting") {
             "weighting"
@@ -452,6 +459,7 @@ fn read_boundary(root: &mut Reader) -> Result<BoundaryOptions> {
         tangents,
         weighting,
         marker_spacing,
+        min_wall_distance,
     })
 }
 

@@ -71,6 +71,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
             max_iterations: cfg.max_iterations,
         },
         position_tolerance: cfg.position_tolerance,
+        min_wall_distance: cfg.flow.options.min_wall_distance,
         max_position_iterations: cfg.max_position_iterations,
         position_rule: cfg.position_rule,
         preconditioner: cfg.preconditioner,

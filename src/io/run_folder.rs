@@ -64,6 +64,8 @@ impl RunFolder {
             let debris = f.ends_with(".tmp");
             let end_of_run = f == "summary.json" || f == "profile.csv";
             let earlier = f == "errors.csv"
+                || f == "steps.csv"
+                || f == "surface.csv"
                 || f == "checkpoint.json"
                 || f == format!("{name}.pvd")
                 || (f.starts_with(&frames) && f.ends_with(".vtu"));

@@ -37,6 +37,21 @@ pub fn polylines(pos: &[[f64; 2]], on: &[bool], reach: f64) -> Vec<Vec<usize>> {
     lines
 }
 
+/// `surface.csv` of an earlier run in `path` up to `step` (the header alone if there is none),
+/// so a restarted run continues it.
+pub fn resume(path: &std::path::Path, step: usize) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let mut s = SURFACE_HEADER.to_string();
+    for line in text.lines().skip(1) {
+        let at: Option<usize> = line.split(',').next().and_then(|k| k.parse().ok());
+        if at.is_some_and(|k| k <= step) {
+            s.push_str(line);
+            s.push('\n');
+        }
+    }
+    s
+}
+
 /// The rows of one frame (`particles` in output units and identity order).
 pub fn surface_rows(step: usize, t: f64, particles: &Particles, reach: f64) -> String {
     let mut s = String::new();

@@ -31,13 +31,43 @@ pub fn gradient_corrections(list: &NeighbourList) -> Vec<[[f64; 2]; 2]> {
                 }
                 b
             });
-            let det = b[0][0] * b[1][1] - b[0][1] * b[1][0];
-            [
-                [b[1][1] / det, -b[0][1] / det],
-                [-b[1][0] / det, b[0][0] / det],
-            ]
+            bounded_inverse(b)
         })
         .collect()
+}
+
+/// Smallest eigenvalue kept in `L_i^{-1}`: `MOMENT_FLOOR` times the largest, and at least
+/// `MOMENT_FLOOR` (a full support has both near 1).
+const MOMENT_FLOOR: f64 = 0.1;
+
+/// The inverse of the symmetric moment matrix `b` with its eigenvalues raised to the floor:
+/// where the neighbours nearly lie on a line (a thin jet, a lone particle off a free surface)
+/// the correction stays bounded instead of dividing by a vanishing determinant. Full and half
+/// supports (walls with images, a flat surface) are far above the floor: unchanged there.
+fn bounded_inverse(b: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+    let (a, c, d) = (b[0][0], b[0][1], b[1][1]);
+    let mean = 0.5 * (a + d);
+    let radius = (0.25 * (a - d) * (a - d) + c * c).sqrt();
+    let (big, small) = (mean + radius, mean - radius);
+    let floor = (MOMENT_FLOOR * big).max(MOMENT_FLOOR);
+    if small >= floor {
+        let det = a * d - c * c;
+        return [[d / det, -c / det], [-c / det, a / det]];
+    }
+    // eigenvectors: (c, big - a) for `big` (or the x axis when b is diagonal)
+    let v = if c.abs() > 1e-300 {
+        let (x, y) = (c, big - a);
+        let n = x.hypot(y);
+        [x / n, y / n]
+    } else if a >= d {
+        [1.0, 0.0]
+    } else {
+        [0.0, 1.0]
+    };
+    let (inv_big, inv_small) = (1.0 / big.max(floor), 1.0 / small.max(floor));
+    let w = [-v[1], v[0]];
+    let e = |r: usize, k: usize| inv_big * v[r] * v[k] + inv_small * w[r] * w[k];
+    [[e(0, 0), e(0, 1)], [e(1, 0), e(1, 1)]]
 }
 
 fn apply(l: &[[f64; 2]; 2], v: [f64; 2]) -> [f64; 2] {
@@ -108,8 +138,12 @@ pub fn laplacian_coefficients(list: &NeighbourList, h: f64) -> Vec<f64> {
                     }
                 }
             }
-            // tr H = a_2 + a_4 in scaled coordinates: q = M^{-1} (e_2 + e_4)
-            let t = solve5(m, [0.0, 0.0, 1.0, 0.0, 1.0]);
+            // tr H = a_2 + a_4 in scaled coordinates: q = M^{-1} (e_2 + e_4); where the
+            // neighbours do not span the five monomials (a thin jet, a lone particle) the
+            // Shepard-normalised standard coefficients -2 V F / sum V W stand in
+            let Some(t) = solve5(m, [0.0, 0.0, 1.0, 0.0, 1.0]) else {
+                return shepard_coefficients(row, h);
+            };
             row.iter()
                 .map(|p| {
                     let q = monomials(p.xij);
@@ -138,12 +172,34 @@ pub fn laplacian(list: &NeighbourList, coefficients: &[f64], f: Extended) -> Vec
         .collect()
 }
 
-/// Solves the 5 x 5 system `m x = b` by Gaussian elimination with partial pivoting.
-fn solve5(mut m: [[f64; 5]; 5], mut b: [f64; 5]) -> [f64; 5] {
+/// The standard Laplacian coefficients `-2 V_j F_ij` divided by the kernel sum (own term
+/// included) of a row.
+fn shepard_coefficients(row: &[crate::sph::neighbours::Pair], h: f64) -> Vec<f64> {
+    let kernel = crate::sph::kernel::CubicSpline::new(h);
+    // the particle's own volume: the fluid neighbours' (images may carry less)
+    let own = row.iter().map(|p| p.v).fold(0.0, f64::max) * kernel.w(0.0);
+    let sum: f64 = own
+        + row
+            .iter()
+            .map(|p| p.v * kernel.w(p.xij[0].hypot(p.xij[1])))
+            .sum::<f64>();
+    row.iter().map(|p| -2.0 * p.v * p.f / sum).collect()
+}
+
+/// A pivot below this fraction of the largest diagonal entry makes the fit singular.
+const SINGULAR_PIVOT: f64 = 1e-6;
+
+/// Solves the 5 x 5 system `m x = b` by Gaussian elimination with partial pivoting; `None`
+/// when it is (nearly) singular.
+fn solve5(mut m: [[f64; 5]; 5], mut b: [f64; 5]) -> Option<[f64; 5]> {
+    let scale = (0..5).map(|k| m[k][k].abs()).fold(0.0, f64::max);
     for k in 0..5 {
         let p = (k..5)
             .max_by(|&a, &c| m[a][k].abs().total_cmp(&m[c][k].abs()))
             .expect("rows left");
+        if m[p][k].abs() <= SINGULAR_PIVOT * scale {
+            return None;
+        }
         m.swap(k, p);
         b.swap(k, p);
         let pivot_row = m[k];
@@ -160,7 +216,7 @@ fn solve5(mut m: [[f64; 5]; 5], mut b: [f64; 5]) -> [f64; 5] {
         let s: f64 = (k + 1..5).map(|c| m[k][c] * x[c]).sum();
         x[k] = (b[k] - s) / m[k][k];
     }
-    x
+    Some(x)
 }
 
 #[cfg(test)]

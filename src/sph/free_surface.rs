@@ -3,8 +3,10 @@
 //! scan of the umbrella-shaped region above each candidate (J. Comput. Phys. 229, 2010) keeps
 //! only those with no neighbour there. Images count as neighbours, so walls are not surfaces.
 //! Near the surface (a surface particle and every particle with one in its support) the
-//! Laplacian of (5.1) uses the normalised kernel `W_ij / sum_j V_j W_ij` (Shepard): its
-//! coefficients are divided by the row's kernel sum.
+//! standard Laplacian of (5.1) uses the normalised kernel `W_ij / sum_j V_j W_ij` (Shepard): its
+//! coefficients are divided by the row's kernel sum. The corrected operators are consistent at
+//! a cut support already (their least-squares Laplacian is exact for quadratics there) and are
+//! left as they are.
 
 use crate::geometry::vec2::Vec2;
 use crate::sph::kernel::CubicSpline;
@@ -84,23 +86,27 @@ pub fn kernel_sums(list: &NeighbourList, kernel: &CubicSpline, volume: f64) -> V
         .collect()
 }
 
-/// The Laplacian coefficients `c_ij` (`lap f_i = sum_j c_ij (f_j - f_i)`; standard:
-/// `c_ij = -2 V_j F_ij`) of `conf`, divided by the row's kernel sum on the rows `near` the
-/// surface.
-pub fn normalised_laplacian(conf: &Neighbourhood, ops: Operators, near: &[bool]) -> Vec<f64> {
+/// The standard Laplacian coefficients `c_ij = -2 V_j F_ij` (`lap f_i = sum_j c_ij (f_j -
+/// f_i)`) of `conf`, divided by the row's kernel sum on the rows `near` the surface; `None` for
+/// the corrected operators (consistent at the surface as they are).
+pub fn normalised_laplacian(
+    conf: &Neighbourhood,
+    ops: Operators,
+    near: &[bool],
+) -> Option<Vec<f64>> {
+    if ops == Operators::Corrected {
+        return None;
+    }
     let list = &conf.list;
-    let base = conf.laplacian_coefficients(ops);
     let sums = kernel_sums(list, conf.kernel(), conf.volume_of_fluid());
     let mut c = Vec::with_capacity(list.n_pairs());
     for (i, near_i) in near.iter().enumerate() {
-        let start = list.row_start(i);
         let scale = if *near_i { 1.0 / sums[i] } else { 1.0 };
-        for (k, p) in list.row(i).iter().enumerate() {
-            let cij = base.map_or(-2.0 * p.v * p.f, |b| b[start + k]);
-            c.push(scale * cij);
+        for p in list.row(i) {
+            c.push(-scale * 2.0 * p.v * p.f);
         }
     }
-    c
+    Some(c)
 }
 
 /// `div r_i` for every row of `list`.
@@ -117,7 +123,7 @@ pub fn position_divergence(list: &NeighbourList) -> Vec<f64> {
 
 /// The outward normal estimate at row `i`: minus the kernel gradient sum `sum_j V_j grad W_ij`
 /// (which points into the fluid), normalised; `None` where it vanishes (a full support).
-fn normal(list: &NeighbourList, i: usize) -> Option<Vec2> {
+pub fn normal(list: &NeighbourList, i: usize) -> Option<Vec2> {
     let g = list.row(i).iter().fold(Vec2::default(), |g, p| {
         g + Vec2::new(p.xij[0], p.xij[1]) * (p.v * p.f)
     });
@@ -137,6 +143,19 @@ fn umbrella_is_empty(list: &NeighbourList, i: usize, n: Vec2, h: f64) -> bool {
             tau.dot(x_jt).abs() + n.dot(x_jt).abs() >= h
         }
     })
+}
+
+/// `dr` without its component along the outward normal of row `i` (Lind et al. 2012: a
+/// particle at or near the free surface is shifted along it only, so the surface does not
+/// swell); unchanged where the normal vanishes.
+pub fn along_surface(list: &NeighbourList, i: usize, dr: [f64; 2]) -> [f64; 2] {
+    match normal(list, i) {
+        Some(n) => {
+            let d = Vec2::from(dr);
+            (d - n * d.dot(n)).to_array()
+        }
+        None => dr,
+    }
 }
 
 /// Which rows are on the free surface.

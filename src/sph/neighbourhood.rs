@@ -24,6 +24,9 @@ pub enum Operators {
     /// `sph::corrected`: exact for linear (gradient, divergence) and quadratic (Laplacian)
     /// fields on any arrangement (non-symmetric matrices, BiCGSTAB).
     Corrected,
+    /// `corrected_gradient`: the corrected gradient and divergence with the standard Laplacian
+    /// of §4 (an M-matrix: symmetric, PCG), the robust choice for free surfaces.
+    CorrectedGradient,
 }
 
 /// The corrections of one configuration: `L_i` per particle, Laplacian coefficients per pair.
@@ -222,7 +225,9 @@ impl Neighbourhood {
     pub fn gradient(&self, ops: Operators, f: Extended) -> Vec<[f64; 2]> {
         match ops {
             Operators::Standard => operators::gradient(&self.list, f),
-            Operators::Corrected => corrected::gradient(&self.list, &self.corrections().l, f),
+            Operators::Corrected | Operators::CorrectedGradient => {
+                corrected::gradient(&self.list, &self.corrections().l, f)
+            }
         }
     }
 
@@ -230,7 +235,7 @@ impl Neighbourhood {
     pub fn divergence(&self, ops: Operators, ux: Extended, uy: Extended) -> Vec<f64> {
         match ops {
             Operators::Standard => operators::divergence(&self.list, ux, uy),
-            Operators::Corrected => {
+            Operators::Corrected | Operators::CorrectedGradient => {
                 corrected::divergence(&self.list, &self.corrections().l, ux, uy)
             }
         }
@@ -239,7 +244,9 @@ impl Neighbourhood {
     /// `lap f` with the chosen operators.
     pub fn laplacian(&self, ops: Operators, f: Extended) -> Vec<f64> {
         match ops {
-            Operators::Standard => operators::laplacian(&self.list, f),
+            Operators::Standard | Operators::CorrectedGradient => {
+                operators::laplacian(&self.list, f)
+            }
             Operators::Corrected => {
                 corrected::laplacian(&self.list, &self.corrections().laplacian, f)
             }

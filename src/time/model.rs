@@ -54,6 +54,8 @@ pub struct StepParams {
     pub sort_interval: usize,
     /// Skin of the Verlet neighbour candidates, in units of `dx` (0: a fresh search each time).
     pub neighbour_skin: f64,
+    /// Closest approach to a marker wall a step may end at (`boundary.min_wall_distance`, `dx`).
+    pub min_wall_distance: f64,
     /// Outer iterations stop when no particle moves more than this times `dx`.
     pub position_tolerance: f64,
     /// At most this many outer iterations per step.
@@ -143,6 +145,9 @@ pub struct StepStats {
     /// Free-surface particles of the step (Dirichlet `phi`); over a run, the largest count.
     #[serde(default)]
     pub surface_particles: usize,
+    /// Outer iterations that did not contract and halved the under-relaxation (§6).
+    #[serde(default)]
+    pub relaxed_iterations: usize,
 }
 
 /// The body force `f` of (5.1) (dimensionless).

@@ -123,7 +123,7 @@ impl Projection<'_> {
         let normalised = start
             .surface
             .as_ref()
-            .map(|s| normalised_laplacian(conf, ops, &s.near));
+            .and_then(|s| normalised_laplacian(conf, ops, &s.near));
         let mut ustar = [Vec::new(), Vec::new()];
         let mut values = [ImageValues::default(), ImageValues::default()];
         for c in 0..2 {
@@ -169,7 +169,7 @@ impl Projection<'_> {
         let normalised = start
             .surface
             .as_ref()
-            .map(|s| normalised_laplacian(conf, ops, &s.near));
+            .and_then(|s| normalised_laplacian(conf, ops, &s.near));
         let sys = self.timings.time(Phase::Assembly, || {
             let c = normalised.as_deref().or(conf.laplacian_coefficients(ops));
             assemble_coupled(&conf.list, &conf.images, maps, 1.0, coef, c)
@@ -340,7 +340,7 @@ impl Projection<'_> {
         } else {
             stats.viscous_matrix_asymmetry = stats.viscous_matrix_asymmetry.max(asym);
         }
-        self.model.params.operators == Operators::Standard && asym <= SYMMETRIC
+        self.model.params.operators != Operators::Corrected && asym <= SYMMETRIC
     }
 }
 

@@ -5,7 +5,7 @@ use crate::boundary::tangents::ImageMethod;
 use crate::error::{Error, Result};
 use crate::geometry::domain::Domain;
 use crate::sph::corrected;
-use crate::sph::free_surface::{normalised_laplacian, Surface};
+use crate::sph::free_surface::{along_surface, normalised_laplacian, Surface};
 use crate::sph::neighbourhood::Reuse;
 use crate::sph::neighbourhood::{ImageChoices, Neighbourhood};
 use crate::sph::particles::Particles;
@@ -16,9 +16,6 @@ use crate::time::preconditioners::Preconditioners;
 use crate::time::projection::{check_finite, Projected, Projection, StepStart};
 use crate::time::shifting::{carry, shifts, ShiftParams};
 use crate::timings::{Phase, Timings};
-
-/// Closest approach to a wall a step may end at (units of `dx`), see `Solver::keep_inside`.
-const MIN_WALL_DISTANCE: f64 = 0.1;
 
 /// The solver: model, particles and time.
 #[derive(Debug, Clone)]
@@ -112,7 +109,7 @@ impl Solver {
         let (pos, out) = match self.model.params.motion {
             Motion::Frozen => {
                 let out = self.project(&conf_n, &start, None, step, &mut stats)?;
-                stats.max_divergence = self.max_divergence(&conf_n, &out.vel);
+                stats.max_divergence = self.max_divergence(&conf_n, &out.vel, &start);
                 self.frozen = Some(conf_n);
                 (self.particles.pos.clone(), out)
             }
@@ -122,10 +119,10 @@ impl Solver {
                 drop(conf_n);
                 let (pos, out, conf) =
                     self.iterate_positions(&start, choices.as_ref(), step, &mut stats)?;
-                stats.max_divergence = self.max_divergence(&conf, &out.vel);
+                stats.max_divergence = self.max_divergence(&conf, &out.vel, &start);
                 match self.model.params.shifting {
                     // (7) optional Fickian shifting on the last configuration (time::shifting)
-                    Some(sp) => self.shift(&conf, pos, out, sp),
+                    Some(sp) => self.shift(&conf, pos, out, sp, start.surface.as_ref()),
                     None => (pos, out),
                 }
             }
@@ -160,7 +157,7 @@ impl Solver {
     }
 
     /// A safeguard beyond METHOD.md, for walls with markers: a particle may not end a step
-    /// closer to the tangent of its nearest marker than `MIN_WALL_DISTANCE dx` (or than it
+    /// closer to the tangent of its nearest marker than `boundary.min_wall_distance` dx (or than it
     /// started the step, if the lattice put it closer); one that does is put back at that
     /// distance along the marker's normal, and counted in the step's statistics.
     fn keep_inside(&self, mut pos: Vec<[f64; 2]>, stats: &mut StepStats) -> Vec<[f64; 2]> {
@@ -173,7 +170,7 @@ impl Solver {
                 continue;
             };
             let before = walls.wall_distance(*start, reach).map_or(f64::MAX, |b| b.0);
-            let least = (MIN_WALL_DISTANCE * dx).min(before.max(1e-3 * dx));
+            let least = (self.model.params.min_wall_distance * dx).min(before.max(1e-3 * dx));
             if d < least {
                 let push = least - d;
                 *p = self
@@ -201,6 +198,8 @@ impl Solver {
             first.map(|(x, u)| self.model.domain.wrap([x[0] + dt * u[0], x[1] + dt * u[1]]));
         let mut conf = self.configure(first.collect(), choices);
         let mut previous: Option<Projected> = None;
+        // under-relaxation of the outer iterations, halved whenever they stop contracting
+        let (mut relax, mut last_change) = (1.0f64, f64::INFINITY);
         loop {
             // (4) eqs. (5.1)-(5.4) on x^{n,[k]}, warm-started from iteration k-1
             let out = self.project(&conf, start, previous.as_ref(), step, stats)?;
@@ -215,6 +214,12 @@ impl Solver {
                 let message = format!("{n} outer iterations, last change {:.3e} dx", change / dx);
                 return Err(Error::PositionDiverged { step, message });
             }
+            if change >= last_change {
+                relax = (0.5 * relax).max(MIN_RELAXATION);
+                stats.relaxed_iterations += 1;
+            }
+            last_change = change;
+            let next = relaxed(&self.model.domain, &conf.pos, next, relax);
             // the old configuration is freed before the next one is built (peak memory)
             drop(conf);
             conf = self.configure(next, choices);
@@ -223,8 +228,9 @@ impl Solver {
     }
 
     /// `max_i |[div u^{n+1}]_i|` on the configuration the last projection ran on, with the wall
-    /// values of `u^{n+1}`.
-    fn max_divergence(&self, conf: &Neighbourhood, vel: &[[f64; 2]]) -> f64 {
+    /// values of `u^{n+1}`, over the particles that are not on a free surface (whose `phi` is
+    /// fixed by §8, not by `div u = 0`).
+    fn max_divergence(&self, conf: &Neighbourhood, vel: &[[f64; 2]], start: &StepStart) -> f64 {
         let m = &self.model;
         let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
         let vals = conf.wall_velocity_values(&m.boundaries, vel);
@@ -233,7 +239,11 @@ impl Solver {
             conf.extend(&comps[0], &vals[0]),
             conf.extend(&comps[1], &vals[1]),
         );
-        div.iter().fold(0.0, |a, d| a.max(d.abs()))
+        let on = start.surface.as_ref().map(|s| s.on.as_slice());
+        div.iter()
+            .enumerate()
+            .filter(|(i, _)| on.is_none_or(|on| !on[*i]))
+            .fold(0.0, |a, (_, d)| a.max(d.abs()))
     }
 
     /// Shifts the accepted particles and carries `u`, `p` and `phi` with them.
@@ -243,6 +253,7 @@ impl Solver {
         pos: Vec<[f64; 2]>,
         mut out: Projected,
         params: ShiftParams,
+        surface: Option<&Surface>,
     ) -> (Vec<[f64; 2]>, Projected) {
         let m = &self.model;
         let (kernel, dx, dt) = (m.kernel, m.dx, m.params.dt);
@@ -253,6 +264,12 @@ impl Solver {
                 let reach = kernel.support();
                 for (d, p) in dr.iter_mut().zip(&pos) {
                     *d = walls.tangential_shift(*p, *d, reach);
+                }
+            }
+            // nor through the free surface: near it only the part along it is kept
+            if let Some(s) = surface {
+                for (i, d) in dr.iter_mut().enumerate().filter(|(i, _)| s.near[*i]) {
+                    *d = along_surface(&conf.list, i, *d);
                 }
             }
             let comps: [Vec<f64>; 2] = [0, 1].map(|c| out.vel.iter().map(|v| v[c]).collect());
@@ -343,7 +360,7 @@ impl Solver {
             let vals = conf.wall_velocity_values(&m.boundaries, u);
             let ops = m.params.operators;
             // §8: the normalised kernel near the free surface
-            let normalised = surface.map(|s| normalised_laplacian(conf, ops, &s.near));
+            let normalised = surface.and_then(|s| normalised_laplacian(conf, ops, &s.near));
             [0, 1].map(|c| {
                 let real: Vec<f64> = u.iter().map(|v| v[c]).collect();
                 let f = conf.extend(&real, &vals[c]);
@@ -409,6 +426,23 @@ impl Solver {
         stats.broyden_iterations = stats.broyden_iterations.max(update.max_iterations);
         Ok(update.pos)
     }
+}
+
+/// The smallest under-relaxation factor of the outer iterations.
+const MIN_RELAXATION: f64 = 0.125;
+
+/// `x + w (next - x)` per particle (periodic copies resolved); `next` itself for `w = 1`.
+fn relaxed(domain: &Domain, x: &[[f64; 2]], next: Vec<[f64; 2]>, w: f64) -> Vec<[f64; 2]> {
+    if w == 1.0 {
+        return next;
+    }
+    x.iter()
+        .zip(next)
+        .map(|(a, b)| {
+            let d = domain.min_image(b, *a);
+            domain.wrap([a[0] + w * d[0], a[1] + w * d[1]])
+        })
+        .collect()
 }
 
 fn max_displacement(domain: &Domain, a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
