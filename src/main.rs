@@ -69,6 +69,19 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Compare dam-break runs (cases/dam_break.toml) with Martin & Moyce (1952) and Koshizuka &
+    /// Oka (1996): the surge front Z(T) at each measured T in [0.8, 3] the run reached, its
+    /// deviation, and dam_break_front.png.
+    #[command(after_help = "Example:\n  \
+        isph validate-dam-break out/dam20 out/dam40 --out docs/free_surface")]
+    ValidateDamBreak {
+        /// Run folders (each with its steps.csv and summary.json), labelled by folder name.
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Where the PNG goes.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// The matrices of a case's first step (viscous x component and pressure) as Matrix Market
     /// files, each solved with IC(0) and AMG from b = A x_true: solves.json (setup and solve
     /// times, iterations). scripts/pyamg_compare.py solves the same files with pyamg.
@@ -258,6 +271,7 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
         }
         Command::Study { kind } => study(kind, progress),
         Command::ValidateCavity { runs, out } => validate_cavity(&runs, &out),
+        Command::ValidateDamBreak { runs, out } => validate_dam_break(&runs, &out),
         Command::Bench {
             out,
             case,
@@ -419,6 +433,40 @@ fn validate_cavity(runs: &[PathBuf], out: &std::path::Path) -> anyhow::Result<()
         "wrote {}/cavity_u.png and cavity_v.png",
         out.display()
     );
+    Ok(())
+}
+
+fn validate_dam_break(runs: &[PathBuf], out: &std::path::Path) -> anyhow::Result<()> {
+    use isph::study::dam_break::{compare, plot};
+    use std::io::Write;
+    make_output_dir(out)?;
+    let mut all = Vec::new();
+    let mut stdout = std::io::stdout().lock();
+    let _ = writeln!(
+        stdout,
+        "run | T reached | source | T | Z measured | Z run | deviation"
+    );
+    for dir in runs {
+        let c = compare(dir)?;
+        let label = dir
+            .file_name()
+            .map_or("run".into(), |n| n.to_string_lossy().to_string());
+        for p in &c.points {
+            let _ = writeln!(
+                stdout,
+                "{label} | {:.3} | {} | {:.3} | {:.3} | {:.3} | {:+.1}%",
+                c.t_reached,
+                p.source,
+                p.t,
+                p.measured,
+                p.computed,
+                100.0 * p.deviation()
+            );
+        }
+        all.push((label, c));
+    }
+    plot(out, &all)?;
+    let _ = writeln!(stdout, "wrote {}/dam_break_front.png", out.display());
     Ok(())
 }
 

@@ -532,6 +532,7 @@ fn step_row(solver: &Solver, dt: f64, st: &StepStats) -> Vec<f64> {
         x_max,
         y_max,
         st.max_divergence,
+        kinetic_energy(solver),
     ]
 }
 

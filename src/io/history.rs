@@ -13,10 +13,11 @@ pub const ERRORS: (&str, &str) = (
      max_divergence",
 );
 
-/// `steps.csv` (`x_min`, `x_max`, `y_max`: extent of the fluid particles).
+/// `steps.csv` (`x_min`, `x_max`, `y_max`: extent of the fluid particles; `kinetic_energy`:
+/// `sum V |u|^2 / 2`).
 pub const STEPS: (&str, &str) = (
     "steps.csv",
-    "step,t,dt,surface_particles,max_speed,x_min,x_max,y_max,max_divergence",
+    "step,t,dt,surface_particles,max_speed,x_min,x_max,y_max,max_divergence,kinetic_energy",
 );
 
 /// Rows of one per-step CSV, kept in memory and rewritten whole (atomically).
