@@ -524,3 +524,74 @@ fn paraview_frames_keep_the_particle_order_across_re_sorts() {
         .fold(0.0, f64::max);
     assert!(worst < 1e-12, "positions differ by {worst}");
 }
+
+/// A free-surface run writes what a user reads: the step size of every step (`steps.csv`), the
+/// surface as an ordered polyline per frame (`surface.csv`: the top row of the tank, left to
+/// right) and the `free_surface` flag in the ParaView frames.
+#[test]
+fn a_free_surface_run_writes_steps_surface_and_flags() {
+    let dir = scratch("free-surface");
+    let case = case_path("hydrostatic.toml");
+    let out = isph_run(&case, &dir, &["resolution.n=10", "time.t_end=0.3"], &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let steps = std::fs::read_to_string(dir.join("steps.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = steps
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    // dt = min(0.05, 0.25 sqrt(h / g)) with h = 0.1547: 0.05 each step, six steps to t = 0.3
+    assert_eq!(rows.len(), 6);
+    assert!(rows
+        .iter()
+        .all(|r| (r[2] - 0.05).abs() < 1e-12 && r[3] == 20.0));
+    let surface = std::fs::read_to_string(dir.join("surface.csv")).unwrap();
+    let last: Vec<Vec<f64>> = surface
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap())
+                .collect::<Vec<f64>>()
+        })
+        .filter(|r| r[0] == 6.0)
+        .collect();
+    assert_eq!(last.len(), 20, "the top row, one polyline");
+    assert!(last
+        .iter()
+        .all(|r| r[2] == 0.0 && (r[5] - 0.95).abs() < 1e-6));
+    assert!(
+        last.windows(2).all(|w| w[1][4] > w[0][4]),
+        "ordered left to right"
+    );
+    let frame = std::fs::read_to_string(dir.join("hydrostatic_000006.vtu")).unwrap();
+    assert!(frame.contains("Name=\"free_surface\""));
+}
+
+/// Fluid under gravity with nothing below it is allowed (it falls) but said: a warning on
+/// stderr and in `summary.json`.
+#[test]
+fn fluid_above_nothing_is_run_with_a_warning() {
+    let dir = scratch("above-nothing");
+    let case = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/cases/fluid_above_nothing.toml")
+        .display()
+        .to_string();
+    let out = isph_run(&case, &dir, &[], &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("fluid above nothing"));
+    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    let warnings = json["warnings"].as_array().unwrap();
+    assert!(warnings
+        .iter()
+        .any(|w| w.as_str().unwrap().contains("fluid above nothing")));
+}

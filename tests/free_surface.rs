@@ -156,3 +156,60 @@ fn surface_rows_make_the_pressure_matrix_non_singular() {
         .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
     assert!(err < 1e-9, "max error {err:.3e}");
 }
+
+/// The kinetic energy of the standing wave after each step of a run at `n` particles per `H`.
+fn standing_wave(n: usize, t_end: f64) -> Vec<(f64, f64)> {
+    let sets = [format!("resolution.n={n}"), format!("time.t_end={t_end}")];
+    let cfg = case("standing_wave.toml", &sets);
+    let s = setup(&cfg);
+    let rule = cfg.adaptive.expect("adaptive");
+    let mut solver = Solver::new(s.model, s.particles);
+    let mut energy = Vec::new();
+    while solver.t < cfg.t_end * (1.0 - 1e-12) {
+        solver.model.params.dt = next_step_size(&rule, &cfg, &solver);
+        solver.step().expect("step");
+        let p = &solver.particles;
+        let ke: f64 = p.vel.iter().map(|u| u[0] * u[0] + u[1] * u[1]).sum();
+        energy.push((solver.t, 0.5 * p.volume * ke));
+    }
+    energy
+}
+
+/// Times of the local minima of `e(t)`, each refined by the parabola through three steps.
+fn minima(e: &[(f64, f64)]) -> Vec<f64> {
+    e.windows(3)
+        .filter(|w| w[1].1 < w[0].1 && w[1].1 <= w[2].1)
+        .map(|w| {
+            let ((t0, a), (t1, b), (t2, c)) = (w[0], w[1], w[2]);
+            let d0 = (b - a) / (t1 - t0);
+            let d1 = (c - b) / (t2 - t1);
+            let curvature = (d1 - d0) / (0.5 * (t2 - t0));
+            0.5 * (t0 + t1) - d0 / curvature
+        })
+        .collect()
+}
+
+/// The first mode of a tank 2 long and 1 deep, amplitude 0.02: the kinetic energy vanishes
+/// twice a period, `T = 2 pi / omega`, `omega^2 = g k tanh(k H)`, `k = pi / 2` (linear theory;
+/// the amplitude's correction is of order `(k a)^2 = 1e-3`). At 20 particles per `H` over one
+/// period the measured period is within 1% of it.
+#[test]
+fn a_standing_wave_keeps_the_period_of_linear_theory() {
+    let k = std::f64::consts::FRAC_PI_2;
+    let period = 2.0 * std::f64::consts::PI / (k * k.tanh()).sqrt();
+    let e = standing_wave(20, 5.3);
+    let m = minima(&e);
+    assert_eq!(
+        m.len(),
+        2,
+        "two minima of the kinetic energy in one period: {m:?}"
+    );
+    let measured = 2.0 * (m[1] - m[0]);
+    let err = (measured - period).abs() / period;
+    assert!(
+        err < 1e-2,
+        "period {measured:.4} against {period:.4} ({err:.2e})"
+    );
+    // the first minimum falls a quarter period in
+    assert!((m[0] - 0.25 * period).abs() < 1e-2 * period, "{m:?}");
+}

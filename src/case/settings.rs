@@ -409,8 +409,16 @@ fn read_free_surface(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     })?;
     let what = "in [0, 1] (dx beyond the surface particles)";
     let offset = sec.f64("offset", Some(0.5), what, |d| (0.0..=1.0).contains(&d))?;
+    let what = "in [0, 2] (dx from a wall)";
+    let wall_contact = sec.f64("wall_contact", Some(0.0), what, |d| {
+        (0.0..=2.0).contains(&d)
+    })?;
     sec.finish()?;
-    cfg.free_surface = Some(SurfaceParams { divergence, offset });
+    cfg.free_surface = Some(SurfaceParams {
+        divergence,
+        offset,
+        wall_contact,
+    });
     cfg.flow.free_surface = true;
     Ok(())
 }

@@ -349,4 +349,47 @@ mod tests {
         assert!((l[0][0][0] - 1.0 / m).abs() < 1e-12 && l[0][0][1].abs() < 1e-12);
         assert_eq!(pos.len(), l.len());
     }
+
+    /// Well-spread moments are inverted exactly; a moment matrix of neighbours on one line
+    /// (eigenvalues 1 and 0) keeps its large direction and caps the small one at the floor.
+    #[test]
+    fn the_moment_inverse_is_exact_when_spread_and_bounded_when_collinear() {
+        let b = [[1.2, 0.3], [0.3, 0.8]];
+        let l = bounded_inverse(b);
+        let det = 1.2 * 0.8 - 0.09;
+        assert!((l[0][0] - 0.8 / det).abs() < 1e-14 && (l[0][1] + 0.3 / det).abs() < 1e-14);
+        // neighbours along the direction (1, 1) / sqrt 2 only
+        let l = bounded_inverse([[0.5, 0.5], [0.5, 0.5]]);
+        let along = [l[0][0] + l[0][1], l[1][0] + l[1][1]];
+        assert!((along[0] - 1.0).abs() < 1e-12 && (along[1] - 1.0).abs() < 1e-12);
+        let across = [l[0][0] - l[0][1], l[1][0] - l[1][1]];
+        assert!((across[0] - 1.0 / MOMENT_FLOOR).abs() < 1e-9, "{across:?}");
+    }
+
+    /// Neighbours on one line cannot fit a quadratic in two dimensions: the fit is singular
+    /// and the Shepard-normalised standard coefficients stand in.
+    #[test]
+    fn a_singular_fit_falls_back_to_normalised_standard_coefficients() {
+        let h = 0.15;
+        let kernel = CubicSpline::new(h);
+        let pos = vec![[0.5, 0.5], [0.55, 0.5], [0.45, 0.5], [0.6, 0.5], [0.4, 0.5]];
+        let domain = Domain {
+            lo: [0.0, 0.0],
+            hi: [1.0, 1.0],
+            periodic: [false, false],
+        };
+        let cells = CellList::new(pos, &domain, kernel.support());
+        let list = NeighbourList::build(&cells, 1, &kernel, |_| 0.01);
+        let row = list.row(0).to_vec();
+        assert_eq!(row.len(), 4);
+        let c = laplacian_coefficients(&list, h);
+        let others: f64 = row.iter().map(|p| 0.01 * kernel.w(p.xij[0].abs())).sum();
+        let sum = 0.01 * kernel.w(0.0) + others;
+        for (ci, p) in c.iter().zip(&row) {
+            assert!(
+                (ci + 2.0 * p.v * p.f / sum).abs() < 1e-9 * ci.abs(),
+                "{ci} {p:?}"
+            );
+        }
+    }
 }

@@ -21,6 +21,9 @@ pub struct SurfaceParams {
     /// Where `p = 0` is imposed: this many `dx` beyond the surface particle along its normal
     /// (0.5: the edge of the fluid the particle stands for; 0: at the particle, §8 as written).
     pub offset: f64,
+    /// Surface particles nearer a wall than this (in `dx`) keep the wall's condition instead of
+    /// `p = 0` (the contact point: no penetration wins).
+    pub wall_contact: f64,
 }
 
 impl Default for SurfaceParams {
@@ -28,6 +31,7 @@ impl Default for SurfaceParams {
         Self {
             divergence: 1.5,
             offset: 0.5,
+            wall_contact: 0.0,
         }
     }
 }
@@ -35,8 +39,10 @@ impl Default for SurfaceParams {
 /// The surface of one step: found on the configuration `x^n` and kept for its outer iterations.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Surface {
-    /// Surface particles (Dirichlet `phi`).
+    /// Surface particles (the detection; the `free_surface` flag of the output).
     pub on: Vec<bool>,
+    /// Surface particles away from walls: those with `p = 0` (Dirichlet `phi`).
+    pub dirichlet: Vec<bool>,
     /// Surface particles and those with one in their support (normalised kernel).
     pub near: Vec<bool>,
     /// Outward unit normal of each surface particle (zero elsewhere).
@@ -63,12 +69,67 @@ impl Surface {
                 false => [0.0; 2],
             })
             .collect();
-        Self { on, near, normal }
+        let dirichlet = on.clone();
+        Self {
+            on,
+            dirichlet,
+            near,
+            normal,
+        }
     }
 
     /// Number of surface particles.
     pub fn count(&self) -> usize {
         self.on.iter().filter(|&&s| s).count()
+    }
+
+    /// Surface particles for which `near_wall(i)` holds keep the wall's condition (no `p = 0`),
+    /// unless that leaves a group of particles (connected through fluid neighbours in `list`)
+    /// with no `p = 0` anywhere in or next to it: a drop or a film against a wall would then
+    /// have a singular pressure system, and its surface particles keep `p = 0`.
+    pub fn exclude_wall_contacts(
+        &mut self,
+        list: &NeighbourList,
+        near_wall: impl Fn(usize) -> bool,
+    ) {
+        let excluded: Vec<usize> = (0..self.on.len())
+            .filter(|&i| self.dirichlet[i] && near_wall(i))
+            .collect();
+        for &i in &excluded {
+            self.dirichlet[i] = false;
+        }
+        let n = self.on.len();
+        let mut group = vec![usize::MAX; n];
+        for seed in excluded {
+            if group[seed] != usize::MAX {
+                continue;
+            }
+            // the particles without p = 0 connected to this one, and whether p = 0 touches them
+            let (mut members, mut stack, mut anchored) = (Vec::new(), vec![seed], false);
+            group[seed] = seed;
+            while let Some(i) = stack.pop() {
+                members.push(i);
+                for p in list.row(i).iter().filter(|p| (p.j as usize) < n) {
+                    let j = p.j as usize;
+                    if self.dirichlet[j] {
+                        anchored = true;
+                    } else if group[j] == usize::MAX {
+                        group[j] = seed;
+                        stack.push(j);
+                    }
+                }
+            }
+            if !anchored {
+                for i in members.into_iter().filter(|&i| self.on[i]) {
+                    self.dirichlet[i] = true;
+                }
+            }
+        }
+    }
+
+    /// Number of particles with `p = 0` imposed.
+    pub fn dirichlet_count(&self) -> usize {
+        self.dirichlet.iter().filter(|&&s| s).count()
     }
 }
 
@@ -174,6 +235,7 @@ mod tests {
     use super::*;
     use crate::geometry::cells::CellList;
     use crate::geometry::domain::Domain;
+    use crate::sph::neighbourhood::Neighbourhood;
 
     /// A 20 x 12 block of lattice particles in open space: the outer ring is the surface, the
     /// inside is not, and `div r` is 2 (to the lattice moment) in the interior.
@@ -224,5 +286,74 @@ mod tests {
             }
             assert_eq!(surface[k], ring, "particle ({i}, {j}), div r = {}", div[k]);
         }
+    }
+
+    fn open_block(nx: usize, ny: usize, dx: f64) -> Neighbourhood {
+        let pos: Vec<[f64; 2]> = (0..nx * ny)
+            .map(|k| [((k % nx) as f64 + 0.5) * dx, ((k / nx) as f64 + 0.5) * dx])
+            .collect();
+        let domain = Domain {
+            lo: [-1.0, -1.0],
+            hi: [2.0, 2.0],
+            periodic: [false, false],
+        };
+        let kernel = CubicSpline::new(1.5470663 * dx);
+        let mirror = crate::boundary::tangents::ImageMethod::Mirror;
+        Neighbourhood::new(pos, &domain, &[], &mirror, &kernel, dx * dx)
+    }
+
+    /// §8's normalised kernel: on the rows near the surface the standard coefficients
+    /// `-2 V F` are divided by the row's kernel sum (below 1 there), elsewhere unchanged; the
+    /// corrected operators are left alone.
+    #[test]
+    fn near_the_surface_the_laplacian_is_divided_by_the_kernel_sum() {
+        let conf = open_block(14, 10, 0.05);
+        let surface = Surface::find(&conf.list, conf.kernel(), SurfaceParams::default());
+        let c = normalised_laplacian(&conf, Operators::Standard, &surface.near).expect("some");
+        let sums = kernel_sums(&conf.list, conf.kernel(), conf.volume_of_fluid());
+        let (mut near, mut far) = (0, 0);
+        for i in 0..conf.n() {
+            let start = conf.list.row_start(i);
+            for (k, p) in conf.list.row(i).iter().enumerate() {
+                let plain = -2.0 * p.v * p.f;
+                let want = if surface.near[i] {
+                    plain / sums[i]
+                } else {
+                    plain
+                };
+                assert!((c[start + k] - want).abs() <= 1e-14 * plain.abs());
+            }
+            if surface.on[i] {
+                assert!(sums[i] < 0.9, "cut support at {i}: {}", sums[i]);
+            }
+            if surface.near[i] {
+                near += 1;
+            } else {
+                far += 1;
+                assert!(
+                    (sums[i] - 1.0).abs() < 0.02,
+                    "full support at {i}: {}",
+                    sums[i]
+                );
+            }
+        }
+        assert!(near > 0 && far > 0);
+        assert!(normalised_laplacian(&conf, Operators::Corrected, &surface.near).is_none());
+    }
+
+    /// Surface particles near a wall lose `p = 0` unless their group would be left with no
+    /// `p = 0` at all: the block keeps it on the rest of its surface, a lone pair keeps it.
+    #[test]
+    fn wall_contacts_keep_p_zero_only_where_a_group_needs_it() {
+        let conf = open_block(14, 10, 0.05);
+        let mut s = Surface::find(&conf.list, conf.kernel(), SurfaceParams::default());
+        let all = s.dirichlet_count();
+        // the bottom row "touches a wall"
+        s.exclude_wall_contacts(&conf.list, |i| conf.pos[i][1] < 0.05);
+        assert_eq!(s.dirichlet_count(), all - 14);
+        // every particle "touches a wall": the block has no p = 0 left, so it keeps its own
+        let mut s = Surface::find(&conf.list, conf.kernel(), SurfaceParams::default());
+        s.exclude_wall_contacts(&conf.list, |_| true);
+        assert_eq!(s.dirichlet_count(), all);
     }
 }

@@ -220,11 +220,19 @@ impl Projection<'_> {
             .zip(&sys.rhs_shift)
             .map(|(d, s)| -d / dt + s)
             .collect();
-        let fixed = surface_potential(m, &conf.pos, start, div);
+        let mut fixed = surface_potential(m, &conf.pos, start, div);
+        // a particle left with no fluid neighbour during the step (a drop flung off) has an
+        // empty row: it is free-surface fluid, p = 0 (its value as if on the surface)
+        if let Some(f) = fixed.as_mut() {
+            for (i, slot) in f.iter_mut().enumerate() {
+                if slot.is_none() && matrix.get(i, i) == 0.0 {
+                    *slot = surface_value(m, &conf.pos, start, div, i);
+                }
+            }
+        }
         let dirichlet = fixed
             .as_ref()
             .map_or(0, |f| matrix.impose_dirichlet(f, &mut rhs));
-        self.stats.surface_particles = dirichlet;
         if dirichlet == 0 && Neighbourhood::phi_is_singular(&m.boundaries) {
             subtract_mean(&mut rhs);
             matrix.add_to_diagonal(0, 1.0);
@@ -265,7 +273,10 @@ impl Projection<'_> {
                 big_p + m.gravity_pressure(pos[i])
             })
             .collect();
-        let fixed = start.surface.as_ref().is_some_and(|s| s.count() > 0);
+        let fixed = start
+            .surface
+            .as_ref()
+            .is_some_and(|s| s.dirichlet_count() > 0);
         if !fixed && Neighbourhood::phi_is_singular(&self.model.boundaries) {
             subtract_mean(&mut p);
         }
@@ -356,22 +367,30 @@ fn surface_potential(
     div: &[f64],
 ) -> Option<Vec<Option<f64>>> {
     let surface = start.surface.as_ref()?;
-    let delta = m.free_surface.map_or(0.0, |f| f.offset) * m.dx;
-    let q = start.q.as_deref();
-    let value = |i: usize| {
-        let q_i = q.map_or(0.0, |q| q[i]);
-        let n = surface.normal[i];
-        let edge = [pos[i][0] + delta * n[0], pos[i][1] + delta * n[1]];
-        (0.5 * div[i] - q_i - m.gravity_pressure(edge)) / m.re
-    };
     Some(
-        surface
-            .on
-            .iter()
-            .enumerate()
-            .map(|(i, &on)| on.then(|| value(i)))
+        (0..surface.dirichlet.len())
+            .map(|i| match surface.dirichlet[i] {
+                true => surface_value(m, pos, start, div, i),
+                false => None,
+            })
             .collect(),
     )
+}
+
+/// The §8 value of `phi` at particle `i` (see [`surface_potential`]).
+fn surface_value(
+    m: &Model,
+    pos: &[[f64; 2]],
+    start: &StepStart,
+    div: &[f64],
+    i: usize,
+) -> Option<f64> {
+    let surface = start.surface.as_ref()?;
+    let delta = m.free_surface.map_or(0.0, |f| f.offset) * m.dx;
+    let q_i = start.q.as_deref().map_or(0.0, |q| q[i]);
+    let n = surface.normal[i];
+    let edge = [pos[i][0] + delta * n[0], pos[i][1] + delta * n[1]];
+    Some((0.5 * div[i] - q_i - m.gravity_pressure(edge)) / m.re)
 }
 
 fn subtract_mean(v: &mut [f64]) {

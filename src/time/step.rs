@@ -316,7 +316,10 @@ impl Solver {
         let m = &self.model;
         let surface = m.free_surface.map(|params| {
             self.timings.time(Phase::Neighbours, || {
-                Surface::find(&conf_n.list, &m.kernel, params)
+                let mut s = Surface::find(&conf_n.list, &m.kernel, params);
+                let reach = params.wall_contact * m.dx;
+                s.exclude_wall_contacts(&conf_n.list, |i| near_wall(m, conf_n.pos[i], reach));
+                s
             })
         });
         let rhs0 = self.explicit_rhs(conf_n, surface.as_ref());
@@ -425,6 +428,16 @@ impl Solver {
         stats.position_iterations += 1;
         stats.broyden_iterations = stats.broyden_iterations.max(update.max_iterations);
         Ok(update.pos)
+    }
+}
+
+/// True when `p` is nearer a wall than `reach` (marker tangents, or straight boundary lines).
+fn near_wall(m: &Model, p: [f64; 2], reach: f64) -> bool {
+    match &m.images {
+        ImageMethod::Tangents(walls) => walls
+            .wall_distance(p, reach + m.kernel.support())
+            .is_some_and(|(d, _)| d < reach),
+        ImageMethod::Mirror => m.boundaries.iter().any(|b| b.inside_distance(p) < reach),
     }
 }
 
