@@ -312,7 +312,7 @@ mod tests {
         let c = normalised_laplacian(&conf, Operators::Standard, &surface.near).expect("some");
         let sums = kernel_sums(&conf.list, conf.kernel(), conf.volume_of_fluid());
         let (mut near, mut far) = (0, 0);
-        for i in 0..conf.n() {
+        for (i, &sum) in sums.iter().enumerate() {
             let start = conf.list.row_start(i);
             for (k, p) in conf.list.row(i).iter().enumerate() {
                 let plain = -2.0 * p.v * p.f;
@@ -324,7 +324,7 @@ mod tests {
                 assert!((c[start + k] - want).abs() <= 1e-14 * plain.abs());
             }
             if surface.on[i] {
-                assert!(sums[i] < 0.9, "cut support at {i}: {}", sums[i]);
+                assert!(sum < 0.9, "cut support at {i}: {sum}");
             }
             if surface.near[i] {
                 near += 1;
