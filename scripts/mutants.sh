@@ -1,18 +1,26 @@
 #!/usr/bin/env bash
 # Hand-made mutations of the solver core (issue 6 §5): each breaks one equation; the default
 # test suite must fail on every one. Runs in a scratch git worktree; prints a table.
-#   scripts/mutants.sh [WORKTREE_DIR]
+#   scripts/mutants.sh [WORKTREE_DIR] [NAME_REGEX [CARGO_TEST_ARGS...]]
+# (a name filter runs only the matching mutations; test arguments narrow the suite, e.g.
+#  scripts/mutants.sh /tmp/m 'surface|gravity' --test free_surface)
 set -uo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 work="${1:-/tmp/isph-mutants}"
+filter="${2:-.}"
+test_args=("${@:3}")
 rm -rf "$work"; git -C "$repo" worktree prune
 git -C "$repo" worktree add --detach "$work" HEAD >/dev/null
 cd "$work"
 # name | file | perl substitution (applied once per line that matches)
 mutations=(
   "skip the phi solve (u^{n+1} = u*)|src/time/projection.rs|s/let vel = self.corrected_velocity\(&ustar, &phi, &phi_vals\)\?;/let vel = self.corrected_velocity(&ustar, &vec![0.0; phi.len()], &phi_vals)?;/"
-  "p^{n+1/2} = 0|src/time/projection.rs|s/let pressure = self.pressure\(start.q.as_deref\(\), &phi, &div\);/let pressure = vec![0.0; phi.len()];/"
-  "PMII with q = 0|src/time/step.rs|s/\.then\(\|\| self\.particles\.pressure\.clone\(\)\)/.then(|| vec![0.0; self.particles.pressure.len()])/"
+  "p^{n+1/2} = 0|src/time/projection.rs|s/let pressure = self.pressure\(start, &phi, &div\);/let pressure = vec![0.0; phi.len()];/"
+  "PMII with q = 0|src/time/step.rs|s/\.map\(\|\(q, x\)\| q - self\.model\.gravity_pressure\(\*x\)\)/.map(|(q, _x)| 0.0 * q)/"
+  "free surface: no Dirichlet rows (pinned instead)|src/time/projection.rs|s/\.map_or\(0, \|f\| matrix\.impose_dirichlet\(f, &mut rhs\)\);/.map_or(0, |_f| 0);/"
+  "free surface: gravity left out of the pressure|src/time/projection.rs|s/big_p \+ m\.gravity_pressure\(pos\[i\]\)/big_p/"
+  "free surface: p = 0 at the particle, not the fluid's edge|src/time/projection.rs|s/let delta = m\.free_surface\.map_or\(0\.0, \|f\| f\.offset\) \* m\.dx;/let delta = 0.0;/"
+  "free surface: no umbrella scan|src/sph/free_surface.rs|s/umbrella_is_empty\(list, i, n, kernel\.h\(\)\)/true/"
   "drop the wall term dt dphi~/dtau (§8)|src/time/projection.rs|s/Vec2::from\(start\.dt_gphi\[p\]\)/Vec2::default()/"
   "one outer position iteration only|src/time/step.rs|s/if change <= self\.model\.params\.position_tolerance \* dx \{/if true {/"
   "PMII grad q on x^{n+1} only (no path midpoint)|src/time/projection.rs|s/\.map\(\|\(a, b\)\| \[0\.5 \* \(a\[0\] \+ b\[0\]\), 0\.5 \* \(a\[1\] \+ b\[1\]\)\]\)/.map(|(a, _b)| [a[0], a[1]])/"
@@ -30,13 +38,14 @@ mutations=(
 printf '| mutation | applied | suite | failing tests |\n|---|---|---|---|\n'
 for m in "${mutations[@]}"; do
   IFS='|' read -r name file sub <<<"$m"
+  grep -Eq "$filter" <<<"$name" || continue
   git checkout -q -- .
   before=$(md5sum "$file")
   perl -pi -e "$sub" "$file"
   if [ "$before" = "$(md5sum "$file")" ]; then
     printf '| %s | NO (pattern not found) | - | - |\n' "$name"; continue
   fi
-  log=$(cargo test --release --no-fail-fast 2>&1)
+  log=$(cargo test --release --no-fail-fast "${test_args[@]}" 2>&1)
   failed=$(grep -E '^test .* FAILED$' <<<"$log" | sed -E 's/^test (.*) \.\.\. FAILED$/\1/' | tr '\n' ' ')
   if grep -q "could not compile" <<<"$log"; then
     printf '| %s | yes | does not compile | - |\n' "$name"

@@ -33,7 +33,13 @@ struct Rest {
 
 /// The tank at `n` particles per `H` for `t_end` (units `sqrt(H / g)`).
 fn hydrostatic(n: usize, t_end: f64) -> Rest {
-    let sets = [format!("resolution.n={n}"), format!("time.t_end={t_end}")];
+    hydrostatic_with(n, t_end, &[])
+}
+
+/// [`hydrostatic`] with more `--set` overrides.
+fn hydrostatic_with(n: usize, t_end: f64, more: &[&str]) -> Rest {
+    let mut sets = vec![format!("resolution.n={n}"), format!("time.t_end={t_end}")];
+    sets.extend(more.iter().map(|s| s.to_string()));
     let cfg = case("hydrostatic.toml", &sets);
     let s = setup(&cfg);
     let rule = cfg.adaptive.expect("free-surface cases adapt their step");
@@ -98,6 +104,32 @@ fn hydrostatic_study() {
         );
         assert!(r.max_speed <= 1e-3 && r.pressure_error <= 1e-2);
         assert_eq!(r.false_surface + r.missed_surface, 0);
+    }
+}
+
+/// `p = 0` at the surface particles themselves (`free_surface.offset = 0`, §8 as written) puts
+/// the surface half a spacing too low: the whole tank's pressure is short by `rho g dx / 2`, an
+/// RMS error of exactly `1 / (2N)` of `rho g H`, first order. Measured at N = 10, 20, 40.
+#[test]
+fn the_surface_at_the_particles_is_half_a_spacing_low_first_order() {
+    let mut errors = Vec::new();
+    for n in [10, 20, 40] {
+        let r = hydrostatic_with(n, 1.0, &["free_surface.offset=0"]);
+        let expected = 0.5 / n as f64;
+        assert!(
+            (r.pressure_error - expected).abs() < 0.05 * expected,
+            "N = {n}: {:.4e} against {expected:.4e}",
+            r.pressure_error
+        );
+        println!(
+            "N = {n}: RMS p error {:.4e} (1 / 2N = {expected:.4e})",
+            r.pressure_error
+        );
+        errors.push(r.pressure_error);
+    }
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!((order - 1.0).abs() < 0.05, "order {order:.3}");
     }
 }
 
