@@ -288,6 +288,44 @@ mod tests {
         }
     }
 
+    /// A dilated, slightly disordered lattice (spacing 1.25 dx, volume dx^2: `div r` about 1.3
+    /// everywhere) is below the threshold but not a surface inside: the umbrella scan finds
+    /// neighbours in every direction, so only its outer ring is flagged.
+    #[test]
+    fn the_umbrella_scan_keeps_a_dilated_interior_off_the_surface() {
+        let (n, dx) = (16usize, 0.05);
+        let s = 1.25 * dx;
+        let shake = |k: usize, a: usize| {
+            0.05 * s * ((((k * 7919 + a * 104_729) % 997) as f64 / 498.5) - 1.0)
+        };
+        let pos: Vec<[f64; 2]> = (0..n * n)
+            .map(|k| {
+                [
+                    ((k % n) as f64 + 0.5) * s + shake(k, 0),
+                    ((k / n) as f64 + 0.5) * s + shake(k, 1),
+                ]
+            })
+            .collect();
+        let domain = Domain {
+            lo: [-1.0, -1.0],
+            hi: [3.0, 3.0],
+            periodic: [false, false],
+        };
+        let kernel = CubicSpline::new(1.5470663 * dx);
+        let cells = CellList::new(pos.clone(), &domain, kernel.support());
+        let list = NeighbourList::build(&cells, pos.len(), &kernel, |_| dx * dx);
+        let div = position_divergence(&list);
+        let surface = detect(&list, &kernel, SurfaceParams::default());
+        for k in 0..n * n {
+            let (i, j) = (k % n, k / n);
+            let ring = i == 0 || j == 0 || i + 1 == n || j + 1 == n;
+            if !ring {
+                assert!(div[k] < 1.5, "div r = {} at ({i}, {j})", div[k]);
+            }
+            assert_eq!(surface[k], ring, "particle ({i}, {j}), div r = {}", div[k]);
+        }
+    }
+
     fn open_block(nx: usize, ny: usize, dx: f64) -> Neighbourhood {
         let pos: Vec<[f64; 2]> = (0..nx * ny)
             .map(|k| [((k % nx) as f64 + 0.5) * dx, ((k / nx) as f64 + 0.5) * dx])
