@@ -250,25 +250,38 @@ mod tests {
         block(0.1);
     }
 
-    fn block(jitter: f64) {
-        let (nx, ny, dx) = (20usize, 12usize, 0.05);
+    /// An `nx x ny` lattice of spacing `s` from the origin, each node moved by up to
+    /// `jitter s` (fixed pattern), and its neighbour list with volume `dx^2`, `h = 1.547 dx`.
+    fn lattice(
+        nx: usize,
+        ny: usize,
+        s: f64,
+        jitter: f64,
+        dx: f64,
+    ) -> (Vec<[f64; 2]>, NeighbourList, CubicSpline) {
         let shake = |k: usize, a: usize| {
-            jitter * dx * ((((k * 7919 + a * 104_729) % 997) as f64 / 498.5) - 1.0)
+            jitter * s * ((((k * 7919 + a * 104_729) % 997) as f64 / 498.5) - 1.0)
         };
         let pos: Vec<[f64; 2]> = (0..nx * ny)
             .map(|k| {
-                let x = ((k % nx) as f64 + 0.5) * dx + shake(k, 0);
-                [x, ((k / nx) as f64 + 0.5) * dx + shake(k, 1)]
+                let x = ((k % nx) as f64 + 0.5) * s + shake(k, 0);
+                [x, ((k / nx) as f64 + 0.5) * s + shake(k, 1)]
             })
             .collect();
         let kernel = CubicSpline::new(1.5470663 * dx);
         let domain = Domain {
             lo: [-1.0, -1.0],
-            hi: [2.0, 2.0],
+            hi: [3.0, 3.0],
             periodic: [false, false],
         };
         let cells = CellList::new(pos.clone(), &domain, kernel.support());
         let list = NeighbourList::build(&cells, pos.len(), &kernel, |_| dx * dx);
+        (pos, list, kernel)
+    }
+
+    fn block(jitter: f64) {
+        let (nx, ny, dx) = (20usize, 12usize, 0.05);
+        let (_, list, kernel) = lattice(nx, ny, dx, jitter, dx);
         let div = position_divergence(&list);
         let surface = detect(&list, &kernel, SurfaceParams::default());
         for k in 0..nx * ny {
@@ -294,26 +307,7 @@ mod tests {
     #[test]
     fn the_umbrella_scan_keeps_a_dilated_interior_off_the_surface() {
         let (n, dx) = (16usize, 0.05);
-        let s = 1.25 * dx;
-        let shake = |k: usize, a: usize| {
-            0.05 * s * ((((k * 7919 + a * 104_729) % 997) as f64 / 498.5) - 1.0)
-        };
-        let pos: Vec<[f64; 2]> = (0..n * n)
-            .map(|k| {
-                [
-                    ((k % n) as f64 + 0.5) * s + shake(k, 0),
-                    ((k / n) as f64 + 0.5) * s + shake(k, 1),
-                ]
-            })
-            .collect();
-        let domain = Domain {
-            lo: [-1.0, -1.0],
-            hi: [3.0, 3.0],
-            periodic: [false, false],
-        };
-        let kernel = CubicSpline::new(1.5470663 * dx);
-        let cells = CellList::new(pos.clone(), &domain, kernel.support());
-        let list = NeighbourList::build(&cells, pos.len(), &kernel, |_| dx * dx);
+        let (_, list, kernel) = lattice(n, n, 1.25 * dx, 0.05, dx);
         let div = position_divergence(&list);
         let surface = detect(&list, &kernel, SurfaceParams::default());
         for k in 0..n * n {
