@@ -107,6 +107,20 @@ fn hydrostatic_study() {
     }
 }
 
+/// PMII (`q = P^{n-1/2}`, the surface's `phi = ((1/2) div u* - q) / Re - g . (x + delta n)`):
+/// the tank stays at rest with the hydrostatic pressure as with PMIII.
+#[test]
+fn pmii_keeps_water_at_rest_with_hydrostatic_pressure() {
+    let rest = hydrostatic_with(20, 4.0, &["time.scheme=\"pmii\""]);
+    assert!(rest.max_speed <= 1e-3, "max speed {:.3e}", rest.max_speed);
+    assert!(
+        rest.pressure_error <= 1e-2,
+        "pressure error {:.3e}",
+        rest.pressure_error
+    );
+    assert_eq!(rest.false_surface + rest.missed_surface, 0);
+}
+
 /// `p = 0` at the surface particles themselves (`free_surface.offset = 0`, §8 as written) puts
 /// the surface half a spacing too low: the whole tank's pressure is short by `rho g dx / 2`, an
 /// RMS error of exactly `1 / (2N)` of `rho g H`, first order. Measured at N = 10, 20, 40.

@@ -324,14 +324,19 @@ impl Solver {
         });
         let rhs0 = self.explicit_rhs(conf_n, surface.as_ref());
         let dt_gphi = self.scaled_phi_gradient(conf_n, self.model.params.dt);
-        // PMII: q = P^{n-1/2}, the pressure without its gravity part (model.gravity)
-        let q = (self.model.params.scheme == Scheme::Pmii).then(|| {
-            let p = &self.particles;
-            p.pressure
+        // PMII: q = P^{n-1/2}, the pressure without its gravity part (model.gravity); before
+        // the first step, a pressure that was not given (zero) is P^{-1/2} = 0 (§2's
+        // p^{-1/2} = 0 for the variable the projection solves for)
+        let p = &self.particles;
+        let unknown = self.steps == 0 && p.pressure.iter().all(|&v| v == 0.0);
+        let q = (self.model.params.scheme == Scheme::Pmii).then(|| match unknown {
+            true => vec![0.0; p.len()],
+            false => p
+                .pressure
                 .iter()
                 .zip(&p.pos)
                 .map(|(q, x)| q - self.model.gravity_pressure(*x))
-                .collect::<Vec<f64>>()
+                .collect::<Vec<f64>>(),
         });
         // grad q on configuration n: with grad q on x^{n+1} it makes grad q at the midpoint
         let grad_q_n = q.as_ref().map(|q| {
