@@ -124,6 +124,9 @@ pub struct Summary {
     pub froude: Option<f64>,
     /// Outer iterations that stopped contracting and halved the under-relaxation (§6).
     pub relaxed_iterations: usize,
+    /// Particles near the surface given `p = 0` for a negative pressure, over the run
+    /// (`free_surface.positive_pressure`).
+    pub positivity_fixes: usize,
     /// Largest number of free-surface particles in a step (0 without a free surface).
     pub surface_particles: usize,
     /// What the case set-up warned about (also printed).
@@ -595,6 +598,7 @@ fn summarize(
         froude: cfg.froude(),
         surface_particles: total.surface_particles,
         relaxed_iterations: total.relaxed_iterations,
+        positivity_fixes: total.positivity_fixes,
         warnings: cfg.warnings.clone(),
         t_end: solver.t,
         velocity_error: errors.map(|e| e.velocity),
@@ -667,6 +671,7 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
     total.resorts += st.resorts;
     total.surface_particles = total.surface_particles.max(st.surface_particles);
     total.relaxed_iterations += st.relaxed_iterations;
+    total.positivity_fixes += st.positivity_fixes;
 }
 
 fn progress_bar(n: usize, done: usize) -> indicatif::ProgressBar {

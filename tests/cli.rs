@@ -595,3 +595,27 @@ fn fluid_above_nothing_is_run_with_a_warning() {
         .iter()
         .any(|w| w.as_str().unwrap().contains("fluid above nothing")));
 }
+
+/// `free_surface.positive_pressure`: near the surface a negative pressure becomes `p = 0` and
+/// the system is solved again; the dam break at N = 20 needs it from about t = 1.2 on, and
+/// with the option off nothing is changed.
+#[test]
+fn positive_pressure_fixes_are_counted_only_when_asked() {
+    let case = case_path("dam_break.toml");
+    let count = |on: bool| {
+        let dir = scratch(&format!("positivity-{on}"));
+        let set = format!("free_surface.positive_pressure={on}");
+        let sets = ["resolution.n=20", "time.t_end=1.4", set.as_str()];
+        let out = isph_run(&case, &dir, &sets, &[]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+        let json: serde_json::Value = serde_json::from_str(&summary).unwrap();
+        json["positivity_fixes"].as_u64().unwrap()
+    };
+    assert!(count(true) > 0);
+    assert_eq!(count(false), 0);
+}

@@ -413,11 +413,13 @@ fn read_free_surface(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let wall_contact = sec.f64("wall_contact", Some(0.0), what, |d| {
         (0.0..=2.0).contains(&d)
     })?;
+    let positive_pressure = sec.bool("positive_pressure", false)?;
     sec.finish()?;
     cfg.free_surface = Some(SurfaceParams {
         divergence,
         offset,
         wall_contact,
+        positive_pressure,
     });
     cfg.flow.free_surface = true;
     Ok(())

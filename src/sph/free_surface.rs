@@ -24,6 +24,9 @@ pub struct SurfaceParams {
     /// Surface particles nearer a wall than this (in `dx`) keep the wall's condition instead of
     /// `p = 0` (the contact point: no penetration wins).
     pub wall_contact: f64,
+    /// Near the surface `p >= 0`: particles whose pressure comes out negative get `p = 0` and
+    /// the pressure is solved again (`free_surface.positive_pressure`).
+    pub positive_pressure: bool,
 }
 
 impl Default for SurfaceParams {
@@ -32,6 +35,7 @@ impl Default for SurfaceParams {
             divergence: 1.5,
             offset: 0.5,
             wall_contact: 0.0,
+            positive_pressure: false,
         }
     }
 }

@@ -148,6 +148,9 @@ pub struct StepStats {
     /// Outer iterations that did not contract and halved the under-relaxation (§6).
     #[serde(default)]
     pub relaxed_iterations: usize,
+    /// Particles near the free surface given `p = 0` because their pressure came out negative.
+    #[serde(default)]
+    pub positivity_fixes: usize,
 }
 
 /// The body force `f` of (5.1) (dimensionless).

@@ -16,6 +16,9 @@ use crate::timings::{Phase, Timings};
 /// Preconditioner slot of the pressure system (0 and 1 are the velocity components).
 const PRESSURE: usize = 2;
 
+/// At most this many re-solves for `p >= 0` near the free surface per projection.
+const MAX_POSITIVITY_PASSES: usize = 4;
+
 /// What the step knows at `t^n`, shared by all outer iterations.
 pub(crate) struct StepStart {
     /// Right side of (5.1) without images: `u^n + (dt/2Re) lap u^n + dt f`, per component.
@@ -230,18 +233,47 @@ impl Projection<'_> {
                 }
             }
         }
-        let dirichlet = fixed
-            .as_ref()
-            .map_or(0, |f| matrix.impose_dirichlet(f, &mut rhs));
-        if dirichlet == 0 && Neighbourhood::phi_is_singular(&m.boundaries) {
-            subtract_mean(&mut rhs);
-            matrix.add_to_diagonal(0, 1.0);
+        let Some(mut fixed) = fixed else {
+            if Neighbourhood::phi_is_singular(&m.boundaries) {
+                subtract_mean(&mut rhs);
+                matrix.add_to_diagonal(0, 1.0);
+            }
+            self.solve_pressure(&matrix, &rhs, &mut phi)?;
+            return Ok(phi);
+        };
+        // §8 with p >= 0: a particle near the surface whose pressure comes out negative is
+        // free-surface fluid too (p = 0 there), and the system is solved again
+        let near = &start.surface.as_ref().expect("a surface").near;
+        for _ in 0..=MAX_POSITIVITY_PASSES {
+            let (mut a, mut b) = (matrix.clone(), rhs.clone());
+            a.impose_dirichlet(&fixed, &mut b);
+            self.solve_pressure(&a, &b, &mut phi)?;
+            if !m.free_surface.is_some_and(|f| f.positive_pressure) {
+                break;
+            }
+            let p = self.pressure(start, &phi, div);
+            let negative: Vec<usize> = (0..phi.len())
+                .filter(|&i| near[i] && fixed[i].is_none() && p[i] < 0.0)
+                .collect();
+            if negative.is_empty() {
+                break;
+            }
+            self.stats.positivity_fixes += negative.len();
+            for i in negative {
+                fixed[i] = Some(
+                    (0.5 * div[i] - start.q.as_deref().map_or(0.0, |q| q[i])) / m.re
+                        - m.gravity[0] * conf.pos[i][0]
+                        - m.gravity[1] * conf.pos[i][1],
+                );
+            }
         }
-        self.stats.pressure_iterations +=
-            self.solve(&matrix, &rhs, &mut phi, PRESSURE, "pressure")?;
-        self.stats.pressure_solves += 1;
-        check_finite(self.step, "phi", 1, phi.iter().copied())?;
         Ok(phi)
+    }
+
+    fn solve_pressure(&mut self, a: &Csr, b: &[f64], phi: &mut [f64]) -> Result<()> {
+        self.stats.pressure_iterations += self.solve(a, b, phi, PRESSURE, "pressure")?;
+        self.stats.pressure_solves += 1;
+        check_finite(self.step, "phi", 1, phi.iter().copied())
     }
 
     fn corrected_velocity(
