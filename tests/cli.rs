@@ -30,6 +30,12 @@ fn case_path(name: &str) -> String {
         .to_string()
 }
 
+/// The `summary.json` a run wrote in `dir`.
+fn summary_of(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("isph-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -159,8 +165,7 @@ fn a_run_writes_summary_profile_and_paraview_series() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
-    let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    let v = summary_of(&dir);
     for key in [
         "case",
         "scheme",
@@ -588,8 +593,7 @@ fn fluid_above_nothing_is_run_with_a_warning() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("fluid above nothing"));
-    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
-    let json: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    let json = summary_of(&dir);
     let warnings = json["warnings"].as_array().unwrap();
     assert!(warnings
         .iter()
@@ -612,9 +616,7 @@ fn positive_pressure_fixes_are_counted_only_when_asked() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
-        let json: serde_json::Value = serde_json::from_str(&summary).unwrap();
-        json["positivity_fixes"].as_u64().unwrap()
+        summary_of(&dir)["positivity_fixes"].as_u64().unwrap()
     };
     assert!(count(true) > 0);
     assert_eq!(count(false), 0);
