@@ -20,7 +20,7 @@ mutations=(
   "free surface: no Dirichlet rows (pinned instead)|src/time/projection.rs|s/\.map_or\(0, \|f\| matrix\.impose_dirichlet\(f, &mut rhs\)\);/.map_or(0, |_f| 0);/"
   "free surface: gravity left out of the pressure|src/time/projection.rs|s/big_p \+ m\.gravity_pressure\(pos\[i\]\)/big_p/"
   "free surface: p = 0 at the particle, not the fluid's edge|src/time/projection.rs|s/let delta = m\.free_surface\.map_or\(0\.0, \|f\| f\.offset\) \* m\.dx;/let delta = 0.0;/"
-  "free surface: no umbrella scan|src/sph/free_surface.rs|s/umbrella_is_empty\(list, i, n, kernel\.h\(\)\)/true/"
+  "free surface: no umbrella scan|src/sph/free_surface.rs|s/umbrella_is_empty\(list, i, \*n, kernel\.h\(\)\)/true/"
   "drop the wall term dt dphi~/dtau (§8)|src/time/projection.rs|s/Vec2::from\(start\.dt_gphi\[p\]\)/Vec2::default()/"
   "one outer position iteration only|src/time/step.rs|s/if change <= self\.model\.params\.position_tolerance \* dx \{/if true {/"
   "PMII grad q on x^{n+1} only (no path midpoint)|src/time/projection.rs|s/\.map\(\|\(a, b\)\| \[0\.5 \* \(a\[0\] \+ b\[0\]\), 0\.5 \* \(a\[1\] \+ b\[1\]\)\]\)/.map(|(a, _b)| [a[0], a[1]])/"

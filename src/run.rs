@@ -122,8 +122,6 @@ pub struct Summary {
     pub gravity: f64,
     /// Froude number `U / sqrt(g H)` (absent without gravity).
     pub froude: Option<f64>,
-    /// Outer iterations that stopped contracting and halved the under-relaxation (§6).
-    pub relaxed_iterations: usize,
     /// Particles near the surface given `p = 0` for a negative pressure, over the run
     /// (`free_surface.positive_pressure`).
     pub positivity_fixes: usize,
@@ -304,14 +302,16 @@ impl Writer {
 
     /// A ParaView frame, the error history so far and the restart file.
     fn frame(&mut self, cfg: &CaseSettings, solver: &Solver, totals: &StepStats) -> Result<()> {
-        let scaled = self.scales.particles(&solver.particles);
+        // the particles in output units, copied only when a frame or the surface needs them
+        let scaled = (self.series.is_some() || self.surface.is_some())
+            .then(|| self.scales.particles(&solver.particles));
         let t = solver.t * self.scales.time;
-        if let Some(ser) = self.series.as_mut() {
-            ser.write(solver.steps, t, &scaled)?;
+        if let (Some(ser), Some(scaled)) = (self.series.as_mut(), &scaled) {
+            ser.write(solver.steps, t, scaled)?;
         }
-        if let Some(csv) = self.surface.as_mut() {
+        if let (Some(csv), Some(scaled)) = (self.surface.as_mut(), &scaled) {
             let reach = solver.model.kernel.support() * self.scales.length;
-            csv.push_str(&surface_rows(solver.steps, t, &scaled, reach));
+            csv.push_str(&surface_rows(solver.steps, t, scaled, reach));
             write_atomic(&self.dir.join("surface.csv"), csv.as_bytes())?;
         }
         if !self.history.is_empty() {
@@ -597,7 +597,6 @@ fn summarize(
         gravity: cfg.gravity,
         froude: cfg.froude(),
         surface_particles: total.surface_particles,
-        relaxed_iterations: total.relaxed_iterations,
         positivity_fixes: total.positivity_fixes,
         warnings: cfg.warnings.clone(),
         t_end: solver.t,
@@ -670,7 +669,6 @@ fn accumulate(total: &mut StepStats, st: &StepStats) {
     total.preconditioner_builds += st.preconditioner_builds;
     total.resorts += st.resorts;
     total.surface_particles = total.surface_particles.max(st.surface_particles);
-    total.relaxed_iterations += st.relaxed_iterations;
     total.positivity_fixes += st.positivity_fixes;
 }
 

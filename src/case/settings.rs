@@ -381,7 +381,7 @@ fn free_surface_warnings(cfg: &CaseSettings) -> Vec<String> {
         w.push(
             "free surface with kernel.operators = \"standard\": the symmetric gradient of §4 is \
              not consistent where the surface cuts the support (spurious surface acceleration \
-             of order phi / h); \"corrected\" is"
+             of order phi / h): use \"corrected\" or \"corrected_gradient\""
                 .to_string(),
         );
     }
@@ -409,16 +409,11 @@ fn read_free_surface(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     })?;
     let what = "in [0, 1] (dx beyond the surface particles)";
     let offset = sec.f64("offset", Some(0.5), what, |d| (0.0..=1.0).contains(&d))?;
-    let what = "in [0, 2] (dx from a wall)";
-    let wall_contact = sec.f64("wall_contact", Some(0.0), what, |d| {
-        (0.0..=2.0).contains(&d)
-    })?;
     let positive_pressure = sec.bool("positive_pressure", false)?;
     sec.finish()?;
     cfg.free_surface = Some(SurfaceParams {
         divergence,
         offset,
-        wall_contact,
         positive_pressure,
     });
     cfg.flow.free_surface = true;

@@ -21,9 +21,6 @@ pub struct SurfaceParams {
     /// Where `p = 0` is imposed: this many `dx` beyond the surface particle along its normal
     /// (0.5: the edge of the fluid the particle stands for; 0: at the particle, §8 as written).
     pub offset: f64,
-    /// Surface particles nearer a wall than this (in `dx`) keep the wall's condition instead of
-    /// `p = 0` (the contact point: no penetration wins).
-    pub wall_contact: f64,
     /// Near the surface `p >= 0`: particles whose pressure comes out negative get `p = 0` and
     /// the pressure is solved again (`free_surface.positive_pressure`).
     pub positive_pressure: bool,
@@ -34,7 +31,6 @@ impl Default for SurfaceParams {
         Self {
             divergence: 1.5,
             offset: 0.5,
-            wall_contact: 0.0,
             positive_pressure: false,
         }
     }
@@ -43,10 +39,8 @@ impl Default for SurfaceParams {
 /// The surface of one step: found on the configuration `x^n` and kept for its outer iterations.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Surface {
-    /// Surface particles (the detection; the `free_surface` flag of the output).
+    /// Surface particles (`p = 0`, Dirichlet `phi`; the `free_surface` flag of the output).
     pub on: Vec<bool>,
-    /// Surface particles away from walls: those with `p = 0` (Dirichlet `phi`).
-    pub dirichlet: Vec<bool>,
     /// Surface particles and those with one in their support (normalised kernel).
     pub near: Vec<bool>,
     /// Outward unit normal of each surface particle (zero elsewhere).
@@ -56,7 +50,8 @@ pub struct Surface {
 impl Surface {
     /// Detection on `list` (rows of the fluid particles, images included).
     pub fn find(list: &NeighbourList, kernel: &CubicSpline, params: SurfaceParams) -> Self {
-        let on = detect(list, kernel, params);
+        let normal: Vec<Option<Vec2>> = surface_normals(list, kernel, params);
+        let on: Vec<bool> = normal.iter().map(Option::is_some).collect();
         let n = on.len();
         let near = (0..n)
             .map(|i| {
@@ -67,73 +62,16 @@ impl Surface {
                         .any(|p| (p.j as usize) < n && on[p.j as usize])
             })
             .collect();
-        let normal = (0..n)
-            .map(|i| match on[i] {
-                true => normal(list, i).map_or([0.0; 2], Vec2::to_array),
-                false => [0.0; 2],
-            })
+        let normal = normal
+            .into_iter()
+            .map(|v| v.map_or([0.0; 2], Vec2::to_array))
             .collect();
-        let dirichlet = on.clone();
-        Self {
-            on,
-            dirichlet,
-            near,
-            normal,
-        }
+        Self { on, near, normal }
     }
 
     /// Number of surface particles.
     pub fn count(&self) -> usize {
         self.on.iter().filter(|&&s| s).count()
-    }
-
-    /// Surface particles for which `near_wall(i)` holds keep the wall's condition (no `p = 0`),
-    /// unless that leaves a group of particles (connected through fluid neighbours in `list`)
-    /// with no `p = 0` anywhere in or next to it: a drop or a film against a wall would then
-    /// have a singular pressure system, and its surface particles keep `p = 0`.
-    pub fn exclude_wall_contacts(
-        &mut self,
-        list: &NeighbourList,
-        near_wall: impl Fn(usize) -> bool,
-    ) {
-        let excluded: Vec<usize> = (0..self.on.len())
-            .filter(|&i| self.dirichlet[i] && near_wall(i))
-            .collect();
-        for &i in &excluded {
-            self.dirichlet[i] = false;
-        }
-        let n = self.on.len();
-        let mut group = vec![usize::MAX; n];
-        for seed in excluded {
-            if group[seed] != usize::MAX {
-                continue;
-            }
-            // the particles without p = 0 connected to this one, and whether p = 0 touches them
-            let (mut members, mut stack, mut anchored) = (Vec::new(), vec![seed], false);
-            group[seed] = seed;
-            while let Some(i) = stack.pop() {
-                members.push(i);
-                for p in list.row(i).iter().filter(|p| (p.j as usize) < n) {
-                    let j = p.j as usize;
-                    if self.dirichlet[j] {
-                        anchored = true;
-                    } else if group[j] == usize::MAX {
-                        group[j] = seed;
-                        stack.push(j);
-                    }
-                }
-            }
-            if !anchored {
-                for i in members.into_iter().filter(|&i| self.on[i]) {
-                    self.dirichlet[i] = true;
-                }
-            }
-        }
-    }
-
-    /// Number of particles with `p = 0` imposed.
-    pub fn dirichlet_count(&self) -> usize {
-        self.dirichlet.iter().filter(|&&s| s).count()
     }
 }
 
@@ -223,14 +161,28 @@ pub fn along_surface(list: &NeighbourList, i: usize, dr: [f64; 2]) -> [f64; 2] {
     }
 }
 
-/// Which rows are on the free surface.
-pub fn detect(list: &NeighbourList, kernel: &CubicSpline, params: SurfaceParams) -> Vec<bool> {
+/// The outward normal of every row on the free surface (`None` off it).
+fn surface_normals(
+    list: &NeighbourList,
+    kernel: &CubicSpline,
+    params: SurfaceParams,
+) -> Vec<Option<Vec2>> {
     let div = position_divergence(list);
     (0..list.len())
         .map(|i| {
-            div[i] < params.divergence
-                && normal(list, i).is_some_and(|n| umbrella_is_empty(list, i, n, kernel.h()))
+            if div[i] >= params.divergence {
+                return None;
+            }
+            normal(list, i).filter(|n| umbrella_is_empty(list, i, *n, kernel.h()))
         })
+        .collect()
+}
+
+/// Which rows are on the free surface.
+pub fn detect(list: &NeighbourList, kernel: &CubicSpline, params: SurfaceParams) -> Vec<bool> {
+    surface_normals(list, kernel, params)
+        .iter()
+        .map(Option::is_some)
         .collect()
 }
 
@@ -375,21 +327,5 @@ mod tests {
         }
         assert!(near > 0 && far > 0);
         assert!(normalised_laplacian(&conf, Operators::Corrected, &surface.near).is_none());
-    }
-
-    /// Surface particles near a wall lose `p = 0` unless their group would be left with no
-    /// `p = 0` at all: the block keeps it on the rest of its surface, a lone pair keeps it.
-    #[test]
-    fn wall_contacts_keep_p_zero_only_where_a_group_needs_it() {
-        let conf = open_block(14, 10, 0.05);
-        let mut s = Surface::find(&conf.list, conf.kernel(), SurfaceParams::default());
-        let all = s.dirichlet_count();
-        // the bottom row "touches a wall"
-        s.exclude_wall_contacts(&conf.list, |i| conf.pos[i][1] < 0.05);
-        assert_eq!(s.dirichlet_count(), all - 14);
-        // every particle "touches a wall": the block has no p = 0 left, so it keeps its own
-        let mut s = Surface::find(&conf.list, conf.kernel(), SurfaceParams::default());
-        s.exclude_wall_contacts(&conf.list, |_| true);
-        assert_eq!(s.dirichlet_count(), all);
     }
 }

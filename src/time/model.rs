@@ -142,12 +142,9 @@ pub struct StepStats {
     /// Re-sorts of the particle memory order that changed it.
     #[serde(default)]
     pub resorts: usize,
-    /// Free-surface particles of the step (Dirichlet `phi`); over a run, the largest count.
+    /// Free-surface particles found on `x^n` (Dirichlet `phi`); over a run, the largest count.
     #[serde(default)]
     pub surface_particles: usize,
-    /// Outer iterations that did not contract and halved the under-relaxation (§6).
-    #[serde(default)]
-    pub relaxed_iterations: usize,
     /// Particles near the free surface given `p = 0` because their pressure came out negative.
     #[serde(default)]
     pub positivity_fixes: usize,

@@ -229,7 +229,7 @@ impl Projection<'_> {
         if let Some(f) = fixed.as_mut() {
             for (i, slot) in f.iter_mut().enumerate() {
                 if slot.is_none() && matrix.get(i, i) == 0.0 {
-                    *slot = surface_value(m, &conf.pos, start, div, i);
+                    *slot = Some(zero_pressure_phi(m, start, div, i, conf.pos[i]));
                 }
             }
         }
@@ -241,16 +241,19 @@ impl Projection<'_> {
             self.solve_pressure(&matrix, &rhs, &mut phi)?;
             return Ok(phi);
         };
+        let positive = m.free_surface.is_some_and(|f| f.positive_pressure);
+        if !positive {
+            matrix.impose_dirichlet(&fixed, &mut rhs);
+            self.solve_pressure(&matrix, &rhs, &mut phi)?;
+            return Ok(phi);
+        }
         // §8 with p >= 0: a particle near the surface whose pressure comes out negative is
-        // free-surface fluid too (p = 0 there), and the system is solved again
+        // free-surface fluid too (p = 0 at the particle), and the system is solved again
         let near = &start.surface.as_ref().expect("a surface").near;
         for _ in 0..=MAX_POSITIVITY_PASSES {
             let (mut a, mut b) = (matrix.clone(), rhs.clone());
             a.impose_dirichlet(&fixed, &mut b);
             self.solve_pressure(&a, &b, &mut phi)?;
-            if !m.free_surface.is_some_and(|f| f.positive_pressure) {
-                break;
-            }
             let p = self.pressure(start, &phi, div);
             let negative: Vec<usize> = (0..phi.len())
                 .filter(|&i| near[i] && fixed[i].is_none() && p[i] < 0.0)
@@ -260,11 +263,7 @@ impl Projection<'_> {
             }
             self.stats.positivity_fixes += negative.len();
             for i in negative {
-                fixed[i] = Some(
-                    (0.5 * div[i] - start.q.as_deref().map_or(0.0, |q| q[i])) / m.re
-                        - m.gravity[0] * conf.pos[i][0]
-                        - m.gravity[1] * conf.pos[i][1],
-                );
+                fixed[i] = Some(zero_pressure_phi(m, start, div, i, conf.pos[i]));
             }
         }
         Ok(phi)
@@ -305,10 +304,7 @@ impl Projection<'_> {
                 big_p + m.gravity_pressure(pos[i])
             })
             .collect();
-        let fixed = start
-            .surface
-            .as_ref()
-            .is_some_and(|s| s.dirichlet_count() > 0);
+        let fixed = start.surface.as_ref().is_some_and(|s| s.count() > 0);
         if !fixed && Neighbourhood::phi_is_singular(&self.model.boundaries) {
             subtract_mean(&mut p);
         }
@@ -400,29 +396,32 @@ fn surface_potential(
 ) -> Option<Vec<Option<f64>>> {
     let surface = start.surface.as_ref()?;
     Some(
-        (0..surface.dirichlet.len())
-            .map(|i| match surface.dirichlet[i] {
-                true => surface_value(m, pos, start, div, i),
-                false => None,
-            })
+        (0..surface.on.len())
+            .map(|i| surface.on[i].then(|| surface_value(m, pos, surface, start, div, i)))
             .collect(),
     )
 }
 
-/// The §8 value of `phi` at particle `i` (see [`surface_potential`]).
+/// The §8 value of `phi` at surface particle `i`: `p = 0` at its edge `x_i + delta n_i`.
 fn surface_value(
     m: &Model,
     pos: &[[f64; 2]],
+    surface: &Surface,
     start: &StepStart,
     div: &[f64],
     i: usize,
-) -> Option<f64> {
-    let surface = start.surface.as_ref()?;
+) -> f64 {
     let delta = m.free_surface.map_or(0.0, |f| f.offset) * m.dx;
-    let q_i = start.q.as_deref().map_or(0.0, |q| q[i]);
     let n = surface.normal[i];
     let edge = [pos[i][0] + delta * n[0], pos[i][1] + delta * n[1]];
-    Some((0.5 * div[i] - q_i - m.gravity_pressure(edge)) / m.re)
+    zero_pressure_phi(m, start, div, i, edge)
+}
+
+/// The `phi_i` that makes `p = 0` at `x` with the hydrostatic gradient between `x` and the
+/// particle: `((1/2) div u*_i - q_i) / Re - g . x`.
+fn zero_pressure_phi(m: &Model, start: &StepStart, div: &[f64], i: usize, x: [f64; 2]) -> f64 {
+    let q_i = start.q.as_deref().map_or(0.0, |q| q[i]);
+    (0.5 * div[i] - q_i - m.gravity_pressure(x)) / m.re
 }
 
 fn subtract_mean(v: &mut [f64]) {

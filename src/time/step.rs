@@ -198,8 +198,6 @@ impl Solver {
             first.map(|(x, u)| self.model.domain.wrap([x[0] + dt * u[0], x[1] + dt * u[1]]));
         let mut conf = self.configure(first.collect(), choices);
         let mut previous: Option<Projected> = None;
-        // under-relaxation of the outer iterations, halved whenever they stop contracting
-        let (mut relax, mut last_change) = (1.0f64, f64::INFINITY);
         loop {
             // (4) eqs. (5.1)-(5.4) on x^{n,[k]}, warm-started from iteration k-1
             let out = self.project(&conf, start, previous.as_ref(), step, stats)?;
@@ -214,12 +212,6 @@ impl Solver {
                 let message = format!("{n} outer iterations, last change {:.3e} dx", change / dx);
                 return Err(Error::PositionDiverged { step, message });
             }
-            if change >= last_change {
-                relax = (0.5 * relax).max(MIN_RELAXATION);
-                stats.relaxed_iterations += 1;
-            }
-            last_change = change;
-            let next = relaxed(&self.model.domain, &conf.pos, next, relax);
             // the old configuration is freed before the next one is built (peak memory)
             drop(conf);
             conf = self.configure(next, choices);
@@ -316,10 +308,7 @@ impl Solver {
         let m = &self.model;
         let surface = m.free_surface.map(|params| {
             self.timings.time(Phase::Neighbours, || {
-                let mut s = Surface::find(&conf_n.list, &m.kernel, params);
-                let reach = params.wall_contact * m.dx;
-                s.exclude_wall_contacts(&conf_n.list, |i| near_wall(m, conf_n.pos[i], reach));
-                s
+                Surface::find(&conf_n.list, &m.kernel, params)
             })
         });
         let rhs0 = self.explicit_rhs(conf_n, surface.as_ref());
@@ -434,33 +423,6 @@ impl Solver {
         stats.broyden_iterations = stats.broyden_iterations.max(update.max_iterations);
         Ok(update.pos)
     }
-}
-
-/// True when `p` is nearer a wall than `reach` (marker tangents, or straight boundary lines).
-fn near_wall(m: &Model, p: [f64; 2], reach: f64) -> bool {
-    match &m.images {
-        ImageMethod::Tangents(walls) => walls
-            .wall_distance(p, reach + m.kernel.support())
-            .is_some_and(|(d, _)| d < reach),
-        ImageMethod::Mirror => m.boundaries.iter().any(|b| b.inside_distance(p) < reach),
-    }
-}
-
-/// The smallest under-relaxation factor of the outer iterations.
-const MIN_RELAXATION: f64 = 0.125;
-
-/// `x + w (next - x)` per particle (periodic copies resolved); `next` itself for `w = 1`.
-fn relaxed(domain: &Domain, x: &[[f64; 2]], next: Vec<[f64; 2]>, w: f64) -> Vec<[f64; 2]> {
-    if w == 1.0 {
-        return next;
-    }
-    x.iter()
-        .zip(next)
-        .map(|(a, b)| {
-            let d = domain.min_image(b, *a);
-            domain.wrap([a[0] + w * d[0], a[1] + w * d[1]])
-        })
-        .collect()
 }
 
 fn max_displacement(domain: &Domain, a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
