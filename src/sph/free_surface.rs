@@ -69,6 +69,23 @@ impl Surface {
         Self { on, near, normal }
     }
 
+    /// The outward normal of particle `i` if it is on the surface, else of the nearest surface
+    /// particle among its neighbours in `list`.
+    pub fn nearest_normal(&self, list: &NeighbourList, i: usize) -> Option<Vec2> {
+        if self.on[i] {
+            return Some(Vec2::from(self.normal[i]));
+        }
+        let n = self.on.len();
+        list.row(i)
+            .iter()
+            .filter(|p| (p.j as usize) < n && self.on[p.j as usize])
+            .min_by(|a, b| {
+                let r = |p: &&crate::sph::neighbours::Pair| p.xij[0].hypot(p.xij[1]);
+                r(a).total_cmp(&r(b))
+            })
+            .map(|p| Vec2::from(self.normal[p.j as usize]))
+    }
+
     /// Number of surface particles.
     pub fn count(&self) -> usize {
         self.on.iter().filter(|&&s| s).count()
@@ -148,11 +165,14 @@ fn umbrella_is_empty(list: &NeighbourList, i: usize, n: Vec2, h: f64) -> bool {
     })
 }
 
-/// `dr` without its component along the outward normal of row `i` (Lind et al. 2012: a
-/// particle at or near the free surface is shifted along it only, so the surface does not
-/// swell); unchanged where the normal vanishes.
-pub fn along_surface(list: &NeighbourList, i: usize, dr: [f64; 2]) -> [f64; 2] {
-    match normal(list, i) {
+/// `dr` without its component along the surface's outward normal at row `i` (Lind et al.
+/// 2012: a particle at or near the free surface is shifted along it only, so the surface does
+/// not swell). The normal is that of the surface particle itself, or of the nearest surface
+/// particle in its row: not the row's own kernel-gradient sum, which near a wall points away
+/// from the wall's images and would cancel the shift that keeps particles off the wall.
+/// Unchanged where no surface particle is in the row.
+pub fn along_surface(list: &NeighbourList, surface: &Surface, i: usize, dr: [f64; 2]) -> [f64; 2] {
+    match surface.nearest_normal(list, i) {
         Some(n) => {
             let d = Vec2::from(dr);
             (d - n * d.dot(n)).to_array()
@@ -277,9 +297,22 @@ mod tests {
     }
 
     fn open_block(nx: usize, ny: usize, dx: f64) -> Neighbourhood {
-        let pos: Vec<[f64; 2]> = (0..nx * ny)
+        open_block_moved(nx, ny, dx, None)
+    }
+
+    /// The open block with particle `moved.0` displaced by `moved.1`.
+    fn open_block_moved(
+        nx: usize,
+        ny: usize,
+        dx: f64,
+        moved: Option<(usize, [f64; 2])>,
+    ) -> Neighbourhood {
+        let mut pos: Vec<[f64; 2]> = (0..nx * ny)
             .map(|k| [((k % nx) as f64 + 0.5) * dx, ((k / nx) as f64 + 0.5) * dx])
             .collect();
+        if let Some((k, d)) = moved {
+            pos[k] = [pos[k][0] + d[0], pos[k][1] + d[1]];
+        }
         let domain = Domain {
             lo: [-1.0, -1.0],
             hi: [2.0, 2.0],
@@ -327,5 +360,32 @@ mod tests {
         }
         assert!(near > 0 && far > 0);
         assert!(normalised_laplacian(&conf, Operators::Corrected, &surface.near).is_none());
+    }
+
+    /// Shifting near the surface keeps only the part along the surface, whose normal is that of
+    /// the nearest surface particle: for a particle under the top row, moved sideways so that
+    /// its own kernel-gradient sum tilts, the kept shift is along the top row's surface (the own
+    /// sum would have removed part of it; near a wall it points away from the images).
+    #[test]
+    fn shifting_near_the_surface_follows_the_nearest_surface_normal() {
+        let (nx, ny, dx) = (14usize, 10usize, 0.05);
+        let below = (ny - 2) * nx + 7;
+        let conf = open_block_moved(nx, ny, dx, Some((below, [0.3 * dx, 0.0])));
+        let surface = Surface::find(&conf.list, conf.kernel(), SurfaceParams::default());
+        assert!(!surface.on[below] && surface.near[below]);
+        let above = Vec2::from(surface.normal[below + nx]);
+        let own = normal(&conf.list, below).expect("a tilted row");
+        assert!(own.x.abs() > 0.05, "own normal {own:?}");
+        let dr = [0.1 * dx, 0.02 * dx];
+        let kept = Vec2::from(along_surface(&conf.list, &surface, below, dr));
+        assert!(
+            kept.dot(above).abs() < 1e-15,
+            "kept {kept:?}, normal {above:?}"
+        );
+        let expected = Vec2::from(dr) - above * Vec2::from(dr).dot(above);
+        assert!((kept - expected).norm() < 1e-15);
+        // deep inside, no surface particle in the row: unchanged
+        let deep = 4 * nx + 7;
+        assert_eq!(along_surface(&conf.list, &surface, deep, dr), dr);
     }
 }

@@ -261,7 +261,7 @@ impl Solver {
             // nor through the free surface: near it only the part along it is kept
             if let Some(s) = surface {
                 for (i, d) in dr.iter_mut().enumerate().filter(|(i, _)| s.near[*i]) {
-                    *d = along_surface(&conf.list, i, *d);
+                    *d = along_surface(&conf.list, s, i, *d);
                 }
             }
             let comps: [Vec<f64>; 2] = [0, 1].map(|c| out.vel.iter().map(|v| v[c]).collect());
