@@ -314,12 +314,7 @@ impl Writer {
             csv.push_str(&surface_rows(solver.steps, t, scaled, reach));
             write_atomic(&self.dir.join("surface.csv"), csv.as_bytes())?;
         }
-        if !self.history.is_empty() {
-            self.history.write(&self.dir.join(ERRORS.0))?;
-        }
-        if !self.steps.is_empty() {
-            self.steps.write(&self.dir.join(STEPS.0))?;
-        }
+        self.write_tables()?;
         for (probe, csv) in cfg.probes.iter().zip(&mut self.probes) {
             let p = &solver.particles;
             let (m, t) = (&solver.model, solver.t);
@@ -337,6 +332,17 @@ impl Writer {
             write_atomic(&self.dir.join("walls.csv"), csv.as_bytes())?;
         }
         Checkpoint::of(cfg, solver, totals).write(&self.dir.join("checkpoint.json"))
+    }
+
+    /// `errors.csv` and `steps.csv` so far.
+    fn write_tables(&self) -> Result<()> {
+        if !self.history.is_empty() {
+            self.history.write(&self.dir.join(ERRORS.0))?;
+        }
+        if !self.steps.is_empty() {
+            self.steps.write(&self.dir.join(STEPS.0))?;
+        }
+        Ok(())
     }
 
     /// `profile.csv` and `summary.json`.
@@ -429,10 +435,19 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         let dt = solver.model.params.dt;
         dt_range = (dt_range.0.min(dt), dt_range.1.max(dt));
         let clock = Instant::now();
-        let st = solver.step()?;
+        // a step that fails leaves the per-step tables written up to the step before it
+        let st = solver
+            .step()
+            .and_then(|st| check_speed(&solver, cfg.max_speed).map(|()| st))
+            .inspect_err(|_| {
+                if let Some(w) = &writer {
+                    // the step's own error is what the user needs; a failed write here adds
+                    // nothing to it
+                    let _ = w.write_tables();
+                }
+            })?;
         step_seconds += clock.elapsed().as_secs_f64();
         accumulate(&mut total, &st);
-        check_speed(&solver, cfg.max_speed)?;
         energy.push((solver.t, kinetic_energy(&solver)));
         if cfg
             .steady_tolerance

@@ -69,13 +69,38 @@ fn standard_operators_next_to_a_curved_wall_diverge_and_the_run_stops() {
         "solver.max_speed=100".to_string(),
     ];
     let cfg = CaseSettings::load(&path, &sets).unwrap();
-    let err = run(&cfg, &RunOptions::default()).expect_err("diverges");
+    let dir = std::env::temp_dir().join(format!("isph-diverge-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = RunOptions {
+        out: Some(dir.clone()),
+        ..Default::default()
+    };
+    let err = run(&cfg, &opts).expect_err("diverges");
     let msg = err.to_string();
     assert!(
         msg.contains("speed |u|") && msg.contains("diverges"),
         "{msg}"
     );
     assert!(!err.is_input_error());
+    // steps.csv holds every step before the one that failed, though no frame was due
+    let failed: usize = msg
+        .split("step ")
+        .nth(1)
+        .and_then(|s| s.split(':').next())
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no step in {msg}"));
+    let steps = std::fs::read_to_string(dir.join("steps.csv")).unwrap();
+    let last: usize = steps
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(last + 1, failed, "{steps}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// What a user sees of the walls: `markers.vtu` (positions, normals, conditions, split pairs),
