@@ -259,3 +259,41 @@ fn a_standing_wave_keeps_the_period_of_linear_theory() {
     // the first minimum falls a quarter period in
     assert!((m[0] - 0.25 * period).abs() < 1e-2 * period, "{m:?}");
 }
+
+/// The dam break at N = 20 runs to its end, `T = 3.04` (it broke down at `T = 2.6` before
+/// shifting kept particles off the floor): the front `Z = x_front / a` never moves back, and
+/// stays between the column's edge and the shallow-water bound `Z <= 1 + 2 T` (Ritter's
+/// front speed `2 sqrt(g H)`, `H = 2a`, the fastest a dry-bed front can run). How far it is from
+/// the measurements is measured, not asserted (docs/free_surface.md).
+#[test]
+fn the_dam_break_runs_to_its_end_with_a_front_below_the_shallow_water_bound() {
+    let dir = std::env::temp_dir().join(format!("isph-dam-break-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let sets = [
+        "resolution.n=20".to_string(),
+        "output.interval=0".to_string(),
+        "output.vtk=false".to_string(),
+    ];
+    let cfg = case("dam_break.toml", &sets);
+    let opts = isph::run::RunOptions {
+        out: Some(dir.clone()),
+        ..Default::default()
+    };
+    isph::run::run(&cfg, &opts).expect("the dam break runs to t_end");
+    let front = isph::study::dam_break::compare(&dir)
+        .expect("steps.csv")
+        .front;
+    let _ = std::fs::remove_dir_all(&dir);
+    let (t_end, _) = *front.last().unwrap();
+    assert!(t_end > 3.0, "T reached {t_end}");
+    for w in front.windows(2) {
+        assert!(
+            w[1].1 >= w[0].1 - 1e-12,
+            "front moved back at T = {}",
+            w[1].0
+        );
+    }
+    for &(t, z) in &front {
+        assert!(z > 1.0 && z <= 1.0 + 2.0 * t, "Z({t}) = {z}");
+    }
+}
