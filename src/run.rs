@@ -92,6 +92,8 @@ pub struct Summary {
     pub pressure_matrix_asymmetry: f64,
     /// Fickian shifting coefficient `A` (`None`: no shifting).
     pub shifting_coefficient: Option<f64>,
+    /// `particles.shifting_wall_gap` (dx; `None`: no shift towards a wall within the support).
+    pub shifting_wall_gap: Option<f64>,
     /// Units of the ParaView series and `profile.csv` (the numbers here are dimensionless).
     pub output_units: Units,
     /// Particles per reference length.
@@ -574,6 +576,7 @@ fn summarize(
         position_update: cfg.position_rule,
         preconditioner: cfg.preconditioner,
         shifting_coefficient: cfg.shifting.map(|s| s.coefficient),
+        shifting_wall_gap: cfg.shifting.and_then(|s| s.wall_gap),
         operators: cfg.operators,
         linear_solver: match (total.pcg_solves > 0, total.bicgstab_solves > 0) {
             (true, true) => "pcg+bicgstab",

@@ -267,10 +267,23 @@ fn a_standing_wave_keeps_the_period_of_linear_theory() {
 /// the measurements is measured, not asserted (docs/free_surface.md).
 #[test]
 fn the_dam_break_runs_to_its_end_with_a_front_below_the_shallow_water_bound() {
-    let dir = std::env::temp_dir().join(format!("isph-dam-break-{}", std::process::id()));
+    dam_break_runs_to_its_end(20);
+}
+
+/// The same at N = 40 (about a minute; `cargo test --release --test free_surface -- --ignored`,
+/// run by CI): it needs the positivity set kept across the outer iterations (they cycled
+/// between two sets at `T = 2.77`) and shifting towards the back wall (a gap opened there).
+#[test]
+#[ignore]
+fn the_dam_break_at_40_per_column_width_runs_to_its_end() {
+    dam_break_runs_to_its_end(40);
+}
+
+fn dam_break_runs_to_its_end(n: usize) {
+    let dir = std::env::temp_dir().join(format!("isph-dam-break-{n}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let sets = [
-        "resolution.n=20".to_string(),
+        format!("resolution.n={n}"),
         "output.interval=0".to_string(),
         "output.vtk=false".to_string(),
     ];

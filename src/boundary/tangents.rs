@@ -101,21 +101,20 @@ impl TangentWalls {
 }
 
 impl TangentWalls {
-    /// `dr` without its component towards the wall of the nearest marker within `radius` of
-    /// `p` (particle shifting: no shift through a wall).
-    pub fn tangential_shift(&self, p: [f64; 2], dr: [f64; 2], radius: f64) -> [f64; 2] {
-        let mut nearest: Option<(f64, usize)> = None;
-        self.cells.for_each_within(p, radius, |k, d| {
-            let r = d[0].hypot(d[1]);
-            if nearest.is_none_or(|(best, _)| r < best) {
-                nearest = Some((r, k));
-            }
-        });
-        let Some((_, k)) = nearest else { return dr };
-        let n = self.normal[k];
+    /// `dr` with its component towards the wall of the nearest marker within `radius` of `p`
+    /// limited so that the particle stays at least `keep` from that marker's tangent line
+    /// (particle shifting: no shift through a wall, none that brings a particle closer than
+    /// `keep`; a particle already closer is not shifted towards the wall at all). Shifts away
+    /// from the wall and along it are kept.
+    pub fn tangential_shift(&self, p: [f64; 2], dr: [f64; 2], radius: f64, keep: f64) -> [f64; 2] {
+        let Some((d, n)) = self.wall_distance(p, radius) else {
+            return dr;
+        };
         let towards = dr[0] * n.x + dr[1] * n.y;
-        if towards > 0.0 {
-            [dr[0] - towards * n.x, dr[1] - towards * n.y]
+        let allowed = (d - keep).max(0.0);
+        if towards > allowed {
+            let cut = towards - allowed;
+            [dr[0] - cut * n.x, dr[1] - cut * n.y]
         } else {
             dr
         }
@@ -207,12 +206,30 @@ mod tests {
         }];
         let markers = place(&walls, &region, &domain, 0.1).unwrap();
         let t = TangentWalls::new(&markers, &domain, region, 0.3, Weighting::Kernel);
+        // 0.05 from the floor, kept 0.05 off it: no shift towards it
         let near = [0.43, 0.05];
-        assert_eq!(t.tangential_shift(near, [0.01, -0.02], 0.3), [0.01, 0.0]);
-        assert_eq!(t.tangential_shift(near, [0.01, 0.02], 0.3), [0.01, 0.02]);
+        assert_eq!(
+            t.tangential_shift(near, [0.01, -0.02], 0.3, 0.05),
+            [0.01, 0.0]
+        );
+        assert_eq!(
+            t.tangential_shift(near, [0.01, 0.02], 0.3, 0.05),
+            [0.01, 0.02]
+        );
+        // 0.08 from it: towards it by at most 0.03
+        let farther = [0.43, 0.08];
+        let cut = t.tangential_shift(farther, [0.01, -0.05], 0.3, 0.05);
+        assert!(
+            (cut[0] - 0.01).abs() < 1e-15 && (cut[1] + 0.03).abs() < 1e-12,
+            "{cut:?}"
+        );
+        assert_eq!(
+            t.tangential_shift(farther, [0.01, -0.02], 0.3, 0.05),
+            [0.01, -0.02]
+        );
         // far from every marker nothing changes
         assert_eq!(
-            t.tangential_shift([0.43, 0.8], [0.0, -0.02], 0.3),
+            t.tangential_shift([0.43, 0.8], [0.0, -0.02], 0.3, 0.05),
             [0.0, -0.02]
         );
         let (d, n) = t.wall_distance([0.43, -0.01], 0.3).unwrap();

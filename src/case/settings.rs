@@ -492,7 +492,14 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     if shift && cfg.motion == Motion::Frozen {
         return Err(parts.err("shifting", "frozen particles are not shifted: use \"none\""));
     }
-    cfg.shifting = shift.then_some(ShiftParams { coefficient });
+    let wall_gap = parts.opt_f64("shifting_wall_gap")?;
+    if wall_gap.is_some_and(|g| !(0.0..=4.0).contains(&g)) {
+        return Err(parts.err("shifting_wall_gap", "must be in [0, 4] (units of dx)"));
+    }
+    cfg.shifting = shift.then_some(ShiftParams {
+        coefficient,
+        wall_gap,
+    });
     parts.finish()?;
     let mut sol = root.section("solver", false)?;
     cfg.tolerance = sol.f64("tolerance", Some(1e-10), "in (0, 1)", fraction)?;

@@ -63,6 +63,10 @@ pub(crate) struct Projection<'a> {
     pub stats: &'a mut StepStats,
     /// The step, for error messages.
     pub step: usize,
+    /// Particles held at `p = 0` for a negative pressure by earlier outer iterations of the step
+    /// (`free_surface.positive_pressure`): the set only grows within a step, so the outer
+    /// iterations converge to one set instead of switching between two.
+    pub held_at_zero: &'a mut Vec<bool>,
 }
 
 impl Projection<'_> {
@@ -250,6 +254,11 @@ impl Projection<'_> {
         // §8 with p >= 0: a particle near the surface whose pressure comes out negative is
         // free-surface fluid too (p = 0 at the particle), and the system is solved again
         let near = &start.surface.as_ref().expect("a surface").near;
+        for (i, slot) in fixed.iter_mut().enumerate() {
+            if slot.is_none() && self.held_at_zero[i] {
+                *slot = Some(zero_pressure_phi(m, start, div, i, conf.pos[i]));
+            }
+        }
         for _ in 0..=MAX_POSITIVITY_PASSES {
             let (mut a, mut b) = (matrix.clone(), rhs.clone());
             a.impose_dirichlet(&fixed, &mut b);
@@ -264,6 +273,7 @@ impl Projection<'_> {
             self.stats.positivity_fixes += negative.len();
             for i in negative {
                 fixed[i] = Some(zero_pressure_phi(m, start, div, i, conf.pos[i]));
+                self.held_at_zero[i] = true;
             }
         }
         Ok(phi)

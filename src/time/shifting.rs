@@ -21,6 +21,10 @@ use rayon::prelude::*;
 pub struct ShiftParams {
     /// `A` in `D = A h |u| dt`.
     pub coefficient: f64,
+    /// Next to walls with markers, a shift may bring a particle no closer than this many `dx`
+    /// to the wall (`particles.shifting_wall_gap`); `None`: no shift towards a wall at all
+    /// within the kernel support of it.
+    pub wall_gap: Option<f64>,
 }
 
 /// Tensile-correction factor `R` of Lind et al.
@@ -104,7 +108,10 @@ mod tests {
             .map(|m| [((m % n) as f64 + 0.5) * dx, ((m / n) as f64 + 0.5) * dx])
             .collect();
         let vel = vec![[1.0, 0.0]; n * n];
-        let params = ShiftParams { coefficient: 2.0 };
+        let params = ShiftParams {
+            coefficient: 2.0,
+            wall_gap: None,
+        };
         let list = periodic_list(pos.clone(), &kernel, dx * dx);
         let dr = shifts(&list, &kernel, dx, 0.01, &vel, params);
         assert!(dr.iter().all(|d| d[0].hypot(d[1]) < 1e-15));

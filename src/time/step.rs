@@ -37,6 +37,9 @@ pub struct Solver {
     /// configurations `x^n`, one for the outer iterations (whose images follow the choices made
     /// on `x^n`, in another order).
     skins: Option<[SkinList; 2]>,
+    /// `free_surface.positive_pressure`: particles given `p = 0` for a negative pressure in
+    /// this step's projections, kept for its later outer iterations.
+    held_at_zero: Vec<bool>,
 }
 
 impl Solver {
@@ -53,6 +56,7 @@ impl Solver {
             steps: 0,
             timings: Timings::default(),
             frozen: None,
+            held_at_zero: Vec::new(),
         }
     }
 
@@ -105,6 +109,7 @@ impl Solver {
         };
         // (2) explicit half of Crank–Nicolson (5.1), dt grad phi^n (§8) and q^{n+1/2} (§2)
         let start = self.step_start(&conf_n);
+        self.held_at_zero = vec![false; self.particles.len()];
         stats.surface_particles = start.surface.as_ref().map_or(0, Surface::count);
         let (pos, out) = match self.model.params.motion {
             Motion::Frozen => {
@@ -251,11 +256,13 @@ impl Solver {
         let (kernel, dx, dt) = (m.kernel, m.dx, m.params.dt);
         self.timings.time(Phase::PositionUpdate, || {
             let mut dr = shifts(&conf.list, &kernel, dx, dt, &out.vel, params);
-            // no shift through a wall: the part towards the nearest marker's wall is removed
+            // no shift through a wall: towards the nearest marker's wall only down to
+            // `wall_gap` dx from it (by default not at all within the support)
             if let ImageMethod::Tangents(walls) = &m.images {
                 let reach = kernel.support();
+                let keep = params.wall_gap.map_or(reach, |g| g * dx);
                 for (d, p) in dr.iter_mut().zip(&pos) {
-                    *d = walls.tangential_shift(*p, *d, reach);
+                    *d = walls.tangential_shift(*p, *d, reach, keep);
                 }
             }
             // nor through the free surface: near it only the part along it is kept
@@ -299,6 +306,7 @@ impl Solver {
             preconditioners: &mut self.preconditioners,
             stats,
             step,
+            held_at_zero: &mut self.held_at_zero,
         };
         projection.run(start, guess)
     }
