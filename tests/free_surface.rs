@@ -271,8 +271,8 @@ fn the_dam_break_runs_to_its_end_with_a_front_below_the_shallow_water_bound() {
 }
 
 /// The same at N = 40 (about a minute; `cargo test --release --test free_surface -- --ignored`,
-/// run by CI): it needs the positivity set kept across the outer iterations (they cycled
-/// between two sets at `T = 2.77`) and shifting towards the back wall (a gap opened there).
+/// run by CI): it needs the positivity set kept across the outer iterations (without, they
+/// cycle between two sets at `T = 2.77`).
 #[test]
 #[ignore]
 fn the_dam_break_at_40_per_column_width_runs_to_its_end() {
