@@ -553,7 +553,15 @@ fn step_row(solver: &Solver, dt: f64, st: &StepStats) -> Vec<f64> {
         y_max,
         st.max_divergence,
         kinetic_energy(solver),
+        potential_energy(solver),
     ]
+}
+
+/// `-sum_i V g . x_i` (dimensionless, like the kinetic energy; zero without gravity): with the
+/// kinetic energy, the energy budget of a free-surface flow.
+fn potential_energy(solver: &Solver) -> f64 {
+    let (p, g) = (&solver.particles, solver.model.gravity);
+    -p.volume * p.pos.iter().map(|x| g[0] * x[0] + g[1] * x[1]).sum::<f64>()
 }
 
 /// The summary of a run that did `done` steps in `wall` seconds.

@@ -14,10 +14,11 @@ pub const ERRORS: (&str, &str) = (
 );
 
 /// `steps.csv` (`x_min`, `x_max`, `y_max`: extent of the fluid particles; `kinetic_energy`:
-/// `sum V |u|^2 / 2`).
+/// `sum V |u|^2 / 2`; `potential_energy`: `-sum V g . x`, dimensionless).
 pub const STEPS: (&str, &str) = (
     "steps.csv",
-    "step,t,dt,surface_particles,max_speed,x_min,x_max,y_max,max_divergence,kinetic_energy",
+    "step,t,dt,surface_particles,max_speed,x_min,x_max,y_max,max_divergence,kinetic_energy,\
+     potential_energy",
 );
 
 /// Rows of one per-step CSV, kept in memory and rewritten whole (atomically).
