@@ -11,7 +11,7 @@
 use crate::geometry::vec2::Vec2;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbourhood::{Neighbourhood, Operators};
-use crate::sph::neighbours::NeighbourList;
+use crate::sph::neighbours::{NeighbourList, Pair};
 
 /// Thresholds of the detection.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,7 +80,7 @@ impl Surface {
             .iter()
             .filter(|p| (p.j as usize) < n && self.on[p.j as usize])
             .min_by(|a, b| {
-                let r = |p: &&crate::sph::neighbours::Pair| p.xij[0].hypot(p.xij[1]);
+                let r = |p: &&Pair| p.xij[0].hypot(p.xij[1]);
                 r(a).total_cmp(&r(b))
             })
             .map(|p| Vec2::from(self.normal[p.j as usize]))
