@@ -342,8 +342,9 @@ fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     } else {
         cfg.dt = time.f64("dt", None, "positive", positive)?;
         check_steps(&time, "dt", t_end, cfg.dt)?;
+        // an adaptive run lands on t_end whatever its largest step; a fixed step must divide it
         let steps = (t_end / cfg.dt).round();
-        if steps < 1.0 || ((steps * cfg.dt - t_end) / t_end).abs() > 1e-9 {
+        if !adaptive && (steps < 1.0 || ((steps * cfg.dt - t_end) / t_end).abs() > 1e-9) {
             let msg = format!(
                 "must be a whole number of steps dt = {}, got {t_end}",
                 cfg.dt
@@ -546,6 +547,20 @@ mod tests {
     use super::*;
 
     const CASE: &str = include_str!("../../cases/poiseuille.toml");
+
+    /// A fixed step must divide `t_end`; an adaptive run lands on `t_end` whatever its largest
+    /// step, so any `t_end` goes (the dam break with `time.dt = 0.01`).
+    #[test]
+    fn only_a_fixed_step_must_divide_the_end_time() {
+        let t_end = ["time.t_end=1.66513".to_string()];
+        let err = CaseSettings::parse(CASE, "poiseuille.toml", &t_end).unwrap_err();
+        assert!(err.to_string().contains("whole number of steps"), "{err}");
+        let dam = include_str!("../../cases/dam_break.toml");
+        let cfg = CaseSettings::parse(dam, "dam_break.toml", &t_end).unwrap();
+        assert!(cfg.adaptive.is_some() && cfg.t_end == 1.66513);
+        let fixed = [t_end[0].clone(), "time.adaptive=false".to_string()];
+        assert!(CaseSettings::parse(dam, "dam_break.toml", &fixed).is_err());
+    }
 
     #[test]
     fn seed_parameters_give_the_seed_reynolds_number() {
