@@ -407,6 +407,12 @@ fn matrices(
     Ok(())
 }
 
+/// A run's name in the validation tables and plots: its folder's name.
+fn run_label(dir: &std::path::Path) -> String {
+    dir.file_name()
+        .map_or("run".into(), |n| n.to_string_lossy().to_string())
+}
+
 fn validate_cavity(runs: &[PathBuf], out: &std::path::Path) -> anyhow::Result<()> {
     use isph::study::ghia::{compare, plot};
     use std::io::Write;
@@ -420,9 +426,7 @@ fn validate_cavity(runs: &[PathBuf], out: &std::path::Path) -> anyhow::Result<()
     );
     for dir in runs {
         let c = compare(dir)?;
-        let label = dir
-            .file_name()
-            .map_or("run".into(), |n| n.to_string_lossy().to_string());
+        let label = run_label(dir);
         let [du, dv] = c.max_deviation;
         let _ = writeln!(stdout, "{label} | {} | {du:.4} | {dv:.4}", c.step);
         all.push((label, c));
@@ -448,9 +452,7 @@ fn validate_dam_break(runs: &[PathBuf], out: &std::path::Path) -> anyhow::Result
     );
     for dir in runs {
         let c = compare(dir)?;
-        let label = dir
-            .file_name()
-            .map_or("run".into(), |n| n.to_string_lossy().to_string());
+        let label = run_label(dir);
         for p in &c.points {
             let _ = writeln!(
                 stdout,

@@ -265,7 +265,8 @@ fn a_standing_wave_keeps_the_period_of_linear_theory() {
 /// stays between the column's edge and the shallow-water bound `Z <= 1 + 2 T` (Ritter's
 /// front speed `2 sqrt(g H)`, `H = 2a`, the fastest a dry-bed front can run). The energy
 /// `KE + PE` of an inviscid column is conserved (viscous dissipation at `Re = 42,800` is below
-/// 1e-4 of it over the run): it stays within 2% (measured 0.93%). How far the front is from the
+/// 1e-4 of it over the run): a loose bound, 2% (measured 0.93%; that the drift goes to zero at
+/// first order is the N = 40 test below). How far the front is from the
 /// measurements is measured, not asserted (docs/free_surface.md).
 #[test]
 fn the_dam_break_runs_to_its_end_with_a_front_below_the_shallow_water_bound() {

@@ -21,6 +21,20 @@ pub const STEPS: (&str, &str) = (
      potential_energy",
 );
 
+/// The rows of the CSV in `path` (header skipped) whose first column, a step, is at most `step`,
+/// with that step; none if there is no such file. A restarted run continues its tables from
+/// them.
+pub fn rows_up_to(path: &Path, step: usize) -> Vec<(usize, String)> {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    text.lines()
+        .skip(1)
+        .filter_map(|l| {
+            let s: usize = l.split(',').next()?.parse().ok()?;
+            (s <= step).then(|| (s, l.to_string()))
+        })
+        .collect()
+}
+
 /// Rows of one per-step CSV, kept in memory and rewritten whole (atomically).
 #[derive(Debug, Clone)]
 pub struct StepTable {
@@ -32,15 +46,7 @@ impl StepTable {
     /// The rows of an earlier run in `path` up to `step` (none if there is no such file), so a
     /// restarted run continues its history; `header` names the columns.
     pub fn resume(path: &Path, header: &'static str, step: usize) -> Self {
-        let text = std::fs::read_to_string(path).unwrap_or_default();
-        let rows = text
-            .lines()
-            .skip(1)
-            .filter_map(|l| {
-                let s: usize = l.split(',').next()?.parse().ok()?;
-                (s <= step).then(|| (s, l.to_string()))
-            })
-            .collect();
+        let rows = rows_up_to(path, step);
         Self { header, rows }
     }
 

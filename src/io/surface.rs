@@ -2,6 +2,7 @@
 //! one end, each to its nearest unvisited surface neighbour within reach; a gap starts a new
 //! polyline (a detached drop, the other side of a splash).
 
+use crate::io::history::rows_up_to;
 use crate::sph::particles::Particles;
 
 /// The CSV header of `surface.csv`.
@@ -40,14 +41,10 @@ pub fn polylines(pos: &[[f64; 2]], on: &[bool], reach: f64) -> Vec<Vec<usize>> {
 /// `surface.csv` of an earlier run in `path` up to `step` (the header alone if there is none),
 /// so a restarted run continues it.
 pub fn resume(path: &std::path::Path, step: usize) -> String {
-    let text = std::fs::read_to_string(path).unwrap_or_default();
     let mut s = SURFACE_HEADER.to_string();
-    for line in text.lines().skip(1) {
-        let at: Option<usize> = line.split(',').next().and_then(|k| k.parse().ok());
-        if at.is_some_and(|k| k <= step) {
-            s.push_str(line);
-            s.push('\n');
-        }
+    for (_, line) in rows_up_to(path, step) {
+        s.push_str(&line);
+        s.push('\n');
     }
     s
 }

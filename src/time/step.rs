@@ -109,7 +109,9 @@ impl Solver {
         };
         // (2) explicit half of Crank–Nicolson (5.1), dt grad phi^n (§8) and q^{n+1/2} (§2)
         let start = self.step_start(&conf_n);
-        self.held_at_zero = vec![false; self.particles.len()];
+        // the step's positivity set starts empty (its buffer is kept across steps)
+        self.held_at_zero.clear();
+        self.held_at_zero.resize(self.particles.len(), false);
         stats.surface_particles = start.surface.as_ref().map_or(0, Surface::count);
         let (pos, out) = match self.model.params.motion {
             Motion::Frozen => {
