@@ -475,8 +475,13 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let motions = [
         ("lagrangian", Motion::Lagrangian),
         ("frozen", Motion::Frozen),
+        ("eulerian", Motion::Eulerian),
     ];
     cfg.motion = parts.choice("motion", Some(Motion::Lagrangian), &motions)?;
+    if cfg.motion == Motion::Eulerian && cfg.free_surface.is_some() {
+        let why = "a free surface moves with its particles: use \"lagrangian\"";
+        return Err(parts.err("motion", why));
+    }
     let rules = [
         ("interpolated", PositionRule::Interpolated),
         ("anchored", PositionRule::Anchored),
@@ -490,8 +495,8 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let shifting = [("none", false), ("fickian", true)];
     let shift = parts.choice("shifting", Some(false), &shifting)?;
     let coefficient = parts.f64("shifting_coefficient", Some(2.0), "positive", positive)?;
-    if shift && cfg.motion == Motion::Frozen {
-        return Err(parts.err("shifting", "frozen particles are not shifted: use \"none\""));
+    if shift && cfg.motion.is_fixed() {
+        return Err(parts.err("shifting", "fixed particles are not shifted: use \"none\""));
     }
     let wall_gap = parts.opt_f64("shifting_wall_gap")?;
     if wall_gap.is_some_and(|g| !(0.0..=4.0).contains(&g)) {

@@ -39,6 +39,14 @@ pub struct Checkpoint {
     /// the same order, bit for bit); absent in older checkpoints: the initial order.
     #[serde(default)]
     pub id: Vec<u32>,
+    /// `N^{n-1} = (u . grad) u` of the last step's start, in memory order (Eulerian particles'
+    /// Adams–Bashforth advection); empty for the other motions and before the first step.
+    #[serde(default)]
+    pub advection: Vec<[f64; 2]>,
+    /// The last step's `dt` (the Adams–Bashforth weights of an adaptive step); 0 before the
+    /// first step.
+    #[serde(default)]
+    pub last_dt: f64,
 }
 
 impl Checkpoint {
@@ -57,6 +65,8 @@ impl Checkpoint {
             pressure: p.pressure.clone(),
             phi: p.phi.clone(),
             id: p.id.clone(),
+            advection: p.advection.clone(),
+            last_dt: solver.last_dt,
         }
     }
 
@@ -128,7 +138,9 @@ impl Checkpoint {
             id,
             // found again on x^n at the next step
             surface: Vec::new(),
+            advection: self.advection,
         };
+        solver.last_dt = self.last_dt;
         solver.t = self.t;
         solver.steps = self.step;
         Ok(self.totals)
@@ -148,7 +160,8 @@ impl Checkpoint {
             self.pressure.len(),
             self.phi.len(),
         ];
-        if lens.iter().any(|&l| l != len) {
+        let advection = self.advection.len();
+        if lens.iter().any(|&l| l != len) || (advection != 0 && advection != len) {
             return Err(bad(format!(
                 "holds {lens:?} values, the case has {len} particles"
             )));
@@ -179,7 +192,8 @@ impl Checkpoint {
             let msg = format!("has t = {} at step {} (dt = {})", self.t, self.step, cfg.dt);
             return Err(bad(msg));
         }
-        let fields = self.pos.iter().chain(&self.vel).flatten();
+        let fields = self.pos.iter().chain(&self.vel).chain(&self.advection);
+        let fields = fields.flatten();
         let scalars = self.pressure.iter().chain(&self.phi);
         if !fields.chain(scalars).all(|v| v.is_finite()) {
             return Err(bad("holds a value that is not finite".into()));

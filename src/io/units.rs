@@ -52,6 +52,8 @@ impl Scales {
             volume: p.volume * self.length * self.length,
             id: p.id.clone(),
             surface: p.surface.clone(),
+            // a solver quantity, not an output
+            advection: Vec::new(),
         }
     }
 }

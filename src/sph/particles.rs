@@ -19,6 +19,9 @@ pub struct Particles {
     pub id: Vec<u32>,
     /// Free-surface flags of the last step (empty without a free surface).
     pub surface: Vec<bool>,
+    /// `(u . grad) u` of the last step's start, `N^{n-1}` for the Adams–Bashforth advection of
+    /// Eulerian particles (empty otherwise and before the first step).
+    pub advection: Vec<[f64; 2]>,
 }
 
 impl Particles {
@@ -33,6 +36,7 @@ impl Particles {
             volume,
             id: (0..n as u32).collect(),
             surface: Vec::new(),
+            advection: Vec::new(),
         }
     }
 
@@ -48,6 +52,9 @@ impl Particles {
         self.id = take(&self.id, order);
         if !self.surface.is_empty() {
             self.surface = take(&self.surface, order);
+        }
+        if !self.advection.is_empty() {
+            self.advection = take(&self.advection, order);
         }
     }
 

@@ -1,6 +1,7 @@
 //! Time integration: the model a step is given, the projection (5.1)–(5.4), the implicit
 //! position update (§6) and the step that strings them together (§2).
 
+pub mod advection;
 pub mod model;
 pub mod position;
 pub mod preconditioners;

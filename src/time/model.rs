@@ -31,8 +31,20 @@ pub enum Motion {
     /// Lagrangian: positions follow METHOD.md §6.
     #[default]
     Lagrangian,
-    /// Particles held at their initial positions (an Eulerian check of the spatial scheme).
+    /// Particles held at their initial positions with no advection term: the Stokes limit
+    /// (an Eulerian check of the spatial scheme).
     Frozen,
+    /// Particles held at their initial positions, with the advection term `(u . grad) u`
+    /// (consistent gradient) extrapolated to `t^{n+1/2}` by Adams–Bashforth
+    /// (docs/eulerian.md, eqs. (E.1)-(E.3)).
+    Eulerian,
+}
+
+impl Motion {
+    /// True when particles stay where they are (one configuration for the whole run).
+    pub fn is_fixed(self) -> bool {
+        matches!(self, Motion::Frozen | Motion::Eulerian)
+    }
 }
 
 /// Numerical settings of the step.

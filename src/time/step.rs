@@ -10,6 +10,7 @@ use crate::sph::neighbourhood::Reuse;
 use crate::sph::neighbourhood::{ImageChoices, Neighbourhood};
 use crate::sph::particles::Particles;
 use crate::sph::skin::SkinList;
+use crate::time::advection::{advection, extrapolated};
 use crate::time::model::{Model, Motion, Scheme, StepStats};
 use crate::time::position::{update_positions, Trajectory};
 use crate::time::preconditioners::Preconditioners;
@@ -30,6 +31,8 @@ pub struct Solver {
     pub steps: usize,
     /// Time spent per phase.
     pub timings: Timings,
+    /// The `dt` of the last step (0 before the first): the Adams–Bashforth weights of (E.3).
+    pub last_dt: f64,
     frozen: Option<Neighbourhood>,
     /// Factors of the viscous x, viscous y and pressure matrices (`time::preconditioners`).
     preconditioners: Preconditioners,
@@ -55,6 +58,7 @@ impl Solver {
             t: 0.0,
             steps: 0,
             timings: Timings::default(),
+            last_dt: 0.0,
             frozen: None,
             held_at_zero: Vec::new(),
         }
@@ -99,7 +103,7 @@ impl Solver {
         check_finite(step, "u^n", 2, self.particles.vel.iter().flatten().copied())?;
         // (0) memory order along the Morton curve, every `sort_interval` steps
         self.resort(&mut stats);
-        // (1) configuration at t^n (kept, with its preconditioners, when particles are frozen)
+        // (1) configuration at t^n (kept, with its preconditioners, when particles are fixed)
         let conf_n = match self.frozen.take() {
             Some(c) => c,
             None => {
@@ -107,14 +111,21 @@ impl Solver {
                 self.configure(self.particles.pos.clone(), None)
             }
         };
-        // (2) explicit half of Crank–Nicolson (5.1), dt grad phi^n (§8) and q^{n+1/2} (§2)
-        let start = self.step_start(&conf_n);
+        // (2) Eulerian particles: N^n = (u^n . grad) u^n (docs/eulerian.md (E.2))
+        let advection_n = (self.model.params.motion == Motion::Eulerian).then(|| {
+            let (b, u) = (&self.model.boundaries, &self.particles.vel);
+            self.timings
+                .time(Phase::Assembly, || advection(&conf_n, b, u))
+        });
+        // (2) explicit half of Crank–Nicolson (5.1) with N^{n+1/2} (E.3), dt grad phi^n (§8)
+        // and q^{n+1/2} (§2)
+        let start = self.step_start(&conf_n, advection_n.as_deref());
         // the step's positivity set starts empty (its buffer is kept across steps)
         self.held_at_zero.clear();
         self.held_at_zero.resize(self.particles.len(), false);
         stats.surface_particles = start.surface.as_ref().map_or(0, Surface::count);
         let (pos, out) = match self.model.params.motion {
-            Motion::Frozen => {
+            Motion::Frozen | Motion::Eulerian => {
                 let out = self.project(&conf_n, &start, None, step, &mut stats)?;
                 stats.max_divergence = self.max_divergence(&conf_n, &out.vel, &start);
                 self.frozen = Some(conf_n);
@@ -142,6 +153,10 @@ impl Solver {
         self.particles.phi = out.phi;
         self.particles.pressure = out.pressure;
         self.particles.surface = start.surface.map(|s| s.on).unwrap_or_default();
+        if let Some(a) = advection_n {
+            self.particles.advection = a;
+        }
+        self.last_dt = self.model.params.dt;
         self.t += self.model.params.dt;
         self.steps = step;
         Ok(stats)
@@ -313,7 +328,11 @@ impl Solver {
         projection.run(start, guess)
     }
 
-    fn step_start(&mut self, conf_n: &Neighbourhood) -> StepStart {
+    fn step_start(
+        &mut self,
+        conf_n: &Neighbourhood,
+        advection_n: Option<&[[f64; 2]]>,
+    ) -> StepStart {
         // §8: the free surface of x^n, kept for the outer iterations of the step
         let m = &self.model;
         let surface = m.free_surface.map(|params| {
@@ -321,7 +340,7 @@ impl Solver {
                 Surface::find(&conf_n.list, &m.kernel, params)
             })
         });
-        let rhs0 = self.explicit_rhs(conf_n, surface.as_ref());
+        let rhs0 = self.explicit_rhs(conf_n, surface.as_ref(), advection_n);
         let dt_gphi = self.scaled_phi_gradient(conf_n, self.model.params.dt);
         // PMII: q = P^{n-1/2}, the pressure without its gravity part (model.gravity); before
         // the first step, a pressure that was not given (zero) is P^{-1/2} = 0 (§2's
@@ -355,15 +374,29 @@ impl Solver {
     }
 
     /// `u^n + (dt / 2Re) [lap u^n] + dt f` per component, on configuration `n` with the wall
-    /// values of `u^n`.
-    fn explicit_rhs(&mut self, conf: &Neighbourhood, surface: Option<&Surface>) -> [Vec<f64>; 2] {
+    /// values of `u^n`; with Eulerian particles `- dt N^{n+1/2}` (E.1), `N^{n+1/2}` extrapolated
+    /// from `advection_n = N^n` and the last step's `N^{n-1}` (E.3).
+    fn explicit_rhs(
+        &mut self,
+        conf: &Neighbourhood,
+        surface: Option<&Surface>,
+        advection_n: Option<&[[f64; 2]]>,
+    ) -> [Vec<f64>; 2] {
         let m = &self.model;
         let (u, x) = (&self.particles.vel, &self.particles.pos);
         let (dt, coef) = (m.params.dt, m.params.dt / (2.0 * m.re));
         // f^{n+1/2} at the particle's position x^n
         let t_half = self.t + 0.5 * dt;
+        let before = &self.particles.advection;
+        let last_dt = self.last_dt;
         self.timings.time(Phase::Assembly, || {
-            let force: Vec<[f64; 2]> = x.iter().map(|p| m.body_force.at(*p, t_half)).collect();
+            let mut force: Vec<[f64; 2]> = x.iter().map(|p| m.body_force.at(*p, t_half)).collect();
+            if let Some(now) = advection_n {
+                let half = extrapolated(now, before, dt, last_dt);
+                for (f, a) in force.iter_mut().zip(half) {
+                    *f = [f[0] - a[0], f[1] - a[1]];
+                }
+            }
             let vals = conf.wall_velocity_values(&m.boundaries, u);
             let ops = m.params.operators;
             // §8: the normalised kernel near the free surface

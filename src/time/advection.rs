@@ -1,0 +1,96 @@
+//! The advection term of Eulerian particles (docs/eulerian.md): `N(u) = (u . grad) u` with the
+//! consistent gradient, eq. (E.2), and its Adams–Bashforth extrapolation to `t^{n+1/2}`,
+//! eq. (E.3). Particles that do not move see the material derivative as
+//! `du/dt + (u . grad) u`; the term enters the explicit side of (5.1).
+
+use crate::boundary::conditions::Boundary;
+use crate::sph::neighbourhood::{Neighbourhood, Operators};
+
+/// `N_i = (u_i . grad) u_i` (E.2): the Bonet–Lok corrected gradient of each velocity component
+/// (exact for linear fields on any arrangement), with the walls' values of `u` in the images.
+pub fn advection(conf: &Neighbourhood, boundaries: &[Boundary], vel: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
+    let vals = conf.wall_velocity_values(boundaries, vel);
+    let ops = Operators::CorrectedGradient;
+    let [gx, gy] = [0, 1].map(|c| conf.gradient(ops, conf.extend(&comps[c], &vals[c])));
+    vel.iter()
+        .zip(gx.iter().zip(&gy))
+        .map(|(u, (gx, gy))| [u[0] * gx[0] + u[1] * gx[1], u[0] * gy[0] + u[1] * gy[1]])
+        .collect()
+}
+
+/// `N^{n+1/2}` by (E.3): `(1 + w/2) N^n - (w/2) N^{n-1}`, `w = dt^n / dt^{n-1}` (second-order
+/// Adams–Bashforth for steps of any length); `N^n` alone on the first step (one first-order
+/// step: its `O(dt^2)` error does not change the global order).
+pub fn extrapolated(
+    now: &[[f64; 2]],
+    before: &[[f64; 2]],
+    dt: f64,
+    dt_before: f64,
+) -> Vec<[f64; 2]> {
+    if before.len() != now.len() || dt_before <= 0.0 {
+        return now.to_vec();
+    }
+    let w = dt / dt_before;
+    let (a, b) = (1.0 + 0.5 * w, 0.5 * w);
+    now.iter()
+        .zip(before)
+        .map(|(n, p)| [a * n[0] - b * p[0], a * n[1] - b * p[1]])
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::tangents::ImageMethod;
+    use crate::geometry::domain::Domain;
+    use crate::sph::kernel::CubicSpline;
+
+    /// For a linear velocity `u = G x + c` the consistent gradient is exact on any arrangement,
+    /// so `N = (u . grad) u = G u` at every particle, edge rows and a disordered lattice too.
+    #[test]
+    fn advection_of_a_linear_field_is_exact_on_a_disordered_block() {
+        let (nx, dx) = (12, 0.1);
+        let pos: Vec<[f64; 2]> = (0..nx * nx)
+            .map(|k| {
+                let wobble = 0.2 * dx * ((k * 7919 % 13) as f64 / 13.0 - 0.5);
+                let (i, j) = ((k % nx) as f64, (k / nx) as f64);
+                [(i + 0.5) * dx + wobble, (j + 0.5) * dx - 0.7 * wobble]
+            })
+            .collect();
+        let domain = Domain {
+            lo: [-1.0, -1.0],
+            hi: [2.0, 2.0],
+            periodic: [false, false],
+        };
+        let kernel = CubicSpline::new(1.5 * dx);
+        let conf = Neighbourhood::new(pos, &domain, &[], &ImageMethod::Mirror, &kernel, dx * dx);
+        let g = [[0.3, -1.2], [0.7, -0.3]];
+        let u = |x: &[f64; 2]| {
+            [
+                g[0][0] * x[0] + g[0][1] * x[1] + 0.5,
+                g[1][0] * x[0] + g[1][1] * x[1] - 0.25,
+            ]
+        };
+        let vel: Vec<[f64; 2]> = conf.pos.iter().map(u).collect();
+        let n = advection(&conf, &[], &vel);
+        for (ni, ui) in n.iter().zip(&vel) {
+            let exact = [
+                g[0][0] * ui[0] + g[0][1] * ui[1],
+                g[1][0] * ui[0] + g[1][1] * ui[1],
+            ];
+            assert!((ni[0] - exact[0]).abs() < 1e-10 && (ni[1] - exact[1]).abs() < 1e-10);
+        }
+    }
+
+    /// Equal steps give the classical weights 3/2, -1/2; a first step (no history) is `N^n`.
+    #[test]
+    fn adams_bashforth_weights() {
+        let now = [[2.0, -4.0]];
+        let before = [[1.0, 2.0]];
+        assert_eq!(extrapolated(&now, &before, 0.1, 0.1), vec![[2.5, -7.0]]);
+        assert_eq!(extrapolated(&now, &[], 0.1, 0.0), vec![[2.0, -4.0]]);
+        // a step twice the last: (1 + 1) N^n - N^{n-1}, exact for N linear in t
+        assert_eq!(extrapolated(&now, &before, 0.2, 0.1), vec![[3.0, -10.0]]);
+    }
+}
