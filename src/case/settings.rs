@@ -98,7 +98,8 @@ pub struct CaseSettings {
     pub neighbour_skin: f64,
     /// `solver.tolerance`: relative residual of both linear solves.
     pub tolerance: f64,
-    /// `solver.preconditioner`: `ic0` (METHOD.md §5) or `mic0`.
+    /// `solver.preconditioner`: `auto` (default: IC(0) below 6,000 unknowns, AMG above), `ic0`
+    /// (METHOD.md §5), `mic0`, `amg`, or `direct` (sparse Cholesky).
     pub preconditioner: Preconditioner,
     /// `solver.reuse_hierarchy`: keep AMG hierarchies across steps until they slow down.
     pub reuse_hierarchy: bool,
@@ -516,6 +517,7 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
         ("mic0", Preconditioner::Mic0),
         ("amg", Preconditioner::Amg),
         ("auto", Preconditioner::Auto),
+        ("direct", Preconditioner::Direct),
     ];
     cfg.preconditioner = sol.choice("preconditioner", Some(Preconditioner::Auto), &pres)?;
     cfg.reuse_hierarchy = sol.bool("reuse_hierarchy", true)?;

@@ -4,6 +4,7 @@
 use crate::error::{Error, Result};
 use crate::linalg::amg::{Amg, AmgParams};
 use crate::linalg::bicgstab::{self, BicgstabParams};
+use crate::linalg::cholesky::SparseCholesky;
 use crate::linalg::csr::Csr;
 use crate::linalg::ic0::{Ic0, MIC_OMEGA};
 use crate::linalg::ilu0::Ilu0;
@@ -23,6 +24,10 @@ pub enum Preconditioner {
     /// IC(0) / ILU(0) below [`AUTO_AMG_UNKNOWNS`] unknowns, AMG from there (the measured
     /// crossover of `isph bench`, docs/scale.md).
     Auto,
+    /// Sparse direct Cholesky (nested dissection) of symmetric matrices: exact, so PCG stops
+    /// after one iteration; for the constant matrices of fixed particles, factored once.
+    /// Non-symmetric matrices get ILU(0) (there is no sparse direct LU here).
+    Direct,
 }
 
 /// Systems with at least this many unknowns are preconditioned by AMG under
@@ -47,6 +52,8 @@ pub enum Factor {
     Cholesky(Ic0),
     /// ILU(0): BiCGSTAB, for non-symmetric matrices.
     Lu(Ilu0),
+    /// Complete sparse Cholesky: PCG converges in one iteration.
+    Direct(SparseCholesky),
     /// A multigrid hierarchy: PCG when the matrix is symmetric, BiCGSTAB otherwise.
     Multigrid {
         /// The hierarchy.
@@ -88,6 +95,9 @@ impl Factor {
             let amg = Amg::new(a, AmgParams::default())?;
             return Ok(Factor::Multigrid { amg, symmetric });
         }
+        if preconditioner == Preconditioner::Direct && symmetric {
+            return Ok(Factor::Direct(SparseCholesky::new(a)?));
+        }
         let factor = |m: &Csr| -> Result<Self> {
             Ok(match (symmetric, preconditioner) {
                 (false, _) => Factor::Lu(Ilu0::new(m)?),
@@ -115,6 +125,7 @@ impl Factor {
     pub fn method(&self) -> &'static str {
         match self {
             Factor::Cholesky(_)
+            | Factor::Direct(_)
             | Factor::Multigrid {
                 symmetric: true, ..
             } => "pcg",
@@ -146,6 +157,7 @@ impl Factor {
         };
         match self {
             Factor::Cholesky(ic) => cg(&|r, z| ic.apply(r, z), x),
+            Factor::Direct(l) => cg(&|r, z| l.apply(r, z), x),
             Factor::Lu(lu) => bicg(&|r, z| lu.apply(r, z), x),
             Factor::Multigrid { amg, symmetric } => {
                 let v_cycle = |r: &[f64], z: &mut [f64]| amg.apply(a, r, z);

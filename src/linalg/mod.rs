@@ -1,10 +1,12 @@
-//! Sparse linear algebra: CSR matrices, incomplete Cholesky and ILU(0), preconditioned CG and
-//! BiCGSTAB. Knows nothing of SPH.
+//! Sparse linear algebra: CSR matrices, incomplete Cholesky and ILU(0), sparse direct Cholesky
+//! (nested dissection), preconditioned CG and BiCGSTAB. Knows nothing of SPH.
 
 pub mod amg;
 pub mod bicgstab;
+pub mod cholesky;
 pub mod csr;
 pub mod ic0;
 pub mod ilu0;
 pub mod krylov;
+pub mod ordering;
 pub mod pcg;

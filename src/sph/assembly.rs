@@ -139,6 +139,37 @@ impl Pattern {
     }
 }
 
+/// The right-hand side part of [`Pattern::assemble`] alone, `-sum_j w_ij c_j` over the images:
+/// for a matrix kept from an earlier assembly of the same configuration (fixed particles),
+/// whose images' signs are the same and only their offsets have changed.
+pub fn rhs_shift(
+    list: &NeighbourList,
+    values: &ImageValues,
+    gamma: f64,
+    coefficients: Option<&[f64]>,
+) -> Vec<f64> {
+    let n = list.len();
+    (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let start = list.row_start(i);
+            let mut shift = 0.0;
+            for (k, p) in list.row(i).iter().enumerate() {
+                let j = p.j as usize;
+                if j < n {
+                    continue;
+                }
+                let w = match coefficients {
+                    None => gamma * p.v * p.f,
+                    Some(c) => -0.5 * gamma * c[start + k],
+                };
+                shift -= w * values.offset[j - n];
+            }
+            shift
+        })
+        .collect()
+}
+
 /// The viscous system over both velocity components at once, for images whose velocity mixes
 /// the components (symmetry on an inclined or curved wall): unknown `c n + i` is component `c`
 /// of particle `i`, and an image `u' = m u_p + c` adds `w m_cd` to column `d n + p` of row
@@ -283,6 +314,24 @@ mod tests {
                     assert!(quadratic_form(m, &x) > 0.0);
                 }
             }
+        }
+    }
+
+    /// The shift alone is the shift of a full assembly, for non-zero image offsets (the
+    /// tangential `u*` of (§8) at the wall).
+    #[test]
+    fn the_kept_matrix_shift_equals_the_assembled_one() {
+        let (list, images, walls) = half_channel(16, 1.52);
+        let tangential = Vec2::new(0.7, 0.0);
+        let vals = images.values(|b, _, _| {
+            let set = crate::boundary::conditions::FieldSet::Intermediate;
+            walls[b].velocity_bc(set, tangential, Vec2::default())[0]
+        });
+        assert!(vals.offset.iter().any(|o| *o != 0.0));
+        let sys = assemble(&list, &images, &vals, 1.0, 0.05);
+        let shift = rhs_shift(&list, &vals, 0.05, None);
+        for (a, b) in shift.iter().zip(&sys.rhs_shift) {
+            assert!((a - b).abs() <= 1e-14 * (1.0 + b.abs()));
         }
     }
 

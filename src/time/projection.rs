@@ -6,12 +6,13 @@ use crate::error::{Error, Result};
 use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::Csr;
 use crate::linalg::krylov::Factor;
-use crate::sph::assembly::assemble_coupled;
+use crate::sph::assembly::{assemble_coupled, rhs_shift};
 use crate::sph::free_surface::{normalised_laplacian, Surface};
 use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use crate::time::model::{Model, StepStats};
 use crate::time::preconditioners::{Kept, Preconditioners};
 use crate::timings::{Phase, Timings};
+use std::sync::Arc;
 
 /// Preconditioner slot of the pressure system (0 and 1 are the velocity components).
 const PRESSURE: usize = 2;
@@ -67,6 +68,23 @@ pub(crate) struct Projection<'a> {
     /// (`free_surface.positive_pressure`): the set only grows within a step, so the outer
     /// iterations converge to one set instead of switching between two.
     pub held_at_zero: &'a mut Vec<bool>,
+    /// The matrices of a configuration that serves every step (fixed particles, no free
+    /// surface), kept after their first assembly; `None` when each projection assembles.
+    pub kept_matrices: Option<&'a mut KeptMatrices>,
+}
+
+/// The assembled matrices of the three systems with the scale `gamma` they were assembled with
+/// (`dt / Re` for the viscous ones: a new `dt` assembles again).
+#[derive(Debug, Clone, Default)]
+pub struct KeptMatrices {
+    slots: [Option<(f64, Arc<Csr>)>; 3],
+}
+
+impl KeptMatrices {
+    /// Forgets every matrix (the configuration changed).
+    pub fn clear(&mut self) {
+        self.slots = Default::default();
+    }
 }
 
 impl Projection<'_> {
@@ -137,13 +155,11 @@ impl Projection<'_> {
             let vals = conf.velocity_values(&m.boundaries, FieldSet::Intermediate, c, |_, p| {
                 Vec2::from(start.dt_gphi[p])
             });
-            let sys = self.timings.time(Phase::Assembly, || {
-                let c = normalised.as_deref().or(conf.laplacian_coefficients(ops));
-                conf.pattern().assemble(&conf.list, &vals, 1.0, coef, c)
-            });
+            let coefficients = normalised.as_deref().or(conf.laplacian_coefficients(ops));
+            let (matrix, shift) = self.system(c, &vals, 1.0, coef, coefficients, |_| {});
             let mut rhs: Vec<f64> = start.rhs0[c]
                 .iter()
-                .zip(&sys.rhs_shift)
+                .zip(&shift)
                 .map(|(a, s)| a + s)
                 .collect();
             if let Some(g) = &grad_q {
@@ -151,7 +167,7 @@ impl Projection<'_> {
             }
             let mut x = guess.map_or(&start.u_n[c], |g| &g.ustar[c]).clone();
             let name = if c == 0 { "viscous u_x" } else { "viscous u_y" };
-            self.stats.viscous_iterations += self.solve(&sys.matrix, &rhs, &mut x, c, name)?;
+            self.stats.viscous_iterations += self.solve(&matrix, &rhs, &mut x, c, name)?;
             self.stats.viscous_solves += 1;
             check_finite(self.step, "u*", 1, x.iter().copied())?;
             ustar[c] = x;
@@ -216,9 +232,28 @@ impl Projection<'_> {
         vals: &ImageValues,
     ) -> Result<Vec<f64>> {
         let (m, conf) = (self.model, self.conf);
+        let singular = Neighbourhood::phi_is_singular(&m.boundaries);
+        let coefficients = conf.laplacian_coefficients(m.params.operators);
+        let mut fixed = surface_potential(m, &conf.pos, start, div);
+        if fixed.is_none() {
+            // compatibility: a pinned entry removes the constants from the null space (§5)
+            let pin = |a: &mut Csr| {
+                if singular {
+                    a.add_to_diagonal(0, 1.0);
+                }
+            };
+            let (matrix, shift) = self.system(PRESSURE, vals, 0.0, 2.0, coefficients, pin);
+            let dt = m.params.dt;
+            let mut rhs: Vec<f64> = div.iter().zip(&shift).map(|(d, s)| -d / dt + s).collect();
+            if singular {
+                subtract_mean(&mut rhs);
+            }
+            self.solve_pressure(&matrix, &rhs, &mut phi)?;
+            return Ok(phi);
+        }
         let sys = self.timings.time(Phase::Assembly, || {
-            let c = conf.laplacian_coefficients(m.params.operators);
-            conf.pattern().assemble(&conf.list, vals, 0.0, 2.0, c)
+            conf.pattern()
+                .assemble(&conf.list, vals, 0.0, 2.0, coefficients)
         });
         let mut matrix = sys.matrix;
         let dt = m.params.dt;
@@ -227,7 +262,6 @@ impl Projection<'_> {
             .zip(&sys.rhs_shift)
             .map(|(d, s)| -d / dt + s)
             .collect();
-        let mut fixed = surface_potential(m, &conf.pos, start, div);
         // a particle left with no fluid neighbour during the step (a drop flung off) has an
         // empty row: it is free-surface fluid, p = 0 (its value as if on the surface)
         if let Some(f) = fixed.as_mut() {
@@ -237,14 +271,7 @@ impl Projection<'_> {
                 }
             }
         }
-        let Some(mut fixed) = fixed else {
-            if Neighbourhood::phi_is_singular(&m.boundaries) {
-                subtract_mean(&mut rhs);
-                matrix.add_to_diagonal(0, 1.0);
-            }
-            self.solve_pressure(&matrix, &rhs, &mut phi)?;
-            return Ok(phi);
-        };
+        let mut fixed = fixed.expect("a free surface");
         let positive = m.free_surface.is_some_and(|f| f.positive_pressure);
         if !positive {
             matrix.impose_dirichlet(&fixed, &mut rhs);
@@ -277,6 +304,39 @@ impl Projection<'_> {
             }
         }
         Ok(phi)
+    }
+
+    /// The matrix of system `slot` (`alpha I + gamma` times the Laplacian, images folded, then
+    /// `finish`ed) and its right-hand side shift: kept from the first assembly while the
+    /// particles are fixed and `gamma` is the same, only the shift computed again.
+    fn system(
+        &mut self,
+        slot: usize,
+        values: &ImageValues,
+        alpha: f64,
+        gamma: f64,
+        coefficients: Option<&[f64]>,
+        finish: impl FnOnce(&mut Csr),
+    ) -> (Arc<Csr>, Vec<f64>) {
+        let conf = self.conf;
+        let kept = &mut self.kept_matrices;
+        self.timings.time(Phase::Assembly, || {
+            let reuse = kept.as_ref().and_then(|k| k.slots[slot].as_ref());
+            if let Some((g, matrix)) = reuse.filter(|(g, _)| *g == gamma) {
+                let shift = rhs_shift(&conf.list, values, *g, coefficients);
+                return (matrix.clone(), shift);
+            }
+            let sys = conf
+                .pattern()
+                .assemble(&conf.list, values, alpha, gamma, coefficients);
+            let mut matrix = sys.matrix;
+            finish(&mut matrix);
+            let matrix = Arc::new(matrix);
+            if let Some(k) = kept.as_mut() {
+                k.slots[slot] = Some((gamma, matrix.clone()));
+            }
+            (matrix, sys.rhs_shift)
+        })
     }
 
     fn solve_pressure(&mut self, a: &Csr, b: &[f64], phi: &mut [f64]) -> Result<()> {

@@ -14,7 +14,7 @@ use crate::time::advection::{advection, extrapolated};
 use crate::time::model::{Model, Motion, Scheme, StepStats};
 use crate::time::position::{update_positions, Trajectory};
 use crate::time::preconditioners::Preconditioners;
-use crate::time::projection::{check_finite, Projected, Projection, StepStart};
+use crate::time::projection::{check_finite, KeptMatrices, Projected, Projection, StepStart};
 use crate::time::shifting::{carry, shifts, ShiftParams};
 use crate::timings::{Phase, Timings};
 
@@ -43,6 +43,8 @@ pub struct Solver {
     /// `free_surface.positive_pressure`: particles given `p = 0` for a negative pressure in
     /// this step's projections, kept for its later outer iterations.
     held_at_zero: Vec<bool>,
+    /// The matrices of the kept configuration (fixed particles without a free surface).
+    kept_matrices: KeptMatrices,
 }
 
 impl Solver {
@@ -61,6 +63,7 @@ impl Solver {
             last_dt: 0.0,
             frozen: None,
             held_at_zero: Vec::new(),
+            kept_matrices: KeptMatrices::default(),
         }
     }
 
@@ -108,6 +111,7 @@ impl Solver {
             Some(c) => c,
             None => {
                 self.preconditioners.new_configuration();
+                self.kept_matrices.clear();
                 self.configure(self.particles.pos.clone(), None)
             }
         };
@@ -173,6 +177,7 @@ impl Solver {
         if self.particles.sort_by_cells(lo, cell) {
             self.frozen = None;
             self.preconditioners.clear();
+            self.kept_matrices.clear();
             self.skins.iter_mut().flatten().for_each(SkinList::forget);
             stats.resorts += 1;
         }
@@ -316,7 +321,9 @@ impl Solver {
         step: usize,
         stats: &mut StepStats,
     ) -> Result<Projected> {
+        let keep = self.model.params.motion.is_fixed() && self.model.free_surface.is_none();
         let mut projection = Projection {
+            kept_matrices: keep.then_some(&mut self.kept_matrices),
             model: &self.model,
             conf,
             timings: &mut self.timings,
