@@ -1,0 +1,139 @@
+//! Eulerian particles (`particles.motion = "eulerian"`, docs/eulerian.md): fixed particles with
+//! the advection term. Second order in time by self-convergence, second order in space on
+//! Taylor–Green against the exact solution, and equal to frozen particles where the advection
+//! term vanishes. Every bound comes from the exact solution or the expected order.
+
+use crate::common::{case_path, orders, run_case, K_ROOT};
+use isph::case::settings::CaseSettings;
+use isph::case::setup::setup;
+use isph::time::step::Solver;
+
+/// METHOD.md's operators at the lattice root, PMII, Eulerian particles, the direct solver.
+fn eulerian(list: &[&str]) -> Vec<String> {
+    let base = [
+        "particles.motion=eulerian".to_string(),
+        "particles.shifting=none".to_string(),
+        "kernel.operators=standard".to_string(),
+        format!("kernel.k={K_ROOT}"),
+        "time.scheme=pmii".to_string(),
+        "solver.preconditioner=direct".to_string(),
+    ];
+    base.into_iter()
+        .chain(list.iter().map(|s| s.to_string()))
+        .collect()
+}
+
+/// Velocity and pressure per particle (identity order) of `case` at its end time `t^N`: the
+/// pressure, computed at the half steps, extrapolated as `(3 p^{N-1/2} - p^{N-3/2}) / 2`
+/// (second order), so that runs with different steps compare at the same time.
+fn final_fields(case: &str, sets: &[String]) -> (Vec<[f64; 2]>, Vec<f64>) {
+    let cfg = CaseSettings::load(&case_path(case), sets).expect("valid case");
+    let s = setup(&cfg);
+    let mut solver = Solver::new(s.model, s.particles);
+    let mut before = Vec::new();
+    for _ in 0..cfg.n_steps() {
+        before = solver.particles.in_id_order().pressure;
+        solver.step().expect("step");
+    }
+    let p = solver.particles.in_id_order();
+    let pressure = p.pressure.iter().zip(&before);
+    (p.vel, pressure.map(|(a, b)| 1.5 * a - 0.5 * b).collect())
+}
+
+fn rms<T>(a: &[T], b: &[T], diff: impl Fn(&T, &T) -> f64) -> f64 {
+    let s: f64 = a.iter().zip(b).map(|(x, y)| diff(x, y).powi(2)).sum();
+    (s / a.len() as f64).sqrt()
+}
+
+/// Self-convergence in `dt` at N = 20 to t = 0.2, particle by particle, against a run with a
+/// step 32 times smaller: with PMII velocity and pressure differences fall as `dt^2` (orders
+/// >= 1.9). A first-order advection (forward Euler in place of Adams–Bashforth) fails this, and
+/// so does PMIII (`q = 0`, measured orders 1.0-1.1: `u*` carries `dt grad phi`, whose discrete
+/// Laplacian in (5.1) is not a gradient the projection removes), which is why the Eulerian
+/// cases run PMII.
+#[test]
+fn taylor_green_is_second_order_in_time() {
+    for scheme in ["pmii"] {
+        // dt = t_end / ceil(t_end / (cfl dx)) with dx = 0.05, max |u_0| = 1: cfl 0.4 is
+        // dt = 0.02 (10 steps)
+        let run = |dt: f64| {
+            let extra = [
+                "resolution.n=20".to_string(),
+                "time.t_end=0.2".to_string(),
+                format!("time.cfl={}", dt / 0.05),
+                format!("time.scheme={scheme}"),
+            ];
+            let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
+            final_fields("cases/taylor_green.toml", &eulerian(&extra))
+        };
+        let (u_ref, p_ref) = run(0.02 / 32.0);
+        let (mut du, mut dp) = (Vec::new(), Vec::new());
+        for dt in [0.02, 0.01, 0.005] {
+            let (u, p) = run(dt);
+            du.push(rms(&u, &u_ref, |a, b| (a[0] - b[0]).hypot(a[1] - b[1])));
+            dp.push(rms(&p, &p_ref, |a, b| a - b));
+        }
+        let (ou, op) = (orders(&du), orders(&dp));
+        eprintln!("{scheme}: velocity {du:?} orders {ou:?}; pressure {dp:?} orders {op:?}");
+        assert!(ou.iter().all(|&o| o >= 1.9), "{scheme} velocity {ou:?}");
+        assert!(op.iter().all(|&o| o >= 1.9), "{scheme} pressure {op:?}");
+    }
+}
+
+/// Relative velocity and pressure errors of Taylor–Green at t = 2 for each N.
+fn taylor_green_errors(ns: &[usize]) -> (Vec<f64>, Vec<f64>) {
+    ns.iter()
+        .map(|n| {
+            let n = format!("resolution.n={n}");
+            let s = run_case("cases/taylor_green.toml", &eulerian(&[&n]));
+            let v = s.velocity_error.expect("exact velocity").rms_relative;
+            let p = s.pressure_error.expect("exact pressure").rms_relative;
+            (v.expect("moving fluid"), p.expect("non-zero pressure"))
+        })
+        .unzip()
+}
+
+/// Second order in space at t = 2 (the exact field has decayed to 0.2 of its start): from
+/// N = 25 to 50 both errors fall by at least `2^1.95`, and the pressure's relative RMS is at
+/// most twice the velocity's. Without the advection term the pressure error is O(1).
+#[test]
+fn taylor_green_is_second_order_in_space() {
+    let (v, p) = taylor_green_errors(&[25, 50]);
+    let (ov, op) = (orders(&v), orders(&p));
+    eprintln!("velocity {v:?} orders {ov:?}; pressure {p:?} orders {op:?}");
+    assert!(ov[0] >= 1.95 && op[0] >= 1.95, "orders {ov:?} {op:?}");
+    for (pv, pp) in v.iter().zip(&p) {
+        assert!(*pp <= 2.0 * pv, "pressure {pp} against velocity {pv}");
+    }
+}
+
+/// The same to N = 100 (about a minute).
+#[test]
+#[ignore]
+fn taylor_green_is_second_order_in_space_to_n_100() {
+    let (v, p) = taylor_green_errors(&[25, 50, 100]);
+    let (ov, op) = (orders(&v), orders(&p));
+    eprintln!("velocity {v:?} orders {ov:?}; pressure {p:?} orders {op:?}");
+    assert!(ov.iter().chain(&op).all(|&o| o >= 1.95), "{ov:?} {op:?}");
+    for (pv, pp) in v.iter().zip(&p) {
+        assert!(*pp <= 2.0 * pv, "pressure {pp} against velocity {pv}");
+    }
+}
+
+/// Where the advection term vanishes (parallel flows: `u = (u(y), 0)`), Eulerian particles give
+/// the frozen particles' results: Poiseuille and Couette errors agree to round-off.
+#[test]
+fn parallel_flows_equal_the_frozen_ones() {
+    for case in ["cases/poiseuille.toml", "cases/couette.toml"] {
+        let with = |motion: &str| {
+            let sets = [
+                format!("particles.motion={motion}"),
+                "resolution.n=20".to_string(),
+            ];
+            run_case(case, &sets).velocity_error.expect("exact").rms
+        };
+        let (frozen, eulerian) = (with("frozen"), with("eulerian"));
+        eprintln!("{case}: frozen {frozen:e}, eulerian {eulerian:e}");
+        assert!((frozen - eulerian).abs() <= 1e-9 * frozen, "{case}");
+    }
+}
