@@ -3,7 +3,7 @@
 # test suite must fail on every one. Runs in a scratch git worktree; prints a table.
 #   scripts/mutants.sh [WORKTREE_DIR] [NAME_REGEX [CARGO_TEST_ARGS...]]
 # (a name filter runs only the matching mutations; test arguments narrow the suite, e.g.
-#  scripts/mutants.sh /tmp/m 'surface|gravity' --test free_surface)
+#  scripts/mutants.sh /tmp/m 'surface|gravity' --test flows free_surface::)
 set -uo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 work="${1:-/tmp/isph-mutants}"

@@ -2,12 +2,12 @@
 //! `# expect: KEY | TEXT`; `isph run` must refuse it with exit code 2 and a message naming the
 //! file, the key and the text, without a panic.
 
-use std::path::Path;
+use crate::common::case_path;
 use std::process::Command;
 
 #[test]
 fn every_bad_case_file_is_refused_naming_its_key() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/bad");
+    let dir = case_path("tests/cases/bad");
     let out = std::env::temp_dir().join(format!("isph-bad-{}", std::process::id()));
     let mut files: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()

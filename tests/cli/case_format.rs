@@ -1,8 +1,7 @@
 //! The shipped Poiseuille and Couette cases, now plain case files (geometry, walls, forcing and
 //! exact solution from the file), give the results of the hard-coded flows they replace.
 
-mod common;
-use common::run_case;
+use crate::common::run_case;
 
 /// `(case, scheme, motion, rms u_x error, max u_x error)` at N = 20, k = 1.5470663, printed with
 /// `{:?}` by the code before the case-file format (commit f1e7717, hard-coded flows).
@@ -89,7 +88,7 @@ fn straight_walls_reproduce(images: &str, bit_tol: f64, moving_tol: f64) {
             // the lattice order of the hard-coded flows (a re-sort changes sums' order: round-off)
             "particles.sort_interval=0".to_string(),
         ];
-        let s = run_case(&format!("{case}.toml"), &sets);
+        let s = run_case(&format!("cases/{case}.toml"), &sets);
         let rel = |a: f64, b: f64| ((a - b) / b).abs();
         // PMII with moving particles takes grad q^{n+1/2} at the midpoint of the paths since
         // the Taylor–Green work (it was on x^{n+1}): a deliberate change of 1e-7 relative here,
@@ -111,7 +110,7 @@ fn straight_walls_reproduce(images: &str, bit_tol: f64, moving_tol: f64) {
 /// The worked example of `docs/cases.md` is a valid case and runs.
 #[test]
 fn the_documented_example_runs() {
-    let doc = include_str!("../docs/cases.md");
+    let doc = include_str!("../../docs/cases.md");
     let start = doc.find("```toml\n").expect("an example") + "```toml\n".len();
     let text = &doc[start..start + doc[start..].find("```").unwrap()];
     let sets = [

@@ -1,6 +1,7 @@
 //! The `isph` binary: bad input is rejected with exit code 2 and a message naming the file or
 //! flag and the key; a failing run names the step and quantity and leaves readable files.
 
+use crate::common::case_path;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -22,14 +23,6 @@ fn isph_run(case: &str, out: &Path, sets: &[&str], extra: &[&str]) -> Output {
     isph(&args)
 }
 
-fn case_path(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("cases")
-        .join(name)
-        .display()
-        .to_string()
-}
-
 /// The `summary.json` a run wrote in `dir`.
 fn summary_of(dir: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
@@ -45,7 +38,7 @@ fn scratch(name: &str) -> PathBuf {
 
 /// Writes the Poiseuille case with `edit` applied to its text.
 fn edited_case(name: &str, edit: impl Fn(String) -> String) -> String {
-    let text = std::fs::read_to_string(case_path("poiseuille.toml")).unwrap();
+    let text = std::fs::read_to_string(case_path("cases/poiseuille.toml")).unwrap();
     let p = scratch(name).join("case.toml");
     std::fs::write(&p, edit(text)).unwrap();
     p.display().to_string()
@@ -125,7 +118,7 @@ fn bad_case_files_are_rejected_with_exit_code_2() {
 
 #[test]
 fn bad_set_flags_are_rejected_with_exit_code_2() {
-    let case = case_path("poiseuille.toml");
+    let case = case_path("cases/poiseuille.toml").display().to_string();
     let out_dir = scratch("set").display().to_string();
     for (set, needles) in [
         ("resolution.n", vec!["--set resolution.n", "KEY=VALUE"]),
@@ -157,7 +150,7 @@ fn bad_set_flags_are_rejected_with_exit_code_2() {
 #[test]
 fn a_run_writes_summary_profile_and_paraview_series() {
     let dir = scratch("ok");
-    let case = case_path("poiseuille.toml");
+    let case = case_path("cases/poiseuille.toml").display().to_string();
     let sets = ["resolution.n=10", "time.t_end=5e-4", "output.interval=2"];
     let out = isph_run(&case, &dir, &sets, &[]);
     assert!(
@@ -229,7 +222,7 @@ fn a_run_writes_summary_profile_and_paraview_series() {
 #[test]
 fn solver_failure_names_step_and_quantity_and_keeps_earlier_files() {
     let dir = scratch("fail");
-    let case = case_path("poiseuille.toml");
+    let case = case_path("cases/poiseuille.toml").display().to_string();
     // an earlier, successful run in the same folder: its outputs must not survive the failure
     let first = isph_run(&case, &dir, &["resolution.n=10", "time.t_end=2.5e-4"], &[]);
     assert!(first.status.success());
@@ -274,7 +267,7 @@ fn solver_failure_names_step_and_quantity_and_keeps_earlier_files() {
 /// Every shipped case file runs a few steps.
 #[test]
 fn every_shipped_case_runs() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
+    let dir = case_path("cases");
     let mut n = 0;
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
@@ -299,7 +292,7 @@ fn every_shipped_case_runs() {
 /// `output.units = "physical"` writes the same fields scaled by H, U (and U for u_exact).
 #[test]
 fn physical_units_scale_the_profile() {
-    let case = case_path("poiseuille.toml");
+    let case = case_path("cases/poiseuille.toml").display().to_string();
     let read = |units: &str| {
         let dir = scratch(&format!("units-{units}"));
         let unit = format!("output.units={units}");
@@ -325,7 +318,7 @@ fn physical_units_scale_the_profile() {
 /// run ends (PMIII and PMII, moving particles).
 #[test]
 fn restart_from_a_checkpoint_is_bit_for_bit() {
-    let case = case_path("poiseuille.toml");
+    let case = case_path("cases/poiseuille.toml").display().to_string();
     for scheme in ["pmiii", "pmii"] {
         let run = |name: &str, t_end: &str, restart: Option<&Path>| {
             let dir = scratch(&format!("restart-{scheme}-{name}"));
@@ -367,7 +360,7 @@ fn restart_from_a_checkpoint_is_bit_for_bit() {
 
 #[test]
 fn a_checkpoint_of_another_resolution_is_rejected() {
-    let case = case_path("poiseuille.toml");
+    let case = case_path("cases/poiseuille.toml").display().to_string();
     let dir = scratch("restart-bad");
     let d = dir.display().to_string();
     let sets = ["resolution.n=10", "time.t_end=2.5e-4"];
@@ -425,7 +418,7 @@ fn a_checkpoint_of_another_resolution_is_rejected() {
 fn bench_and_matrices_flags_are_checked() {
     let dir = scratch("bench-flags");
     let out = dir.display().to_string();
-    let poiseuille = case_path("poiseuille.toml");
+    let poiseuille = case_path("cases/poiseuille.toml").display().to_string();
     let bad: [(Vec<&str>, &[&str]); 4] = [
         (
             vec!["bench", "--out", &out, "--preconditioners", "jacobi"],
@@ -452,7 +445,7 @@ fn bench_and_matrices_flags_are_checked() {
 fn matrices_are_exported_and_solved() {
     let dir = scratch("matrices");
     let out = dir.display().to_string();
-    let poiseuille = case_path("poiseuille.toml");
+    let poiseuille = case_path("cases/poiseuille.toml").display().to_string();
     let o = isph(&[
         "matrices",
         &poiseuille,
@@ -495,7 +488,7 @@ fn vtu_points(path: &Path) -> Vec<f64> {
 /// the same places (to round-off) as a run never re-sorted.
 #[test]
 fn paraview_frames_keep_the_particle_order_across_re_sorts() {
-    let case = case_path("taylor_green.toml");
+    let case = case_path("cases/taylor_green.toml").display().to_string();
     let frames = |sort: &str| {
         let dir = scratch(&format!("order-{sort}"));
         let sets = [
@@ -536,7 +529,7 @@ fn paraview_frames_keep_the_particle_order_across_re_sorts() {
 #[test]
 fn a_free_surface_run_writes_steps_surface_and_flags() {
     let dir = scratch("free-surface");
-    let case = case_path("hydrostatic.toml");
+    let case = case_path("cases/hydrostatic.toml").display().to_string();
     let out = isph_run(&case, &dir, &["resolution.n=10", "time.t_end=0.3"], &[]);
     assert!(
         out.status.success(),
@@ -582,8 +575,7 @@ fn a_free_surface_run_writes_steps_surface_and_flags() {
 #[test]
 fn fluid_above_nothing_is_run_with_a_warning() {
     let dir = scratch("above-nothing");
-    let case = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/cases/fluid_above_nothing.toml")
+    let case = case_path("tests/cases/fluid_above_nothing.toml")
         .display()
         .to_string();
     let out = isph_run(&case, &dir, &[], &[]);
@@ -605,7 +597,7 @@ fn fluid_above_nothing_is_run_with_a_warning() {
 /// with the option off nothing is changed.
 #[test]
 fn positive_pressure_fixes_are_counted_only_when_asked() {
-    let case = case_path("dam_break.toml");
+    let case = case_path("cases/dam_break.toml").display().to_string();
     let count = |on: bool| {
         let dir = scratch(&format!("positivity-{on}"));
         let set = format!("free_surface.positive_pressure={on}");

@@ -1,20 +1,23 @@
-//! Helpers shared by the integration tests.
+//! Helpers shared by the integration tests (`tests/cli`, `tests/flows`, `tests/studies`).
 #![allow(dead_code, reason = "each test binary uses a different subset")]
 
 use isph::case::settings::CaseSettings;
 use isph::run::{run, RunOptions, Summary};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The lattice root of `-sum_j V F_ij x_ij^2 = 1` near 1.55: the k where the k-only
 /// discretisation error of frozen particles vanishes (see `isph::sph::operators` tests).
 pub const K_ROOT: f64 = 1.5470663;
 
-/// Runs a shipped case with `--set` overrides, writing nothing.
-pub fn run_case(file: &str, sets: &[String]) -> Summary {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("cases")
-        .join(file);
-    let cfg = CaseSettings::load(&path, sets).expect("valid case");
+/// The absolute path of `name`, a file or folder under the crate root:
+/// `case_path("cases/poiseuille.toml")`, `case_path("tests/cases/bad")`.
+pub fn case_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(name)
+}
+
+/// Runs the case file `name` ([`case_path`]) with `--set` overrides, writing nothing.
+pub fn run_case(name: &str, sets: &[String]) -> Summary {
+    let cfg = CaseSettings::load(&case_path(name), sets).expect("valid case");
     run(&cfg, &RunOptions::default()).expect("run succeeds")
 }
 
@@ -32,7 +35,7 @@ pub fn orders(errors: &[f64]) -> Vec<f64> {
     errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
 }
 
-/// RMS errors of `case` at each N for one k and motion.
+/// RMS errors of the case file `case` ([`case_path`]) at each N for one k and motion.
 pub fn errors(case: &str, ns: &[usize], k: f64, motion: &str) -> Vec<f64> {
     ns.iter()
         .map(|&n| run_case(case, &sets(n, k, motion)).rms_error_ux)

@@ -1,8 +1,7 @@
 //! `kernel.operators = "corrected"` (issue 11): consistent operators keep moving particles at
 //! second order where the standard ones stall on the sheared lattice.
 
-mod common;
-use common::{orders, run_case, sets, K_ROOT};
+use crate::common::{orders, run_case, sets, K_ROOT};
 
 fn corrected(n: usize, motion: &str) -> Vec<String> {
     let mut s = sets(n, K_ROOT, motion);
@@ -17,11 +16,11 @@ fn corrected(n: usize, motion: &str) -> Vec<String> {
 fn couette_moving_particles_converge_at_second_order() {
     let s: Vec<_> = [20, 40]
         .iter()
-        .map(|&n| run_case("couette.toml", &corrected(n, "lagrangian")))
+        .map(|&n| run_case("cases/couette.toml", &corrected(n, "lagrangian")))
         .collect();
     let e: Vec<f64> = s.iter().map(|s| s.velocity_error.unwrap().rms).collect();
     let o = orders(&e);
-    let frozen = run_case("couette.toml", &corrected(40, "frozen"));
+    let frozen = run_case("cases/couette.toml", &corrected(40, "frozen"));
     let ef = frozen.velocity_error.unwrap().rms;
     eprintln!(
         "corrected Couette: lagrangian {e:?}, order {o:?}, frozen N=40 {ef:.4e}, asymmetry {:.2e}",
@@ -36,13 +35,14 @@ fn couette_moving_particles_converge_at_second_order() {
     );
 }
 
-/// The same to N = 80 (about 15 s): `cargo test --release --test corrected -- --ignored`.
+/// The same to N = 80 (about 15 s):
+/// `cargo test --release --test flows -- --ignored corrected::`.
 #[test]
 #[ignore = "slow: N = 80 with corrected operators"]
 fn couette_moving_particles_second_order_up_to_n80() {
     let e: Vec<f64> = [20, 40, 80]
         .iter()
-        .map(|&n| run_case("couette.toml", &corrected(n, "lagrangian")))
+        .map(|&n| run_case("cases/couette.toml", &corrected(n, "lagrangian")))
         .map(|s| s.velocity_error.unwrap().rms)
         .collect();
     let o = orders(&e);
@@ -63,7 +63,7 @@ fn taylor_green_pressure_converges() {
             "time.scheme=pmiii".to_string(),
             "particles.shifting=none".to_string(),
         ];
-        run_case("taylor_green.toml", &sets)
+        run_case("cases/taylor_green.toml", &sets)
             .pressure_error
             .unwrap()
             .rms
@@ -86,7 +86,10 @@ fn poiseuille_moving_particles_second_order_at_two_k() {
             .map(|&n| {
                 let mut s = sets(n, k, "lagrangian");
                 s.push("kernel.operators=corrected".into());
-                run_case("poiseuille.toml", &s).velocity_error.unwrap().rms
+                run_case("cases/poiseuille.toml", &s)
+                    .velocity_error
+                    .unwrap()
+                    .rms
             })
             .collect();
         let o = orders(&e);
@@ -105,7 +108,10 @@ fn error_grows_monotonically_with_k() {
         .map(|k| {
             let mut s = sets(20, k, "lagrangian");
             s.push("kernel.operators=corrected".into());
-            run_case("poiseuille.toml", &s).velocity_error.unwrap().rms
+            run_case("cases/poiseuille.toml", &s)
+                .velocity_error
+                .unwrap()
+                .rms
         })
         .collect();
     eprintln!("corrected Poiseuille N = 20 against k: {e:?}");
@@ -124,7 +130,7 @@ fn taylor_green_pmii_velocity_order() {
             "kernel.operators=corrected".to_string(),
             "particles.shifting=none".to_string(),
         ];
-        let s = run_case("taylor_green.toml", &sets);
+        let s = run_case("cases/taylor_green.toml", &sets);
         s.velocity_error.unwrap().rms_relative.unwrap()
     };
     let (e20, e40) = (run(20), run(40));

@@ -1,12 +1,11 @@
 //! Start-up Couette flow with a moving wall against its exact series solution.
 
-mod common;
-use common::{errors, orders, run_case, sets, K_ROOT};
+use crate::common::{errors, orders, run_case, sets, K_ROOT};
 
 /// Frozen particles at the lattice root: second order (expected 2).
 #[test]
 fn frozen_particles_converge_at_second_order() {
-    let errors = errors("couette.toml", &[20, 40], K_ROOT, "frozen");
+    let errors = errors("cases/couette.toml", &[20, 40], K_ROOT, "frozen");
     let o = orders(&errors);
     eprintln!("couette frozen: errors {errors:?}, order {o:?}");
     assert!(o[0] > 1.95, "errors {errors:?}");
@@ -18,8 +17,8 @@ fn frozen_particles_converge_at_second_order() {
 /// cross-stream velocity below 1% of the wall speed.
 #[test]
 fn lagrangian_error_stays_near_the_frozen_error() {
-    let frozen = run_case("couette.toml", &sets(40, K_ROOT, "frozen"));
-    let moving = run_case("couette.toml", &sets(40, K_ROOT, "lagrangian"));
+    let frozen = run_case("cases/couette.toml", &sets(40, K_ROOT, "frozen"));
+    let moving = run_case("cases/couette.toml", &sets(40, K_ROOT, "lagrangian"));
     eprintln!(
         "couette N=40: frozen {:.3e}, lagrangian {:.3e}, max |v| {:.2e}",
         frozen.rms_error_ux, moving.rms_error_ux, moving.max_abs_uy

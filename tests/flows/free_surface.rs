@@ -1,6 +1,7 @@
 //! The free surface of METHOD.md §8: the hydrostatic tank (exact: at rest, `p = rho g (H - y)`),
 //! the surface detection over a run, and the pressure system with Dirichlet rows.
 
+use crate::common::case_path;
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
 use isph::geometry::domain::Domain;
@@ -10,13 +11,9 @@ use isph::sph::free_surface::{Surface, SurfaceParams};
 use isph::sph::kernel::CubicSpline;
 use isph::sph::neighbourhood::Neighbourhood;
 use isph::time::step::Solver;
-use std::path::Path;
 
 fn case(file: &str, sets: &[String]) -> CaseSettings {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("cases")
-        .join(file);
-    CaseSettings::load(&path, sets).expect("valid case")
+    CaseSettings::load(&case_path(file), sets).expect("valid case")
 }
 
 /// What a hydrostatic run measured.
@@ -40,7 +37,7 @@ fn hydrostatic(n: usize, t_end: f64) -> Rest {
 fn hydrostatic_with(n: usize, t_end: f64, more: &[&str]) -> Rest {
     let mut sets = vec![format!("resolution.n={n}"), format!("time.t_end={t_end}")];
     sets.extend(more.iter().map(|s| s.to_string()));
-    let cfg = case("hydrostatic.toml", &sets);
+    let cfg = case("cases/hydrostatic.toml", &sets);
     let s = setup(&cfg);
     let rule = cfg.adaptive.expect("free-surface cases adapt their step");
     let mut solver = Solver::new(s.model, s.particles);
@@ -90,8 +87,8 @@ fn water_at_rest_stays_at_rest_with_hydrostatic_pressure() {
     assert_eq!(rest.missed_surface, 0, "top-row particles not flagged");
 }
 
-/// The study of the issue (N = 20, 40, 80): `cargo test --release --test free_surface --
-/// --ignored --nocapture` prints the table of docs/free_surface.md.
+/// The study of the issue (N = 20, 40, 80): `cargo test --release --test flows -- --ignored
+/// --nocapture free_surface::hydrostatic_study` prints the table of docs/free_surface.md.
 #[test]
 #[ignore = "about 3 minutes"]
 fn hydrostatic_study() {
@@ -206,7 +203,7 @@ fn surface_rows_make_the_pressure_matrix_non_singular() {
 /// The kinetic energy of the standing wave after each step of a run at `n` particles per `H`.
 fn standing_wave(n: usize, t_end: f64) -> Vec<(f64, f64)> {
     let sets = [format!("resolution.n={n}"), format!("time.t_end={t_end}")];
-    let cfg = case("standing_wave.toml", &sets);
+    let cfg = case("cases/standing_wave.toml", &sets);
     let s = setup(&cfg);
     let rule = cfg.adaptive.expect("adaptive");
     let mut solver = Solver::new(s.model, s.particles);
@@ -274,10 +271,10 @@ fn the_dam_break_runs_to_its_end_with_a_front_below_the_shallow_water_bound() {
     assert!(drift < 0.02, "energy drift {drift:.3e}");
 }
 
-/// The same at N = 40 (about a minute; `cargo test --release --test free_surface -- --ignored`,
-/// run by CI): it needs the positivity set kept across the outer iterations (without, they
-/// cycle between two sets at `T = 2.77`). The energy drift falls towards exact conservation
-/// at first order or better (measured 0.93% at N = 20, 0.38% at 40: order 1.3).
+/// The same at N = 40 (about a minute; `cargo test --release --test flows -- --ignored
+/// free_surface::`, run by CI): it needs the positivity set kept across the outer iterations
+/// (without, they cycle between two sets at `T = 2.77`). The energy drift falls towards exact
+/// conservation at first order or better (measured 0.93% at N = 20, 0.38% at 40: order 1.3).
 #[test]
 #[ignore]
 fn the_dam_break_at_40_per_column_width_runs_to_its_end() {
@@ -302,7 +299,7 @@ fn dam_break_runs_to_its_end(n: usize, tag: &str) -> f64 {
         "output.interval=0".to_string(),
         "output.vtk=false".to_string(),
     ];
-    let cfg = case("dam_break.toml", &sets);
+    let cfg = case("cases/dam_break.toml", &sets);
     let opts = isph::run::RunOptions {
         out: Some(dir.clone()),
         ..Default::default()

@@ -1,12 +1,11 @@
 //! Poiseuille flow (METHOD.md §9) against its exact series solution.
 
-mod common;
-use common::{errors, lattice_moment, orders, run_case, sets, K_ROOT};
+use crate::common::{case_path, errors, lattice_moment, orders, run_case, sets, K_ROOT};
 
 /// Frozen particles at the lattice root of k: the spatial scheme is second order.
 #[test]
 fn frozen_particles_at_lattice_root_converge_at_second_order() {
-    let errors = errors("poiseuille.toml", &[20, 40, 80], K_ROOT, "frozen");
+    let errors = errors("cases/poiseuille.toml", &[20, 40, 80], K_ROOT, "frozen");
     let o = orders(&errors);
     eprintln!("frozen k = {K_ROOT}: errors {errors:?}, orders {o:?}");
     assert!(o.iter().all(|&p| p > 1.95), "orders {o:?}");
@@ -32,7 +31,7 @@ fn k_root_is_the_root_of_the_lattice_moment() {
 fn lagrangian_at_the_root_is_second_order_up_to_n80() {
     let s: Vec<_> = [20, 40, 80]
         .iter()
-        .map(|&n| run_case("poiseuille.toml", &sets(n, K_ROOT, "lagrangian")))
+        .map(|&n| run_case("cases/poiseuille.toml", &sets(n, K_ROOT, "lagrangian")))
         .collect();
     let e: Vec<f64> = s.iter().map(|s| s.rms_error_ux).collect();
     let o = orders(&e);
@@ -61,7 +60,7 @@ fn away_from_the_root_the_error_is_the_predicted_plateau() {
         .sum::<f64>()
         / rows as f64;
     let predicted = (1.0 - 1.0 / m).abs() * u2.sqrt();
-    let e = errors("poiseuille.toml", &[40, 80], k, "frozen");
+    let e = errors("cases/poiseuille.toml", &[40, 80], k, "frozen");
     eprintln!("k = {k}: M = {m}, predicted plateau {predicted:.3e}, errors {e:?}");
     assert!(
         (e[1] - predicted).abs() < 0.1 * predicted && e[1] > e[0],
@@ -73,9 +72,9 @@ fn away_from_the_root_the_error_is_the_predicted_plateau() {
 #[test]
 fn pmii_matches_pmiii_and_pressure_is_uniform() {
     let mut s = sets(40, K_ROOT, "lagrangian");
-    let p3 = run_case("poiseuille.toml", &s);
+    let p3 = run_case("cases/poiseuille.toml", &s);
     s.push("time.scheme=pmii".into());
-    let p2 = run_case("poiseuille.toml", &s);
+    let p2 = run_case("cases/poiseuille.toml", &s);
     eprintln!(
         "PMIII {:.4e} (p range {:.2e}), PMII {:.4e} (p range {:.2e})",
         p3.rms_error_ux, p3.pressure_range, p2.rms_error_ux, p2.pressure_range
@@ -98,7 +97,7 @@ fn pmii_matches_pmiii_and_pressure_is_uniform() {
 /// A NaN in a field stops the step, naming the step, the quantity and the particle.
 #[test]
 fn nan_in_a_field_is_reported_with_step_and_particle() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/poiseuille.toml");
+    let path = case_path("cases/poiseuille.toml");
     let cfg = isph::case::settings::CaseSettings::load(&path, &["resolution.n=10".into()]).unwrap();
     let s = isph::case::setup::setup(&cfg);
     let mut solver = isph::time::step::Solver::new(s.model, s.particles);
@@ -121,9 +120,9 @@ fn nan_in_a_field_is_reported_with_step_and_particle() {
 #[test]
 fn mic0_preconditioner_gives_the_same_solution_in_fewer_iterations() {
     let mut s = sets(80, K_ROOT, "frozen");
-    let ic = run_case("poiseuille.toml", &s);
+    let ic = run_case("cases/poiseuille.toml", &s);
     s.push("solver.preconditioner=mic0".into());
-    let mic = run_case("poiseuille.toml", &s);
+    let mic = run_case("cases/poiseuille.toml", &s);
     eprintln!(
         "pressure iterations: IC(0) {:.1}, MIC(0) {:.1}",
         ic.mean_cg_iterations_pressure, mic.mean_cg_iterations_pressure
@@ -134,11 +133,11 @@ fn mic0_preconditioner_gives_the_same_solution_in_fewer_iterations() {
 
 /// The slow part of the error study: frozen particles at the lattice root stay second order up
 /// to N = 160 (12 800 particles, about 20 s):
-/// `cargo test --release --test poiseuille -- --ignored`.
+/// `cargo test --release --test flows -- --ignored poiseuille::`.
 #[test]
 #[ignore = "slow: N = 160"]
 fn frozen_root_second_order_up_to_n160() {
-    let errors = errors("poiseuille.toml", &[40, 80, 160], K_ROOT, "frozen");
+    let errors = errors("cases/poiseuille.toml", &[40, 80, 160], K_ROOT, "frozen");
     let o = orders(&errors);
     eprintln!("frozen k = {K_ROOT}: errors {errors:?}, orders {o:?}");
     assert!(o.iter().all(|&p| p > 1.95), "orders {o:?}");

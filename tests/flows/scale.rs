@@ -3,11 +3,11 @@
 //! equations to a relative residual of 1e-13, so two runs may differ by that residual carried
 //! through a few steps (well below 1e-9 of the velocity scale), and by nothing else.
 
+use crate::common::case_path;
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
 use isph::sph::particles::Particles;
 use isph::time::step::Solver;
-use std::path::Path;
 
 /// Relative residual of every linear solve in these runs.
 const TOLERANCE: &str = "solver.tolerance=1e-13";
@@ -17,7 +17,7 @@ const AGREE: f64 = 1e-9;
 /// The particles at the end of `case` with `sets` (identity order), the preconditioner builds
 /// and re-sorts over the run, and its steps.
 fn final_state(case: &str, sets: &[&str]) -> (Particles, usize, usize, usize) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(case);
+    let path = case_path(case);
     let mut list: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     list.push(TOLERANCE.into());
     let cfg = CaseSettings::load(&path, &list).expect("valid case");
@@ -105,7 +105,7 @@ fn multigrid_iterations_stay_flat_as_the_channel_is_refined() {
     use isph::linalg::krylov::Preconditioner;
     use isph::study::solvers::{first_systems, trial};
     let its = |n: usize, kind| {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/poiseuille.toml");
+        let path = case_path("cases/poiseuille.toml");
         let cfg = CaseSettings::load(&path, &[format!("resolution.n={n}")]).expect("case");
         let s = setup(&cfg);
         let systems = first_systems(&s.model, &s.particles);
@@ -152,7 +152,7 @@ fn verlet_candidates_leave_the_solution_bit_for_bit_unchanged() {
     ];
     for (case, base) in cases {
         let run = |skin: &str| {
-            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(case);
+            let path = case_path(case);
             let mut list: Vec<String> = base.iter().map(|s| s.to_string()).collect();
             list.push(format!("particles.neighbour_skin={skin}"));
             let cfg = CaseSettings::load(&path, &list).expect("valid case");

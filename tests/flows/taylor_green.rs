@@ -1,13 +1,11 @@
 //! Taylor–Green vortex and a fluid at rest under a conservative force: flows whose pressure is
 //! not trivial, so that a broken projection fails. Every bound comes from the exact solution.
 
-mod common;
-use common::run_case;
+use crate::common::{case_path, run_case};
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
 use isph::time::step::Solver;
 use std::f64::consts::PI;
-use std::path::Path;
 
 const RE: f64 = 100.0;
 
@@ -18,7 +16,7 @@ fn rms_exact_pressure(t: f64) -> f64 {
 }
 
 fn solver(case: &str, sets: &[String]) -> (Solver, usize) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(case);
+    let path = case_path(case);
     let cfg = CaseSettings::load(&path, sets).expect("valid case");
     let s = setup(&cfg);
     (Solver::new(s.model, s.particles), cfg.n_steps())
@@ -45,7 +43,7 @@ fn moving_particles_recover_the_pressure_and_the_velocity() {
     let t = 0.1;
     for scheme in ["pmiii", "pmii"] {
         let s = run_case(
-            "taylor_green.toml",
+            "cases/taylor_green.toml",
             &sets(&[
                 "resolution.n=40",
                 "time.t_end=0.1",
@@ -89,7 +87,7 @@ fn pmii_potential_is_the_pressure_increment() {
 /// leaves a wall slip that does not converge.
 #[test]
 fn tangential_wall_term_keeps_the_fluid_at_rest() {
-    let case = "../tests/cases/rest_under_conservative_force.toml";
+    let case = "tests/cases/rest_under_conservative_force.toml";
     let run = |n: usize| run_case(case, &sets(&[&format!("resolution.n={n}")]));
     let (s20, s40) = (run(20), run(40));
     let v = |s: &isph::run::Summary| s.velocity_error.unwrap().rms;

@@ -1,16 +1,14 @@
 //! Second order in time: self-convergence in dt at fixed N, particle by particle (the same
 //! particle in every run), against a run with a much smaller step.
 
+use crate::common::case_path;
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
 use isph::time::step::Solver;
-use std::path::Path;
 
-/// Final velocities and positions of `case` at `dt` with `sets`.
+/// Final velocities and positions of the case file `case` ([`case_path`]) at `dt` with `sets`.
 fn final_state(case: &str, dt: f64, sets: &[&str]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("cases")
-        .join(case);
+    let path = case_path(case);
     let mut all: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     all.push(format!("time.dt={dt}"));
     let cfg = CaseSettings::load(&path, &all).unwrap();
@@ -56,7 +54,7 @@ fn orders(case: &str, dts: [f64; 3], reference: f64, sets: &[&str]) -> ([f64; 2]
 fn couette_frozen_is_second_order_in_time_for_both_schemes() {
     for scheme in ["time.scheme=pmiii", "time.scheme=pmii"] {
         let sets = ["resolution.n=20", "particles.motion=frozen", scheme];
-        let (ou, _) = orders("couette.toml", [4e-3, 2e-3, 1e-3], 1.25e-4, &sets);
+        let (ou, _) = orders("cases/couette.toml", [4e-3, 2e-3, 1e-3], 1.25e-4, &sets);
         eprintln!("{scheme}: orders {ou:?}");
         assert!(ou.iter().all(|&o| o > 1.9), "{scheme}: {ou:?}");
     }
@@ -68,7 +66,12 @@ fn couette_frozen_is_second_order_in_time_for_both_schemes() {
 #[test]
 fn poiseuille_interpolated_positions_are_first_order_in_time() {
     let sets = ["resolution.n=20", "kernel.k=1.5470663"];
-    let (_, ox) = orders("poiseuille.toml", [5e-4, 2.5e-4, 1.25e-4], 1.5625e-5, &sets);
+    let (_, ox) = orders(
+        "cases/poiseuille.toml",
+        [5e-4, 2.5e-4, 1.25e-4],
+        1.5625e-5,
+        &sets,
+    );
     assert!(
         ox.iter().all(|&o| (0.8..1.3).contains(&o)),
         "positions {ox:?}"
@@ -84,8 +87,14 @@ fn anchored_position_rule_removes_the_first_order_position_error() {
     let with = |rule: &str| {
         let r = format!("particles.position_update={rule}");
         let sets = [base[0], base[1], r.as_str()];
-        let (_, x_ref) = final_state("poiseuille.toml", 1.5625e-5, &sets);
-        [5e-4, 2.5e-4].map(|dt| rms_diff(&final_state("poiseuille.toml", dt, &sets).1, &x_ref, 1.0))
+        let (_, x_ref) = final_state("cases/poiseuille.toml", 1.5625e-5, &sets);
+        [5e-4, 2.5e-4].map(|dt| {
+            rms_diff(
+                &final_state("cases/poiseuille.toml", dt, &sets).1,
+                &x_ref,
+                1.0,
+            )
+        })
     };
     let (interp, anchored) = (with("interpolated"), with("anchored"));
     eprintln!("position differences: interpolated {interp:?}, anchored {anchored:?}");

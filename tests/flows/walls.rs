@@ -1,16 +1,14 @@
 //! Walls of any shape (issue 8): Taylor–Couette between turning circles against its exact
 //! steady state, what the standard operators do next to a curved wall, the wall outputs.
 
-mod common;
-use common::{orders, run_case};
+use crate::common::{case_path, orders, run_case};
 use isph::case::settings::CaseSettings;
 use isph::run::{run, RunOptions};
-use std::path::Path;
 
 fn tc(n: usize, extra: &[&str]) -> isph::run::Summary {
     let mut s = vec![format!("resolution.n={n}")];
     s.extend(extra.iter().map(|e| e.to_string()));
-    run_case("taylor_couette.toml", &s)
+    run_case("cases/taylor_couette.toml", &s)
 }
 
 /// Taylor–Couette from rest to the steady state (shipped settings: marker tangents, corrected
@@ -60,7 +58,7 @@ fn taylor_couette_converges_to_the_exact_steady_state() {
 /// at the step where the speed passes `solver.max_speed`, naming step and quantity.
 #[test]
 fn standard_operators_next_to_a_curved_wall_diverge_and_the_run_stops() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/taylor_couette.toml");
+    let path = case_path("cases/taylor_couette.toml");
     let sets = [
         "resolution.n=10".to_string(),
         "kernel.operators=\"standard\"".to_string(),
@@ -109,7 +107,7 @@ fn standard_operators_next_to_a_curved_wall_diverge_and_the_run_stops() {
 fn wall_markers_loads_and_probes_are_written() {
     let dir = std::env::temp_dir().join(format!("isph-walls-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/cavity.toml");
+    let path = case_path("cases/cavity.toml");
     let sets = [
         "resolution.n=12".to_string(),
         "time.t_end=0.125".to_string(),
@@ -157,7 +155,7 @@ fn wall_markers_loads_and_probes_are_written() {
 /// fluid drags the fixed wall forward with force 1 per unit length, the moving one back.
 #[test]
 fn wall_loads_of_an_exact_shear_flow() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/couette.toml");
+    let path = case_path("cases/couette.toml");
     let cfg = CaseSettings::load(&path, &["resolution.n=10".to_string()]).unwrap();
     let s = isph::case::setup::setup(&cfg);
     let pos = s.particles.pos.clone();
@@ -198,8 +196,7 @@ fn wall_loads_of_an_exact_shear_flow() {
 /// first-order inconsistency; measured orders 0.54 (10 to 20) and 0.63 (20 to 40).
 #[test]
 fn a_free_slip_circle_couples_the_components_and_holds_its_steady_state() {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/taylor_couette_free_outer.toml");
+    let path = case_path("tests/cases/taylor_couette_free_outer.toml");
     let s: Vec<_> = [10, 20]
         .iter()
         .map(|n| {
@@ -219,7 +216,7 @@ fn a_free_slip_circle_couples_the_components_and_holds_its_steady_state() {
 fn cavity_deviation(n: usize) -> ([f64; 2], Option<f64>) {
     let dir = std::env::temp_dir().join(format!("isph-cavity-{n}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/cavity.toml");
+    let path = case_path("cases/cavity.toml");
     let sets = [format!("resolution.n={n}"), "output.vtk=false".to_string()];
     let cfg = CaseSettings::load(&path, &sets).unwrap();
     let opts = RunOptions {
@@ -243,8 +240,8 @@ fn the_coarse_cavity_reaches_a_steady_state_close_to_ghia() {
     assert!(dev.iter().all(|d| *d < 0.1), "{dev:?}");
 }
 
-/// 50 x 50 (about 6 minutes): `cargo test --release --test walls -- --ignored`. The deviation
-/// falls from N = 20 at an order of at least 1 (measured 1.29 and 1.35).
+/// 50 x 50 (about 6 minutes): `cargo test --release --test flows -- --ignored walls::`. The
+/// deviation falls from N = 20 at an order of at least 1 (measured 1.29 and 1.35).
 #[test]
 #[ignore]
 fn the_cavity_converges_towards_ghia() {

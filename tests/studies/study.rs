@@ -1,16 +1,8 @@
 //! The error study (METHOD.md §10): where the error minimum in k lies, and the study's CLI.
 
-mod common;
-use common::lattice_moment;
+use crate::common::{case_path, lattice_moment};
 use isph::study::jobs::{minima, parse_k, prepare, run_all, Job, Metric};
-use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn case(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("cases")
-        .join(name)
-}
 
 fn jobs(n: usize, ks: &[f64], motion: &str) -> Vec<Job> {
     ks.iter()
@@ -32,7 +24,12 @@ fn jobs(n: usize, ks: &[f64], motion: &str) -> Vec<Job> {
 #[test]
 fn kscan_minima_sit_at_the_minima_of_the_lattice_moment() {
     let ks = parse_k("1.0:2.1:0.02").unwrap();
-    let prepared = prepare(&case("poiseuille.toml"), &[], &jobs(40, &ks, "frozen")).unwrap();
+    let prepared = prepare(
+        &case_path("cases/poiseuille.toml"),
+        &[],
+        &jobs(40, &ks, "frozen"),
+    )
+    .unwrap();
     let points = run_all(prepared, Metric::Velocity, || {}).unwrap();
     let e: Vec<f64> = points.iter().map(|p| p.rms_error).collect();
     let scan: Vec<f64> = minima(&e).1.iter().map(|&i| points[i].job.k).collect();
@@ -67,7 +64,7 @@ fn isph(args: &[&str]) -> std::process::Output {
 fn study_commands_write_csv_and_plots() {
     let dir = std::env::temp_dir().join(format!("isph-study-{}", std::process::id()));
     let d = dir.display().to_string();
-    let c = case("poiseuille.toml").display().to_string();
+    let c = case_path("cases/poiseuille.toml").display().to_string();
     let out = isph(&[
         "study",
         "k-scan",
@@ -124,7 +121,7 @@ fn study_commands_write_csv_and_plots() {
 
 #[test]
 fn bad_study_arguments_exit_with_code_2() {
-    let c = case("poiseuille.toml").display().to_string();
+    let c = case_path("cases/poiseuille.toml").display().to_string();
     for (args, needle) in [
         (vec!["--k", "2.0:1.0:0.1"], "empty range"),
         (vec!["--k", "0:1:0.5"], "positive"),

@@ -1,0 +1,15 @@
+//! The flows against their exact solutions or reference data, and what must not change them
+//! (time order, scale): one module per flow or property in `tests/flows/`. The slow checks are
+//! ignored; one module's run with `cargo test --release --test flows -- --ignored MODULE::`.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod corrected;
+mod couette;
+mod free_surface;
+mod poiseuille;
+mod scale;
+mod taylor_green;
+mod time_order;
+mod walls;
