@@ -384,7 +384,7 @@ fn matrices(
         let text = isph::io::matrix_market::matrix_market(&sys.matrix);
         isph::io::output::write_atomic(&path, text.as_bytes())?;
         let mut trials = Vec::new();
-        for kind in [Preconditioner::Ic0, Preconditioner::Amg] {
+        for kind in [Preconditioner::Ic0, Preconditioner::Amg, Preconditioner::Direct] {
             let t = trial(&sys.matrix, kind, tolerance)?;
             println!(
                 "{} n={} nnz={} {:?}: {} its, setup {:.3} s, solve {:.3} s, levels {}, complexity {:.2}",

@@ -52,6 +52,8 @@ pub struct Summary {
     pub position_update: PositionRule,
     /// Preconditioner of the linear solves.
     pub preconditioner: Preconditioner,
+    /// `solver.pressure_preconditioner`.
+    pub pressure_preconditioner: Preconditioner,
     /// `standard` (METHOD.md §4) or `corrected` operators.
     pub operators: Operators,
     /// `pcg` (IC(0) or MIC(0), symmetric matrices), `bicgstab` (ILU(0), non-symmetric: corrected
@@ -583,6 +585,7 @@ fn summarize(
         motion: cfg.motion,
         position_update: cfg.position_rule,
         preconditioner: cfg.preconditioner,
+        pressure_preconditioner: cfg.pressure_preconditioner,
         shifting_coefficient: cfg.shifting.map(|s| s.coefficient),
         shifting_wall_gap: cfg.shifting.and_then(|s| s.wall_gap),
         operators: cfg.operators,

@@ -1,8 +1,11 @@
 //! Boundaries and the conditions they impose (METHOD.md §8).
 //!
 //! A boundary is a straight line with an outward unit normal and a kind. The kind says what each
-//! field must satisfy there; [`crate::boundary::images`] turns that into image particles. Curved walls
-//! (multiple boundary tangents) and free surfaces will be further kinds and geometries here.
+//! field must satisfy there; [`crate::boundary::images`] turns that into image particles. The
+//! same lines serve walls of any shape: with multiple boundary tangents each marker gives the
+//! tangent line at its point of the wall (`crate::case::tangent_walls`). A free surface is not a
+//! boundary here: its `p = 0` is a Dirichlet `phi` on the surface particles that
+//! `crate::sph::free_surface` finds.
 
 use crate::geometry::vec2::Vec2;
 use crate::geometry::walls::WallMotion;
@@ -126,7 +129,11 @@ impl Boundary {
     /// Conditions on `(u_x, u_y)` at the foot point `foot` of an image. `dt_grad_phi` is
     /// `dt grad phi~` there; its tangential part enters `u*` at a rigid wall (§8). A rigid wall
     /// fixes both components, so they stay uncoupled on any line; a symmetry line keeps them
-    /// apart only when it is axis-aligned (the case reader refuses other symmetry lines).
+    /// apart only when it is axis-aligned. Other symmetry lines are accepted (inclined and
+    /// curved symmetry walls with marker tangents): their images mix the components, and the
+    /// callers then take [`Boundary::velocity_map`] instead (one viscous system for both
+    /// components, image values from the full velocity for the explicit operators); the
+    /// per-component values below hold only for an axis-aligned line.
     pub fn velocity_bc(&self, set: FieldSet, dt_grad_phi: Vec2, foot: Vec2) -> [ScalarBc; 2] {
         match self.kind {
             BoundaryKind::RigidWall { motion } => {

@@ -101,6 +101,10 @@ pub struct CaseSettings {
     /// `solver.preconditioner`: `auto` (default: IC(0) below 6,000 unknowns, AMG above), `ic0`
     /// (METHOD.md §5), `mic0`, `amg`, or `direct` (sparse Cholesky).
     pub preconditioner: Preconditioner,
+    /// `solver.pressure_preconditioner`: the pressure system's own choice (default: the same
+    /// as `solver.preconditioner`), e.g. `direct` for the pressure of fixed particles while the
+    /// near-identity viscous systems keep IC(0).
+    pub pressure_preconditioner: Preconditioner,
     /// `solver.reuse_hierarchy`: keep AMG hierarchies across steps until they slow down.
     pub reuse_hierarchy: bool,
     /// `solver.threads`: threads of the parallel loops (0: the current pool, all cores).
@@ -520,6 +524,8 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
         ("direct", Preconditioner::Direct),
     ];
     cfg.preconditioner = sol.choice("preconditioner", Some(Preconditioner::Auto), &pres)?;
+    cfg.pressure_preconditioner =
+        sol.choice("pressure_preconditioner", Some(cfg.preconditioner), &pres)?;
     cfg.reuse_hierarchy = sol.bool("reuse_hierarchy", true)?;
     cfg.threads = sol.usize("threads", Some(0), 0)?;
     if cfg.threads > 1024 {

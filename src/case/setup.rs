@@ -75,6 +75,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
         max_position_iterations: cfg.max_position_iterations,
         position_rule: cfg.position_rule,
         preconditioner: cfg.preconditioner,
+        pressure_preconditioner: cfg.pressure_preconditioner,
         reuse_hierarchy: cfg.reuse_hierarchy,
         sort_interval: cfg.sort_interval,
         neighbour_skin: cfg.neighbour_skin,

@@ -248,8 +248,12 @@ pub fn solution_settings(cfg: &CaseSettings) -> BTreeMap<String, String> {
         (
             "solver",
             format!(
-                "tolerance {:e} preconditioner {:?} position {:e} broyden {:e}",
-                cfg.tolerance, cfg.preconditioner, cfg.position_tolerance, cfg.broyden_tolerance,
+                "tolerance {:e} preconditioner {:?} pressure {:?} position {:e} broyden {:e}",
+                cfg.tolerance,
+                cfg.preconditioner,
+                cfg.pressure_preconditioner,
+                cfg.position_tolerance,
+                cfg.broyden_tolerance,
             ),
         ),
     ];

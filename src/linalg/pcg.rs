@@ -90,6 +90,12 @@ pub fn solve(
         x.iter_mut().zip(&p).for_each(|(xi, pi)| *xi += alpha * pi);
         r.iter_mut().zip(&q).for_each(|(ri, qi)| *ri -= alpha * qi);
         residual = dot(&r, &r).sqrt() / bnorm;
+        if residual <= params.tolerance {
+            // converged: the next direction is not needed (one application of an exact
+            // preconditioner is the whole solve)
+            iterations += 1;
+            break;
+        }
         pre(&r, &mut z);
         let rz_new = dot(&r, &z);
         let beta = rz_new / rz;

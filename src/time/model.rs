@@ -58,8 +58,11 @@ pub struct StepParams {
     pub motion: Motion,
     /// Linear solver settings (both systems).
     pub pcg: PcgParams,
-    /// Preconditioner of both systems.
+    /// Preconditioner of the viscous systems (and of the pressure unless
+    /// `pressure_preconditioner` differs).
     pub preconditioner: Preconditioner,
+    /// Preconditioner of the pressure system.
+    pub pressure_preconditioner: Preconditioner,
     /// Keep multigrid hierarchies across steps (`time::preconditioners`).
     pub reuse_hierarchy: bool,
     /// Steps between re-sorts of the particles along the Morton curve of the cells (0: never).

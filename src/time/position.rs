@@ -34,7 +34,11 @@ pub enum PositionRule {
     Interpolated,
     /// The interpolant shifted by `u_i^{n+1} - u^{n+1}(x_i^{n,[k]})`, so that it equals the
     /// particle's own velocity at its current position: the update is then the trapezoidal rule
-    /// on the particle's velocity, second order in dt.
+    /// on the particle's velocity, without that `O(eps dt)` term. Measured, not second order:
+    /// on Poiseuille at N = 20 the position differences are 18 times smaller at dt = 5e-4, but
+    /// what remains (about 3e-8) does not shrink with dt (the approximate projection on a
+    /// moving lattice, `tests/flows/time_order.rs`); Taylor–Green with moving particles stays
+    /// first order in time (`tests/flows/taylor_green.rs`, docs/taylor-green.md).
     Anchored,
 }
 

@@ -394,7 +394,11 @@ impl Projection<'_> {
         let kept = match self.preconditioners.take(slot) {
             Some(k) => k,
             None => {
-                let kind = self.model.params.preconditioner;
+                let params = &self.model.params;
+                let kind = match slot {
+                    PRESSURE => params.pressure_preconditioner,
+                    _ => params.preconditioner,
+                };
                 let symmetric = self.measure_symmetry(a, slot);
                 let factor = self
                     .timings

@@ -46,8 +46,8 @@ fn rms<T>(a: &[T], b: &[T], diff: impl Fn(&T, &T) -> f64) -> f64 {
 }
 
 /// Self-convergence in `dt` at N = 20 to t = 0.2, particle by particle, against a run with a
-/// step 32 times smaller: with PMII velocity and pressure differences fall as `dt^2` (orders
-/// >= 1.9). A first-order advection (forward Euler in place of Adams–Bashforth) fails this, and
+/// step 32 times smaller: with PMII velocity and pressure differences fall as `dt^2` (orders at
+/// least 1.9). A first-order advection (forward Euler in place of Adams–Bashforth) fails this, and
 /// so does PMIII (`q = 0`, measured orders 1.0-1.1: `u*` carries `dt grad phi`, whose discrete
 /// Laplacian in (5.1) is not a gradient the projection removes), which is why the Eulerian
 /// cases run PMII.

@@ -7,6 +7,7 @@ mod common;
 
 mod corrected;
 mod couette;
+mod eulerian;
 mod free_surface;
 mod poiseuille;
 mod scale;

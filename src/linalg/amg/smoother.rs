@@ -18,7 +18,7 @@ fn gershgorin(a: &Csr, inv_diag: &[f64]) -> f64 {
 }
 
 /// An upper estimate of the spectral radius of `D^-1 A`: power iterations from a fixed
-/// pseudo-random start, times [`RHO_SAFETY`], never above Gershgorin's bound.
+/// pseudo-random start, times a safety factor (`RHO_SAFETY`), never above Gershgorin's bound.
 pub fn spectral_radius(a: &Csr, inv_diag: &[f64]) -> f64 {
     let n = a.n();
     let mut x: Vec<f64> = (0..n)
