@@ -68,6 +68,9 @@ enum Command {
         /// Where the PNGs go.
         #[arg(long)]
         out: PathBuf,
+        /// The Reynolds number of Ghia's table to compare with: 100 or 1000.
+        #[arg(long, default_value_t = 100)]
+        re: u32,
     },
     /// Compare dam-break runs (cases/dam_break.toml) with Martin & Moyce (1952) and Koshizuka &
     /// Oka (1996): the surge front Z(T) at each measured T in [0.8, 3] the run reached, its
@@ -270,7 +273,7 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Study { kind } => study(kind, progress),
-        Command::ValidateCavity { runs, out } => validate_cavity(&runs, &out),
+        Command::ValidateCavity { runs, out, re } => validate_cavity(&runs, &out, re),
         Command::ValidateDamBreak { runs, out } => validate_dam_break(&runs, &out),
         Command::Bench {
             out,
@@ -384,7 +387,11 @@ fn matrices(
         let text = isph::io::matrix_market::matrix_market(&sys.matrix);
         isph::io::output::write_atomic(&path, text.as_bytes())?;
         let mut trials = Vec::new();
-        for kind in [Preconditioner::Ic0, Preconditioner::Amg, Preconditioner::Direct] {
+        for kind in [
+            Preconditioner::Ic0,
+            Preconditioner::Amg,
+            Preconditioner::Direct,
+        ] {
             let t = trial(&sys.matrix, kind, tolerance)?;
             println!(
                 "{} n={} nnz={} {:?}: {} its, setup {:.3} s, solve {:.3} s, levels {}, complexity {:.2}",
@@ -413,7 +420,7 @@ fn run_label(dir: &std::path::Path) -> String {
         .map_or("run".into(), |n| n.to_string_lossy().to_string())
 }
 
-fn validate_cavity(runs: &[PathBuf], out: &std::path::Path) -> anyhow::Result<()> {
+fn validate_cavity(runs: &[PathBuf], out: &std::path::Path, re: u32) -> anyhow::Result<()> {
     use isph::study::ghia::{compare, plot};
     use std::io::Write;
     make_output_dir(out)?;
@@ -425,7 +432,7 @@ fn validate_cavity(runs: &[PathBuf], out: &std::path::Path) -> anyhow::Result<()
         "run | step | max |u - Ghia| on x = 0.5 | max |v - Ghia| on y = 0.5"
     );
     for dir in runs {
-        let c = compare(dir)?;
+        let c = compare(dir, re)?;
         let label = run_label(dir);
         let [du, dv] = c.max_deviation;
         let _ = writeln!(stdout, "{label} | {} | {du:.4} | {dv:.4}", c.step);

@@ -1,16 +1,30 @@
 //! The lid-driven cavity against Ghia, Ghia & Shin (1982), J. Comput. Phys. 48:387-411,
-//! Tables I and II (Re = 100; `validation/cavity/`): the last frame of a run's centre-line
-//! probes, the deviation at each of the 17 + 17 points, and a PNG of both profiles.
+//! Tables I and II (Re = 100 and 1000; `validation/cavity/`): the last frame of a run's
+//! centre-line probes, the deviation at each of the 17 + 17 points, and a PNG of both profiles.
 
 use crate::error::{Error, Result};
 use crate::io::plot::{line_plot, Curve, PlotSpec};
 use plotters::prelude::SeriesLabelPosition;
 use std::path::Path;
 
-const GHIA_U: &str =
-    include_str!("../../validation/cavity/ghia1982_re100_u_vertical_centreline.csv");
-const GHIA_V: &str =
-    include_str!("../../validation/cavity/ghia1982_re100_v_horizontal_centreline.csv");
+/// The Reynolds numbers of Ghia's tables that are in `validation/cavity/`.
+pub const TABLES: [u32; 2] = [100, 1000];
+
+/// Ghia's `u` on `x = 0.5` and `v` on `y = 0.5` as text, at Reynolds number `re` (one of
+/// [`TABLES`]).
+fn table_text(re: u32) -> Option<[&'static str; 2]> {
+    match re {
+        100 => Some([
+            include_str!("../../validation/cavity/ghia1982_re100_u_vertical_centreline.csv"),
+            include_str!("../../validation/cavity/ghia1982_re100_v_horizontal_centreline.csv"),
+        ]),
+        1000 => Some([
+            include_str!("../../validation/cavity/ghia1982_re1000_u_vertical_centreline.csv"),
+            include_str!("../../validation/cavity/ghia1982_re1000_v_horizontal_centreline.csv"),
+        ]),
+        _ => None,
+    }
+}
 
 /// `(coordinate, value)` rows of a reference table (comment lines start with `#`).
 pub fn reference(text: &str) -> Vec<(f64, f64)> {
@@ -24,9 +38,10 @@ pub fn reference(text: &str) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Ghia's `u` on `x = 0.5` (by `y`) and `v` on `y = 0.5` (by `x`).
-pub fn ghia() -> [Vec<(f64, f64)>; 2] {
-    [reference(GHIA_U), reference(GHIA_V)]
+/// Ghia's `u` on `x = 0.5` (by `y`) and `v` on `y = 0.5` (by `x`) at Reynolds number `re`;
+/// `None` for a Reynolds number without a table here.
+pub fn ghia(re: u32) -> Option<[Vec<(f64, f64)>; 2]> {
+    table_text(re).map(|t| t.map(reference))
 }
 
 /// One run's comparison.
@@ -40,6 +55,8 @@ pub struct CavityComparison {
     pub max_deviation: [f64; 2],
     /// The step of the frame compared.
     pub step: usize,
+    /// The Reynolds number of the table compared with.
+    pub re: u32,
 }
 
 /// The last frame of `probe_<name>.csv` in `dir`: `(step, [(x, y, u, v)])`.
@@ -71,9 +88,13 @@ fn last_frame(dir: &Path, name: &str) -> Result<(usize, Vec<[f64; 4]>)> {
     Ok((last as usize, frame))
 }
 
-/// Compares the run in `dir` (written by `cases/cavity.toml`) with Ghia's tables.
-pub fn compare(dir: &Path) -> Result<CavityComparison> {
-    let [gu, gv] = ghia();
+/// Compares the run in `dir` (written by `cases/cavity.toml`) with Ghia's tables at Reynolds
+/// number `re` (one of [`TABLES`]).
+pub fn compare(dir: &Path, re: u32) -> Result<CavityComparison> {
+    let [gu, gv] = ghia(re).ok_or_else(|| Error::Argument {
+        flag: "--re".into(),
+        message: format!("Ghia's tables are for Re = {TABLES:?}, not {re}"),
+    })?;
     let (step, pu) = last_frame(dir, "u_vertical_centreline")?;
     let (_, pv) = last_frame(dir, "v_horizontal_centreline")?;
     if pu.len() != gu.len() || pv.len() != gv.len() {
@@ -99,12 +120,14 @@ pub fn compare(dir: &Path) -> Result<CavityComparison> {
         u,
         v,
         step,
+        re,
     })
 }
 
 /// `cavity_u.png` and `cavity_v.png` in `out`: each run's profile (labelled) and Ghia's points.
 pub fn plot(out: &Path, runs: &[(String, CavityComparison)]) -> Result<()> {
-    let [gu, gv] = ghia();
+    let re = runs.first().map_or(100, |r| r.1.re);
+    let [gu, gv] = ghia(re).expect("compared with a table");
     let sorted = |mut p: Vec<(f64, f64)>| {
         p.sort_by(|a, b| a.0.total_cmp(&b.0));
         p
@@ -128,7 +151,7 @@ pub fn plot(out: &Path, runs: &[(String, CavityComparison)]) -> Result<()> {
             guide: true,
         });
         let title =
-            format!("lid-driven cavity, Re = 100: {name} on the centre-line ({axis} along it)");
+            format!("lid-driven cavity, Re = {re}: {name} on the centre-line ({axis} along it)");
         let spec = PlotSpec {
             title: &title,
             x_label: axis,
@@ -148,12 +171,15 @@ mod tests {
 
     #[test]
     fn the_tables_hold_seventeen_points_each_with_the_lid_and_the_walls() {
-        let [u, v] = ghia();
-        assert_eq!((u.len(), v.len()), (17, 17));
-        assert_eq!(u[0], (1.0, 1.0));
-        assert_eq!(*u.last().unwrap(), (0.0, 0.0));
-        assert_eq!(v[0], (1.0, 0.0));
-        // Ghia's minimum of u on x = 0.5
-        assert!(u.iter().any(|p| p.1 == -0.21090));
+        for (re, u_min) in [(100, -0.21090), (1000, -0.38289)] {
+            let [u, v] = ghia(re).expect("a table");
+            assert_eq!((u.len(), v.len()), (17, 17));
+            assert_eq!(u[0], (1.0, 1.0));
+            assert_eq!(*u.last().unwrap(), (0.0, 0.0));
+            assert_eq!(v[0], (1.0, 0.0));
+            // Ghia's minimum of u on x = 0.5
+            assert!(u.iter().any(|p| p.1 == u_min), "Re = {re}");
+        }
+        assert!(ghia(400).is_none());
     }
 }

@@ -114,6 +114,8 @@ pub fn trial(a: &Csr, kind: Preconditioner, tolerance: f64) -> Result<Trial> {
         / scale;
     let (levels, operator_complexity) = match &factor {
         Factor::Multigrid { amg, .. } => (amg.levels(), amg.operator_complexity()),
+        // the fill: entries of L (lower triangle with the diagonal) over those of A
+        Factor::Direct(l) => (1, l.nnz() as f64 / a.nnz() as f64),
         _ => (1, 1.0),
     };
     Ok(Trial {

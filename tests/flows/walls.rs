@@ -142,7 +142,7 @@ fn wall_markers_loads_and_probes_are_written() {
     }
     // the comparison with Ghia et al. reads them back (deviations at this resolution and time
     // are large: the flow has barely started)
-    let c = isph::study::ghia::compare(&dir).unwrap();
+    let c = isph::study::ghia::compare(&dir, 100).unwrap();
     assert_eq!((c.u.len(), c.v.len()), (17, 17));
     assert!(c.max_deviation.iter().all(|d| d.is_finite() && *d > 0.0));
     isph::study::ghia::plot(&dir, &[("n12".into(), c)]).unwrap();
@@ -224,7 +224,7 @@ fn cavity_deviation(n: usize) -> ([f64; 2], Option<f64>) {
         ..Default::default()
     };
     let summary = run(&cfg, &opts).unwrap();
-    let c = isph::study::ghia::compare(&dir).unwrap();
+    let c = isph::study::ghia::compare(&dir, 100).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
     (c.max_deviation, summary.steady_at)
 }
