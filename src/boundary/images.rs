@@ -165,6 +165,11 @@ impl Images {
         self.pos.is_empty()
     }
 
+    /// Reflections that made image `m`: 1, or 2 for a corner image (mirror images only).
+    pub fn reflections(&self, m: usize) -> usize {
+        self.chain[m].iter().flatten().count()
+    }
+
     /// Image values for one scalar field: `bc(boundary, parent, foot)` is the condition the
     /// field satisfies on `boundary` at the foot point `foot` of the reflection of `parent`.
     pub fn values(&self, bc: impl Fn(usize, usize, Vec2) -> ScalarBc) -> ImageValues {

@@ -44,7 +44,7 @@ const MOMENT_FLOOR: f64 = 0.1;
 /// where the neighbours nearly lie on a line (a thin jet, a lone particle off a free surface)
 /// the correction stays bounded instead of dividing by a vanishing determinant. Full and half
 /// supports (walls with images, a flat surface) are far above the floor: unchanged there.
-fn bounded_inverse(b: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+pub(crate) fn bounded_inverse(b: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
     let (a, c, d) = (b[0][0], b[0][1], b[1][1]);
     let mean = 0.5 * (a + d);
     let radius = (0.25 * (a - d) * (a - d) + c * c).sqrt();
@@ -70,7 +70,7 @@ fn bounded_inverse(b: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
     [[e(0, 0), e(0, 1)], [e(1, 0), e(1, 1)]]
 }
 
-fn apply(l: &[[f64; 2]; 2], v: [f64; 2]) -> [f64; 2] {
+pub(crate) fn apply(l: &[[f64; 2]; 2], v: [f64; 2]) -> [f64; 2] {
     [
         l[0][0] * v[0] + l[0][1] * v[1],
         l[1][0] * v[0] + l[1][1] * v[1],

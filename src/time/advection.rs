@@ -4,18 +4,47 @@
 //! `du/dt + (u . grad) u`; the term enters the explicit side of (5.1).
 
 use crate::boundary::conditions::Boundary;
-use crate::sph::neighbourhood::{Neighbourhood, Operators};
+use crate::sph::corrected::{apply, bounded_inverse};
+use crate::sph::neighbourhood::Neighbourhood;
+use rayon::prelude::*;
 
-/// `N_i = (u_i . grad) u_i` (E.2): the Bonet–Lok corrected gradient of each velocity component
+/// `N_i = (u_i . grad) u_i` (E.2): the Bonet–Lok corrected gradient of both velocity components
 /// (exact for linear fields on any arrangement), with the walls' values of `u` in the images.
+/// Corner images (two mirror reflections) are left out: where the walls' velocities differ at a
+/// corner (a lid) the two orders of reflection give different values (`u + 2` and `u - 2` for a
+/// unit lid) and either makes the gradient there `O(1/dx)`, which the explicit advection of a
+/// Re = 1000 cavity does not survive; the correction `L_i` is taken over the same neighbours.
 pub fn advection(conf: &Neighbourhood, boundaries: &[Boundary], vel: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
     let vals = conf.wall_velocity_values(boundaries, vel);
-    let ops = Operators::CorrectedGradient;
-    let [gx, gy] = [0, 1].map(|c| conf.gradient(ops, conf.extend(&comps[c], &vals[c])));
-    vel.iter()
-        .zip(gx.iter().zip(&gy))
-        .map(|(u, (gx, gy))| [u[0] * gx[0] + u[1] * gx[1], u[0] * gy[0] + u[1] * gy[1]])
+    let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
+    let fields = [0, 1].map(|c| conf.extend(&comps[c], &vals[c]));
+    let (list, images, n) = (&conf.list, &conf.images, conf.n());
+    (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let mut moments = [[0.0; 2]; 2];
+            let mut sums = [[0.0; 2]; 2];
+            let kept = list.row(i).iter().filter(|p| {
+                let j = p.j as usize;
+                j < n || images.reflections(j - n) < 2
+            });
+            for p in kept {
+                let w = p.v * p.f;
+                for (c, f) in fields.iter().enumerate() {
+                    let df = w * (f.at(p.j as usize) - f.real[i]);
+                    sums[c] = [sums[c][0] + df * p.xij[0], sums[c][1] + df * p.xij[1]];
+                }
+                for (r, row) in moments.iter_mut().enumerate() {
+                    for (k, e) in row.iter_mut().enumerate() {
+                        *e -= w * p.xij[r] * p.xij[k];
+                    }
+                }
+            }
+            let l = bounded_inverse(moments);
+            let u = vel[i];
+            let [gx, gy] = sums.map(|s| apply(&l, s));
+            [u[0] * gx[0] + u[1] * gx[1], u[0] * gy[0] + u[1] * gy[1]]
+        })
         .collect()
 }
 

@@ -126,11 +126,16 @@ impl Projection<'_> {
         // PMII: -(dt/Re) grad q^{n+1/2} on the right, with Neumann images for q. The particles
         // move during the step, so grad q^{n+1/2} is taken at the midpoint of their paths: the
         // mean of the gradients on x^n and on x^{n+1,[k]} (one configuration when frozen).
+        let fixed = m.params.motion.is_fixed();
         let grad_q = start
             .q
             .as_ref()
             .zip(start.grad_q_n.as_ref())
             .map(|(q, g_n)| {
+                if fixed {
+                    // one configuration: the midpoint gradient is the one of x^n
+                    return g_n.clone();
+                }
                 let g = conf.gradient(m.params.operators, conf.extend(q, phi_vals));
                 g.iter()
                     .zip(g_n)

@@ -249,7 +249,14 @@ impl Solver {
     /// `max_i |[div u^{n+1}]_i|` on the configuration the last projection ran on, with the wall
     /// values of `u^{n+1}`, over the particles that are not on a free surface (whose `phi` is
     /// fixed by §8, not by `div u = 0`).
-    fn max_divergence(&self, conf: &Neighbourhood, vel: &[[f64; 2]], start: &StepStart) -> f64 {
+    fn max_divergence(&mut self, conf: &Neighbourhood, vel: &[[f64; 2]], start: &StepStart) -> f64 {
+        let mut timings = std::mem::take(&mut self.timings);
+        let max = timings.time(Phase::Assembly, || self.divergence_of(conf, vel, start));
+        self.timings = timings;
+        max
+    }
+
+    fn divergence_of(&self, conf: &Neighbourhood, vel: &[[f64; 2]], start: &StepStart) -> f64 {
         let m = &self.model;
         let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
         let vals = conf.wall_velocity_values(&m.boundaries, vel);
