@@ -115,14 +115,14 @@ impl Solver {
                 self.configure(self.particles.pos.clone(), None)
             }
         };
-        // (2) Eulerian particles: N^n = (u^n . grad) u^n (docs/eulerian.md (E.2))
+        // (2) Eulerian particles: N^n = (u^n . grad) u^n (docs/eulerian.md (E.2)), then
         let advection_n = (self.model.params.motion == Motion::Eulerian).then(|| {
             let (b, u) = (&self.model.boundaries, &self.particles.vel);
             self.timings
                 .time(Phase::Assembly, || advection(&conf_n, b, u))
         });
-        // (2) explicit half of Crank–Nicolson (5.1) with N^{n+1/2} (E.3), dt grad phi^n (§8)
-        // and q^{n+1/2} (§2)
+        // the explicit half of Crank–Nicolson (5.1) with N^{n+1/2} (E.3); (3) dt grad phi^n
+        // (§8) and q^{n+1/2} (§2)
         let start = self.step_start(&conf_n, advection_n.as_deref());
         // the step's positivity set starts empty (its buffer is kept across steps)
         self.held_at_zero.clear();
@@ -143,7 +143,7 @@ impl Solver {
                     self.iterate_positions(&start, choices.as_ref(), step, &mut stats)?;
                 stats.max_divergence = self.max_divergence(&conf, &out.vel, &start);
                 match self.model.params.shifting {
-                    // (7) optional Fickian shifting on the last configuration (time::shifting)
+                    // (5) optional Fickian shifting on the last configuration (time::shifting)
                     Some(sp) => self.shift(&conf, pos, out, sp, start.surface.as_ref()),
                     None => (pos, out),
                 }
@@ -219,16 +219,16 @@ impl Solver {
         stats: &mut StepStats,
     ) -> Result<(Vec<[f64; 2]>, Projected, Neighbourhood)> {
         let (dt, dx) = (self.model.params.dt, self.model.dx);
-        // (3) x^{n,[0]} = x^n + dt u^n
+        // (4) x^{n,[0]} = x^n + dt u^n
         let first = self.particles.pos.iter().zip(&self.particles.vel);
         let first =
             first.map(|(x, u)| self.model.domain.wrap([x[0] + dt * u[0], x[1] + dt * u[1]]));
         let mut conf = self.configure(first.collect(), choices);
         let mut previous: Option<Projected> = None;
         loop {
-            // (4) eqs. (5.1)-(5.4) on x^{n,[k]}, warm-started from iteration k-1
+            // (4.1-4.4) eqs. (5.1)-(5.4) on x^{n,[k]}, warm-started from iteration k-1
             let out = self.project(&conf, start, previous.as_ref(), step, stats)?;
-            // (5) Broyden per particle: x^{n,[k+1]} from g_i(z) = 0
+            // (4.5) Broyden per particle: x^{n,[k+1]} from g_i(z) = 0
             let next = self.move_particles(&conf, &out.vel, step, stats)?;
             let change = max_displacement(&self.model.domain, &next, &conf.pos);
             if change <= self.model.params.position_tolerance * dx {
