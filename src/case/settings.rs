@@ -1,7 +1,7 @@
 //! Case files: TOML read once, overridden by `--set key=value`, validated into [`CaseSettings`].
 //!
 //! Every key is named in errors with the file (or the `--set` flag) it came from; unknown keys
-//! are rejected. See `cases/poiseuille.toml` for the full list of keys.
+//! are rejected. docs/cases.md lists every key.
 
 use crate::boundary::tangents::Weighting;
 use crate::case::fields_reader::{read_exact, read_forcing, read_initial};
@@ -49,7 +49,7 @@ pub enum Units {
 /// checked to be present.)
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct CaseSettings {
-    /// Case name (`case.name`, default: the flow's name).
+    /// Case name (`case.name`, default `"case"`).
     pub name: String,
     /// Geometry, walls, initial fields, forcing and exact solution.
     pub flow: FlowSpec,
@@ -59,7 +59,8 @@ pub struct CaseSettings {
     pub eta: f64,
     /// `physics.length`: the reference length `H` (m).
     pub length: f64,
-    /// The reference velocity `U` (m/s): `physics.velocity`, or from `physics.body_force`.
+    /// The reference velocity `U` (m/s): `physics.velocity`, or `sqrt(g L)` from
+    /// `physics.gravity`.
     pub velocity: f64,
     /// `resolution.n`: particles per reference length.
     pub n: usize,
@@ -250,9 +251,10 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
     if let Some(c) = cfg.cfl {
         cfl_step(&root, &mut cfg, c)?;
     }
-    surface_checks::check_detection(&root, &cfg)?;
-    cfg.warnings
-        .extend(surface_checks::fluid_above_nothing(&cfg));
+    let (flow, dx) = (&cfg.flow, cfg.dx());
+    surface_checks::check_detection(&root, flow, cfg.free_surface, dx, cfg.k)?;
+    let above_nothing = surface_checks::fluid_above_nothing(flow, cfg.gravity, dx);
+    cfg.warnings.extend(above_nothing);
     cfg.warnings.extend(free_surface_warnings(&cfg));
     root.finish()?;
     Ok(cfg)

@@ -2,28 +2,33 @@
 //! initial fluid (else exit 2, naming the threshold), and a warning where fluid under gravity
 //! stands above nothing (no wall below it and no periodic `y`: it will fall freely).
 
-use crate::case::settings::CaseSettings;
+use crate::case::flow::FlowSpec;
 use crate::case::toml_reader::Reader;
 use crate::error::Result;
 use crate::geometry::vec2::Vec2;
-use crate::sph::free_surface::Surface;
+use crate::sph::free_surface::{Surface, SurfaceParams};
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbourhood::Neighbourhood;
 
-/// The surface of the initial lattice must not be empty.
-pub(crate) fn check_detection(root: &Reader, cfg: &CaseSettings) -> Result<()> {
-    let Some(params) = cfg.free_surface else {
+/// The surface of the initial lattice of `f` (spacing `dx`, kernel `h = k dx`) must not be
+/// empty.
+pub(crate) fn check_detection(
+    root: &Reader,
+    f: &FlowSpec,
+    params: Option<SurfaceParams>,
+    dx: f64,
+    k: f64,
+) -> Result<()> {
+    let Some(params) = params else {
         return Ok(());
     };
-    let f = &cfg.flow;
-    let dx = cfg.dx();
     let pos = f
         .region
         .fill(&f.domain, dx)
         .iter()
         .map(|p| p.to_array())
         .collect();
-    let kernel = CubicSpline::new(cfg.k * dx);
+    let kernel = CubicSpline::new(k * dx);
     let conf = Neighbourhood::new(pos, &f.domain, &f.boundaries, &f.images, &kernel, dx * dx);
     if Surface::find(&conf.list, &kernel, params).count() == 0 {
         let msg = format!(
@@ -37,9 +42,9 @@ pub(crate) fn check_detection(root: &Reader, cfg: &CaseSettings) -> Result<()> {
 }
 
 /// Fluid particles under gravity with nothing below them: one warning naming the first.
-pub(crate) fn fluid_above_nothing(cfg: &CaseSettings) -> Option<String> {
-    let f = &cfg.flow;
-    if cfg.gravity == 0.0 || f.domain.periodic[1] {
+/// `gravity` is the case's (0: none), `dx` the lattice spacing.
+pub(crate) fn fluid_above_nothing(f: &FlowSpec, gravity: f64, dx: f64) -> Option<String> {
+    if gravity == 0.0 || f.domain.periodic[1] {
         return None;
     }
     let segments: Vec<(Vec2, Vec2)> = match f.markers.markers.is_empty() {
@@ -55,7 +60,6 @@ pub(crate) fn fluid_above_nothing(cfg: &CaseSettings) -> Option<String> {
             .flat_map(|w| w.shape.segments().unwrap_or_default())
             .collect(),
     };
-    let dx = cfg.dx();
     let below = |p: &Vec2| {
         segments.iter().any(|(a, b)| {
             let (lo, hi) = (a.x.min(b.x), a.x.max(b.x));
