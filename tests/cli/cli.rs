@@ -358,6 +358,47 @@ fn restart_from_a_checkpoint_is_bit_for_bit() {
     }
 }
 
+/// Eulerian particles carry `N^{n-1}` of the Adams–Bashforth advection in the checkpoint: a run
+/// restarted at step 2 ends bit for bit where an uninterrupted one does (without it the first
+/// resumed step would be forward Euler).
+#[test]
+fn an_eulerian_restart_keeps_the_advection_history() {
+    let case = case_path("cases/taylor_green_eulerian.toml")
+        .display()
+        .to_string();
+    // dx = 1/16, cfl 2: dt = 1/8 exactly, 4 steps to t = 0.5
+    let run = |name: &str, t_end: &str, restart: Option<&Path>| {
+        let dir = scratch(&format!("restart-eulerian-{name}"));
+        let t = format!("time.t_end={t_end}");
+        let r = restart.map(|p| p.display().to_string());
+        let extra: Vec<&str> = r.iter().flat_map(|r| ["--restart", r.as_str()]).collect();
+        let out = isph_run(&case, &dir, &["resolution.n=16", &t], &extra);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        dir
+    };
+    let full = run("full", "0.5", None);
+    let half = run("half", "0.25", None);
+    let checkpoint: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(half.join("checkpoint.json")).unwrap())
+            .unwrap();
+    assert_eq!(checkpoint["advection"].as_array().map(Vec::len), Some(256));
+    assert_eq!(checkpoint["last_dt"].as_f64(), Some(0.125));
+    let resumed = run("resumed", "0.5", Some(&half.join("checkpoint.json")));
+    // the whole state, bit for bit; only the factor count differs: the resumed run factors its
+    // fixed matrices once more
+    let state = |d: &Path| {
+        let text = std::fs::read_to_string(d.join("checkpoint.json")).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v["totals"]["preconditioner_builds"] = serde_json::Value::Null;
+        v
+    };
+    assert!(state(&full) == state(&resumed), "checkpoints differ");
+}
+
 #[test]
 fn a_checkpoint_of_another_resolution_is_rejected() {
     let case = case_path("cases/poiseuille.toml").display().to_string();
