@@ -7,16 +7,16 @@
 use divan::Bencher;
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
-use isph::time::step::Solver;
+use isph::time::step::Simulation;
 use std::path::Path;
 
 const SIZES: [usize; 3] = [40, 80, 160];
 
-fn solver(n: usize) -> Solver {
+fn solver(n: usize) -> Simulation {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/poiseuille.toml");
     let cfg = CaseSettings::load(&path, &[format!("resolution.n={n}")]).expect("shipped case");
     let s = setup(&cfg);
-    let mut solver = Solver::new(s.model, s.particles);
+    let mut solver = Simulation::new(s.model, s.particles);
     // leave the start-up transient of the solvers (zero initial guess) behind
     for _ in 0..2 {
         solver.step().expect("step");
@@ -104,7 +104,7 @@ mod parts {
             .collect();
         let mean = rhs.iter().sum::<f64>() / rhs.len() as f64;
         let rhs: Vec<f64> = rhs.iter().map(|r| r - mean).collect();
-        let params = isph::linalg::pcg::PcgParams {
+        let params = isph::linalg::solve::SolveParams {
             tolerance: 1e-10,
             max_iterations: 5000,
         };

@@ -54,7 +54,7 @@ pub enum Error {
     },
     /// A linear solve did not reach its tolerance.
     #[error(
-        "step {step}: the {system} solve did not converge: {iterations} iterations, \
+        "step {step}: the {system} solve did not converge ({reason}): {iterations} iterations, \
          relative residual {residual:.3e} (tolerance {tolerance:.1e})"
     )]
     SolverDiverged {
@@ -68,6 +68,8 @@ pub enum Error {
         residual: f64,
         /// Tolerance asked for.
         tolerance: f64,
+        /// The method and why it stopped (`PCG stopped: iteration limit`).
+        reason: String,
     },
     /// A NaN or infinity appeared in a field.
     #[error("step {step}: non-finite value in {quantity} at particle {particle}")]

@@ -22,7 +22,7 @@ use crate::linalg::krylov::Preconditioner;
 use crate::sph::neighbourhood::Operators;
 use crate::time::model::{Motion, Scheme, StepStats};
 use crate::time::position::PositionRule;
-use crate::time::step::Solver;
+use crate::time::step::Simulation;
 use crate::time::step_size::{AdaptiveStep, StepInputs};
 use crate::timings::Timings;
 use std::path::{Path, PathBuf};
@@ -175,14 +175,14 @@ pub struct Summary {
 }
 
 /// Errors of every field of `solver` against `exact` (pressure half a step back).
-pub fn errors_now(solver: &Solver, exact: &dyn ExactSolution) -> FieldErrors {
+pub fn errors_now(solver: &Simulation, exact: &dyn ExactSolution) -> FieldErrors {
     let t = solver.t;
     let t_half = t - 0.5 * solver.model.params.dt;
     field_errors(&solver.particles, exact, t, t_half)
 }
 
 /// Force and torque on every wall piece with markers (dimensionless).
-pub fn loads_now(cfg: &CaseSettings, solver: &Solver) -> Vec<WallLoad> {
+pub fn loads_now(cfg: &CaseSettings, solver: &Simulation) -> Vec<WallLoad> {
     let p = &solver.particles;
     let fluid = FluidState {
         pos: &p.pos,
@@ -207,7 +207,7 @@ pub fn loads_now(cfg: &CaseSettings, solver: &Solver) -> Vec<WallLoad> {
 }
 
 /// Stops a diverging run: the step where some particle's speed first exceeds `limit`.
-fn check_speed(solver: &Solver, limit: f64) -> Result<()> {
+fn check_speed(solver: &Simulation, limit: f64) -> Result<()> {
     let p = &solver.particles;
     let fastest = p
         .vel
@@ -241,7 +241,7 @@ fn energy_rate(history: &[(f64, f64)], window: f64) -> f64 {
 }
 
 /// `row_<i>.vtu` of the current configuration, `i` a particle identity.
-fn write_row(solver: &Solver, id: usize, dir: &Path, length: f64) -> Result<()> {
+fn write_row(solver: &Simulation, id: usize, dir: &Path, length: f64) -> Result<()> {
     let p = &solver.particles;
     let m = &solver.model;
     let i = p.id.iter().position(|&k| k as usize == id).unwrap_or(id);
@@ -258,7 +258,7 @@ fn write_row(solver: &Solver, id: usize, dir: &Path, length: f64) -> Result<()> 
 }
 
 /// `sum_i V |u_i|^2 / 2` (dimensionless).
-fn kinetic_energy(solver: &Solver) -> f64 {
+fn kinetic_energy(solver: &Simulation) -> f64 {
     let p = &solver.particles;
     0.5 * p.volume * p.vel.iter().map(|u| u[0] * u[0] + u[1] * u[1]).sum::<f64>()
 }
@@ -305,7 +305,7 @@ impl Writer {
     }
 
     /// A ParaView frame, the error history so far and the restart file.
-    fn frame(&mut self, cfg: &CaseSettings, solver: &Solver, totals: &StepStats) -> Result<()> {
+    fn frame(&mut self, cfg: &CaseSettings, solver: &Simulation, totals: &StepStats) -> Result<()> {
         // the particles in output units, copied only when a frame or the surface needs them
         let scaled = (self.series.is_some() || self.surface.is_some())
             .then(|| self.scales.particles(&solver.particles));
@@ -353,7 +353,7 @@ impl Writer {
     fn finish(
         &self,
         summary: &Summary,
-        solver: &Solver,
+        solver: &Simulation,
         exact: Option<&dyn ExactSolution>,
     ) -> Result<()> {
         if let Some(e) = exact {
@@ -407,7 +407,7 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     for w in &cfg.warnings {
         tracing::warn!("{}: {w}", cfg.name);
     }
-    let mut solver = Solver::new(s.model, s.particles);
+    let mut solver = Simulation::new(s.model, s.particles);
     let mut total = StepStats::default();
     if let Some(path) = &opts.restart {
         total = Checkpoint::read(path)?.restore(cfg, &mut solver, path)?;
@@ -514,7 +514,7 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
 
 /// True before step `step` when the run is over: `t_end` reached (adaptive steps) or the
 /// fixed number of steps done.
-fn finished(cfg: &CaseSettings, solver: &Solver, step: usize) -> bool {
+fn finished(cfg: &CaseSettings, solver: &Simulation, step: usize) -> bool {
     match cfg.adaptive {
         Some(_) => solver.t >= cfg.t_end * (1.0 - 1e-12),
         None => step > cfg.n_steps(),
@@ -522,7 +522,7 @@ fn finished(cfg: &CaseSettings, solver: &Solver, step: usize) -> bool {
 }
 
 /// The adaptive step from the current state (`time::step_size`), at most the case's step.
-pub fn next_step_size(rule: &AdaptiveStep, cfg: &CaseSettings, solver: &Solver) -> f64 {
+pub fn next_step_size(rule: &AdaptiveStep, cfg: &CaseSettings, solver: &Simulation) -> f64 {
     let (p, m) = (&solver.particles, &solver.model);
     let inputs = StepInputs {
         pos: &p.pos,
@@ -537,7 +537,7 @@ pub fn next_step_size(rule: &AdaptiveStep, cfg: &CaseSettings, solver: &Solver) 
 }
 
 /// The row of `steps.csv` after a step of size `dt`.
-fn step_row(solver: &Solver, dt: f64, st: &StepStats) -> Vec<f64> {
+fn step_row(solver: &Simulation, dt: f64, st: &StepStats) -> Vec<f64> {
     let p = &solver.particles;
     let speed = p.vel.iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
     let (x_min, x_max, y_max) = p.pos.iter().fold(
@@ -561,7 +561,7 @@ fn step_row(solver: &Solver, dt: f64, st: &StepStats) -> Vec<f64> {
 
 /// `-sum_i V g . x_i` (dimensionless, like the kinetic energy; zero without gravity): with the
 /// kinetic energy, the energy budget of a free-surface flow.
-fn potential_energy(solver: &Solver) -> f64 {
+fn potential_energy(solver: &Simulation) -> f64 {
     let (p, g) = (&solver.particles, solver.model.gravity);
     -p.volume * p.pos.iter().map(|x| g[0] * x[0] + g[1] * x[1]).sum::<f64>()
 }
@@ -569,7 +569,7 @@ fn potential_energy(solver: &Solver) -> f64 {
 /// The summary of a run that did `done` steps in `wall` seconds.
 fn summarize(
     cfg: &CaseSettings,
-    solver: &Solver,
+    solver: &Simulation,
     exact: Option<&dyn ExactSolution>,
     total: &StepStats,
     done: usize,

@@ -3,7 +3,7 @@
 use crate::case::fields_reader::ExactSpec;
 use crate::case::settings::CaseSettings;
 use crate::flows::exact::{Couette, ExactSolution, FieldSolution, Poiseuille};
-use crate::linalg::pcg::PcgParams;
+use crate::linalg::solve::SolveParams;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::particles::Particles;
 use crate::time::model::{BodyForce, Model, StepParams};
@@ -66,7 +66,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
         dt: cfg.dt,
         scheme: cfg.scheme,
         motion: cfg.motion,
-        pcg: PcgParams {
+        linear_solve: SolveParams {
             tolerance: cfg.tolerance,
             max_iterations: cfg.max_iterations,
         },

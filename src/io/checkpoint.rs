@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::io::output::write_atomic;
 use crate::sph::particles::Particles;
 use crate::time::model::StepStats;
-use crate::time::step::Solver;
+use crate::time::step::Simulation;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -51,7 +51,7 @@ pub struct Checkpoint {
 
 impl Checkpoint {
     /// The state of `solver`.
-    pub fn of(cfg: &CaseSettings, solver: &Solver, totals: &StepStats) -> Self {
+    pub fn of(cfg: &CaseSettings, solver: &Simulation, totals: &StepStats) -> Self {
         let p = &solver.particles;
         Self {
             format: FORMAT.into(),
@@ -100,7 +100,7 @@ impl Checkpoint {
     pub fn restore(
         self,
         cfg: &CaseSettings,
-        solver: &mut Solver,
+        solver: &mut Simulation,
         path: &Path,
     ) -> Result<StepStats> {
         let bad = |m: String| Error::Argument {
@@ -150,7 +150,7 @@ impl Checkpoint {
     fn check_state(
         &self,
         cfg: &CaseSettings,
-        solver: &Solver,
+        solver: &Simulation,
         bad: &dyn Fn(String) -> Error,
     ) -> Result<()> {
         let len = solver.particles.len();

@@ -3,38 +3,7 @@
 //! symmetric ones.
 
 use crate::linalg::csr::Csr;
-
-/// Settings of a solve.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BicgstabParams {
-    /// Stop when `|b - A x| <= tolerance |b|`.
-    pub tolerance: f64,
-    /// Give up after this many iterations.
-    pub max_iterations: usize,
-}
-
-/// What a solve did.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BicgstabInfo {
-    /// Iterations done (each has two products with `A`).
-    pub iterations: usize,
-    /// Final relative residual `|b - A x| / |b|`.
-    pub residual: f64,
-}
-
-/// The solve stopped before reaching its tolerance.
-#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-#[error("BiCGSTAB stopped ({reason}): {} iterations, relative residual {:.3e}", info.iterations, info.residual)]
-pub struct BicgstabError {
-    /// Where it stopped.
-    pub info: BicgstabInfo,
-    /// `"iteration limit"`, `"breakdown"` or `"not finite"`.
-    pub reason: &'static str,
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
+use crate::linalg::solve::{dot, Method, SolveError, SolveInfo, SolveParams, StopReason};
 
 fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
@@ -46,13 +15,13 @@ pub fn solve(
     pre: impl Fn(&[f64], &mut [f64]),
     b: &[f64],
     x: &mut [f64],
-    params: BicgstabParams,
-) -> Result<BicgstabInfo, BicgstabError> {
+    params: SolveParams,
+) -> Result<SolveInfo, SolveError> {
     let n = b.len();
     let bnorm = norm(b);
     if bnorm == 0.0 {
         x.iter_mut().for_each(|v| *v = 0.0);
-        return Ok(BicgstabInfo {
+        return Ok(SolveInfo {
             iterations: 0,
             residual: 0.0,
         });
@@ -63,21 +32,27 @@ pub fn solve(
     let (mut p, mut v) = (vec![0.0; n], vec![0.0; n]);
     let (mut y, mut z, mut s, mut t) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut rho, mut alpha, mut omega) = (1.0, 1.0, 1.0);
-    let mut info = BicgstabInfo {
+    let mut info = SolveInfo {
         iterations: 0,
         residual: norm(&r) / bnorm,
     };
-    let stop = |info: BicgstabInfo, reason| Err(BicgstabError { info, reason });
+    let stop = |info: SolveInfo, reason| {
+        Err(SolveError {
+            info,
+            reason,
+            method: Method::Bicgstab,
+        })
+    };
     while info.residual > params.tolerance {
         if !info.residual.is_finite() {
-            return stop(info, "not finite");
+            return stop(info, StopReason::NotFinite);
         }
         if info.iterations == params.max_iterations {
-            return stop(info, "iteration limit");
+            return stop(info, StopReason::IterationLimit);
         }
         let rho_new = dot(&shadow, &r);
         if rho_new == 0.0 || omega == 0.0 {
-            return stop(info, "breakdown");
+            return stop(info, StopReason::Breakdown);
         }
         let beta = (rho_new / rho) * (alpha / omega);
         rho = rho_new;
@@ -88,7 +63,7 @@ pub fn solve(
         a.mul_into(&y, &mut v);
         let sv = dot(&shadow, &v);
         if sv == 0.0 {
-            return stop(info, "breakdown");
+            return stop(info, StopReason::Breakdown);
         }
         alpha = rho / sv;
         for i in 0..n {
@@ -149,7 +124,7 @@ mod tests {
             .map(|i| ((i as f64) * 0.37).sin() + 0.5)
             .collect();
         let b = a.mul(&x_true);
-        let params = BicgstabParams {
+        let params = SolveParams {
             tolerance: 1e-12,
             max_iterations: 500,
         };
@@ -178,12 +153,15 @@ mod tests {
     fn too_few_iterations_is_a_typed_error() {
         let a = convection_diffusion(20, 1.0);
         let b = vec![1.0; a.n()];
-        let params = BicgstabParams {
+        let params = SolveParams {
             tolerance: 1e-14,
             max_iterations: 2,
         };
         let mut x = vec![0.0; a.n()];
         let e = solve(&a, |r, z| z.copy_from_slice(r), &b, &mut x, params).unwrap_err();
-        assert_eq!((e.info.iterations, e.reason), (2, "iteration limit"));
+        assert_eq!(
+            (e.info.iterations, e.reason),
+            (2, StopReason::IterationLimit)
+        );
     }
 }

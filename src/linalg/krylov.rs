@@ -3,12 +3,13 @@
 
 use crate::error::{Error, Result};
 use crate::linalg::amg::{Amg, AmgParams};
-use crate::linalg::bicgstab::{self, BicgstabParams};
+use crate::linalg::bicgstab;
 use crate::linalg::cholesky::SparseCholesky;
 use crate::linalg::csr::Csr;
 use crate::linalg::ic0::{Ic0, MIC_OMEGA};
 use crate::linalg::ilu0::Ilu0;
-use crate::linalg::pcg::{self, PcgParams};
+use crate::linalg::pcg;
+use crate::linalg::solve::{Method, SolveError, SolveInfo, SolveParams};
 
 /// Which preconditioner the Krylov solves use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -63,22 +64,6 @@ pub enum Factor {
     },
 }
 
-/// What a solve did: iterations and final relative residual.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SolveInfo {
-    /// Iterations done.
-    pub iterations: usize,
-    /// Relative residual reached.
-    pub residual: f64,
-}
-
-fn info(iterations: usize, residual: f64) -> SolveInfo {
-    SolveInfo {
-        iterations,
-        residual,
-    }
-}
-
 impl Factor {
     /// Factors `a`: `preconditioner` for a symmetric matrix, ILU(0) otherwise. A factorisation
     /// that breaks down (a zero or negative pivot) is retried on `a + s D` with `D` the diagonal
@@ -121,40 +106,29 @@ impl Factor {
         result
     }
 
-    /// `"pcg"` or `"bicgstab"`.
-    pub fn method(&self) -> &'static str {
+    /// The Krylov method this factor goes with.
+    pub fn method(&self) -> Method {
         match self {
             Factor::Cholesky(_)
             | Factor::Direct(_)
             | Factor::Multigrid {
                 symmetric: true, ..
-            } => "pcg",
-            Factor::Lu(_) | Factor::Multigrid { .. } => "bicgstab",
+            } => Method::Pcg,
+            Factor::Lu(_) | Factor::Multigrid { .. } => Method::Bicgstab,
         }
     }
 
-    /// Solves `a x = b` from the guess in `x`; the error holds where it stopped.
+    /// Solves `a x = b` from the guess in `x`; the error holds where it stopped and why.
     pub fn solve(
         &self,
         a: &Csr,
         b: &[f64],
         x: &mut [f64],
-        params: PcgParams,
-    ) -> std::result::Result<SolveInfo, SolveInfo> {
-        let cg = |pre: &dyn Fn(&[f64], &mut [f64]), x: &mut [f64]| {
-            pcg::solve(a, pre, b, x, params)
-                .map(|i| info(i.iterations, i.residual))
-                .map_err(|e| info(e.info.iterations, e.info.residual))
-        };
-        let p = BicgstabParams {
-            tolerance: params.tolerance,
-            max_iterations: params.max_iterations,
-        };
-        let bicg = |pre: &dyn Fn(&[f64], &mut [f64]), x: &mut [f64]| {
-            bicgstab::solve(a, pre, b, x, p)
-                .map(|i| info(i.iterations, i.residual))
-                .map_err(|e| info(e.info.iterations, e.info.residual))
-        };
+        params: SolveParams,
+    ) -> std::result::Result<SolveInfo, SolveError> {
+        let cg = |pre: &dyn Fn(&[f64], &mut [f64]), x: &mut [f64]| pcg::solve(a, pre, b, x, params);
+        let bicg =
+            |pre: &dyn Fn(&[f64], &mut [f64]), x: &mut [f64]| bicgstab::solve(a, pre, b, x, params);
         match self {
             Factor::Cholesky(ic) => cg(&|r, z| ic.apply(r, z), x),
             Factor::Direct(l) => cg(&|r, z| l.apply(r, z), x),
@@ -194,7 +168,7 @@ mod tests {
         let mut b = vec![0.0; 3];
         a.mul_into(&x_true, &mut b);
         let mut x = vec![0.0; 3];
-        let params = PcgParams {
+        let params = SolveParams {
             tolerance: 1e-12,
             max_iterations: 50,
         };

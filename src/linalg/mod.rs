@@ -10,3 +10,4 @@ pub mod ilu0;
 pub mod krylov;
 pub mod ordering;
 pub mod pcg;
+pub mod solve;

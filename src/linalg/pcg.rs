@@ -1,45 +1,8 @@
 //! Conjugate gradient preconditioned by IC(0), for the SPD systems of METHOD.md §5.
 
 use crate::linalg::csr::Csr;
-
-/// Settings of a solve.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PcgParams {
-    /// Stop when `|b - A x| <= tolerance |b|`.
-    pub tolerance: f64,
-    /// Give up after this many iterations.
-    pub max_iterations: usize,
-}
-
-impl Default for PcgParams {
-    fn default() -> Self {
-        Self {
-            tolerance: 1e-10,
-            max_iterations: 2000,
-        }
-    }
-}
-
-/// What a solve did.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PcgInfo {
-    /// Iterations done.
-    pub iterations: usize,
-    /// Final relative residual `|b - A x| / |b|`.
-    pub residual: f64,
-}
-
-/// The solve stopped before reaching its tolerance.
-#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-#[error("PCG did not converge: {} iterations, relative residual {:.3e}", info.iterations, info.residual)]
-pub struct PcgError {
-    /// Where it stopped.
-    pub info: PcgInfo,
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
+use crate::linalg::solve::{dot, Method, StopReason};
+pub use crate::linalg::solve::{SolveError, SolveInfo, SolveParams};
 
 /// Solves `A x = b` from the initial guess in `x`; `pre(r, z)` applies the symmetric positive
 /// definite preconditioner `z = M^-1 r` (IC(0), a multigrid cycle).
@@ -48,13 +11,23 @@ pub fn solve(
     pre: impl Fn(&[f64], &mut [f64]),
     b: &[f64],
     x: &mut [f64],
-    params: PcgParams,
-) -> Result<PcgInfo, PcgError> {
+    params: SolveParams,
+) -> Result<SolveInfo, SolveError> {
+    let stop = |iterations, residual, reason| {
+        Err(SolveError {
+            info: SolveInfo {
+                iterations,
+                residual,
+            },
+            reason,
+            method: Method::Pcg,
+        })
+    };
     let n = b.len();
     let bnorm = dot(b, b).sqrt();
     if bnorm == 0.0 {
         x.iter_mut().for_each(|v| *v = 0.0);
-        return Ok(PcgInfo {
+        return Ok(SolveInfo {
             iterations: 0,
             residual: 0.0,
         });
@@ -65,25 +38,18 @@ pub fn solve(
     let mut q = vec![0.0; n];
     let mut residual = dot(&r, &r).sqrt() / bnorm;
     if !residual.is_finite() {
-        return Err(PcgError {
-            info: PcgInfo {
-                iterations: 0,
-                residual,
-            },
-        });
+        return stop(0, residual, StopReason::NotFinite);
     }
     pre(&r, &mut z);
     let mut p = z.clone();
     let mut rz = dot(&r, &z);
     let mut iterations = 0;
     while residual > params.tolerance {
-        if iterations == params.max_iterations || !residual.is_finite() {
-            return Err(PcgError {
-                info: PcgInfo {
-                    iterations,
-                    residual,
-                },
-            });
+        if !residual.is_finite() {
+            return stop(iterations, residual, StopReason::NotFinite);
+        }
+        if iterations == params.max_iterations {
+            return stop(iterations, residual, StopReason::IterationLimit);
         }
         a.mul_into(&p, &mut q);
         let alpha = rz / dot(&p, &q);
@@ -105,7 +71,7 @@ pub fn solve(
             .for_each(|(pi, zi)| *pi = zi + beta * *pi);
         iterations += 1;
     }
-    Ok(PcgInfo {
+    Ok(SolveInfo {
         iterations,
         residual,
     })
@@ -150,7 +116,7 @@ mod tests {
         let b = a.mul(&x_true);
         let pre = Ic0::new(&a).unwrap();
         let mut x = vec![0.0; a.n()];
-        let params = PcgParams {
+        let params = SolveParams {
             tolerance: 1e-12,
             max_iterations: 500,
         };
@@ -176,7 +142,7 @@ mod tests {
         let a = grid_matrix(60, 1e-4);
         let x_true: Vec<f64> = (0..a.n()).map(|i| ((i as f64) * 0.01).sin()).collect();
         let b = a.mul(&x_true);
-        let params = PcgParams {
+        let params = SolveParams {
             tolerance: 1e-10,
             max_iterations: 1000,
         };
@@ -204,7 +170,14 @@ mod tests {
         let x_true = vec![1.0; a.n()];
         let b = a.mul(&x_true);
         let mut x = x_true.clone();
-        let info = solve(&a, |r, z| pre.apply(r, z), &b, &mut x, PcgParams::default()).unwrap();
+        let info = solve(
+            &a,
+            |r, z| pre.apply(r, z),
+            &b,
+            &mut x,
+            SolveParams::default(),
+        )
+        .unwrap();
         assert_eq!(info.iterations, 0);
         let mut x = vec![3.0; a.n()];
         let info = solve(
@@ -212,7 +185,7 @@ mod tests {
             |r, z| pre.apply(r, z),
             &vec![0.0; a.n()],
             &mut x,
-            PcgParams::default(),
+            SolveParams::default(),
         )
         .unwrap();
         assert_eq!((info.iterations, x[5]), (0, 0.0));
@@ -224,7 +197,7 @@ mod tests {
         let pre = Ic0::new(&a).unwrap();
         let b = vec![1.0; a.n()];
         let mut x = vec![0.0; a.n()];
-        let params = PcgParams {
+        let params = SolveParams {
             tolerance: 1e-14,
             max_iterations: 3,
         };

@@ -370,7 +370,7 @@ mod tests {
         m.add_to_diagonal(0, 1.0);
         let pre = crate::linalg::ic0::Ic0::new(&m).unwrap();
         let mut x = vec![0.0; n];
-        let params = crate::linalg::pcg::PcgParams {
+        let params = crate::linalg::solve::SolveParams {
             tolerance: 1e-12,
             max_iterations: 500,
         };

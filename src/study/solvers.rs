@@ -6,7 +6,7 @@ use crate::error::Result;
 use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::Csr;
 use crate::linalg::krylov::{Factor, Preconditioner};
-use crate::linalg::pcg::PcgParams;
+use crate::linalg::solve::SolveParams;
 use crate::sph::neighbourhood::Neighbourhood;
 use crate::sph::particles::Particles;
 use crate::time::model::Model;
@@ -73,7 +73,7 @@ pub struct Trial {
     /// `ic0`, `mic0` or `amg`.
     pub preconditioner: Preconditioner,
     /// `pcg` or `bicgstab`.
-    pub method: &'static str,
+    pub method: crate::linalg::solve::Method,
     /// Seconds to build the preconditioner (factor or hierarchy).
     pub setup_s: f64,
     /// Seconds of the Krylov solve from `x = 0`.
@@ -99,12 +99,14 @@ pub fn trial(a: &Csr, kind: Preconditioner, tolerance: f64) -> Result<Trial> {
     let factor = Factor::new(a, symmetric, kind)?;
     let setup_s = clock.elapsed().as_secs_f64();
     let mut x = vec![0.0; a.n()];
-    let params = PcgParams {
+    let params = SolveParams {
         tolerance,
         max_iterations: 20_000,
     };
     let clock = Instant::now();
-    let info = factor.solve(a, &b, &mut x, params).unwrap_or_else(|e| e);
+    let info = factor
+        .solve(a, &b, &mut x, params)
+        .unwrap_or_else(|e| e.info);
     let solve_s = clock.elapsed().as_secs_f64();
     let scale = x_true.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let error = x

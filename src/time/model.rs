@@ -6,7 +6,7 @@ use crate::boundary::tangents::ImageMethod;
 use crate::expression::Expression;
 use crate::geometry::domain::Domain;
 use crate::linalg::krylov::Preconditioner;
-use crate::linalg::pcg::PcgParams;
+use crate::linalg::solve::SolveParams;
 use crate::sph::free_surface::SurfaceParams;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbourhood::Operators;
@@ -57,7 +57,7 @@ pub struct StepParams {
     /// Particle motion.
     pub motion: Motion,
     /// Linear solver settings (both systems).
-    pub pcg: PcgParams,
+    pub linear_solve: SolveParams,
     /// Preconditioner of the viscous systems (and of the pressure unless
     /// `pressure_preconditioner` differs).
     pub preconditioner: Preconditioner,

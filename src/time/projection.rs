@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::Csr;
 use crate::linalg::krylov::Factor;
+use crate::linalg::solve::Method;
 use crate::sph::assembly::{assemble_coupled, rhs_shift};
 use crate::sph::free_surface::{normalised_laplacian, Surface};
 use crate::sph::neighbourhood::{Neighbourhood, Operators};
@@ -418,10 +419,10 @@ impl Projection<'_> {
         let pre = &kept.factor;
         let stats = &mut self.stats;
         match pre.method() {
-            "pcg" => stats.pcg_solves += 1,
-            _ => stats.bicgstab_solves += 1,
+            Method::Pcg => stats.pcg_solves += 1,
+            Method::Bicgstab => stats.bicgstab_solves += 1,
         }
-        let params = self.model.params.pcg;
+        let params = self.model.params.linear_solve;
         let phase = if slot == PRESSURE {
             Phase::PressureSolve
         } else {
@@ -436,9 +437,10 @@ impl Projection<'_> {
             .map_err(|e| Error::SolverDiverged {
                 step: self.step,
                 system: name.to_string(),
-                iterations: e.iterations,
-                residual: e.residual,
+                iterations: e.info.iterations,
+                residual: e.info.residual,
                 tolerance: params.tolerance,
+                reason: format!("{} stopped: {}", e.method, e.reason),
             })
     }
 }

@@ -18,9 +18,10 @@ use crate::time::projection::{check_finite, KeptMatrices, Projected, Projection,
 use crate::time::shifting::{carry, shifts, ShiftParams};
 use crate::timings::{Phase, Timings};
 
-/// The solver: model, particles and time.
+/// A simulation: the model, the particles and the time reached (the linear solver settings are
+/// `[solver]`, `StepParams::linear_solve`).
 #[derive(Debug, Clone)]
-pub struct Solver {
+pub struct Simulation {
     /// Fixed data.
     pub model: Model,
     /// Particle state at `t`.
@@ -47,7 +48,7 @@ pub struct Solver {
     kept_matrices: KeptMatrices,
 }
 
-impl Solver {
+impl Simulation {
     /// A solver at `t = 0` for `particles`.
     pub fn new(model: Model, particles: Particles) -> Self {
         Self {

@@ -6,7 +6,7 @@
 use crate::common::{case_path, orders, run_case, K_ROOT};
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
-use isph::time::step::Solver;
+use isph::time::step::Simulation;
 
 /// METHOD.md's operators at the lattice root, PMII, Eulerian particles, the direct solver.
 fn eulerian(list: &[&str]) -> Vec<String> {
@@ -29,7 +29,7 @@ fn eulerian(list: &[&str]) -> Vec<String> {
 fn final_fields(case: &str, sets: &[String]) -> (Vec<[f64; 2]>, Vec<f64>) {
     let cfg = CaseSettings::load(&case_path(case), sets).expect("valid case");
     let s = setup(&cfg);
-    let mut solver = Solver::new(s.model, s.particles);
+    let mut solver = Simulation::new(s.model, s.particles);
     let mut before = Vec::new();
     for _ in 0..cfg.n_steps() {
         before = solver.particles.in_id_order().pressure;

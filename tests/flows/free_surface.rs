@@ -5,12 +5,13 @@ use crate::common::case_path;
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
 use isph::geometry::domain::Domain;
-use isph::linalg::pcg::{solve, PcgParams};
+use isph::linalg::pcg::solve;
+use isph::linalg::solve::SolveParams;
 use isph::run::next_step_size;
 use isph::sph::free_surface::{Surface, SurfaceParams};
 use isph::sph::kernel::CubicSpline;
 use isph::sph::neighbourhood::Neighbourhood;
-use isph::time::step::Solver;
+use isph::time::step::Simulation;
 
 fn case(file: &str, sets: &[String]) -> CaseSettings {
     CaseSettings::load(&case_path(file), sets).expect("valid case")
@@ -40,7 +41,7 @@ fn hydrostatic_with(n: usize, t_end: f64, more: &[&str]) -> Rest {
     let cfg = case("cases/hydrostatic.toml", &sets);
     let s = setup(&cfg);
     let rule = cfg.adaptive.expect("free-surface cases adapt their step");
-    let mut solver = Solver::new(s.model, s.particles);
+    let mut solver = Simulation::new(s.model, s.particles);
     let dx = cfg.dx();
     let top = |y: f64| y > 1.0 - dx;
     let mut rest = Rest {
@@ -188,7 +189,7 @@ fn surface_rows_make_the_pressure_matrix_non_singular() {
         "constants are no longer in the null space"
     );
     let mut x = vec![0.0; pos.len()];
-    let params = PcgParams {
+    let params = SolveParams {
         tolerance: 1e-13,
         max_iterations: 1000,
     };
@@ -206,7 +207,7 @@ fn standing_wave(n: usize, t_end: f64) -> Vec<(f64, f64)> {
     let cfg = case("cases/standing_wave.toml", &sets);
     let s = setup(&cfg);
     let rule = cfg.adaptive.expect("adaptive");
-    let mut solver = Solver::new(s.model, s.particles);
+    let mut solver = Simulation::new(s.model, s.particles);
     let mut energy = Vec::new();
     while solver.t < cfg.t_end * (1.0 - 1e-12) {
         solver.model.params.dt = next_step_size(&rule, &cfg, &solver);

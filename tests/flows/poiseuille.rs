@@ -100,7 +100,7 @@ fn nan_in_a_field_is_reported_with_step_and_particle() {
     let path = case_path("cases/poiseuille.toml");
     let cfg = isph::case::settings::CaseSettings::load(&path, &["resolution.n=10".into()]).unwrap();
     let s = isph::case::setup::setup(&cfg);
-    let mut solver = isph::time::step::Solver::new(s.model, s.particles);
+    let mut solver = isph::time::step::Simulation::new(s.model, s.particles);
     solver.step().unwrap();
     solver.particles.vel[3][0] = f64::NAN;
     match solver.step() {

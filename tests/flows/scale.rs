@@ -7,7 +7,7 @@ use crate::common::case_path;
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
 use isph::sph::particles::Particles;
-use isph::time::step::Solver;
+use isph::time::step::Simulation;
 
 /// Relative residual of every linear solve in these runs.
 const TOLERANCE: &str = "solver.tolerance=1e-13";
@@ -22,7 +22,7 @@ fn final_state(case: &str, sets: &[&str]) -> (Particles, usize, usize, usize) {
     list.push(TOLERANCE.into());
     let cfg = CaseSettings::load(&path, &list).expect("valid case");
     let s = setup(&cfg);
-    let mut solver = Solver::new(s.model, s.particles);
+    let mut solver = Simulation::new(s.model, s.particles);
     let (mut builds, mut resorts) = (0, 0);
     for _ in 0..cfg.n_steps() {
         let st = solver.step().expect("step");
@@ -157,7 +157,7 @@ fn verlet_candidates_leave_the_solution_bit_for_bit_unchanged() {
             list.push(format!("particles.neighbour_skin={skin}"));
             let cfg = CaseSettings::load(&path, &list).expect("valid case");
             let s = setup(&cfg);
-            let mut solver = Solver::new(s.model, s.particles);
+            let mut solver = Simulation::new(s.model, s.particles);
             for _ in 0..cfg.n_steps() {
                 solver.step().expect("step");
             }

@@ -4,7 +4,7 @@
 use crate::common::{case_path, run_case};
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
-use isph::time::step::Solver;
+use isph::time::step::Simulation;
 use std::f64::consts::PI;
 
 const RE: f64 = 100.0;
@@ -15,11 +15,11 @@ fn rms_exact_pressure(t: f64) -> f64 {
     (RE / 4.0) * (2.0 * b * t).exp()
 }
 
-fn solver(case: &str, sets: &[String]) -> (Solver, usize) {
+fn solver(case: &str, sets: &[String]) -> (Simulation, usize) {
     let path = case_path(case);
     let cfg = CaseSettings::load(&path, sets).expect("valid case");
     let s = setup(&cfg);
-    (Solver::new(s.model, s.particles), cfg.n_steps())
+    (Simulation::new(s.model, s.particles), cfg.n_steps())
 }
 
 /// `list` after the settings of METHOD.md (the shipped case picks consistent operators, PMII and

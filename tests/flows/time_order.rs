@@ -4,7 +4,7 @@
 use crate::common::case_path;
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
-use isph::time::step::Solver;
+use isph::time::step::Simulation;
 
 /// Final velocities and positions of the case file `case` ([`case_path`]) at `dt` with `sets`.
 fn final_state(case: &str, dt: f64, sets: &[&str]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
@@ -13,7 +13,7 @@ fn final_state(case: &str, dt: f64, sets: &[&str]) -> (Vec<[f64; 2]>, Vec<[f64; 
     all.push(format!("time.dt={dt}"));
     let cfg = CaseSettings::load(&path, &all).unwrap();
     let s = setup(&cfg);
-    let mut solver = Solver::new(s.model, s.particles);
+    let mut solver = Simulation::new(s.model, s.particles);
     for _ in 0..cfg.n_steps() {
         solver.step().unwrap();
     }

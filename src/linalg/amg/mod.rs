@@ -228,7 +228,7 @@ fn level_work(n: usize, coarse: usize) -> LevelWork {
 mod tests {
     use super::*;
     use crate::linalg::krylov::{Factor, Preconditioner};
-    use crate::linalg::pcg::PcgParams;
+    use crate::linalg::solve::SolveParams;
 
     /// The 5-point Laplacian on an `m x m` grid, Dirichlet (`shift = 0`) or with every boundary
     /// row's missing neighbours dropped (Neumann) and row 0 pinned.
@@ -265,7 +265,7 @@ mod tests {
         let b = a.mul(&x_true);
         let factor = Factor::new(a, symmetric, Preconditioner::Amg).unwrap();
         let mut x = vec![0.0; a.n()];
-        let params = PcgParams {
+        let params = SolveParams {
             tolerance: 1e-10,
             max_iterations: 200,
         };
