@@ -165,6 +165,37 @@ pub struct StepStats {
     pub positivity_fixes: usize,
 }
 
+impl StepStats {
+    /// Adds the counts of the step `other` to these totals over the run: sums, the largest
+    /// (Broyden iterations, residual, asymmetries, surface particles) and the last step's
+    /// `max |div u|`.
+    pub fn add(&mut self, other: &StepStats) {
+        self.viscous_iterations += other.viscous_iterations;
+        self.viscous_solves += other.viscous_solves;
+        self.pressure_iterations += other.pressure_iterations;
+        self.pressure_solves += other.pressure_solves;
+        self.position_iterations += other.position_iterations;
+        self.broyden_iterations = self.broyden_iterations.max(other.broyden_iterations);
+        // the last step's, and the largest
+        self.max_divergence = other.max_divergence;
+        self.max_residual = self.max_residual.max(other.max_residual);
+        self.pressure_matrix_asymmetry = self
+            .pressure_matrix_asymmetry
+            .max(other.pressure_matrix_asymmetry);
+        self.viscous_matrix_asymmetry = self
+            .viscous_matrix_asymmetry
+            .max(other.viscous_matrix_asymmetry);
+        self.pcg_solves += other.pcg_solves;
+        self.coupled_viscous_solves += other.coupled_viscous_solves;
+        self.wall_corrections += other.wall_corrections;
+        self.bicgstab_solves += other.bicgstab_solves;
+        self.preconditioner_builds += other.preconditioner_builds;
+        self.resorts += other.resorts;
+        self.surface_particles = self.surface_particles.max(other.surface_particles);
+        self.positivity_fixes += other.positivity_fixes;
+    }
+}
+
 /// The body force `f` of (5.1) (dimensionless).
 #[derive(Debug, Clone, PartialEq)]
 pub enum BodyForce {

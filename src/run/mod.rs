@@ -1,0 +1,267 @@
+//! A whole run: set up a case, step to `t_end`, measure errors, write outputs (`writer`), and
+//! summarise it (`summary`).
+
+mod summary;
+mod writer;
+
+use summary::summarize;
+pub use summary::Summary;
+use writer::{kinetic_energy, step_row, write_row, Writer};
+
+use crate::case::settings::CaseSettings;
+use crate::case::setup::setup;
+use crate::error::Result;
+use crate::flows::exact::ExactSolution;
+use crate::flows::loads::{steady_volume_loads, wall_loads, Balance, FluidState, WallLoad};
+use crate::flows::metrics::{field_errors, FieldErrors};
+use crate::io::checkpoint::Checkpoint;
+use crate::time::model::StepStats;
+use crate::time::step::Simulation;
+use crate::time::step_size::{AdaptiveStep, StepInputs};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// How to run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Output folder; `None` writes nothing (studies, tests).
+    pub out: Option<PathBuf>,
+    /// Draw a progress bar on stderr.
+    pub progress: bool,
+    /// Continue from this checkpoint file.
+    pub restart: Option<PathBuf>,
+}
+
+/// Errors of every field of `solver` against `exact` (pressure half a step back).
+pub fn errors_now(solver: &Simulation, exact: &dyn ExactSolution) -> FieldErrors {
+    let t = solver.t;
+    let t_half = t - 0.5 * solver.model.params.dt;
+    field_errors(&solver.particles, exact, t, t_half)
+}
+
+/// Force and torque on every wall piece with markers (dimensionless).
+pub fn loads_now(cfg: &CaseSettings, solver: &Simulation) -> Vec<WallLoad> {
+    let p = &solver.particles;
+    let fluid = FluidState {
+        pos: &p.pos,
+        vel: &p.vel,
+        pressure: &p.pressure,
+        volume: p.volume,
+    };
+    let m = &solver.model;
+    let (walls, markers) = (&cfg.flow.walls, &cfg.flow.markers);
+    let mut loads = wall_loads(walls, markers, &fluid, &m.domain, &m.kernel);
+    let t = solver.t;
+    let force = |x: [f64; 2]| {
+        let f = m.body_force.at(x, t);
+        [f[0] + m.gravity[0], f[1] + m.gravity[1]]
+    };
+    let balance = Balance {
+        re: m.re,
+        force: &force,
+    };
+    steady_volume_loads(&mut loads, markers, &fluid, &m.domain, &m.kernel, &balance);
+    loads
+}
+
+/// Stops a diverging run: the step where some particle's speed first exceeds `limit`.
+fn check_speed(solver: &Simulation, limit: f64) -> Result<()> {
+    let p = &solver.particles;
+    let fastest = p
+        .vel
+        .iter()
+        .enumerate()
+        .map(|(i, u)| (i, u[0].hypot(u[1])))
+        .fold((0, 0.0f64), |a, b| if b.1 > a.1 { b } else { a });
+    if fastest.1 > limit {
+        return Err(crate::error::Error::Diverged {
+            step: solver.steps,
+            quantity: "speed |u|".into(),
+            value: fastest.1,
+            limit,
+            particle: fastest.0,
+        });
+    }
+    Ok(())
+}
+
+/// The time over which the kinetic energy must change by less than `time.steady_tolerance`
+/// per unit time (dimensionless): one step's change can vanish while the energy oscillates.
+const STEADY_WINDOW: f64 = 1.0;
+
+/// `|KE(t) - KE(t - window)| / window` from the history `(t, KE)`; infinite before `window`.
+fn energy_rate(history: &[(f64, f64)], window: f64) -> f64 {
+    let &(t, e) = history.last().expect("at least the start");
+    let Some(&(t0, e0)) = history.iter().rev().find(|(s, _)| t - s >= window - 1e-12) else {
+        return f64::INFINITY;
+    };
+    (e - e0).abs() / (t - t0)
+}
+
+/// Runs the case to `t_end` (from `opts.restart` if given).
+pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
+    if cfg.threads == 0 {
+        return run_here(cfg, opts);
+    }
+    match rayon::ThreadPoolBuilder::new()
+        .num_threads(cfg.threads)
+        .build()
+    {
+        Ok(pool) => pool.install(|| run_here(cfg, opts)),
+        Err(e) => {
+            tracing::warn!(
+                "solver.threads = {}: no thread pool ({e}); using the current one",
+                cfg.threads
+            );
+            run_here(cfg, opts)
+        }
+    }
+}
+
+/// [`run`] on the current thread pool.
+fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
+    let start = Instant::now();
+    let s = setup(cfg);
+    let exact = s.exact;
+    for w in &cfg.warnings {
+        tracing::warn!("{}: {w}", cfg.name);
+    }
+    let mut solver = Simulation::new(s.model, s.particles);
+    let mut total = StepStats::default();
+    if let Some(path) = &opts.restart {
+        total = Checkpoint::read(path)?.restore(cfg, &mut solver, path)?;
+    }
+    solver.find_surface();
+    let first = solver.steps + 1;
+    let n_steps = cfg.n_steps();
+    let mut writer = opts
+        .out
+        .as_deref()
+        .map(|d| Writer::new(d, cfg, first - 1))
+        .transpose()?;
+    if let Some(w) = writer.as_mut() {
+        w.frame(cfg, &solver, &total)?;
+        if let Some(i) = cfg.images_of_particle {
+            write_row(&solver, i, &w.dir, w.scales.length)?;
+        }
+    }
+    let bar = opts.progress.then(|| progress_bar(n_steps, first - 1));
+    let mut energy = vec![(solver.t, kinetic_energy(&solver))];
+    let mut steady_at = None;
+    let mut step_seconds = 0.0;
+    let mut dt_range = (f64::INFINITY, 0.0f64);
+    let mut step = first;
+    while !finished(cfg, &solver, step) {
+        if let Some(rule) = cfg.adaptive {
+            solver.model.params.dt = next_step_size(&rule, cfg, &solver);
+        }
+        let dt = solver.model.params.dt;
+        dt_range = (dt_range.0.min(dt), dt_range.1.max(dt));
+        let clock = Instant::now();
+        // a step that fails leaves the per-step tables written up to the step before it
+        let st = solver
+            .step()
+            .and_then(|st| check_speed(&solver, cfg.max_speed).map(|()| st))
+            .inspect_err(|_| {
+                if let Some(w) = &writer {
+                    // the step's own error is what the user needs; a failed write here adds
+                    // nothing to it
+                    let _ = w.write_tables();
+                }
+            })?;
+        step_seconds += clock.elapsed().as_secs_f64();
+        total.add(&st);
+        energy.push((solver.t, kinetic_energy(&solver)));
+        if cfg
+            .steady_tolerance
+            .is_some_and(|tol| energy_rate(&energy, STEADY_WINDOW) < tol)
+        {
+            steady_at = Some(solver.t);
+        }
+        if let Some(w) = writer.as_mut() {
+            if let Some(e) = exact.as_deref() {
+                let errors = errors_now(&solver, e);
+                w.history
+                    .push_errors(step, solver.t, &errors, st.max_divergence);
+            }
+            w.steps.push(step, &step_row(&solver, dt, &st));
+        }
+        let last = finished(cfg, &solver, step + 1) || steady_at.is_some();
+        let frame = last || (cfg.output_interval > 0 && step.is_multiple_of(cfg.output_interval));
+        if let (Some(w), true) = (writer.as_mut(), frame) {
+            w.frame(cfg, &solver, &total)?;
+        }
+        tracing::info!(
+            step,
+            t = solver.t,
+            dt,
+            viscous_cg = st.viscous_iterations,
+            pressure_cg = st.pressure_iterations,
+            outer = st.position_iterations,
+            surface = st.surface_particles,
+            max_div = st.max_divergence,
+            "step done"
+        );
+        if let Some(b) = &bar {
+            match cfg.adaptive {
+                None => b.inc(1),
+                Some(_) => b.set_position((solver.t / cfg.t_end * n_steps as f64) as u64),
+            }
+        }
+        if steady_at.is_some() {
+            break;
+        }
+        step += 1;
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let done = solver.steps + 1 - first;
+    let wall = start.elapsed().as_secs_f64();
+    let mut summary = summarize(cfg, &solver, exact.as_deref(), &total, done, wall);
+    summary.steady_at = steady_at;
+    summary.step_seconds = step_seconds;
+    if done > 0 {
+        summary.dt_min = dt_range.0;
+        summary.dt_max = dt_range.1;
+    }
+    if let Some(w) = &writer {
+        w.finish(&summary, &solver, exact.as_deref())?;
+    }
+    Ok(summary)
+}
+
+/// True before step `step` when the run is over: `t_end` reached (adaptive steps) or the
+/// fixed number of steps done.
+fn finished(cfg: &CaseSettings, solver: &Simulation, step: usize) -> bool {
+    match cfg.adaptive {
+        Some(_) => solver.t >= cfg.t_end * (1.0 - 1e-12),
+        None => step > cfg.n_steps(),
+    }
+}
+
+/// The adaptive step from the current state (`time::step_size`), at most the case's step.
+pub fn next_step_size(rule: &AdaptiveStep, cfg: &CaseSettings, solver: &Simulation) -> f64 {
+    let (p, m) = (&solver.particles, &solver.model);
+    let inputs = StepInputs {
+        pos: &p.pos,
+        vel: &p.vel,
+        force: &m.body_force,
+        gravity: m.gravity,
+        t: solver.t,
+        dx: m.dx,
+        h: m.kernel.h(),
+    };
+    rule.next(&inputs, cfg.dt, cfg.t_end)
+}
+
+fn progress_bar(n: usize, done: usize) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(n as u64);
+    bar.set_position(done as u64);
+    let style = indicatif::ProgressStyle::with_template(
+        "{bar:40} step {pos}/{len} [{elapsed_precise} < {eta_precise}]",
+    )
+    .expect("valid template");
+    bar.set_style(style);
+    bar
+}
