@@ -19,22 +19,47 @@ pub const REBUILD_SLACK: usize = 2;
 
 /// A factor and the iterations of its first solve.
 #[derive(Debug, Clone)]
-pub struct Kept {
+pub struct KeptFactor {
     /// The factor or hierarchy.
     pub factor: Factor,
     /// Iterations of the first solve with it (`None` before it).
     pub first_iterations: Option<usize>,
 }
 
-/// The factors of the three systems.
+/// The three linear systems of a step, each with its own kept factor (and, for fixed particles,
+/// its kept matrix).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum System {
+    /// (5.1) for `u*_x` (or both components when the images mix them).
+    ViscousX,
+    /// (5.1) for `u*_y`.
+    ViscousY,
+    /// (5.2) for `phi`.
+    Pressure,
+}
+
+impl System {
+    /// The viscous system of velocity component `c` (0 or 1).
+    pub fn viscous(c: usize) -> Self {
+        [System::ViscousX, System::ViscousY][c]
+    }
+
+    /// Its index among the three.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// The store of the three systems' factors (`Preconditioner` is the menu choice, `Factor` one
+/// factorisation).
 #[derive(Debug, Clone, Default)]
-pub struct Preconditioners {
-    slots: [Option<Kept>; 3],
+pub struct FactorStore {
+    slots: [Option<KeptFactor>; 3],
     /// Keep multigrid hierarchies across steps (moving particles).
     pub reuse_hierarchy: bool,
 }
 
-impl Preconditioners {
+impl FactorStore {
     /// No factors; hierarchies kept across steps if `reuse_hierarchy`.
     pub fn new(reuse_hierarchy: bool) -> Self {
         Self {
@@ -50,7 +75,7 @@ impl Preconditioners {
             let keep = self.reuse_hierarchy
                 && matches!(
                     slot,
-                    Some(Kept {
+                    Some(KeptFactor {
                         factor: Factor::Multigrid { .. },
                         ..
                     })
@@ -66,14 +91,14 @@ impl Preconditioners {
         self.slots = Default::default();
     }
 
-    /// The factor of `slot`, if any, taken out for a solve.
-    pub fn take(&mut self, slot: usize) -> Option<Kept> {
-        self.slots[slot].take()
+    /// The factor of `system`, if any, taken out for a solve.
+    pub fn take(&mut self, system: System) -> Option<KeptFactor> {
+        self.slots[system.index()].take()
     }
 
-    /// Puts back the factor of `slot` after a solve of `iterations`, unless it has become too
+    /// Puts back the factor of `system` after a solve of `iterations`, unless it has become too
     /// slow (then the next solve rebuilds it).
-    pub fn put_back(&mut self, slot: usize, mut kept: Kept, iterations: usize) {
+    pub fn put_back(&mut self, system: System, mut kept: KeptFactor, iterations: usize) {
         match kept.first_iterations {
             None => kept.first_iterations = Some(iterations),
             Some(first) => {
@@ -83,6 +108,6 @@ impl Preconditioners {
                 }
             }
         }
-        self.slots[slot] = Some(kept);
+        self.slots[system.index()] = Some(kept);
     }
 }

@@ -11,12 +11,9 @@ use crate::sph::assembly::{assemble_coupled, rhs_shift};
 use crate::sph::free_surface::{normalised_laplacian, Surface};
 use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use crate::time::model::{Model, StepStats};
-use crate::time::preconditioners::{Kept, Preconditioners};
+use crate::time::preconditioners::{FactorStore, KeptFactor, System};
 use crate::timings::{Phase, Timings};
 use std::sync::Arc;
-
-/// Preconditioner slot of the pressure system (0 and 1 are the velocity components).
-const PRESSURE: usize = 2;
 
 /// At most this many re-solves for `p >= 0` near the free surface per projection.
 const MAX_POSITIVITY_PASSES: usize = 4;
@@ -60,7 +57,7 @@ pub(crate) struct Projection<'a> {
     /// Time per phase.
     pub timings: &'a mut Timings,
     /// Preconditioner factors (IC(0)/MIC(0), ILU(0) or AMG), reused while present.
-    pub preconditioners: &'a mut Preconditioners,
+    pub factors: &'a mut FactorStore,
     /// Iteration counts.
     pub stats: &'a mut StepStats,
     /// The step, for error messages.
@@ -162,7 +159,8 @@ impl Projection<'_> {
                 Vec2::from(start.dt_gphi[p])
             });
             let coefficients = normalised.as_deref().or(conf.laplacian_coefficients(ops));
-            let (matrix, shift) = self.system(c, &vals, 1.0, coef, coefficients, |_| {});
+            let (matrix, shift) =
+                self.system(System::viscous(c), &vals, 1.0, coef, coefficients, |_| {});
             let mut rhs: Vec<f64> = start.rhs0[c]
                 .iter()
                 .zip(&shift)
@@ -173,7 +171,8 @@ impl Projection<'_> {
             }
             let mut x = guess.map_or(&start.u_n[c], |g| &g.ustar[c]).clone();
             let name = if c == 0 { "viscous u_x" } else { "viscous u_y" };
-            self.stats.viscous_iterations += self.solve(&matrix, &rhs, &mut x, c, name)?;
+            self.stats.viscous_iterations +=
+                self.solve(&matrix, &rhs, &mut x, System::viscous(c), name)?;
             self.stats.viscous_solves += 1;
             check_finite(self.step, "u*", 1, x.iter().copied())?;
             ustar[c] = x;
@@ -216,7 +215,13 @@ impl Projection<'_> {
             Some(g) => g.ustar.concat(),
             None => start.u_n.concat(),
         };
-        let its = self.solve(&sys.matrix, &rhs, &mut x, 0, "viscous (coupled)")?;
+        let its = self.solve(
+            &sys.matrix,
+            &rhs,
+            &mut x,
+            System::ViscousX,
+            "viscous (coupled)",
+        )?;
         self.stats.viscous_iterations += its;
         self.stats.viscous_solves += 1;
         self.stats.coupled_viscous_solves += 1;
@@ -248,7 +253,7 @@ impl Projection<'_> {
                     a.add_to_diagonal(0, 1.0);
                 }
             };
-            let (matrix, shift) = self.system(PRESSURE, vals, 0.0, 2.0, coefficients, pin);
+            let (matrix, shift) = self.system(System::Pressure, vals, 0.0, 2.0, coefficients, pin);
             let dt = m.params.dt;
             let mut rhs: Vec<f64> = div.iter().zip(&shift).map(|(d, s)| -d / dt + s).collect();
             if singular {
@@ -317,7 +322,7 @@ impl Projection<'_> {
     /// particles are fixed and `gamma` is the same, only the shift computed again.
     fn system(
         &mut self,
-        slot: usize,
+        slot: System,
         values: &ImageValues,
         alpha: f64,
         gamma: f64,
@@ -327,7 +332,7 @@ impl Projection<'_> {
         let conf = self.conf;
         let kept = &mut self.kept_matrices;
         self.timings.time(Phase::Assembly, || {
-            let reuse = kept.as_ref().and_then(|k| k.slots[slot].as_ref());
+            let reuse = kept.as_ref().and_then(|k| k.slots[slot.index()].as_ref());
             if let Some((g, matrix)) = reuse.filter(|(g, _)| *g == gamma) {
                 let shift = rhs_shift(&conf.list, values, *g, coefficients);
                 return (matrix.clone(), shift);
@@ -339,14 +344,14 @@ impl Projection<'_> {
             finish(&mut matrix);
             let matrix = Arc::new(matrix);
             if let Some(k) = kept.as_mut() {
-                k.slots[slot] = Some((gamma, matrix.clone()));
+                k.slots[slot.index()] = Some((gamma, matrix.clone()));
             }
             (matrix, sys.rhs_shift)
         })
     }
 
     fn solve_pressure(&mut self, a: &Csr, b: &[f64], phi: &mut [f64]) -> Result<()> {
-        self.stats.pressure_iterations += self.solve(a, b, phi, PRESSURE, "pressure")?;
+        self.stats.pressure_iterations += self.solve(a, b, phi, System::Pressure, "pressure")?;
         self.stats.pressure_solves += 1;
         check_finite(self.step, "phi", 1, phi.iter().copied())
     }
@@ -394,23 +399,23 @@ impl Projection<'_> {
         a: &Csr,
         b: &[f64],
         x: &mut [f64],
-        slot: usize,
+        slot: System,
         name: &str,
     ) -> Result<usize> {
-        let kept = match self.preconditioners.take(slot) {
+        let kept = match self.factors.take(slot) {
             Some(k) => k,
             None => {
                 let params = &self.model.params;
                 let kind = match slot {
-                    PRESSURE => params.pressure_preconditioner,
-                    _ => params.preconditioner,
+                    System::Pressure => params.pressure_preconditioner,
+                    System::ViscousX | System::ViscousY => params.preconditioner,
                 };
                 let symmetric = self.measure_symmetry(a, slot);
                 let factor = self
                     .timings
                     .time(Phase::Setup, || Factor::new(a, symmetric, kind))?;
                 self.stats.preconditioner_builds += 1;
-                Kept {
+                KeptFactor {
                     factor,
                     first_iterations: None,
                 }
@@ -423,7 +428,7 @@ impl Projection<'_> {
             Method::Bicgstab => stats.bicgstab_solves += 1,
         }
         let params = self.model.params.linear_solve;
-        let phase = if slot == PRESSURE {
+        let phase = if slot == System::Pressure {
             Phase::PressureSolve
         } else {
             Phase::ViscousSolve
@@ -431,7 +436,7 @@ impl Projection<'_> {
         let info = self.timings.time(phase, || pre.solve(a, b, x, params));
         if let Ok(i) = &info {
             self.stats.max_residual = self.stats.max_residual.max(i.residual);
-            self.preconditioners.put_back(slot, kept, i.iterations);
+            self.factors.put_back(slot, kept, i.iterations);
         }
         info.map(|i| i.iterations)
             .map_err(|e| Error::SolverDiverged {
@@ -452,10 +457,10 @@ impl Projection<'_> {
     /// `max |a_ij - a_ji| / max |a_ij|` of a system whose factor is built, recorded per system;
     /// true when PCG applies (standard operators and a symmetric matrix: images of curved
     /// walls weighted per particle are not symmetric).
-    fn measure_symmetry(&mut self, a: &Csr, slot: usize) -> bool {
+    fn measure_symmetry(&mut self, a: &Csr, slot: System) -> bool {
         let asym = a.relative_asymmetry();
         let stats = &mut self.stats;
-        if slot == PRESSURE {
+        if slot == System::Pressure {
             stats.pressure_matrix_asymmetry = stats.pressure_matrix_asymmetry.max(asym);
         } else {
             stats.viscous_matrix_asymmetry = stats.viscous_matrix_asymmetry.max(asym);

@@ -13,7 +13,7 @@ use crate::sph::skin::SkinList;
 use crate::time::advection::{advection, extrapolated};
 use crate::time::model::{Model, Motion, Scheme, StepStats};
 use crate::time::position::{update_positions, Trajectory};
-use crate::time::preconditioners::Preconditioners;
+use crate::time::preconditioners::FactorStore;
 use crate::time::projection::{check_finite, KeptMatrices, Projected, Projection, StepStart};
 use crate::time::shifting::{carry, shifts, ShiftParams};
 use crate::timings::{Phase, Timings};
@@ -36,7 +36,7 @@ pub struct Simulation {
     pub last_dt: f64,
     frozen: Option<Neighbourhood>,
     /// Factors of the viscous x, viscous y and pressure matrices (`time::preconditioners`).
-    preconditioners: Preconditioners,
+    factors: FactorStore,
     /// Verlet candidates of the neighbour search (`particles.neighbour_skin > 0`): one for the
     /// configurations `x^n`, one for the outer iterations (whose images follow the choices made
     /// on `x^n`, in another order).
@@ -52,7 +52,7 @@ impl Simulation {
     /// A solver at `t = 0` for `particles`.
     pub fn new(model: Model, particles: Particles) -> Self {
         Self {
-            preconditioners: Preconditioners::new(model.params.reuse_hierarchy),
+            factors: FactorStore::new(model.params.reuse_hierarchy),
             skins: (model.params.neighbour_skin > 0.0).then(|| {
                 [0, 1].map(|_| SkinList::new(model.params.neighbour_skin * model.dx, model.domain))
             }),
@@ -111,7 +111,7 @@ impl Simulation {
         let conf_n = match self.frozen.take() {
             Some(c) => c,
             None => {
-                self.preconditioners.new_configuration();
+                self.factors.new_configuration();
                 self.kept_matrices.clear();
                 self.configure(self.particles.pos.clone(), None)
             }
@@ -177,7 +177,7 @@ impl Simulation {
         let (lo, cell) = (self.model.domain.lo, self.model.kernel.support());
         if self.particles.sort_by_cells(lo, cell) {
             self.frozen = None;
-            self.preconditioners.clear();
+            self.factors.clear();
             self.kept_matrices.clear();
             self.skins.iter_mut().flatten().for_each(SkinList::forget);
             stats.resorts += 1;
@@ -335,7 +335,7 @@ impl Simulation {
             model: &self.model,
             conf,
             timings: &mut self.timings,
-            preconditioners: &mut self.preconditioners,
+            factors: &mut self.factors,
             stats,
             step,
             held_at_zero: &mut self.held_at_zero,
