@@ -165,9 +165,16 @@ impl Images {
         self.pos.is_empty()
     }
 
-    /// Reflections that made image `m`: 1, or 2 for a corner image (mirror images only).
-    pub fn reflections(&self, m: usize) -> usize {
-        self.chain[m].iter().flatten().count()
+    /// Whether image `m` was reflected across two of `boundaries` that meet (a corner image),
+    /// not once or across two parallel lines (a thin channel).
+    pub fn at_corner(&self, m: usize, boundaries: &[Boundary]) -> bool {
+        match self.chain[m] {
+            [Some(a), Some(b)] => {
+                let (na, nb) = (boundaries[a.boundary].normal, boundaries[b.boundary].normal);
+                na.cross(nb).abs() > 1e-9
+            }
+            _ => false,
+        }
     }
 
     /// Image values for one scalar field: `bc(boundary, parent, foot)` is the condition the

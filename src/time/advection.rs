@@ -10,10 +10,13 @@ use rayon::prelude::*;
 
 /// `N_i = (u_i . grad) u_i` (E.2): the Bonet–Lok corrected gradient of both velocity components
 /// (exact for linear fields on any arrangement), with the walls' values of `u` in the images.
-/// Corner images (two mirror reflections) are left out: where the walls' velocities differ at a
+/// Corner images (two mirror reflections across walls that meet) are left out: where the walls' velocities differ at a
 /// corner (a lid) the two orders of reflection give different values (`u + 2` and `u - 2` for a
-/// unit lid) and either makes the gradient there `O(1/dx)`, which the explicit advection of a
-/// Re = 1000 cavity does not survive; the correction `L_i` is taken over the same neighbours.
+/// unit lid). The rows that hold such a corner image (within the support of a corner where the
+/// wall velocity jumps: the flow is singular there) take the gradient over their upwind
+/// neighbours only (`x_ij . u_i > 0`), first order and dissipative (E.4): with the central
+/// gradient the cavity at Re = 1000 diverges from its lid corners before t = 1 at any dt
+/// (docs/eulerian.md). The correction `L_i` is taken over the same neighbours.
 pub fn advection(conf: &Neighbourhood, boundaries: &[Boundary], vel: &[[f64; 2]]) -> Vec<[f64; 2]> {
     let vals = conf.wall_velocity_values(boundaries, vel);
     let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
@@ -24,9 +27,18 @@ pub fn advection(conf: &Neighbourhood, boundaries: &[Boundary], vel: &[[f64; 2]]
         .map(|i| {
             let mut moments = [[0.0; 2]; 2];
             let mut sums = [[0.0; 2]; 2];
+            // a corner image carrying a wall velocity: a corner where it jumps
+            let singular = list.row(i).iter().any(|p| {
+                let m = (p.j as usize).wrapping_sub(n);
+                p.j as usize >= n
+                    && images.at_corner(m, boundaries)
+                    && (vals[0].offset[m] != 0.0 || vals[1].offset[m] != 0.0)
+            });
+            let ui = vel[i];
             let kept = list.row(i).iter().filter(|p| {
                 let j = p.j as usize;
-                j < n || images.reflections(j - n) < 2
+                let upwind = !singular || p.xij[0] * ui[0] + p.xij[1] * ui[1] > 0.0;
+                (j < n || !images.at_corner(j - n, boundaries)) && upwind
             });
             for p in kept {
                 let w = p.v * p.f;

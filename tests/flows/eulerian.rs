@@ -137,3 +137,46 @@ fn parallel_flows_equal_the_frozen_ones() {
         assert!((frozen - eulerian).abs() <= 1e-9 * frozen, "{case}");
     }
 }
+
+/// Ghia's max deviations of the Eulerian cavity at N (`cases/cavity_eulerian.toml`, Re = 100).
+fn cavity_deviation(n: usize) -> [f64; 2] {
+    let dir = std::env::temp_dir().join(format!("isph-eulerian-cavity-{n}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let sets = [format!("resolution.n={n}"), "output.vtk=false".to_string()];
+    let cfg = CaseSettings::load(&case_path("cases/cavity_eulerian.toml"), &sets).unwrap();
+    let opts = isph::run::RunOptions {
+        out: Some(dir.clone()),
+        ..Default::default()
+    };
+    let summary = isph::run::run(&cfg, &opts).unwrap();
+    // the kinetic energy settles to 1e-6 per unit time by t = 19 at N = 128 (t = 50 at N = 64);
+    // at N = 32 it still creeps by 4e-6 per unit time at t = 60
+    assert!(
+        n < 128 || summary.steady_at.is_some(),
+        "N = {n}: no steady state"
+    );
+    let c = isph::study::ghia::compare(&dir, 100).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    c.max_deviation
+}
+
+/// The Eulerian cavity at Re = 100 reaches its steady state (at 128 x 128) and approaches Ghia,
+/// Ghia & Shin (1982) on both centre-lines: within 0.01 of the lid speed at 128 x 128 (issue 18's target;
+/// measured 0.0079 and 0.0042), the deviation falling at an order of at least 0.8 from 32 to
+/// 64 to 128 (measured 0.93-1.41: the lid corners are singular). About 3.5 minutes:
+/// `cargo test --release --test flows -- --ignored eulerian::`.
+#[test]
+#[ignore]
+fn the_cavity_converges_to_ghia_within_a_hundredth() {
+    let d: Vec<[f64; 2]> = [32, 64, 128].map(cavity_deviation).to_vec();
+    eprintln!("cavity deviations at N = 32, 64, 128: {d:?}");
+    for k in 0..2 {
+        let line: Vec<f64> = d.iter().map(|x| x[k]).collect();
+        let o = orders(&line);
+        assert!(
+            o.iter().all(|&o| o >= 0.8),
+            "line {k}: {line:?}, orders {o:?}"
+        );
+        assert!(line[2] <= 0.01, "line {k}: {line:?}");
+    }
+}
