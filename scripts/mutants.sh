@@ -38,6 +38,7 @@ mutations=(
   "Verlet candidates ignore periodic jumps|src/sph/skin.rs|s/let shift = \[0, 1\]\.map\(\|a\| c\.shift\[a\] \+ jj\[a\] - ji\[a\]\);/let shift = c.shift;/"
   "Eulerian advection by forward Euler (no Adams-Bashforth)|src/time/advection.rs|s/if before\.len\(\) != now\.len\(\) \|\| dt_before <= 0\.0 \{/if true {/"
   "Eulerian particles without the advection term|src/time/advection.rs|s/\[u\[0\] \* gx\[0\] \+ u\[1\] \* gx\[1\], u\[0\] \* gy\[0\] \+ u\[1\] \* gy\[1\]\]/[0.0, 0.0]/"
+  "Eulerian advection central at the lid corners (no E.4)|src/time/advection.rs|s/let upwind = !singular \|\|/let upwind = true ||/"
   "kept matrices: image shift dropped|src/sph/assembly.rs|s/^ {16}shift -= w \* values\.offset\[j - n\];/                shift -= 0.0;/"
   "explicit Euler positions|src/time/position.rs|s/0\.5 \* traj\.dt \* \(un\[(\d)\] \+ u\[\d\] \+ shift\[\d\]\)/traj.dt * un[\$1]/"
 )

@@ -180,3 +180,29 @@ fn the_cavity_converges_to_ghia_within_a_hundredth() {
         assert!(line[2] <= 0.01, "line {k}: {line:?}");
     }
 }
+
+/// The cavity at Re = 1000 (N = 64, to t = 5) runs with the upwind gradient at the lid corners
+/// (E.4), and no particle outruns the lid by more than a tenth (the exact flow stays below the
+/// lid speed); with the central gradient there the run diverges from a lid corner before t = 1
+/// (docs/eulerian.md). At N = 32 (cell Reynolds number 31) it diverges even with (E.4).
+#[test]
+fn the_cavity_at_re_1000_survives_its_lid_corners() {
+    let dir = std::env::temp_dir().join(format!("isph-eulerian-re1000-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let sets = [
+        "resolution.n=64".to_string(),
+        "physics.eta=1e-4".to_string(),
+        "time.t_end=5".to_string(),
+        "output.vtk=false".to_string(),
+        "solver.max_speed=1.1".to_string(),
+    ];
+    let cfg = CaseSettings::load(&case_path("cases/cavity_eulerian.toml"), &sets).unwrap();
+    assert!((cfg.re() - 1000.0).abs() < 1e-9);
+    let opts = isph::run::RunOptions {
+        out: Some(dir.clone()),
+        ..Default::default()
+    };
+    let result = isph::run::run(&cfg, &opts);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(result.is_ok(), "{:?}", result.err());
+}
