@@ -8,7 +8,7 @@
 //! an affine function `sign * f_parent + offset` of its parent's, so it folds into the parent's
 //! column of a sparse system and `A`, `-B` stay symmetric.
 
-use crate::boundary::conditions::{Boundary, ScalarBc, VelocityMap};
+use crate::boundary::conditions::{Boundary, BoundaryKind, ScalarBc, VelocityMap};
 use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
 use crate::geometry::region::Region;
@@ -165,6 +165,34 @@ impl Images {
         self.pos.is_empty()
     }
 
+    /// Whether corner image `m` sits at a corner where the walls' velocities differ (the ends
+    /// of a moving lid): both reflections across rigid walls that meet, whose motions give
+    /// different velocities at the point where their lines cross. Symmetry lines, parallel
+    /// walls and walls moving as one body are not such corners.
+    pub fn at_velocity_jump(&self, m: usize, boundaries: &[Boundary]) -> bool {
+        let [Some(a), Some(b)] = self.chain[m] else {
+            return false;
+        };
+        let (wa, wb) = (&boundaries[a.boundary], &boundaries[b.boundary]);
+        let (BoundaryKind::RigidWall { motion: ma }, BoundaryKind::RigidWall { motion: mb }) =
+            (&wa.kind, &wb.kind)
+        else {
+            return false;
+        };
+        let det = wa.normal.cross(wb.normal);
+        if det.abs() <= 1e-9 {
+            return false;
+        }
+        // the corner: n_a . x = n_a . p_a and n_b . x = n_b . p_b
+        let (ca, cb) = (wa.normal.dot(wa.point), wb.normal.dot(wb.point));
+        let corner = Vec2::new(
+            (ca * wb.normal.y - cb * wa.normal.y) / det,
+            (cb * wa.normal.x - ca * wb.normal.x) / det,
+        );
+        let (va, vb) = (ma.velocity_at(corner), mb.velocity_at(corner));
+        (va.x - vb.x).hypot(va.y - vb.y) > 1e-12
+    }
+
     /// Whether image `m` was reflected across two of `boundaries` that meet (a corner image),
     /// not once or across two parallel lines (a thin channel).
     pub fn at_corner(&self, m: usize, boundaries: &[Boundary]) -> bool {
@@ -259,6 +287,31 @@ mod tests {
                 motion: WallMotion::Translation(Vec2::default()),
             },
             weight: 1.0,
+        }
+    }
+
+    /// The ends of a moving lid are corners where the wall velocity jumps; a corner of two
+    /// fixed walls and a symmetry line's corner are not.
+    #[test]
+    fn a_lid_corner_is_a_velocity_jump() {
+        let top = |kind| Boundary {
+            kind,
+            ..wall("top", [0.0, 1.0], [0.0, 1.0])
+        };
+        let lid = BoundaryKind::RigidWall {
+            motion: WallMotion::Translation(Vec2::new(1.0, 0.0)),
+        };
+        let fixed = BoundaryKind::RigidWall {
+            motion: WallMotion::Translation(Vec2::default()),
+        };
+        for (kind, jumps) in [(lid, 1), (fixed, 0), (BoundaryKind::Symmetry, 0)] {
+            let walls = [top(kind), wall("left", [0.0, 0.0], [-1.0, 0.0])];
+            let images = Images::build(&[[0.1, 0.9]], &walls, 0.5);
+            assert_eq!(images.len(), 3);
+            let found = (0..images.len())
+                .filter(|&m| images.at_velocity_jump(m, &walls))
+                .count();
+            assert_eq!(found, jumps, "{kind:?}");
         }
     }
 

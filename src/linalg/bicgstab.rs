@@ -43,7 +43,8 @@ pub fn solve(
             method: Method::Bicgstab,
         })
     };
-    while info.residual > params.tolerance {
+    // a NaN residual does not end the loop as converged
+    while info.residual > params.tolerance || info.residual.is_nan() {
         if !info.residual.is_finite() {
             return stop(info, StopReason::NotFinite);
         }

@@ -44,7 +44,8 @@ pub fn solve(
     let mut p = z.clone();
     let mut rz = dot(&r, &z);
     let mut iterations = 0;
-    while residual > params.tolerance {
+    // a NaN residual does not end the loop as converged
+    while residual > params.tolerance || residual.is_nan() {
         if !residual.is_finite() {
             return stop(iterations, residual, StopReason::NotFinite);
         }
@@ -52,7 +53,11 @@ pub fn solve(
             return stop(iterations, residual, StopReason::IterationLimit);
         }
         a.mul_into(&p, &mut q);
-        let alpha = rz / dot(&p, &q);
+        let pq = dot(&p, &q);
+        if pq == 0.0 {
+            return stop(iterations, residual, StopReason::Breakdown);
+        }
+        let alpha = rz / pq;
         x.iter_mut().zip(&p).for_each(|(xi, pi)| *xi += alpha * pi);
         r.iter_mut().zip(&q).for_each(|(ri, qi)| *ri -= alpha * qi);
         residual = dot(&r, &r).sqrt() / bnorm;

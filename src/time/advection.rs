@@ -12,8 +12,8 @@ use rayon::prelude::*;
 /// (exact for linear fields on any arrangement), with the walls' values of `u` in the images.
 /// Corner images (two mirror reflections across walls that meet) are left out: where the walls' velocities differ at a
 /// corner (a lid) the two orders of reflection give different values (`u + 2` and `u - 2` for a
-/// unit lid). The rows that hold such a corner image (within the support of a corner where the
-/// wall velocity jumps: the flow is singular there) take the gradient over their upwind
+/// unit lid). The rows that hold an image of a corner where the wall velocity jumps (the flow
+/// is singular there) take the gradient over their upwind
 /// neighbours only (`x_ij . u_i > 0`), first order and dissipative (E.4): with the central
 /// gradient the cavity at Re = 1000 diverges from its lid corners before t = 1 at any dt
 /// (docs/eulerian.md). The correction `L_i` is taken over the same neighbours.
@@ -27,12 +27,10 @@ pub fn advection(conf: &Neighbourhood, boundaries: &[Boundary], vel: &[[f64; 2]]
         .map(|i| {
             let mut moments = [[0.0; 2]; 2];
             let mut sums = [[0.0; 2]; 2];
-            // a corner image carrying a wall velocity: a corner where it jumps
+            // an image of a corner where the wall velocity jumps
             let singular = list.row(i).iter().any(|p| {
-                let m = (p.j as usize).wrapping_sub(n);
-                p.j as usize >= n
-                    && images.at_corner(m, boundaries)
-                    && (vals[0].offset[m] != 0.0 || vals[1].offset[m] != 0.0)
+                let j = p.j as usize;
+                j >= n && images.at_velocity_jump(j - n, boundaries)
             });
             let ui = vel[i];
             let kept = list.row(i).iter().filter(|p| {
