@@ -86,8 +86,8 @@ enum Command {
         out: PathBuf,
     },
     /// The matrices of a case's first step (viscous x component and pressure) as Matrix Market
-    /// files, each solved with IC(0) and AMG from b = A x_true: solves.json (setup and solve
-    /// times, iterations). scripts/pyamg_compare.py solves the same files with pyamg.
+    /// files, each solved with IC(0), AMG and the direct Cholesky from b = A x_true: solves.json
+    /// (setup and solve times, iterations; for direct the fill nnz(L)/nnz(A) as complexity). scripts/pyamg_compare.py solves the same files with pyamg.
     #[command(after_help = "Example:\n  \
         isph matrices cases/poiseuille.toml --set resolution.n=448 --out out/matrices")]
     Matrices {

@@ -4,6 +4,7 @@
 //! `du/dt + (u . grad) u`; the term enters the explicit side of (5.1).
 
 use crate::boundary::conditions::Boundary;
+use crate::boundary::images::Extended;
 use crate::sph::corrected::{apply, bounded_inverse};
 use crate::sph::neighbourhood::Neighbourhood;
 use rayon::prelude::*;
@@ -17,10 +18,14 @@ use rayon::prelude::*;
 /// neighbours only (`x_ij . u_i > 0`), first order and dissipative (E.4): with the central
 /// gradient the cavity at Re = 1000 diverges from its lid corners before t = 1 at any dt
 /// (docs/eulerian.md). The correction `L_i` is taken over the same neighbours.
-pub fn advection(conf: &Neighbourhood, boundaries: &[Boundary], vel: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    let vals = conf.wall_velocity_values(boundaries, vel);
-    let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
-    let fields = [0, 1].map(|c| conf.extend(&comps[c], &vals[c]));
+/// `fields` are the two components of `vel` seen through their wall values (the explicit side's
+/// own, so that they are built once a step).
+pub fn advection(
+    conf: &Neighbourhood,
+    boundaries: &[Boundary],
+    fields: &[Extended; 2],
+    vel: &[[f64; 2]],
+) -> Vec<[f64; 2]> {
     let (list, images, n) = (&conf.list, &conf.images, conf.n());
     (0..n)
         .into_par_iter()
@@ -112,7 +117,10 @@ mod tests {
             ]
         };
         let vel: Vec<[f64; 2]> = conf.pos.iter().map(u).collect();
-        let n = advection(&conf, &[], &vel);
+        let vals = conf.wall_velocity_values(&[], &vel);
+        let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
+        let fields = [0, 1].map(|c| conf.extend(&comps[c], &vals[c]));
+        let n = advection(&conf, &[], &fields, &vel);
         for (ni, ui) in n.iter().zip(&vel) {
             let exact = [
                 g[0][0] * ui[0] + g[0][1] * ui[1],

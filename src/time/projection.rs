@@ -34,6 +34,9 @@ pub(crate) struct StepStart {
     pub phi_n: Vec<f64>,
     /// The free surface found on `x^n` (METHOD.md §8), kept for the outer iterations.
     pub surface: Option<Surface>,
+    /// Eulerian particles: `N^n = (u^n . grad) u^n` (docs/eulerian.md (E.2)), the next step's
+    /// `N^{n-1}`.
+    pub advection_n: Option<Vec<[f64; 2]>>,
 }
 
 /// Fields produced by one projection.

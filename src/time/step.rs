@@ -49,7 +49,7 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// A solver at `t = 0` for `particles`.
+    /// A simulation at `t = 0` for `particles`.
     pub fn new(model: Model, particles: Particles) -> Self {
         Self {
             factors: FactorStore::new(model.params.reuse_hierarchy),
@@ -116,15 +116,10 @@ impl Simulation {
                 self.configure(self.particles.pos.clone(), None)
             }
         };
-        // (2) Eulerian particles: N^n = (u^n . grad) u^n (docs/eulerian.md (E.2)), then
-        let advection_n = (self.model.params.motion == Motion::Eulerian).then(|| {
-            let (b, u) = (&self.model.boundaries, &self.particles.vel);
-            self.timings
-                .time(Phase::Assembly, || advection(&conf_n, b, u))
-        });
-        // the explicit half of Crank–Nicolson (5.1) with N^{n+1/2} (E.3); (3) dt grad phi^n
-        // (§8) and q^{n+1/2} (§2)
-        let start = self.step_start(&conf_n, advection_n.as_deref());
+        // (2) the explicit half of Crank–Nicolson (5.1), with Eulerian particles N^n (E.2) and
+        // N^{n+1/2} (E.3); (3) dt grad phi^n (§8) and q^{n+1/2} (§2)
+        let mut start = self.step_start(&conf_n);
+        let advection_n = start.advection_n.take();
         // the step's positivity set starts empty (its buffer is kept across steps)
         self.held_at_zero.clear();
         self.held_at_zero.resize(self.particles.len(), false);
@@ -343,11 +338,7 @@ impl Simulation {
         projection.run(start, guess)
     }
 
-    fn step_start(
-        &mut self,
-        conf_n: &Neighbourhood,
-        advection_n: Option<&[[f64; 2]]>,
-    ) -> StepStart {
+    fn step_start(&mut self, conf_n: &Neighbourhood) -> StepStart {
         // §8: the free surface of x^n, kept for the outer iterations of the step
         let m = &self.model;
         let surface = m.free_surface.map(|params| {
@@ -355,7 +346,7 @@ impl Simulation {
                 Surface::find(&conf_n.list, &m.kernel, params)
             })
         });
-        let rhs0 = self.explicit_rhs(conf_n, surface.as_ref(), advection_n);
+        let (rhs0, advection_n) = self.explicit_rhs(conf_n, surface.as_ref());
         let dt_gphi = self.scaled_phi_gradient(conf_n, self.model.params.dt);
         // PMII: q = P^{n-1/2}, the pressure without its gravity part (model.gravity); before
         // the first step, a pressure that was not given (zero) is P^{-1/2} = 0 (§2's
@@ -385,18 +376,19 @@ impl Simulation {
             u_n: [0, 1].map(|c| p.vel.iter().map(|v| v[c]).collect()),
             phi_n: p.phi.clone(),
             surface,
+            advection_n,
         }
     }
 
     /// `u^n + (dt / 2Re) [lap u^n] + dt f` per component, on configuration `n` with the wall
     /// values of `u^n`; with Eulerian particles `- dt N^{n+1/2}` (E.1), `N^{n+1/2}` extrapolated
-    /// from `advection_n = N^n` and the last step's `N^{n-1}` (E.3).
+    /// from `N^n` (E.2, returned) and the last step's `N^{n-1}` (E.3).
     fn explicit_rhs(
         &mut self,
         conf: &Neighbourhood,
         surface: Option<&Surface>,
-        advection_n: Option<&[[f64; 2]]>,
-    ) -> [Vec<f64>; 2] {
+    ) -> ([Vec<f64>; 2], Option<Vec<[f64; 2]>>) {
+        let eulerian = self.model.params.motion == Motion::Eulerian;
         let m = &self.model;
         let (u, x) = (&self.particles.vel, &self.particles.pos);
         let (dt, coef) = (m.params.dt, m.params.dt / (2.0 * m.re));
@@ -406,29 +398,32 @@ impl Simulation {
         let last_dt = self.last_dt;
         self.timings.time(Phase::Assembly, || {
             let mut force: Vec<[f64; 2]> = x.iter().map(|p| m.body_force.at(*p, t_half)).collect();
-            if let Some(now) = advection_n {
+            let vals = conf.wall_velocity_values(&m.boundaries, u);
+            let comps: [Vec<f64>; 2] = [0, 1].map(|c| u.iter().map(|v| v[c]).collect());
+            let fields = [0, 1].map(|c| conf.extend(&comps[c], &vals[c]));
+            let now = eulerian.then(|| advection(conf, &m.boundaries, &fields, u));
+            if let Some(now) = &now {
                 let half = extrapolated(now, before, dt, last_dt);
                 for (f, a) in force.iter_mut().zip(half) {
                     *f = [f[0] - a[0], f[1] - a[1]];
                 }
             }
-            let vals = conf.wall_velocity_values(&m.boundaries, u);
             let ops = m.params.operators;
             // §8: the normalised kernel near the free surface
             let normalised = surface.and_then(|s| normalised_laplacian(conf, ops, &s.near));
-            [0, 1].map(|c| {
-                let real: Vec<f64> = u.iter().map(|v| v[c]).collect();
-                let f = conf.extend(&real, &vals[c]);
+            let rhs = [0, 1].map(|c| {
                 let lap = match &normalised {
-                    Some(coefs) => corrected::laplacian(&conf.list, coefs, f),
-                    None => conf.laplacian(ops, f),
+                    Some(coefs) => corrected::laplacian(&conf.list, coefs, fields[c]),
+                    None => conf.laplacian(ops, fields[c]),
                 };
-                real.iter()
+                comps[c]
+                    .iter()
                     .zip(lap)
                     .zip(&force)
                     .map(|((ui, l), f)| ui + coef * l + dt * f[c])
                     .collect()
-            })
+            });
+            (rhs, now)
         })
     }
 

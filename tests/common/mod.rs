@@ -58,3 +58,21 @@ pub fn lattice_moment(k: f64) -> f64 {
     }
     m
 }
+
+/// Runs a cavity case (`case_path(case)`, with `sets`) into a scratch folder and compares its
+/// last probe frame with Ghia, Ghia & Shin (1982) at Reynolds number `re`: the largest
+/// deviations on the two centre-lines, and when the run was steady.
+pub fn ghia_deviation(case: &str, sets: &[String], re: u32) -> ([f64; 2], Option<f64>) {
+    let tag = sets.join("-").replace(['/', '=', '.'], "_");
+    let dir = std::env::temp_dir().join(format!("isph-ghia-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cfg = CaseSettings::load(&case_path(case), sets).expect("valid case");
+    let opts = RunOptions {
+        out: Some(dir.clone()),
+        ..Default::default()
+    };
+    let summary = run(&cfg, &opts).expect("run succeeds");
+    let c = isph::study::ghia::compare(&dir, re).expect("probes");
+    let _ = std::fs::remove_dir_all(&dir);
+    (c.max_deviation, summary.steady_at)
+}

@@ -3,7 +3,7 @@
 //! Taylor–Green against the exact solution, and equal to frozen particles where the advection
 //! term vanishes. Every bound comes from the exact solution or the expected order.
 
-use crate::common::{case_path, orders, run_case, K_ROOT};
+use crate::common::{case_path, ghia_deviation, orders, run_case, K_ROOT};
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
 use isph::time::step::Simulation;
@@ -140,24 +140,12 @@ fn parallel_flows_equal_the_frozen_ones() {
 
 /// Ghia's max deviations of the Eulerian cavity at N (`cases/cavity_eulerian.toml`, Re = 100).
 fn cavity_deviation(n: usize) -> [f64; 2] {
-    let dir = std::env::temp_dir().join(format!("isph-eulerian-cavity-{n}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
     let sets = [format!("resolution.n={n}"), "output.vtk=false".to_string()];
-    let cfg = CaseSettings::load(&case_path("cases/cavity_eulerian.toml"), &sets).unwrap();
-    let opts = isph::run::RunOptions {
-        out: Some(dir.clone()),
-        ..Default::default()
-    };
-    let summary = isph::run::run(&cfg, &opts).unwrap();
+    let (deviation, steady) = ghia_deviation("cases/cavity_eulerian.toml", &sets, 100);
     // the kinetic energy settles to 1e-6 per unit time by t = 19 at N = 128 (t = 50 at N = 64);
     // at N = 32 it still creeps by 4e-6 per unit time at t = 60
-    assert!(
-        n < 128 || summary.steady_at.is_some(),
-        "N = {n}: no steady state"
-    );
-    let c = isph::study::ghia::compare(&dir, 100).unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
-    c.max_deviation
+    assert!(n < 128 || steady.is_some(), "N = {n}: no steady state");
+    deviation
 }
 
 /// The Eulerian cavity at Re = 100 reaches its steady state (at 128 x 128) and approaches Ghia,

@@ -1,7 +1,7 @@
 //! Walls of any shape (issue 8): Taylor–Couette between turning circles against its exact
 //! steady state, what the standard operators do next to a curved wall, the wall outputs.
 
-use crate::common::{case_path, orders, run_case};
+use crate::common::{case_path, ghia_deviation, orders, run_case};
 use isph::case::settings::CaseSettings;
 use isph::run::{run, RunOptions};
 
@@ -214,19 +214,8 @@ fn a_free_slip_circle_couples_the_components_and_holds_its_steady_state() {
 }
 
 fn cavity_deviation(n: usize) -> ([f64; 2], Option<f64>) {
-    let dir = std::env::temp_dir().join(format!("isph-cavity-{n}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let path = case_path("cases/cavity.toml");
     let sets = [format!("resolution.n={n}"), "output.vtk=false".to_string()];
-    let cfg = CaseSettings::load(&path, &sets).unwrap();
-    let opts = RunOptions {
-        out: Some(dir.clone()),
-        ..Default::default()
-    };
-    let summary = run(&cfg, &opts).unwrap();
-    let c = isph::study::ghia::compare(&dir, 100).unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
-    (c.max_deviation, summary.steady_at)
+    ghia_deviation("cases/cavity.toml", &sets, 100)
 }
 
 /// The cavity at 20 x 20 particles reaches its steady state and follows Ghia, Ghia & Shin
