@@ -87,6 +87,9 @@ pub struct CaseSettings {
     pub t_end: f64,
     /// `time.scheme`.
     pub scheme: Scheme,
+    /// `time.divergence_relaxation`: the time over which the divergence an approximate
+    /// projection leaves is removed (docs/eulerian.md (A.5)); `None`: in every step (§2).
+    pub divergence_relaxation: Option<f64>,
     /// `particles.motion`.
     pub motion: Motion,
     /// `particles.position_update`: `interpolated` (METHOD.md §6) or `anchored`.
@@ -365,6 +368,20 @@ fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     }
     let schemes = [("pmiii", Scheme::Pmiii), ("pmii", Scheme::Pmii)];
     cfg.scheme = time.choice("scheme", None, &schemes)?;
+    if time.has("divergence_relaxation") {
+        let tau = time.f64(
+            "divergence_relaxation",
+            None,
+            "positive (inf allowed)",
+            |v| v > 0.0,
+        )?;
+        if cfg.free_surface.is_some() {
+            let why =
+                "not with a free surface (its Dirichlet rows hold div u*, not the relaxed source)";
+            return Err(time.err("divergence_relaxation", why));
+        }
+        cfg.divergence_relaxation = Some(tau);
+    }
     if adaptive {
         let c = time.f64("cfl", Some(0.25), "in (0, 1]", |c| c > 0.0 && c <= 1.0)?;
         let cg = time.f64("gravity_wave", Some(0.25), "in (0, 1]", |c| {
@@ -483,9 +500,10 @@ fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
         ("lagrangian", Motion::Lagrangian),
         ("frozen", Motion::Frozen),
         ("eulerian", Motion::Eulerian),
+        ("ale", Motion::Ale),
     ];
     cfg.motion = parts.choice("motion", Some(Motion::Lagrangian), &motions)?;
-    if cfg.motion == Motion::Eulerian && cfg.free_surface.is_some() {
+    if matches!(cfg.motion, Motion::Eulerian | Motion::Ale) && cfg.free_surface.is_some() {
         let why = "a free surface moves with its particles: use \"lagrangian\"";
         return Err(parts.err("motion", why));
     }

@@ -65,6 +65,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
     StepParams {
         dt: cfg.dt,
         scheme: cfg.scheme,
+        divergence_relaxation: cfg.divergence_relaxation,
         motion: cfg.motion,
         linear_solve: SolveParams {
             tolerance: cfg.tolerance,

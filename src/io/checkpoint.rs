@@ -43,6 +43,11 @@ pub struct Checkpoint {
     /// Adams–Bashforth advection); empty for the other motions and before the first step.
     #[serde(default)]
     pub advection: Vec<[f64; 2]>,
+    /// `v^{n-1}`, the transport velocity of the last step's start, in memory order (ALE
+    /// particles' Adams–Bashforth positions); empty for the other motions and before the first
+    /// step.
+    #[serde(default)]
+    pub transport: Vec<[f64; 2]>,
     /// The last step's `dt` (the Adams–Bashforth weights of an adaptive step); 0 before the
     /// first step.
     #[serde(default)]
@@ -66,6 +71,7 @@ impl Checkpoint {
             phi: p.phi.clone(),
             id: p.id.clone(),
             advection: p.advection.clone(),
+            transport: p.transport.clone(),
             last_dt: solver.last_dt,
         }
     }
@@ -139,6 +145,7 @@ impl Checkpoint {
             // found again on x^n at the next step
             surface: Vec::new(),
             advection: self.advection,
+            transport: self.transport,
         };
         solver.last_dt = self.last_dt;
         solver.t = self.t;
@@ -160,8 +167,8 @@ impl Checkpoint {
             self.pressure.len(),
             self.phi.len(),
         ];
-        let advection = self.advection.len();
-        if lens.iter().any(|&l| l != len) || (advection != 0 && advection != len) {
+        let history = [self.advection.len(), self.transport.len()];
+        if lens.iter().any(|&l| l != len) || history.iter().any(|&h| h != 0 && h != len) {
             return Err(bad(format!(
                 "holds {lens:?} values, the case has {len} particles"
             )));
@@ -193,6 +200,7 @@ impl Checkpoint {
             return Err(bad(msg));
         }
         let fields = self.pos.iter().chain(&self.vel).chain(&self.advection);
+        let fields = fields.chain(&self.transport);
         let fields = fields.flatten();
         let scalars = self.pressure.iter().chain(&self.phi);
         if !fields.chain(scalars).all(|v| v.is_finite()) {
@@ -237,6 +245,10 @@ pub fn solution_settings(cfg: &CaseSettings) -> BTreeMap<String, String> {
         ("kernel.operators", format!("{:?}", cfg.operators)),
         ("time.dt", format!("{:e}", cfg.dt)),
         ("time.scheme", format!("{:?}", cfg.scheme)),
+        (
+            "time.divergence_relaxation",
+            format!("{:?}", cfg.divergence_relaxation),
+        ),
         ("particles.motion", format!("{:?}", cfg.motion)),
         (
             "particles.position_update",

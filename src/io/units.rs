@@ -54,6 +54,7 @@ impl Scales {
             surface: p.surface.clone(),
             // a solver quantity, not an output
             advection: Vec::new(),
+            transport: Vec::new(),
         }
     }
 }

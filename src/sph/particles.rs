@@ -22,6 +22,9 @@ pub struct Particles {
     /// `(u . grad) u` of the last step's start, `N^{n-1}` for the Adams–Bashforth advection of
     /// Eulerian particles (empty otherwise and before the first step).
     pub advection: Vec<[f64; 2]>,
+    /// The transport velocity `v^{n-1}` of the last step's start (ALE particles' Adams–Bashforth
+    /// positions, docs/eulerian.md (A.3); empty otherwise and before the first step).
+    pub transport: Vec<[f64; 2]>,
 }
 
 impl Particles {
@@ -37,6 +40,7 @@ impl Particles {
             id: (0..n as u32).collect(),
             surface: Vec::new(),
             advection: Vec::new(),
+            transport: Vec::new(),
         }
     }
 
@@ -55,6 +59,9 @@ impl Particles {
         }
         if !self.advection.is_empty() {
             self.advection = take(&self.advection, order);
+        }
+        if !self.transport.is_empty() {
+            self.transport = take(&self.transport, order);
         }
     }
 

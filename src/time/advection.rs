@@ -18,13 +18,15 @@ use rayon::prelude::*;
 /// neighbours only (`x_ij . u_i > 0`), first order and dissipative (E.4): with the central
 /// gradient the cavity at Re = 1000 diverges from its lid corners before t = 1 at any dt
 /// (docs/eulerian.md). The correction `L_i` is taken over the same neighbours.
-/// `fields` are the two components of `vel` seen through their wall values (the explicit side's
-/// own, so that they are built once a step).
+/// `fields` are the two components of `u` seen through their wall values (the explicit side's
+/// own, so that they are built once a step); `carrier` is the velocity that carries `u` past
+/// the particles, `w` in `(w . grad) u`: `u` itself for Eulerian particles, `u - v = -du` for ALE
+/// particles ((A.2)); upwind means upwind of it.
 pub fn advection(
     conf: &Neighbourhood,
     boundaries: &[Boundary],
     fields: &[Extended; 2],
-    vel: &[[f64; 2]],
+    carrier: &[[f64; 2]],
 ) -> Vec<[f64; 2]> {
     let (list, images, n) = (&conf.list, &conf.images, conf.n());
     (0..n)
@@ -37,7 +39,7 @@ pub fn advection(
                 let j = p.j as usize;
                 j >= n && images.at_velocity_jump(j - n, boundaries)
             });
-            let ui = vel[i];
+            let ui = carrier[i];
             let kept = list.row(i).iter().filter(|p| {
                 let j = p.j as usize;
                 let upwind = !singular || p.xij[0] * ui[0] + p.xij[1] * ui[1] > 0.0;
@@ -56,7 +58,7 @@ pub fn advection(
                 }
             }
             let l = bounded_inverse(moments);
-            let u = vel[i];
+            let u = carrier[i];
             let [gx, gy] = sums.map(|s| apply(&l, s));
             [u[0] * gx[0] + u[1] * gx[1], u[0] * gy[0] + u[1] * gy[1]]
         })

@@ -2,6 +2,7 @@
 //! position update (§6) and the step that strings them together (§2).
 
 pub mod advection;
+pub mod ale;
 pub mod model;
 pub mod position;
 pub mod preconditioners;

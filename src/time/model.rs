@@ -38,6 +38,11 @@ pub enum Motion {
     /// (consistent gradient) extrapolated to `t^{n+1/2}` by Adams–Bashforth
     /// (docs/eulerian.md, eqs. (E.1)-(E.3)).
     Eulerian,
+    /// Arbitrary Lagrangian–Eulerian: particles carried by `v = u + du` (`du` the Fickian
+    /// shifting velocity, zero without `particles.shifting`), the correction `((u - v) . grad) u`
+    /// in the momentum equation and explicit second-order positions (docs/eulerian.md,
+    /// (A.1)-(A.4)).
+    Ale,
 }
 
 impl Motion {
@@ -54,6 +59,9 @@ pub struct StepParams {
     pub dt: f64,
     /// Projection scheme.
     pub scheme: Scheme,
+    /// `tau` of (A.5): the divergence the last projection left is removed over this time, not in
+    /// one step (`None`: in every step, METHOD.md §2).
+    pub divergence_relaxation: Option<f64>,
     /// Particle motion.
     pub motion: Motion,
     /// Linear solver settings (both systems).

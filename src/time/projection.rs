@@ -37,6 +37,12 @@ pub(crate) struct StepStart {
     /// Eulerian particles: `N^n = (u^n . grad) u^n` (docs/eulerian.md (E.2)), the next step's
     /// `N^{n-1}`.
     pub advection_n: Option<Vec<[f64; 2]>>,
+    /// ALE particles: the transport velocity `v^n = u^n + du^n` (docs/eulerian.md (A.1)), the
+    /// next step's `v^{n-1}`.
+    pub transport_n: Option<Vec<[f64; 2]>>,
+    /// With `time.divergence_relaxation = tau`: `exp(-dt/tau) [div u^n]` on `x^n`, the part of
+    /// the last projection's leftover divergence this step keeps ((A.5)).
+    pub kept_divergence: Option<Vec<f64>>,
 }
 
 /// Fields produced by one projection.
@@ -103,7 +109,12 @@ impl Projection<'_> {
         );
         // (5.2) -B phi = -b, b = (1/dt) div u*
         let phi_n = guess.map_or(&start.phi_n, |g| &g.phi);
-        let phi = self.potential(&div, start, phi_n.clone(), &phi_vals)?;
+        let source = match &start.kept_divergence {
+            // (A.5): div u^{n+1} = exp(-dt/tau) div u^n, not 0
+            Some(kept) => div.iter().zip(kept).map(|(d, k)| d - k).collect(),
+            None => div.clone(),
+        };
+        let phi = self.potential(&source, start, phi_n.clone(), &phi_vals)?;
         // (5.3) u^{n+1} = u* - sum_j e_ij (phi_i + phi_j)
         let vel = self.corrected_velocity(&ustar, &phi, &phi_vals)?;
         // (5.4) p^{n+1/2} = q + Re phi - sum_j g_ij . (u*_i + u*_j) + K

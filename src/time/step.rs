@@ -11,6 +11,9 @@ use crate::sph::neighbourhood::{ImageChoices, Neighbourhood};
 use crate::sph::particles::Particles;
 use crate::sph::skin::SkinList;
 use crate::time::advection::{advection, extrapolated};
+use crate::time::ale::{
+    advanced_positions, relative_velocity, shifting_velocity, transport_velocity,
+};
 use crate::time::model::{Model, Motion, Scheme, StepStats};
 use crate::time::position::{update_positions, Trajectory};
 use crate::time::preconditioners::FactorStore;
@@ -107,7 +110,8 @@ impl Simulation {
         check_finite(step, "u^n", 2, self.particles.vel.iter().flatten().copied())?;
         // (0) memory order along the Morton curve, every `sort_interval` steps
         self.resort(&mut stats);
-        // (1) configuration at t^n (kept, with its preconditioners, when particles are fixed)
+        // (1) configuration at t^n (kept, with its preconditioners, when particles are fixed;
+        // for ALE particles the last step's end configuration)
         let conf_n = match self.frozen.take() {
             Some(c) => c,
             None => {
@@ -120,6 +124,7 @@ impl Simulation {
         // N^{n+1/2} (E.3); (3) dt grad phi^n (§8) and q^{n+1/2} (§2)
         let mut start = self.step_start(&conf_n);
         let advection_n = start.advection_n.take();
+        let transport_n = start.transport_n.take();
         // the step's positivity set starts empty (its buffer is kept across steps)
         self.held_at_zero.clear();
         self.held_at_zero.resize(self.particles.len(), false);
@@ -131,6 +136,17 @@ impl Simulation {
                 self.frozen = Some(conf_n);
                 (self.particles.pos.clone(), out)
             }
+            Motion::Ale => {
+                let pos = self.ale_positions(transport_n.as_deref(), &mut stats);
+                drop(conf_n);
+                // (4) (5.1)-(5.4) once, on x^{n+1}; its configuration is the next step's x^n
+                self.factors.new_configuration();
+                let conf = self.configure(pos.clone(), None);
+                let out = self.project(&conf, &start, None, step, &mut stats)?;
+                stats.max_divergence = self.max_divergence(&conf, &out.vel, &start);
+                self.frozen = Some(conf);
+                (pos, out)
+            }
             Motion::Lagrangian => {
                 let choices = conf_n.image_choices();
                 // x^n's configuration has served: freed before the outer iterations build theirs
@@ -138,16 +154,16 @@ impl Simulation {
                 let (pos, out, conf) =
                     self.iterate_positions(&start, choices.as_ref(), step, &mut stats)?;
                 stats.max_divergence = self.max_divergence(&conf, &out.vel, &start);
-                match self.model.params.shifting {
+                let (pos, out) = match self.model.params.shifting {
                     // (5) optional Fickian shifting on the last configuration (time::shifting)
                     Some(sp) => self.shift(&conf, pos, out, sp, start.surface.as_ref()),
                     None => (pos, out),
-                }
+                };
+                check_finite(step, "position", 2, pos.iter().flatten().copied())?;
+                (self.keep_inside(pos, &mut stats), out)
             }
         };
         // (6) accept x^{n+1}, u^{n+1}, phi^{n+1}, p^{n+1/2}
-        check_finite(step, "position", 2, pos.iter().flatten().copied())?;
-        let pos = self.keep_inside(pos, &mut stats);
         self.particles.pos = pos;
         self.particles.vel = out.vel;
         self.particles.phi = out.phi;
@@ -155,6 +171,9 @@ impl Simulation {
         self.particles.surface = start.surface.map(|s| s.on).unwrap_or_default();
         if let Some(a) = advection_n {
             self.particles.advection = a;
+        }
+        if let Some(v) = transport_n {
+            self.particles.transport = v;
         }
         self.last_dt = self.model.params.dt;
         self.t += self.model.params.dt;
@@ -177,6 +196,16 @@ impl Simulation {
             self.skins.iter_mut().flatten().for_each(SkinList::forget);
             stats.resorts += 1;
         }
+    }
+
+    /// ALE particles' `x^{n+1}` by (A.3) from `v^n` and the last step's `v^{n-1}`, kept off
+    /// the walls as every step's end positions are ([`Self::keep_inside`]).
+    fn ale_positions(&self, v_n: Option<&[[f64; 2]]>, stats: &mut StepStats) -> Vec<[f64; 2]> {
+        let p = &self.particles;
+        let v_n = v_n.unwrap_or(&p.vel);
+        let (dt, last_dt) = (self.model.params.dt, self.last_dt);
+        let pos = advanced_positions(&self.model.domain, &p.pos, v_n, &p.transport, dt, last_dt);
+        self.keep_inside(pos, stats)
     }
 
     /// A safeguard beyond METHOD.md, for walls with markers: a particle may not end a step
@@ -253,19 +282,24 @@ impl Simulation {
     }
 
     fn divergence_of(&self, conf: &Neighbourhood, vel: &[[f64; 2]], start: &StepStart) -> f64 {
-        let m = &self.model;
-        let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
-        let vals = conf.wall_velocity_values(&m.boundaries, vel);
-        let div = conf.divergence(
-            m.params.operators,
-            conf.extend(&comps[0], &vals[0]),
-            conf.extend(&comps[1], &vals[1]),
-        );
+        let div = self.divergence_field(conf, vel);
         let on = start.surface.as_ref().map(|s| s.on.as_slice());
         div.iter()
             .enumerate()
             .filter(|(i, _)| on.is_none_or(|on| !on[*i]))
             .fold(0.0, |a, (_, d)| a.max(d.abs()))
+    }
+
+    /// `[div u]_i` on `conf` with the wall values of `vel`.
+    fn divergence_field(&self, conf: &Neighbourhood, vel: &[[f64; 2]]) -> Vec<f64> {
+        let m = &self.model;
+        let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
+        let vals = conf.wall_velocity_values(&m.boundaries, vel);
+        conf.divergence(
+            m.params.operators,
+            conf.extend(&comps[0], &vals[0]),
+            conf.extend(&comps[1], &vals[1]),
+        )
     }
 
     /// Shifts the accepted particles and carries `u`, `p` and `phi` with them.
@@ -346,7 +380,18 @@ impl Simulation {
                 Surface::find(&conf_n.list, &m.kernel, params)
             })
         });
-        let (rhs0, advection_n) = self.explicit_rhs(conf_n, surface.as_ref());
+        // ALE particles: du^n, v^n = u^n + du^n (A.1) and the carrier u - v of (A.2)
+        let shift = (self.model.params.motion == Motion::Ale)
+            .then(|| shifting_velocity(conf_n, &self.model, &self.particles.vel));
+        let carrier = match (self.model.params.motion, &shift) {
+            (Motion::Eulerian, _) => Some(self.particles.vel.clone()),
+            (Motion::Ale, Some(du)) if self.model.params.shifting.is_some() => {
+                Some(relative_velocity(du))
+            }
+            _ => None,
+        };
+        let transport_n = shift.map(|du| transport_velocity(&self.particles.vel, &du));
+        let (rhs0, advection_n) = self.explicit_rhs(conf_n, surface.as_ref(), carrier.as_deref());
         let dt_gphi = self.scaled_phi_gradient(conf_n, self.model.params.dt);
         // PMII: q = P^{n-1/2}, the pressure without its gravity part (model.gravity); before
         // the first step, a pressure that was not given (zero) is P^{-1/2} = 0 (§2's
@@ -377,18 +422,33 @@ impl Simulation {
             phi_n: p.phi.clone(),
             surface,
             advection_n,
+            transport_n,
+            kept_divergence: self.kept_divergence(conf_n),
         }
     }
 
+    /// `exp(-dt/tau) [div u^n]` on `x^n` with `time.divergence_relaxation = tau` ((A.5)).
+    fn kept_divergence(&mut self, conf_n: &Neighbourhood) -> Option<Vec<f64>> {
+        let tau = self.model.params.divergence_relaxation?;
+        let keep = (-self.model.params.dt / tau).exp();
+        let vel = std::mem::take(&mut self.particles.vel);
+        let mut timings = std::mem::take(&mut self.timings);
+        let div = timings.time(Phase::Assembly, || self.divergence_field(conf_n, &vel));
+        self.timings = timings;
+        self.particles.vel = vel;
+        Some(div.into_iter().map(|d| keep * d).collect())
+    }
+
     /// `u^n + (dt / 2Re) [lap u^n] + dt f` per component, on configuration `n` with the wall
-    /// values of `u^n`; with Eulerian particles `- dt N^{n+1/2}` (E.1), `N^{n+1/2}` extrapolated
-    /// from `N^n` (E.2, returned) and the last step's `N^{n-1}` (E.3).
+    /// values of `u^n`; with a `carrier` `w` (Eulerian `u`, ALE `u - v`) `- dt N^{n+1/2}`
+    /// ((E.1), (A.2)), `N^{n+1/2}` extrapolated from `N^n = (w . grad) u^n` (E.2, returned) and
+    /// the last step's `N^{n-1}` (E.3).
     fn explicit_rhs(
         &mut self,
         conf: &Neighbourhood,
         surface: Option<&Surface>,
+        carrier: Option<&[[f64; 2]]>,
     ) -> ([Vec<f64>; 2], Option<Vec<[f64; 2]>>) {
-        let eulerian = self.model.params.motion == Motion::Eulerian;
         let m = &self.model;
         let (u, x) = (&self.particles.vel, &self.particles.pos);
         let (dt, coef) = (m.params.dt, m.params.dt / (2.0 * m.re));
@@ -401,7 +461,7 @@ impl Simulation {
             let vals = conf.wall_velocity_values(&m.boundaries, u);
             let comps: [Vec<f64>; 2] = [0, 1].map(|c| u.iter().map(|v| v[c]).collect());
             let fields = [0, 1].map(|c| conf.extend(&comps[c], &vals[c]));
-            let now = eulerian.then(|| advection(conf, &m.boundaries, &fields, u));
+            let now = carrier.map(|w| advection(conf, &m.boundaries, &fields, w));
             if let Some(now) = &now {
                 let half = extrapolated(now, before, dt, last_dt);
                 for (f, a) in force.iter_mut().zip(half) {

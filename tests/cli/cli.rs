@@ -399,6 +399,48 @@ fn an_eulerian_restart_keeps_the_advection_history() {
     assert!(state(&full) == state(&resumed), "checkpoints differ");
 }
 
+/// ALE particles carry `v^{n-1}` of the Adams–Bashforth positions in the checkpoint, and the
+/// configuration the next step reuses is built again from the positions: a restarted run ends
+/// bit for bit where an uninterrupted one does.
+#[test]
+fn an_ale_restart_keeps_the_transport_history() {
+    let case = case_path("cases/taylor_green.toml").display().to_string();
+    // dx = 1/16, cfl 0.5: dt = 1/32 exactly, 8 steps to t = 0.25
+    let sets = [
+        "resolution.n=16",
+        "particles.motion=ale",
+        "time.cfl=0.5",
+        "time.divergence_relaxation=0.1",
+    ];
+    let run = |name: &str, t_end: &str, restart: Option<&Path>| {
+        let dir = scratch(&format!("restart-ale-{name}"));
+        let t = format!("time.t_end={t_end}");
+        let r = restart.map(|p| p.display().to_string());
+        let extra: Vec<&str> = r.iter().flat_map(|r| ["--restart", r.as_str()]).collect();
+        let all: Vec<&str> = sets.iter().copied().chain([t.as_str()]).collect();
+        let out = isph_run(&case, &dir, &all, &extra);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        dir
+    };
+    let full = run("full", "0.25", None);
+    let half = run("half", "0.125", None);
+    let text = std::fs::read_to_string(half.join("checkpoint.json")).unwrap();
+    let checkpoint: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(checkpoint["transport"].as_array().map(Vec::len), Some(256));
+    let resumed = run("resumed", "0.25", Some(&half.join("checkpoint.json")));
+    let state = |d: &Path| {
+        let text = std::fs::read_to_string(d.join("checkpoint.json")).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v["totals"]["preconditioner_builds"] = serde_json::Value::Null;
+        v
+    };
+    assert!(state(&full) == state(&resumed), "checkpoints differ");
+}
+
 #[test]
 fn a_checkpoint_of_another_resolution_is_rejected() {
     let case = case_path("cases/poiseuille.toml").display().to_string();

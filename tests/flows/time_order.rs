@@ -60,6 +60,31 @@ fn couette_frozen_is_second_order_in_time_for_both_schemes() {
     }
 }
 
+/// ALE particles (docs/eulerian.md (A.1)-(A.5)) on the lattice Poiseuille flow shears (rows
+/// moving at different speeds), PMIII as the case runs: explicit Adams–Bashforth positions and
+/// one projection on `x^{n+1}`. The approximate projection leaves a divergence which, removed in
+/// full in every step, becomes an error per step: the differences stall (measured 8.8e-6,
+/// 7.9e-6, 6.8e-6, orders 0.14, 0.23). Relaxed over `tau = 1` ((A.5)) they converge (measured
+/// orders 1.69, 1.43 velocity, 1.16, 1.12 position), at least at first order.
+#[test]
+fn poiseuille_ale_converges_in_time_with_the_divergence_relaxed() {
+    let base = [
+        "resolution.n=20",
+        "kernel.k=1.5470663",
+        "particles.motion=ale",
+        "solver.tolerance=1e-14",
+    ];
+    let sets: Vec<&str> = base
+        .iter()
+        .copied()
+        .chain(["time.divergence_relaxation=1"])
+        .collect();
+    let dts = [2.5e-4, 1.25e-4, 6.25e-5];
+    let (ou, ox) = orders("cases/poiseuille.toml", dts, 7.8125e-6, &sets);
+    eprintln!("relaxed: velocity orders {ou:?}, position orders {ox:?}");
+    assert!(ou.iter().chain(&ox).all(|&o| o >= 1.0), "{ou:?} {ox:?}");
+}
+
 /// METHOD.md §6 as written: the interpolant's bias at the particle (`eps`, kernel sum and
 /// smoothing) enters the trapezoidal rule on one side only and leaves a position error `O(eps dt)`:
 /// first order in dt at fixed dx, and small (7e-7 at dt = 5e-4, N = 20).
