@@ -40,6 +40,9 @@ mutations=(
   "Eulerian particles without the advection term|src/time/advection.rs|s/\[u\[0\] \* gx\[0\] \+ u\[1\] \* gx\[1\], u\[0\] \* gy\[0\] \+ u\[1\] \* gy\[1\]\]/[0.0, 0.0]/"
   "Eulerian advection central at the lid corners (no E.4)|src/time/advection.rs|s/let upwind = !singular \|\|/let upwind = true ||/"
   "kept matrices: image shift dropped|src/sph/assembly.rs|s/^ {16}shift -= w \* values\.offset\[j - n\];/                shift -= 0.0;/"
+  "ALE positions by forward Euler (no Adams-Bashforth)|src/time/ale.rs|s/let v = extrapolated\(now, before, dt, dt_before\);/let v = now.to_vec();/"
+  "divergence relaxation ignored (A.5)|src/time/projection.rs|s/Some\(kept\) => div\.iter\(\)\.zip\(kept\)\.map\(\|\(d, k\)\| d - k\)\.collect\(\),/Some(_kept) => div.clone(),/"
+  "the checkpoint drops v^{n-1} on restore|src/io/checkpoint.rs|s/transport: self\.transport,/transport: Vec::new(),/"
   "explicit Euler positions|src/time/position.rs|s/0\.5 \* traj\.dt \* \(un\[(\d)\] \+ u\[\d\] \+ shift\[\d\]\)/traj.dt * un[\$1]/"
 )
 printf '| mutation | applied | suite | failing tests |\n|---|---|---|---|\n'
