@@ -10,12 +10,11 @@
 //! the shifting law is Lind et al. (2012) with Skillen et al.'s (2013) `D = A h |u|_max dt`
 //! (`time::shifting`), divided by `dt`: `du = -A h |u|_max grad C` does not depend on the step.
 
-use crate::boundary::tangents::ImageMethod;
 use crate::geometry::domain::Domain;
 use crate::sph::neighbourhood::Neighbourhood;
 use crate::time::advection::extrapolated;
 use crate::time::model::Model;
-use crate::time::shifting::shifts;
+use crate::time::shifting::{limit_at_walls, shifts};
 
 /// The shifting velocity `du^n` on the configuration `conf` of `x^n` whose velocities are `vel`
 /// ((A.1)); zero without `particles.shifting`. Next to walls with markers its part towards the
@@ -26,13 +25,8 @@ pub fn shifting_velocity(conf: &Neighbourhood, model: &Model, vel: &[[f64; 2]]) 
     };
     let (kernel, dx, dt) = (model.kernel, model.dx, model.params.dt);
     let mut dr = shifts(&conf.list, &kernel, dx, dt, vel, params);
-    if let ImageMethod::Tangents(walls) = &model.images {
-        let reach = kernel.support();
-        let keep = params.wall_gap.map_or(reach, |g| g * dx);
-        for (d, p) in dr.iter_mut().zip(&conf.pos) {
-            *d = walls.tangential_shift(*p, *d, reach, keep);
-        }
-    }
+    let scales = (dx, kernel.support());
+    limit_at_walls(&model.images, params, scales, &conf.pos, &mut dr);
     dr.iter().map(|d| [d[0] / dt, d[1] / dt]).collect()
 }
 

@@ -11,6 +11,7 @@
 //! `sum_j V_j (f_j - f_i) F_ij x_ij` (images included).
 
 use crate::boundary::images::Extended;
+use crate::boundary::tangents::ImageMethod;
 use crate::sph::corrected::difference_gradient;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::NeighbourList;
@@ -66,6 +67,25 @@ pub fn shifts(
             }
         })
         .collect()
+}
+
+/// No shift through a wall with markers: the part of each `dr_i` (at `pos_i`) towards the
+/// nearest marker's wall only down to `wall_gap` dx from it (by default not at all within the
+/// kernel support `reach` of it). Nothing to do with mirror images.
+pub fn limit_at_walls(
+    images: &ImageMethod,
+    params: ShiftParams,
+    (dx, reach): (f64, f64),
+    pos: &[[f64; 2]],
+    dr: &mut [[f64; 2]],
+) {
+    let ImageMethod::Tangents(walls) = images else {
+        return;
+    };
+    let keep = params.wall_gap.map_or(reach, |g| g * dx);
+    for (d, p) in dr.iter_mut().zip(pos) {
+        *d = walls.tangential_shift(*p, *d, reach, keep);
+    }
 }
 
 /// `f_i + dr_i . grad f_i` with the difference-form gradient.

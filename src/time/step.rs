@@ -18,7 +18,7 @@ use crate::time::model::{Model, Motion, Scheme, StepStats};
 use crate::time::position::{update_positions, Trajectory};
 use crate::time::preconditioners::FactorStore;
 use crate::time::projection::{check_finite, KeptMatrices, Projected, Projection, StepStart};
-use crate::time::shifting::{carry, shifts, ShiftParams};
+use crate::time::shifting::{carry, limit_at_walls, shifts, ShiftParams};
 use crate::timings::{Phase, Timings};
 
 /// A simulation: the model, the particles and the time reached (the linear solver settings are
@@ -315,15 +315,7 @@ impl Simulation {
         let (kernel, dx, dt) = (m.kernel, m.dx, m.params.dt);
         self.timings.time(Phase::PositionUpdate, || {
             let mut dr = shifts(&conf.list, &kernel, dx, dt, &out.vel, params);
-            // no shift through a wall: towards the nearest marker's wall only down to
-            // `wall_gap` dx from it (by default not at all within the support)
-            if let ImageMethod::Tangents(walls) = &m.images {
-                let reach = kernel.support();
-                let keep = params.wall_gap.map_or(reach, |g| g * dx);
-                for (d, p) in dr.iter_mut().zip(&pos) {
-                    *d = walls.tangential_shift(*p, *d, reach, keep);
-                }
-            }
+            limit_at_walls(&m.images, params, (dx, kernel.support()), &pos, &mut dr);
             // nor through the free surface: near it only the part along it is kept
             if let Some(s) = surface {
                 for (i, d) in dr.iter_mut().enumerate().filter(|(i, _)| s.near[*i]) {
@@ -383,15 +375,12 @@ impl Simulation {
         // ALE particles: du^n, v^n = u^n + du^n (A.1) and the carrier u - v of (A.2)
         let shift = (self.model.params.motion == Motion::Ale)
             .then(|| shifting_velocity(conf_n, &self.model, &self.particles.vel));
-        let carrier = match (self.model.params.motion, &shift) {
-            (Motion::Eulerian, _) => Some(self.particles.vel.clone()),
-            (Motion::Ale, Some(du)) if self.model.params.shifting.is_some() => {
-                Some(relative_velocity(du))
-            }
+        let relative = match &shift {
+            Some(du) if self.model.params.shifting.is_some() => Some(relative_velocity(du)),
             _ => None,
         };
         let transport_n = shift.map(|du| transport_velocity(&self.particles.vel, &du));
-        let (rhs0, advection_n) = self.explicit_rhs(conf_n, surface.as_ref(), carrier.as_deref());
+        let explicit = self.explicit_rhs(conf_n, surface.as_ref(), relative.as_deref());
         let dt_gphi = self.scaled_phi_gradient(conf_n, self.model.params.dt);
         // PMII: q = P^{n-1/2}, the pressure without its gravity part (model.gravity); before
         // the first step, a pressure that was not given (zero) is P^{-1/2} = 0 (§2's
@@ -412,45 +401,38 @@ impl Simulation {
             let vals = conf_n.phi_values(&self.model.boundaries);
             conf_n.gradient(self.model.params.operators, conf_n.extend(q, &vals))
         });
-        let p = &self.particles;
         StepStart {
-            rhs0,
+            rhs0: explicit.rhs,
             dt_gphi,
             q,
             grad_q_n,
-            u_n: [0, 1].map(|c| p.vel.iter().map(|v| v[c]).collect()),
-            phi_n: p.phi.clone(),
+            u_n: explicit.u_n,
+            phi_n: self.particles.phi.clone(),
             surface,
-            advection_n,
+            advection_n: explicit.advection_n,
             transport_n,
-            kept_divergence: self.kept_divergence(conf_n),
+            kept_divergence: explicit.kept_divergence,
         }
     }
 
-    /// `exp(-dt/tau) [div u^n]` on `x^n` with `time.divergence_relaxation = tau` ((A.5)).
-    fn kept_divergence(&mut self, conf_n: &Neighbourhood) -> Option<Vec<f64>> {
-        let tau = self.model.params.divergence_relaxation?;
-        let keep = (-self.model.params.dt / tau).exp();
-        let vel = std::mem::take(&mut self.particles.vel);
-        let mut timings = std::mem::take(&mut self.timings);
-        let div = timings.time(Phase::Assembly, || self.divergence_field(conf_n, &vel));
-        self.timings = timings;
-        self.particles.vel = vel;
-        Some(div.into_iter().map(|d| keep * d).collect())
-    }
-
     /// `u^n + (dt / 2Re) [lap u^n] + dt f` per component, on configuration `n` with the wall
-    /// values of `u^n`; with a `carrier` `w` (Eulerian `u`, ALE `u - v`) `- dt N^{n+1/2}`
-    /// ((E.1), (A.2)), `N^{n+1/2}` extrapolated from `N^n = (w . grad) u^n` (E.2, returned) and
-    /// the last step's `N^{n-1}` (E.3).
+    /// values of `u^n`; with a carrier `w` (Eulerian particles `u`, ALE `relative = u - v`)
+    /// `- dt N^{n+1/2}` ((E.1), (A.2)), `N^{n+1/2}` extrapolated from `N^n = (w . grad) u^n`
+    /// (E.2, returned) and the last step's `N^{n-1}` (E.3); with `time.divergence_relaxation`
+    /// the kept divergence of (A.5). All from one set of `u^n`'s wall values.
     fn explicit_rhs(
         &mut self,
         conf: &Neighbourhood,
         surface: Option<&Surface>,
-        carrier: Option<&[[f64; 2]]>,
-    ) -> ([Vec<f64>; 2], Option<Vec<[f64; 2]>>) {
+        relative: Option<&[[f64; 2]]>,
+    ) -> ExplicitSide {
         let m = &self.model;
         let (u, x) = (&self.particles.vel, &self.particles.pos);
+        let carrier = match m.params.motion {
+            Motion::Eulerian => Some(u.as_slice()),
+            Motion::Ale => relative,
+            Motion::Lagrangian | Motion::Frozen => None,
+        };
         let (dt, coef) = (m.params.dt, m.params.dt / (2.0 * m.re));
         // f^{n+1/2} at the particle's position x^n
         let t_half = self.t + 0.5 * dt;
@@ -469,6 +451,12 @@ impl Simulation {
                 }
             }
             let ops = m.params.operators;
+            // (A.5): exp(-dt/tau) [div u^n]
+            let kept_divergence = m.params.divergence_relaxation.map(|tau| {
+                let keep = (-dt / tau).exp();
+                let div = conf.divergence(ops, fields[0], fields[1]);
+                div.into_iter().map(|d| keep * d).collect()
+            });
             // §8: the normalised kernel near the free surface
             let normalised = surface.and_then(|s| normalised_laplacian(conf, ops, &s.near));
             let rhs = [0, 1].map(|c| {
@@ -483,7 +471,12 @@ impl Simulation {
                     .map(|((ui, l), f)| ui + coef * l + dt * f[c])
                     .collect()
             });
-            (rhs, now)
+            ExplicitSide {
+                rhs,
+                advection_n: now,
+                kept_divergence,
+                u_n: comps,
+            }
         })
     }
 
@@ -536,6 +529,18 @@ impl Simulation {
         stats.broyden_iterations = stats.broyden_iterations.max(update.max_iterations);
         Ok(update.pos)
     }
+}
+
+/// What the explicit side of (5.1) computes from `u^n` on `x^n`.
+struct ExplicitSide {
+    /// `u^n + (dt/2Re) lap u^n + dt f` (and `- dt N^{n+1/2}`), per component.
+    rhs: [Vec<f64>; 2],
+    /// `u^n` per component.
+    u_n: [Vec<f64>; 2],
+    /// `N^n` (Eulerian and ALE particles).
+    advection_n: Option<Vec<[f64; 2]>>,
+    /// `exp(-dt/tau) [div u^n]` (A.5).
+    kept_divergence: Option<Vec<f64>>,
 }
 
 fn max_displacement(domain: &Domain, a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
