@@ -42,6 +42,7 @@ mutations=(
   "kept matrices: image shift dropped|src/sph/assembly.rs|s/^ {16}shift -= w \* values\.offset\[j - n\];/                shift -= 0.0;/"
   "ALE positions by forward Euler (no Adams-Bashforth)|src/time/ale.rs|s/let v = extrapolated\(now, before, dt, dt_before\);/let v = now.to_vec();/"
   "divergence relaxation ignored (A.5)|src/time/projection.rs|s/Some\(kept\) => div\.iter\(\)\.zip\(kept\)\.map\(\|\(d, k\)\| d - k\)\.collect\(\),/Some(_kept) => div.clone(),/"
+  "ALE without its correction ((u - v) . grad) u|src/time/step.rs|s/Some\(du\) if self\.model\.params\.shifting\.is_some\(\) => Some\(relative_velocity\(du\)\),/Some(du) if false => Some(relative_velocity(du)),/"
   "the checkpoint drops v^{n-1} on restore|src/io/checkpoint.rs|s/transport: self\.transport,/transport: Vec::new(),/"
   "explicit Euler positions|src/time/position.rs|s/0\.5 \* traj\.dt \* \(un\[(\d)\] \+ u\[\d\] \+ shift\[\d\]\)/traj.dt * un[\$1]/"
 )

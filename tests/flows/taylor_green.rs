@@ -62,6 +62,32 @@ fn moving_particles_recover_the_pressure_and_the_velocity() {
 
 /// PMII solves for the pressure increment: `Re phi ~ p^{n+1/2} - p^{n-1/2} = O(dt dp/dt)`, far
 /// below `p` itself (PMIII has `Re phi ~ p`). PMII with `q = 0` fails this.
+/// ALE particles with the shipped settings (consistent operators, k = 2, PMII, Fickian shifting
+/// as the transport velocity, docs/eulerian.md (A.1)-(A.4)): the relative velocity error at
+/// t = 0.5 falls at second order in space from N = 25 to 50 (measured 2.62e-2, 5.03e-3: order
+/// 2.38). Without the ALE correction `((u - v) . grad) u` of (A.2) the shifted particles carry
+/// their velocity to where it no longer belongs (measured 5.43e-2, 1.62e-2: order 1.75).
+#[test]
+fn ale_particles_are_second_order_in_space() {
+    let errors: Vec<f64> = [25, 50]
+        .iter()
+        .map(|n| {
+            let sets = [
+                format!("resolution.n={n}"),
+                "particles.motion=ale".into(),
+                "time.t_end=0.5".into(),
+            ];
+            let s = run_case("cases/taylor_green.toml", &sets);
+            s.velocity_error
+                .and_then(|e| e.rms_relative)
+                .expect("moving fluid")
+        })
+        .collect();
+    let order = (errors[0] / errors[1]).log2();
+    eprintln!("ale: relative velocity errors {errors:?}, order {order:.2}");
+    assert!(order >= 1.9, "{errors:?}: order {order}");
+}
+
 #[test]
 fn pmii_potential_is_the_pressure_increment() {
     let list = sets(&["resolution.n=20", "time.t_end=0.05", "time.scheme=pmii"]);
