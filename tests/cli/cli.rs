@@ -314,37 +314,83 @@ fn physical_units_scale_the_profile() {
     }
 }
 
+/// The case file `case` run with `sets` to `t_end` into `dir`, from `restart` if given; the run
+/// must succeed.
+fn run_to(case: &str, dir: &Path, sets: &[&str], t_end: &str, restart: Option<&Path>) {
+    let t = format!("time.t_end={t_end}");
+    let all: Vec<&str> = sets.iter().copied().chain([t.as_str()]).collect();
+    let r = restart.map(|p| p.display().to_string());
+    let extra: Vec<&str> = r.iter().flat_map(|r| ["--restart", r.as_str()]).collect();
+    let out = isph_run(case, dir, &all, &extra);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// `case` run to `t_full` in one folder, and in another to `t_half` then restarted there from
+/// its checkpoint to `t_full`, as a user continues a run (`tag` names the scratch folders):
+/// the two folders and the half-way checkpoint ([`state_without_builds`]).
+fn restarted(
+    case: &str,
+    tag: &str,
+    sets: &[&str],
+    t_half: &str,
+    t_full: &str,
+) -> (PathBuf, PathBuf, serde_json::Value) {
+    let case = case_path(case).display().to_string();
+    let (full, resumed) = (
+        scratch(&format!("restart-{tag}-full")),
+        scratch(&format!("restart-{tag}-resumed")),
+    );
+    run_to(&case, &full, sets, t_full, None);
+    run_to(&case, &resumed, sets, t_half, None);
+    let checkpoint = state_without_builds(&resumed);
+    // the checkpoint is read before the run writes its next one
+    let from = resumed.join("checkpoint.json");
+    run_to(&case, &resumed, sets, t_full, Some(&from));
+    (full, resumed, checkpoint)
+}
+
+/// The checkpoint of the run in `dir` as JSON, with `totals.preconditioner_builds` blanked: a
+/// run restarted with fixed particles factors its matrices once more, the only count a restart
+/// changes.
+fn state_without_builds(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("checkpoint.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["totals"]["preconditioner_builds"] = serde_json::Value::Null;
+    v
+}
+
+/// The resumed run wrote what the uninterrupted one did: its state and its per-step tables.
+fn assert_same_outputs(full: &Path, resumed: &Path) {
+    assert!(
+        state_without_builds(full) == state_without_builds(resumed),
+        "checkpoints differ"
+    );
+    for table in ["errors.csv", "steps.csv"] {
+        let read = |d: &Path| std::fs::read_to_string(d.join(table)).unwrap();
+        assert_eq!(read(full), read(resumed), "{table} differs");
+    }
+}
+
 /// A run stopped at step 2 and restarted from its checkpoint ends exactly where an uninterrupted
 /// run ends (PMIII and PMII, moving particles).
 #[test]
 fn restart_from_a_checkpoint_is_bit_for_bit() {
-    let case = case_path("cases/poiseuille.toml").display().to_string();
     for scheme in ["pmiii", "pmii"] {
-        let run = |name: &str, t_end: &str, restart: Option<&Path>| {
-            let dir = scratch(&format!("restart-{scheme}-{name}"));
-            let (t, s) = (
-                format!("time.t_end={t_end}"),
-                format!("time.scheme={scheme}"),
-            );
-            let r = restart.map(|p| p.display().to_string());
-            let extra: Vec<&str> = r.iter().flat_map(|r| ["--restart", r.as_str()]).collect();
-            let out = isph_run(&case, &dir, &["resolution.n=10", &t, &s], &extra);
-            assert!(
-                out.status.success(),
-                "{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-            dir
-        };
-        let full = run("full", "5e-4", None);
-        let half = run("half", "2.5e-4", None);
-        let resumed = run("resumed", "5e-4", Some(&half.join("checkpoint.json")));
+        let s = format!("time.scheme={scheme}");
+        let sets = ["resolution.n=10", s.as_str()];
+        let (full, resumed, _) =
+            restarted("cases/poiseuille.toml", scheme, &sets, "2.5e-4", "5e-4");
         // the whole solver state, bit for bit (serde_json writes floats that round-trip)
         let state = |d: &Path| std::fs::read(d.join("checkpoint.json")).unwrap();
         assert!(
             state(&full) == state(&resumed),
             "{scheme}: checkpoints differ"
         );
+        assert_same_outputs(&full, &resumed);
         let summary: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(resumed.join("summary.json")).unwrap())
                 .unwrap();
@@ -363,40 +409,13 @@ fn restart_from_a_checkpoint_is_bit_for_bit() {
 /// resumed step would be forward Euler).
 #[test]
 fn an_eulerian_restart_keeps_the_advection_history() {
-    let case = case_path("cases/taylor_green_eulerian.toml")
-        .display()
-        .to_string();
     // dx = 1/16, cfl 2: dt = 1/8 exactly, 4 steps to t = 0.5
-    let run = |name: &str, t_end: &str, restart: Option<&Path>| {
-        let dir = scratch(&format!("restart-eulerian-{name}"));
-        let t = format!("time.t_end={t_end}");
-        let r = restart.map(|p| p.display().to_string());
-        let extra: Vec<&str> = r.iter().flat_map(|r| ["--restart", r.as_str()]).collect();
-        let out = isph_run(&case, &dir, &["resolution.n=16", &t], &extra);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        dir
-    };
-    let full = run("full", "0.5", None);
-    let half = run("half", "0.25", None);
-    let checkpoint: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(half.join("checkpoint.json")).unwrap())
-            .unwrap();
+    let case = "cases/taylor_green_eulerian.toml";
+    let (full, resumed, checkpoint) =
+        restarted(case, "eulerian", &["resolution.n=16"], "0.25", "0.5");
     assert_eq!(checkpoint["advection"].as_array().map(Vec::len), Some(256));
     assert_eq!(checkpoint["last_dt"].as_f64(), Some(0.125));
-    let resumed = run("resumed", "0.5", Some(&half.join("checkpoint.json")));
-    // the whole state, bit for bit; only the factor count differs: the resumed run factors its
-    // fixed matrices once more
-    let state = |d: &Path| {
-        let text = std::fs::read_to_string(d.join("checkpoint.json")).unwrap();
-        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-        v["totals"]["preconditioner_builds"] = serde_json::Value::Null;
-        v
-    };
-    assert!(state(&full) == state(&resumed), "checkpoints differ");
+    assert_same_outputs(&full, &resumed);
 }
 
 /// ALE particles carry `v^{n-1}` of the Adams–Bashforth positions in the checkpoint, and the
@@ -404,7 +423,6 @@ fn an_eulerian_restart_keeps_the_advection_history() {
 /// bit for bit where an uninterrupted one does.
 #[test]
 fn an_ale_restart_keeps_the_transport_history() {
-    let case = case_path("cases/taylor_green.toml").display().to_string();
     // dx = 1/16, cfl 0.5: dt = 1/32 exactly, 8 steps to t = 0.25
     let sets = [
         "resolution.n=16",
@@ -412,33 +430,10 @@ fn an_ale_restart_keeps_the_transport_history() {
         "time.cfl=0.5",
         "time.divergence_relaxation=0.1",
     ];
-    let run = |name: &str, t_end: &str, restart: Option<&Path>| {
-        let dir = scratch(&format!("restart-ale-{name}"));
-        let t = format!("time.t_end={t_end}");
-        let r = restart.map(|p| p.display().to_string());
-        let extra: Vec<&str> = r.iter().flat_map(|r| ["--restart", r.as_str()]).collect();
-        let all: Vec<&str> = sets.iter().copied().chain([t.as_str()]).collect();
-        let out = isph_run(&case, &dir, &all, &extra);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        dir
-    };
-    let full = run("full", "0.25", None);
-    let half = run("half", "0.125", None);
-    let text = std::fs::read_to_string(half.join("checkpoint.json")).unwrap();
-    let checkpoint: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let case = "cases/taylor_green.toml";
+    let (full, resumed, checkpoint) = restarted(case, "ale", &sets, "0.125", "0.25");
     assert_eq!(checkpoint["transport"].as_array().map(Vec::len), Some(256));
-    let resumed = run("resumed", "0.25", Some(&half.join("checkpoint.json")));
-    let state = |d: &Path| {
-        let text = std::fs::read_to_string(d.join("checkpoint.json")).unwrap();
-        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-        v["totals"]["preconditioner_builds"] = serde_json::Value::Null;
-        v
-    };
-    assert!(state(&full) == state(&resumed), "checkpoints differ");
+    assert_same_outputs(&full, &resumed);
 }
 
 #[test]
