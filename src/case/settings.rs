@@ -372,7 +372,7 @@ fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
         let tau = time.f64(
             "divergence_relaxation",
             None,
-            "positive (inf allowed)",
+            "positive",
             |v| v > 0.0,
         )?;
         if cfg.free_surface.is_some() {
