@@ -369,12 +369,7 @@ fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let schemes = [("pmiii", Scheme::Pmiii), ("pmii", Scheme::Pmii)];
     cfg.scheme = time.choice("scheme", None, &schemes)?;
     if time.has("divergence_relaxation") {
-        let tau = time.f64(
-            "divergence_relaxation",
-            None,
-            "positive",
-            |v| v > 0.0,
-        )?;
+        let tau = time.f64("divergence_relaxation", None, "positive", |v| v > 0.0)?;
         if cfg.free_surface.is_some() {
             let why =
                 "not with a free surface (its Dirichlet rows hold div u*, not the relaxed source)";
