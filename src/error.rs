@@ -115,6 +115,22 @@ pub enum Error {
         #[source]
         source: Box<Error>,
     },
+    /// A case expression (forcing, exact solution) that gave a NaN or infinity during the run:
+    /// the input is at fault, not the solver.
+    #[error(
+        "key `{key}` is not finite at t = {t:.6e}, (x, y) = ({:.6e}, {:.6e}): the case's \
+         expression cannot be used there",
+        x[0],
+        x[1]
+    )]
+    ExpressionNotFinite {
+        /// The dotted key of the expression, e.g. `forcing.x`.
+        key: String,
+        /// The time it was evaluated at (dimensionless).
+        t: f64,
+        /// The position (dimensionless).
+        x: [f64; 2],
+    },
     /// A preconditioner could not be built.
     #[error("incomplete factorisation breakdown at row {row} (pivot {pivot:.3e})")]
     Breakdown {
@@ -134,6 +150,7 @@ impl Error {
                 | Error::Syntax { .. }
                 | Error::Argument { .. }
                 | Error::CaseFile { .. }
+                | Error::ExpressionNotFinite { .. }
         )
     }
 

@@ -118,7 +118,18 @@ impl Factor {
         }
     }
 
-    /// Solves `a x = b` from the guess in `x`; the error holds where it stopped and why.
+    /// Applies the preconditioner: `z = M^-1 r` (`a` is the matrix a multigrid cycle smooths).
+    pub fn apply(&self, a: &Csr, r: &[f64], z: &mut [f64]) {
+        match self {
+            Factor::Cholesky(ic) => ic.apply(r, z),
+            Factor::Direct(l) => l.apply(r, z),
+            Factor::Lu(lu) => lu.apply(r, z),
+            Factor::Multigrid { amg, .. } => amg.apply(a, r, z),
+        }
+    }
+
+    /// Solves `a x = b` from the guess in `x` by [`Factor::method`]; the error holds where it
+    /// stopped and why.
     pub fn solve(
         &self,
         a: &Csr,
@@ -126,21 +137,10 @@ impl Factor {
         x: &mut [f64],
         params: SolveParams,
     ) -> std::result::Result<SolveInfo, SolveError> {
-        let cg = |pre: &dyn Fn(&[f64], &mut [f64]), x: &mut [f64]| pcg::solve(a, pre, b, x, params);
-        let bicg =
-            |pre: &dyn Fn(&[f64], &mut [f64]), x: &mut [f64]| bicgstab::solve(a, pre, b, x, params);
-        match self {
-            Factor::Cholesky(ic) => cg(&|r, z| ic.apply(r, z), x),
-            Factor::Direct(l) => cg(&|r, z| l.apply(r, z), x),
-            Factor::Lu(lu) => bicg(&|r, z| lu.apply(r, z), x),
-            Factor::Multigrid { amg, symmetric } => {
-                let v_cycle = |r: &[f64], z: &mut [f64]| amg.apply(a, r, z);
-                if *symmetric {
-                    cg(&v_cycle, x)
-                } else {
-                    bicg(&v_cycle, x)
-                }
-            }
+        let pre = |r: &[f64], z: &mut [f64]| self.apply(a, r, z);
+        match self.method() {
+            Method::Pcg => pcg::solve(a, pre, b, x, params),
+            _ => bicgstab::solve(a, pre, b, x, params),
         }
     }
 }

@@ -1,10 +1,13 @@
 //! Sparse linear algebra: CSR matrices, incomplete Cholesky and ILU(0), sparse direct Cholesky
-//! (nested dissection), preconditioned CG and BiCGSTAB. Knows nothing of SPH.
+//! (nested dissection), preconditioned CG, BiCGSTAB and GMRES, and the fallbacks of a
+//! failed solve. Knows nothing of SPH.
 
 pub mod amg;
 pub mod bicgstab;
 pub mod cholesky;
 pub mod csr;
+pub mod fallback;
+pub mod gmres;
 pub mod ic0;
 pub mod ilu0;
 pub mod krylov;

@@ -37,6 +37,8 @@ pub enum Method {
     Pcg,
     /// Right-preconditioned BiCGSTAB (non-symmetric matrices).
     Bicgstab,
+    /// Right-preconditioned restarted GMRES (the fallback when the others fail).
+    Gmres,
 }
 
 impl std::fmt::Display for Method {
@@ -44,6 +46,7 @@ impl std::fmt::Display for Method {
         f.write_str(match self {
             Method::Pcg => "PCG",
             Method::Bicgstab => "BiCGSTAB",
+            Method::Gmres => "GMRES",
         })
     }
 }

@@ -33,7 +33,7 @@ pub struct RunOptions {
 }
 
 /// Errors of every field of `solver` against `exact` (pressure half a step back).
-pub fn errors_now(solver: &Simulation, exact: &dyn ExactSolution) -> FieldErrors {
+pub fn errors_now(solver: &Simulation, exact: &dyn ExactSolution) -> Result<FieldErrors> {
     let t = solver.t;
     let t_half = t - 0.5 * solver.model.params.dt;
     field_errors(&solver.particles, exact, t, t_half)
@@ -180,7 +180,7 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         }
         if let Some(w) = writer.as_mut() {
             if let Some(e) = exact.as_deref() {
-                let errors = errors_now(&solver, e);
+                let errors = errors_now(&solver, e)?;
                 w.history
                     .push_errors(step, solver.t, &errors, st.max_divergence);
             }
@@ -218,7 +218,7 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     }
     let done = solver.steps + 1 - first;
     let wall = start.elapsed().as_secs_f64();
-    let mut summary = summarize(cfg, &solver, exact.as_deref(), &total, done, wall);
+    let mut summary = summarize(cfg, &solver, exact.as_deref(), &total, done, wall)?;
     summary.steady_at = steady_at;
     summary.step_seconds = step_seconds;
     if done > 0 {

@@ -3,6 +3,7 @@
 
 use crate::case::settings::CaseSettings;
 use crate::case::settings::Units;
+use crate::error::Result;
 use crate::flows::exact::ExactSolution;
 use crate::flows::loads::WallLoad;
 use crate::flows::metrics::{PressureError, VelocityError};
@@ -46,6 +47,9 @@ pub struct Summary {
     /// Preconditioners built over the run (with `solver.reuse_hierarchy` an AMG hierarchy
     /// serves several steps).
     pub preconditioner_builds: usize,
+    /// Solve attempts after a Krylov method stagnated or broke down (GMRES, a rebuilt factor,
+    /// the other preconditioner family).
+    pub solve_retries: usize,
     /// `solver.reuse_hierarchy`.
     pub reuse_hierarchy: bool,
     /// Threads of the parallel loops (`solver.threads`, 0: all cores).
@@ -158,12 +162,12 @@ pub(super) fn summarize(
     total: &StepStats,
     done: usize,
     wall: f64,
-) -> Summary {
-    let errors = exact.map(|e| errors_now(solver, e));
+) -> Result<Summary> {
+    let errors = exact.map(|e| errors_now(solver, e)).transpose()?;
     let nan = f64::NAN;
     let pr = &solver.particles.pressure;
     let ratio = |a: usize, b: usize| if b == 0 { 0.0 } else { a as f64 / b as f64 };
-    Summary {
+    Ok(Summary {
         case: cfg.name.clone(),
         scheme: cfg.scheme,
         motion: cfg.motion,
@@ -183,6 +187,7 @@ pub(super) fn summarize(
         wall_corrections: total.wall_corrections,
         bicgstab_solves: total.bicgstab_solves,
         preconditioner_builds: total.preconditioner_builds,
+        solve_retries: total.solve_retries,
         reuse_hierarchy: cfg.reuse_hierarchy,
         threads: rayon::current_num_threads(),
         peak_memory_mb: crate::timings::peak_memory_mb(),
@@ -236,7 +241,7 @@ pub(super) fn summarize(
             loads_now(cfg, solver)
         },
         settings: all_settings(cfg),
-    }
+    })
 }
 
 /// The settings recorded in `summary.json`.

@@ -437,7 +437,7 @@ mod tests {
             })
             .collect();
         let mut prepared = prepare(&path, &sets, &jobs).unwrap();
-        prepared[1].1.max_iterations = 1;
+        prepared[1].1.max_iterations = 0;
         let points = run_all(prepared.clone(), Metric::Velocity, || {}).unwrap();
         assert!(points[0].failure.is_none() && points[0].rms_error.is_finite());
         assert!(points[1]
@@ -446,7 +446,7 @@ mod tests {
             .unwrap()
             .contains("did not converge"));
         assert!(points[1].rms_error.is_nan());
-        prepared[0].1.max_iterations = 1;
+        prepared[0].1.max_iterations = 0;
         assert!(matches!(
             run_all(prepared, Metric::Velocity, || {}),
             Err(Error::Study { .. })

@@ -3,6 +3,7 @@
 
 use crate::boundary::conditions::Boundary;
 use crate::boundary::tangents::ImageMethod;
+use crate::error::{Error, Result};
 use crate::expression::Expression;
 use crate::geometry::domain::Domain;
 use crate::linalg::krylov::Preconditioner;
@@ -162,6 +163,10 @@ pub struct StepStats {
     /// Preconditioners built (factorisations, hierarchies).
     #[serde(default)]
     pub preconditioner_builds: usize,
+    /// Solves retried after their method stagnated or broke down (`linalg::fallback`: GMRES,
+    /// a rebuilt factor, the other preconditioner family), counted per attempt.
+    #[serde(default)]
+    pub solve_retries: usize,
     /// Re-sorts of the particle memory order that changed it.
     #[serde(default)]
     pub resorts: usize,
@@ -198,6 +203,7 @@ impl StepStats {
         self.wall_corrections += other.wall_corrections;
         self.bicgstab_solves += other.bicgstab_solves;
         self.preconditioner_builds += other.preconditioner_builds;
+        self.solve_retries += other.solve_retries;
         self.resorts += other.resorts;
         self.surface_particles = self.surface_particles.max(other.surface_particles);
         self.positivity_fixes += other.positivity_fixes;
@@ -220,6 +226,24 @@ impl BodyForce {
             BodyForce::Uniform([f[0].eval(0.0, 0.0, 0.0), f[1].eval(0.0, 0.0, 0.0)])
         } else {
             BodyForce::Field(Box::new(f))
+        }
+    }
+
+    /// `f(x_i, t)` at every position; fails on the first non-finite component, naming its key
+    /// (`forcing.x`, `forcing.y`).
+    pub fn checked_at(&self, pos: &[[f64; 2]], t: f64) -> Result<Vec<[f64; 2]>> {
+        let force: Vec<[f64; 2]> = pos.iter().map(|x| self.at(*x, t)).collect();
+        let bad = force
+            .iter()
+            .enumerate()
+            .find_map(|(i, f)| (0..2).find(|&c| !f[c].is_finite()).map(|c| (i, c)));
+        match bad {
+            None => Ok(force),
+            Some((i, c)) => Err(Error::ExpressionNotFinite {
+                key: ["forcing.x", "forcing.y"][c].to_string(),
+                t,
+                x: pos[i],
+            }),
         }
     }
 

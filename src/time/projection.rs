@@ -5,6 +5,7 @@ use crate::boundary::images::ImageValues;
 use crate::error::{Error, Result};
 use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::Csr;
+use crate::linalg::fallback;
 use crate::linalg::krylov::Factor;
 use crate::linalg::solve::Method;
 use crate::sph::assembly::{assemble_coupled, rhs_shift};
@@ -407,7 +408,8 @@ impl Projection<'_> {
     }
 
     /// PCG (standard operators: symmetric) or BiCGSTAB (corrected: non-symmetric) on system
-    /// `slot`, with its factor reused while present; names the step and system if it fails.
+    /// `slot`, with its factor reused while present, and `linalg::fallback`'s retries when it
+    /// fails; names the step and system if every retry fails.
     fn solve(
         &mut self,
         a: &Csr,
@@ -416,51 +418,70 @@ impl Projection<'_> {
         slot: System,
         name: &str,
     ) -> Result<usize> {
-        let kept = match self.factors.take(slot) {
-            Some(k) => k,
+        let params = &self.model.params;
+        let kind = match slot {
+            System::Pressure => params.pressure_preconditioner,
+            System::ViscousX | System::ViscousY => params.preconditioner,
+        };
+        let (kept, fresh) = match self.factors.take(slot) {
+            Some(k) => (k, false),
             None => {
-                let params = &self.model.params;
-                let kind = match slot {
-                    System::Pressure => params.pressure_preconditioner,
-                    System::ViscousX | System::ViscousY => params.preconditioner,
-                };
                 let symmetric = self.measure_symmetry(a, slot);
                 let factor = self
                     .timings
                     .time(Phase::Setup, || Factor::new(a, symmetric, kind))?;
                 self.stats.preconditioner_builds += 1;
-                KeptFactor {
-                    factor,
-                    first_iterations: None,
-                }
+                let first_iterations = None;
+                (
+                    KeptFactor {
+                        factor,
+                        first_iterations,
+                    },
+                    true,
+                )
             }
         };
-        let pre = &kept.factor;
-        let stats = &mut self.stats;
-        match pre.method() {
-            Method::Pcg => stats.pcg_solves += 1,
-            Method::Bicgstab => stats.bicgstab_solves += 1,
+        let symmetric = kept.factor.method() == Method::Pcg;
+        match symmetric {
+            true => self.stats.pcg_solves += 1,
+            false => self.stats.bicgstab_solves += 1,
         }
         let params = self.model.params.linear_solve;
-        let phase = if slot == System::Pressure {
-            Phase::PressureSolve
-        } else {
-            Phase::ViscousSolve
+        let phase = match slot {
+            System::Pressure => Phase::PressureSolve,
+            _ => Phase::ViscousSolve,
         };
-        let info = self.timings.time(phase, || pre.solve(a, b, x, params));
-        if let Ok(i) = &info {
-            self.stats.max_residual = self.stats.max_residual.max(i.residual);
-            self.factors.put_back(slot, kept, i.iterations);
-        }
-        info.map(|i| i.iterations)
-            .map_err(|e| Error::SolverDiverged {
+        let first_iterations = kept.first_iterations;
+        let rebuild = fallback::Rebuild { symmetric, kind };
+        let result = self.timings.time(phase, || {
+            fallback::solve(a, b, x, params, kept.factor, fresh, rebuild)
+        });
+        match result {
+            Ok(solved) => {
+                self.stats.solve_retries += solved.retries;
+                self.stats.preconditioner_builds += solved.builds;
+                self.stats.max_residual = self.stats.max_residual.max(solved.info.residual);
+                if let Some(factor) = solved.factor {
+                    let kept = KeptFactor {
+                        factor,
+                        first_iterations,
+                    };
+                    self.factors.put_back(slot, kept, solved.info.iterations);
+                }
+                Ok(solved.info.iterations)
+            }
+            Err(failed) => Err(Error::SolverDiverged {
                 step: self.step,
                 system: name.to_string(),
-                iterations: e.info.iterations,
-                residual: e.info.residual,
+                iterations: failed.error.info.iterations,
+                residual: failed.error.info.residual,
                 tolerance: params.tolerance,
-                reason: format!("{} stopped: {}", e.method, e.reason),
-            })
+                reason: format!(
+                    "{} stopped: {}, after {} retries",
+                    failed.error.method, failed.error.reason, failed.retries
+                ),
+            }),
+        }
     }
 }
 

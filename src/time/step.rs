@@ -122,7 +122,13 @@ impl Simulation {
         };
         // (2) the explicit half of Crank–Nicolson (5.1), with Eulerian particles N^n (E.2) and
         // N^{n+1/2} (E.3); (3) dt grad phi^n (§8) and q^{n+1/2} (§2)
-        let mut start = self.step_start(&conf_n);
+        // f^{n+1/2} at x^n, checked finite (a case expression may not be, later in time)
+        let t_half = self.t + 0.5 * self.model.params.dt;
+        let force = self
+            .model
+            .body_force
+            .checked_at(&self.particles.pos, t_half)?;
+        let mut start = self.step_start(&conf_n, force);
         let advection_n = start.advection_n.take();
         let transport_n = start.transport_n.take();
         // the step's positivity set starts empty (its buffer is kept across steps)
@@ -364,7 +370,7 @@ impl Simulation {
         projection.run(start, guess)
     }
 
-    fn step_start(&mut self, conf_n: &Neighbourhood) -> StepStart {
+    fn step_start(&mut self, conf_n: &Neighbourhood, force: Vec<[f64; 2]>) -> StepStart {
         // §8: the free surface of x^n, kept for the outer iterations of the step
         let m = &self.model;
         let surface = m.free_surface.map(|params| {
@@ -380,7 +386,7 @@ impl Simulation {
             _ => None,
         };
         let transport_n = shift.map(|du| transport_velocity(&self.particles.vel, &du));
-        let explicit = self.explicit_rhs(conf_n, surface.as_ref(), relative.as_deref());
+        let explicit = self.explicit_rhs(conf_n, surface.as_ref(), relative.as_deref(), force);
         let dt_gphi = self.scaled_phi_gradient(conf_n, self.model.params.dt);
         // PMII: q = P^{n-1/2}, the pressure without its gravity part (model.gravity); before
         // the first step, a pressure that was not given (zero) is P^{-1/2} = 0 (§2's
@@ -415,7 +421,7 @@ impl Simulation {
         }
     }
 
-    /// `u^n + (dt / 2Re) [lap u^n] + dt f` per component, on configuration `n` with the wall
+    /// `u^n + (dt / 2Re) [lap u^n] + dt f` per component (`force`: `f^{n+1/2}` at `x^n`), on configuration `n` with the wall
     /// values of `u^n`; with a carrier `w` (Eulerian particles `u`, ALE `relative = u - v`)
     /// `- dt N^{n+1/2}` ((E.1), (A.2)), `N^{n+1/2}` extrapolated from `N^n = (w . grad) u^n`
     /// (E.2, returned) and the last step's `N^{n-1}` (E.3); with `time.divergence_relaxation`
@@ -425,21 +431,19 @@ impl Simulation {
         conf: &Neighbourhood,
         surface: Option<&Surface>,
         relative: Option<&[[f64; 2]]>,
+        mut force: Vec<[f64; 2]>,
     ) -> ExplicitSide {
         let m = &self.model;
-        let (u, x) = (&self.particles.vel, &self.particles.pos);
+        let u = &self.particles.vel;
         let carrier = match m.params.motion {
             Motion::Eulerian => Some(u.as_slice()),
             Motion::Ale => relative,
             Motion::Lagrangian | Motion::Frozen => None,
         };
         let (dt, coef) = (m.params.dt, m.params.dt / (2.0 * m.re));
-        // f^{n+1/2} at the particle's position x^n
-        let t_half = self.t + 0.5 * dt;
         let before = &self.particles.advection;
         let last_dt = self.last_dt;
         self.timings.time(Phase::Assembly, || {
-            let mut force: Vec<[f64; 2]> = x.iter().map(|p| m.body_force.at(*p, t_half)).collect();
             let vals = conf.wall_velocity_values(&m.boundaries, u);
             let comps: [Vec<f64>; 2] = [0, 1].map(|c| u.iter().map(|v| v[c]).collect());
             let fields = [0, 1].map(|c| conf.extend(&comps[c], &vals[c]));

@@ -227,7 +227,13 @@ fn solver_failure_names_step_and_quantity_and_keeps_earlier_files() {
     let first = isph_run(&case, &dir, &["resolution.n=10", "time.t_end=2.5e-4"], &[]);
     assert!(first.status.success());
     std::fs::write(dir.join(".summary.json.1.0.tmp"), "debris of a killed run").unwrap();
-    let sets = ["resolution.n=20", "solver.max_iterations=3"];
+    // a tolerance no solve reaches in 3 iterations: the fallbacks (GMRES, rebuilt and other
+    // preconditioners) fail too
+    let sets = [
+        "resolution.n=20",
+        "solver.max_iterations=3",
+        "solver.tolerance=1e-300",
+    ];
     let out = isph_run(&case, &dir, &sets, &[]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
