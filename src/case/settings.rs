@@ -233,7 +233,6 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
         ..Default::default()
     };
     cfg.flow.options = read_boundary(&mut root)?;
-    cfg.probes = read_probes(&mut root, &cfg.flow.domain)?;
     check_size(&root, &cfg.flow.domain, cfg.n, cfg.k)?;
     check_support(&root, &cfg)?;
     read_free_surface(&mut root, &mut cfg)?;
@@ -241,6 +240,7 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
     read_numerics(&mut root, &mut cfg)?;
     let (dx, support) = (cfg.dx(), 2.0 * cfg.k * cfg.dx());
     check(&root, &mut cfg.flow, dx, support)?;
+    cfg.probes = read_probes(&mut root, &cfg.flow, dx)?;
     if let Some(i) = cfg.images_of_particle {
         let count = cfg.flow.region.fill(&cfg.flow.domain, dx).len();
         if i >= count {

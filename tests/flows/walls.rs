@@ -244,3 +244,23 @@ fn the_cavity_converges_towards_ghia() {
     );
     assert!(order.iter().all(|o| *o >= 1.0), "{order:?}");
 }
+
+/// The shipped cavity at 64 x 64 past step 133, where its pressure BiCGSTAB broke down
+/// (157 iterations, relative residual 1.5e-3) and stopped the run before the solve fallbacks;
+/// about 40 s: `cargo test --release --test flows -- --ignored walls::the_cavity_at_64`.
+#[test]
+#[ignore]
+fn the_cavity_at_64_survives_the_solve_that_broke_down() {
+    let sets = [
+        "resolution.n=64".to_string(),
+        "time.t_end=0.546875".to_string(), // 140 steps
+        "output.vtk=false".to_string(),
+    ];
+    let cfg = CaseSettings::load(&case_path("cases/cavity.toml"), &sets).unwrap();
+    let s = run(&cfg, &RunOptions::default()).expect("the run goes on past step 133");
+    eprintln!(
+        "cavity 64: {} steps, {} solve retries",
+        s.n_steps, s.solve_retries
+    );
+    assert!(s.n_steps > 133, "{} steps", s.n_steps);
+}
