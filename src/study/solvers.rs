@@ -93,7 +93,7 @@ pub struct Trial {
 /// Solves `a x = A x_true` from zero with `kind` to the relative residual `tolerance`.
 pub fn trial(a: &Csr, kind: Preconditioner, tolerance: f64) -> Result<Trial> {
     // the projection's rule (`time::projection`), without its operator check
-    let symmetric = a.relative_asymmetry() <= crate::time::projection::SYMMETRIC;
+    let symmetric = a.relative_asymmetry() <= crate::time::linear_solves::SYMMETRIC;
     let (x_true, b) = manufactured(a);
     let clock = Instant::now();
     let factor = Factor::new(a, symmetric, kind)?;

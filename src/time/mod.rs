@@ -3,6 +3,7 @@
 
 pub mod advection;
 pub mod ale;
+pub mod linear_solves;
 pub mod model;
 pub mod position;
 pub mod preconditioners;
@@ -10,3 +11,4 @@ pub mod projection;
 pub mod shifting;
 pub mod step;
 pub mod step_size;
+pub mod step_start;

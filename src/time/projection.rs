@@ -5,14 +5,11 @@ use crate::boundary::images::ImageValues;
 use crate::error::{Error, Result};
 use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::Csr;
-use crate::linalg::fallback;
-use crate::linalg::krylov::Factor;
-use crate::linalg::solve::Method;
 use crate::sph::assembly::{assemble_coupled, rhs_shift};
 use crate::sph::free_surface::{normalised_laplacian, Surface};
-use crate::sph::neighbourhood::{Neighbourhood, Operators};
+use crate::sph::neighbourhood::Neighbourhood;
 use crate::time::model::{Model, StepStats};
-use crate::time::preconditioners::{FactorStore, KeptFactor, System};
+use crate::time::preconditioners::{FactorStore, System};
 use crate::timings::{Phase, Timings};
 use std::sync::Arc;
 
@@ -405,102 +402,6 @@ impl Projection<'_> {
             subtract_mean(&mut p);
         }
         p
-    }
-
-    /// PCG (standard operators: symmetric) or BiCGSTAB (corrected: non-symmetric) on system
-    /// `slot`, with its factor reused while present, and `linalg::fallback`'s retries when it
-    /// fails; names the step and system if every retry fails.
-    fn solve(
-        &mut self,
-        a: &Csr,
-        b: &[f64],
-        x: &mut [f64],
-        slot: System,
-        name: &str,
-    ) -> Result<usize> {
-        let params = &self.model.params;
-        let kind = match slot {
-            System::Pressure => params.pressure_preconditioner,
-            System::ViscousX | System::ViscousY => params.preconditioner,
-        };
-        let (kept, fresh) = match self.factors.take(slot) {
-            Some(k) => (k, false),
-            None => {
-                let symmetric = self.measure_symmetry(a, slot);
-                let factor = self
-                    .timings
-                    .time(Phase::Setup, || Factor::new(a, symmetric, kind))?;
-                self.stats.preconditioner_builds += 1;
-                let first_iterations = None;
-                (
-                    KeptFactor {
-                        factor,
-                        first_iterations,
-                    },
-                    true,
-                )
-            }
-        };
-        let symmetric = kept.factor.method() == Method::Pcg;
-        match symmetric {
-            true => self.stats.pcg_solves += 1,
-            false => self.stats.bicgstab_solves += 1,
-        }
-        let params = self.model.params.linear_solve;
-        let phase = match slot {
-            System::Pressure => Phase::PressureSolve,
-            _ => Phase::ViscousSolve,
-        };
-        let first_iterations = kept.first_iterations;
-        let rebuild = fallback::Rebuild { symmetric, kind };
-        let result = self.timings.time(phase, || {
-            fallback::solve(a, b, x, params, kept.factor, fresh, rebuild)
-        });
-        match result {
-            Ok(solved) => {
-                self.stats.solve_retries += solved.retries;
-                self.stats.preconditioner_builds += solved.builds;
-                self.stats.max_residual = self.stats.max_residual.max(solved.info.residual);
-                if let Some(factor) = solved.factor {
-                    let kept = KeptFactor {
-                        factor,
-                        first_iterations,
-                    };
-                    self.factors.put_back(slot, kept, solved.info.iterations);
-                }
-                Ok(solved.info.iterations)
-            }
-            Err(failed) => Err(Error::SolverDiverged {
-                step: self.step,
-                system: name.to_string(),
-                iterations: failed.error.info.iterations,
-                residual: failed.error.info.residual,
-                tolerance: params.tolerance,
-                reason: format!(
-                    "{} stopped: {}, after {} retries",
-                    failed.error.method, failed.error.reason, failed.retries
-                ),
-            }),
-        }
-    }
-}
-
-/// Matrices with `max |a_ij - a_ji| <= SYMMETRIC max |a_ij|` are solved by PCG.
-pub(crate) const SYMMETRIC: f64 = 1e-12;
-
-impl Projection<'_> {
-    /// `max |a_ij - a_ji| / max |a_ij|` of a system whose factor is built, recorded per system;
-    /// true when PCG applies (standard operators and a symmetric matrix: images of curved
-    /// walls weighted per particle are not symmetric).
-    fn measure_symmetry(&mut self, a: &Csr, slot: System) -> bool {
-        let asym = a.relative_asymmetry();
-        let stats = &mut self.stats;
-        if slot == System::Pressure {
-            stats.pressure_matrix_asymmetry = stats.pressure_matrix_asymmetry.max(asym);
-        } else {
-            stats.viscous_matrix_asymmetry = stats.viscous_matrix_asymmetry.max(asym);
-        }
-        self.model.params.operators != Operators::Corrected && asym <= SYMMETRIC
     }
 }
 

@@ -1,0 +1,155 @@
+//! What a step knows at `t^n`, before its outer iterations: the explicit half of
+//! Crank–Nicolson (5.1) with the advection of Eulerian and ALE particles ((E.1)–(E.3), (A.2)),
+//! `dt grad phi^n` (§8), `q^{n+1/2}` (§2) and the kept divergence of (A.5).
+
+use crate::sph::corrected;
+use crate::sph::free_surface::{normalised_laplacian, Surface};
+use crate::sph::neighbourhood::Neighbourhood;
+use crate::time::advection::{advection, extrapolated};
+use crate::time::ale::{relative_velocity, shifting_velocity, transport_velocity};
+use crate::time::model::{Motion, Scheme};
+use crate::time::projection::StepStart;
+use crate::time::step::Simulation;
+use crate::timings::Phase;
+
+impl Simulation {
+    /// (2)–(3) of the step: what it knows at `t^n` (the explicit half of (5.1), `dt grad phi^n`,
+    /// `q^{n+1/2}`, the ALE transport velocity), shared by all outer iterations.
+    pub(super) fn step_start(&mut self, conf_n: &Neighbourhood, force: Vec<[f64; 2]>) -> StepStart {
+        // §8: the free surface of x^n, kept for the outer iterations of the step
+        let m = &self.model;
+        let surface = m.free_surface.map(|params| {
+            self.timings.time(Phase::Neighbours, || {
+                Surface::find(&conf_n.list, &m.kernel, params)
+            })
+        });
+        // ALE particles: du^n, v^n = u^n + du^n (A.1) and the carrier u - v of (A.2)
+        let shift = (self.model.params.motion == Motion::Ale)
+            .then(|| shifting_velocity(conf_n, &self.model, &self.particles.vel));
+        let relative = match &shift {
+            Some(du) if self.model.params.shifting.is_some() => Some(relative_velocity(du)),
+            _ => None,
+        };
+        let transport_n = shift.map(|du| transport_velocity(&self.particles.vel, &du));
+        let explicit = self.explicit_rhs(conf_n, surface.as_ref(), relative.as_deref(), force);
+        let dt_gphi = self.scaled_phi_gradient(conf_n, self.model.params.dt);
+        // PMII: q = P^{n-1/2}, the pressure without its gravity part (model.gravity); before
+        // the first step, a pressure that was not given (zero) is P^{-1/2} = 0 (§2's
+        // p^{-1/2} = 0 for the variable the projection solves for)
+        let p = &self.particles;
+        let unknown = self.steps == 0 && p.pressure.iter().all(|&v| v == 0.0);
+        let q = (self.model.params.scheme == Scheme::Pmii).then(|| match unknown {
+            true => vec![0.0; p.len()],
+            false => p
+                .pressure
+                .iter()
+                .zip(&p.pos)
+                .map(|(q, x)| q - self.model.gravity_pressure(*x))
+                .collect::<Vec<f64>>(),
+        });
+        // grad q on configuration n: with grad q on x^{n+1} it makes grad q at the midpoint
+        let grad_q_n = q.as_ref().map(|q| {
+            let vals = conf_n.phi_values(&self.model.boundaries);
+            conf_n.gradient(self.model.params.operators, conf_n.extend(q, &vals))
+        });
+        StepStart {
+            rhs0: explicit.rhs,
+            dt_gphi,
+            q,
+            grad_q_n,
+            u_n: explicit.u_n,
+            phi_n: self.particles.phi.clone(),
+            surface,
+            advection_n: explicit.advection_n,
+            transport_n,
+            kept_divergence: explicit.kept_divergence,
+        }
+    }
+
+    /// `u^n + (dt / 2Re) [lap u^n] + dt f` per component (`force`: `f^{n+1/2}` at `x^n`), on configuration `n` with the wall
+    /// values of `u^n`; with a carrier `w` (Eulerian particles `u`, ALE `relative = u - v`)
+    /// `- dt N^{n+1/2}` ((E.1), (A.2)), `N^{n+1/2}` extrapolated from `N^n = (w . grad) u^n`
+    /// (E.2, returned) and the last step's `N^{n-1}` (E.3); with `time.divergence_relaxation`
+    /// the kept divergence of (A.5). All from one set of `u^n`'s wall values.
+    fn explicit_rhs(
+        &mut self,
+        conf: &Neighbourhood,
+        surface: Option<&Surface>,
+        relative: Option<&[[f64; 2]]>,
+        mut force: Vec<[f64; 2]>,
+    ) -> ExplicitSide {
+        let m = &self.model;
+        let u = &self.particles.vel;
+        let carrier = match m.params.motion {
+            Motion::Eulerian => Some(u.as_slice()),
+            Motion::Ale => relative,
+            Motion::Lagrangian | Motion::Frozen => None,
+        };
+        let (dt, coef) = (m.params.dt, m.params.dt / (2.0 * m.re));
+        let before = &self.particles.advection;
+        let last_dt = self.last_dt;
+        self.timings.time(Phase::Assembly, || {
+            let vals = conf.wall_velocity_values(&m.boundaries, u);
+            let comps: [Vec<f64>; 2] = [0, 1].map(|c| u.iter().map(|v| v[c]).collect());
+            let fields = [0, 1].map(|c| conf.extend(&comps[c], &vals[c]));
+            let now = carrier.map(|w| advection(conf, &m.boundaries, &fields, w));
+            if let Some(now) = &now {
+                let half = extrapolated(now, before, dt, last_dt);
+                for (f, a) in force.iter_mut().zip(half) {
+                    *f = [f[0] - a[0], f[1] - a[1]];
+                }
+            }
+            let ops = m.params.operators;
+            // (A.5): exp(-dt/tau) [div u^n]
+            let kept_divergence = m.params.divergence_relaxation.map(|tau| {
+                let keep = (-dt / tau).exp();
+                let div = conf.divergence(ops, fields[0], fields[1]);
+                div.into_iter().map(|d| keep * d).collect()
+            });
+            // §8: the normalised kernel near the free surface
+            let normalised = surface.and_then(|s| normalised_laplacian(conf, ops, &s.near));
+            let rhs = [0, 1].map(|c| {
+                let lap = match &normalised {
+                    Some(coefs) => corrected::laplacian(&conf.list, coefs, fields[c]),
+                    None => conf.laplacian(ops, fields[c]),
+                };
+                comps[c]
+                    .iter()
+                    .zip(lap)
+                    .zip(&force)
+                    .map(|((ui, l), f)| ui + coef * l + dt * f[c])
+                    .collect()
+            });
+            ExplicitSide {
+                rhs,
+                advection_n: now,
+                kept_divergence,
+                u_n: comps,
+            }
+        })
+    }
+
+    fn scaled_phi_gradient(&mut self, conf: &Neighbourhood, dt: f64) -> Vec<[f64; 2]> {
+        let m = &self.model;
+        let phi = &self.particles.phi;
+        self.timings.time(Phase::Assembly, || {
+            let vals = conf.phi_values(&m.boundaries);
+            conf.gradient(m.params.operators, conf.extend(phi, &vals))
+                .into_iter()
+                .map(|g| [dt * g[0], dt * g[1]])
+                .collect()
+        })
+    }
+}
+
+/// What the explicit side of (5.1) computes from `u^n` on `x^n`.
+struct ExplicitSide {
+    /// `u^n + (dt/2Re) lap u^n + dt f` (and `- dt N^{n+1/2}`), per component.
+    rhs: [Vec<f64>; 2],
+    /// `u^n` per component.
+    u_n: [Vec<f64>; 2],
+    /// `N^n` (Eulerian and ALE particles).
+    advection_n: Option<Vec<[f64; 2]>>,
+    /// `exp(-dt/tau) [div u^n]` (A.5).
+    kept_divergence: Option<Vec<f64>>,
+}
