@@ -10,7 +10,7 @@ use crate::case::geometry_reader::{read_domain, read_fluid, read_walls};
 use crate::case::limits::{check_size, check_steps};
 use crate::case::probes_reader::{read_probes, Probe};
 use crate::case::surface_checks;
-use crate::case::toml_reader::{apply_override, Reader};
+use crate::case::toml_reader::{apply_override, resolved, Defaults, Reader};
 use crate::error::{Error, Result};
 use crate::linalg::krylov::Preconditioner;
 use crate::sph::free_surface::SurfaceParams;
@@ -51,6 +51,10 @@ pub enum Units {
 pub struct CaseSettings {
     /// Case name (`case.name`, default `"case"`).
     pub name: String,
+    /// The case as it runs: the file's table after `--set`, with every default the reader
+    /// took written in, in the file's own names and spelling (summary.json's `settings`; its
+    /// solution part is what a restart compares, `io::checkpoint`).
+    pub resolved: toml::Table,
     /// Geometry, walls, initial fields, forcing and exact solution.
     pub flow: FlowSpec,
     /// `physics.rho` (kg/m^3).
@@ -196,7 +200,16 @@ impl CaseSettings {
         for o in overrides {
             set.insert(apply_override(&mut table, o)?);
         }
-        read(Reader::root(source, &set, &table))
+        let defaults = Defaults::default();
+        let mut cfg = read(Reader::root(source, &set, &table, &defaults))?;
+        cfg.resolved = resolved(&table, &defaults);
+        if let Some(toml::Value::Table(case)) = cfg.resolved.get_mut("case") {
+            case.entry("name").or_insert(cfg.name.clone().into());
+        } else {
+            let case = toml::Table::from_iter([("name".to_string(), cfg.name.clone().into())]);
+            cfg.resolved.insert("case".into(), case.into());
+        }
+        Ok(cfg)
     }
 }
 
@@ -461,24 +474,27 @@ fn read_boundary(root: &mut Reader) -> Result<BoundaryOptions> {
     let mut sec = root.section("boundary", false)?;
     let methods = [("tangents", true), ("mirror", false)];
     let tangents = sec.choice("images", Some(true), &methods)?;
+    // mirror images have no markers: their keys are refused, not defaulted
+    for key in ["weighting", "marker_spacing"] {
+        if !tangents && sec.has(key) {
+            let msg = "mirror images have no markers: remove it or use images = \"tangents\"";
+            return Err(sec.err(key, msg));
+        }
+    }
     let rules = [("kernel", Weighting::Kernel), ("count", Weighting::Count)];
-    let weighting = sec.choice("weighting", Some(Weighting::Kernel), &rules)?;
-    let marker_spacing = sec.f64("marker_spacing", Some(1.0), "positive", positive)?;
+    let (weighting, marker_spacing) = if tangents {
+        let weighting = sec.choice("weighting", Some(Weighting::Kernel), &rules)?;
+        (
+            weighting,
+            sec.f64("marker_spacing", Some(1.0), "positive", positive)?,
+        )
+    } else {
+        (Weighting::Kernel, 1.0)
+    };
     let what = "in [0, 0.5] (dx; the lattice puts particles dx/2 from a wall)";
     let min_wall_distance = sec.f64("min_wall_distance", Some(0.1), what, |d| {
         (0.0..=0.5).contains(&d)
     })?;
-    if !tangents && (sec.has("weighting") || sec.has("marker_spacing")) {
-        let key = if sec.has("weighting") {
-            "weighting"
-        } else {
-            "marker_spacing"
-        };
-        return Err(sec.err(
-            key,
-            "mirror images have no markers: remove it or use images = \"tangents\"",
-        ));
-    }
     sec.finish()?;
     Ok(BoundaryOptions {
         tangents,

@@ -4,7 +4,47 @@
 use crate::error::{Error, Result};
 use crate::expression::Expression;
 use crate::geometry::vec2::Vec2;
+use std::cell::RefCell;
 use std::collections::HashSet;
+
+/// The defaults a reading took, by dotted key (`kernel.k`, `wall[1].condition`): with the file's
+/// own table they make the case as it runs ([`resolved`]).
+pub(crate) type Defaults = RefCell<Vec<(String, toml::Value)>>;
+
+/// `table` with every default of `defaults` written in at its key: the case in its own names
+/// and spelling, nothing left implicit.
+pub(crate) fn resolved(table: &toml::Table, defaults: &Defaults) -> toml::Table {
+    let mut out = table.clone();
+    for (key, value) in defaults.borrow().iter() {
+        insert_at(&mut out, key, value.clone());
+    }
+    out
+}
+
+/// Inserts `value` at the dotted `key`, whose parts may index arrays of tables (`wall[1]`).
+fn insert_at(table: &mut toml::Table, key: &str, value: toml::Value) {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().expect("a key has a name");
+    let mut cur = table;
+    for part in parts {
+        let (name, index) = match part.split_once('[') {
+            Some((n, i)) => (n, i.trim_end_matches(']').parse::<usize>().ok()),
+            None => (part, None),
+        };
+        let entry = cur
+            .entry(name.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+        let entry = match (entry, index) {
+            (toml::Value::Array(a), Some(i)) => &mut a[i],
+            (e, _) => e,
+        };
+        let toml::Value::Table(t) = entry else {
+            return;
+        };
+        cur = t;
+    }
+    cur.insert(last.to_string(), value);
+}
 
 /// Applies `key=value` to `table`; returns the key.
 pub(crate) fn apply_override(table: &mut toml::Table, arg: &str) -> Result<String> {
@@ -44,18 +84,31 @@ pub(crate) struct Reader<'a> {
     prefix: String,
     table: &'a toml::Table,
     used: HashSet<String>,
+    defaults: &'a Defaults,
 }
 
 impl<'a> Reader<'a> {
-    /// A reader on the whole file `source`; keys in `set` came from `--set`.
-    pub(crate) fn root(source: &'a str, set: &'a HashSet<String>, table: &'a toml::Table) -> Self {
+    /// A reader on the whole file `source`; keys in `set` came from `--set`; the defaults it
+    /// takes are recorded in `defaults`.
+    pub(crate) fn root(
+        source: &'a str,
+        set: &'a HashSet<String>,
+        table: &'a toml::Table,
+        defaults: &'a Defaults,
+    ) -> Self {
         Reader {
             source,
             set,
             prefix: String::new(),
             table,
             used: HashSet::new(),
+            defaults,
         }
+    }
+
+    /// Records that key `k` took its default `value`.
+    fn took_default(&self, k: &str, value: impl Into<toml::Value>) {
+        self.defaults.borrow_mut().push((self.key(k), value.into()));
     }
 
     fn key(&self, k: &str) -> String {
@@ -96,6 +149,7 @@ impl<'a> Reader<'a> {
             prefix: self.key(k),
             table,
             used: HashSet::new(),
+            defaults: self.defaults,
         })
     }
 
@@ -118,7 +172,10 @@ impl<'a> Reader<'a> {
     ) -> Result<f64> {
         let x = match (self.opt_f64(k)?, default) {
             (Some(x), _) => x,
-            (None, Some(d)) => d,
+            (None, Some(d)) => {
+                self.took_default(k, d);
+                d
+            }
             (None, None) => return Err(self.err(k, "missing key")),
         };
         if !x.is_finite() || !ok(x) {
@@ -136,7 +193,10 @@ impl<'a> Reader<'a> {
                     format!("expected an integer, found {} {v}", v.type_str()),
                 ))
             }
-            (None, Some(d)) => d as i64,
+            (None, Some(d)) => {
+                self.took_default(k, d as i64);
+                d as i64
+            }
             (None, None) => return Err(self.err(k, "missing key")),
         };
         if n < min as i64 {
@@ -153,7 +213,7 @@ impl<'a> Reader<'a> {
         }
     }
 
-    pub(crate) fn choice<T: Copy>(
+    pub(crate) fn choice<T: Copy + PartialEq>(
         &mut self,
         k: &str,
         default: Option<T>,
@@ -174,14 +234,22 @@ impl<'a> Reader<'a> {
                         ),
                     )
                 }),
-            (None, Some(d)) => Ok(d),
+            (None, Some(d)) => {
+                if let Some((name, _)) = options.iter().find(|o| o.1 == d) {
+                    self.took_default(k, *name);
+                }
+                Ok(d)
+            }
             (None, None) => Err(self.err(k, format!("missing key (one of: {})", names.join(", ")))),
         }
     }
 
     pub(crate) fn bool(&mut self, k: &str, default: bool) -> Result<bool> {
         match self.get(k) {
-            None => Ok(default),
+            None => {
+                self.took_default(k, default);
+                Ok(default)
+            }
             Some(toml::Value::Boolean(b)) => Ok(*b),
             Some(v) => Err(self.err(
                 k,
@@ -215,6 +283,7 @@ impl<'a> Reader<'a> {
                 prefix: self.key(&format!("{k}[{i}]")),
                 table,
                 used: HashSet::new(),
+                defaults: self.defaults,
             });
         }
         Ok(out)
@@ -252,7 +321,10 @@ impl<'a> Reader<'a> {
     pub(crate) fn vec2(&mut self, k: &str, default: Option<Vec2>) -> Result<Vec2> {
         match (self.get(k), default) {
             (Some(v), _) => self.numbers(k, v, 2).map(|xs| Vec2::new(xs[0], xs[1])),
-            (None, Some(d)) => Ok(d),
+            (None, Some(d)) => {
+                self.took_default(k, vec![d.x, d.y]);
+                Ok(d)
+            }
             (None, None) => Err(self.err(k, "missing key (a point [x, y])")),
         }
     }
@@ -276,7 +348,10 @@ impl<'a> Reader<'a> {
     /// A pair of booleans `[bx, by]`.
     pub(crate) fn bool_pair(&mut self, k: &str, default: [bool; 2]) -> Result<[bool; 2]> {
         match self.get(k) {
-            None => Ok(default),
+            None => {
+                self.took_default(k, default.to_vec());
+                Ok(default)
+            }
             Some(toml::Value::Array(a)) if a.len() == 2 => match (&a[0], &a[1]) {
                 (toml::Value::Boolean(x), toml::Value::Boolean(y)) => Ok([*x, *y]),
                 _ => Err(self.err(k, "expected [true|false, true|false]")),
@@ -303,7 +378,10 @@ impl<'a> Reader<'a> {
                 k,
                 format!("expected an expression (string) or a number, found {v}"),
             )),
-            (None, Some(d)) => Ok(Some(Expression::constant(d))),
+            (None, Some(d)) => {
+                self.took_default(k, d);
+                Ok(Some(Expression::constant(d)))
+            }
             (None, None) => Ok(None),
         }
     }

@@ -2,6 +2,7 @@
 //! exact solution from the file), give the results of the hard-coded flows they replace.
 
 use crate::common::run_case;
+use isph::case::settings::CaseSettings;
 
 /// `(case, scheme, motion, rms u_x error, max u_x error)` at N = 20, k = 1.5470663, printed with
 /// `{:?}` by the code before the case-file format (commit f1e7717, hard-coded flows).
@@ -120,4 +121,32 @@ fn the_documented_example_runs() {
     let cfg = isph::case::settings::CaseSettings::parse(text, "docs/cases.md", &sets).unwrap();
     let s = isph::run::run(&cfg, &isph::run::RunOptions::default()).unwrap();
     assert!(s.velocity_error.unwrap().rms_relative.unwrap() < 0.05);
+}
+
+/// `CaseSettings::resolved` is the case as it runs: each shipped case's table with every
+/// default written in. Read back as a case file it gives the same settings (nothing implicit is
+/// lost), and it holds the defaults by their case-file names.
+#[test]
+fn the_resolved_settings_are_a_complete_case_file() {
+    let dir = crate::common::case_path("cases");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    for file in &files {
+        let cfg = CaseSettings::load(file, &["resolution.n=12".to_string()]).unwrap();
+        let text = toml::to_string(&cfg.resolved).unwrap();
+        let again = CaseSettings::parse(&text, "resolved.toml", &[])
+            .unwrap_or_else(|e| panic!("{}: {e}\n{text}", file.display()));
+        assert!(again == cfg, "{}: differs when read back", file.display());
+    }
+    let cfg = CaseSettings::load(&crate::common::case_path("cases/poiseuille.toml"), &[]).unwrap();
+    let get = |section: &str, key: &str| cfg.resolved[section][key].clone();
+    assert_eq!(get("solver", "tolerance"), toml::Value::Float(1e-10));
+    assert_eq!(get("solver", "preconditioner"), "auto".into());
+    assert_eq!(get("particles", "sort_interval"), toml::Value::Integer(20));
+    assert_eq!(get("kernel", "k"), toml::Value::Float(1.5470663));
+    assert_eq!(get("case", "name"), "poiseuille".into());
 }
