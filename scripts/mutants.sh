@@ -40,7 +40,7 @@ mutations=(
   "Eulerian particles without the advection term|src/time/advection.rs|s/\[u\[0\] \* gx\[0\] \+ u\[1\] \* gx\[1\], u\[0\] \* gy\[0\] \+ u\[1\] \* gy\[1\]\]/[0.0, 0.0]/"
   "solve fallbacks skipped (a failed solve stops the run)|src/linalg/fallback.rs|s/    let error = match ladder\.with\(&factor\) \{/    return ladder.with(\&factor).map(|info| Solved { info, retries: 0, builds: 0, factor: None }).map_err(|error| Failed { error, retries: 0 });\n    let error = match ladder.with(\&factor) {/"
   "forcing not checked finite at each step|src/time/model.rs|s/None => Ok\(force\),/_ => Ok(force),/"
-  "exact solution not checked finite when errors are taken|src/flows/metrics.rs|s/return Err\(not_finite\(\["exact\.u", "exact\.v"\]\[c\], t, \*x\)\);/let _ = c;/"
+  "exact solution not checked finite when errors are taken|src/flows/metrics.rs|s/return Err\(not_finite\(\[\x22exact\.u\x22, \x22exact\.v\x22\]\[c\], t, \*x\)\);/let _ = c;/"
   "probes: points inside solids accepted|src/case/probes_reader.rs|s/check_near_fluid\(&sec, &points, cells, dx\)\?;/let _ = cells;/"
   "Eulerian advection central at the lid corners (no E.4)|src/time/advection.rs|s/let upwind = !singular \|\|/let upwind = true ||/"
   "kept matrices: image shift dropped|src/sph/assembly.rs|s/^ {16}shift -= w \* values\.offset\[j - n\];/                shift -= 0.0;/"
