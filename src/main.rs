@@ -2,6 +2,7 @@
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
+use isph::io::console::{warn_line, Console};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -9,7 +10,8 @@ use std::process::ExitCode;
 const EXIT_CODES: &str = "Exit codes:\n  \
     0  the run (or study) finished\n  \
     1  the run diverged or failed (the message names the step and the quantity)\n  \
-    2  bad input: case file, --set or another flag (the message names the file or flag and key)";
+    2  bad input: case file, --set or another flag (the message names the file or flag and key)\n\
+    A closed standard output (a pipe into `head`) ends the printing, not the command.";
 
 const RUN_HELP: &str = "Examples:\n  \
     isph run cases/poiseuille.toml\n  \
@@ -22,7 +24,8 @@ const RUN_HELP: &str = "Examples:\n  \
     Exit codes:\n  \
     0  the run finished\n  \
     1  the run diverged or failed (the message names the step and the quantity)\n  \
-    2  bad input: case file, --set or another flag (the message names the file or flag and key)";
+    2  bad input: case file, --set or another flag (the message names the file or flag and key)\n\
+    A closed standard output (a pipe into `head`) ends the printing, not the command.";
 
 #[derive(Parser)]
 #[command(after_help = EXIT_CODES)]
@@ -219,7 +222,7 @@ fn main() -> ExitCode {
     match execute(cli.command, progress) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            warn_line(format_args!("error: {e:#}"));
             let input = e.chain().any(|c| {
                 c.downcast_ref::<isph::Error>()
                     .is_some_and(|e| e.is_input_error())
@@ -230,6 +233,8 @@ fn main() -> ExitCode {
 }
 
 fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
+    let mut console = Console::stdout();
+    let stdout = &mut console;
     match command {
         Command::Run {
             case,
@@ -238,10 +243,10 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
             restart,
         } => {
             let cfg = isph::case::settings::CaseSettings::load(&case, &set)?;
-            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&cfg.name));
-            make_output_dir(&out)?;
+            let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&cfg.name));
+            make_output_dir(&dir)?;
             let opts = isph::run::RunOptions {
-                out: Some(out.clone()),
+                out: Some(dir.clone()),
                 progress,
                 restart,
             };
@@ -249,7 +254,7 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
             let s = isph::run::run(&cfg, &opts)
                 .with_context(|| format!("running {}", case.display()))?;
             let (vel, pres) = (s.velocity_error, s.pressure_error);
-            println!(
+            stdout.line(format_args!(
                 "{}: {} {} N={} k={} particles={} steps={} velocity_rms={:.3e} (relative {:.3e}) \
                  pressure_rms={:.3e} max|div u|={:.1e} cg(visc/pres)={:.1}/{:.1} outer={:.2} \
                  wall={:.2}s -> {}",
@@ -268,27 +273,27 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
                 s.mean_cg_iterations_pressure,
                 s.mean_position_iterations,
                 s.wall_seconds,
-                out.display()
-            );
+                dir.display()
+            ))?;
             Ok(())
         }
-        Command::Study { kind } => study(kind, progress),
-        Command::ValidateCavity { runs, out, re } => validate_cavity(&runs, &out, re),
-        Command::ValidateDamBreak { runs, out } => validate_dam_break(&runs, &out),
+        Command::Study { kind } => study(kind, progress, stdout),
+        Command::ValidateCavity { runs, out: dir, re } => validate_cavity(&runs, &dir, re, stdout),
+        Command::ValidateDamBreak { runs, out: dir } => validate_dam_break(&runs, &dir, stdout),
         Command::Bench {
-            out,
+            out: dir,
             case,
             n,
             preconditioners,
             threads,
             steps,
-        } => bench(&out, &case, &n, &preconditioners, &threads, steps),
+        } => bench(&dir, &case, &n, &preconditioners, &threads, steps, stdout),
         Command::Matrices {
             case,
-            out,
+            out: dir,
             set,
             tolerance,
-        } => matrices(&case, &out, &set, tolerance),
+        } => matrices(&case, &dir, &set, tolerance, stdout),
     }
 }
 
@@ -299,6 +304,7 @@ fn bench(
     preconditioners: &str,
     threads: &str,
     steps: usize,
+    console: &mut Console,
 ) -> anyhow::Result<()> {
     use isph::study::bench::{exponent, measure, table, BenchConfig};
     use isph::study::jobs::{parse_list, parse_n};
@@ -335,10 +341,10 @@ fn bench(
                     threads: t,
                 };
                 let row = measure(&exe, case, &config, steps, out)?;
-                eprintln!(
+                warn_line(format_args!(
                     "N = {n} {p} threads {}: {:.3} s/step",
                     row.threads, row.s_per_step
-                );
+                ));
                 rows.push(row);
             }
         }
@@ -356,7 +362,7 @@ fn bench(
             ));
         }
     }
-    println!("{text}");
+    console.line(&text)?;
     isph::io::output::write_atomic(&out.join("bench.md"), text.as_bytes())?;
     let json = serde_json::to_string_pretty(&rows)?;
     isph::io::output::write_atomic(&out.join("bench.json"), json.as_bytes())?;
@@ -368,6 +374,7 @@ fn matrices(
     out: &std::path::Path,
     set: &[String],
     tolerance: f64,
+    console: &mut Console,
 ) -> anyhow::Result<()> {
     use isph::linalg::krylov::Preconditioner;
     use isph::study::solvers::{first_systems, trial};
@@ -393,7 +400,7 @@ fn matrices(
             Preconditioner::Direct,
         ] {
             let t = trial(&sys.matrix, kind, tolerance)?;
-            println!(
+            console.line(format_args!(
                 "{} n={} nnz={} {:?}: {} its, setup {:.3} s, solve {:.3} s, levels {}, complexity {:.2}",
                 sys.name,
                 sys.matrix.n(),
@@ -404,7 +411,7 @@ fn matrices(
                 t.solve_s,
                 t.levels,
                 t.operator_complexity
-            );
+            ))?;
             trials.push(serde_json::to_value(t)?);
         }
         report.insert(sys.name.to_string(), trials.into());
@@ -420,49 +427,45 @@ fn run_label(dir: &std::path::Path) -> String {
         .map_or("run".into(), |n| n.to_string_lossy().to_string())
 }
 
-fn validate_cavity(runs: &[PathBuf], out: &std::path::Path, re: u32) -> anyhow::Result<()> {
+fn validate_cavity(
+    runs: &[PathBuf],
+    out: &std::path::Path,
+    re: u32,
+    console: &mut Console,
+) -> anyhow::Result<()> {
     use isph::study::ghia::{compare, plot};
-    use std::io::Write;
     make_output_dir(out)?;
     let mut all = Vec::new();
-    // a closed stdout (a pipe into `head`) is not an error of the comparison
-    let mut stdout = std::io::stdout().lock();
-    let _ = writeln!(
-        stdout,
-        "run | step | max |u - Ghia| on x = 0.5 | max |v - Ghia| on y = 0.5"
-    );
+    console.line("run | step | max |u - Ghia| on x = 0.5 | max |v - Ghia| on y = 0.5")?;
     for dir in runs {
         let c = compare(dir, re)?;
         let label = run_label(dir);
         let [du, dv] = c.max_deviation;
-        let _ = writeln!(stdout, "{label} | {} | {du:.4} | {dv:.4}", c.step);
+        console.line(format_args!("{label} | {} | {du:.4} | {dv:.4}", c.step))?;
         all.push((label, c));
     }
     plot(out, &all)?;
-    let _ = writeln!(
-        stdout,
+    console.line(format_args!(
         "wrote {}/cavity_u.png and cavity_v.png",
         out.display()
-    );
+    ))?;
     Ok(())
 }
 
-fn validate_dam_break(runs: &[PathBuf], out: &std::path::Path) -> anyhow::Result<()> {
+fn validate_dam_break(
+    runs: &[PathBuf],
+    out: &std::path::Path,
+    console: &mut Console,
+) -> anyhow::Result<()> {
     use isph::study::dam_break::{compare, plot};
-    use std::io::Write;
     make_output_dir(out)?;
     let mut all = Vec::new();
-    let mut stdout = std::io::stdout().lock();
-    let _ = writeln!(
-        stdout,
-        "run | T reached | source | T | Z measured | Z run | deviation"
-    );
+    console.line("run | T reached | source | T | Z measured | Z run | deviation")?;
     for dir in runs {
         let c = compare(dir)?;
         let label = run_label(dir);
         for p in &c.points {
-            let _ = writeln!(
-                stdout,
+            console.line(format_args!(
                 "{label} | {:.3} | {} | {:.3} | {:.3} | {:.3} | {:+.1}%",
                 c.t_reached,
                 p.source,
@@ -470,12 +473,12 @@ fn validate_dam_break(runs: &[PathBuf], out: &std::path::Path) -> anyhow::Result
                 p.measured,
                 p.computed,
                 100.0 * p.deviation()
-            );
+            ))?;
         }
         all.push((label, c));
     }
     plot(out, &all)?;
-    let _ = writeln!(stdout, "wrote {}/dam_break_front.png", out.display());
+    console.line(format_args!("wrote {}/dam_break_front.png", out.display()))?;
     Ok(())
 }
 
@@ -487,7 +490,7 @@ fn make_output_dir(out: &std::path::Path) -> Result<(), isph::Error> {
     })
 }
 
-fn study(kind: StudyKind, progress: bool) -> anyhow::Result<()> {
+fn study(kind: StudyKind, progress: bool, console: &mut Console) -> anyhow::Result<()> {
     use isph::study::jobs::{
         parse_k, parse_list, parse_n, prepare, require_metric, run_all, Job, Metric,
     };
@@ -530,10 +533,10 @@ fn study(kind: StudyKind, progress: bool) -> anyhow::Result<()> {
     for p in points.iter().filter(|p| p.failure.is_some()) {
         let j = &p.job;
         let why = p.failure.as_deref().unwrap_or_default();
-        eprintln!(
+        warn_line(format_args!(
             "warning: run {} {} N={} k={} failed: {why}",
             j.scheme, j.motion, j.n, j.k
-        );
+        ));
     }
     let lines = if name == "kscan" {
         isph::study::report::kscan(&out, &points, metric)?
@@ -541,13 +544,13 @@ fn study(kind: StudyKind, progress: bool) -> anyhow::Result<()> {
         isph::study::report::convergence(&out, &points, metric)?
     };
     for l in lines {
-        println!("{l}");
+        console.line(l)?;
     }
-    println!(
+    console.line(format_args!(
         "{} runs in {:.1} s -> {}",
         points.len(),
         start.elapsed().as_secs_f64(),
         out.display()
-    );
+    ))?;
     Ok(())
 }

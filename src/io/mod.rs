@@ -1,6 +1,7 @@
 //! Files a run writes and reads: atomic writes, ParaView, checkpoints, output units, plots.
 
 pub mod checkpoint;
+pub mod console;
 pub mod history;
 pub mod markers_vtk;
 pub mod matrix_market;
