@@ -329,7 +329,7 @@ fn bench(
         .into());
     }
     isph::case::settings::CaseSettings::load(case, &[])?;
-    make_output_dir(out)?;
+    let _lock = isph::io::run_folder::RunFolder::lock(out)?;
     let exe = std::env::current_exe().context("locating the isph executable")?;
     let mut rows = Vec::new();
     for &t in &threads {
@@ -386,7 +386,8 @@ fn matrices(
         .into());
     }
     let cfg = isph::case::settings::CaseSettings::load(case, set)?;
-    make_output_dir(out)?;
+    // the folder a live run writes is not ours to write into
+    let _lock = isph::io::run_folder::RunFolder::lock(out)?;
     let s = isph::case::setup::setup(&cfg);
     let mut report = serde_json::Map::new();
     for sys in first_systems(&s.model, &s.particles) {

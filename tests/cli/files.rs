@@ -58,3 +58,48 @@ fn a_closed_standard_output_is_a_quiet_exit() {
     assert!(Path::new(&run).join("summary.json").exists());
     assert!(Path::new(&study).join("kscan.csv").exists());
 }
+
+/// A folder a live run holds is refused to a second run and to `isph matrices` (exit 2, naming
+/// the pid and how to clear a wrongly held lock); the lock goes with the run.
+#[test]
+fn a_live_run_holds_its_folder_against_run_and_matrices() {
+    let case = case_path("cases/poiseuille.toml").display().to_string();
+    let dir = scratch("lock");
+    let d = dir.display().to_string();
+    let mut live = Command::new(env!("CARGO_BIN_EXE_isph"))
+        .args(["run", &case, "--out", &d, "--set", "resolution.n=40"])
+        .args(["--set", "time.t_end=1e3"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let lock = dir.join(".isph.lock");
+    let start = std::time::Instant::now();
+    while !lock.exists() && start.elapsed().as_secs() < 30 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let pid = live.id().to_string();
+    let attempts = [
+        isph(&["run", &case, "--out", &d]),
+        isph(&["matrices", &case, "--out", &d]),
+    ];
+    live.kill().unwrap();
+    live.wait().unwrap();
+    for out in attempts {
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!("in use by the run with pid {pid}")),
+            "{err}"
+        );
+        assert!(
+            err.contains("remove") && err.contains(".isph.lock"),
+            "{err}"
+        );
+    }
+    assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .ends_with(".mtx")));
+}
