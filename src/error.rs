@@ -106,6 +106,14 @@ pub enum Error {
         /// Details.
         message: String,
     },
+    /// A validation command found a run's value missing or not finite (exit code 1).
+    #[error("{run}: {message}")]
+    Validation {
+        /// The run folder or file compared.
+        run: String,
+        /// Which point, and what is wrong with it.
+        message: String,
+    },
     /// One run of a study failed.
     #[error("study run {job}")]
     Study {

@@ -83,3 +83,82 @@ impl StepTable {
         write_atomic(path, text.as_bytes())
     }
 }
+
+/// A CSV this program wrote (`steps.csv`, `probe_*.csv`) read back for a comparison: one row of
+/// numbers per line, `None` where a value is missing (an empty field, or a non-finite one as
+/// older versions wrote `NaN`). A file cut short is refused (an input error naming the file
+/// and the line): every write ends with a newline and gives each row the header's fields.
+pub fn read_table(path: &Path) -> Result<Vec<Vec<Option<f64>>>> {
+    let bad = |message: String| crate::error::Error::Argument {
+        flag: path.display().to_string(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+    if !text.is_empty() && !text.ends_with('\n') {
+        return Err(bad(
+            "the last line is cut short (no newline): a truncated file".into(),
+        ));
+    }
+    let mut lines = text.lines();
+    let columns = lines
+        .next()
+        .ok_or_else(|| bad("empty (no header)".into()))?
+        .split(',')
+        .count();
+    lines
+        .enumerate()
+        .map(|(k, line)| {
+            let fields: Vec<&str> = line.split(',').collect();
+            if fields.len() != columns {
+                let n = fields.len();
+                let msg = format!("line {} has {n} of {columns} fields: a damaged file", k + 2);
+                return Err(bad(msg));
+            }
+            fields.iter().map(|f| field(f, k + 2, &bad)).collect()
+        })
+        .collect()
+}
+
+/// One field of [`read_table`]: `None` when empty or not finite.
+fn field(
+    text: &str,
+    line: usize,
+    bad: &dyn Fn(String) -> crate::error::Error,
+) -> Result<Option<f64>> {
+    let t = text.trim();
+    if t.is_empty() {
+        return Ok(None);
+    }
+    match t.parse::<f64>() {
+        Ok(v) => Ok(v.is_finite().then_some(v)),
+        Err(_) => Err(bad(format!("line {line}: `{t}` is not a number"))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(name: &str, text: &str) -> Result<Vec<Vec<Option<f64>>>> {
+        let p = std::env::temp_dir().join(format!("isph-table-{}-{name}", std::process::id()));
+        std::fs::write(&p, text).unwrap();
+        let t = read_table(&p);
+        let _ = std::fs::remove_file(&p);
+        t
+    }
+
+    #[test]
+    fn missing_values_are_none_and_cut_files_are_refused() {
+        let t = table("ok", "a,b,c\n1,,NaN\n2,3.5,inf\n").unwrap();
+        assert_eq!(t[0], vec![Some(1.0), None, None]);
+        assert_eq!(t[1], vec![Some(2.0), Some(3.5), None]);
+        let cut = table("cut", "a,b,c\n1,2,3\n4,5.2").unwrap_err().to_string();
+        assert!(cut.contains("truncated"), "{cut}");
+        let short = table("short", "a,b,c\n1,2,3\n4,5\n")
+            .unwrap_err()
+            .to_string();
+        assert!(short.contains("line 3 has 2 of 3 fields"), "{short}");
+        let word = table("word", "a,b\n1,x\n").unwrap_err().to_string();
+        assert!(word.contains("line 2: `x` is not a number"), "{word}");
+    }
+}

@@ -6,6 +6,7 @@
 //! reached, and a PNG of `Z(T)` against both data sets.
 
 use crate::error::{Error, Result};
+use crate::io::history::read_table;
 use crate::io::plot::{line_plot, Curve, PlotSpec};
 use plotters::prelude::SeriesLabelPosition;
 use std::path::Path;
@@ -74,18 +75,8 @@ pub struct FrontComparison {
 
 /// Reads `steps.csv` and `summary.json` of the run in `dir` (lengths in units of `a`).
 pub fn compare(dir: &Path) -> Result<FrontComparison> {
-    let bad = |file: &str, message: String| Error::Argument {
-        flag: dir.join(file).display().to_string(),
-        message,
-    };
     let (dx, froude) = scales(dir)?;
-    let text = std::fs::read_to_string(dir.join("steps.csv"))
-        .map_err(|e| bad("steps.csv", format!("cannot read: {e}")))?;
-    // T = t sqrt(2 g / a) = sqrt(2) t* / Fr; Z = x_max + dx / 2 (columns t = 1, x_max = 6)
-    let front: Vec<(f64, f64)> = rows(&text)
-        .filter(|r| r.len() > 6)
-        .map(|r| (2f64.sqrt() * r[1] / froude, r[6] + 0.5 * dx))
-        .collect();
+    let front = front(dir, dx, froude)?;
     let t_reached = front.last().map_or(0.0, |p| p.0);
     let mut points = Vec::new();
     for (source, data) in [
@@ -95,6 +86,12 @@ pub fn compare(dir: &Path) -> Result<FrontComparison> {
         for (t, measured) in data {
             if (T_RANGE.0..=T_RANGE.1).contains(&t) && t <= t_reached {
                 let computed = interpolate(&front, t);
+                if !computed.is_finite() {
+                    return Err(Error::Validation {
+                        run: dir.display().to_string(),
+                        message: format!("{source} T = {t}: the run's front is {computed}"),
+                    });
+                }
                 points.push(FrontPoint {
                     source,
                     t,
@@ -109,6 +106,28 @@ pub fn compare(dir: &Path) -> Result<FrontComparison> {
         points,
         t_reached,
     })
+}
+
+/// `(T, Z)` of every step in `steps.csv` of the run in `dir`: T = t sqrt(2 g / a) =
+/// sqrt(2) t* / Fr; Z = x_max + dx / 2 (columns t = 1, x_max = 6). A cut file is refused; a
+/// missing or non-finite `t` or `x_max` fails the comparison, naming the step.
+fn front(dir: &Path, dx: f64, froude: f64) -> Result<Vec<(f64, f64)>> {
+    let path = dir.join("steps.csv");
+    read_table(&path)?
+        .iter()
+        .enumerate()
+        .map(|(k, r)| match (r.get(1), r.get(6)) {
+            (Some(Some(t)), Some(Some(x))) => Ok((2f64.sqrt() * t / froude, x + 0.5 * dx)),
+            _ => Err(Error::Validation {
+                run: path.display().to_string(),
+                message: format!(
+                    "line {} (step {}): t or x_max is missing or not finite (NaN)",
+                    k + 2,
+                    r[0].map_or("?".into(), |s| s.to_string())
+                ),
+            }),
+        })
+        .collect()
 }
 
 /// `dx` and the Froude number of the run in `dir`: from `summary.json`, or for a run that
@@ -151,6 +170,9 @@ fn scales(dir: &Path) -> Result<(f64, f64)> {
 
 /// `Z` at `t`, linear between the two steps around it.
 fn interpolate(front: &[(f64, f64)], t: f64) -> f64 {
+    if front.len() < 2 {
+        return front.first().map_or(f64::NAN, |p| p.1);
+    }
     let k = front.partition_point(|p| p.0 < t).clamp(1, front.len() - 1);
     let ((t0, z0), (t1, z1)) = (front[k - 1], front[k]);
     z0 + (z1 - z0) * (t - t0) / (t1 - t0)

@@ -3,6 +3,7 @@
 //! centre-line probes, the deviation at each of the 17 + 17 points, and a PNG of both profiles.
 
 use crate::error::{Error, Result};
+use crate::io::history::read_table;
 use crate::io::plot::{line_plot, Curve, PlotSpec};
 use plotters::prelude::SeriesLabelPosition;
 use std::path::Path;
@@ -59,44 +60,69 @@ pub struct CavityComparison {
     pub re: u32,
 }
 
-/// The last frame of `probe_<name>.csv` in `dir`: `(step, [(x, y, u, v)])`.
-fn last_frame(dir: &Path, name: &str) -> Result<(usize, Vec<[f64; 4]>)> {
+/// The last frame of `probe_<name>.csv` in `dir`: `(step, [(x, y, u, v)])`, `None` where a
+/// value is missing (a cut file is refused).
+fn last_frame(dir: &Path, name: &str) -> Result<(usize, Vec<[Option<f64>; 4]>)> {
     let path = dir.join(format!("probe_{name}.csv"));
-    let bad = |message: String| Error::Argument {
-        flag: path.display().to_string(),
-        message,
-    };
-    let text = std::fs::read_to_string(&path).map_err(|e| bad(format!("cannot read: {e}")))?;
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
-    let last = rows.iter().map(|r| r[0]).fold(f64::NAN, f64::max);
-    let frame: Vec<[f64; 4]> = rows
+    let rows = read_table(&path)?;
+    // columns: step, t, point, x, y, u, v, p
+    let last = rows
         .iter()
-        .filter(|r| r.len() >= 7 && r[0] == last)
+        .filter_map(|r| r[0])
+        .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.max(s))));
+    let frame: Vec<[Option<f64>; 4]> = rows
+        .iter()
+        .filter(|r| r.len() >= 7 && r[0].is_some() && r[0] == last)
         .map(|r| [r[3], r[4], r[5], r[6]])
         .collect();
-    if frame.is_empty() {
-        return Err(bad("no probe rows (not a cavity run?)".into()));
+    match last {
+        Some(step) if !frame.is_empty() => Ok((step as usize, frame)),
+        _ => Err(Error::Argument {
+            flag: path.display().to_string(),
+            message: "no probe rows (not a cavity run?)".into(),
+        }),
     }
-    Ok((last as usize, frame))
+}
+
+/// `(coordinate, value)` of each point of a frame (`axis`, `value`: columns of `[x, y, u, v]`):
+/// a missing or non-finite value fails the comparison, naming the point.
+fn profile(
+    dir: &Path,
+    (name, step): (&str, usize),
+    frame: &[[Option<f64>; 4]],
+    (axis, value): (usize, usize),
+) -> Result<Vec<(f64, f64)>> {
+    const NAMES: [&str; 4] = ["x", "y", "u", "v"];
+    frame
+        .iter()
+        .enumerate()
+        .map(|(k, r)| match (r[axis], r[value]) {
+            (Some(a), Some(b)) => Ok((a, b)),
+            (a, _) => Err(Error::Validation {
+                run: dir.join(format!("probe_{name}.csv")).display().to_string(),
+                message: format!(
+                    "step {step}, point {k} ({} = {}): {} is missing or not finite (NaN); \
+                     no deviation can be measured",
+                    NAMES[axis],
+                    a.map_or("?".into(), |a| a.to_string()),
+                    NAMES[value]
+                ),
+            }),
+        })
+        .collect()
 }
 
 /// Compares the run in `dir` (written by `cases/cavity.toml`) with Ghia's tables at Reynolds
-/// number `re` (one of [`TABLES`]).
+/// number `re` (one of [`TABLES`]). A missing or non-finite probe value is an
+/// [`Error::Validation`] naming the point.
 pub fn compare(dir: &Path, re: u32) -> Result<CavityComparison> {
     let [gu, gv] = ghia(re).ok_or_else(|| Error::Argument {
         flag: "--re".into(),
         message: format!("Ghia's tables are for Re = {TABLES:?}, not {re}"),
     })?;
-    let (step, pu) = last_frame(dir, "u_vertical_centreline")?;
-    let (_, pv) = last_frame(dir, "v_horizontal_centreline")?;
+    let (nu, nv) = ("u_vertical_centreline", "v_horizontal_centreline");
+    let (step, pu) = last_frame(dir, nu)?;
+    let (step_v, pv) = last_frame(dir, nv)?;
     if pu.len() != gu.len() || pv.len() != gv.len() {
         return Err(Error::Argument {
             flag: dir.display().to_string(),
@@ -107,8 +133,8 @@ pub fn compare(dir: &Path, re: u32) -> Result<CavityComparison> {
             ),
         });
     }
-    let u: Vec<(f64, f64)> = pu.iter().map(|r| (r[1], r[2])).collect();
-    let v: Vec<(f64, f64)> = pv.iter().map(|r| (r[0], r[3])).collect();
+    let u = profile(dir, (nu, step), &pu, (1, 2))?;
+    let v = profile(dir, (nv, step_v), &pv, (0, 3))?;
     let dev = |run: &[(f64, f64)], g: &[(f64, f64)]| {
         run.iter()
             .zip(g)

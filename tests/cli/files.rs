@@ -103,3 +103,137 @@ fn a_live_run_holds_its_folder_against_run_and_matrices() {
         .to_string_lossy()
         .ends_with(".mtx")));
 }
+
+/// Ghia's points of Re = 100 (`y` of u on x = 0.5, `x` of v on y = 0.5), enough for a
+/// synthetic run folder.
+const GHIA_Y: [f64; 17] = [
+    1.0, 0.9766, 0.9688, 0.9609, 0.9531, 0.8516, 0.7344, 0.6172, 0.5, 0.4531, 0.2813, 0.1719,
+    0.1016, 0.0703, 0.0625, 0.0547, 0.0,
+];
+
+/// A cavity run folder whose last frame has `u` (on x = 0.5) given per point.
+fn cavity_folder(name: &str, u: impl Fn(usize) -> String) -> PathBuf {
+    let dir = scratch(name);
+    let header = "step,t,point,x,y,u,v,p\n";
+    let mut pu = header.to_string();
+    let mut pv = header.to_string();
+    for (k, y) in GHIA_Y.iter().enumerate() {
+        pu.push_str(&format!("10,1.0,{k},0.5,{y},{},0.0,0.0\n", u(k)));
+        pv.push_str(&format!("10,1.0,{k},{},0.5,0.0,0.1,0.0\n", 1.0 - y));
+    }
+    std::fs::write(dir.join("probe_u_vertical_centreline.csv"), pu).unwrap();
+    std::fs::write(dir.join("probe_v_horizontal_centreline.csv"), pv).unwrap();
+    dir
+}
+
+fn assert_fails(out: &Output, code: i32, needles: &[&str]) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(code), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "`{n}` not in: {err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+/// `validate-cavity` on probes with NaN (or an empty field) fails with exit 1 naming the point
+/// (it printed a deviation of 0.0000 and exit 0); a probe file cut mid-row is refused (exit 2).
+#[test]
+fn validate_cavity_fails_on_a_missing_value_and_refuses_a_cut_file() {
+    let plots = scratch("cavity-plots").display().to_string();
+    let good = cavity_folder("cavity-good", |_| "0.1".into());
+    let out = isph(&[
+        "validate-cavity",
+        &good.display().to_string(),
+        "--out",
+        &plots,
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    for (tag, value) in [("nan", "NaN"), ("empty", "")] {
+        let dir = cavity_folder(&format!("cavity-{tag}"), |k| {
+            if k >= 3 { value } else { "0.1" }.into()
+        });
+        let out = isph(&[
+            "validate-cavity",
+            &dir.display().to_string(),
+            "--out",
+            &plots,
+        ]);
+        assert_fails(
+            &out,
+            1,
+            &["probe_u_vertical_centreline.csv", "point 3 (y = 0.9609)"],
+        );
+    }
+    let cut = cavity_folder("cavity-cut", |_| "0.1".into());
+    let file = cut.join("probe_u_vertical_centreline.csv");
+    let text = std::fs::read_to_string(&file).unwrap();
+    std::fs::write(&file, &text[..text.len() - 9]).unwrap();
+    let out = isph(&[
+        "validate-cavity",
+        &cut.display().to_string(),
+        "--out",
+        &plots,
+    ]);
+    assert_fails(&out, 2, &["probe_u_vertical_centreline.csv", "truncated"]);
+}
+
+/// A dam-break run folder: `summary.json` (dx, Fr = 1) and `steps.csv` with the front at
+/// `1 + t`, row `bad` (if any) given `x_max` as written.
+fn dam_break_folder(name: &str, bad: Option<(usize, &str)>) -> PathBuf {
+    let dir = scratch(name);
+    std::fs::write(dir.join("summary.json"), r#"{"dx": 0.05, "froude": 1.0}"#).unwrap();
+    let mut csv = String::from(
+        "step,t,dt,surface_particles,max_speed,x_min,x_max,y_max,max_divergence,\
+         kinetic_energy,potential_energy\n",
+    );
+    for s in 0..=25 {
+        let t = 0.1 * s as f64;
+        let x = match bad {
+            Some((b, text)) if b == s => text.to_string(),
+            _ => format!("{}", 1.0 + t),
+        };
+        csv.push_str(&format!("{s},{t},0.1,10,1.0,0.0,{x},1.0,0.0,1.0,1.0\n"));
+    }
+    std::fs::write(dir.join("steps.csv"), csv).unwrap();
+    dir
+}
+
+/// `validate-dam-break` with NaN in the front fails (exit 1, naming the step; it printed NaN%
+/// and exit 0), and a `steps.csv` cut mid-row is refused (exit 2; it was read silently).
+#[test]
+fn validate_dam_break_fails_on_nan_and_refuses_a_cut_file() {
+    let plots = scratch("dam-plots").display().to_string();
+    let good = dam_break_folder("dam-good", None);
+    let out = isph(&[
+        "validate-dam-break",
+        &good.display().to_string(),
+        "--out",
+        &plots,
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("NaN"));
+    let nan = dam_break_folder("dam-nan", Some((9, "NaN")));
+    let out = isph(&[
+        "validate-dam-break",
+        &nan.display().to_string(),
+        "--out",
+        &plots,
+    ]);
+    assert_fails(&out, 1, &["steps.csv", "step 9", "x_max"]);
+    let cut = dam_break_folder("dam-cut", None);
+    let file = cut.join("steps.csv");
+    let text = std::fs::read_to_string(&file).unwrap();
+    std::fs::write(&file, &text[..text.len() - 12]).unwrap();
+    let out = isph(&[
+        "validate-dam-break",
+        &cut.display().to_string(),
+        "--out",
+        &plots,
+    ]);
+    assert_fails(&out, 2, &["steps.csv", "truncated"]);
+}
