@@ -35,6 +35,18 @@ pub fn rows_up_to(path: &Path, step: usize) -> Vec<(usize, String)> {
         .collect()
 }
 
+/// A per-frame CSV (`header` and its newline, then rows starting with the step) of an earlier
+/// run in `path`, up to and including `step`: a run restarted in its own folder from the
+/// checkpoint of `step` continues it (the header alone if there is no such file).
+pub fn resume_csv(path: &Path, header: &str, step: usize) -> String {
+    let mut s = header.to_string();
+    for (_, line) in rows_up_to(path, step) {
+        s.push_str(&line);
+        s.push('\n');
+    }
+    s
+}
+
 /// Rows of one per-step CSV, kept in memory and rewritten whole (atomically).
 #[derive(Debug, Clone)]
 pub struct StepTable {
@@ -43,6 +55,14 @@ pub struct StepTable {
 }
 
 impl StepTable {
+    /// No rows yet; `header` names the columns.
+    pub fn new(header: &'static str) -> Self {
+        Self {
+            header,
+            rows: Vec::new(),
+        }
+    }
+
     /// The rows of an earlier run in `path` up to `step` (none if there is no such file), so a
     /// restarted run continues its history; `header` names the columns.
     pub fn resume(path: &Path, header: &'static str, step: usize) -> Self {

@@ -2,7 +2,6 @@
 //! one end, each to its nearest unvisited surface neighbour within reach; a gap starts a new
 //! polyline (a detached drop, the other side of a splash).
 
-use crate::io::history::rows_up_to;
 use crate::sph::particles::Particles;
 
 /// The CSV header of `surface.csv`.
@@ -36,17 +35,6 @@ pub fn polylines(pos: &[[f64; 2]], on: &[bool], reach: f64) -> Vec<Vec<usize>> {
         lines.push(line);
     }
     lines
-}
-
-/// `surface.csv` of an earlier run in `path` up to `step` (the header alone if there is none),
-/// so a restarted run continues it.
-pub fn resume(path: &std::path::Path, step: usize) -> String {
-    let mut s = SURFACE_HEADER.to_string();
-    for (_, line) in rows_up_to(path, step) {
-        s.push_str(&line);
-        s.push('\n');
-    }
-    s
 }
 
 /// The rows of one frame (`particles` in output units and identity order).

@@ -138,7 +138,8 @@ pub struct Series {
     dir: PathBuf,
     name: String,
     format: VtkFormat,
-    frames: Vec<(f64, String)>,
+    /// The `<DataSet .../>` line of each frame.
+    frames: Vec<String>,
 }
 
 impl Series {
@@ -152,12 +153,33 @@ impl Series {
         }
     }
 
+    /// The series `dir/name.pvd` of an earlier run with its frames up to and including `step`,
+    /// so a run restarted in its own folder from the checkpoint of `step` lists every frame.
+    pub fn resume(dir: &Path, name: &str, format: VtkFormat, step: usize) -> Self {
+        let mut series = Self::new(dir, name, format);
+        let text = std::fs::read_to_string(dir.join(format!("{name}.pvd"))).unwrap_or_default();
+        let prefix = format!("file=\"{name}_");
+        series.frames = text
+            .lines()
+            .filter(|l| l.starts_with("<DataSet "))
+            .filter(|l| {
+                let at = l.find(&prefix).map(|i| i + prefix.len());
+                let frame = at.and_then(|i| l.get(i..i + 6)?.parse::<usize>().ok());
+                frame.is_some_and(|f| f <= step)
+            })
+            .map(str::to_string)
+            .collect();
+        series
+    }
+
     /// Writes a frame at time `t`, then rewrites the `.pvd` so that it lists only complete frames.
     pub fn write(&mut self, step: usize, t: f64, particles: &Particles) -> Result<()> {
         let file = format!("{}_{step:06}.vtu", self.name);
         let text = vtu_as(particles, self.format);
         write_atomic(&self.dir.join(&file), text.as_bytes())?;
-        self.frames.push((t, file));
+        self.frames.push(format!(
+            "<DataSet timestep=\"{t:.10e}\" part=\"0\" file=\"{file}\"/>"
+        ));
         write_atomic(
             &self.dir.join(format!("{}.pvd", self.name)),
             self.pvd().as_bytes(),
@@ -166,11 +188,9 @@ impl Series {
 
     fn pvd(&self) -> String {
         let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
-        for (t, f) in &self.frames {
-            let _ = writeln!(
-                s,
-                "<DataSet timestep=\"{t:.10e}\" part=\"0\" file=\"{f}\"/>"
-            );
+        for line in &self.frames {
+            s.push_str(line);
+            s.push('\n');
         }
         s.push_str("</Collection>\n</VTKFile>\n");
         s
@@ -225,9 +245,14 @@ mod tests {
         let p = Particles::lattice(2, 2, 0.5, [0.0, 0.0]);
         s.write(0, 0.0, &p).unwrap();
         s.write(5, 0.5, &p).unwrap();
+        s.write(10, 1.0, &p).unwrap();
         let pvd = std::fs::read_to_string(dir.join("run.pvd")).unwrap();
         assert!(pvd.find("run_000000.vtu").unwrap() < pvd.find("run_000005.vtu").unwrap());
         assert!(dir.join("run_000005.vtu").exists());
+        // a restart from step 5 lists the frames up to it, then its own
+        let mut r = Series::resume(&dir, "run", VtkFormat::Binary, 5);
+        r.write(10, 1.0, &p).unwrap();
+        assert_eq!(std::fs::read_to_string(dir.join("run.pvd")).unwrap(), pvd);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

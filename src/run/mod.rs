@@ -134,12 +134,15 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     solver.find_surface();
     let first = solver.steps + 1;
     let n_steps = cfg.n_steps();
+    let in_place = opts.restart.as_deref().is_some_and(|r| in_folder(r, opts));
     let mut writer = opts
         .out
         .as_deref()
-        .map(|d| Writer::new(d, cfg, first - 1))
+        .map(|d| Writer::new(d, cfg, in_place.then_some(first - 1)))
         .transpose()?;
-    if let Some(w) = writer.as_mut() {
+    // restarted in its own folder, the frame of the checkpoint's step is there already (its
+    // surface flags were found on the positions before it): written again it would differ
+    if let (Some(w), false) = (writer.as_mut(), in_place) {
         w.frame(cfg, &solver, &total)?;
         if let Some(i) = cfg.images_of_particle {
             write_row(&solver, i, &w.dir, w.scales.length)?;
@@ -191,6 +194,10 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         if let (Some(w), true) = (writer.as_mut(), frame) {
             w.frame(cfg, &solver, &total)?;
         }
+        if frame {
+            // with or without outputs, so a study's run gives what `isph run` writes
+            solver.at_checkpoint();
+        }
         tracing::info!(
             step,
             t = solver.t,
@@ -229,6 +236,22 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         w.finish(&summary, &solver, exact.as_deref())?;
     }
     Ok(summary)
+}
+
+/// True when the checkpoint `restart` lies in the run's output folder: the restart continues
+/// that folder's histories.
+fn in_folder(restart: &std::path::Path, opts: &RunOptions) -> bool {
+    let folder = restart.parent().map(|p| match p.as_os_str().is_empty() {
+        true => std::path::Path::new("."),
+        false => p,
+    });
+    match (folder, opts.out.as_deref()) {
+        (Some(a), Some(b)) => {
+            let (a, b) = (std::fs::canonicalize(a), std::fs::canonicalize(b));
+            matches!((a, b), (Ok(a), Ok(b)) if a == b)
+        }
+        _ => false,
+    }
 }
 
 /// True before step `step` when the run is over: `t_end` reached (adaptive steps) or the

@@ -8,12 +8,12 @@ use crate::error::Result;
 use crate::flows::exact::ExactSolution;
 use crate::flows::loads::{loads_csv_rows, LOADS_HEADER};
 use crate::io::checkpoint::Checkpoint;
-use crate::io::history::{StepTable, ERRORS, STEPS};
+use crate::io::history::{resume_csv, StepTable, ERRORS, STEPS};
 use crate::io::markers_vtk::markers_vtu;
 use crate::io::output::{profile_csv, write_atomic};
 use crate::io::probes::{probe_rows, sample, PROBE_HEADER};
 use crate::io::run_folder::RunFolder;
-use crate::io::surface::{resume as resume_surface, surface_rows};
+use crate::io::surface::{surface_rows, SURFACE_HEADER};
 use crate::io::units::Scales;
 use crate::io::vtk::Series;
 use crate::time::model::StepStats;
@@ -61,26 +61,48 @@ pub(super) struct Writer {
 }
 
 impl Writer {
-    pub(super) fn new(dir: &Path, cfg: &CaseSettings, restart_step: usize) -> Result<Self> {
-        let folder = RunFolder::claim(dir, &cfg.name, restart_step > 0)?;
+    /// The writer of a run into `dir`. `resume_from`: the step of a checkpoint in `dir` itself
+    /// the run continues from; every history there (per-step tables, probes, wall loads, the
+    /// surface, the ParaView series) is kept up to and including that step, so the folder ends
+    /// as an uninterrupted run's. Otherwise (a new run, or a restart into another folder) the
+    /// folder starts afresh.
+    pub(super) fn new(dir: &Path, cfg: &CaseSettings, resume_from: Option<usize>) -> Result<Self> {
+        let folder = RunFolder::claim(dir, &cfg.name, resume_from.is_some())?;
         let scales = Scales::of(cfg);
         if !cfg.flow.markers.markers.is_empty() {
             let text = markers_vtu(&cfg.flow.markers, scales.length, scales.velocity);
             write_atomic(&dir.join("markers.vtu"), text.as_bytes())?;
         }
-        let series = cfg.vtk.then(|| Series::new(dir, &cfg.name, cfg.vtk_format));
+        // nothing is kept from a folder without a checkpoint of ours
+        let (step, keep) = (resume_from.unwrap_or(0), resume_from.is_some());
+        let kept = |file: &str, header: &str| match keep {
+            true => resume_csv(&dir.join(file), header, step),
+            false => header.to_string(),
+        };
+        let series = cfg.vtk.then(|| match keep {
+            true => Series::resume(dir, &cfg.name, cfg.vtk_format, step),
+            false => Series::new(dir, &cfg.name, cfg.vtk_format),
+        });
+        let table = |(file, header): (&str, &'static str)| match keep {
+            true => StepTable::resume(&dir.join(file), header, step),
+            false => StepTable::new(header),
+        };
         Ok(Self {
             _folder: folder,
             dir: dir.to_path_buf(),
             series,
             scales,
-            history: StepTable::resume(&dir.join(ERRORS.0), ERRORS.1, restart_step),
-            steps: StepTable::resume(&dir.join(STEPS.0), STEPS.1, restart_step),
-            loads: (!cfg.flow.markers.markers.is_empty()).then(|| LOADS_HEADER.to_string()),
-            probes: vec![PROBE_HEADER.to_string(); cfg.probes.len()],
+            history: table(ERRORS),
+            steps: table(STEPS),
+            loads: (!cfg.flow.markers.markers.is_empty()).then(|| kept("walls.csv", LOADS_HEADER)),
+            probes: cfg
+                .probes
+                .iter()
+                .map(|p| kept(&format!("probe_{}.csv", p.name), PROBE_HEADER))
+                .collect(),
             surface: cfg
                 .free_surface
-                .map(|_| resume_surface(&dir.join("surface.csv"), restart_step)),
+                .map(|_| kept("surface.csv", SURFACE_HEADER)),
         })
     }
 

@@ -86,6 +86,25 @@ impl FactorStore {
         }
     }
 
+    /// Drops the multigrid hierarchies kept across steps (`reuse_hierarchy`): at a checkpoint,
+    /// which does not store them, so a run restarted there builds the same ones afresh.
+    pub fn drop_kept_hierarchies(&mut self) {
+        if !self.reuse_hierarchy {
+            return;
+        }
+        for slot in &mut self.slots {
+            if matches!(
+                slot,
+                Some(KeptFactor {
+                    factor: Factor::Multigrid { .. },
+                    ..
+                })
+            ) {
+                *slot = None;
+            }
+        }
+    }
+
     /// Drops every factor (the particle order or count changed).
     pub fn clear(&mut self) {
         self.slots = Default::default();

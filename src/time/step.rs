@@ -96,6 +96,13 @@ impl Simulation {
         self.particles.surface = Surface::find(&conf.list, &self.model.kernel, params).on;
     }
 
+    /// A checkpoint's step: forgets the state a checkpoint does not store and a restart could
+    /// not rebuild (the multigrid hierarchies kept across steps, built on earlier matrices), so
+    /// the run continues as one restarted here does, bit for bit.
+    pub fn at_checkpoint(&mut self) {
+        self.factors.drop_kept_hierarchies();
+    }
+
     /// Neighbour candidate searches and lists built from candidates without one, so far.
     pub fn neighbour_searches(&self) -> (usize, usize) {
         self.skins.as_ref().map_or((0, 0), |s| {

@@ -8,3 +8,4 @@ mod bad_input;
 mod case_format;
 mod cli;
 mod files;
+mod restart;

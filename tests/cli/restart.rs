@@ -1,0 +1,280 @@
+//! Restarts: a run interrupted and continued from its checkpoint in the same folder writes
+//! every output the uninterrupted run writes, byte for byte (only `summary.json` holds
+//! timings and work counts that differ, and `checkpoint.json` the count of preconditioner
+//! builds); checkpoints of another case or a tampered state are refused.
+
+use crate::cli::{assert_rejected, isph, isph_run, scratch};
+use crate::common::case_path;
+use std::path::{Path, PathBuf};
+
+/// The case file `case` run with `sets` to `t_end` into `dir`, from `restart` if given; the run
+/// must succeed.
+fn run_to(case: &str, dir: &Path, sets: &[&str], t_end: &str, restart: Option<&Path>) {
+    let t = format!("time.t_end={t_end}");
+    let all: Vec<&str> = sets.iter().copied().chain([t.as_str()]).collect();
+    let r = restart.map(|p| p.display().to_string());
+    let extra: Vec<&str> = r.iter().flat_map(|r| ["--restart", r.as_str()]).collect();
+    let out = isph_run(case, dir, &all, &extra);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// `case` run to `t_full` in one folder, and in another to `t_half` then restarted there from
+/// its checkpoint to `t_full`, as a user continues a run (`tag` names the scratch folders):
+/// the two folders and the half-way checkpoint ([`state_without_builds`]).
+fn restarted(
+    case: &str,
+    tag: &str,
+    sets: &[&str],
+    t_half: &str,
+    t_full: &str,
+) -> (PathBuf, PathBuf, serde_json::Value) {
+    let case = case_path(case).display().to_string();
+    let (full, resumed) = (
+        scratch(&format!("restart-{tag}-full")),
+        scratch(&format!("restart-{tag}-resumed")),
+    );
+    run_to(&case, &full, sets, t_full, None);
+    run_to(&case, &resumed, sets, t_half, None);
+    let checkpoint = state_without_builds(&resumed);
+    // the checkpoint is read before the run writes its next one
+    let from = resumed.join("checkpoint.json");
+    run_to(&case, &resumed, sets, t_full, Some(&from));
+    (full, resumed, checkpoint)
+}
+
+/// The checkpoint of the run in `dir` as JSON, with `totals.preconditioner_builds` blanked: a
+/// run restarted with fixed particles factors its matrices once more, the only count a restart
+/// changes.
+fn state_without_builds(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("checkpoint.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["totals"]["preconditioner_builds"] = serde_json::Value::Null;
+    v
+}
+
+/// The keys of `summary.json` that legitimately differ after a restart: wall-clock timings and
+/// peak memory (of this process), where the run started, and work counts of the restarted part
+/// (neighbour searches, preconditioner builds: a restart searches and factors afresh).
+const SUMMARY_VARIES: [&str; 9] = [
+    "wall_seconds",
+    "step_seconds",
+    "particle_steps_per_second",
+    "timings",
+    "peak_memory_mb",
+    "restarted_from_step",
+    "neighbour_searches",
+    "neighbour_reuses",
+    "preconditioner_builds",
+];
+
+/// `summary.json` of `dir` without [`SUMMARY_VARIES`].
+fn summary_without_timings(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for key in SUMMARY_VARIES {
+        v[key] = serde_json::Value::Null;
+    }
+    v
+}
+
+/// The files of `dir`, sorted.
+fn files(dir: &Path) -> Vec<String> {
+    let mut f: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    f.sort();
+    f
+}
+
+/// The resumed run wrote what the uninterrupted one did: the same files, each byte for byte
+/// (`summary.json` but for [`SUMMARY_VARIES`], `checkpoint.json` but for its count of builds).
+fn assert_same_outputs(full: &Path, resumed: &Path) {
+    assert_eq!(files(full), files(resumed), "the folders hold other files");
+    for file in files(full) {
+        match file.as_str() {
+            "summary.json" => assert!(
+                summary_without_timings(full) == summary_without_timings(resumed),
+                "summary.json differs beyond timings and work counts"
+            ),
+            "checkpoint.json" => assert!(
+                state_without_builds(full) == state_without_builds(resumed),
+                "checkpoints differ"
+            ),
+            _ => assert!(
+                std::fs::read(full.join(&file)).unwrap()
+                    == std::fs::read(resumed.join(&file)).unwrap(),
+                "{file} differs"
+            ),
+        }
+    }
+}
+
+/// A run stopped at step 2 and restarted from its checkpoint ends exactly where an uninterrupted
+/// run ends (PMIII and PMII, moving particles).
+#[test]
+fn restart_from_a_checkpoint_is_bit_for_bit() {
+    for scheme in ["pmiii", "pmii"] {
+        let s = format!("time.scheme={scheme}");
+        let sets = ["resolution.n=10", s.as_str(), "output.interval=2"];
+        let (full, resumed, _) =
+            restarted("cases/poiseuille.toml", scheme, &sets, "2.5e-4", "5e-4");
+        // the whole solver state, bit for bit (serde_json writes floats that round-trip)
+        let state = |d: &Path| std::fs::read(d.join("checkpoint.json")).unwrap();
+        assert!(
+            state(&full) == state(&resumed),
+            "{scheme}: checkpoints differ"
+        );
+        assert_same_outputs(&full, &resumed);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(resumed.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(
+            (
+                summary["n_steps"].as_u64(),
+                summary["restarted_from_step"].as_u64()
+            ),
+            (Some(4), Some(2))
+        );
+    }
+}
+
+/// Eulerian particles carry `N^{n-1}` of the Adams–Bashforth advection in the checkpoint: a run
+/// restarted at step 2 ends bit for bit where an uninterrupted one does (without it the first
+/// resumed step would be forward Euler).
+#[test]
+fn an_eulerian_restart_keeps_the_advection_history() {
+    // dx = 1/16, cfl 2: dt = 1/8 exactly, 4 steps to t = 0.5
+    let case = "cases/taylor_green_eulerian.toml";
+    let sets = ["resolution.n=16", "output.interval=2"];
+    let (full, resumed, checkpoint) = restarted(case, "eulerian", &sets, "0.25", "0.5");
+    assert_eq!(checkpoint["advection"].as_array().map(Vec::len), Some(256));
+    assert_eq!(checkpoint["last_dt"].as_f64(), Some(0.125));
+    assert_same_outputs(&full, &resumed);
+}
+
+/// ALE particles carry `v^{n-1}` of the Adams–Bashforth positions in the checkpoint, and the
+/// configuration the next step reuses is built again from the positions: a restarted run ends
+/// bit for bit where an uninterrupted one does.
+#[test]
+fn an_ale_restart_keeps_the_transport_history() {
+    // dx = 1/16, cfl 0.5: dt = 1/32 exactly, 8 steps to t = 0.25
+    let sets = [
+        "resolution.n=16",
+        "particles.motion=ale",
+        "time.cfl=0.5",
+        "time.divergence_relaxation=0.1",
+        "output.interval=4",
+    ];
+    let case = "cases/taylor_green.toml";
+    let (full, resumed, checkpoint) = restarted(case, "ale", &sets, "0.125", "0.25");
+    assert_eq!(checkpoint["transport"].as_array().map(Vec::len), Some(256));
+    assert_same_outputs(&full, &resumed);
+}
+
+/// The cavity (walls with markers, probes) at N = 12: 48 steps, stopped at step 24 and
+/// continued in place. Every output file equals the uninterrupted run's (walls.csv and the
+/// probes held only the rows from the restart on), with re-sorts every 3 steps and AMG
+/// hierarchies kept across steps (a restart cannot rebuild a kept hierarchy: each frame drops
+/// them, in both runs) inside the interval.
+#[test]
+fn a_restart_in_place_keeps_every_history_of_walls_probes_and_frames() {
+    let sets = [
+        "resolution.n=12",
+        "output.interval=8",
+        "particles.sort_interval=3",
+        "solver.preconditioner=amg",
+        "solver.reuse_hierarchy=true",
+    ];
+    let (full, resumed, _) = restarted("cases/cavity.toml", "cavity", &sets, "0.5", "1.0");
+    let summary = summary_of(&full);
+    assert_eq!(summary["n_steps"].as_u64(), Some(48));
+    // hierarchies were kept: fewer builds than 3 systems x 48 steps
+    assert!(
+        summary["preconditioner_builds"].as_u64() < Some(144),
+        "{summary}"
+    );
+    assert!(summary["resorts"].as_u64() >= Some(10), "{summary}");
+    assert_same_outputs(&full, &resumed);
+    let walls = std::fs::read_to_string(resumed.join("walls.csv")).unwrap();
+    assert_eq!(walls.lines().count(), 1 + 2 * 7, "{walls}");
+}
+
+/// A free surface (fixed steps, so that the restart's step is a frame of both runs):
+/// `surface.csv` holds the restart frame once, as the uninterrupted run's.
+#[test]
+fn a_restart_in_place_keeps_the_surface_history_once() {
+    let sets = [
+        "resolution.n=10",
+        "output.interval=5",
+        "particles.sort_interval=3",
+        "time.adaptive=false",
+        "time.dt=0.05",
+    ];
+    let (full, resumed, _) = restarted("cases/standing_wave.toml", "surface", &sets, "0.5", "1.0");
+    assert_same_outputs(&full, &resumed);
+}
+
+/// `summary.json` of the run in `dir`.
+fn summary_of(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn a_checkpoint_of_another_resolution_is_rejected() {
+    let case = case_path("cases/poiseuille.toml").display().to_string();
+    let dir = scratch("restart-bad");
+    let d = dir.display().to_string();
+    let sets = ["resolution.n=10", "time.t_end=2.5e-4"];
+    assert!(isph_run(&case, &dir, &sets, &[]).status.success());
+    let cp = dir.join("checkpoint.json").display().to_string();
+    // every setting that changes the solution is checked, naming the key
+    for (set, needle) in [
+        (
+            "resolution.n=12",
+            "resolution.n = 10 in the checkpoint, 12 in the case",
+        ),
+        (
+            "time.scheme=pmii",
+            "time.scheme = Pmiii in the checkpoint, Pmii",
+        ),
+        (
+            "case.name=\"other\"",
+            "case.name = poiseuille in the checkpoint, other",
+        ),
+    ] {
+        let sets = ["resolution.n=10", set];
+        let out = isph_run(&case, &dir, &sets, &["--restart", &cp]);
+        assert_rejected(&out, &["--restart", needle]);
+    }
+    // a tampered state: a wrong time, a particle far outside the box
+    let text = std::fs::read_to_string(dir.join("checkpoint.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["t"] = serde_json::json!(999.0);
+    std::fs::write(dir.join("t.json"), v.to_string()).unwrap();
+    let t = dir.join("t.json").display().to_string();
+    let out = isph_run(&case, &dir, &["resolution.n=10"], &["--restart", &t]);
+    assert_rejected(&out, &["--restart", "has t = 999 at step 2"]);
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["pos"][0] = serde_json::json!([100.0, 100.0]);
+    std::fs::write(dir.join("pos.json"), v.to_string()).unwrap();
+    let pos = dir.join("pos.json").display().to_string();
+    let out = isph_run(&case, &dir, &["resolution.n=10"], &["--restart", &pos]);
+    assert_rejected(
+        &out,
+        &[
+            "--restart",
+            "particle 0 at [100.0, 100.0] is outside the domain",
+        ],
+    );
+    std::fs::write(dir.join("junk.json"), "{}").unwrap();
+    let junk = dir.join("junk.json").display().to_string();
+    assert_rejected(
+        &isph(&["run", &case, "--out", &d, "--restart", &junk]),
+        &["--restart", "not a checkpoint"],
+    );
+}
