@@ -1,8 +1,10 @@
 //! Restart files: the solver state at a step, written atomically next to the outputs, from
 //! which `isph run --restart` continues bit for bit.
 
+use crate::case::limits::MAX_STEPS;
 use crate::case::settings::CaseSettings;
 use crate::error::{Error, Result};
+use crate::geometry::vec2::Vec2;
 use crate::io::output::write_atomic;
 use crate::sph::particles::Particles;
 use crate::time::model::StepStats;
@@ -101,6 +103,19 @@ impl Checkpoint {
         Ok(c)
     }
 
+    /// The checkpoint's value of setting `key`; for a key that older checkpoints did not store,
+    /// the default of the time (they ran with it unless the case said otherwise).
+    fn setting(&self, key: &str) -> Option<&str> {
+        const ADDED_LATER: [(&str, &str); 2] = [
+            ("particles.sort_interval", "20"),
+            ("solver.reuse_hierarchy", "true"),
+        ];
+        self.settings
+            .get(key)
+            .map(String::as_str)
+            .or_else(|| ADDED_LATER.iter().find(|(k, _)| *k == key).map(|(_, v)| *v))
+    }
+
     /// Puts the state into `solver` after checking that it belongs to this case and is a valid
     /// state; returns the iteration totals so far.
     pub fn restore(
@@ -116,9 +131,9 @@ impl Checkpoint {
         let ours = solution_settings(cfg);
         let differ: Vec<String> = ours
             .iter()
-            .filter(|(k, v)| self.settings.get(*k) != Some(v))
+            .filter(|(k, v)| self.setting(k) != Some(v.as_str()))
             .map(|(k, v)| {
-                let theirs = self.settings.get(k).map_or("(absent)", |s| s.as_str());
+                let theirs = self.setting(k).unwrap_or("(absent)");
                 format!("{k} = {theirs} in the checkpoint, {v} in the case")
             })
             .collect();
@@ -186,19 +201,7 @@ impl Checkpoint {
                 self.id.len()
             )));
         }
-        if cfg.adaptive.is_none() && self.step > cfg.n_steps() {
-            let msg = format!(
-                "is at step {}, past the case's {} steps",
-                self.step,
-                cfg.n_steps()
-            );
-            return Err(bad(msg));
-        }
-        // adaptive steps: t is whatever the steps added up to
-        if cfg.adaptive.is_none() && (self.t - self.step as f64 * cfg.dt).abs() > 1e-9 * cfg.t_end {
-            let msg = format!("has t = {} at step {} (dt = {})", self.t, self.step, cfg.dt);
-            return Err(bad(msg));
-        }
+        self.check_time(cfg).map_err(bad)?;
         let fields = self.pos.iter().chain(&self.vel).chain(&self.advection);
         let fields = fields.chain(&self.transport);
         let fields = fields.flatten();
@@ -215,8 +218,84 @@ impl Checkpoint {
             let msg = format!("particle {i} at {:?} is outside the domain", self.pos[i]);
             return Err(bad(msg));
         }
+        if let Some((i, wall)) = in_a_wall(&self.pos, cfg, solver) {
+            let msg = format!(
+                "particle {i} at {:?} is inside the solid behind wall `{wall}`, not in the fluid",
+                self.pos[i]
+            );
+            return Err(bad(msg));
+        }
         Ok(())
     }
+
+    /// `t` and `step` fit the case: finite, `0 <= t <= t_end`, at most [`MAX_STEPS`] steps of
+    /// at most `dt` each (adaptive steps), exactly `t = step dt` (fixed steps), `last_dt` a
+    /// step that could have been taken.
+    fn check_time(&self, cfg: &CaseSettings) -> std::result::Result<(), String> {
+        let (t, step, dt) = (self.t, self.step, cfg.dt);
+        if !t.is_finite() || t < 0.0 || (step == 0) != (t == 0.0) {
+            return Err(format!("has t = {t} at step {step}"));
+        }
+        if cfg.adaptive.is_none() && step > cfg.n_steps() {
+            let n = cfg.n_steps();
+            return Err(format!("is at step {step}, past the case's {n} steps"));
+        }
+        if step as f64 > MAX_STEPS {
+            return Err(format!(
+                "is at step {step}, past the limit of {MAX_STEPS:.0e} steps"
+            ));
+        }
+        if t > cfg.t_end * (1.0 + 1e-9) {
+            let t_end = cfg.t_end;
+            return Err(format!("has t = {t}, past the case's time.t_end = {t_end}"));
+        }
+        // adaptive steps: t is whatever the steps added up to, each at most dt
+        let exact = (t - step as f64 * dt).abs() <= 1e-9 * cfg.t_end;
+        let possible = t <= step as f64 * dt * (1.0 + 1e-9);
+        if !(if cfg.adaptive.is_some() {
+            possible
+        } else {
+            exact
+        }) {
+            return Err(format!("has t = {t} at step {step} (dt = {dt})"));
+        }
+        let last = self.last_dt;
+        if !(last.is_finite() && last >= 0.0 && last <= dt * (1.0 + 1e-9)) {
+            return Err(format!("has a last step of {last} (dt = {dt})"));
+        }
+        Ok(())
+    }
+}
+
+/// The first particle (and the wall) on the solid side of a wall: beyond a mirror wall's line,
+/// or on the outer side of its nearest wall marker (whose normal points away from the fluid),
+/// as a particle inside a cylinder is.
+fn in_a_wall(pos: &[[f64; 2]], cfg: &CaseSettings, solver: &Simulation) -> Option<(usize, String)> {
+    use rayon::prelude::*;
+    let markers = &cfg.flow.markers.markers;
+    // with markers the boundaries are their tangent lines, each seen only near its marker
+    let lines = match markers.is_empty() {
+        true => &solver.model.boundaries[..],
+        false => &[],
+    };
+    let beyond = |p: &[f64; 2]| -> Option<String> {
+        if let Some(b) = lines.iter().find(|b| b.inside_distance(*p) < -1e-9) {
+            return Some(b.name.clone());
+        }
+        let x = Vec2::from(*p);
+        let nearest = markers.iter().min_by(|a, b| {
+            let (da, db) = ((a.pos - x).norm(), (b.pos - x).norm());
+            da.total_cmp(&db)
+        })?;
+        let wall = || cfg.flow.walls.get(nearest.wall).map(|w| w.name.clone());
+        ((x - nearest.pos).dot(nearest.normal) > 1e-9)
+            .then(wall)
+            .flatten()
+    };
+    pos.par_iter()
+        .enumerate()
+        .find_first(|(_, p)| beyond(p).is_some())
+        .and_then(|(i, p)| beyond(p).map(|w| (i, w)))
 }
 
 /// The settings a checkpoint must share with the case it restarts: everything that changes the
@@ -255,6 +334,10 @@ pub fn solution_settings(cfg: &CaseSettings) -> BTreeMap<String, String> {
             format!("{:?}", cfg.position_rule),
         ),
         ("particles.shifting", format!("{:?}", cfg.shifting)),
+        // the memory order changes the sums' rounding (~1e-12)
+        ("particles.sort_interval", cfg.sort_interval.to_string()),
+        // a kept hierarchy preconditions differently: another answer within the tolerance
+        ("solver.reuse_hierarchy", cfg.reuse_hierarchy.to_string()),
         // iteration caps are left out: they decide whether a solve fails, not what it gives,
         // so a run stopped by one can be restarted with a higher cap
         (

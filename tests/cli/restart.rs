@@ -254,11 +254,11 @@ fn a_checkpoint_of_another_resolution_is_rejected() {
     // a tampered state: a wrong time, a particle far outside the box
     let text = std::fs::read_to_string(dir.join("checkpoint.json")).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    v["t"] = serde_json::json!(999.0);
+    v["t"] = serde_json::json!(0.001);
     std::fs::write(dir.join("t.json"), v.to_string()).unwrap();
     let t = dir.join("t.json").display().to_string();
     let out = isph_run(&case, &dir, &["resolution.n=10"], &["--restart", &t]);
-    assert_rejected(&out, &["--restart", "has t = 999 at step 2"]);
+    assert_rejected(&out, &["--restart", "has t = 0.001 at step 2"]);
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
     v["pos"][0] = serde_json::json!([100.0, 100.0]);
     std::fs::write(dir.join("pos.json"), v.to_string()).unwrap();
@@ -277,4 +277,64 @@ fn a_checkpoint_of_another_resolution_is_rejected() {
         &isph(&["run", &case, "--out", &d, "--restart", &junk]),
         &["--restart", "not a checkpoint"],
     );
+}
+
+/// `checkpoint.json` of the run in `dir` with `edit` applied, written as `name` there.
+fn tampered(dir: &Path, name: &str, edit: impl Fn(&mut serde_json::Value)) -> String {
+    let text = std::fs::read_to_string(dir.join("checkpoint.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    edit(&mut v);
+    let path = dir.join(name);
+    std::fs::write(&path, v.to_string()).unwrap();
+    path.display().to_string()
+}
+
+/// An adaptive case's checkpoint with an impossible `t` or `step` is refused (`t = 1e300` and
+/// `step = 1e15` exited 0 at once, `t = -1000` ran on); a particle inside the inner cylinder of
+/// Taylor–Couette is refused (it was accepted, the run failing later with exit 1); a restart
+/// with another `particles.sort_interval` is refused (it was accepted and gave other results).
+#[test]
+fn impossible_times_particles_in_walls_and_another_sort_interval_are_refused() {
+    let wave = case_path("cases/standing_wave.toml").display().to_string();
+    let dir = scratch("restart-adaptive");
+    let sets = ["resolution.n=10", "time.t_end=0.2"];
+    assert!(isph_run(&wave, &dir, &sets, &[]).status.success());
+    let cases: [(&str, serde_json::Value, &str); 4] = [
+        ("t", 1e300.into(), "past the case's time.t_end = 0.2"),
+        ("t", (-1000.0).into(), "has t = -1000"),
+        (
+            "step",
+            1_000_000_000_000_000u64.into(),
+            "past the limit of 1e7 steps",
+        ),
+        ("last_dt", 1e9.into(), "has a last step of 1000000000"),
+    ];
+    for (k, (key, value, needle)) in cases.into_iter().enumerate() {
+        let cp = tampered(&dir, &format!("{k}.json"), |v| v[key] = value.clone());
+        let out = isph_run(&wave, &dir, &sets, &["--restart", &cp]);
+        assert_rejected(&out, &["--restart", needle]);
+    }
+    let tc = case_path("cases/taylor_couette.toml").display().to_string();
+    let dir = scratch("restart-cylinder");
+    let sets = ["resolution.n=10", "time.t_end=0.05"];
+    assert!(isph_run(&tc, &dir, &sets, &[]).status.success());
+    let cp = tampered(&dir, "in.json", |v| {
+        v["pos"][0] = serde_json::json!([0.1, 0.2])
+    });
+    let out = isph_run(&tc, &dir, &sets, &["--restart", &cp]);
+    let needle = "particle 0 at [0.1, 0.2] is inside the solid behind wall `inner cylinder`";
+    assert_rejected(&out, &["--restart", needle]);
+    let cp = dir.join("checkpoint.json").display().to_string();
+    let sort = [
+        "resolution.n=10",
+        "time.t_end=0.1",
+        "particles.sort_interval=5",
+    ];
+    let out = isph_run(&tc, &dir, &sort, &["--restart", &cp]);
+    let needle = "particles.sort_interval = 20 in the checkpoint, 5 in the case";
+    assert_rejected(&out, &["--restart", needle]);
+    let same = ["resolution.n=10", "time.t_end=0.1"];
+    assert!(isph_run(&tc, &dir, &same, &["--restart", &cp])
+        .status
+        .success());
 }
