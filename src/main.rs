@@ -329,6 +329,7 @@ fn bench(
         .into());
     }
     isph::case::settings::CaseSettings::load(case, &[])?;
+    check_resolutions(case, n, &ns)?;
     let _lock = isph::io::run_folder::RunFolder::lock(out)?;
     let exe = std::env::current_exe().context("locating the isph executable")?;
     let mut rows = Vec::new();
@@ -366,6 +367,30 @@ fn bench(
     isph::io::output::write_atomic(&out.join("bench.md"), text.as_bytes())?;
     let json = serde_json::to_string_pretty(&rows)?;
     isph::io::output::write_atomic(&out.join("bench.json"), json.as_bytes())?;
+    Ok(())
+}
+
+/// Every `--n` value is a valid `resolution.n` of `case`; errors name `--n` (not the
+/// `--set resolution.n` each benchmark run is given).
+fn check_resolutions(case: &std::path::Path, text: &str, ns: &[usize]) -> anyhow::Result<()> {
+    for &n in ns {
+        let set = [format!("resolution.n={n}")];
+        if let Err(e) = isph::case::settings::CaseSettings::load(case, &set) {
+            let message = match e {
+                isph::Error::Config {
+                    source_name,
+                    key,
+                    message,
+                } if source_name == "--set" && key == "resolution.n" => message,
+                e => e.to_string(),
+            };
+            return Err(isph::Error::Argument {
+                flag: format!("--n {text}"),
+                message: format!("N = {n}: {message}"),
+            }
+            .into());
+        }
+    }
     Ok(())
 }
 

@@ -320,10 +320,15 @@ fn bench_and_matrices_flags_are_checked() {
     let dir = scratch("bench-flags");
     let out = dir.display().to_string();
     let poiseuille = case_path("cases/poiseuille.toml").display().to_string();
-    let bad: [(Vec<&str>, &[&str]); 4] = [
+    let bad: [(Vec<&str>, &[&str]); 5] = [
         (
             vec!["bench", "--out", &out, "--preconditioners", "jacobi"],
             &["--preconditioners", "jacobi"],
+        ),
+        // named as the flag given, not as the `--set resolution.n` of each benchmark run
+        (
+            vec!["bench", "--out", &out, "--n", "0"],
+            &["argument `--n 0`: N = 0: must be at least 2"],
         ),
         (
             vec!["bench", "--out", &out, "--n", "448,142"],
@@ -336,7 +341,9 @@ fn bench_and_matrices_flags_are_checked() {
         ),
     ];
     for (args, needles) in bad {
-        assert_rejected(&isph(&args), needles);
+        let out = isph(&args);
+        assert_rejected(&out, needles);
+        assert!(!String::from_utf8_lossy(&out.stderr).contains("--set"));
     }
 }
 
