@@ -4,7 +4,9 @@ use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::Path;
 
-/// Writes `contents` to `path` atomically (temporary file in the same folder, then rename).
+/// Writes `contents` to `path` atomically (temporary file in the same folder, then rename). The
+/// temporary is created new (never through a link planted under its name) and removed again
+/// when any step fails (a full disk, a folder in the way of `path`).
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     let io = |e| Error::Io {
         path: path.to_path_buf(),
@@ -15,11 +17,23 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     let seq = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
     let tmp = path.with_file_name(format!(".{name}.{}.{seq}.tmp", std::process::id()));
-    let mut f = std::fs::File::create(&tmp).map_err(io)?;
-    f.write_all(contents).map_err(io)?;
-    f.sync_all().map_err(io)?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(io)
+    // debris of an earlier process with our pid (a link is removed, not followed)
+    let _ = std::fs::remove_file(&tmp);
+    let written = write_new(&tmp, contents).and_then(|()| std::fs::rename(&tmp, path));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written.map_err(io)
+}
+
+/// `contents` into a file `path` that does not exist yet, synced to disk.
+fn write_new(path: &Path, contents: &[u8]) -> std::io::Result<()> {
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(path)?;
+    f.write_all(contents)?;
+    f.sync_all()
 }
 
 /// Creates the output folder.
@@ -58,6 +72,20 @@ mod tests {
         write_atomic(&p, b"two").unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"two");
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A folder in the way of the file: the write fails, naming the file, and leaves no
+    /// temporary behind (it did).
+    #[test]
+    fn a_failed_write_leaves_no_temporary() {
+        let dir = std::env::temp_dir().join(format!("isph-out-fail-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        create_dir(&dir.join("summary.json")).unwrap();
+        let err = write_atomic(&dir.join("summary.json"), b"{}").unwrap_err();
+        assert!(err.to_string().contains("summary.json"), "{err}");
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(left.len(), 1, "{left:?}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

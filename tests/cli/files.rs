@@ -237,3 +237,26 @@ fn validate_dam_break_fails_on_nan_and_refuses_a_cut_file() {
     ]);
     assert_fails(&out, 2, &["steps.csv", "truncated"]);
 }
+
+/// A folder in the way of `summary.json`: the run fails naming the file and leaves no
+/// temporary file behind (its `.tmp` stayed).
+#[test]
+fn a_folder_in_the_way_of_an_output_leaves_no_temporary() {
+    let couette = case_path("cases/couette.toml").display().to_string();
+    let dir = scratch("in-the-way");
+    let d = dir.display().to_string();
+    std::fs::create_dir_all(dir.join("summary.json")).unwrap();
+    let out = isph(&["run", &couette, "--out", &d, "--set", "time.t_end=1e-2"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("summary.json") && !err.contains("panicked"),
+        "{err}"
+    );
+    let tmp: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|f| f.ends_with(".tmp"))
+        .collect();
+    assert!(tmp.is_empty(), "{tmp:?}");
+}
