@@ -255,8 +255,8 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
                 .with_context(|| format!("running {}", case.display()))?;
             let (vel, pres) = (s.velocity_error, s.pressure_error);
             stdout.line(format_args!(
-                "{}: {} {} N={} k={} particles={} steps={} velocity_rms={:.3e} (relative {:.3e}) \
-                 pressure_rms={:.3e} max|div u|={:.1e} cg(visc/pres)={:.1}/{:.1} outer={:.2} \
+                "{}: {} {} N={} k={} particles={} steps={} velocity_rms={} (relative {}) \
+                 pressure_rms={} max|div u|={:.1e} cg(visc/pres)={:.1}/{:.1} outer={:.2} \
                  wall={:.2}s -> {}",
                 s.case,
                 format!("{:?}", s.scheme).to_lowercase(),
@@ -265,9 +265,9 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
                 s.k,
                 s.n_particles,
                 s.n_steps,
-                vel.map_or(f64::NAN, |e| e.rms),
-                vel.and_then(|e| e.rms_relative).unwrap_or(f64::NAN),
-                pres.map_or(f64::NAN, |e| e.rms),
+                sci(vel.map(|e| e.rms)),
+                sci(vel.and_then(|e| e.rms_relative)),
+                sci(pres.map(|e| e.rms)),
                 s.max_divergence,
                 s.mean_cg_iterations_viscous,
                 s.mean_cg_iterations_pressure,
@@ -445,6 +445,15 @@ fn matrices(
     let json = serde_json::to_string_pretty(&report)?;
     isph::io::output::write_atomic(&out.join("solves.json"), json.as_bytes())?;
     Ok(())
+}
+
+/// A number on the console (`1.234e-5`); a missing one is `n/a` (an empty field in CSV files,
+/// `null` in JSON).
+fn sci(x: Option<f64>) -> String {
+    match x {
+        Some(v) if v.is_finite() => format!("{v:.3e}"),
+        _ => "n/a".into(),
+    }
 }
 
 /// A run's name in the validation tables and plots: its folder's name.

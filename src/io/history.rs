@@ -21,6 +21,16 @@ pub const STEPS: (&str, &str) = (
      potential_energy",
 );
 
+/// A number of an output CSV (9 significant digits after the point); a missing value, or one
+/// that is not finite, is an empty field (the convention of every CSV a run writes; JSON has
+/// `null`, the console `n/a`).
+pub fn csv_field(x: Option<f64>) -> String {
+    match x {
+        Some(v) if v.is_finite() => format!("{v:.9e}"),
+        _ => String::new(),
+    }
+}
+
 /// The rows of the CSV in `path` (header skipped) whose first column, a step, is at most `step`,
 /// with that step; none if there is no such file. A restarted run continues its tables from
 /// them.
@@ -70,18 +80,33 @@ impl StepTable {
         Self { header, rows }
     }
 
-    /// Adds the errors of step `step` at time `t`.
+    /// Adds the errors of step `step` at time `t`; a missing value (no exact pressure, a zero
+    /// exact velocity for the relative error) is an empty field.
     pub fn push_errors(&mut self, step: usize, t: f64, e: &FieldErrors, max_divergence: f64) {
         let v = &e.velocity;
-        let (prms, pmax) = e.pressure.map_or((f64::NAN, f64::NAN), |p| (p.rms, p.max));
-        let rel = v.rms_relative.unwrap_or(f64::NAN);
-        self.push(step, &[t, v.rms, rel, v.max, prms, pmax, max_divergence]);
+        let (prms, pmax) = (e.pressure.map(|p| p.rms), e.pressure.map(|p| p.max));
+        let row = [
+            Some(t),
+            Some(v.rms),
+            v.rms_relative,
+            Some(v.max),
+            prms,
+            pmax,
+            Some(max_divergence),
+        ];
+        self.push_fields(step, &row);
     }
 
     /// Adds the row of step `step`.
     pub fn push(&mut self, step: usize, nums: &[f64]) {
+        let fields: Vec<Option<f64>> = nums.iter().map(|&x| Some(x)).collect();
+        self.push_fields(step, &fields);
+    }
+
+    /// Adds the row of step `step`, `None` as an empty field.
+    pub fn push_fields(&mut self, step: usize, fields: &[Option<f64>]) {
         let line = std::iter::once(step.to_string())
-            .chain(nums.iter().map(|x| format!("{x:.9e}")))
+            .chain(fields.iter().map(|&x| csv_field(x)))
             .collect::<Vec<_>>()
             .join(",");
         self.rows.push((step, line));
@@ -165,6 +190,28 @@ mod tests {
         let t = read_table(&p);
         let _ = std::fs::remove_file(&p);
         t
+    }
+
+    /// Missing errors (no exact pressure, no relative error) are empty fields, not `NaN`.
+    #[test]
+    fn missing_errors_are_empty_fields() {
+        let e = FieldErrors {
+            velocity: crate::flows::metrics::VelocityError {
+                rms: 0.5,
+                rms_relative: None,
+                max: 1.0,
+            },
+            rms_ux: 0.5,
+            max_ux: 1.0,
+            max_abs_uy: 0.0,
+            pressure: None,
+        };
+        let mut t = StepTable::new(ERRORS.1);
+        t.push_errors(3, 0.25, &e, 2.0);
+        assert_eq!(
+            t.rows[0].1,
+            "3,2.500000000e-1,5.000000000e-1,,1.000000000e0,,,2.000000000e0"
+        );
     }
 
     #[test]

@@ -5,6 +5,7 @@
 pub use crate::case::probes_reader::Probe;
 use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
+use crate::io::history::csv_field;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::sampling::{around, fit};
 
@@ -33,7 +34,7 @@ pub fn sample(
         .collect()
 }
 
-/// CSV rows of one sampling.
+/// CSV rows of one sampling; a value the fit could not give (NaN) is an empty field.
 pub fn probe_rows(step: usize, t: f64, probe: &Probe, values: &[[f64; 3]]) -> String {
     probe
         .points
@@ -41,10 +42,8 @@ pub fn probe_rows(step: usize, t: f64, probe: &Probe, values: &[[f64; 3]]) -> St
         .zip(values)
         .enumerate()
         .map(|(k, (z, v))| {
-            format!(
-                "{step},{t:.9e},{k},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}\n",
-                z.x, z.y, v[0], v[1], v[2]
-            )
+            let [u, v, p] = v.map(|x| csv_field(Some(x)));
+            format!("{step},{t:.9e},{k},{:.9e},{:.9e},{u},{v},{p}\n", z.x, z.y)
         })
         .collect()
 }

@@ -260,3 +260,27 @@ fn a_folder_in_the_way_of_an_output_leaves_no_temporary() {
         .collect();
     assert!(tmp.is_empty(), "{tmp:?}");
 }
+
+/// One convention for a missing value: `n/a` on the console (it printed `NaN`), `null` in
+/// summary.json, an empty field in CSV files (the cavity has no exact solution).
+#[test]
+fn a_missing_value_is_n_a_on_the_console_and_null_in_json() {
+    let cavity = case_path("cases/cavity.toml").display().to_string();
+    let dir = scratch("missing");
+    let d = dir.display().to_string();
+    let sets = ["--set", "resolution.n=10", "--set", "time.t_end=0.1"];
+    let out = isph(&[&["run", &cavity, "--out", &d][..], &sets[..]].concat());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("velocity_rms=n/a (relative n/a) pressure_rms=n/a"),
+        "{text}"
+    );
+    assert!(!text.contains("NaN"), "{text}");
+    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    assert!(summary.contains("\"velocity_error\": null") && !summary.contains("NaN"));
+}
