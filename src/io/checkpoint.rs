@@ -54,11 +54,24 @@ pub struct Checkpoint {
     /// first step.
     #[serde(default)]
     pub last_dt: f64,
+    /// `(t, kinetic energy)` over the last unit of time (`time.steady_tolerance` compares the
+    /// energy with its value one time unit back): a restart finds a steady state at the step
+    /// the uninterrupted run does. Absent in older checkpoints: the history starts afresh.
+    #[serde(default)]
+    pub energy: Vec<[f64; 2]>,
 }
 
 impl Checkpoint {
-    /// The state of `solver`.
-    pub fn of(cfg: &CaseSettings, solver: &Simulation, totals: &StepStats) -> Self {
+    /// The state of `solver`, with the energy history `energy` (`(t, KE)`, oldest first) from
+    /// its last entry at least `window` before the end on.
+    pub fn of(
+        cfg: &CaseSettings,
+        solver: &Simulation,
+        totals: &StepStats,
+        (energy, window): (&[(f64, f64)], f64),
+    ) -> Self {
+        let t = energy.last().map_or(0.0, |e| e.0);
+        let from = energy.iter().rposition(|e| t - e.0 >= window).unwrap_or(0);
         let p = &solver.particles;
         Self {
             format: FORMAT.into(),
@@ -75,6 +88,7 @@ impl Checkpoint {
             advection: p.advection.clone(),
             transport: p.transport.clone(),
             last_dt: solver.last_dt,
+            energy: energy[from..].iter().map(|&(t, e)| [t, e]).collect(),
         }
     }
 
@@ -205,6 +219,7 @@ impl Checkpoint {
         let fields = self.pos.iter().chain(&self.vel).chain(&self.advection);
         let fields = fields.chain(&self.transport);
         let fields = fields.flatten();
+        let fields = fields.chain(self.energy.iter().flatten());
         let scalars = self.pressure.iter().chain(&self.phi);
         if !fields.chain(scalars).all(|v| v.is_finite()) {
             return Err(bad("holds a value that is not finite".into()));

@@ -87,7 +87,7 @@ fn check_speed(solver: &Simulation, limit: f64) -> Result<()> {
 
 /// The time over which the kinetic energy must change by less than `time.steady_tolerance`
 /// per unit time (dimensionless): one step's change can vanish while the energy oscillates.
-const STEADY_WINDOW: f64 = 1.0;
+pub(crate) const STEADY_WINDOW: f64 = 1.0;
 
 /// `|KE(t) - KE(t - window)| / window` from the history `(t, KE)`; infinite before `window`.
 fn energy_rate(history: &[(f64, f64)], window: f64) -> f64 {
@@ -128,8 +128,14 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     }
     let mut solver = Simulation::new(s.model, s.particles);
     let mut total = StepStats::default();
+    let mut energy = Vec::new();
     if let Some(path) = &opts.restart {
-        total = Checkpoint::read(path)?.restore(cfg, &mut solver, path)?;
+        let checkpoint = Checkpoint::read(path)?;
+        energy = checkpoint.energy.iter().map(|e| (e[0], e[1])).collect();
+        total = checkpoint.restore(cfg, &mut solver, path)?;
+    }
+    if energy.last().is_none_or(|e| e.0 != solver.t) {
+        energy = vec![(solver.t, kinetic_energy(&solver))];
     }
     solver.find_surface();
     let first = solver.steps + 1;
@@ -143,13 +149,12 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     // restarted in its own folder, the frame of the checkpoint's step is there already (its
     // surface flags were found on the positions before it): written again it would differ
     if let (Some(w), false) = (writer.as_mut(), in_place) {
-        w.frame(cfg, &solver, &total)?;
+        w.frame(cfg, &solver, &total, &energy)?;
         if let Some(i) = cfg.images_of_particle {
             write_row(&solver, i, &w.dir, w.scales.length)?;
         }
     }
     let bar = opts.progress.then(|| progress_bar(n_steps, first - 1));
-    let mut energy = vec![(solver.t, kinetic_energy(&solver))];
     let mut steady_at = None;
     let mut step_seconds = 0.0;
     let mut dt_range = (f64::INFINITY, 0.0f64);
@@ -192,7 +197,7 @@ fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         let last = finished(cfg, &solver, step + 1) || steady_at.is_some();
         let frame = last || (cfg.output_interval > 0 && step.is_multiple_of(cfg.output_interval));
         if let (Some(w), true) = (writer.as_mut(), frame) {
-            w.frame(cfg, &solver, &total)?;
+            w.frame(cfg, &solver, &total, &energy)?;
         }
         if frame {
             // with or without outputs, so a study's run gives what `isph run` writes

@@ -112,6 +112,7 @@ impl Writer {
         cfg: &CaseSettings,
         solver: &Simulation,
         totals: &StepStats,
+        energy: &[(f64, f64)],
     ) -> Result<()> {
         // the particles in output units, copied only when a frame or the surface needs them
         let scaled = (self.series.is_some() || self.surface.is_some())
@@ -142,7 +143,8 @@ impl Writer {
             ));
             write_atomic(&self.dir.join("walls.csv"), csv.as_bytes())?;
         }
-        Checkpoint::of(cfg, solver, totals).write(&self.dir.join("checkpoint.json"))
+        let history = (energy, super::STEADY_WINDOW);
+        Checkpoint::of(cfg, solver, totals, history).write(&self.dir.join("checkpoint.json"))
     }
 
     /// `errors.csv` and `steps.csv` so far.

@@ -204,6 +204,25 @@ fn a_restart_in_place_keeps_every_history_of_walls_probes_and_frames() {
     assert_eq!(walls.lines().count(), 1 + 2 * 7, "{walls}");
 }
 
+/// A steady state is found at the step the uninterrupted run finds it (t = 1, the first step
+/// one time unit from the start): the checkpoint keeps the kinetic energy of the last time unit
+/// (a restart at t = 0.5 started it afresh and ran on to t = 1.5).
+#[test]
+fn a_restart_finds_the_steady_state_where_the_uninterrupted_run_does() {
+    let sets = [
+        "resolution.n=12",
+        "output.interval=8",
+        "time.steady_tolerance=1e3",
+    ];
+    let (full, resumed, checkpoint) = restarted("cases/cavity.toml", "steady", &sets, "0.5", "2.0");
+    assert_eq!(checkpoint["energy"].as_array().map(Vec::len), Some(25));
+    assert_eq!(
+        summary_of(&full)["steady_at"].as_f64().map(f64::round),
+        Some(1.0)
+    );
+    assert_same_outputs(&full, &resumed);
+}
+
 /// A free surface (fixed steps, so that the restart's step is a frame of both runs):
 /// `surface.csv` holds the restart frame once, as the uninterrupted run's.
 #[test]
