@@ -59,23 +59,61 @@ fn how_to_clear(lock: &Path) -> String {
     )
 }
 
-/// Creates `lock` holding our pid without following a link: `create_new` (`O_CREAT | O_EXCL`)
-/// fails on any existing name, a symbolic link included, dangling or not.
+/// Creates `lock` holding our pid, complete from its first moment and without following a
+/// link: the pid goes into a temporary file created new, which is then hard-linked under the
+/// lock's name (`link` fails on any existing name, a symbolic link included, dangling or not).
+/// False when the lock exists.
 fn create_lock(dir: &Path, lock: &Path) -> Result<bool> {
-    let opened = std::fs::OpenOptions::new()
+    let tmp = dir.join(format!("{LOCK}.{}.tmp", std::process::id()));
+    let _ = std::fs::remove_file(&tmp);
+    let written = std::fs::OpenOptions::new()
         .write(true)
         .create_new(true)
-        .open(lock);
-    match opened {
-        Ok(mut f) => {
+        .open(&tmp)
+        .and_then(|mut f| {
             use std::io::Write;
             f.write_all(std::process::id().to_string().as_bytes())
-                .map_err(|e| bad(dir, format!("cannot write the lock file: {e}")))?;
-            Ok(true)
-        }
+        });
+    let linked = written.and_then(|()| std::fs::hard_link(&tmp, lock));
+    let _ = std::fs::remove_file(&tmp);
+    match linked {
+        Ok(()) => Ok(true),
         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
         Err(e) => Err(bad(dir, format!("the output folder is not writable: {e}"))),
     }
+}
+
+/// Refuses an existing lock that is not a plain file (never followed) or whose process is a
+/// live isph run (or one this system cannot check); Ok when it is stale.
+fn check_holder(dir: &Path, lock: &Path) -> Result<()> {
+    let meta = std::fs::symlink_metadata(lock)
+        .map_err(|e| bad(dir, format!("cannot read the lock file {LOCK}: {e}")))?;
+    if !meta.file_type().is_file() {
+        let msg = format!(
+            "the lock file {LOCK} is not a plain file (a symbolic link or a folder; it is not \
+             followed): {}",
+            how_to_clear(lock)
+        );
+        return Err(bad(dir, msg));
+    }
+    let text = std::fs::read_to_string(lock).unwrap_or_default();
+    let Ok(pid) = text.trim().parse::<u32>() else {
+        return Ok(());
+    };
+    let held = match holder(pid) {
+        Holder::Isph => format!("in use by the run with pid {pid}"),
+        Holder::Unknown => format!("locked by pid {pid} (this system cannot tell if it runs)"),
+        Holder::Gone => return Ok(()),
+        Holder::Other(comm) => {
+            tracing::warn!("{LOCK}: pid {pid} is now `{comm}`, not isph: a stale lock");
+            return Ok(());
+        }
+    };
+    if pid == std::process::id() {
+        return Ok(());
+    }
+    let msg = format!("{held} (lock file {LOCK}); {}", how_to_clear(lock));
+    Err(bad(dir, msg))
 }
 
 /// Takes the lock of `dir`, or says who holds it. A lock that is not a plain file (a planted
@@ -87,33 +125,7 @@ fn take_lock(dir: &Path) -> Result<()> {
         if create_lock(dir, &lock)? {
             return Ok(());
         }
-        let meta = std::fs::symlink_metadata(&lock)
-            .map_err(|e| bad(dir, format!("cannot read the lock file {LOCK}: {e}")))?;
-        if !meta.file_type().is_file() {
-            let msg = format!(
-                "the lock file {LOCK} is not a plain file (a symbolic link or a folder; it is \
-                 not followed): {}",
-                how_to_clear(&lock)
-            );
-            return Err(bad(dir, msg));
-        }
-        let text = std::fs::read_to_string(&lock).unwrap_or_default();
-        if let Ok(pid) = text.trim().parse::<u32>() {
-            let held = match holder(pid) {
-                Holder::Isph => Some(format!("in use by the run with pid {pid}")),
-                Holder::Unknown => Some(format!("locked by pid {pid}, which is alive")),
-                Holder::Gone => None,
-                Holder::Other(comm) => {
-                    tracing::warn!("{LOCK}: pid {pid} is now `{comm}`, not isph: a stale lock");
-                    None
-                }
-            };
-            if let Some(held) = held.filter(|_| pid != std::process::id()) {
-                let msg = format!("{held} (lock file {LOCK}); {}", how_to_clear(&lock));
-                return Err(bad(dir, msg));
-            }
-        }
-        // stale: its run is gone (or the file is not ours to read); replace it
+        check_holder(dir, &lock)?;
         let _ = std::fs::remove_file(&lock);
     }
     Err(bad(dir, format!("cannot take the lock file {LOCK}")))
