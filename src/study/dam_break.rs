@@ -101,6 +101,16 @@ pub fn compare(dir: &Path) -> Result<FrontComparison> {
             }
         }
     }
+    if points.is_empty() {
+        return Err(Error::Validation {
+            run: dir.display().to_string(),
+            message: format!(
+                "the run reached T = {t_reached:.3}, before the first measurement (T = {}): \
+                 nothing to compare",
+                T_RANGE.0
+            ),
+        });
+    }
     Ok(FrontComparison {
         front,
         points,

@@ -225,6 +225,20 @@ fn validate_dam_break_fails_on_nan_and_refuses_a_cut_file() {
         &plots,
     ]);
     assert_fails(&out, 1, &["steps.csv", "step 9", "x_max"]);
+    // a run that stopped before the first measurement has nothing to compare (it printed the
+    // header alone, exit 0)
+    let early = dam_break_folder("dam-early", None);
+    let steps = early.join("steps.csv");
+    let text = std::fs::read_to_string(&steps).unwrap();
+    let first: String = text.lines().take(4).map(|l| format!("{l}\n")).collect();
+    std::fs::write(&steps, first).unwrap();
+    let out = isph(&[
+        "validate-dam-break",
+        &early.display().to_string(),
+        "--out",
+        &plots,
+    ]);
+    assert_fails(&out, 1, &["before the first measurement"]);
     let cut = dam_break_folder("dam-cut", None);
     let file = cut.join("steps.csv");
     let text = std::fs::read_to_string(&file).unwrap();
