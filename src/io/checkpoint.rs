@@ -247,8 +247,8 @@ impl Checkpoint {
     /// at most `dt` each (adaptive steps), exactly `t = step dt` (fixed steps), `last_dt` a
     /// step that could have been taken.
     fn check_time(&self, cfg: &CaseSettings) -> std::result::Result<(), String> {
-        let (t, step, dt) = (self.t, self.step, cfg.dt);
-        if !t.is_finite() || t < 0.0 || (step == 0) != (t == 0.0) {
+        let (t, step, dt) = (num(self.t), self.step, cfg.dt);
+        if !self.t.is_finite() || self.t < 0.0 || (step == 0) != (self.t == 0.0) {
             return Err(format!("has t = {t} at step {step}"));
         }
         if cfg.adaptive.is_none() && step > cfg.n_steps() {
@@ -260,25 +260,36 @@ impl Checkpoint {
                 "is at step {step}, past the limit of {MAX_STEPS:.0e} steps"
             ));
         }
-        if t > cfg.t_end * (1.0 + 1e-9) {
+        if self.t > cfg.t_end * (1.0 + 1e-9) {
             let t_end = cfg.t_end;
             return Err(format!("has t = {t}, past the case's time.t_end = {t_end}"));
         }
         // adaptive steps: t is whatever the steps added up to, each at most dt
-        let exact = (t - step as f64 * dt).abs() <= 1e-9 * cfg.t_end;
-        let possible = t <= step as f64 * dt * (1.0 + 1e-9);
-        if !(if cfg.adaptive.is_some() {
+        let exact = (self.t - step as f64 * dt).abs() <= 1e-9 * cfg.t_end;
+        let possible = self.t <= step as f64 * dt * (1.0 + 1e-9);
+        let fits = if cfg.adaptive.is_some() {
             possible
         } else {
             exact
-        }) {
+        };
+        if !fits {
             return Err(format!("has t = {t} at step {step} (dt = {dt})"));
         }
         let last = self.last_dt;
         if !(last.is_finite() && last >= 0.0 && last <= dt * (1.0 + 1e-9)) {
+            let last = num(last);
             return Err(format!("has a last step of {last} (dt = {dt})"));
         }
         Ok(())
+    }
+}
+
+/// A number for a message: plain in [1e-4, 1e6), else in `e` notation (never 300 digits).
+fn num(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e6).contains(&x.abs()) {
+        x.to_string()
+    } else {
+        format!("{x:e}")
     }
 }
 

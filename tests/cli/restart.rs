@@ -319,14 +319,18 @@ fn impossible_times_particles_in_walls_and_another_sort_interval_are_refused() {
     let sets = ["resolution.n=10", "time.t_end=0.2"];
     assert!(isph_run(&wave, &dir, &sets, &[]).status.success());
     let cases: [(&str, serde_json::Value, &str); 4] = [
-        ("t", 1e300.into(), "past the case's time.t_end = 0.2"),
+        (
+            "t",
+            1e300.into(),
+            "has t = 1e300, past the case's time.t_end = 0.2",
+        ),
         ("t", (-1000.0).into(), "has t = -1000"),
         (
             "step",
             1_000_000_000_000_000u64.into(),
             "past the limit of 1e7 steps",
         ),
-        ("last_dt", 1e9.into(), "has a last step of 1000000000"),
+        ("last_dt", 1e9.into(), "has a last step of 1e9"),
     ];
     for (k, (key, value, needle)) in cases.into_iter().enumerate() {
         let cp = tampered(&dir, &format!("{k}.json"), |v| v[key] = value.clone());
