@@ -6,6 +6,7 @@ use crate::case::settings::CaseSettings;
 use crate::error::{Error, Result};
 use crate::geometry::vec2::Vec2;
 use crate::io::output::write_atomic;
+use crate::io::wall_side::NearestMarker;
 use crate::sph::particles::Particles;
 use crate::time::model::StepStats;
 use crate::time::step::Simulation;
@@ -304,15 +305,13 @@ fn in_a_wall(pos: &[[f64; 2]], cfg: &CaseSettings, solver: &Simulation) -> Optio
         true => &solver.model.boundaries[..],
         false => &[],
     };
+    let lookup = NearestMarker::new(markers, &solver.model.domain);
     let beyond = |p: &[f64; 2]| -> Option<String> {
         if let Some(b) = lines.iter().find(|b| b.inside_distance(*p) < -1e-9) {
             return Some(b.name.clone());
         }
         let x = Vec2::from(*p);
-        let nearest = markers.iter().min_by(|a, b| {
-            let (da, db) = ((a.pos - x).norm(), (b.pos - x).norm());
-            da.total_cmp(&db)
-        })?;
+        let nearest = lookup.nearest(x)?;
         let wall = || cfg.flow.walls.get(nearest.wall).map(|w| w.name.clone());
         ((x - nearest.pos).dot(nearest.normal) > 1e-9)
             .then(wall)

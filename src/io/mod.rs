@@ -12,3 +12,4 @@ pub mod run_folder;
 pub mod surface;
 pub mod units;
 pub mod vtk;
+pub mod wall_side;
