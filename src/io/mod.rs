@@ -1,6 +1,7 @@
 //! Files a run writes and reads: atomic writes, ParaView, checkpoints, output units, plots.
 
 pub mod checkpoint;
+pub mod console;
 pub mod history;
 pub mod markers_vtk;
 pub mod matrix_market;
@@ -11,3 +12,4 @@ pub mod run_folder;
 pub mod surface;
 pub mod units;
 pub mod vtk;
+pub mod wall_side;

@@ -7,4 +7,6 @@ mod common;
 mod bad_input;
 mod case_format;
 mod cli;
+mod files;
 mod fuzz;
+mod restart;
