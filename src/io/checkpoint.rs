@@ -6,14 +6,17 @@ use crate::case::settings::CaseSettings;
 use crate::error::{Error, Result};
 use crate::geometry::vec2::Vec2;
 use crate::io::output::write_atomic;
+use crate::io::settings_record::{differences, solution_settings};
 use crate::io::wall_side::NearestMarker;
 use crate::sph::particles::Particles;
 use crate::time::model::StepStats;
 use crate::time::step::Simulation;
-use std::collections::BTreeMap;
 use std::path::Path;
 
-const FORMAT: &str = "isph-checkpoint-2";
+const FORMAT: &str = "isph-checkpoint-3";
+
+/// The format before the settings were recorded as the case's own table.
+const FORMAT_WITH_TEXT_SETTINGS: &str = "isph-checkpoint-2";
 
 /// The state of a run after `step` steps.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -22,8 +25,13 @@ pub struct Checkpoint {
     pub format: String,
     /// Case name, resolution and step of the run that wrote it (checked on restart).
     pub case: String,
-    /// Every setting that affects the solution, by key (checked on restart).
-    pub settings: BTreeMap<String, String>,
+    /// Every setting that affects the solution, as the case file's own table with its defaults
+    /// (`io::settings_record`; checked on restart).
+    pub settings: toml::Table,
+    /// The step `dt` the case derived (fixed steps; 0 for adaptive ones): with `time.cfl` it
+    /// depends on `time.t_end`, which the settings leave out.
+    #[serde(default)]
+    pub dt: f64,
     /// Iteration counts summed over all steps so far (the summary's means continue).
     pub totals: StepStats,
     /// Steps done.
@@ -78,6 +86,7 @@ impl Checkpoint {
             format: FORMAT.into(),
             case: cfg.name.clone(),
             settings: solution_settings(cfg),
+            dt: if cfg.adaptive.is_some() { 0.0 } else { cfg.dt },
             totals: *totals,
             step: solver.steps,
             t: solver.t,
@@ -110,25 +119,22 @@ impl Checkpoint {
             message: m,
         };
         let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+        let format = serde_json::from_str::<serde_json::Value>(&text)
+            .ok()
+            .and_then(|v| v["format"].as_str().map(String::from));
+        if format.as_deref() == Some(FORMAT_WITH_TEXT_SETTINGS) {
+            return Err(bad(format!(
+                "format `{FORMAT_WITH_TEXT_SETTINGS}` records its settings as text (isph before \
+                 0.1 of 2026-12-20) and cannot be checked against the case: run it from the \
+                 start"
+            )));
+        }
         let c: Checkpoint =
             serde_json::from_str(&text).map_err(|e| bad(format!("not a checkpoint: {e}")))?;
         if c.format != FORMAT {
             return Err(bad(format!("format `{}`, expected `{FORMAT}`", c.format)));
         }
         Ok(c)
-    }
-
-    /// The checkpoint's value of setting `key`; for a key that older checkpoints did not store,
-    /// the default of the time (they ran with it unless the case said otherwise).
-    fn setting(&self, key: &str) -> Option<&str> {
-        const ADDED_LATER: [(&str, &str); 2] = [
-            ("particles.sort_interval", "20"),
-            ("solver.reuse_hierarchy", "true"),
-        ];
-        self.settings
-            .get(key)
-            .map(String::as_str)
-            .or_else(|| ADDED_LATER.iter().find(|(k, _)| *k == key).map(|(_, v)| *v))
     }
 
     /// Puts the state into `solver` after checking that it belongs to this case and is a valid
@@ -143,15 +149,14 @@ impl Checkpoint {
             flag: format!("--restart {}", path.display()),
             message: m,
         };
-        let ours = solution_settings(cfg);
-        let differ: Vec<String> = ours
-            .iter()
-            .filter(|(k, v)| self.setting(k) != Some(v.as_str()))
-            .map(|(k, v)| {
-                let theirs = self.setting(k).unwrap_or("(absent)");
-                format!("{k} = {theirs} in the checkpoint, {v} in the case")
-            })
-            .collect();
+        let mut differ = differences(&self.settings, &solution_settings(cfg));
+        let dt = if cfg.adaptive.is_some() { 0.0 } else { cfg.dt };
+        if self.dt != 0.0 && self.dt != dt {
+            differ.push(format!(
+                "the step dt = {:e} in the checkpoint, {dt:e} in the case",
+                self.dt
+            ));
+        }
         if !differ.is_empty() {
             return Err(bad(format!(
                 "written by another case: {}",
@@ -321,64 +326,4 @@ fn in_a_wall(pos: &[[f64; 2]], cfg: &CaseSettings, solver: &Simulation) -> Optio
         .enumerate()
         .find_first(|(_, p)| beyond(p).is_some())
         .and_then(|(i, p)| beyond(p).map(|w| (i, w)))
-}
-
-/// The settings a checkpoint must share with the case it restarts: everything that changes the
-/// solution (output options do not).
-pub fn solution_settings(cfg: &CaseSettings) -> BTreeMap<String, String> {
-    let f = &cfg.flow;
-    let entries = [
-        ("case.name", cfg.name.clone()),
-        (
-            "physics",
-            format!(
-                "rho {:e} eta {:e} length {:e} velocity {:e} gravity {:e}",
-                cfg.rho, cfg.eta, cfg.length, cfg.velocity, cfg.gravity
-            ),
-        ),
-        ("free_surface", format!("{:?}", cfg.free_surface)),
-        ("time.adaptive", format!("{:?}", cfg.adaptive)),
-        ("domain", format!("{:?}", f.domain)),
-        ("fluid", format!("{:?}", f.region)),
-        ("wall", format!("{:?}", f.walls)),
-        ("boundary", format!("{:?}", f.options)),
-        ("initial", format!("{:?}", f.initial)),
-        ("forcing", format!("{:?}", f.forcing)),
-        ("resolution.n", cfg.n.to_string()),
-        ("kernel.k", format!("{:e}", cfg.k)),
-        ("kernel.operators", format!("{:?}", cfg.operators)),
-        ("time.dt", format!("{:e}", cfg.dt)),
-        ("time.scheme", format!("{:?}", cfg.scheme)),
-        (
-            "time.divergence_relaxation",
-            format!("{:?}", cfg.divergence_relaxation),
-        ),
-        ("particles.motion", format!("{:?}", cfg.motion)),
-        (
-            "particles.position_update",
-            format!("{:?}", cfg.position_rule),
-        ),
-        ("particles.shifting", format!("{:?}", cfg.shifting)),
-        // the memory order changes the sums' rounding (~1e-12)
-        ("particles.sort_interval", cfg.sort_interval.to_string()),
-        // a kept hierarchy preconditions differently: another answer within the tolerance
-        ("solver.reuse_hierarchy", cfg.reuse_hierarchy.to_string()),
-        // iteration caps are left out: they decide whether a solve fails, not what it gives,
-        // so a run stopped by one can be restarted with a higher cap
-        (
-            "solver",
-            format!(
-                "tolerance {:e} preconditioner {:?} pressure {:?} position {:e} broyden {:e}",
-                cfg.tolerance,
-                cfg.preconditioner,
-                cfg.pressure_preconditioner,
-                cfg.position_tolerance,
-                cfg.broyden_tolerance,
-            ),
-        ),
-    ];
-    entries
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), v))
-        .collect()
 }

@@ -9,6 +9,7 @@ pub mod output;
 pub mod plot;
 pub mod probes;
 pub mod run_folder;
+pub mod settings_record;
 pub mod surface;
 pub mod units;
 pub mod vtk;

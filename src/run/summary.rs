@@ -150,8 +150,9 @@ pub struct Summary {
     /// Force and torque on each wall piece at the end (walls with markers; dimensionless, units
     /// `eta U` per unit depth for forces, `eta U L` for torques).
     pub wall_loads: Vec<WallLoad>,
-    /// Every setting of the case, by key (those that change the solution and the output ones).
-    pub settings: std::collections::BTreeMap<String, String>,
+    /// Every setting of the case as it ran: the case file's sections and keys with every
+    /// default written in (`CaseSettings::resolved`).
+    pub settings: toml::Table,
 }
 
 /// The summary of a run that did `done` steps in `wall` seconds.
@@ -240,26 +241,6 @@ pub(super) fn summarize(
         } else {
             loads_now(cfg, solver)
         },
-        settings: all_settings(cfg),
+        settings: crate::io::settings_record::all_settings(cfg),
     })
-}
-
-/// The settings recorded in `summary.json`.
-pub(super) fn all_settings(cfg: &CaseSettings) -> std::collections::BTreeMap<String, String> {
-    let mut s = crate::io::checkpoint::solution_settings(cfg);
-    s.insert("time.t_end".into(), format!("{:e}", cfg.t_end));
-    s.insert(
-        "time.steady_tolerance".into(),
-        format!("{:?}", cfg.steady_tolerance),
-    );
-    s.insert("solver.max_speed".into(), format!("{:e}", cfg.max_speed));
-    s.insert("probes".into(), format!("{:?}", cfg.probes));
-    let row = format!("{:?}", cfg.images_of_particle);
-    s.insert("output.images_of_particle".into(), row);
-    s.insert("time.cfl".into(), format!("{:?}", cfg.cfl));
-    s.insert("output.interval".into(), cfg.output_interval.to_string());
-    s.insert("output.vtk".into(), cfg.vtk.to_string());
-    s.insert("output.vtk_format".into(), format!("{:?}", cfg.vtk_format));
-    s.insert("output.units".into(), format!("{:?}", cfg.units));
-    s
 }

@@ -158,15 +158,9 @@ fn scales(dir: &Path) -> Result<(f64, f64)> {
         }
     }
     let c = read("checkpoint.json")?;
-    let n: Option<f64> = c["settings"]["resolution.n"]
-        .as_str()
-        .and_then(|n| n.parse().ok());
-    let physics = c["settings"]["physics"].as_str().unwrap_or_default();
-    let value = |key: &str| -> Option<f64> {
-        let mut words = physics.split_whitespace();
-        words.find(|w| *w == key)?;
-        words.next()?.parse().ok()
-    };
+    let settings = &c["settings"];
+    let n = settings["resolution"]["n"].as_f64();
+    let value = |key: &str| settings["physics"][key].as_f64();
     match (n, value("length"), value("velocity"), value("gravity")) {
         (Some(n), Some(l), Some(u), Some(g)) if g > 0.0 => Ok((1.0 / n, u / (g * l).sqrt())),
         _ => Err(Error::Argument {

@@ -251,7 +251,8 @@ fn a_checkpoint_of_another_resolution_is_rejected() {
     let sets = ["resolution.n=10", "time.t_end=2.5e-4"];
     assert!(isph_run(&case, &dir, &sets, &[]).status.success());
     let cp = dir.join("checkpoint.json").display().to_string();
-    // every setting that changes the solution is checked, naming the key
+    // every setting that changes the solution is checked, naming the key in the case file's
+    // spelling
     for (set, needle) in [
         (
             "resolution.n=12",
@@ -259,11 +260,11 @@ fn a_checkpoint_of_another_resolution_is_rejected() {
         ),
         (
             "time.scheme=pmii",
-            "time.scheme = Pmiii in the checkpoint, Pmii",
+            "time.scheme = \"pmiii\" in the checkpoint, \"pmii\" in the case",
         ),
         (
             "case.name=\"other\"",
-            "case.name = poiseuille in the checkpoint, other",
+            "case.name = \"poiseuille\" in the checkpoint, \"other\" in the case",
         ),
     ] {
         let sets = ["resolution.n=10", set];
@@ -360,4 +361,22 @@ fn impossible_times_particles_in_walls_and_another_sort_interval_are_refused() {
     assert!(isph_run(&tc, &dir, &same, &["--restart", &cp])
         .status
         .success());
+}
+
+/// A checkpoint of the format that recorded its settings as text is refused with what to do.
+#[test]
+fn a_checkpoint_with_settings_as_text_is_refused_clearly() {
+    let case = case_path("cases/poiseuille.toml").display().to_string();
+    let dir = scratch("restart-old-format");
+    let sets = ["resolution.n=10", "time.t_end=2.5e-4"];
+    assert!(isph_run(&case, &dir, &sets, &[]).status.success());
+    let path = dir.join("checkpoint.json");
+    let mut cp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    cp["format"] = "isph-checkpoint-2".into();
+    cp["settings"] = serde_json::json!({ "resolution.n": "10" });
+    std::fs::write(&path, cp.to_string()).unwrap();
+    let cp = path.display().to_string();
+    let out = isph_run(&case, &dir, &sets, &["--restart", &cp]);
+    assert_rejected(&out, &["--restart", "settings as text", "from the start"]);
 }

@@ -1,0 +1,113 @@
+//! The settings a run records: all of them in summary.json, and those that change the solution
+//! in the checkpoint, which a restart compares with its case. Both come from
+//! `CaseSettings::resolved`: the case file's own sections, keys and spelling, with every default
+//! written in (walls as tables, expressions as their source text).
+
+use crate::case::settings::CaseSettings;
+use std::collections::BTreeMap;
+
+/// Keys that do not change the solution: outputs, probes, the end of the run, iteration caps
+/// (they decide whether a solve fails, not what it gives: a run stopped by one can be
+/// restarted with a higher cap) and the thread count.
+const NOT_SOLUTION: [&str; 9] = [
+    "output",
+    "probe",
+    "time.t_end",
+    "time.steady_tolerance",
+    "solver.max_iterations",
+    "solver.max_position_iterations",
+    "solver.broyden_max_iterations",
+    "solver.max_speed",
+    "solver.threads",
+];
+
+/// Every setting of the case as it runs (summary.json's `settings`).
+pub fn all_settings(cfg: &CaseSettings) -> toml::Table {
+    cfg.resolved.clone()
+}
+
+/// The settings a checkpoint must share with the case it restarts.
+pub fn solution_settings(cfg: &CaseSettings) -> toml::Table {
+    let mut table = cfg.resolved.clone();
+    for key in NOT_SOLUTION {
+        match key.split_once('.') {
+            None => {
+                table.remove(key);
+            }
+            Some((section, name)) => {
+                if let Some(toml::Value::Table(t)) = table.get_mut(section) {
+                    t.remove(name);
+                }
+            }
+        }
+    }
+    table
+}
+
+/// `table` as dotted keys (`wall[1].condition`) and their values in TOML syntax.
+pub fn flatten(table: &toml::Table) -> BTreeMap<String, String> {
+    let mut out = BTreeMap::new();
+    for (k, v) in table {
+        flatten_into(k, v, &mut out);
+    }
+    out
+}
+
+fn flatten_into(key: &str, value: &toml::Value, out: &mut BTreeMap<String, String>) {
+    match value {
+        toml::Value::Table(t) => t
+            .iter()
+            .for_each(|(k, v)| flatten_into(&format!("{key}.{k}"), v, out)),
+        toml::Value::Array(a) if a.iter().all(toml::Value::is_table) && !a.is_empty() => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, v)| flatten_into(&format!("{key}[{i}]"), v, out)),
+        v => {
+            out.insert(key.to_string(), v.to_string());
+        }
+    }
+}
+
+/// `key = theirs in the checkpoint, ours in the case` for every key whose values differ.
+pub fn differences(checkpoint: &toml::Table, case: &toml::Table) -> Vec<String> {
+    let (theirs, ours) = (flatten(checkpoint), flatten(case));
+    let keys: std::collections::BTreeSet<&String> = theirs.keys().chain(ours.keys()).collect();
+    keys.into_iter()
+        .filter(|k| theirs.get(*k) != ours.get(*k))
+        .map(|k| {
+            let show = |m: &BTreeMap<String, String>| {
+                m.get(k).cloned().unwrap_or_else(|| "(absent)".into())
+            };
+            format!(
+                "{k} = {} in the checkpoint, {} in the case",
+                show(&theirs),
+                show(&ours)
+            )
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(text: &str) -> toml::Table {
+        text.parse().unwrap()
+    }
+
+    #[test]
+    fn differences_name_dotted_keys_with_both_values() {
+        let a = table("[kernel]\nk = 1.5\n[[wall]]\nname = \"a\"\n[[wall]]\nname = \"b\"\n");
+        let b = table("[kernel]\nk = 2.0\n[[wall]]\nname = \"a\"\n[[wall]]\nname = \"c\"\n");
+        assert_eq!(
+            differences(&a, &b),
+            [
+                "kernel.k = 1.5 in the checkpoint, 2.0 in the case",
+                "wall[1].name = \"b\" in the checkpoint, \"c\" in the case"
+            ]
+        );
+        assert!(differences(&a, &a).is_empty());
+        let c = table("[kernel]\nk = 1.5\n");
+        assert!(differences(&a, &c)[0].contains("in the checkpoint, (absent) in the case"));
+    }
+}
