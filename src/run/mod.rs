@@ -98,28 +98,31 @@ fn energy_rate(history: &[(f64, f64)], window: f64) -> f64 {
     (e - e0).abs() / (t - t0)
 }
 
-/// Runs the case to `t_end` (from `opts.restart` if given).
+/// Runs the case to `t_end` (from `opts.restart` if given), on a pool of `solver.threads`.
 pub fn run(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
-    if cfg.threads == 0 {
-        return run_here(cfg, opts);
+    in_pool(cfg.threads, || run_here(cfg, opts))
+}
+
+/// Calls `f` on a new pool of `threads` threads (0: on the current pool). Call it once, from
+/// outside any parallel loop: a worker of one pool waiting in another's `install` steals work
+/// from its own pool meanwhile, so a pool per job of a parallel loop nests on the stack.
+pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    if threads == 0 {
+        return f();
     }
-    match rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.threads)
-        .build()
-    {
-        Ok(pool) => pool.install(|| run_here(cfg, opts)),
+    match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(pool) => pool.install(f),
         Err(e) => {
             tracing::warn!(
-                "solver.threads = {}: no thread pool ({e}); using the current one",
-                cfg.threads
+                "solver.threads = {threads}: no thread pool ({e}); using the current one"
             );
-            run_here(cfg, opts)
+            f()
         }
     }
 }
 
-/// [`run`] on the current thread pool.
-fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
+/// [`run`] on the current thread pool, whatever `solver.threads` says.
+pub fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let start = Instant::now();
     let s = setup(cfg);
     let exact = s.exact;

@@ -4,7 +4,7 @@
 use crate::case::settings::CaseSettings;
 use crate::case::setup::{setup, Setup};
 use crate::error::{Error, Result};
-use crate::run::{run, RunOptions};
+use crate::run::{in_pool, run_here, RunOptions};
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -263,8 +263,19 @@ fn to_flag(e: Error, job: &Job) -> Error {
 
 /// Runs all prepared jobs in parallel (largest first); `tick` is called after each. A run that
 /// diverges is recorded with NaN errors and its reason, and the study goes on; it fails only
-/// if every run does.
+/// if every run does. `solver.threads` (the same for every job) sizes one pool for the whole
+/// study, and every run's loops share it.
 pub fn run_all(
+    prepared: Vec<(Job, CaseSettings)>,
+    metric: Metric,
+    tick: impl Fn() + Sync + Send,
+) -> Result<Vec<Point>> {
+    let threads = prepared.first().map_or(0, |(_, cfg)| cfg.threads);
+    in_pool(threads, || run_jobs(prepared, metric, tick))
+}
+
+/// [`run_all`] on the current pool.
+fn run_jobs(
     prepared: Vec<(Job, CaseSettings)>,
     metric: Metric,
     tick: impl Fn() + Sync,
@@ -274,7 +285,7 @@ pub fn run_all(
     let results: Vec<(Point, Option<Error>)> = prepared
         .into_par_iter()
         .map(|(job, cfg)| {
-            let result = run(&cfg, &RunOptions::default());
+            let result = run_here(&cfg, &RunOptions::default());
             tick();
             let (dx, h) = (cfg.dx(), cfg.k * cfg.dx());
             let nan = f64::NAN;

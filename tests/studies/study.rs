@@ -141,3 +141,33 @@ fn bad_study_arguments_exit_with_code_2() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
 }
+
+/// `solver.threads` sizes one pool for the whole study: a pool built and entered inside each
+/// job of the study's parallel loop nested once per run and overflowed the stack from about
+/// 16 to 24 runs on (exit 134). 31 runs at N = 10 with one thread.
+#[test]
+fn a_study_with_a_fixed_thread_count_runs_every_job() {
+    let dir = std::env::temp_dir().join(format!("isph-study-threads-{}", std::process::id()));
+    let c = case_path("cases/couette.toml").display().to_string();
+    let d = dir.display().to_string();
+    let out = isph(&[
+        "study",
+        "k-scan",
+        &c,
+        "--k",
+        "1.2:1.8:0.02",
+        "--n",
+        "10",
+        "--out",
+        &d,
+        "--set",
+        "time.t_end=1e-3",
+        "--set",
+        "solver.threads=1",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    let csv = std::fs::read_to_string(dir.join("kscan.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 32);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
