@@ -2,8 +2,13 @@
 //! allocated, so that a run that cannot finish is refused up front with the estimate.
 
 use crate::case::toml_reader::Reader;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::geometry::domain::Domain;
+use std::io::Read;
+use std::path::Path;
+
+/// At most this many bytes in a case file (4 MiB: a wall of 1e5 points takes 2.5 MB).
+pub const MAX_CASE_BYTES: u64 = 4 * 1024 * 1024;
 
 /// At most this many fluid particles.
 pub const MAX_PARTICLES: f64 = 5.0e7;
@@ -56,6 +61,25 @@ pub(crate) fn check_size(root: &Reader, domain: &Domain, n: usize, k: f64) -> Re
         return Err(root.err("resolution.n", msg));
     }
     Ok(())
+}
+
+/// The text of the case file `path`, of at most [`MAX_CASE_BYTES`]: no more than one byte
+/// beyond is read, so `/dev/zero` or a huge file is refused without filling the memory.
+pub fn read_case_file(path: &Path) -> Result<String> {
+    let bad = |message: String| Error::CaseFile {
+        path: path.into(),
+        message,
+    };
+    let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_CASE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| bad(e.to_string()))?;
+    if bytes.len() as u64 > MAX_CASE_BYTES {
+        let mib = MAX_CASE_BYTES / (1024 * 1024);
+        return Err(bad(format!("larger than {mib} MiB: not a case file")));
+    }
+    String::from_utf8(bytes).map_err(|e| bad(format!("not UTF-8 text: {e}")))
 }
 
 /// Refuses more than [`MAX_STEPS`] steps.

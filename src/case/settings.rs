@@ -172,10 +172,7 @@ impl CaseSettings {
     /// Reads `path`, applies `overrides` (`key=value`) and validates.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self> {
         let source = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::CaseFile {
-            path: path.into(),
-            message: e.to_string(),
-        })?;
+        let text = crate::case::limits::read_case_file(path)?;
         Self::parse(&text, &source, overrides)
     }
 

@@ -7,3 +7,4 @@ mod common;
 mod bad_input;
 mod case_format;
 mod cli;
+mod limits;

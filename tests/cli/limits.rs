@@ -1,0 +1,54 @@
+//! Bounded work for every input: what a case file or flag asks for is estimated and refused
+//! (exit code 2, naming the key or flag and the number) before it is allocated or looped over.
+
+use crate::common::case_path;
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+/// `isph ARGS...` with the time it took.
+fn isph(args: &[&str]) -> (Output, Duration) {
+    let start = Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_isph"))
+        .args(args)
+        .output()
+        .expect("binary runs");
+    (out, start.elapsed())
+}
+
+/// Refused with exit code 2 within `seconds`, the message holding every `needle`.
+fn refused(args: &[&str], needles: &[&str], seconds: f64) {
+    let (out, took) = isph(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: `{n}` not in {err}");
+    }
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    assert!(took.as_secs_f64() < seconds, "{args:?}: {took:?}");
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("isph-limits-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `/dev/zero` was read until the memory ran out; a 100 MB file took 27 s to abort. At most
+/// 4 MiB and one byte are read.
+#[test]
+fn endless_and_huge_case_files_are_refused_unread() {
+    refused(
+        &["run", "/dev/zero"],
+        &["/dev/zero", "larger than 4 MiB"],
+        5.0,
+    );
+    let dir = scratch("huge");
+    let big = dir.join("big.toml");
+    let text = std::fs::read_to_string(case_path("cases/couette.toml")).unwrap();
+    let padding = format!("# {}\n", "x".repeat(1 << 20));
+    std::fs::write(&big, text + &padding.repeat(5)).unwrap();
+    let b = big.display().to_string();
+    refused(&["run", &b], &["big.toml", "larger than 4 MiB"], 5.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
