@@ -489,7 +489,7 @@ fn make_output_dir(out: &std::path::Path) -> Result<(), isph::Error> {
 
 fn study(kind: StudyKind, progress: bool) -> anyhow::Result<()> {
     use isph::study::jobs::{
-        parse_k, parse_list, parse_n, prepare, require_metric, run_all, Job, Metric,
+        distinct, parse_k, parse_list, parse_n, prepare, require_metric, run_all, Job, Metric,
     };
     let (name, common, k, n) = match kind {
         StudyKind::KScan { common, k, n } => ("kscan", common, k, n),
@@ -501,14 +501,18 @@ fn study(kind: StudyKind, progress: bool) -> anyhow::Result<()> {
     let base = isph::case::settings::CaseSettings::load(&common.case, &common.set)?;
     let lower = |s: String| s.to_lowercase();
     let schemes: Vec<String> = match &common.scheme {
-        Some(s) => parse_list("--scheme", s)?,
+        Some(s) => {
+            parse_list("--scheme", s).and_then(|v| distinct("--scheme", s, &v).map(|_| v))?
+        }
         None => vec![lower(format!("{:?}", base.scheme))],
     };
     let motions: Vec<String> = match &common.motion {
-        Some(s) => parse_list("--motion", s)?,
+        Some(s) => {
+            parse_list("--motion", s).and_then(|v| distinct("--motion", s, &v).map(|_| v))?
+        }
         None => vec![lower(format!("{:?}", base.motion))],
     };
-    let jobs = Job::grid(&schemes, &motions, &ns, &ks);
+    let jobs = Job::grid(&schemes, &motions, &ns, &ks)?;
     let prepared = prepare(&common.case, &common.set, &jobs)?;
     if let Some((_, cfg)) = prepared.first() {
         require_metric(&common.case, cfg, metric)?;

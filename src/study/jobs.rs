@@ -22,9 +22,25 @@ pub struct Job {
 }
 
 impl Job {
-    /// Every combination of scheme, motion, N and k, in that nesting order.
-    pub fn grid(schemes: &[String], motions: &[String], ns: &[usize], ks: &[f64]) -> Vec<Job> {
-        let mut jobs = Vec::with_capacity(schemes.len() * motions.len() * ns.len() * ks.len());
+    /// Every combination of scheme, motion, N and k, in that nesting order; more than
+    /// [`MAX_RUNS`] are refused before any is built.
+    pub fn grid(
+        schemes: &[String],
+        motions: &[String],
+        ns: &[usize],
+        ks: &[f64],
+    ) -> Result<Vec<Job>> {
+        let count = [schemes.len(), motions.len(), ns.len(), ks.len()]
+            .iter()
+            .map(|&l| l as f64)
+            .product::<f64>();
+        if count > MAX_RUNS as f64 {
+            return Err(Error::Argument {
+                flag: "--k/--n/--scheme/--motion".into(),
+                message: format!("{count:.3e} runs; a study runs at most {MAX_RUNS}"),
+            });
+        }
+        let mut jobs = Vec::with_capacity(count as usize);
         for scheme in schemes {
             for motion in motions {
                 for &n in ns {
@@ -38,7 +54,7 @@ impl Job {
                 }
             }
         }
-        jobs
+        Ok(jobs)
     }
 
     fn label(&self) -> String {
@@ -158,7 +174,25 @@ pub fn parse_k(text: &str) -> Result<Vec<f64>> {
     if let Some(k) = ks.iter().find(|k| k.is_nan() || **k <= 0.0) {
         return Err(bad(format!("k must be positive, got {k}")));
     }
+    distinct("--k", text, &ks)?;
     Ok(ks)
+}
+
+/// Refuses a value given twice for `flag` (two runs that cannot be told apart in the tables).
+pub fn distinct<T: PartialEq + std::fmt::Display>(
+    flag: &str,
+    text: &str,
+    values: &[T],
+) -> Result<()> {
+    for (i, v) in values.iter().enumerate() {
+        if values[..i].contains(v) {
+            return Err(Error::Argument {
+                flag: format!("{flag} {text}"),
+                message: format!("{v} is given twice: each value is one run"),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Parses `--n`: distinct resolutions in increasing order.
@@ -390,9 +424,24 @@ mod tests {
         assert_eq!(ks.len(), 101);
         assert_eq!((ks[0], ks[26], ks[100]), (1.0, 1.52, 3.0));
         assert_eq!(parse_k("1.2,1.52, 2").unwrap(), vec![1.2, 1.52, 2.0]);
-        for bad in ["2:1:0.1", "1:2:0", "1:2", "0:1:0.5", "-1", "a,b", "1.5,"] {
+        let bads = [
+            "2:1:0.1", "1:2:0", "1:2", "0:1:0.5", "-1", "a,b", "1.5,", "1.5,1.5",
+        ];
+        for bad in bads.into_iter().chain(["1:1.000000001:1e-12"]) {
             assert!(matches!(parse_k(bad), Err(Error::Argument { .. })), "{bad}");
         }
+    }
+
+    /// A grid of 8e9 jobs was built before the run count was checked (memory abort).
+    #[test]
+    fn a_grid_beyond_the_run_limit_is_refused_unbuilt() {
+        let many = vec!["pmiii".to_string(); 2000];
+        let ns: Vec<usize> = (1..=2000).collect();
+        let ks = vec![1.5; 2000];
+        let err = Job::grid(&many, &many[..1], &ns, &ks).unwrap_err();
+        assert!(err.to_string().contains("8.000e9 runs"), "{err}");
+        let one = ["pmiii".to_string()];
+        assert_eq!(Job::grid(&one, &one, &[10, 20], &[1.5]).unwrap().len(), 2);
     }
 
     #[test]

@@ -132,6 +132,15 @@ fn bad_study_arguments_exit_with_code_2() {
             "exceeds the periodic length",
         ),
         (vec!["--k", "1.5", "--scheme", "pm4"], "--scheme"),
+        (vec!["--k", "1.5,1.5"], "`--k 1.5,1.5`: 1.5 is given twice"),
+        (
+            vec!["--k", "1.5", "--motion", "frozen,frozen"],
+            "`--motion frozen,frozen`: frozen is given twice",
+        ),
+        (
+            vec!["--k", "1.0:2.999:0.001", "--n", "10,20,40"],
+            "6.000e3 runs; a study runs at most 5000",
+        ),
     ] {
         let mut all = vec!["study", "k-scan", c.as_str()];
         all.extend(args.iter());
