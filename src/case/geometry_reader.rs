@@ -136,6 +136,13 @@ pub(crate) fn read_walls(root: &mut Reader) -> Result<Vec<Wall>> {
     let mut walls = Vec::new();
     for (i, mut sec) in root.sections("wall")?.into_iter().enumerate() {
         let name = sec.string("name")?.unwrap_or_else(|| format!("wall {i}"));
+        if let Some(j) = walls.iter().position(|w: &Wall| w.name == name) {
+            let msg = format!(
+                "`{name}` is also the name of wall[{j}]: the rows of walls.csv could not be told \
+                 apart"
+            );
+            return Err(sec.err("name", msg));
+        }
         let shape = read_wall_shape(&mut sec)?;
         let condition = read_condition(&mut sec)?;
         sec.finish()?;

@@ -16,8 +16,14 @@ pub const MAX_PARTICLES: f64 = 5.0e7;
 pub const MAX_STEPS: f64 = 1.0e7;
 /// Memory a run may plan for (bytes): 20 GiB of the project machine's 24.
 pub const MAX_BYTES: f64 = 20.0 * 1024.0 * 1024.0 * 1024.0;
-/// Below this `k = h/dx` the support `2h` does not reach the nearest neighbours.
-pub const MIN_K: f64 = 0.5;
+/// At least this `k = h/dx`: the support `2h` then holds the 8 lattice neighbours at `dx` and
+/// `sqrt(2) dx`. Below it the error grows fast: Poiseuille at N = 40, t = 0.025 is wrong by
+/// 1.1 % at k = 1.0, 2.0 % at 0.9, 17.5 % at 0.8, and fails at 0.6 (at 0.50000001 the error
+/// was 10 times the solution).
+pub const MIN_K: f64 = 1.0;
+/// At most this `k`: about `pi (2k)^2 = 1257` neighbours per particle, and a smoothing error
+/// `(k dx)^2` that needs 10 times the particles of `k = 1` for the same accuracy.
+pub const MAX_K: f64 = 10.0;
 
 /// Bytes per particle: fields, positions and cells (about 1 KiB), plus per neighbour a pair
 /// (32 B), three matrix entries and their IC(0) factors (about 100 B) and images (about 30 B).
@@ -34,10 +40,11 @@ pub fn particle_bound(domain: &Domain, dx: f64) -> f64 {
 /// Refuses a resolution and kernel that cannot run: `k` too small to hold neighbours, too many
 /// particles, or more memory than the machine has.
 pub(crate) fn check_size(root: &Reader, domain: &Domain, n: usize, k: f64) -> Result<()> {
-    if k <= MIN_K {
+    if !(MIN_K..=MAX_K).contains(&k) {
         let msg = format!(
-            "must exceed {MIN_K} (the support 2h = 2 k dx must reach the nearest neighbours), \
-             got {k:e}"
+            "must be in [{MIN_K}, {MAX_K}] (the support 2h = 2 k dx must hold the nearest 8 \
+             neighbours, and not thousands), got {}",
+            sci(k)
         );
         return Err(root.err("kernel.k", msg));
     }
@@ -52,8 +59,9 @@ pub(crate) fn check_size(root: &Reader, domain: &Domain, n: usize, k: f64) -> Re
     let bytes = particles * bytes_per_particle(k);
     if bytes > MAX_BYTES {
         let msg = format!(
-            "n = {n}, k = {k} need about {:.1} GiB ({particles:.3e} particles with {:.0} \
+            "n = {n}, k = {} need about {:.1} GiB ({particles:.3e} particles with {:.0} \
              neighbours each); at most {:.0} GiB",
+            sci(k),
             bytes / 1024f64.powi(3),
             std::f64::consts::PI * 4.0 * k * k,
             MAX_BYTES / 1024f64.powi(3)
@@ -82,6 +90,22 @@ pub fn read_case_file(path: &Path) -> Result<String> {
     String::from_utf8(bytes).map_err(|e| bad(format!("not UTF-8 text: {e}")))
 }
 
+/// `x` in `%e` style: exactly when that is short (`5.0000001e-1`, `1e300`), else with four
+/// significant digits (`1e-7` for `1.0000000000000001e-7`).
+pub fn sci(x: f64) -> String {
+    let exact = format!("{x:e}");
+    if exact.len() <= 14 {
+        return exact;
+    }
+    let text = format!("{x:.3e}");
+    match text.split_once('e') {
+        Some((m, e)) if m.contains('.') => {
+            format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+        }
+        _ => text,
+    }
+}
+
 /// Refuses more than [`MAX_STEPS`] steps.
 pub(crate) fn check_steps(root: &Reader, key: &str, t_end: f64, dt: f64) -> Result<()> {
     let steps = t_end / dt;
@@ -97,6 +121,17 @@ pub(crate) fn check_steps(root: &Reader, key: &str, t_end: f64, dt: f64) -> Resu
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_print_in_e_style() {
+        assert_eq!(sci(1.0000000000000001e-7), "1e-7");
+        assert_eq!(sci(1.25e-9), "1.25e-9");
+        assert_eq!(sci(1e300), "1e300");
+        assert_eq!(sci(-0.012345), "-1.2345e-2");
+        assert_eq!(sci(-0.01234567891234), "-1.235e-2");
+        assert_eq!(sci(0.50000001), "5.0000001e-1");
+        assert_eq!(sci(f64::INFINITY), "inf");
+    }
 
     #[test]
     fn a_million_particles_fit_and_a_billion_do_not() {

@@ -6,6 +6,7 @@ pub mod flow;
 pub mod geometry_reader;
 pub mod limits;
 pub mod probes_reader;
+pub mod scales;
 pub mod settings;
 pub mod setup;
 pub mod surface_checks;

@@ -294,11 +294,7 @@ fn read_physics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     // with gravity the reference velocity defaults to sqrt(g H) (Froude number 1)
     let default_velocity = (cfg.gravity > 0.0).then(|| (cfg.gravity * cfg.length).sqrt());
     cfg.velocity = phys.f64("velocity", default_velocity, "positive", positive)?;
-    let re = cfg.re();
-    if !(re.is_finite() && re > 0.0) {
-        let msg = format!("Re = rho U L / eta = {re} is not a positive finite number");
-        return Err(phys.err("eta", msg));
-    }
+    crate::case::scales::check_physics(&phys, cfg)?;
     phys.finish()
 }
 
