@@ -10,6 +10,7 @@
 //! Markers are grouped into faces (see [`Marker::face`]): near a corner a particle needs one
 //! image per face (across each wall and across the corner), as mirror images give it.
 
+use crate::boundary::wall_checks::PointGrid;
 use crate::geometry::domain::Domain;
 use crate::geometry::region::Region;
 use crate::geometry::vec2::Vec2;
@@ -328,15 +329,19 @@ fn join_ends(
     let mut used = vec![false; ends.len()];
     // which joint marker each end ended up on, for the chords of one-interval pieces
     let mut end_marker = vec![u32::MAX; ends.len()];
+    let positions: Vec<Vec2> = ends.iter().map(|e| e.marker.pos).collect();
+    let grid = PointGrid::new(&positions, domain, tol);
     for a in 0..ends.len() {
         if used[a] {
             continue;
         }
-        let group: Vec<usize> = (a..ends.len())
+        let near = grid.near(ends[a].marker.pos.to_array(), domain);
+        let group: Vec<usize> = near
+            .into_iter()
             .filter(|&b| {
                 let d =
                     domain.min_image(ends[a].marker.pos.to_array(), ends[b].marker.pos.to_array());
-                !used[b] && Vec2::from(d).norm() <= tol
+                b >= a && !used[b] && Vec2::from(d).norm() <= tol
             })
             .collect();
         group.iter().for_each(|&g| used[g] = true);

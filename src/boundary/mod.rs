@@ -5,3 +5,4 @@ pub mod conditions;
 pub mod images;
 pub mod markers;
 pub mod tangents;
+pub mod wall_checks;

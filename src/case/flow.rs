@@ -79,6 +79,7 @@ impl Default for Domain {
 /// Checks the flow on the lattice of spacing `dx` with kernel support `support`, and derives
 /// the boundaries. Errors name the key (`fluid[i]`, `wall[i]`, `initial.u`, ...).
 pub(crate) fn check(root: &Reader, flow: &mut FlowSpec, dx: f64, support: f64) -> Result<()> {
+    crate::case::wall_limits::check_box(root, &flow.walls, &flow.domain, support)?;
     let nodes = flow.region.fill(&flow.domain, dx);
     check_parts(root, &flow.region, &flow.domain, dx, &nodes)?;
     if flow.options.tangents {

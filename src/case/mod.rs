@@ -12,3 +12,4 @@ pub mod setup;
 pub mod surface_checks;
 pub mod tangent_walls;
 pub mod toml_reader;
+pub mod wall_limits;

@@ -3,7 +3,8 @@
 
 use crate::boundary::conditions::Boundary;
 use crate::boundary::markers::{place, MarkerSet};
-use crate::boundary::tangents::{marker_lines, segments_cross, TangentWalls, Weighting};
+use crate::boundary::tangents::{marker_lines, TangentWalls, Weighting};
+use crate::boundary::wall_checks::first_crossing;
 use crate::case::toml_reader::Reader;
 use crate::error::Result;
 use crate::geometry::domain::Domain;
@@ -36,6 +37,7 @@ pub(crate) fn tangent_walls(
     for (i, wall) in walls.iter().enumerate() {
         check_condition(root, i, wall)?;
     }
+    crate::case::wall_limits::check_markers(root, walls, spacing_dx, dx)?;
     let markers = place(walls, region, domain, spacing).map_err(|e| {
         let msg = format!("(`{}`) {}", walls[e.wall].name, e.message);
         root.err(&format!("wall[{}]", e.wall), msg)
@@ -90,7 +92,7 @@ fn check_condition(root: &Reader, i: usize, wall: &Wall) -> Result<()> {
     Ok(())
 }
 
-/// No chord of one wall crosses a chord of another.
+/// No chord of one wall crosses a chord of another (nor of itself).
 fn check_crossings(
     root: &Reader,
     walls: &[Wall],
@@ -98,22 +100,21 @@ fn check_crossings(
     domain: &Domain,
 ) -> Result<()> {
     let m = &markers.markers;
-    let seg = |c: &[u32; 2]| markers.chord_ends(c, domain);
-    for (a, ca) in markers.chords.iter().enumerate() {
-        let (p, q) = seg(ca);
-        for cb in &markers.chords[a + 1..] {
-            let (r, s) = seg(cb);
-            let (wa, wb) = (m[ca[0] as usize].wall, m[cb[0] as usize].wall);
-            if segments_cross(p, q, r, s) {
-                let msg = format!(
-                    "(`{}`) crosses wall[{wb}] (`{}`) near {:?}",
-                    walls[wa].name,
-                    walls[wb].name,
-                    p.to_array()
-                );
-                return Err(root.err(&format!("wall[{wa}]"), msg));
-            }
-        }
+    let chords: Vec<(Vec2, Vec2)> = markers
+        .chords
+        .iter()
+        .map(|c| markers.chord_ends(c, domain))
+        .collect();
+    if let Some((a, b)) = first_crossing(&chords) {
+        let (ca, cb) = (markers.chords[a], markers.chords[b]);
+        let (wa, wb) = (m[ca[0] as usize].wall, m[cb[0] as usize].wall);
+        let msg = format!(
+            "(`{}`) crosses wall[{wb}] (`{}`) near {:?}",
+            walls[wa].name,
+            walls[wb].name,
+            chords[a].0.to_array()
+        );
+        return Err(root.err(&format!("wall[{wa}]"), msg));
     }
     Ok(())
 }

@@ -75,6 +75,34 @@ impl SegmentTree {
         best
     }
 
+    /// Calls `f` on every segment whose bounding box meets the box `[lo, hi]`.
+    pub fn for_each_overlapping(&self, lo: Vec2, hi: Vec2, mut f: impl FnMut(&Segment)) {
+        let mut stack = if self.nodes.is_empty() {
+            vec![]
+        } else {
+            vec![0]
+        };
+        while let Some(k) = stack.pop() {
+            let node = &self.nodes[k];
+            let apart =
+                node.lo.x > hi.x || node.hi.x < lo.x || node.lo.y > hi.y || node.hi.y < lo.y;
+            if apart {
+                continue;
+            }
+            match node.children {
+                Some(children) => stack.extend(children),
+                None => {
+                    for s in &self.segments[node.start..node.end] {
+                        let (slo, shi) = bounds(std::slice::from_ref(s));
+                        if slo.x <= hi.x && shi.x >= lo.x && slo.y <= hi.y && shi.y >= lo.y {
+                            f(s);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     fn visit(&self, k: usize, p: Vec2, accept: &impl Fn(usize) -> bool, best: &mut f64) {
         let node = &self.nodes[k];
         if box_distance(p, node.lo, node.hi) >= *best {
@@ -160,5 +188,24 @@ mod tests {
             }
         }
         assert_eq!(tree.nearest(Vec2::default(), |t| t == 7), f64::MAX);
+        // the boxes meeting a query box, against the scan
+        for q in 0..50 {
+            let c = Vec2::new((q as f64 * 0.37).sin(), (q as f64 * 0.91).cos() * 0.5);
+            let (lo, hi) = (c - Vec2::new(0.1, 0.05), c + Vec2::new(0.1, 0.05));
+            let mut found = Vec::new();
+            tree.for_each_overlapping(lo, hi, |s| found.push(s.a.x.to_bits()));
+            let meets = |s: &&Segment| {
+                let (a, b) = bounds(std::slice::from_ref(*s));
+                a.x <= hi.x && b.x >= lo.x && a.y <= hi.y && b.y >= lo.y
+            };
+            let mut brute: Vec<u64> = segments
+                .iter()
+                .filter(meets)
+                .map(|s| s.a.x.to_bits())
+                .collect();
+            found.sort_unstable();
+            brute.sort_unstable();
+            assert_eq!(found, brute, "box {q}");
+        }
     }
 }

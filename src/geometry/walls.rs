@@ -102,6 +102,37 @@ impl WallShape {
         }
     }
 
+    /// The bounding box `(lo, hi)` of the outline.
+    pub fn bounds(&self) -> (Vec2, Vec2) {
+        use crate::geometry::shapes::bounds_of;
+        match self {
+            WallShape::Segment { from, to } => bounds_of(&[*from, *to]),
+            WallShape::Polyline { points, .. } => bounds_of(points),
+            WallShape::Circle { centre, radius } => {
+                let r = Vec2::new(*radius, *radius);
+                (*centre - r, *centre + r)
+            }
+            WallShape::Arc {
+                centre,
+                radius,
+                from,
+                to,
+            } => {
+                let at = |a: f64| *centre + Vec2::new(a.cos(), a.sin()) * *radius;
+                // the ends and the axis points the arc passes (at most four: `to - from` is
+                // at most a turn)
+                let quarter = std::f64::consts::FRAC_PI_2;
+                let first = (from / quarter).ceil();
+                let axis = (0..5)
+                    .map(|i| (first + i as f64) * quarter)
+                    .filter(|a| a < to)
+                    .map(at);
+                let points: Vec<Vec2> = [at(*from), at(*to)].into_iter().chain(axis).collect();
+                bounds_of(&points)
+            }
+        }
+    }
+
     /// Length of the outline.
     pub fn length(&self) -> f64 {
         match self {
@@ -122,6 +153,36 @@ impl WallShape {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bounds_of_arcs_hold_the_axis_points_they_pass() {
+        let pi = std::f64::consts::PI;
+        let arc = |from: f64, to: f64| WallShape::Arc {
+            centre: Vec2::new(1.0, 2.0),
+            radius: 2.0,
+            from,
+            to,
+        };
+        let close = |(lo, hi): (Vec2, Vec2), want: [f64; 4]| {
+            let got = [lo.x, lo.y, hi.x, hi.y];
+            assert!(
+                got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-12),
+                "{got:?}"
+            );
+        };
+        close(arc(0.0, 0.5 * pi).bounds(), [1.0, 2.0, 3.0, 4.0]);
+        close(
+            arc(-0.25 * pi, 0.25 * pi).bounds(),
+            [1.0 + 2f64.sqrt(), 2.0 - 2f64.sqrt(), 3.0, 2.0 + 2f64.sqrt()],
+        );
+        close(arc(0.1, 0.1 + 2.0 * pi).bounds(), [-1.0, 0.0, 3.0, 4.0]);
+        // angles where a quarter turn is below their resolution: no endless loop, a box
+        // within the circle's
+        let (lo, hi) = arc(-1e300, -1e300 + 1.0).bounds();
+        assert!(
+            lo.x >= -1.0 - 1e-12 && lo.y >= -1e-12 && hi.x <= 3.0 + 1e-12 && hi.y <= 4.0 + 1e-12
+        );
+    }
 
     #[test]
     fn closed_polyline_has_a_closing_segment_and_a_spinning_wall_moves_tangentially() {
