@@ -52,3 +52,27 @@ fn endless_and_huge_case_files_are_refused_unread() {
     refused(&["run", &b], &["big.toml", "larger than 4 MiB"], 5.0);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The markers of a wall are counted from its length before one is placed: a zigzag of 4e4
+/// edges across the box at N = 100 would take 4e6 of them.
+#[test]
+fn too_many_markers_are_refused_before_placing() {
+    let dir = scratch("markers");
+    let text = std::fs::read_to_string(case_path("cases/couette.toml")).unwrap();
+    let zigzag: Vec<String> = (0..40_001)
+        .map(|i| format!("[{}, {}]", i % 2, 0.25 + 0.5 * (i % 2) as f64))
+        .collect();
+    let wall = format!(
+        "[[wall]]\nname = \"zigzag\"\nshape = \"polyline\"\npoints = [{}]\ncondition = \"no_slip\"\n\n[exact]",
+        zigzag.join(", ")
+    );
+    let case = dir.join("zigzag.toml");
+    std::fs::write(&case, text.replace("[exact]", &wall)).unwrap();
+    let c = case.display().to_string();
+    let needles = [
+        "key `boundary.marker_spacing`",
+        "4.520202e6 markers on the walls; at most 4e6",
+    ];
+    refused(&["run", &c, "--set", "resolution.n=100"], &needles, 10.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
