@@ -98,6 +98,21 @@ pub enum Error {
         /// The first offending particle.
         particle: usize,
     },
+    /// The adaptive step fell below what the time `t` resolves: the run would not advance.
+    #[error(
+        "step {step}: the adaptive step dt = {dt:.3e} at t = {t:.6e} is below the resolution \
+         of t ({resolution:.3e}): the run cannot reach t_end"
+    )]
+    StepTooSmall {
+        /// The time step (1-based) where it happened.
+        step: usize,
+        /// The time.
+        t: f64,
+        /// The step.
+        dt: f64,
+        /// The smallest step allowed there.
+        resolution: f64,
+    },
     /// The implicit position update did not converge.
     #[error("step {step}: position update did not converge: {message}")]
     PositionDiverged {

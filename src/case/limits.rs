@@ -1,9 +1,12 @@
 //! What a case may ask of the machine: particles, memory and steps, estimated before anything is
 //! allocated, so that a run that cannot finish is refused up front with the estimate.
 
+use crate::case::settings::CaseSettings;
 use crate::case::toml_reader::Reader;
 use crate::error::{Error, Result};
+use crate::expression::Expression;
 use crate::geometry::domain::Domain;
+use crate::geometry::vec2::Vec2;
 use std::io::Read;
 use std::path::Path;
 
@@ -112,6 +115,63 @@ pub(crate) fn check_steps(root: &Reader, key: &str, t_end: f64, dt: f64) -> Resu
     if steps.is_nan() || steps > MAX_STEPS {
         let msg = format!(
             "t_end / dt = {steps:.3e} steps; at most {MAX_STEPS:.0e} (raise dt or lower t_end)"
+        );
+        return Err(root.err(key, msg));
+    }
+    Ok(())
+}
+
+/// Refuses an adaptive run that needs more than [`MAX_STEPS`] steps at least: each step is at
+/// most `dt`, `C dx / max|u|` with `max|u|` at least the reference velocity 1 (a flow from rest
+/// is driven to speeds of order 1, as for `time.cfl`) and `C_g sqrt(h / max|f|)` with the force
+/// and gravity at `t = 0`. The key is that of the condition that binds.
+pub(crate) fn check_adaptive_steps(root: &Reader, cfg: &CaseSettings) -> Result<()> {
+    let Some(rule) = cfg.adaptive else {
+        return Ok(());
+    };
+    let (dx, h, g) = (cfg.dx(), cfg.k * cfg.dx(), cfg.gravity_dimensionless());
+    let nodes = cfg.flow.region.fill(&cfg.flow.domain, dx);
+    let at = |e: Option<&Expression>, p: Vec2| e.map_or(0.0, |e| e.eval(p.x, p.y, 0.0));
+    let init = cfg.flow.initial.as_ref();
+    let force = cfg.flow.forcing.as_ref();
+    let (mut speed, mut accel) = (1.0f64, 0.0f64);
+    for p in &nodes {
+        let u = (at(init.map(|i| &i.u), *p), at(init.map(|i| &i.v), *p));
+        speed = speed.max(u.0.hypot(u.1));
+        let f = (
+            at(force.map(|f| &f[0]), *p),
+            at(force.map(|f| &f[1]), *p) - g,
+        );
+        accel = accel.max(f.0.hypot(f.1));
+    }
+    let advective = rule.cfl * dx / speed;
+    let wave = if accel > 0.0 {
+        rule.gravity_wave * (h / accel).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    let (key, dt, what) = if advective <= wave {
+        let what = format!(
+            "C dx / max|u| = {} (max|u| = {})",
+            sci(advective),
+            sci(speed)
+        );
+        ("time.cfl", advective, what)
+    } else {
+        let what = format!(
+            "C_g sqrt(h / max|f|) = {} (max|f| = {})",
+            sci(wave),
+            sci(accel)
+        );
+        ("time.gravity_wave", wave, what)
+    };
+    let steps = cfg.t_end / dt.min(cfg.dt);
+    if steps.is_nan() || steps > MAX_STEPS {
+        let msg = format!(
+            "the adaptive step is at most {what}: at least {} steps to t_end = {}; at most \
+             {MAX_STEPS:.0e}",
+            sci(steps),
+            sci(cfg.t_end)
         );
         return Err(root.err(key, msg));
     }

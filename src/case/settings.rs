@@ -251,6 +251,7 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
     if let Some(c) = cfg.cfl {
         cfl_step(&root, &mut cfg, c)?;
     }
+    crate::case::limits::check_adaptive_steps(&root, &cfg)?;
     let (flow, dx) = (&cfg.flow, cfg.dx());
     surface_checks::check_detection(&root, flow, cfg.free_surface, dx, cfg.k)?;
     let above_nothing = surface_checks::fluid_above_nothing(flow, cfg.gravity, dx);

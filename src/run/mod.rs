@@ -17,7 +17,7 @@ use crate::flows::metrics::{field_errors, FieldErrors};
 use crate::io::checkpoint::Checkpoint;
 use crate::time::model::StepStats;
 use crate::time::step::Simulation;
-use crate::time::step_size::{AdaptiveStep, StepInputs};
+use crate::time::step_size::{check_resolved, AdaptiveStep, StepInputs};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -162,8 +162,12 @@ pub fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         dt_range = (dt_range.0.min(dt), dt_range.1.max(dt));
         let clock = Instant::now();
         // a step that fails leaves the per-step tables written up to the step before it
-        let st = solver
-            .step()
+        let resolved = match cfg.adaptive {
+            Some(_) => check_resolved(step, solver.t, dt, cfg.t_end),
+            None => Ok(()),
+        };
+        let st = resolved
+            .and_then(|()| solver.step())
             .and_then(|st| check_speed(&solver, cfg.max_speed).map(|()| st))
             .inspect_err(|_| {
                 if let Some(w) = &writer {

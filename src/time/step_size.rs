@@ -2,7 +2,27 @@
 //! the gravity-wave condition (Monaghan 1992), never above the case's step and landing on
 //! `t_end`. Crank–Nicolson viscosity is implicit: no viscous condition.
 
+use crate::error::{Error, Result};
 use crate::time::model::BodyForce;
+
+/// A step must hold at least this many units of the last place of `t_end`: below it `t + dt`
+/// keeps under three digits of `dt` (and at `dt = 1e-300` none: the time stands still).
+pub const MIN_STEP_ULPS: f64 = 1024.0;
+
+/// Refuses an adaptive step `dt` at time `t` below [`MIN_STEP_ULPS`] units of the last place
+/// of `t_end`, before step `step` is taken.
+pub fn check_resolved(step: usize, t: f64, dt: f64, t_end: f64) -> Result<()> {
+    let resolution = MIN_STEP_ULPS * f64::EPSILON * t.abs().max(t_end);
+    if dt >= resolution {
+        return Ok(());
+    }
+    Err(Error::StepTooSmall {
+        step,
+        t,
+        dt,
+        resolution,
+    })
+}
 
 /// `dt = min(dt_max, C dx / max |u|, C_g sqrt(h / max |f|))`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,6 +86,18 @@ impl AdaptiveStep {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn steps_below_the_resolution_of_t_stop_the_run() {
+        assert!(check_resolved(3, 10.0, 1e-9, 20.0).is_ok());
+        let err = check_resolved(2, 1e-3, 1e-300, 20.0).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.starts_with("step 2: the adaptive step dt = 1.000e-300"),
+            "{text}"
+        );
+        assert!(!err.is_input_error());
+    }
 
     fn inputs<'a>(
         vel: &'a [[f64; 2]],

@@ -76,3 +76,23 @@ fn too_many_markers_are_refused_before_placing() {
     refused(&["run", &c, "--set", "resolution.n=100"], &needles, 10.0);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Adaptive steps are counted from the step conditions at set-up: the tank with
+/// `physics.velocity = 1e-4` (1/Fr^2 = 9.8e8) hung, `time.cfl = 1e-300` ended in a NaN solver
+/// failure at step 2.
+#[test]
+fn adaptive_runs_of_too_many_steps_are_refused() {
+    let c = case_path("cases/hydrostatic.toml").display().to_string();
+    let needles = [
+        "key `time.gravity_wave`",
+        "max|f| = 9.81e8",
+        "at least 1.274e7 steps to t_end = 2e1; at most 1e7",
+    ];
+    refused(
+        &["run", &c, "--set", "physics.velocity=1e-4"],
+        &needles,
+        10.0,
+    );
+    let needles = ["key `time.cfl`", "at least 8e302 steps"];
+    refused(&["run", &c, "--set", "time.cfl=1e-300"], &needles, 10.0);
+}
