@@ -134,9 +134,10 @@ fn check_edges(sec: &Reader, key: &str, pts: &[Vec2], closed: bool) -> Result<()
 /// `[[wall]]`: named wall pieces with their conditions.
 pub(crate) fn read_walls(root: &mut Reader) -> Result<Vec<Wall>> {
     let mut walls = Vec::new();
+    let mut names = std::collections::HashMap::new();
     for (i, mut sec) in root.sections("wall")?.into_iter().enumerate() {
         let name = sec.string("name")?.unwrap_or_else(|| format!("wall {i}"));
-        if let Some(j) = walls.iter().position(|w: &Wall| w.name == name) {
+        if let Some(j) = names.insert(name.clone(), i) {
             let msg = format!(
                 "`{name}` is also the name of wall[{j}]: the rows of walls.csv could not be told \
                  apart"

@@ -6,6 +6,8 @@ use crate::case::toml_reader::Reader;
 use crate::error::{Error, Result};
 use crate::expression::Expression;
 use crate::geometry::domain::Domain;
+use crate::geometry::region::Region;
+use crate::geometry::shapes::Shape;
 use crate::geometry::vec2::Vec2;
 use std::io::Read;
 use std::path::Path;
@@ -70,6 +72,37 @@ pub(crate) fn check_size(root: &Reader, domain: &Domain, n: usize, k: f64) -> Re
             MAX_BYTES / 1024f64.powi(3)
         );
         return Err(root.err("resolution.n", msg));
+    }
+    Ok(())
+}
+
+/// At most this many point-in-shape tests (a polygon of `V` vertices counting `V`) to fill the
+/// lattice: about a minute's work, done again in the set-up checks and for images each step.
+pub const MAX_SHAPE_TESTS: f64 = 1e10;
+
+/// Refuses `[[fluid]]` parts whose point tests over the lattice would exceed
+/// [`MAX_SHAPE_TESTS`] (a polygon of 1e5 vertices on a 1000 x 1000 lattice).
+pub(crate) fn check_fluid(root: &Reader, region: &Region, domain: &Domain, n: usize) -> Result<()> {
+    let cost: f64 = region
+        .parts
+        .iter()
+        .map(|(shape, _)| match shape {
+            Shape::Polygon { vertices } => vertices.len() as f64,
+            _ => 1.0,
+        })
+        .sum();
+    let particles = particle_bound(domain, 1.0 / n as f64);
+    if cost * particles > MAX_SHAPE_TESTS {
+        let msg = format!(
+            "{} parts with {} vertices in all on up to {} lattice nodes: {} point tests; at \
+             most {} (fewer vertices or parts, or a lower resolution.n)",
+            region.parts.len(),
+            sci(cost),
+            sci(particles),
+            sci(cost * particles),
+            sci(MAX_SHAPE_TESTS)
+        );
+        return Err(root.err("fluid", msg));
     }
     Ok(())
 }

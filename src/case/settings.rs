@@ -232,6 +232,7 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
     cfg.flow.options = read_boundary(&mut root)?;
     cfg.probes = read_probes(&mut root, &cfg.flow.domain)?;
     check_size(&root, &cfg.flow.domain, cfg.n, cfg.k)?;
+    crate::case::limits::check_fluid(&root, &cfg.flow.region, &cfg.flow.domain, cfg.n)?;
     check_support(&root, &cfg)?;
     read_free_surface(&mut root, &mut cfg)?;
     read_time(&mut root, &mut cfg)?;

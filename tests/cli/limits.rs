@@ -96,3 +96,28 @@ fn adaptive_runs_of_too_many_steps_are_refused() {
     let needles = ["key `time.cfl`", "at least 8e302 steps"];
     refused(&["run", &c, "--set", "time.cfl=1e-300"], &needles, 10.0);
 }
+
+/// Filling the lattice tests every node against every part, a polygon costing one test per
+/// vertex: 2e4 vertices on 1e6 nodes would be 2e10 tests.
+#[test]
+fn fluid_polygons_of_too_many_vertices_for_the_lattice_are_refused() {
+    let dir = scratch("polygon");
+    let text = std::fs::read_to_string(case_path("cases/couette.toml")).unwrap();
+    let m = 20_000;
+    let ring: Vec<String> = (0..=m)
+        .map(|i| {
+            let a = std::f64::consts::TAU * (i % m) as f64 / m as f64;
+            format!("[{:.9}, {:.9}]", 0.5 + 0.2 * a.cos(), 0.5 + 0.2 * a.sin())
+        })
+        .collect();
+    let hole = format!(
+        "[[fluid]]\nshape = \"polygon\"\noperation = \"subtract\"\nvertices = [{}]\n\n[[wall]]",
+        ring.join(", ")
+    );
+    let case = dir.join("hole.toml");
+    std::fs::write(&case, text.replacen("[[wall]]", &hole, 1)).unwrap();
+    let c = case.display().to_string();
+    let needles = ["key `fluid`", "2.0001e10 point tests; at most 1e10"];
+    refused(&["run", &c, "--set", "resolution.n=1000"], &needles, 10.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
