@@ -60,9 +60,9 @@ impl PointGrid {
         for di in -1..=1 {
             for dj in -1..=1 {
                 let mut key = [c[0] + di, c[1] + dj];
-                for a in 0..2 {
-                    if self.count[a] > 0 {
-                        key[a] = key[a].rem_euclid(self.count[a]);
+                for (k, &count) in key.iter_mut().zip(&self.count) {
+                    if count > 0 {
+                        *k = k.rem_euclid(count);
                     }
                 }
                 out.extend(self.cells.get(&key).into_iter().flatten());
