@@ -134,8 +134,16 @@ fn check_edges(sec: &Reader, key: &str, pts: &[Vec2], closed: bool) -> Result<()
 /// `[[wall]]`: named wall pieces with their conditions.
 pub(crate) fn read_walls(root: &mut Reader) -> Result<Vec<Wall>> {
     let mut walls = Vec::new();
+    let mut names = std::collections::HashMap::new();
     for (i, mut sec) in root.sections("wall")?.into_iter().enumerate() {
         let name = sec.string("name")?.unwrap_or_else(|| format!("wall {i}"));
+        if let Some(j) = names.insert(name.clone(), i) {
+            let msg = format!(
+                "`{name}` is also the name of wall[{j}]: the rows of walls.csv could not be told \
+                 apart"
+            );
+            return Err(sec.err("name", msg));
+        }
         let shape = read_wall_shape(&mut sec)?;
         let condition = read_condition(&mut sec)?;
         sec.finish()?;

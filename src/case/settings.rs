@@ -176,10 +176,7 @@ impl CaseSettings {
     /// Reads `path`, applies `overrides` (`key=value`) and validates.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self> {
         let source = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::CaseFile {
-            path: path.into(),
-            message: e.to_string(),
-        })?;
+        let text = crate::case::limits::read_case_file(path)?;
         Self::parse(&text, &source, overrides)
     }
 
@@ -247,6 +244,7 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
     };
     cfg.flow.options = read_boundary(&mut root)?;
     check_size(&root, &cfg.flow.domain, cfg.n, cfg.k)?;
+    crate::case::limits::check_fluid(&root, &cfg.flow.region, &cfg.flow.domain, cfg.n)?;
     check_support(&root, &cfg)?;
     read_free_surface(&mut root, &mut cfg)?;
     read_time(&mut root, &mut cfg)?;
@@ -267,6 +265,7 @@ fn read(mut root: Reader) -> Result<CaseSettings> {
     if let Some(c) = cfg.cfl {
         cfl_step(&root, &mut cfg, c)?;
     }
+    crate::case::limits::check_adaptive_steps(&root, &cfg)?;
     let (flow, dx) = (&cfg.flow, cfg.dx());
     surface_checks::check_detection(&root, flow, cfg.free_surface, dx, cfg.k)?;
     let above_nothing = surface_checks::fluid_above_nothing(flow, cfg.gravity, dx);
@@ -310,11 +309,7 @@ fn read_physics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     // with gravity the reference velocity defaults to sqrt(g H) (Froude number 1)
     let default_velocity = (cfg.gravity > 0.0).then(|| (cfg.gravity * cfg.length).sqrt());
     cfg.velocity = phys.f64("velocity", default_velocity, "positive", positive)?;
-    let re = cfg.re();
-    if !(re.is_finite() && re > 0.0) {
-        let msg = format!("Re = rho U L / eta = {re} is not a positive finite number");
-        return Err(phys.err("eta", msg));
-    }
+    crate::case::scales::check_physics(&phys, cfg)?;
     phys.finish()
 }
 

@@ -9,4 +9,5 @@ mod case_format;
 mod cli;
 mod files;
 mod fuzz;
+mod limits;
 mod restart;
