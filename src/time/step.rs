@@ -265,6 +265,9 @@ impl Simulation {
             // (4.5) Broyden per particle: x^{n,[k+1]} from g_i(z) = 0
             let next = self.move_particles(&conf, &out.vel, step, stats)?;
             let change = max_displacement(&self.model.domain, &next, &conf.pos);
+            if tracing::enabled!(tracing::Level::DEBUG) {
+                self.log_largest_move(step, stats.position_iterations, &conf.pos, &next);
+            }
             if change <= self.model.params.position_tolerance * dx {
                 return Ok((next, out, conf));
             }
@@ -278,6 +281,17 @@ impl Simulation {
             conf = self.configure(next, choices);
             previous = Some(out);
         }
+    }
+
+    /// `-vv`: the particle that moved most in outer iteration `k` (where a step that does not
+    /// converge is stuck).
+    fn log_largest_move(&self, step: usize, k: usize, from: &[[f64; 2]], to: &[[f64; 2]]) {
+        let domain = &self.model.domain;
+        let (i, d) = (0..to.len())
+            .map(|i| (i, max_displacement(domain, &to[i..=i], &from[i..=i])))
+            .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+        let change_dx = d / self.model.dx;
+        tracing::debug!(step, k, particle = i, at = ?from[i], to = ?to[i], change_dx);
     }
 
     /// `max_i |[div u^{n+1}]_i|` on the configuration the last projection ran on, with the wall
