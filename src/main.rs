@@ -140,8 +140,8 @@ enum Command {
         (add --scheme pmiii,pmii, --motion lagrangian,frozen, --set KEY=VALUE as needed)\n\n\
         Output files (in --out): kscan.csv + kscan.png, or convergence.csv + convergence.png +\n\
         order.png.\n\n\
-        Exit codes: 0 done (runs that diverge are recorded with NaN errors and a warning), 1 every\n\
-        run failed, 2 bad input.")]
+        Exit codes: 0 done (runs that diverge are recorded with empty error fields, n/a on the\n\
+        console, and a warning), 1 every run failed, 2 bad input.")]
     Study {
         #[command(subcommand)]
         kind: StudyKind,

@@ -57,6 +57,15 @@ pub fn warn_line(text: impl Display) {
     let _ = writeln!(std::io::stderr(), "{text}");
 }
 
+/// A number on the console, written by `format`; a missing one, or one that is not finite, is
+/// `n/a` (an empty field in CSV files, `null` in JSON).
+pub fn number(x: Option<f64>, format: impl Fn(f64) -> String) -> String {
+    match x {
+        Some(v) if v.is_finite() => format(v),
+        _ => "n/a".into(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -93,13 +93,13 @@ impl Metric {
         }
     }
 
-    /// `(rms, max)` of this metric in a run's summary (NaN where the run has none).
-    fn of(self, s: &crate::run::Summary) -> (f64, f64) {
-        let nan = (f64::NAN, f64::NAN);
-        match self {
-            Metric::Velocity => s.velocity_error.map_or(nan, |e| (e.rms, e.max)),
-            Metric::Pressure => s.pressure_error.map_or(nan, |e| (e.rms, e.max)),
-        }
+    /// `(rms, max)` of this metric in a run's summary (`None` where the run has none).
+    fn of(self, s: &crate::run::Summary) -> (Option<f64>, Option<f64>) {
+        let e = match self {
+            Metric::Velocity => s.velocity_error.map(|e| (e.rms, e.max)),
+            Metric::Pressure => s.pressure_error.map(|e| (e.rms, e.max)),
+        };
+        (e.map(|e| e.0), e.map(|e| e.1))
     }
 }
 
@@ -112,17 +112,18 @@ pub struct Point {
     pub dx: f64,
     /// Smoothing length.
     pub h: f64,
-    /// RMS error of the study's metric at `t_end`.
-    pub rms_error: f64,
-    /// Largest error of the metric.
-    pub max_error: f64,
-    /// Steps done.
-    pub n_steps: usize,
+    /// RMS error of the study's metric at `t_end` (`None` if the run failed).
+    pub rms_error: Option<f64>,
+    /// Largest error of the metric (`None` if the run failed).
+    pub max_error: Option<f64>,
+    /// Steps done (`None` if the run failed).
+    pub n_steps: Option<usize>,
     /// The time the errors are measured at (`t_end`).
     pub t_end: f64,
-    /// Wall-clock time of the run.
-    pub wall_seconds: f64,
-    /// Why the run stopped early, if it did (its errors are then NaN).
+    /// Wall-clock time of the run (`None` if the run failed).
+    pub wall_seconds: Option<f64>,
+    /// Why the run stopped early, if it did (its errors, steps and time are then `None`: empty
+    /// fields in the study's CSV files, `n/a` on the console).
     pub failure: Option<String>,
 }
 
@@ -296,7 +297,7 @@ fn to_flag(e: Error, job: &Job) -> Error {
 }
 
 /// Runs all prepared jobs in parallel (largest first); `tick` is called after each. A run that
-/// diverges is recorded with NaN errors and its reason, and the study goes on; it fails only
+/// diverges is recorded with its reason and no errors (`None`), and the study goes on; it fails only
 /// if every run does. `solver.threads` (the same for every job) sizes one pool for the whole
 /// study, and every run's loops share it.
 pub fn run_all(
@@ -322,7 +323,6 @@ fn run_jobs(
             let result = run_here(&cfg, &RunOptions::default());
             tick();
             let (dx, h) = (cfg.dx(), cfg.k * cfg.dx());
-            let nan = f64::NAN;
             match result {
                 Ok(s) => {
                     let (rms_error, max_error) = metric.of(&s);
@@ -331,9 +331,9 @@ fn run_jobs(
                         h,
                         rms_error,
                         max_error,
-                        n_steps: s.n_steps,
+                        n_steps: Some(s.n_steps),
                         t_end: s.t_end,
-                        wall_seconds: s.wall_seconds,
+                        wall_seconds: Some(s.wall_seconds),
                         failure: None,
                         job,
                     };
@@ -343,11 +343,11 @@ fn run_jobs(
                     let point = Point {
                         dx,
                         h,
-                        rms_error: nan,
-                        max_error: nan,
-                        n_steps: 0,
+                        rms_error: None,
+                        max_error: None,
+                        n_steps: None,
                         t_end: cfg.t_end,
-                        wall_seconds: nan,
+                        wall_seconds: None,
                         failure: Some(e.to_string()),
                         job,
                     };
@@ -396,21 +396,29 @@ pub fn curves<K: PartialEq>(points: &[Point], key: impl Fn(&Job) -> K) -> Vec<Ve
     out
 }
 
-/// Index of the global minimum and the indices of the interior local minima of `e`.
-pub fn minima(e: &[f64]) -> (usize, Vec<usize>) {
+/// Index of the global minimum of `e` (`None` if no value is there) and the indices of its
+/// interior local minima; a missing or non-finite value is no minimum and bounds none.
+pub fn minima(e: &[Option<f64>]) -> (Option<usize>, Vec<usize>) {
+    let at = |i: usize| e[i].filter(|v| v.is_finite());
     let global = (0..e.len())
-        .min_by(|&a, &b| e[a].total_cmp(&e[b]))
-        .unwrap_or(0);
+        .filter_map(|i| at(i).map(|v| (i, v)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i);
+    let below = |i: usize, j: usize| matches!((at(i), at(j)), (Some(a), Some(b)) if a < b);
     let local = (1..e.len().saturating_sub(1))
-        .filter(|&i| e[i] < e[i - 1] && e[i] < e[i + 1])
+        .filter(|&i| below(i, i - 1) && below(i, i + 1))
         .collect();
     (global, local)
 }
 
-/// Observed orders `log(e_{i-1}/e_i) / log(dx_{i-1}/dx_i)`; `None` for the first point.
-pub fn orders(dx: &[f64], e: &[f64]) -> Vec<Option<f64>> {
+/// Observed orders `log(e_{i-1}/e_i) / log(dx_{i-1}/dx_i)`; `None` for the first point and
+/// wherever an error is missing or the order is not finite.
+pub fn orders(dx: &[f64], e: &[Option<f64>]) -> Vec<Option<f64>> {
     (0..e.len())
-        .map(|i| (i > 0).then(|| (e[i - 1] / e[i]).ln() / (dx[i - 1] / dx[i]).ln()))
+        .map(|i| {
+            let (a, b) = (e[i.checked_sub(1)?]?, e[i]?);
+            Some((a / b).ln() / (dx[i - 1] / dx[i]).ln()).filter(|o| o.is_finite())
+        })
         .collect()
 }
 
@@ -455,11 +463,11 @@ mod tests {
             },
             dx: 1.0 / n as f64,
             h: k / n as f64,
-            rms_error: 0.0,
-            max_error: 0.0,
-            n_steps: 1,
+            rms_error: Some(0.0),
+            max_error: Some(0.0),
+            n_steps: Some(1),
             t_end: 1.0,
-            wall_seconds: 0.0,
+            wall_seconds: Some(0.0),
             failure: None,
         };
         let points = [pt(10, 1.2), pt(10, 1.5), pt(20, 1.2), pt(20, 1.5)];
@@ -499,13 +507,14 @@ mod tests {
         let mut prepared = prepare(&path, &sets, &jobs).unwrap();
         prepared[1].1.max_iterations = 0;
         let points = run_all(prepared.clone(), Metric::Velocity, || {}).unwrap();
-        assert!(points[0].failure.is_none() && points[0].rms_error.is_finite());
+        assert!(points[0].failure.is_none() && points[0].rms_error.is_some_and(f64::is_finite));
         assert!(points[1]
             .failure
             .as_deref()
             .unwrap()
             .contains("did not converge"));
-        assert!(points[1].rms_error.is_nan());
+        let p = &points[1];
+        assert_eq!((p.rms_error, p.max_error, p.n_steps), (None, None, None));
         prepared[0].1.max_iterations = 0;
         assert!(matches!(
             run_all(prepared, Metric::Velocity, || {}),
@@ -515,10 +524,21 @@ mod tests {
 
     #[test]
     fn minima_and_orders() {
-        let (g, l) = minima(&[3.0, 1.0, 2.0, 0.5, 4.0, 4.5]);
-        assert_eq!((g, l), (3, vec![1, 3]));
-        let o = orders(&[0.1, 0.05, 0.025], &[4e-2, 1e-2, 2.5e-3]);
+        let some = |e: &[f64]| e.iter().map(|&v| Some(v)).collect::<Vec<_>>();
+        let (g, l) = minima(&some(&[3.0, 1.0, 2.0, 0.5, 4.0, 4.5]));
+        assert_eq!((g, l), (Some(3), vec![1, 3]));
+        let o = orders(&[0.1, 0.05, 0.025], &some(&[4e-2, 1e-2, 2.5e-3]));
         assert_eq!(o[0], None);
         assert!((o[1].unwrap() - 2.0).abs() < 1e-12 && (o[2].unwrap() - 2.0).abs() < 1e-12);
+    }
+
+    /// A failed run (no error) is neither a minimum nor bounds one, and has no order.
+    #[test]
+    fn missing_errors_are_skipped_by_minima_and_orders() {
+        let e = [Some(3.0), None, Some(2.0), Some(0.5), Some(4.0), None];
+        assert_eq!(minima(&e), (Some(3), vec![3]));
+        assert_eq!(minima(&[None, None]), (None, vec![]));
+        let o = orders(&[0.1, 0.05, 0.025], &[Some(4e-2), None, Some(2.5e-3)]);
+        assert_eq!(o, vec![None, None, None]);
     }
 }

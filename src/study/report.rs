@@ -1,6 +1,7 @@
 //! Files and printed summaries of the error study: `kscan.*`, `convergence.*`, `order.png`.
 
 use crate::error::Result;
+use crate::io::console::number;
 use crate::io::output::write_atomic;
 use crate::io::plot::{line_plot, Curve, PlotSpec};
 use crate::study::jobs::{curves, minima, orders, Metric, Point};
@@ -18,6 +19,20 @@ fn at_time(points: &[Point]) -> String {
 
 fn curve_label(p: &Point, what: String) -> String {
     format!("{} {} {what}", p.job.scheme, p.job.motion)
+}
+
+/// A number of the study's CSV files, written by `format`; a missing one (a failed run), or one
+/// that is not finite, is an empty field, as in every CSV a run writes.
+fn field(x: Option<f64>, format: impl Fn(f64) -> String) -> String {
+    match x {
+        Some(v) if v.is_finite() => format(v),
+        _ => String::new(),
+    }
+}
+
+/// `1.234e-5`.
+fn sci(v: f64) -> String {
+    format!("{v:e}")
 }
 
 fn csv_bytes(header: &[&str], rows: impl Iterator<Item = Vec<String>>) -> Vec<u8> {
@@ -51,10 +66,10 @@ pub fn kscan(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<String>
             format!("{:e}", p.dx),
             p.job.k.to_string(),
             format!("{:e}", p.h),
-            format!("{:e}", p.rms_error),
-            format!("{:e}", p.max_error),
-            p.n_steps.to_string(),
-            format!("{:.3}", p.wall_seconds),
+            field(p.rms_error, sci),
+            field(p.max_error, sci),
+            p.n_steps.map_or(String::new(), |s| s.to_string()),
+            field(p.wall_seconds, |v| format!("{v:.3}")),
             p.job.motion.clone(),
         ]
     });
@@ -64,7 +79,10 @@ pub fn kscan(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<String>
         .iter()
         .map(|c| Curve {
             label: curve_label(c[0], format!("N = {}", c[0].job.n)),
-            points: c.iter().map(|p| (p.job.k, p.rms_error)).collect(),
+            points: c
+                .iter()
+                .filter_map(|p| Some((p.job.k, p.rms_error?)))
+                .collect(),
             guide: false,
         })
         .collect();
@@ -83,14 +101,14 @@ pub fn kscan(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<String>
     Ok(groups
         .iter()
         .map(|c| {
-            let e: Vec<f64> = c.iter().map(|p| p.rms_error).collect();
+            let e: Vec<Option<f64>> = c.iter().map(|p| p.rms_error).collect();
             let (g, local) = minima(&e);
             let ks: Vec<String> = local.iter().map(|&i| format!("{}", c[i].job.k)).collect();
             format!(
-                "{}: global minimum at k = {} ({name} rms {:.3e}); local minima at k = {}",
+                "{}: global minimum at k = {} ({name} rms {}); local minima at k = {}",
                 curve_label(c[0], format!("N={}", c[0].job.n)),
-                c[g].job.k,
-                e[g],
+                number(g.map(|g| c[g].job.k), |k| k.to_string()),
+                number(g.and_then(|g| e[g]), |v| format!("{v:.3e}")),
                 if ks.is_empty() {
                     "none".into()
                 } else {
@@ -111,7 +129,7 @@ pub fn convergence(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<S
     let mut lines = Vec::new();
     for c in &groups {
         let dx: Vec<f64> = c.iter().map(|p| p.dx).collect();
-        let e: Vec<f64> = c.iter().map(|p| p.rms_error).collect();
+        let e: Vec<Option<f64>> = c.iter().map(|p| p.rms_error).collect();
         let o = orders(&dx, &e);
         for (p, o) in c.iter().zip(&o) {
             rows.push(vec![
@@ -121,15 +139,19 @@ pub fn convergence(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<S
                 p.job.n.to_string(),
                 format!("{:e}", p.dx),
                 format!("{:e}", p.h),
-                format!("{:e}", p.rms_error),
-                format!("{:e}", p.max_error),
-                o.map_or(String::new(), |v| format!("{v:.4}")),
+                field(p.rms_error, sci),
+                field(p.max_error, sci),
+                field(*o, |v| format!("{v:.4}")),
             ]);
         }
         let label = curve_label(c[0], format!("k = {}", c[0].job.k));
         err_curves.push(Curve {
             label: label.clone(),
-            points: dx.iter().copied().zip(e.iter().copied()).collect(),
+            points: dx
+                .iter()
+                .zip(&e)
+                .filter_map(|(&d, e)| Some((d, (*e)?)))
+                .collect(),
             guide: false,
         });
         // order between dx_{i-1} and dx_i, plotted at their geometric mean
@@ -141,8 +163,16 @@ pub fn convergence(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<S
             points: op,
             guide: false,
         });
-        let os: Vec<String> = o.iter().flatten().map(|v| format!("{v:.2}")).collect();
-        let es: Vec<String> = e.iter().map(|v| format!("{v:.2e}")).collect();
+        // the first point has no order; a failed run's error and the orders beside it are n/a
+        let os: Vec<String> = o
+            .iter()
+            .skip(1)
+            .map(|&v| number(v, |v| format!("{v:.2}")))
+            .collect();
+        let es: Vec<String> = e
+            .iter()
+            .map(|&v| number(v, |v| format!("{v:.2e}")))
+            .collect();
         lines.push(format!(
             "{label}: {name} errors {} ; orders {}",
             es.join(", "),
@@ -205,9 +235,9 @@ fn slope_two_guide(points: &[Point]) -> Option<Curve> {
     let e0 = points
         .iter()
         .filter(|p| p.dx == dmax)
-        .map(|p| p.rms_error)
-        .fold(f64::MAX, f64::min);
-    (dmax > dmin && e0.is_finite()).then(|| Curve {
+        .filter_map(|p| p.rms_error.filter(|e| e.is_finite()))
+        .reduce(f64::min)?;
+    (dmax > dmin).then(|| Curve {
         label: "slope 2".into(),
         points: vec![(dmax, e0), (dmin, e0 * (dmin / dmax).powi(2))],
         guide: true,

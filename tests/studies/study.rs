@@ -31,11 +31,11 @@ fn kscan_minima_sit_at_the_minima_of_the_lattice_moment() {
     )
     .unwrap();
     let points = run_all(prepared, Metric::Velocity, || {}).unwrap();
-    let e: Vec<f64> = points.iter().map(|p| p.rms_error).collect();
+    let e: Vec<Option<f64>> = points.iter().map(|p| p.rms_error).collect();
     let scan: Vec<f64> = minima(&e).1.iter().map(|&i| points[i].job.k).collect();
-    let gap: Vec<f64> = ks
+    let gap: Vec<Option<f64>> = ks
         .iter()
-        .map(|&k| (lattice_moment(k) - 1.0).abs())
+        .map(|&k| Some((lattice_moment(k) - 1.0).abs()))
         .collect();
     let moment: Vec<f64> = minima(&gap).1.iter().map(|&i| ks[i]).collect();
     eprintln!("scan minima {scan:?}; minima of |M - 1| {moment:?}");
@@ -45,7 +45,7 @@ fn kscan_minima_sit_at_the_minima_of_the_lattice_moment() {
         "{scan:?} vs {moment:?}"
     );
     // the global minimum is at the root 1.547 of the shipped cases
-    let g = minima(&e).0;
+    let g = minima(&e).0.unwrap();
     assert!(
         (points[g].job.k - 1.5470663).abs() <= 0.0201,
         "global minimum at {}",
@@ -178,5 +178,61 @@ fn a_study_with_a_fixed_thread_count_runs_every_job() {
     assert_eq!(out.status.code(), Some(0), "{err}");
     let csv = std::fs::read_to_string(dir.join("kscan.csv")).unwrap();
     assert_eq!(csv.lines().count(), 32);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A run that fails is an empty field in kscan.csv and convergence.csv and `n/a` on the
+/// console, never `NaN` (the convention of every output a run writes). With
+/// `solver.max_iterations = 2` the N = 40 runs of the Poiseuille case fail at step 1 (the
+/// fallbacks too) and the N = 10 runs finish.
+#[test]
+fn failed_study_runs_are_empty_fields_and_n_a() {
+    let dir = std::env::temp_dir().join(format!("isph-study-failed-{}", std::process::id()));
+    let c = case_path("cases/poiseuille.toml").display().to_string();
+    let d = dir.display().to_string();
+    let common = [
+        "--n",
+        "10,40",
+        "--out",
+        &d,
+        "--set",
+        "time.t_end=1.25e-3",
+        "--set",
+        "solver.max_iterations=2",
+    ];
+    for (study, k, file) in [
+        ("k-scan", "1.5,2.0", "kscan.csv"),
+        ("convergence", "1.5", "convergence.csv"),
+    ] {
+        let mut args = vec!["study", study, c.as_str(), "--k", k];
+        args.extend(common);
+        let out = isph(&args);
+        let (stdout, stderr) = (
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr),
+        );
+        assert_eq!(out.status.code(), Some(0), "{study}: {stderr}");
+        assert!(stderr.contains("N=40 k=1.5 failed"), "{study}: {stderr}");
+        let csv = std::fs::read_to_string(dir.join(file)).unwrap();
+        assert!(!csv.to_lowercase().contains("nan"), "{file}:\n{csv}");
+        assert!(!stdout.to_lowercase().contains("nan"), "{study}:\n{stdout}");
+        assert!(stdout.contains("n/a"), "{study}:\n{stdout}");
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+        for line in csv.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            assert_eq!(f.len(), header.len(), "{line}");
+            let failed = f[col("n")] == "40";
+            assert_eq!(f[col("rms_error")].is_empty(), failed, "{line}");
+            assert_eq!(f[col("max_error")].is_empty(), failed, "{line}");
+            if study == "k-scan" {
+                assert_eq!(f[col("n_steps")].is_empty(), failed, "{line}");
+                assert_eq!(f[col("wall_seconds")].is_empty(), failed, "{line}");
+            } else {
+                // no order at the first N, none beside a failed run
+                assert!(f[col("order")].is_empty(), "{line}");
+            }
+        }
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
