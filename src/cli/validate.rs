@@ -1,0 +1,69 @@
+//! `isph validate-cavity` and `isph validate-dam-break`: run folders against measured data.
+
+use crate::cli::make_output_dir;
+use isph::io::console::Console;
+use std::path::{Path, PathBuf};
+
+/// A run's name in the validation tables and plots: its folder's name.
+fn run_label(dir: &Path) -> String {
+    dir.file_name()
+        .map_or("run".into(), |n| n.to_string_lossy().to_string())
+}
+
+/// Cavity runs against Ghia, Ghia & Shin at `re`: a table of deviations, PNGs in `out`.
+pub fn validate_cavity(
+    runs: &[PathBuf],
+    out: &Path,
+    re: u32,
+    console: &mut Console,
+) -> anyhow::Result<()> {
+    use isph::study::ghia::{compare, plot};
+    make_output_dir(out)?;
+    let mut all = Vec::new();
+    console.line("run | step | max |u - Ghia| on x = 0.5 | max |v - Ghia| on y = 0.5")?;
+    for dir in runs {
+        let c = compare(dir, re)?;
+        let label = run_label(dir);
+        let [du, dv] = c.max_deviation;
+        console.line(format_args!("{label} | {} | {du:.4} | {dv:.4}", c.step))?;
+        all.push((label, c));
+    }
+    plot(out, &all)?;
+    console.line(format_args!(
+        "wrote {}/cavity_u.png and cavity_v.png",
+        out.display()
+    ))?;
+    Ok(())
+}
+
+/// Dam-break runs against Martin & Moyce and Koshizuka & Oka: a table of the front, a PNG in
+/// `out`.
+pub fn validate_dam_break(
+    runs: &[PathBuf],
+    out: &Path,
+    console: &mut Console,
+) -> anyhow::Result<()> {
+    use isph::study::dam_break::{compare, plot};
+    make_output_dir(out)?;
+    let mut all = Vec::new();
+    console.line("run | T reached | source | T | Z measured | Z run | deviation")?;
+    for dir in runs {
+        let c = compare(dir)?;
+        let label = run_label(dir);
+        for p in &c.points {
+            console.line(format_args!(
+                "{label} | {:.3} | {} | {:.3} | {:.3} | {:.3} | {:+.1}%",
+                c.t_reached,
+                p.source,
+                p.t,
+                p.measured,
+                p.computed,
+                100.0 * p.deviation()
+            ))?;
+        }
+        all.push((label, c));
+    }
+    plot(out, &all)?;
+    console.line(format_args!("wrote {}/dam_break_front.png", out.display()))?;
+    Ok(())
+}
