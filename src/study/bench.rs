@@ -4,6 +4,7 @@
 
 use crate::case::settings::CaseSettings;
 use crate::error::{Error, Result};
+use crate::io::console::number;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -42,8 +43,9 @@ pub struct BenchRow {
     pub iterations: [f64; 2],
     /// Mean outer (position) iterations per step.
     pub outer: f64,
-    /// Peak resident memory (MB).
-    pub peak_memory_mb: f64,
+    /// Peak resident memory (MB); `None` where the system does not say (`null` in bench.json,
+    /// `n/a` in bench.md).
+    pub peak_memory_mb: Option<f64>,
 }
 
 /// Runs `config` for `steps` steps of `case` with `exe run`, in `out/<label>`.
@@ -135,7 +137,7 @@ fn row(config: &BenchConfig, summary: &Path) -> Result<BenchRow> {
             f("mean_cg_iterations_pressure"),
         ],
         outer: f("mean_position_iterations"),
-        peak_memory_mb: f("peak_memory_mb"),
+        peak_memory_mb: s["peak_memory_mb"].as_f64(),
     })
 }
 
@@ -152,11 +154,47 @@ pub fn table(rows: &[BenchRow]) -> String {
     for r in rows {
         let p = r.phases;
         s.push_str(&format!(
-            "| {} | {} | {} | {:.3} | {:.0} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1}/{:.1} | {:.2} | {:.0} | {:.0} |\n",
+            "| {} | {} | {} | {:.3} | {:.0} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1}/{:.1} | {:.2} | {} | {} |\n",
             r.particles, r.preconditioner, r.threads, r.s_per_step, r.particle_steps_per_s,
             p[0], p[1], p[2], p[3], p[4], p[5], r.iterations[0], r.iterations[1], r.outer,
-            r.peak_memory_mb, r.peak_memory_mb * 1048576.0 / r.particles.max(1) as f64
+            number(r.peak_memory_mb, |m| format!("{m:.0}")),
+            number(r.peak_memory_mb.map(|m| m * 1048576.0 / r.particles.max(1) as f64), |b| format!("{b:.0}"))
         ));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A summary without peak memory (no /proc) gave `NaN` in bench.md; it is `n/a`, `null` in
+    /// bench.json.
+    #[test]
+    fn a_missing_peak_memory_is_n_a_and_null() {
+        let dir = std::env::temp_dir().join(format!("isph-bench-row-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let summary = dir.join("summary.json");
+        let text = r#"{"n_steps": 2, "n_particles": 50, "threads": 1, "step_seconds": 0.5,
+            "mean_cg_iterations_viscous": 3.0, "mean_cg_iterations_pressure": 4.0,
+            "mean_position_iterations": 2.0, "peak_memory_mb": null, "timings": {"neighbours": 0.1,
+            "assembly": 0.1, "setup": 0.1, "viscous_solve": 0.1, "pressure_solve": 0.1,
+            "position_update": 0.1}}"#;
+        std::fs::write(&summary, text).unwrap();
+        let config = BenchConfig {
+            n: 10,
+            preconditioner: "ic0".into(),
+            threads: 1,
+        };
+        let r = row(&config, &summary).unwrap();
+        assert_eq!(r.peak_memory_mb, None);
+        let md = table(std::slice::from_ref(&r));
+        assert!(
+            md.ends_with("| 2.00 | n/a | n/a |\n") && !md.contains("NaN"),
+            "{md}"
+        );
+        let json = serde_json::to_value(&r).unwrap();
+        assert!(json["peak_memory_mb"].is_null());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
