@@ -1,7 +1,7 @@
 //! What a case may ask of the machine: particles, memory and steps, estimated before anything is
 //! allocated, so that a run that cannot finish is refused up front with the estimate.
 
-use crate::case::settings::CaseSettings;
+use crate::case::case_settings::CaseSettings;
 use crate::case::toml_reader::Reader;
 use crate::error::{Error, Result};
 use crate::expression::Expression;

@@ -2,7 +2,7 @@
 //! refused outside a range where the solver's arithmetic means something, naming its key.
 
 use crate::case::limits::sci;
-use crate::case::settings::CaseSettings;
+use crate::case::case_settings::CaseSettings;
 use crate::case::toml_reader::Reader;
 use crate::error::Result;
 

@@ -77,6 +77,16 @@ pub(crate) fn apply_override(table: &mut toml::Table, arg: &str) -> Result<Strin
     Ok(key.to_string())
 }
 
+/// Predicate of [`Reader::f64`]: `x > 0`.
+pub(crate) fn positive(x: f64) -> bool {
+    x > 0.0
+}
+
+/// Predicate of [`Reader::f64`]: `0 < x < 1`.
+pub(crate) fn fraction(x: f64) -> bool {
+    x > 0.0 && x < 1.0
+}
+
 /// A view on one table that names keys in errors and tracks which were read.
 pub(crate) struct Reader<'a> {
     source: &'a str,

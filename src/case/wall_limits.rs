@@ -97,7 +97,7 @@ pub(crate) fn check_markers(root: &Reader, walls: &[Wall], spacing_dx: f64, dx: 
 
 #[cfg(test)]
 mod tests {
-    use crate::case::settings::CaseSettings;
+    use crate::case::case_settings::CaseSettings;
     use std::path::Path;
 
     /// The limits leave every shipped case and test case alone.

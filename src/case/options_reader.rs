@@ -1,0 +1,129 @@
+//! The optional sections `[boundary]` (the image method of §7), `[particles]`, `[solver]` and
+//! `[output]`.
+
+use crate::boundary::tangents::Weighting;
+use crate::case::case_settings::{CaseSettings, Units, VtkFormat};
+use crate::case::flow::BoundaryOptions;
+use crate::case::toml_reader::{fraction, positive, Reader};
+use crate::error::Result;
+use crate::linalg::krylov::Preconditioner;
+use crate::time::model::Motion;
+use crate::time::position::PositionRule;
+use crate::time::shifting::ShiftParams;
+
+/// `[boundary]`: the image method of METHOD.md §7.
+pub(crate) fn read_boundary(root: &mut Reader) -> Result<BoundaryOptions> {
+    let mut sec = root.section("boundary", false)?;
+    let methods = [("tangents", true), ("mirror", false)];
+    let tangents = sec.choice("images", Some(true), &methods)?;
+    // mirror images have no markers: their keys are refused, not defaulted
+    for key in ["weighting", "marker_spacing"] {
+        if !tangents && sec.has(key) {
+            let msg = "mirror images have no markers: remove it or use images = \"tangents\"";
+            return Err(sec.err(key, msg));
+        }
+    }
+    let rules = [("kernel", Weighting::Kernel), ("count", Weighting::Count)];
+    let (weighting, marker_spacing) = if tangents {
+        let weighting = sec.choice("weighting", Some(Weighting::Kernel), &rules)?;
+        (
+            weighting,
+            sec.f64("marker_spacing", Some(1.0), "positive", positive)?,
+        )
+    } else {
+        (Weighting::Kernel, 1.0)
+    };
+    let what = "in [0, 0.5] (dx; the lattice puts particles dx/2 from a wall)";
+    let min_wall_distance = sec.f64("min_wall_distance", Some(0.1), what, |d| {
+        (0.0..=0.5).contains(&d)
+    })?;
+    sec.finish()?;
+    Ok(BoundaryOptions {
+        tangents,
+        weighting,
+        marker_spacing,
+        min_wall_distance,
+    })
+}
+
+/// The optional sections: particles, solver, output.
+pub(crate) fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
+    let mut parts = root.section("particles", false)?;
+    let motions = [
+        ("lagrangian", Motion::Lagrangian),
+        ("frozen", Motion::Frozen),
+        ("eulerian", Motion::Eulerian),
+        ("ale", Motion::Ale),
+    ];
+    cfg.motion = parts.choice("motion", Some(Motion::Lagrangian), &motions)?;
+    if matches!(cfg.motion, Motion::Eulerian | Motion::Ale) && cfg.free_surface.is_some() {
+        let why = "a free surface moves with its particles: use \"lagrangian\"";
+        return Err(parts.err("motion", why));
+    }
+    let rules = [
+        ("interpolated", PositionRule::Interpolated),
+        ("anchored", PositionRule::Anchored),
+    ];
+    cfg.position_rule =
+        parts.choice("position_update", Some(PositionRule::Interpolated), &rules)?;
+    cfg.sort_interval = parts.usize("sort_interval", Some(20), 0)?;
+    cfg.neighbour_skin = parts.f64("neighbour_skin", Some(0.3), "in [0, 2]", |v| {
+        (0.0..=2.0).contains(&v)
+    })?;
+    let shifting = [("none", false), ("fickian", true)];
+    let shift = parts.choice("shifting", Some(false), &shifting)?;
+    let coefficient = parts.f64("shifting_coefficient", Some(2.0), "positive", positive)?;
+    if shift && cfg.motion.is_fixed() {
+        return Err(parts.err("shifting", "fixed particles are not shifted: use \"none\""));
+    }
+    let wall_gap = parts.opt_f64("shifting_wall_gap")?;
+    if wall_gap.is_some_and(|g| !(0.0..=4.0).contains(&g)) {
+        return Err(parts.err("shifting_wall_gap", "must be in [0, 4] (units of dx)"));
+    }
+    cfg.shifting = shift.then_some(ShiftParams {
+        coefficient,
+        wall_gap,
+    });
+    parts.finish()?;
+    let mut sol = root.section("solver", false)?;
+    cfg.tolerance = sol.f64("tolerance", Some(1e-10), "in (0, 1)", fraction)?;
+    cfg.max_iterations = sol.usize("max_iterations", Some(2000), 1)?;
+    cfg.max_speed = sol.f64("max_speed", Some(1e3), "positive", positive)?;
+    let pres = [
+        ("ic0", Preconditioner::Ic0),
+        ("mic0", Preconditioner::Mic0),
+        ("amg", Preconditioner::Amg),
+        ("auto", Preconditioner::Auto),
+        ("direct", Preconditioner::Direct),
+    ];
+    cfg.preconditioner = sol.choice("preconditioner", Some(Preconditioner::Auto), &pres)?;
+    cfg.pressure_preconditioner =
+        sol.choice("pressure_preconditioner", Some(cfg.preconditioner), &pres)?;
+    cfg.reuse_hierarchy = sol.bool("reuse_hierarchy", true)?;
+    cfg.threads = sol.usize("threads", Some(0), 0)?;
+    if cfg.threads > 1024 {
+        return Err(sol.err(
+            "threads",
+            format!("at most 1024 threads, got {}", cfg.threads),
+        ));
+    }
+    cfg.position_tolerance = sol.f64("position_tolerance", Some(1e-9), "positive", positive)?;
+    cfg.max_position_iterations = sol.usize("max_position_iterations", Some(20), 1)?;
+    cfg.broyden_tolerance = sol.f64("broyden_tolerance", Some(1e-12), "positive", positive)?;
+    cfg.broyden_max_iterations = sol.usize("broyden_max_iterations", Some(50), 1)?;
+    sol.finish()?;
+    let mut out = root.section("output", false)?;
+    cfg.output_interval = out.usize("interval", Some(10), 0)?;
+    cfg.vtk = out.bool("vtk", true)?;
+    if out.has("images_of_particle") {
+        cfg.images_of_particle = Some(out.usize("images_of_particle", None, 0)?);
+    }
+    let formats = [("binary", VtkFormat::Binary), ("ascii", VtkFormat::Ascii)];
+    cfg.vtk_format = out.choice("vtk_format", Some(VtkFormat::Binary), &formats)?;
+    let units = [
+        ("dimensionless", Units::Dimensionless),
+        ("physical", Units::Physical),
+    ];
+    cfg.units = out.choice("units", Some(Units::Dimensionless), &units)?;
+    out.finish()
+}

@@ -1,0 +1,131 @@
+//! `[time]` and `[free_surface]`: the step (fixed, from `time.cfl`, or adaptive), the run's
+//! end and steady state, and the free surface's detection and boundary condition (§8).
+
+use crate::case::case_settings::CaseSettings;
+use crate::case::limits::check_steps;
+use crate::case::toml_reader::{positive, Reader};
+use crate::error::Result;
+use crate::sph::free_surface::SurfaceParams;
+use crate::sph::neighbourhood::Operators;
+use crate::time::model::Scheme;
+use crate::time::position::PositionRule;
+use crate::time::step_size::AdaptiveStep;
+
+pub(crate) fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
+    let mut time = root.section("time", true)?;
+    let t_end = time.f64("t_end", None, "positive", positive)?;
+    // free-surface cases adapt their step by default; then time.dt (if given) caps the step
+    // and time.cfl is the advective coefficient
+    let adaptive = time.bool("adaptive", cfg.free_surface.is_some())?;
+    if time.has("cfl") && !(adaptive && time.has("dt")) {
+        if time.has("dt") {
+            return Err(time.err("cfl", "give time.dt or time.cfl, not both"));
+        }
+        cfg.cfl = Some(time.f64("cfl", None, "positive", positive)?);
+        cfg.dt = t_end;
+    } else {
+        cfg.dt = time.f64("dt", None, "positive", positive)?;
+        check_steps(&time, "dt", t_end, cfg.dt)?;
+        // an adaptive run lands on t_end whatever its largest step; a fixed step must divide it
+        let steps = (t_end / cfg.dt).round();
+        if !adaptive && (steps < 1.0 || ((steps * cfg.dt - t_end) / t_end).abs() > 1e-9) {
+            let msg = format!(
+                "must be a whole number of steps dt = {}, got {t_end}",
+                cfg.dt
+            );
+            return Err(time.err("t_end", msg));
+        }
+    }
+    if time.has("steady_tolerance") {
+        let tol = time.f64("steady_tolerance", None, "positive", positive)?;
+        cfg.steady_tolerance = Some(tol);
+    }
+    let schemes = [("pmiii", Scheme::Pmiii), ("pmii", Scheme::Pmii)];
+    cfg.scheme = time.choice("scheme", None, &schemes)?;
+    if time.has("divergence_relaxation") {
+        let tau = time.f64("divergence_relaxation", None, "positive", |v| v > 0.0)?;
+        if cfg.free_surface.is_some() {
+            let why =
+                "not with a free surface (its Dirichlet rows hold div u*, not the relaxed source)";
+            return Err(time.err("divergence_relaxation", why));
+        }
+        cfg.divergence_relaxation = Some(tau);
+    }
+    if adaptive {
+        let c = time.f64("cfl", Some(0.25), "in (0, 1]", |c| c > 0.0 && c <= 1.0)?;
+        let cg = time.f64("gravity_wave", Some(0.25), "in (0, 1]", |c| {
+            c > 0.0 && c <= 1.0
+        })?;
+        cfg.adaptive = Some(AdaptiveStep {
+            cfl: c,
+            gravity_wave: cg,
+        });
+    }
+    cfg.t_end = t_end;
+    time.finish()
+}
+
+/// Free-surface choices that are allowed but known to be poor (docs/free_surface.md).
+pub(crate) fn free_surface_warnings(cfg: &CaseSettings) -> Vec<String> {
+    let mut w = Vec::new();
+    if cfg.free_surface.is_none() {
+        return w;
+    }
+    if cfg.operators == Operators::Standard {
+        w.push(
+            "free surface with kernel.operators = \"standard\": the symmetric gradient of §4 is \
+             not consistent where the surface cuts the support (spurious surface acceleration \
+             of order phi / h): use \"corrected\" or \"corrected_gradient\""
+                .to_string(),
+        );
+    }
+    if cfg.position_rule == PositionRule::Interpolated {
+        w.push(
+            "free surface with particles.position_update = \"interpolated\": the kernel sum \
+             below 1 at the surface slows the surface particles; \"anchored\" is not biased"
+                .to_string(),
+        );
+    }
+    w
+}
+
+/// `[free_surface]`: its presence says the fluid has one (METHOD.md §8);
+/// `divergence_threshold` of the detection, in (1, 2) (2D: `div r` is 2 inside, about 1 on a
+/// flat surface).
+pub(crate) fn read_free_surface(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
+    if !root.has("free_surface") {
+        return Ok(());
+    }
+    let mut sec = root.section("free_surface", false)?;
+    let what = "in (1, 2): div r is 2 inside the fluid and about 1 on a flat surface";
+    let divergence = sec.f64("divergence_threshold", Some(1.5), what, |d| {
+        d > 1.0 && d < 2.0
+    })?;
+    let what = "in [0, 1] (dx beyond the surface particles)";
+    let offset = sec.f64("offset", Some(0.5), what, |d| (0.0..=1.0).contains(&d))?;
+    let positive_pressure = sec.bool("positive_pressure", false)?;
+    sec.finish()?;
+    cfg.free_surface = Some(SurfaceParams {
+        divergence,
+        offset,
+        positive_pressure,
+    });
+    cfg.flow.free_surface = true;
+    Ok(())
+}
+
+/// `dt = t_end / ceil(t_end max|u_0| / (C dx))`: the largest step of a whole number that keeps
+/// `max|u_0| dt <= C dx`; `max|u_0|` is at least the reference velocity 1 (a flow from rest is
+/// driven to speeds of order 1).
+pub(crate) fn cfl_step(root: &Reader, cfg: &mut CaseSettings, c: f64) -> Result<()> {
+    let init = cfg.flow.initial.as_ref().expect("read");
+    let nodes = cfg.flow.region.fill(&cfg.flow.domain, cfg.dx());
+    let umax = nodes
+        .iter()
+        .map(|p| init.u.eval(p.x, p.y, 0.0).hypot(init.v.eval(p.x, p.y, 0.0)))
+        .fold(1.0f64, f64::max);
+    let steps = (cfg.t_end * umax / (c * cfg.dx())).ceil();
+    check_steps(root, "time.cfl", cfg.t_end, cfg.t_end / steps)?;
+    cfg.dt = cfg.t_end / steps.max(1.0);
+    Ok(())
+}
