@@ -1,8 +1,8 @@
 //! The physical scales of `[physics]` and the dimensionless numbers derived from them, each
 //! refused outside a range where the solver's arithmetic means something, naming its key.
 
-use crate::case::limits::sci;
 use crate::case::case_settings::CaseSettings;
+use crate::case::limits::sci;
 use crate::case::toml_reader::Reader;
 use crate::error::Result;
 

@@ -1,7 +1,7 @@
 //! A run's model and initial particles from its [`CaseSettings`].
 
-use crate::case::fields_reader::ExactSpec;
 use crate::case::case_settings::CaseSettings;
+use crate::case::fields_reader::ExactSpec;
 use crate::flows::exact::{Couette, ExactSolution, FieldSolution, Poiseuille};
 use crate::linalg::solve::SolveParams;
 use crate::sph::kernel::CubicSpline;
