@@ -35,7 +35,7 @@ pub struct RunOptions {
 /// Errors of every field of `solver` against `exact` (pressure half a step back).
 pub fn errors_now(solver: &Simulation, exact: &dyn ExactSolution) -> Result<FieldErrors> {
     let t = solver.t;
-    let t_half = t - 0.5 * solver.model.params.dt;
+    let t_half = t - 0.5 * solver.dt;
     field_errors(&solver.particles, exact, t, t_half)
 }
 
@@ -164,9 +164,9 @@ pub fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let mut step = first;
     while !finished(cfg, &solver, step) {
         if let Some(rule) = cfg.adaptive {
-            solver.model.params.dt = next_step_size(&rule, cfg, &solver);
+            solver.dt = next_step_size(&rule, cfg, &solver);
         }
-        let dt = solver.model.params.dt;
+        let dt = solver.dt;
         dt_range = (dt_range.0.min(dt), dt_range.1.max(dt));
         let clock = Instant::now();
         // a step that fails leaves the per-step tables written up to the step before it

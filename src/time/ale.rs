@@ -19,11 +19,16 @@ use crate::time::shifting::{limit_at_walls, shifts};
 /// The shifting velocity `du^n` on the configuration `conf` of `x^n` whose velocities are `vel`
 /// ((A.1)); zero without `particles.shifting`. Next to walls with markers its part towards the
 /// wall is limited as the shifting's is (`particles.shifting_wall_gap`).
-pub fn shifting_velocity(conf: &Neighbourhood, model: &Model, vel: &[[f64; 2]]) -> Vec<[f64; 2]> {
+pub fn shifting_velocity(
+    conf: &Neighbourhood,
+    model: &Model,
+    dt: f64,
+    vel: &[[f64; 2]],
+) -> Vec<[f64; 2]> {
     let Some(params) = model.params.shifting else {
         return vec![[0.0; 2]; vel.len()];
     };
-    let (kernel, dx, dt) = (model.kernel, model.dx, model.params.dt);
+    let (kernel, dx) = (model.kernel, model.dx);
     let mut dr = shifts(&conf.list, &kernel, dx, dt, vel, params);
     let scales = (dx, kernel.support());
     limit_at_walls(&model.images, params, scales, &conf.pos, &mut dr);

@@ -56,7 +56,8 @@ impl Motion {
 /// Numerical settings of the step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepParams {
-    /// Time step (dimensionless).
+    /// Time step (dimensionless): the fixed step, or with `time.adaptive` the largest allowed
+    /// (the step taken is run state, `Simulation::dt`).
     pub dt: f64,
     /// Projection scheme.
     pub scheme: Scheme,

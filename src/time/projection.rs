@@ -69,6 +69,8 @@ pub(crate) struct Projection<'a> {
     pub stats: &'a mut StepStats,
     /// The step, for error messages.
     pub step: usize,
+    /// This step's `dt` (`Simulation::dt`).
+    pub dt: f64,
     /// Particles held at `p = 0` for a negative pressure by earlier outer iterations of the step
     /// (`free_surface.positive_pressure`): the set only grows within a step, so the outer
     /// iterations converge to one set instead of switching between two.
@@ -132,7 +134,7 @@ impl Projection<'_> {
         phi_vals: &ImageValues,
     ) -> Result<([Vec<f64>; 2], [ImageValues; 2])> {
         let (m, conf) = (self.model, self.conf);
-        let coef = m.params.dt / m.re;
+        let coef = self.dt / m.re;
         // PMII: -(dt/Re) grad q^{n+1/2} on the right, with Neumann images for q. The particles
         // move during the step, so grad q^{n+1/2} is taken at the midpoint of their paths: the
         // mean of the gradients on x^n and on x^{n+1,[k]} (one configuration when frozen).
@@ -203,7 +205,7 @@ impl Projection<'_> {
         grad_q: Option<&[[f64; 2]]>,
     ) -> Result<([Vec<f64>; 2], [ImageValues; 2])> {
         let (m, conf) = (self.model, self.conf);
-        let coef = m.params.dt / m.re;
+        let coef = self.dt / m.re;
         let n = conf.n();
         let ops = m.params.operators;
         let normalised = start
@@ -266,7 +268,7 @@ impl Projection<'_> {
                 }
             };
             let (matrix, shift) = self.system(System::Pressure, vals, 0.0, 2.0, coefficients, pin);
-            let dt = m.params.dt;
+            let dt = self.dt;
             let mut rhs: Vec<f64> = div.iter().zip(&shift).map(|(d, s)| -d / dt + s).collect();
             if singular {
                 subtract_mean(&mut rhs);
@@ -279,7 +281,7 @@ impl Projection<'_> {
                 .assemble(&conf.list, vals, 0.0, 2.0, coefficients)
         });
         let mut matrix = sys.matrix;
-        let dt = m.params.dt;
+        let dt = self.dt;
         let mut rhs: Vec<f64> = div
             .iter()
             .zip(&sys.rhs_shift)
@@ -377,7 +379,7 @@ impl Projection<'_> {
         let g = self
             .conf
             .gradient(self.model.params.operators, self.conf.extend(phi, vals));
-        let dt = self.model.params.dt;
+        let dt = self.dt;
         let vel: Vec<[f64; 2]> = (0..self.conf.n())
             .map(|i| [ustar[0][i] - dt * g[i][0], ustar[1][i] - dt * g[i][1]])
             .collect();

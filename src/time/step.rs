@@ -33,6 +33,10 @@ pub struct Simulation {
     pub timings: Timings,
     /// The `dt` of the last step (0 before the first): the Adams–Bashforth weights of (E.3).
     pub last_dt: f64,
+    /// The step the next [`Simulation::step`] takes: `time.dt` (`StepParams::dt`), or with
+    /// `time.adaptive` the step the run sets before each step (run state: the model is not
+    /// written to).
+    pub dt: f64,
     frozen: Option<Neighbourhood>,
     /// Factors of the viscous x, viscous y and pressure matrices (`time::preconditioners`).
     factors: FactorStore,
@@ -50,6 +54,7 @@ pub struct Simulation {
 impl Simulation {
     /// A simulation at `t = 0` for `particles`.
     pub fn new(model: Model, particles: Particles) -> Self {
+        let dt = model.params.dt;
         Self {
             factors: FactorStore::new(model.params.reuse_hierarchy),
             skins: (model.params.neighbour_skin > 0.0).then(|| {
@@ -61,6 +66,7 @@ impl Simulation {
             steps: 0,
             timings: Timings::default(),
             last_dt: 0.0,
+            dt,
             frozen: None,
             held_at_zero: Vec::new(),
             kept_matrices: KeptMatrices::default(),
@@ -126,7 +132,7 @@ impl Simulation {
         // (2) the explicit half of Crank–Nicolson (5.1), with Eulerian particles N^n (E.2) and
         // N^{n+1/2} (E.3); (3) dt grad phi^n (§8) and q^{n+1/2} (§2)
         // f^{n+1/2} at x^n, checked finite (a case expression may not be, later in time)
-        let t_half = self.t + 0.5 * self.model.params.dt;
+        let t_half = self.t + 0.5 * self.dt;
         let force = self
             .model
             .body_force
@@ -184,8 +190,8 @@ impl Simulation {
         if let Some(v) = transport_n {
             self.particles.transport = v;
         }
-        self.last_dt = self.model.params.dt;
-        self.t += self.model.params.dt;
+        self.last_dt = self.dt;
+        self.t += self.dt;
         self.steps = step;
         Ok(stats)
     }
@@ -212,7 +218,7 @@ impl Simulation {
     fn ale_positions(&self, v_n: Option<&[[f64; 2]]>, stats: &mut StepStats) -> Vec<[f64; 2]> {
         let p = &self.particles;
         let v_n = v_n.unwrap_or(&p.vel);
-        let (dt, last_dt) = (self.model.params.dt, self.last_dt);
+        let (dt, last_dt) = (self.dt, self.last_dt);
         let pos = advanced_positions(&self.model.domain, &p.pos, v_n, &p.transport, dt, last_dt);
         self.keep_inside(pos, stats)
     }
@@ -252,7 +258,7 @@ impl Simulation {
         step: usize,
         stats: &mut StepStats,
     ) -> Result<(Vec<[f64; 2]>, Projected, Neighbourhood)> {
-        let (dt, dx) = (self.model.params.dt, self.model.dx);
+        let (dt, dx) = (self.dt, self.model.dx);
         // (4) x^{n,[0]} = x^n + dt u^n
         let first = self.particles.pos.iter().zip(&self.particles.vel);
         let first =
@@ -335,7 +341,7 @@ impl Simulation {
         surface: Option<&Surface>,
     ) -> (Vec<[f64; 2]>, Projected) {
         let m = &self.model;
-        let (kernel, dx, dt) = (m.kernel, m.dx, m.params.dt);
+        let (kernel, dx, dt) = (m.kernel, m.dx, self.dt);
         self.timings.time(Phase::PositionUpdate, || {
             let mut dr = shifts(&conf.list, &kernel, dx, dt, &out.vel, params);
             limit_at_walls(&m.images, params, (dx, kernel.support()), &pos, &mut dr);
@@ -382,6 +388,7 @@ impl Simulation {
             factors: &mut self.factors,
             stats,
             step,
+            dt: self.dt,
             held_at_zero: &mut self.held_at_zero,
         };
         projection.run(start, guess)
@@ -405,7 +412,7 @@ impl Simulation {
                 conf.extend(&comps[0], &vals[0]),
                 conf.extend(&comps[1], &vals[1]),
             ],
-            dt: m.params.dt,
+            dt: self.dt,
             rule: m.params.position_rule,
         };
         let params = m.params.broyden;

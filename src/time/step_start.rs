@@ -25,14 +25,14 @@ impl Simulation {
         });
         // ALE particles: du^n, v^n = u^n + du^n (A.1) and the carrier u - v of (A.2)
         let shift = (self.model.params.motion == Motion::Ale)
-            .then(|| shifting_velocity(conf_n, &self.model, &self.particles.vel));
+            .then(|| shifting_velocity(conf_n, &self.model, self.dt, &self.particles.vel));
         let relative = match &shift {
             Some(du) if self.model.params.shifting.is_some() => Some(relative_velocity(du)),
             _ => None,
         };
         let transport_n = shift.map(|du| transport_velocity(&self.particles.vel, &du));
         let explicit = self.explicit_rhs(conf_n, surface.as_ref(), relative.as_deref(), force);
-        let dt_gphi = self.scaled_phi_gradient(conf_n, self.model.params.dt);
+        let dt_gphi = self.scaled_phi_gradient(conf_n, self.dt);
         // PMII: q = P^{n-1/2}, the pressure without its gravity part (model.gravity); before
         // the first step, a pressure that was not given (zero) is P^{-1/2} = 0 (§2's
         // p^{-1/2} = 0 for the variable the projection solves for)
@@ -85,7 +85,7 @@ impl Simulation {
             Motion::Ale => relative,
             Motion::Lagrangian | Motion::Frozen => None,
         };
-        let (dt, coef) = (m.params.dt, m.params.dt / (2.0 * m.re));
+        let (dt, coef) = (self.dt, self.dt / (2.0 * m.re));
         let before = &self.particles.advection;
         let last_dt = self.last_dt;
         self.timings.time(Phase::Assembly, || {

@@ -51,7 +51,7 @@ fn hydrostatic_with(n: usize, t_end: f64, more: &[&str]) -> Rest {
         missed_surface: 0,
     };
     while solver.t < cfg.t_end * (1.0 - 1e-12) {
-        solver.model.params.dt = next_step_size(&rule, &cfg, &solver);
+        solver.dt = next_step_size(&rule, &cfg, &solver);
         solver.step().expect("step");
         let p = &solver.particles;
         for ((x, u), &on) in p.pos.iter().zip(&p.vel).zip(&p.surface) {
@@ -210,7 +210,7 @@ fn standing_wave(n: usize, t_end: f64) -> Vec<(f64, f64)> {
     let mut solver = Simulation::new(s.model, s.particles);
     let mut energy = Vec::new();
     while solver.t < cfg.t_end * (1.0 - 1e-12) {
-        solver.model.params.dt = next_step_size(&rule, &cfg, &solver);
+        solver.dt = next_step_size(&rule, &cfg, &solver);
         solver.step().expect("step");
         let p = &solver.particles;
         let ke: f64 = p.vel.iter().map(|u| u[0] * u[0] + u[1] * u[1]).sum();
