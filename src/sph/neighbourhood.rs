@@ -347,6 +347,15 @@ impl Neighbourhood {
         })
     }
 
+    /// A velocity field by component with the walls' image values of it: what the operators
+    /// read (`WallVelocity::fields`).
+    pub fn velocity_with_walls(&self, boundaries: &[Boundary], u: &[[f64; 2]]) -> WallVelocity {
+        WallVelocity {
+            comps: [0, 1].map(|c| u.iter().map(|v| v[c]).collect()),
+            values: self.wall_velocity_values(boundaries, u),
+        }
+    }
+
     /// Image values of both components of the known velocity field `u` (the wall values of
     /// `u^n` or `u^{n+1}`): per component as [`Neighbourhood::velocity_values`] when no image
     /// mixes the components, else from the full maps.
@@ -383,5 +392,20 @@ impl Neighbourhood {
         boundaries
             .iter()
             .all(|b| matches!(b.phi_bc(), ScalarBc::Neumann(_)))
+    }
+}
+
+/// A velocity by component with the wall images' values of it (`Neighbourhood::velocity_with_walls`).
+pub struct WallVelocity {
+    /// `u_x` and `u_y` on the fluid particles.
+    pub comps: [Vec<f64>; 2],
+    /// Their image values.
+    pub values: [ImageValues; 2],
+}
+
+impl WallVelocity {
+    /// Both components as fields the operators of `conf` read.
+    pub fn fields<'a>(&'a self, conf: &'a Neighbourhood) -> [Extended<'a>; 2] {
+        [0, 1].map(|c| conf.extend(&self.comps[c], &self.values[c]))
     }
 }

@@ -119,9 +119,8 @@ mod tests {
             ]
         };
         let vel: Vec<[f64; 2]> = conf.pos.iter().map(u).collect();
-        let vals = conf.wall_velocity_values(&[], &vel);
-        let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
-        let fields = [0, 1].map(|c| conf.extend(&comps[c], &vals[c]));
+        let u = conf.velocity_with_walls(&[], &vel);
+        let fields = u.fields(&conf);
         let n = advection(&conf, &[], &fields, &vel);
         for (ni, ui) in n.iter().zip(&vel) {
             let exact = [

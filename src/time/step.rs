@@ -322,13 +322,9 @@ impl Simulation {
     /// `[div u]_i` on `conf` with the wall values of `vel`.
     fn divergence_field(&self, conf: &Neighbourhood, vel: &[[f64; 2]]) -> Vec<f64> {
         let m = &self.model;
-        let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
-        let vals = conf.wall_velocity_values(&m.boundaries, vel);
-        conf.divergence(
-            m.params.operators,
-            conf.extend(&comps[0], &vals[0]),
-            conf.extend(&comps[1], &vals[1]),
-        )
+        let u = conf.velocity_with_walls(&m.boundaries, vel);
+        let [ux, uy] = u.fields(conf);
+        conf.divergence(m.params.operators, ux, uy)
     }
 
     /// Shifts the accepted particles and carries `u`, `p` and `phi` with them.
@@ -351,9 +347,8 @@ impl Simulation {
                     *d = along_surface(&conf.list, s, i, *d);
                 }
             }
-            let comps: [Vec<f64>; 2] = [0, 1].map(|c| out.vel.iter().map(|v| v[c]).collect());
-            let vals = conf.wall_velocity_values(&m.boundaries, &out.vel);
-            let carried = [0, 1].map(|c| carry(&conf.list, conf.extend(&comps[c], &vals[c]), &dr));
+            let u = conf.velocity_with_walls(&m.boundaries, &out.vel);
+            let carried = u.fields(conf).map(|f| carry(&conf.list, f, &dr));
             out.vel = carried[0]
                 .iter()
                 .zip(&carried[1])
@@ -403,15 +398,11 @@ impl Simulation {
         stats: &mut StepStats,
     ) -> Result<Vec<[f64; 2]>> {
         let m = &self.model;
-        let comps: [Vec<f64>; 2] = [0, 1].map(|c| vel.iter().map(|v| v[c]).collect());
-        let vals = conf.wall_velocity_values(&m.boundaries, vel);
+        let u_next = conf.velocity_with_walls(&m.boundaries, vel);
         let traj = Trajectory {
             x_n: &self.particles.pos,
             u_n: &self.particles.vel,
-            u_next: [
-                conf.extend(&comps[0], &vals[0]),
-                conf.extend(&comps[1], &vals[1]),
-            ],
+            u_next: u_next.fields(conf),
             dt: self.dt,
             rule: m.params.position_rule,
         };

@@ -89,9 +89,8 @@ impl Simulation {
         let before = &self.particles.advection;
         let last_dt = self.last_dt;
         self.timings.time(Phase::Assembly, || {
-            let vals = conf.wall_velocity_values(&m.boundaries, u);
-            let comps: [Vec<f64>; 2] = [0, 1].map(|c| u.iter().map(|v| v[c]).collect());
-            let fields = [0, 1].map(|c| conf.extend(&comps[c], &vals[c]));
+            let u_walls = conf.velocity_with_walls(&m.boundaries, u);
+            let fields = u_walls.fields(conf);
             let now = carrier.map(|w| advection(conf, &m.boundaries, &fields, w));
             if let Some(now) = &now {
                 let half = extrapolated(now, before, dt, last_dt);
@@ -113,7 +112,7 @@ impl Simulation {
                     Some(coefs) => corrected::laplacian(&conf.list, coefs, fields[c]),
                     None => conf.laplacian(ops, fields[c]),
                 };
-                comps[c]
+                u_walls.comps[c]
                     .iter()
                     .zip(lap)
                     .zip(&force)
@@ -124,7 +123,7 @@ impl Simulation {
                 rhs,
                 advection_n: now,
                 kept_divergence,
-                u_n: comps,
+                u_n: u_walls.comps,
             }
         })
     }
