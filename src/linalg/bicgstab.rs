@@ -3,11 +3,7 @@
 //! symmetric ones.
 
 use crate::linalg::csr::Csr;
-use crate::linalg::solve::{dot, Method, SolveError, SolveInfo, SolveParams, StopReason};
-
-fn norm(a: &[f64]) -> f64 {
-    dot(a, a).sqrt()
-}
+use crate::linalg::solve::{dot, norm, Method, SolveError, SolveInfo, SolveParams, StopReason};
 
 /// Solves `A x = b` from the guess in `x`; `pre(r, z)` applies the preconditioner `z = M^-1 r`.
 pub fn solve(

@@ -169,6 +169,26 @@ pub(crate) fn tridiagonal(n: usize, diagonal: f64) -> Csr {
     Csr::from_rows(rows)
 }
 
+/// `+1` above and `-1` below the diagonal, `diagonal` on it, of order `n` (test helper: for
+/// `diagonal = 0` skew-symmetric, so `s . A s = 0` for every `s` and BiCGSTAB's `omega`
+/// vanishes; of odd order it is then singular).
+#[cfg(test)]
+pub(crate) fn skew_tridiagonal(n: usize, diagonal: f64) -> Csr {
+    let rows = (0..n)
+        .map(|i| {
+            let mut r = vec![(i as u32, diagonal)];
+            if i > 0 {
+                r.push((i as u32 - 1, -1.0));
+            }
+            if i + 1 < n {
+                r.push((i as u32 + 1, 1.0));
+            }
+            r
+        })
+        .collect();
+    Csr::from_rows(rows)
+}
+
 /// Largest `|a_i - b_i|` (test helper).
 #[cfg(test)]
 pub(crate) fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {

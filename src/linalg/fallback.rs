@@ -73,7 +73,7 @@ pub fn solve(
         x,
         guess,
         params,
-        retries: 0,
+        attempts: 0,
         builds: 0,
     };
     let error = match ladder.with(&factor) {
@@ -106,7 +106,7 @@ pub fn solve(
         Ok(info) => Ok(ladder.solved(info, None)),
         Err(error) => Err(Failed {
             error,
-            retries: ladder.retries - 1,
+            retries: ladder.attempts - 1,
         }),
     }
 }
@@ -118,7 +118,8 @@ struct Ladder<'a> {
     x: &'a mut [f64],
     guess: Vec<f64>,
     params: SolveParams,
-    retries: usize,
+    /// Attempts made so far (the first included).
+    attempts: usize,
     builds: usize,
 }
 
@@ -127,7 +128,7 @@ impl Ladder<'_> {
     fn with(&mut self, factor: &Factor) -> Result<SolveInfo, SolveError> {
         self.x.copy_from_slice(&self.guess);
         let result = factor.solve(self.a, self.b, self.x, self.params);
-        self.retries += 1;
+        self.attempts += 1;
         result
     }
 
@@ -140,7 +141,7 @@ impl Ladder<'_> {
     ) -> Result<SolveInfo, SolveError> {
         tracing::warn!(%failed, restart, "solve failed: retried with GMRES");
         self.x.copy_from_slice(&self.guess);
-        self.retries += 1;
+        self.attempts += 1;
         let pre = |r: &[f64], z: &mut [f64]| factor.apply(self.a, r, z);
         gmres::solve(self.a, pre, self.b, self.x, self.params, restart)
     }
@@ -156,7 +157,7 @@ impl Ladder<'_> {
     fn solved(&self, info: SolveInfo, factor: Option<Factor>) -> Solved {
         Solved {
             info,
-            retries: self.retries - 1,
+            retries: self.attempts - 1,
             builds: self.builds,
             factor,
         }
@@ -166,26 +167,9 @@ impl Ladder<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::csr::skew_tridiagonal;
     use crate::linalg::ilu0::Ilu0;
     use crate::linalg::solve::Method;
-
-    /// Skew-symmetric tridiagonal `A` (`+1` above, `-1` below, zero diagonal): BiCGSTAB with an
-    /// identity preconditioner stops on it (`s . A s = 0` makes its `omega` vanish).
-    fn skew(n: usize) -> Csr {
-        let rows = (0..n)
-            .map(|i| {
-                let mut row = vec![];
-                if i > 0 {
-                    row.push(((i - 1) as u32, -1.0));
-                }
-                if i + 1 < n {
-                    row.push(((i + 1) as u32, 1.0));
-                }
-                row
-            })
-            .collect();
-        Csr::from_rows(rows)
-    }
 
     fn identity_factor(n: usize) -> Factor {
         let rows = (0..n).map(|i| vec![(i as u32, 1.0)]).collect();
@@ -195,7 +179,7 @@ mod tests {
     #[test]
     fn a_breakdown_is_retried_with_gmres_and_the_system_solved() {
         let n = 40;
-        let a = skew(n);
+        let a = skew_tridiagonal(n, 0.0);
         let x_true: Vec<f64> = (0..n).map(|i| (0.3 * i as f64).sin() + 1.0).collect();
         let b = a.mul(&x_true);
         let params = SolveParams::default();
@@ -219,7 +203,7 @@ mod tests {
         // of odd order, so singular: (1, 0, 1, ..., 1) spans its kernel, and b = (1, ..., 1) is
         // not in its range
         let n = 21;
-        let a = skew(n);
+        let a = skew_tridiagonal(n, 0.0);
         let b = vec![1.0; n];
         let params = SolveParams {
             tolerance: 1e-12,

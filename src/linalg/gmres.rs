@@ -4,11 +4,7 @@
 //! the way BiCGSTAB does (a zero `omega` or `rho`).
 
 use crate::linalg::csr::Csr;
-use crate::linalg::solve::{dot, Method, SolveError, SolveInfo, SolveParams, StopReason};
-
-fn norm(a: &[f64]) -> f64 {
-    dot(a, a).sqrt()
-}
+use crate::linalg::solve::{dot, norm, Method, SolveError, SolveInfo, SolveParams, StopReason};
 
 /// The Krylov basis and the least-squares problem of one restart cycle.
 struct Cycle {
@@ -157,24 +153,7 @@ pub fn solve(
 mod tests {
     use super::*;
     use crate::linalg::bicgstab;
-
-    /// `A` with `+1` above and `-1` below the diagonal and `d` on it: for `d = 0` skew-symmetric,
-    /// so `s . A s = 0` for every `s` and BiCGSTAB's `omega` vanishes.
-    fn skew(n: usize, d: f64) -> Csr {
-        let rows = (0..n)
-            .map(|i| {
-                let mut row = vec![(i as u32, d)];
-                if i > 0 {
-                    row.push(((i - 1) as u32, -1.0));
-                }
-                if i + 1 < n {
-                    row.push(((i + 1) as u32, 1.0));
-                }
-                row
-            })
-            .collect();
-        Csr::from_rows(rows)
-    }
+    use crate::linalg::csr::skew_tridiagonal;
 
     fn x_true(n: usize) -> Vec<f64> {
         (0..n).map(|i| (0.3 * i as f64).cos() + 0.2).collect()
@@ -183,7 +162,7 @@ mod tests {
     #[test]
     fn solves_a_skew_symmetric_system_where_bicgstab_stops() {
         let (n, params) = (40, SolveParams::default());
-        let a = skew(n, 0.0);
+        let a = skew_tridiagonal(n, 0.0);
         let x_true = x_true(n);
         let b = a.mul(&x_true);
         let identity = |r: &[f64], z: &mut [f64]| z.copy_from_slice(r);
@@ -198,7 +177,7 @@ mod tests {
     #[test]
     fn a_full_cycle_solves_in_at_most_n_iterations_and_restarts_do_not_lose_progress() {
         let n = 30;
-        let a = skew(n, 0.5);
+        let a = skew_tridiagonal(n, 0.5);
         let x_true = x_true(n);
         let b = a.mul(&x_true);
         let params = SolveParams {
@@ -218,7 +197,7 @@ mod tests {
 
     #[test]
     fn too_few_iterations_is_a_typed_error() {
-        let a = skew(50, 0.0);
+        let a = skew_tridiagonal(50, 0.0);
         let b = a.mul(&x_true(50));
         let params = SolveParams {
             tolerance: 1e-14,

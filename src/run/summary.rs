@@ -119,7 +119,7 @@ pub struct Summary {
     pub velocity_error: Option<VelocityError>,
     /// Error of `p^{n+1/2}` against the exact pressure at `t_end - dt/2`, means removed.
     pub pressure_error: Option<PressureError>,
-    /// RMS error of `u_x` alone at `t_end` (NaN without an exact solution).
+    /// RMS error of `u_x` alone at `t_end` (null without an exact solution).
     pub rms_error_ux: f64,
     /// Largest error of `u_x`.
     pub max_error_ux: f64,

@@ -2,19 +2,13 @@
 //! `# expect: KEY | TEXT`; `isph run` must refuse it with exit code 2 and a message naming the
 //! file, the key and the text, without a panic.
 
-use crate::common::case_path;
+use crate::common::case_files;
 use std::process::Command;
 
 #[test]
 fn every_bad_case_file_is_refused_naming_its_key() {
-    let dir = case_path("tests/cases/bad");
     let out = std::env::temp_dir().join(format!("isph-bad-{}", std::process::id()));
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
+    let files = case_files("tests/cases/bad");
     let mut problems = Vec::new();
     for file in &files {
         let text = std::fs::read_to_string(file).unwrap();

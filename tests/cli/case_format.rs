@@ -128,14 +128,7 @@ fn the_documented_example_runs() {
 /// lost), and it holds the defaults by their case-file names.
 #[test]
 fn the_resolved_settings_are_a_complete_case_file() {
-    let dir = crate::common::case_path("cases");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    for file in &files {
+    for file in &crate::common::case_files("cases") {
         let cfg = CaseSettings::load(file, &["resolution.n=12".to_string()]).unwrap();
         let text = toml::to_string(&cfg.resolved).unwrap();
         let again = CaseSettings::parse(&text, "resolved.toml", &[])

@@ -4,7 +4,7 @@
 //! must finish within a bound, never panic, and either succeed (`isph run` would go on: exit 0)
 //! or fail as an input error (exit 2). The generator is seeded, so a failure repeats.
 
-use crate::common::case_path;
+use crate::common::case_files;
 use isph::case::settings::CaseSettings;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -211,13 +211,7 @@ fn read(text: String, label: String, outcomes: &mut Outcomes) {
 fn fuzz(per_case: usize, seed: u64, trace: bool) -> Outcomes {
     let mut rng = Rng(seed);
     let mut outcomes = Outcomes::default();
-    let mut cases: Vec<_> = std::fs::read_dir(case_path("cases"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    cases.sort();
-    for case in &cases {
+    for case in &case_files("cases") {
         let table: toml::Table = std::fs::read_to_string(case).unwrap().parse().unwrap();
         for i in 0..per_case {
             let mutated = mutate(&table, &mut rng);

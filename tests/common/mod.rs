@@ -15,6 +15,17 @@ pub fn case_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(name)
 }
 
+/// The `*.toml` files of the folder `name` (relative to the crate), sorted.
+pub fn case_files(name: &str) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(case_path(name))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
 /// Runs the case file `name` ([`case_path`]) with `--set` overrides, writing nothing.
 pub fn run_case(name: &str, sets: &[String]) -> Summary {
     let cfg = CaseSettings::load(&case_path(name), sets).expect("valid case");
