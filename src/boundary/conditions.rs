@@ -1,14 +1,16 @@
 //! Boundaries and the conditions they impose (METHOD.md §8).
 //!
-//! A boundary is a straight line with an outward unit normal and a kind. The kind says what each
-//! field must satisfy there; [`crate::boundary::images`] turns that into image particles. The
+//! A boundary is a straight line with an outward unit normal and the wall's condition
+//! ([`WallCondition`], the one condition type: read and checked by the case reader). Here the
+//! condition says what each field must satisfy; [`crate::boundary::images`] turns that into
+//! image particles. The
 //! same lines serve walls of any shape: with multiple boundary tangents each marker gives the
 //! tangent line at its point of the wall (`crate::case::tangent_walls`). A free surface is not a
 //! boundary here: its `p = 0` is a Dirichlet `phi` on the surface particles that
 //! `crate::sph::free_surface` finds.
 
 use crate::geometry::vec2::Vec2;
-use crate::geometry::walls::WallMotion;
+use crate::geometry::walls::WallCondition;
 
 /// A condition on one scalar field at a boundary point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,18 +65,6 @@ impl VelocityMap {
     }
 }
 
-/// What a boundary is, physically.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum BoundaryKind {
-    /// Rigid wall (no penetration, no slip), its surface moving as `motion` says.
-    RigidWall {
-        /// Wall motion (dimensionless): its velocity is taken at each image's foot point.
-        motion: WallMotion,
-    },
-    /// Symmetry line: no penetration, zero shear.
-    Symmetry,
-}
-
 /// A reflection line: a straight boundary (mirror images), or the tangent line at one boundary
 /// marker (multiple boundary tangents): the line through `point` with outward unit `normal`.
 #[derive(Debug, Clone, PartialEq)]
@@ -85,8 +75,8 @@ pub struct Boundary {
     pub point: Vec2,
     /// Outward unit normal (pointing out of the fluid).
     pub normal: Vec2,
-    /// The physical condition.
-    pub kind: BoundaryKind,
+    /// The physical condition (its wall's).
+    pub condition: WallCondition,
     /// Weight of the images made across this line: 1, or 1/2 for a split marker (§7, corners).
     pub weight: f64,
 }
@@ -135,8 +125,8 @@ impl Boundary {
     /// components, image values from the full velocity for the explicit operators); the
     /// per-component values below hold only for an axis-aligned line.
     pub fn velocity_bc(&self, set: FieldSet, dt_grad_phi: Vec2, foot: Vec2) -> [ScalarBc; 2] {
-        match self.kind {
-            BoundaryKind::RigidWall { motion } => {
+        match self.condition {
+            WallCondition::NoSlip(motion) => {
                 let mut value = motion.velocity_at(foot);
                 if set == FieldSet::Intermediate {
                     let t = self.normal.perp();
@@ -144,7 +134,7 @@ impl Boundary {
                 }
                 [ScalarBc::Dirichlet(value.x), ScalarBc::Dirichlet(value.y)]
             }
-            BoundaryKind::Symmetry => {
+            WallCondition::Symmetry => {
                 let na = self.normal_axis();
                 let mut bc = [ScalarBc::Neumann(0.0); 2];
                 bc[na] = ScalarBc::Dirichlet(0.0);
@@ -158,8 +148,8 @@ impl Boundary {
     /// gives `m = -I`, `c = 2 U (+ 2 (dt grad phi . t) t for u*)`; a symmetry line the mirror
     /// `m = I - 2 n n^T`, `c = 0`, which mixes the components unless `n` is along an axis.
     pub fn velocity_map(&self, set: FieldSet, dt_grad_phi: Vec2, foot: Vec2) -> VelocityMap {
-        match self.kind {
-            BoundaryKind::RigidWall { .. } => {
+        match self.condition {
+            WallCondition::NoSlip(_) => {
                 let bc = self.velocity_bc(set, dt_grad_phi, foot);
                 let c = bc.map(|b| b.affine(0.0).1);
                 VelocityMap {
@@ -167,7 +157,7 @@ impl Boundary {
                     c,
                 }
             }
-            BoundaryKind::Symmetry => {
+            WallCondition::Symmetry => {
                 let n = self.normal;
                 VelocityMap {
                     m: [

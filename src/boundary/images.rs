@@ -8,7 +8,7 @@
 //! an affine function `sign * f_parent + offset` of its parent's, so it folds into the parent's
 //! column of a sparse system and `A`, `-B` stay symmetric.
 
-use crate::boundary::conditions::{Boundary, BoundaryKind, ScalarBc, VelocityMap};
+use crate::boundary::conditions::{Boundary, ScalarBc, VelocityMap};
 use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
 use crate::geometry::region::Region;
@@ -166,19 +166,14 @@ impl Images {
     }
 
     /// Whether corner image `m` sits at a corner where the walls' velocities differ (the ends
-    /// of a moving lid): both reflections across rigid walls that meet, whose motions give
-    /// different velocities at the point where their lines cross. Symmetry lines, parallel
-    /// walls and walls moving as one body are not such corners.
+    /// of a moving lid): both reflections across walls that impose a velocity and meet, whose
+    /// velocities differ at the point where their lines cross. Symmetry lines, parallel walls
+    /// and walls moving as one body are not such corners.
     pub fn at_velocity_jump(&self, m: usize, boundaries: &[Boundary]) -> bool {
         let [Some(a), Some(b)] = self.chain[m] else {
             return false;
         };
         let (wa, wb) = (&boundaries[a.boundary], &boundaries[b.boundary]);
-        let (BoundaryKind::RigidWall { motion: ma }, BoundaryKind::RigidWall { motion: mb }) =
-            (&wa.kind, &wb.kind)
-        else {
-            return false;
-        };
         let det = wa.normal.cross(wb.normal);
         if det.abs() <= 1e-9 {
             return false;
@@ -189,7 +184,13 @@ impl Images {
             (ca * wb.normal.y - cb * wa.normal.y) / det,
             (cb * wa.normal.x - ca * wb.normal.x) / det,
         );
-        let (va, vb) = (ma.velocity_at(corner), mb.velocity_at(corner));
+        let velocities = (
+            wa.condition.imposed_velocity(corner),
+            wb.condition.imposed_velocity(corner),
+        );
+        let (Some(va), Some(vb)) = velocities else {
+            return false;
+        };
         (va.x - vb.x).hypot(va.y - vb.y) > 1e-12
     }
 
@@ -275,17 +276,14 @@ impl Extended<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::boundary::conditions::BoundaryKind;
-    use crate::geometry::walls::WallMotion;
+    use crate::geometry::walls::{WallCondition, WallMotion};
 
     fn wall(name: &str, point: [f64; 2], normal: [f64; 2]) -> Boundary {
         Boundary {
             name: name.into(),
             point: point.into(),
             normal: normal.into(),
-            kind: BoundaryKind::RigidWall {
-                motion: WallMotion::Translation(Vec2::default()),
-            },
+            condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
             weight: 1.0,
         }
     }
@@ -294,24 +292,20 @@ mod tests {
     /// fixed walls and a symmetry line's corner are not.
     #[test]
     fn a_lid_corner_is_a_velocity_jump() {
-        let top = |kind| Boundary {
-            kind,
+        let top = |condition| Boundary {
+            condition,
             ..wall("top", [0.0, 1.0], [0.0, 1.0])
         };
-        let lid = BoundaryKind::RigidWall {
-            motion: WallMotion::Translation(Vec2::new(1.0, 0.0)),
-        };
-        let fixed = BoundaryKind::RigidWall {
-            motion: WallMotion::Translation(Vec2::default()),
-        };
-        for (kind, jumps) in [(lid, 1), (fixed, 0), (BoundaryKind::Symmetry, 0)] {
-            let walls = [top(kind), wall("left", [0.0, 0.0], [-1.0, 0.0])];
+        let lid = WallCondition::NoSlip(WallMotion::Translation(Vec2::new(1.0, 0.0)));
+        let fixed = WallCondition::NoSlip(WallMotion::Translation(Vec2::default()));
+        for (condition, jumps) in [(lid, 1), (fixed, 0), (WallCondition::Symmetry, 0)] {
+            let walls = [top(condition), wall("left", [0.0, 0.0], [-1.0, 0.0])];
             let images = Images::build(&[[0.1, 0.9]], &walls, 0.5);
             assert_eq!(images.len(), 3);
             let found = (0..images.len())
                 .filter(|&m| images.at_velocity_jump(m, &walls))
                 .count();
-            assert_eq!(found, jumps, "{kind:?}");
+            assert_eq!(found, jumps, "{condition:?}");
         }
     }
 

@@ -2,13 +2,12 @@
 //! tangents of METHOD.md §7 with what their per-particle filters need (marker lookup, the wall
 //! outline for the path test, the fluid region).
 
-use crate::boundary::conditions::{Boundary, BoundaryKind};
+use crate::boundary::conditions::Boundary;
 use crate::boundary::markers::{Marker, MarkerSet};
 use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
 use crate::geometry::region::Region;
 use crate::geometry::vec2::Vec2;
-use crate::geometry::walls::WallCondition;
 use std::sync::Arc;
 
 /// How the images of one parent seen by one particle share the parent's mass (§7 step 5).
@@ -149,15 +148,11 @@ pub fn marker_lines(markers: &MarkerSet, wall_names: &[String]) -> Vec<Boundary>
 }
 
 fn marker_line(k: usize, m: &Marker, wall_names: &[String]) -> Boundary {
-    let kind = match m.condition {
-        WallCondition::NoSlip(motion) => BoundaryKind::RigidWall { motion },
-        WallCondition::Symmetry => BoundaryKind::Symmetry,
-    };
     Boundary {
         name: format!("{} marker {k}", wall_names[m.wall]),
         point: m.pos,
         normal: m.normal,
-        kind,
+        condition: m.condition,
         weight: if m.split { 0.5 } else { 1.0 },
     }
 }
@@ -176,7 +171,7 @@ mod tests {
     use crate::boundary::markers::place;
     use crate::geometry::region::Operation;
     use crate::geometry::shapes::Shape;
-    use crate::geometry::walls::{Wall, WallMotion, WallShape};
+    use crate::geometry::walls::{Wall, WallCondition, WallMotion, WallShape};
 
     /// Shifting next to a wall: the part of a shift towards the wall goes, the rest stays;
     /// a particle put at `0.01` beyond the floor is seen beyond it (negative distance).

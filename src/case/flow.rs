@@ -1,7 +1,7 @@
 //! A flow as a case file describes it, checked against the lattice it will be filled with:
 //! geometry, walls turned into the boundaries the solver handles today, and fields.
 
-use crate::boundary::conditions::{Boundary, BoundaryKind};
+use crate::boundary::conditions::Boundary;
 use crate::boundary::markers::MarkerSet;
 use crate::boundary::tangents::{ImageMethod, Weighting};
 use crate::case::fields_reader::{ExactSpec, InitialFields};
@@ -183,7 +183,7 @@ fn straight_boundaries(
             );
             return Err(root.err("resolution.n", msg));
         }
-        let kind = boundary_kind(root, key, wall, normal)?;
+        check_motion(root, key, wall, normal)?;
         let name = if segments.len() == 1 {
             wall.name.clone()
         } else {
@@ -193,7 +193,7 @@ fn straight_boundaries(
             name,
             point: *a,
             normal,
-            kind,
+            condition: wall.condition,
             weight: 1.0,
         });
     }
@@ -216,17 +216,15 @@ fn outward_normal(root: &Reader, key: &str, a: Vec2, b: Vec2, region: &Region) -
     }
 }
 
-fn boundary_kind(root: &Reader, key: &str, wall: &Wall, normal: Vec2) -> Result<BoundaryKind> {
+fn check_motion(root: &Reader, key: &str, wall: &Wall, normal: Vec2) -> Result<()> {
     match wall.condition {
-        WallCondition::Symmetry => Ok(BoundaryKind::Symmetry),
+        WallCondition::Symmetry => Ok(()),
         WallCondition::NoSlip(WallMotion::Translation(v)) => {
             if v.dot(normal).abs() > 1e-12 {
                 let msg = "has a component normal to the wall: walls stay in place";
                 return Err(root.err(&format!("{key}.velocity"), msg));
             }
-            Ok(BoundaryKind::RigidWall {
-                motion: WallMotion::Translation(v),
-            })
+            Ok(())
         }
         WallCondition::NoSlip(WallMotion::Rotation { .. }) => {
             let msg = "a rotating straight wall does not stay in place: rotation is for arcs \

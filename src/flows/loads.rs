@@ -15,7 +15,7 @@ use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
 use crate::geometry::segment_tree::{Segment, SegmentTree};
 use crate::geometry::vec2::Vec2;
-use crate::geometry::walls::{Wall, WallCondition, WallShape};
+use crate::geometry::walls::{Wall, WallShape};
 use crate::sph::kernel::CubicSpline;
 use crate::sph::sampling::{around, fit};
 use rayon::prelude::*;
@@ -78,10 +78,7 @@ pub fn wall_loads(
     let n = fluid.pos.len();
     for (k, m) in markers.markers.iter().enumerate() {
         let near = around(&cells, n, kernel, m.pos.to_array());
-        let wall_velocity = match m.condition {
-            WallCondition::NoSlip(motion) => Some(motion.velocity_at(m.pos)),
-            WallCondition::Symmetry => None,
-        };
+        let wall_velocity = m.condition.imposed_velocity(m.pos);
         let h = kernel.h();
         let fits = (
             fit(&near, h, &ux, wall_velocity.map(|v| v.x)),

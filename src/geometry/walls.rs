@@ -66,13 +66,35 @@ impl WallMotion {
     }
 }
 
-/// What a wall imposes (METHOD.md §8).
+/// What a wall imposes (METHOD.md §8): the one boundary-condition type. The case reader
+/// (`crate::case::geometry_reader`) reads and checks it, the markers and reflection lines carry
+/// it, and `crate::boundary::conditions` turns it into image values.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum WallCondition {
-    /// Rigid wall: no penetration, no slip, moving as given.
+    /// Rigid wall (`no_slip`): no penetration, no slip, its surface moving as given (the
+    /// velocity is taken at each image's foot point).
     NoSlip(WallMotion),
-    /// Symmetry line or free-slip wall: no penetration, zero shear.
+    /// Symmetry line or free-slip wall (`symmetry`, `free_slip`): no penetration, zero shear.
     Symmetry,
+}
+
+impl WallCondition {
+    /// The velocity the wall imposes at its point `p`; `None` where it leaves the velocity
+    /// free along the wall (symmetry).
+    pub fn imposed_velocity(&self, p: Vec2) -> Option<Vec2> {
+        match self {
+            WallCondition::NoSlip(motion) => Some(motion.velocity_at(p)),
+            WallCondition::Symmetry => None,
+        }
+    }
+
+    /// Its number in `markers.vtu` (`condition`): 0 no-slip, 1 symmetry.
+    pub fn code(&self) -> u8 {
+        match self {
+            WallCondition::NoSlip(_) => 0,
+            WallCondition::Symmetry => 1,
+        }
+    }
 }
 
 /// One named wall piece.

@@ -1,9 +1,9 @@
 //! `markers.vtu`: the boundary markers for ParaView, so that a user can check the walls: each
-//! marker's position, outward normal, wall index, condition (0 no-slip, 1 symmetry), wall
-//! velocity, whether it is half of a split pair (corner or condition jump) and its face.
+//! marker's position, outward normal, wall index, condition (`WallCondition::code`: 0 no-slip,
+//! 1 symmetry), wall velocity, whether it is half of a split pair (corner or condition jump) and
+//! its face.
 
 use crate::boundary::markers::MarkerSet;
-use crate::geometry::walls::WallCondition;
 use std::fmt::Write;
 
 /// The `.vtu` text (ASCII) of `markers`, lengths and velocities scaled by `length`, `velocity`.
@@ -30,9 +30,10 @@ pub fn markers_vtu(markers: &MarkerSet, length: f64, velocity: f64) -> String {
             .flat_map(|k| [k.normal.x, k.normal.y, 0.0])
             .collect(),
     );
-    let wall_velocity = |k: &crate::boundary::markers::Marker| match k.condition {
-        WallCondition::NoSlip(motion) => motion.velocity_at(k.pos) * velocity,
-        WallCondition::Symmetry => Default::default(),
+    let wall_velocity = |k: &crate::boundary::markers::Marker| {
+        k.condition
+            .imposed_velocity(k.pos)
+            .map_or_else(Default::default, |v| v * velocity)
     };
     array(
         &mut s,
@@ -46,11 +47,8 @@ pub fn markers_vtu(markers: &MarkerSet, length: f64, velocity: f64) -> String {
             .collect(),
     );
     array(&mut s, "wall", 1, m.iter().map(|k| k.wall as f64).collect());
-    let condition = |k: &crate::boundary::markers::Marker| match k.condition {
-        WallCondition::NoSlip(_) => 0.0,
-        WallCondition::Symmetry => 1.0,
-    };
-    array(&mut s, "condition", 1, m.iter().map(condition).collect());
+    let condition = m.iter().map(|k| f64::from(k.condition.code())).collect();
+    array(&mut s, "condition", 1, condition);
     array(
         &mut s,
         "split",

@@ -1,9 +1,10 @@
 //! The assembled matrices against the operators they discretise, images folded into parents.
 
 use super::*;
-use crate::boundary::conditions::{Boundary, BoundaryKind, ScalarBc};
+use crate::boundary::conditions::{Boundary, ScalarBc};
 use crate::geometry::domain::Domain;
 use crate::geometry::vec2::Vec2;
+use crate::geometry::walls::{WallCondition, WallMotion};
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::CellList;
 use crate::sph::particles::Particles;
@@ -23,16 +24,14 @@ fn half_channel(n: usize, k: f64) -> (NeighbourList, Images, Vec<Boundary>) {
             name: "wall".into(),
             point: Vec2::new(0.0, 0.5),
             normal: Vec2::new(0.0, 1.0),
-            kind: BoundaryKind::RigidWall {
-                motion: crate::geometry::walls::WallMotion::Translation(Vec2::default()),
-            },
+            condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
             weight: 1.0,
         },
         Boundary {
             name: "axis".into(),
             point: Vec2::new(0.0, 0.0),
             normal: Vec2::new(0.0, -1.0),
-            kind: BoundaryKind::Symmetry,
+            condition: WallCondition::Symmetry,
             weight: 1.0,
         },
     ];
@@ -230,7 +229,7 @@ fn coupled_system_matches_the_explicit_laplacian_on_an_inclined_symmetry_line() 
         name: "inclined".into(),
         point: Vec2::new(0.0, -0.05),
         normal: Vec2::new(a, -b),
-        kind: BoundaryKind::Symmetry,
+        condition: WallCondition::Symmetry,
         weight: 1.0,
     };
     let kernel = CubicSpline::new(1.5 * dx);
