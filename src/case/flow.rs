@@ -12,7 +12,7 @@ use crate::expression::Expression;
 use crate::geometry::domain::Domain;
 use crate::geometry::region::{Operation, Region};
 use crate::geometry::vec2::Vec2;
-use crate::geometry::walls::{Wall, WallCondition, WallMotion};
+use crate::geometry::walls::Wall;
 
 /// Everything a case file says about its flow.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -183,7 +183,6 @@ fn straight_boundaries(
             );
             return Err(root.err("resolution.n", msg));
         }
-        check_motion(root, key, wall, normal)?;
         let name = if segments.len() == 1 {
             wall.name.clone()
         } else {
@@ -213,24 +212,6 @@ fn outward_normal(root: &Reader, key: &str, a: Vec2, b: Vec2, region: &Region) -
         (true, false) => Ok(-n),
         (true, true) => Err(root.err(key, "fluid on both sides: a wall inside the fluid")),
         (false, false) => Err(root.err(key, "no fluid on either side of the wall")),
-    }
-}
-
-fn check_motion(root: &Reader, key: &str, wall: &Wall, normal: Vec2) -> Result<()> {
-    match wall.condition {
-        WallCondition::Symmetry => Ok(()),
-        WallCondition::NoSlip(WallMotion::Translation(v)) => {
-            if v.dot(normal).abs() > 1e-12 {
-                let msg = "has a component normal to the wall: walls stay in place";
-                return Err(root.err(&format!("{key}.velocity"), msg));
-            }
-            Ok(())
-        }
-        WallCondition::NoSlip(WallMotion::Rotation { .. }) => {
-            let msg = "a rotating straight wall does not stay in place: rotation is for arcs \
-                       and circles";
-            Err(root.err(&format!("{key}.rotation_rate"), msg))
-        }
     }
 }
 

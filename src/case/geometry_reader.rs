@@ -131,7 +131,7 @@ fn check_edges(sec: &Reader, key: &str, pts: &[Vec2], closed: bool) -> Result<()
     Ok(())
 }
 
-/// `[[wall]]`: named wall pieces with their conditions.
+/// `[[wall]]`: named wall pieces with their conditions, each read and checked here once.
 pub(crate) fn read_walls(root: &mut Reader) -> Result<Vec<Wall>> {
     let mut walls = Vec::new();
     let mut names = std::collections::HashMap::new();
@@ -147,11 +147,13 @@ pub(crate) fn read_walls(root: &mut Reader) -> Result<Vec<Wall>> {
         let shape = read_wall_shape(&mut sec)?;
         let condition = read_condition(&mut sec)?;
         sec.finish()?;
-        walls.push(Wall {
+        let wall = Wall {
             name,
             shape,
             condition,
-        });
+        };
+        check_condition(root, i, &wall)?;
+        walls.push(wall);
     }
     Ok(walls)
 }
@@ -206,26 +208,139 @@ fn read_wall_shape(sec: &mut Reader) -> Result<WallShape> {
     })
 }
 
+/// `wall[i].condition` by its case-file name, with the motion of a no-slip wall.
 fn read_condition(sec: &mut Reader) -> Result<WallCondition> {
-    let kinds = [("no_slip", 0), ("symmetry", 1), ("free_slip", 1)];
-    if sec.choice("condition", None, &kinds)? == 1 {
-        for k in ["velocity", "rotation_rate", "rotation_centre"] {
-            if sec.has(k) {
-                return Err(sec.err(k, "a symmetry (free-slip) wall takes no motion"));
+    let no_slip = WallCondition::NoSlip(WallMotion::Translation(Vec2::default()));
+    let names = [
+        ("no_slip", no_slip),
+        ("symmetry", WallCondition::Symmetry),
+        ("free_slip", WallCondition::Symmetry),
+    ];
+    match sec.choice("condition", None, &names)? {
+        WallCondition::Symmetry => {
+            for k in ["velocity", "rotation_rate", "rotation_centre"] {
+                if sec.has(k) {
+                    return Err(sec.err(k, "a symmetry (free-slip) wall takes no motion"));
+                }
             }
+            Ok(WallCondition::Symmetry)
         }
-        return Ok(WallCondition::Symmetry);
+        WallCondition::NoSlip(_) => Ok(WallCondition::NoSlip(read_motion(sec)?)),
     }
-    let motion = if sec.has("rotation_rate") {
+}
+
+/// A no-slip wall's `velocity` or `rotation_rate` about `rotation_centre`.
+fn read_motion(sec: &mut Reader) -> Result<WallMotion> {
+    if sec.has("rotation_rate") {
         if sec.has("velocity") {
             return Err(sec.err("velocity", "give velocity or rotation_rate, not both"));
         }
-        WallMotion::Rotation {
+        return Ok(WallMotion::Rotation {
             rate: sec.f64("rotation_rate", None, "finite", |_| true)?,
             centre: sec.vec2("rotation_centre", None)?,
+        });
+    }
+    Ok(WallMotion::Translation(
+        sec.vec2("velocity", Some(Vec2::default()))?,
+    ))
+}
+
+/// The one check of a wall's condition against its shape, for both image methods: walls stay
+/// in place (a straight wall translates along itself, an arc or circle turns about its own
+/// centre). Symmetry holds on any wall (on an inclined or curved one its images mix the
+/// velocity components, solved as one system).
+fn check_condition(root: &Reader, i: usize, wall: &Wall) -> Result<()> {
+    let key = format!("wall[{i}]");
+    let straight = wall.shape.segments();
+    match (wall.condition, &straight) {
+        (WallCondition::Symmetry, _) => {}
+        (WallCondition::NoSlip(WallMotion::Translation(v)), Some(segs)) => {
+            for (a, b) in segs {
+                if v.dot((*b - *a).perp().unit()).abs() > 1e-12 {
+                    let msg = "has a component normal to the wall: walls stay in place";
+                    return Err(root.err(&format!("{key}.velocity"), msg));
+                }
+            }
         }
-    } else {
-        WallMotion::Translation(sec.vec2("velocity", Some(Vec2::default()))?)
-    };
-    Ok(WallCondition::NoSlip(motion))
+        (WallCondition::NoSlip(WallMotion::Translation(v)), None) => {
+            if v.norm() > 0.0 {
+                let msg = "a translating arc or circle does not stay in place: use \
+                           rotation_rate about its centre";
+                return Err(root.err(&format!("{key}.velocity"), msg));
+            }
+        }
+        (WallCondition::NoSlip(WallMotion::Rotation { .. }), Some(_)) => {
+            let msg = "a rotating straight wall does not stay in place: rotation is for arcs \
+                       and circles";
+            return Err(root.err(&format!("{key}.rotation_rate"), msg));
+        }
+        (WallCondition::NoSlip(WallMotion::Rotation { centre, .. }), None) => {
+            let own = match wall.shape {
+                WallShape::Arc { centre, .. } | WallShape::Circle { centre, .. } => centre,
+                _ => unreachable!("curved"),
+            };
+            if (centre - own).norm() > 1e-12 {
+                let msg = "an arc or circle turning about another point than its centre does \
+                           not stay in place";
+                return Err(root.err(&format!("{key}.rotation_centre"), msg));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::case::case_settings::CaseSettings;
+    use crate::error::Result;
+
+    const CASE: &str = include_str!("../../cases/poiseuille.toml");
+
+    fn parse(text: &str, mirror: bool) -> Result<CaseSettings> {
+        let set = ["boundary.images=\"mirror\"".to_string()];
+        CaseSettings::parse(text, "p.toml", if mirror { &set } else { &[] })
+    }
+
+    /// `condition` is read by name (`free_slip` spells `symmetry`) and the reflection lines of
+    /// both image methods carry their wall's condition as read (nothing translated).
+    #[test]
+    fn conditions_are_read_by_name_and_carried_as_read() {
+        let free = CASE.replace("condition = \"symmetry\"", "condition = \"free_slip\"");
+        for mirror in [false, true] {
+            let (a, b) = (parse(CASE, mirror).unwrap(), parse(&free, mirror).unwrap());
+            assert_eq!(
+                (&a.flow.walls, &a.flow.boundaries),
+                (&b.flow.walls, &b.flow.boundaries)
+            );
+            for line in &a.flow.boundaries {
+                let wall = usize::from(line.name.starts_with("symmetry"));
+                assert_eq!(
+                    line.condition, a.flow.walls[wall].condition,
+                    "{}",
+                    line.name
+                );
+            }
+        }
+        let unknown = CASE.replace("condition = \"symmetry\"", "condition = \"slip\"");
+        let err = parse(&unknown, false).unwrap_err().to_string();
+        let names = "expected one of: no_slip, symmetry, free_slip";
+        assert!(
+            err.contains("`wall[1].condition`") && err.contains(names),
+            "{err}"
+        );
+    }
+
+    /// One check with one message, whichever image method the case uses.
+    #[test]
+    fn a_wall_moving_off_itself_is_refused_alike_by_both_image_methods() {
+        let moving = "condition = \"no_slip\"\nvelocity = [0.0, 1.0]";
+        let bad = CASE.replace("condition = \"no_slip\"", moving);
+        let [tangents, mirror] = [false, true].map(|m| parse(&bad, m).unwrap_err().to_string());
+        assert_eq!(tangents, mirror);
+        let named = tangents.contains("`wall[0].velocity`");
+        assert!(
+            named && tangents.contains("normal to the wall"),
+            "{tangents}"
+        );
+    }
 }

@@ -1,5 +1,6 @@
 //! Walls of any shape for the multiple-boundary-tangent images (`boundary.images = "tangents"`):
-//! markers placed and checked against the fluid lattice, errors naming the key.
+//! markers placed and checked against the fluid lattice, errors naming the key (the walls'
+//! conditions are checked where they are read, `crate::case::geometry_reader`).
 
 use crate::boundary::conditions::Boundary;
 use crate::boundary::markers::{place, MarkerSet};
@@ -10,7 +11,7 @@ use crate::error::Result;
 use crate::geometry::domain::Domain;
 use crate::geometry::region::Region;
 use crate::geometry::vec2::Vec2;
-use crate::geometry::walls::{Wall, WallCondition, WallMotion, WallShape};
+use crate::geometry::walls::Wall;
 
 /// The marker lines and filter data of `walls` around `region`, checked on the lattice `nodes`.
 #[allow(clippy::too_many_arguments)] // reason: each argument is one independent case input
@@ -34,9 +35,6 @@ pub(crate) fn tangent_walls(
         );
         return Err(root.err("boundary.marker_spacing", msg));
     }
-    for (i, wall) in walls.iter().enumerate() {
-        check_condition(root, i, wall)?;
-    }
     crate::case::wall_limits::check_markers(root, walls, spacing_dx, dx)?;
     let markers = place(walls, region, domain, spacing).map_err(|e| {
         let msg = format!("(`{}`) {}", walls[e.wall].name, e.message);
@@ -48,48 +46,6 @@ pub(crate) fn tangent_walls(
     let lines = marker_lines(&markers, &names);
     let filter = TangentWalls::new(&markers, domain, region.clone(), support, weighting);
     Ok((lines, markers, filter))
-}
-
-/// Conditions the method handles: walls stay in place (symmetry on any wall: its images mix
-/// the velocity components, solved as one system).
-fn check_condition(root: &Reader, i: usize, wall: &Wall) -> Result<()> {
-    let key = format!("wall[{i}]");
-    let straight = wall.shape.segments();
-    match (wall.condition, &straight) {
-        (WallCondition::Symmetry, _) => {}
-        (WallCondition::NoSlip(WallMotion::Translation(v)), Some(segs)) => {
-            for (a, b) in segs {
-                if v.dot((*b - *a).perp().unit()).abs() > 1e-12 {
-                    let msg = "has a component normal to the wall: walls stay in place";
-                    return Err(root.err(&format!("{key}.velocity"), msg));
-                }
-            }
-        }
-        (WallCondition::NoSlip(WallMotion::Translation(v)), None) => {
-            if v.norm() > 0.0 {
-                let msg = "a translating arc or circle does not stay in place: use \
-                           rotation_rate about its centre";
-                return Err(root.err(&format!("{key}.velocity"), msg));
-            }
-        }
-        (WallCondition::NoSlip(WallMotion::Rotation { .. }), Some(_)) => {
-            let msg = "a rotating straight wall does not stay in place: rotation is for arcs \
-                       and circles";
-            return Err(root.err(&format!("{key}.rotation_rate"), msg));
-        }
-        (WallCondition::NoSlip(WallMotion::Rotation { centre, .. }), None) => {
-            let own = match wall.shape {
-                WallShape::Arc { centre, .. } | WallShape::Circle { centre, .. } => centre,
-                _ => unreachable!("curved"),
-            };
-            if (centre - own).norm() > 1e-12 {
-                let msg = "an arc or circle turning about another point than its centre does \
-                           not stay in place";
-                return Err(root.err(&format!("{key}.rotation_centre"), msg));
-            }
-        }
-    }
-    Ok(())
 }
 
 /// No chord of one wall crosses a chord of another (nor of itself).
