@@ -111,19 +111,15 @@ impl Boundary {
         }
     }
 
-    /// True when the normal is along an axis (to round-off).
-    pub fn is_axis_aligned(&self) -> bool {
-        self.normal.x.abs() < 1e-12 || self.normal.y.abs() < 1e-12
-    }
-
     /// Conditions on `(u_x, u_y)` at the foot point `foot` of an image. `dt_grad_phi` is
     /// `dt grad phi~` there; its tangential part enters `u*` at a rigid wall (§8). A rigid wall
     /// fixes both components, so they stay uncoupled on any line; a symmetry line keeps them
-    /// apart only when it is axis-aligned. Other symmetry lines are accepted (inclined and
-    /// curved symmetry walls with marker tangents): their images mix the components, and the
-    /// callers then take [`Boundary::velocity_map`] instead (one viscous system for both
-    /// components, image values from the full velocity for the explicit operators); the
-    /// per-component values below hold only for an axis-aligned line.
+    /// apart only when it is axis-aligned. The case reader accepts symmetry on any wall
+    /// (inclined and curved symmetry walls with marker tangents; mirror images take only
+    /// axis-aligned walls, whatever their condition): such images mix the components, and the
+    /// callers, seeing [`VelocityMap::mixes`], take [`Boundary::velocity_map`] instead (one
+    /// viscous system for both components, image values from the full velocity for the
+    /// explicit operators); the per-component values below hold only for an axis-aligned line.
     pub fn velocity_bc(&self, set: FieldSet, dt_grad_phi: Vec2, foot: Vec2) -> [ScalarBc; 2] {
         match self.condition {
             WallCondition::NoSlip(motion) => {
