@@ -1,7 +1,7 @@
 //! `markers.vtu`: the boundary markers for ParaView, so that a user can check the walls: each
-//! marker's position, outward normal, wall index, condition (`WallCondition::code`: 0 no-slip,
-//! 1 symmetry), wall velocity, whether it is half of a split pair (corner or condition jump) and
-//! its face.
+//! marker's position, outward normal, wall index, condition (its number,
+//! `WallCondition::code`), wall velocity, whether it is half of a split pair (corner or
+//! condition jump) and its face.
 
 use crate::boundary::markers::MarkerSet;
 use std::fmt::Write;
