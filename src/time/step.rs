@@ -272,7 +272,7 @@ impl Simulation {
             let next = self.move_particles(&conf, &out.vel, step, stats)?;
             let change = max_displacement(&self.model.domain, &next, &conf.pos);
             if tracing::enabled!(tracing::Level::DEBUG) {
-                self.log_largest_move(step, stats.position_iterations, &conf.pos, &next);
+                self.log_largest_move(step, stats.position_iterations, &conf, &next, &out);
             }
             if change <= self.model.params.position_tolerance * dx {
                 return Ok((next, out, conf));
@@ -291,13 +291,24 @@ impl Simulation {
 
     /// `-vv`: the particle that moved most in outer iteration `k` (where a step that does not
     /// converge is stuck).
-    fn log_largest_move(&self, step: usize, k: usize, from: &[[f64; 2]], to: &[[f64; 2]]) {
-        let domain = &self.model.domain;
+    fn log_largest_move(
+        &self,
+        step: usize,
+        k: usize,
+        conf: &Neighbourhood,
+        to: &[[f64; 2]],
+        out: &Projected,
+    ) {
+        let (domain, from) = (&self.model.domain, &conf.pos);
         let (i, d) = (0..to.len())
             .map(|i| (i, max_displacement(domain, &to[i..=i], &from[i..=i])))
             .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
         let change_dx = d / self.model.dx;
-        tracing::debug!(step, k, particle = i, at = ?from[i], to = ?to[i], change_dx);
+        let row = conf.list.row(i);
+        let images = row.iter().filter(|p| p.j as usize >= conf.n()).count();
+        let (u, phi) = (out.vel[i], out.phi[i]);
+        tracing::debug!(step, k, particle = i, at = ?from[i], to = ?to[i], change_dx,
+            neighbours = row.len() - images, images, u = ?u, phi);
     }
 
     /// `max_i |[div u^{n+1}]_i|` on the configuration the last projection ran on, with the wall
