@@ -130,12 +130,21 @@ impl Boundary {
                 }
                 [ScalarBc::Dirichlet(value.x), ScalarBc::Dirichlet(value.y)]
             }
+            WallCondition::Inflow(profile) => {
+                let mut value = profile.velocity_at(foot);
+                if set == FieldSet::Intermediate {
+                    let t = self.normal.perp();
+                    value += t * dt_grad_phi.dot(t);
+                }
+                [ScalarBc::Dirichlet(value.x), ScalarBc::Dirichlet(value.y)]
+            }
             WallCondition::Symmetry => {
                 let na = self.normal_axis();
                 let mut bc = [ScalarBc::Neumann(0.0); 2];
                 bc[na] = ScalarBc::Dirichlet(0.0);
                 bc
             }
+            WallCondition::Outflow => [ScalarBc::Neumann(0.0); 2],
         }
     }
 
@@ -145,7 +154,7 @@ impl Boundary {
     /// `m = I - 2 n n^T`, `c = 0`, which mixes the components unless `n` is along an axis.
     pub fn velocity_map(&self, set: FieldSet, dt_grad_phi: Vec2, foot: Vec2) -> VelocityMap {
         match self.condition {
-            WallCondition::NoSlip(_) => {
+            WallCondition::NoSlip(_) | WallCondition::Inflow(_) => {
                 let bc = self.velocity_bc(set, dt_grad_phi, foot);
                 let c = bc.map(|b| b.affine(0.0).1);
                 VelocityMap {
@@ -163,11 +172,19 @@ impl Boundary {
                     c: [0.0; 2],
                 }
             }
+            WallCondition::Outflow => VelocityMap {
+                m: [[1.0, 0.0], [0.0, 1.0]],
+                c: [0.0; 2],
+            },
         }
     }
 
-    /// Condition on `phi` (and on the pressure `q` of PMII): `dphi/dn = 0` at walls and symmetry.
+    /// Condition on `phi` (and on the pressure `q` of PMII): `dphi/dn = 0` at walls, symmetry
+    /// lines and inflows, `phi = 0` at an outflow (`p = 0` there).
     pub fn phi_bc(&self) -> ScalarBc {
-        ScalarBc::Neumann(0.0)
+        match self.condition {
+            WallCondition::Outflow => ScalarBc::Dirichlet(0.0),
+            _ => ScalarBc::Neumann(0.0),
+        }
     }
 }

@@ -6,7 +6,7 @@ use crate::geometry::domain::Domain;
 use crate::geometry::region::{Operation, Region};
 use crate::geometry::shapes::{signed_area, Shape};
 use crate::geometry::vec2::Vec2;
-use crate::geometry::walls::{Wall, WallCondition, WallMotion, WallShape};
+use crate::geometry::walls::{InflowProfile, Wall, WallCondition, WallMotion, WallShape};
 
 /// Below this length (dimensionless) a wall piece or polygon edge counts as zero.
 const TINY: f64 = 1e-12;
@@ -145,7 +145,7 @@ pub(crate) fn read_walls(root: &mut Reader) -> Result<Vec<Wall>> {
             return Err(sec.err("name", msg));
         }
         let shape = read_wall_shape(&mut sec)?;
-        let condition = read_condition(&mut sec)?;
+        let condition = read_condition(&mut sec, &shape)?;
         sec.finish()?;
         let wall = Wall {
             name,
@@ -209,12 +209,17 @@ fn read_wall_shape(sec: &mut Reader) -> Result<WallShape> {
 }
 
 /// `wall[i].condition` by its case-file name, with the motion of a no-slip wall.
-fn read_condition(sec: &mut Reader) -> Result<WallCondition> {
+fn read_condition(sec: &mut Reader, shape: &WallShape) -> Result<WallCondition> {
     let no_slip = WallCondition::NoSlip(WallMotion::Translation(Vec2::default()));
     let names = [
         ("no_slip", no_slip),
         ("symmetry", WallCondition::Symmetry),
         ("free_slip", WallCondition::Symmetry),
+        (
+            "inflow",
+            WallCondition::Inflow(InflowProfile::Uniform(Vec2::default())),
+        ),
+        ("outflow", WallCondition::Outflow),
     ];
     match sec.choice("condition", None, &names)? {
         WallCondition::Symmetry => {
@@ -226,6 +231,36 @@ fn read_condition(sec: &mut Reader) -> Result<WallCondition> {
             Ok(WallCondition::Symmetry)
         }
         WallCondition::NoSlip(_) => Ok(WallCondition::NoSlip(read_motion(sec)?)),
+        WallCondition::Inflow(_) => Ok(WallCondition::Inflow(read_profile(sec, shape)?)),
+        WallCondition::Outflow => {
+            for k in ["velocity", "rotation_rate", "rotation_centre", "profile"] {
+                if sec.has(k) {
+                    return Err(sec.err(k, "an outflow takes no velocity: it leaves it free"));
+                }
+            }
+            Ok(WallCondition::Outflow)
+        }
+    }
+}
+
+/// An inflow's `velocity` (its mean velocity vector) and `profile` (`uniform` or `parabolic`
+/// across a segment).
+fn read_profile(sec: &mut Reader, shape: &WallShape) -> Result<InflowProfile> {
+    let mean = sec.vec2("velocity", None)?;
+    #[derive(Clone, Copy, PartialEq)]
+    enum Kind {
+        Uniform,
+        Parabolic,
+    }
+    let names = [("uniform", Kind::Uniform), ("parabolic", Kind::Parabolic)];
+    match (sec.choice("profile", Some(Kind::Uniform), &names)?, shape) {
+        (Kind::Uniform, _) => Ok(InflowProfile::Uniform(mean)),
+        (Kind::Parabolic, WallShape::Segment { from, to }) => Ok(InflowProfile::Parabolic {
+            mean,
+            from: *from,
+            to: *to,
+        }),
+        (Kind::Parabolic, _) => Err(sec.err("profile", "a parabolic inflow is a segment")),
     }
 }
 
@@ -254,6 +289,20 @@ fn check_condition(root: &Reader, i: usize, wall: &Wall) -> Result<()> {
     let straight = wall.shape.segments();
     match (wall.condition, &straight) {
         (WallCondition::Symmetry, _) => {}
+        (WallCondition::Inflow(_) | WallCondition::Outflow, None) => {
+            let msg = "inflow and outflow boundaries are straight: a segment or polyline";
+            return Err(root.err(&format!("{key}.shape"), msg));
+        }
+        (WallCondition::Inflow(profile), Some(segs)) => {
+            for (a, b) in segs {
+                let n = (*b - *a).perp().unit();
+                if profile.velocity_at((*a + *b) * 0.5).dot(n).abs() <= 1e-12 {
+                    let msg = "has no component across the inflow: the fluid must cross it";
+                    return Err(root.err(&format!("{key}.velocity"), msg));
+                }
+            }
+        }
+        (WallCondition::Outflow, Some(_)) => {}
         (WallCondition::NoSlip(WallMotion::Translation(v)), Some(segs)) => {
             for (a, b) in segs {
                 if v.dot((*b - *a).perp().unit()).abs() > 1e-12 {

@@ -60,6 +60,11 @@ pub(crate) fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result
         let why = "a free surface moves with its particles: use \"lagrangian\"";
         return Err(parts.err("motion", why));
     }
+    if !cfg.motion.is_fixed() && cfg.flow.walls.iter().any(|w| w.condition.is_open()) {
+        let why = "inflow and outflow boundaries hold the particles in place (none is created \
+                   or removed there): use \"eulerian\"";
+        return Err(parts.err("motion", why));
+    }
     let rules = [
         ("interpolated", PositionRule::Interpolated),
         ("anchored", PositionRule::Anchored),

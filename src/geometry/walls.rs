@@ -76,6 +76,47 @@ pub enum WallCondition {
     NoSlip(WallMotion),
     /// Symmetry line or free-slip wall (`symmetry`, `free_slip`): no penetration, zero shear.
     Symmetry,
+    /// An open boundary the fluid enters through (`inflow`): the velocity given by the profile
+    /// (Dirichlet), `dphi/dn = 0`.
+    Inflow(InflowProfile),
+    /// An open boundary the fluid leaves through (`outflow`): zero normal gradient of the
+    /// velocity (Neumann) and `phi = 0`, so `p = 0` there.
+    Outflow,
+}
+
+/// The velocity an inflow boundary imposes, from its `mean` velocity vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InflowProfile {
+    /// `mean` all along the boundary (`profile = "uniform"`).
+    Uniform(Vec2),
+    /// Plane Poiseuille across the segment from `from` to `to` (`profile = "parabolic"`):
+    /// `6 s (1 - s) mean`, `s` the fraction of the way along it, zero at both ends (and
+    /// continued as the same parabola beyond them).
+    Parabolic {
+        /// The mean velocity over the segment.
+        mean: Vec2,
+        /// One end of the segment.
+        from: Vec2,
+        /// The other end.
+        to: Vec2,
+    },
+}
+
+impl InflowProfile {
+    /// The inflow velocity at the boundary point `p`.
+    pub fn velocity_at(&self, p: Vec2) -> Vec2 {
+        match *self {
+            InflowProfile::Uniform(mean) => mean,
+            InflowProfile::Parabolic { mean, from, to } => {
+                let d = to - from;
+                // not clamped: beyond the ends the parabola's own continuation, so that an
+                // image across a wall next to the inflow and then across the inflow (a corner's
+                // double mirror image) takes the odd value the profile continues with
+                let s = (p - from).dot(d) / d.dot(d);
+                mean * (6.0 * s * (1.0 - s))
+            }
+        }
+    }
 }
 
 impl WallCondition {
@@ -84,16 +125,24 @@ impl WallCondition {
     pub fn imposed_velocity(&self, p: Vec2) -> Option<Vec2> {
         match self {
             WallCondition::NoSlip(motion) => Some(motion.velocity_at(p)),
-            WallCondition::Symmetry => None,
+            WallCondition::Inflow(profile) => Some(profile.velocity_at(p)),
+            WallCondition::Symmetry | WallCondition::Outflow => None,
         }
     }
 
-    /// Its number in `markers.vtu` (`condition`): 0 no-slip, 1 symmetry.
+    /// Its number in `markers.vtu` (`condition`): 0 no-slip, 1 symmetry, 2 inflow, 3 outflow.
     pub fn code(&self) -> u8 {
         match self {
             WallCondition::NoSlip(_) => 0,
             WallCondition::Symmetry => 1,
+            WallCondition::Inflow(_) => 2,
+            WallCondition::Outflow => 3,
         }
+    }
+
+    /// True for the open boundaries (inflow, outflow), which the fluid crosses.
+    pub fn is_open(&self) -> bool {
+        matches!(self, WallCondition::Inflow(_) | WallCondition::Outflow)
     }
 }
 

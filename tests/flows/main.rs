@@ -9,6 +9,7 @@ mod corrected;
 mod couette;
 mod eulerian;
 mod free_surface;
+mod open_boundaries;
 mod poiseuille;
 mod scale;
 mod taylor_green;

@@ -1,0 +1,73 @@
+//! Open boundaries (`condition = "inflow"` and `"outflow"` on a wall piece, docs/cases.md):
+//! plane Poiseuille flow entering a channel with its parabolic profile and leaving it at
+//! `p = 0` (cases/poiseuille_open.toml, Eulerian particles). The steady state is exact,
+//! `u = 6 y (1 - y)`, `v = 0`, `p = 12 (2 - x)` (viscous units): the velocity and the pressure
+//! drop `dp/dx = -12 eta Ubar / H^2` are checked at the expected second order in space.
+
+use crate::common::{case_path, orders};
+use isph::case::settings::CaseSettings;
+use isph::case::setup::setup;
+use isph::time::step::Simulation;
+
+/// Relative RMS velocity error against `6 y (1 - y)` and the error of the pressure gradient
+/// `dp/dx` (least-squares line through the particles of `0.5 <= x <= 1.5`) against `-12`, at
+/// `t_end` (ten viscous times) with `n` particles across the channel.
+fn channel(n: usize) -> (f64, f64) {
+    let path = case_path("cases/poiseuille_open.toml");
+    let cfg = CaseSettings::load(&path, &[format!("resolution.n={n}")]).expect("valid case");
+    let s = setup(&cfg);
+    let mut sim = Simulation::new(s.model, s.particles);
+    for _ in 0..cfg.n_steps() {
+        sim.step().expect("step");
+    }
+    let p = sim.particles.in_id_order();
+    let exact = |x: [f64; 2]| 6.0 * x[1] * (1.0 - x[1]);
+    let (mut err, mut norm) = (0.0, 0.0);
+    for (x, u) in p.pos.iter().zip(&p.vel) {
+        err += (u[0] - exact(*x)).powi(2) + u[1].powi(2);
+        norm += exact(*x).powi(2);
+    }
+    let middle: Vec<(f64, f64)> = p
+        .pos
+        .iter()
+        .zip(&p.pressure)
+        .filter(|(x, _)| (0.5..=1.5).contains(&x[0]))
+        .map(|(x, p)| (x[0], *p))
+        .collect();
+    ((err / norm).sqrt(), (slope(&middle) + 12.0).abs())
+}
+
+/// The slope of the least-squares line through `(x, y)` points.
+fn slope(points: &[(f64, f64)]) -> f64 {
+    let m = points.len() as f64;
+    let (sx, sy) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (mx, my) = (sx / m, sy / m);
+    let sxy: f64 = points.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = points.iter().map(|(x, _)| (x - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+/// N = 10, 20, 40 (1.9 s): measured velocity errors 1.81e-2, 4.01e-3, 9.23e-4 (orders 2.17,
+/// 2.12) and pressure-gradient errors 0.397, 0.103, 0.026 (orders 1.95, 2.00). With
+/// `dphi/dn = 0` at the outflow instead of `phi = 0` (a pinned Neumann problem) the orders fall
+/// to 1.35 and 1.44 (velocity) and 1.39 and 1.49 (dp/dx); with the inflow profile clamped at
+/// the segment's ends (instead of continued) the corner images are wrong and the velocity
+/// orders fall to 1.77 and 1.71.
+#[test]
+fn poiseuille_through_an_inflow_and_an_outflow_is_second_order() {
+    let (velocity, gradient): (Vec<f64>, Vec<f64>) = [10, 20, 40].map(channel).into_iter().unzip();
+    let (ov, og) = (orders(&velocity), orders(&gradient));
+    eprintln!(
+        "open channel: velocity {velocity:?} orders {ov:?}; dp/dx {gradient:?} orders {og:?}"
+    );
+    assert!(
+        ov.iter().all(|o| *o >= 1.9),
+        "velocity {velocity:?}: orders {ov:?}"
+    );
+    assert!(
+        og.iter().all(|o| *o >= 1.9),
+        "dp/dx {gradient:?}: orders {og:?}"
+    );
+}
