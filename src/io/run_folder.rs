@@ -223,7 +223,15 @@ mod tests {
             .spawn()
             .unwrap();
         std::fs::write(dir.join(LOCK), sleeper.id().to_string()).unwrap();
-        assert_eq!(holder(sleeper.id()), Holder::Other("sleep".into()));
+        // the child has the test's name until its exec of `sleep` is done: wait for it
+        let named = (0..500).any(|_| {
+            let sleeping = holder(sleeper.id()) == Holder::Other("sleep".into());
+            if !sleeping {
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
+            sleeping
+        });
+        assert!(named, "the child never showed as `sleep`");
         let taken = RunFolder::lock(&dir);
         sleeper.kill().unwrap();
         sleeper.wait().unwrap();
