@@ -6,20 +6,129 @@ use crate::flows::metrics::FieldErrors;
 use crate::io::output::write_atomic;
 use std::path::Path;
 
-/// `errors.csv`.
-pub const ERRORS: (&str, &str) = (
-    "errors.csv",
-    "step,t,velocity_rms,velocity_rms_relative,velocity_max,pressure_rms,pressure_max,\
-     max_divergence",
-);
+/// A value of a per-step table: a count is written as an integer, a number by [`csv_field`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Field {
+    /// An integer (a step, a number of particles).
+    Count(usize),
+    /// A number; `None` (or a non-finite one) is an empty field.
+    Number(Option<f64>),
+}
 
-/// `steps.csv` (`x_min`, `x_max`, `y_max`: extent of the fluid particles; `kinetic_energy`:
-/// `sum V |u|^2 / 2`; `potential_energy`: `-sum V g . x`, dimensionless).
-pub const STEPS: (&str, &str) = (
-    "steps.csv",
-    "step,t,dt,surface_particles,max_speed,x_min,x_max,y_max,max_divergence,kinetic_energy,\
-     potential_energy",
-);
+impl Field {
+    fn text(self) -> String {
+        match self {
+            Field::Count(n) => n.to_string(),
+            Field::Number(x) => csv_field(x),
+        }
+    }
+}
+
+/// A row of a per-step table: its file, and its columns as `(name, value)` in order, so the
+/// header and the values come from the same place.
+pub trait TableRow: Default {
+    /// The file the rows are written to.
+    const FILE: &'static str;
+    /// The step of the row (its first column).
+    fn step(&self) -> usize;
+    /// `(column name, value)` in the file's order, the step first.
+    fn columns(&self) -> Vec<(&'static str, Field)>;
+    /// The file's header line (no newline).
+    fn header() -> String {
+        let names: Vec<&str> = Self::default().columns().iter().map(|c| c.0).collect();
+        names.join(",")
+    }
+    /// The row as a line of the file (no newline).
+    fn line(&self) -> String {
+        let fields: Vec<String> = self.columns().iter().map(|c| c.1.text()).collect();
+        fields.join(",")
+    }
+}
+
+/// A row of `errors.csv`: the errors against the exact solution after a step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ErrorRow {
+    /// Steps done.
+    pub step: usize,
+    /// Time reached.
+    pub t: f64,
+    /// The errors at `t` (the pressure's at `t - dt/2`).
+    pub errors: Option<FieldErrors>,
+    /// `max |div u^{n+1}|` of the step.
+    pub max_divergence: f64,
+}
+
+impl TableRow for ErrorRow {
+    const FILE: &'static str = "errors.csv";
+    fn step(&self) -> usize {
+        self.step
+    }
+    fn columns(&self) -> Vec<(&'static str, Field)> {
+        let v = self.errors.map(|e| e.velocity);
+        let p = self.errors.and_then(|e| e.pressure);
+        let n = Field::Number;
+        vec![
+            ("step", Field::Count(self.step)),
+            ("t", n(Some(self.t))),
+            ("velocity_rms", n(v.map(|v| v.rms))),
+            ("velocity_rms_relative", n(v.and_then(|v| v.rms_relative))),
+            ("velocity_max", n(v.map(|v| v.max))),
+            ("pressure_rms", n(p.map(|p| p.rms))),
+            ("pressure_max", n(p.map(|p| p.max))),
+            ("max_divergence", n(Some(self.max_divergence))),
+        ]
+    }
+}
+
+/// A row of `steps.csv`: the state after a step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepRow {
+    /// Steps done.
+    pub step: usize,
+    /// Time reached.
+    pub t: f64,
+    /// The step's size.
+    pub dt: f64,
+    /// Free-surface particles found on the step's `x^n` (0 without a free surface).
+    pub surface_particles: usize,
+    /// Largest `|u|`.
+    pub max_speed: f64,
+    /// Extent of the fluid particles: smallest and largest `x`, largest `y`.
+    pub x_min: f64,
+    /// See `x_min`.
+    pub x_max: f64,
+    /// See `x_min`.
+    pub y_max: f64,
+    /// `max |div u^{n+1}|` of the step.
+    pub max_divergence: f64,
+    /// `sum V |u|^2 / 2` (dimensionless).
+    pub kinetic_energy: f64,
+    /// `-sum V g . x` (dimensionless; zero without gravity).
+    pub potential_energy: f64,
+}
+
+impl TableRow for StepRow {
+    const FILE: &'static str = "steps.csv";
+    fn step(&self) -> usize {
+        self.step
+    }
+    fn columns(&self) -> Vec<(&'static str, Field)> {
+        let n = |x: f64| Field::Number(Some(x));
+        vec![
+            ("step", Field::Count(self.step)),
+            ("t", n(self.t)),
+            ("dt", n(self.dt)),
+            ("surface_particles", Field::Count(self.surface_particles)),
+            ("max_speed", n(self.max_speed)),
+            ("x_min", n(self.x_min)),
+            ("x_max", n(self.x_max)),
+            ("y_max", n(self.y_max)),
+            ("max_divergence", n(self.max_divergence)),
+            ("kinetic_energy", n(self.kinetic_energy)),
+            ("potential_energy", n(self.potential_energy)),
+        ]
+    }
+}
 
 /// A number of an output CSV (9 significant digits after the point); a missing value, or one
 /// that is not finite, is an empty field (the convention of every CSV a run writes; JSON has
@@ -59,57 +168,38 @@ pub fn resume_csv(path: &Path, header: &str, step: usize) -> String {
 
 /// Rows of one per-step CSV, kept in memory and rewritten whole (atomically).
 #[derive(Debug, Clone)]
-pub struct StepTable {
-    header: &'static str,
+pub struct StepTable<R: TableRow> {
     rows: Vec<(usize, String)>,
+    row: std::marker::PhantomData<R>,
 }
 
-impl StepTable {
-    /// No rows yet; `header` names the columns.
-    pub fn new(header: &'static str) -> Self {
+impl<R: TableRow> Default for StepTable<R> {
+    fn default() -> Self {
         Self {
-            header,
             rows: Vec::new(),
+            row: std::marker::PhantomData,
+        }
+    }
+}
+
+impl<R: TableRow> StepTable<R> {
+    /// No rows yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The rows of an earlier run in `path` up to `step`, kept as they were written (none if
+    /// there is no such file), so a restarted run continues its history.
+    pub fn resume(path: &Path, step: usize) -> Self {
+        Self {
+            rows: rows_up_to(path, step),
+            row: std::marker::PhantomData,
         }
     }
 
-    /// The rows of an earlier run in `path` up to `step` (none if there is no such file), so a
-    /// restarted run continues its history; `header` names the columns.
-    pub fn resume(path: &Path, header: &'static str, step: usize) -> Self {
-        let rows = rows_up_to(path, step);
-        Self { header, rows }
-    }
-
-    /// Adds the errors of step `step` at time `t`; a missing value (no exact pressure, a zero
-    /// exact velocity for the relative error) is an empty field.
-    pub fn push_errors(&mut self, step: usize, t: f64, e: &FieldErrors, max_divergence: f64) {
-        let v = &e.velocity;
-        let (prms, pmax) = (e.pressure.map(|p| p.rms), e.pressure.map(|p| p.max));
-        let row = [
-            Some(t),
-            Some(v.rms),
-            v.rms_relative,
-            Some(v.max),
-            prms,
-            pmax,
-            Some(max_divergence),
-        ];
-        self.push_fields(step, &row);
-    }
-
-    /// Adds the row of step `step`.
-    pub fn push(&mut self, step: usize, nums: &[f64]) {
-        let fields: Vec<Option<f64>> = nums.iter().map(|&x| Some(x)).collect();
-        self.push_fields(step, &fields);
-    }
-
-    /// Adds the row of step `step`, `None` as an empty field.
-    pub fn push_fields(&mut self, step: usize, fields: &[Option<f64>]) {
-        let line = std::iter::once(step.to_string())
-            .chain(fields.iter().map(|&x| csv_field(x)))
-            .collect::<Vec<_>>()
-            .join(",");
-        self.rows.push((step, line));
+    /// Adds a row.
+    pub fn push(&mut self, row: &R) {
+        self.rows.push((row.step(), row.line()));
     }
 
     /// True before the first row.
@@ -117,23 +207,25 @@ impl StepTable {
         self.rows.is_empty()
     }
 
-    /// Writes the CSV.
-    pub fn write(&self, path: &Path) -> Result<()> {
-        let mut text = String::from(self.header);
+    /// Writes the CSV, `R::FILE` in `dir`.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let mut text = R::header();
         text.push('\n');
         for (_, l) in &self.rows {
             text.push_str(l);
             text.push('\n');
         }
-        write_atomic(path, text.as_bytes())
+        write_atomic(&dir.join(R::FILE), text.as_bytes())
     }
 }
 
-/// A CSV this program wrote (`steps.csv`, `probe_*.csv`) read back for a comparison: one row of
-/// numbers per line, `None` where a value is missing (an empty field, or a non-finite one as
-/// older versions wrote `NaN`). A file cut short is refused (an input error naming the file
-/// and the line): every write ends with a newline and gives each row the header's fields.
-pub fn read_table(path: &Path) -> Result<Vec<Vec<Option<f64>>>> {
+/// The columns `names` (in that order) of a CSV this program wrote (`steps.csv`,
+/// `probe_*.csv`) read back for a comparison: one row of numbers per line, `None` where a value
+/// is missing (an empty field, or a non-finite one as older versions wrote `NaN`). A file
+/// without one of the columns, or cut short, is refused (an input error naming the file, and
+/// the column or the line): every write ends with a newline and gives each row the header's
+/// fields.
+pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<Option<f64>>>> {
     let bad = |message: String| crate::error::Error::Argument {
         flag: path.display().to_string(),
         message,
@@ -145,11 +237,24 @@ pub fn read_table(path: &Path) -> Result<Vec<Vec<Option<f64>>>> {
         ));
     }
     let mut lines = text.lines();
-    let columns = lines
+    let header: Vec<&str> = lines
         .next()
         .ok_or_else(|| bad("empty (no header)".into()))?
         .split(',')
-        .count();
+        .collect();
+    let missing: Vec<&str> = names
+        .iter()
+        .filter(|n| !header.contains(n))
+        .copied()
+        .collect();
+    if !missing.is_empty() {
+        return Err(bad(format!("no column {}", missing.join(", "))));
+    }
+    let wanted: Vec<usize> = names
+        .iter()
+        .filter_map(|n| header.iter().position(|h| h == n))
+        .collect();
+    let columns = header.len();
     lines
         .enumerate()
         .map(|(k, line)| {
@@ -159,12 +264,15 @@ pub fn read_table(path: &Path) -> Result<Vec<Vec<Option<f64>>>> {
                 let msg = format!("line {} has {n} of {columns} fields: a damaged file", k + 2);
                 return Err(bad(msg));
             }
-            fields.iter().map(|f| field(f, k + 2, &bad)).collect()
+            wanted
+                .iter()
+                .map(|&i| field(fields[i], k + 2, &bad))
+                .collect()
         })
         .collect()
 }
 
-/// One field of [`read_table`]: `None` when empty or not finite.
+/// One field of [`read_columns`]: `None` when empty or not finite.
 fn field(
     text: &str,
     line: usize,
@@ -185,9 +293,10 @@ mod tests {
     use super::*;
 
     fn table(name: &str, text: &str) -> Result<Vec<Vec<Option<f64>>>> {
+        let names: Vec<&str> = text.lines().next().unwrap().split(',').collect();
         let p = std::env::temp_dir().join(format!("isph-table-{}-{name}", std::process::id()));
         std::fs::write(&p, text).unwrap();
-        let t = read_table(&p);
+        let t = read_columns(&p, &names);
         let _ = std::fs::remove_file(&p);
         t
     }
@@ -206,11 +315,37 @@ mod tests {
             max_abs_uy: 0.0,
             pressure: None,
         };
-        let mut t = StepTable::new(ERRORS.1);
-        t.push_errors(3, 0.25, &e, 2.0);
+        let row = ErrorRow {
+            step: 3,
+            t: 0.25,
+            errors: Some(e),
+            max_divergence: 2.0,
+        };
         assert_eq!(
-            t.rows[0].1,
+            row.line(),
             "3,2.500000000e-1,5.000000000e-1,,1.000000000e0,,,2.000000000e0"
+        );
+        assert_eq!(ErrorRow::header().split(',').count(), 8);
+    }
+
+    /// Counts are integers, the header has a name per value.
+    #[test]
+    fn step_rows_write_counts_as_integers() {
+        let row = StepRow {
+            step: 7,
+            surface_particles: 12,
+            dt: 0.5,
+            ..StepRow::default()
+        };
+        let line = row.line();
+        assert!(
+            line.starts_with("7,0.000000000e0,5.000000000e-1,12,"),
+            "{line}"
+        );
+        assert_eq!(
+            StepRow::header(),
+            "step,t,dt,surface_particles,max_speed,x_min,x_max,y_max,max_divergence,\
+             kinetic_energy,potential_energy"
         );
     }
 
@@ -227,5 +362,16 @@ mod tests {
         assert!(short.contains("line 3 has 2 of 3 fields"), "{short}");
         let word = table("word", "a,b\n1,x\n").unwrap_err().to_string();
         assert!(word.contains("line 2: `x` is not a number"), "{word}");
+    }
+
+    #[test]
+    fn columns_are_read_by_name() {
+        let p = std::env::temp_dir().join(format!("isph-table-{}-named", std::process::id()));
+        std::fs::write(&p, "a,b,c\n1,2,3\n").unwrap();
+        let t = read_columns(&p, &["c", "a"]);
+        let missing = read_columns(&p, &["a", "d"]).unwrap_err().to_string();
+        let _ = std::fs::remove_file(&p);
+        assert_eq!(t.unwrap(), vec![vec![Some(3.0), Some(1.0)]]);
+        assert!(missing.contains("no column d"), "{missing}");
     }
 }

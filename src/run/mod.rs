@@ -15,6 +15,7 @@ use crate::flows::exact::ExactSolution;
 use crate::flows::loads::{steady_volume_loads, wall_loads, Balance, FluidState, WallLoad};
 use crate::flows::metrics::{field_errors, FieldErrors};
 use crate::io::checkpoint::Checkpoint;
+use crate::io::history::ErrorRow;
 use crate::time::model::StepStats;
 use crate::time::step::Simulation;
 use crate::time::step_size::{check_resolved, AdaptiveStep, StepInputs};
@@ -195,11 +196,14 @@ pub fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
         }
         if let Some(w) = writer.as_mut() {
             if let Some(e) = exact.as_deref() {
-                let errors = errors_now(&solver, e)?;
-                w.history
-                    .push_errors(step, solver.t, &errors, st.max_divergence);
+                w.history.push(&ErrorRow {
+                    step,
+                    t: solver.t,
+                    errors: Some(errors_now(&solver, e)?),
+                    max_divergence: st.max_divergence,
+                });
             }
-            w.steps.push(step, &step_row(&solver, dt, &st));
+            w.steps.push(&step_row(&solver, step, dt, &st));
         }
         let last = finished(cfg, &solver, step + 1) || steady_at.is_some();
         let frame = last || (cfg.output_interval > 0 && step.is_multiple_of(cfg.output_interval));

@@ -8,7 +8,7 @@ use crate::error::Result;
 use crate::flows::exact::ExactSolution;
 use crate::flows::loads::{loads_csv_rows, LOADS_HEADER};
 use crate::io::checkpoint::Checkpoint;
-use crate::io::history::{resume_csv, StepTable, ERRORS, STEPS};
+use crate::io::history::{resume_csv, ErrorRow, StepRow, StepTable, TableRow};
 use crate::io::markers_vtk::markers_vtu;
 use crate::io::output::{profile_csv, write_atomic};
 use crate::io::probes::{probe_rows, sample, PROBE_HEADER};
@@ -49,9 +49,10 @@ pub(super) struct Writer {
     pub(super) dir: PathBuf,
     pub(super) series: Option<Series>,
     pub(super) scales: Scales,
-    pub(super) history: StepTable,
+    /// `errors.csv` so far (with an exact solution).
+    pub(super) history: StepTable<ErrorRow>,
     /// `steps.csv` so far.
-    pub(super) steps: StepTable,
+    pub(super) steps: StepTable<StepRow>,
     /// `walls.csv` so far (walls with markers only).
     pub(super) loads: Option<String>,
     /// Each probe's CSV so far.
@@ -83,17 +84,19 @@ impl Writer {
             true => Series::resume(dir, &cfg.name, cfg.vtk_format, step),
             false => Series::new(dir, &cfg.name, cfg.vtk_format),
         });
-        let table = |(file, header): (&str, &'static str)| match keep {
-            true => StepTable::resume(&dir.join(file), header, step),
-            false => StepTable::new(header),
-        };
+        fn table<R: TableRow>(dir: &Path, keep: bool, step: usize) -> StepTable<R> {
+            match keep {
+                true => StepTable::resume(&dir.join(R::FILE), step),
+                false => StepTable::new(),
+            }
+        }
         Ok(Self {
             _folder: folder,
             dir: dir.to_path_buf(),
             series,
             scales,
-            history: table(ERRORS),
-            steps: table(STEPS),
+            history: table(dir, keep, step),
+            steps: table(dir, keep, step),
             loads: (!cfg.flow.markers.markers.is_empty()).then(|| kept("walls.csv", LOADS_HEADER)),
             probes: cfg
                 .probes
@@ -150,10 +153,10 @@ impl Writer {
     /// `errors.csv` and `steps.csv` so far.
     pub(super) fn write_tables(&self) -> Result<()> {
         if !self.history.is_empty() {
-            self.history.write(&self.dir.join(ERRORS.0))?;
+            self.history.write(&self.dir)?;
         }
         if !self.steps.is_empty() {
-            self.steps.write(&self.dir.join(STEPS.0))?;
+            self.steps.write(&self.dir)?;
         }
         Ok(())
     }
@@ -188,27 +191,27 @@ impl Writer {
     }
 }
 
-/// The row of `steps.csv` after a step of size `dt`.
-pub(super) fn step_row(solver: &Simulation, dt: f64, st: &StepStats) -> Vec<f64> {
+/// The row of `steps.csv` after step `step` of size `dt`.
+pub(super) fn step_row(solver: &Simulation, step: usize, dt: f64, st: &StepStats) -> StepRow {
     let p = &solver.particles;
     let speed = p.vel.iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
     let (x_min, x_max, y_max) = p.pos.iter().fold(
         (f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY),
         |(a, b, c), x| (a.min(x[0]), b.max(x[0]), c.max(x[1])),
     );
-    let surface = st.surface_particles as f64;
-    vec![
-        solver.t,
+    StepRow {
+        step,
+        t: solver.t,
         dt,
-        surface,
-        speed,
+        surface_particles: st.surface_particles,
+        max_speed: speed,
         x_min,
         x_max,
         y_max,
-        st.max_divergence,
-        kinetic_energy(solver),
-        potential_energy(solver),
-    ]
+        max_divergence: st.max_divergence,
+        kinetic_energy: kinetic_energy(solver),
+        potential_energy: potential_energy(solver),
+    }
 }
 
 /// `-sum_i V g . x_i` (dimensionless, like the kinetic energy; zero without gravity): with the

@@ -6,7 +6,7 @@
 //! reached, and a PNG of `Z(T)` against both data sets.
 
 use crate::error::{Error, Result};
-use crate::io::history::read_table;
+use crate::io::history::read_columns;
 use crate::io::plot::{line_plot, Curve, PlotSpec};
 use plotters::prelude::SeriesLabelPosition;
 use std::path::Path;
@@ -119,15 +119,15 @@ pub fn compare(dir: &Path) -> Result<FrontComparison> {
 }
 
 /// `(T, Z)` of every step in `steps.csv` of the run in `dir`: T = t sqrt(2 g / a) =
-/// sqrt(2) t* / Fr; Z = x_max + dx / 2 (columns t = 1, x_max = 6). A cut file is refused; a
-/// missing or non-finite `t` or `x_max` fails the comparison, naming the step.
+/// sqrt(2) t* / Fr; Z = x_max + dx / 2. A cut file, or one without these columns, is refused;
+/// a missing or non-finite `t` or `x_max` fails the comparison, naming the step.
 fn front(dir: &Path, dx: f64, froude: f64) -> Result<Vec<(f64, f64)>> {
     let path = dir.join("steps.csv");
-    read_table(&path)?
+    read_columns(&path, &["step", "t", "x_max"])?
         .iter()
         .enumerate()
-        .map(|(k, r)| match (r.get(1), r.get(6)) {
-            (Some(Some(t)), Some(Some(x))) => Ok((2f64.sqrt() * t / froude, x + 0.5 * dx)),
+        .map(|(k, r)| match (r[1], r[2]) {
+            (Some(t), Some(x)) => Ok((2f64.sqrt() * t / froude, x + 0.5 * dx)),
             _ => Err(Error::Validation {
                 run: path.display().to_string(),
                 message: format!(

@@ -3,7 +3,7 @@
 //! centre-line probes, the deviation at each of the 17 + 17 points, and a PNG of both profiles.
 
 use crate::error::{Error, Result};
-use crate::io::history::read_table;
+use crate::io::history::read_columns;
 use crate::io::plot::{line_plot, Curve, PlotSpec};
 use plotters::prelude::SeriesLabelPosition;
 use std::path::Path;
@@ -64,16 +64,15 @@ pub struct CavityComparison {
 /// value is missing (a cut file is refused).
 fn last_frame(dir: &Path, name: &str) -> Result<(usize, Vec<[Option<f64>; 4]>)> {
     let path = dir.join(format!("probe_{name}.csv"));
-    let rows = read_table(&path)?;
-    // columns: step, t, point, x, y, u, v, p
+    let rows = read_columns(&path, &["step", "x", "y", "u", "v"])?;
     let last = rows
         .iter()
         .filter_map(|r| r[0])
         .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.max(s))));
     let frame: Vec<[Option<f64>; 4]> = rows
         .iter()
-        .filter(|r| r.len() >= 7 && r[0].is_some() && r[0] == last)
-        .map(|r| [r[3], r[4], r[5], r[6]])
+        .filter(|r| r[0].is_some() && r[0] == last)
+        .map(|r| [r[1], r[2], r[3], r[4]])
         .collect();
     match last {
         Some(step) if !frame.is_empty() => Ok((step as usize, frame)),

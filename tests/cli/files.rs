@@ -182,10 +182,8 @@ fn validate_cavity_fails_on_a_missing_value_and_refuses_a_cut_file() {
 fn dam_break_folder(name: &str, bad: Option<(usize, &str)>) -> PathBuf {
     let dir = scratch(name);
     std::fs::write(dir.join("summary.json"), r#"{"dx": 0.05, "froude": 1.0}"#).unwrap();
-    let mut csv = String::from(
-        "step,t,dt,surface_particles,max_speed,x_min,x_max,y_max,max_divergence,\
-         kinetic_energy,potential_energy\n",
-    );
+    use isph::io::history::{StepRow, TableRow};
+    let mut csv = StepRow::header() + "\n";
     for s in 0..=25 {
         let t = 0.1 * s as f64;
         let x = match bad {
