@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 out="${1:-out/operator-cost}"
 mkdir -p "$out"
 cargo build --release -q
-printf 'operators,n,particles,s_per_step,neighbours_s,assembly_s,viscous_s,pressure_s,position_s,cg_viscous,cg_pressure,outer\n'
+printf 'operators,n,n_particles,s_per_step,neighbours_s,assembly_s,viscous_s,pressure_s,position_s,mean_viscous_iterations,mean_pressure_iterations,mean_position_iterations\n'
 for n in 100 316; do
   for ops in standard corrected; do
     dir="$out/$ops-$n"
@@ -23,7 +23,7 @@ print(",".join(str(x) for x in [sys.argv[2], sys.argv[3], s["n_particles"],
       round(s["wall_seconds"] / steps, 3), round(t["neighbours"] / steps, 3),
       round(t["assembly"] / steps, 3), round(t["viscous_solve"] / steps, 3),
       round(t["pressure_solve"] / steps, 3), round(t["position_update"] / steps, 3),
-      round(s["mean_cg_iterations_viscous"], 1), round(s["mean_cg_iterations_pressure"], 1),
+      round(s["mean_viscous_iterations"], 1), round(s["mean_pressure_iterations"], 1),
       round(s["mean_position_iterations"], 2)]))
 PY
   done

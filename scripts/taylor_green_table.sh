@@ -8,7 +8,7 @@ out="${1:-out/taylor-green-table}"; shift || true
 mkdir -p "$out"
 bin=target/release/isph
 cargo build --release -q
-printf 'scheme,shifting,n,steps,velocity_rms_relative,pressure_rms,pressure_rms_relative,max_divergence,wall_seconds,mean_cg_viscous,mean_cg_pressure,mean_outer,status\n'
+printf 'scheme,shifting,n,n_steps,velocity_error_rms_relative,pressure_error_rms,pressure_error_rms_relative,max_divergence,wall_seconds,mean_viscous_iterations,mean_pressure_iterations,mean_position_iterations,status\n'
 for scheme in pmiii pmii; do
   for shift in none fickian; do
     for n in 25 50 100; do
@@ -24,10 +24,10 @@ try:
     s = json.load(open(path))
 except OSError:
     print(f"{scheme},{shift},{n},,,,,,,,,,{status}"); sys.exit()
-v, p = s["velocity_error"] or {}, s["pressure_error"] or {}
-print(",".join(str(x) for x in [scheme, shift, n, s["n_steps"], v.get("rms_relative"), p.get("rms"),
-      p.get("rms_relative"), s["max_divergence"], round(s["wall_seconds"], 1),
-      round(s["mean_cg_iterations_viscous"], 1), round(s["mean_cg_iterations_pressure"], 1),
+print(",".join(str(x) for x in [scheme, shift, n, s["n_steps"], s["velocity_error_rms_relative"],
+      s["pressure_error_rms"], s["pressure_error_rms_relative"], s["max_divergence"],
+      round(s["wall_seconds"], 1),
+      round(s["mean_viscous_iterations"], 1), round(s["mean_pressure_iterations"], 1),
       round(s["mean_position_iterations"], 2), status]))
 PY
     done

@@ -94,8 +94,8 @@ fn write_report(out: &Path, rows: &[BenchRow], console: &mut Console) -> anyhow:
                 w[0].preconditioner,
                 w[0].threads,
                 exponent(&w[0], &w[1]),
-                w[0].particles,
-                w[1].particles
+                w[0].n_particles,
+                w[1].n_particles
             ));
         }
     }

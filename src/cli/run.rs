@@ -27,30 +27,30 @@ pub fn run(
     };
     tracing::info!(case = %case.display(), n = cfg.n, k = cfg.k, "starting");
     let s = isph::run::run(&cfg, &opts).with_context(|| format!("running {}", case.display()))?;
-    console.line(summary_line(&s, &dir))?;
+    console.line(summary_line(&s, &cfg, &dir))?;
     Ok(())
 }
 
-/// The line printed at the end of a run.
-fn summary_line(s: &Summary, dir: &Path) -> String {
-    let (vel, pres) = (s.velocity_error, s.pressure_error);
+/// The line printed at the end of a run, the measured quantities under their summary.json
+/// names.
+fn summary_line(s: &Summary, cfg: &CaseSettings, dir: &Path) -> String {
     format!(
-        "{}: {} {} N={} k={} particles={} steps={} velocity_rms={} (relative {}) \
-         pressure_rms={} max|div u|={:.1e} cg(visc/pres)={:.1}/{:.1} outer={:.2} \
-         wall={:.2}s -> {}",
-        s.case,
-        format!("{:?}", s.scheme).to_lowercase(),
-        format!("{:?}", s.motion).to_lowercase(),
-        s.n,
-        s.k,
+        "{}: {} {} N={} k={} n_particles={} n_steps={} velocity_error_rms={} (relative {}) \
+         pressure_error_rms={} max_divergence={:.1e} mean iterations viscous/pressure/position \
+         {:.1}/{:.1}/{:.2} wall_seconds={:.2} -> {}",
+        cfg.name,
+        format!("{:?}", cfg.scheme).to_lowercase(),
+        format!("{:?}", cfg.motion).to_lowercase(),
+        cfg.n,
+        cfg.k,
         s.n_particles,
         s.n_steps,
-        sci(vel.map(|e| e.rms)),
-        sci(vel.and_then(|e| e.rms_relative)),
-        sci(pres.map(|e| e.rms)),
+        sci(s.velocity_error_rms),
+        sci(s.velocity_error_rms_relative),
+        sci(s.pressure_error_rms),
         s.max_divergence,
-        s.mean_cg_iterations_viscous,
-        s.mean_cg_iterations_pressure,
+        s.mean_viscous_iterations,
+        s.mean_pressure_iterations,
         s.mean_position_iterations,
         s.wall_seconds,
         dir.display()

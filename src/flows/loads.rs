@@ -23,8 +23,8 @@ use rayon::prelude::*;
 /// The load on one wall piece (dimensionless; per unit depth).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct WallLoad {
-    /// The wall's name.
-    pub name: String,
+    /// The wall piece's `name` in the case.
+    pub wall: String,
     /// Pressure part of the force.
     pub pressure_force: [f64; 2],
     /// Viscous part of the force.
@@ -69,7 +69,7 @@ pub fn wall_loads(
     let mut loads: Vec<WallLoad> = walls
         .iter()
         .map(|w| WallLoad {
-            name: w.name.clone(),
+            wall: w.name.clone(),
             centre: torque_centre(&w.shape),
             ..Default::default()
         })
@@ -281,7 +281,7 @@ pub fn loads_csv_rows(step: usize, t: f64, loads: &[WallLoad]) -> String {
         .map(|l| {
             format!(
                 "{step},{t:.9e},\"{}\",{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}\n",
-                l.name.replace('"', "'"),
+                l.wall.replace('"', "'"),
                 l.force[0],
                 l.force[1],
                 l.pressure_force[0],
@@ -296,4 +296,5 @@ pub fn loads_csv_rows(step: usize, t: f64, loads: &[WallLoad]) -> String {
 
 /// Header of [`loads_csv_rows`].
 pub const LOADS_HEADER: &str =
-    "step,t,wall,fx,fy,fx_pressure,fy_pressure,fx_viscous,fy_viscous,torque\n";
+    "step,t,wall,force_x,force_y,pressure_force_x,pressure_force_y,viscous_force_x,\
+     viscous_force_y,torque\n";

@@ -33,12 +33,12 @@ pub struct PressureError {
 pub struct FieldErrors {
     /// The velocity vector.
     pub velocity: VelocityError,
-    /// RMS error of `u_x` alone (unidirectional flows along x).
-    pub rms_ux: f64,
-    /// Largest error of `u_x`.
-    pub max_ux: f64,
-    /// Largest `|u_y|`.
-    pub max_abs_uy: f64,
+    /// RMS error of the x component `u` alone (unidirectional flows along x).
+    pub u_error_rms: f64,
+    /// Largest error of `u`.
+    pub u_error_max: f64,
+    /// Largest `|v|`, the y component.
+    pub max_abs_v: f64,
     /// The pressure, if the exact solution has one.
     pub pressure: Option<PressureError>,
 }
@@ -74,9 +74,9 @@ pub fn field_errors(
             rms_relative: (exact_rms > 0.0).then(|| rms / exact_rms),
             max: largest(&mut diff.iter().map(|d| d[0].hypot(d[1]))),
         },
-        rms_ux: scaled_rms(diff.iter().map(|d| d[0])),
-        max_ux: largest(&mut diff.iter().map(|d| d[0].abs())),
-        max_abs_uy: largest(&mut p.vel.iter().map(|u| u[1].abs())),
+        u_error_rms: scaled_rms(diff.iter().map(|d| d[0])),
+        u_error_max: largest(&mut diff.iter().map(|d| d[0].abs())),
+        max_abs_v: largest(&mut p.vel.iter().map(|u| u[1].abs())),
         pressure: pressure_error(p, exact, t_pressure)?,
     })
 }
@@ -156,7 +156,7 @@ mod tests {
         p.pressure = vec![5.1, 5.9];
         let e = field_errors(&p, &ex, 0.0, 0.0).unwrap();
         assert!((e.velocity.rms - (0.25f64 / 2.0 * 1.0).sqrt()).abs() < 1e-15);
-        assert!((e.velocity.max - 0.4).abs() < 1e-15 && (e.max_abs_uy - 0.3).abs() < 1e-15);
+        assert!((e.velocity.max - 0.4).abs() < 1e-15 && (e.max_abs_v - 0.3).abs() < 1e-15);
         let pe = e.pressure.unwrap();
         assert!((pe.rms - 0.1).abs() < 1e-14 && (pe.max_relative.unwrap() - 0.2).abs() < 1e-14);
     }
@@ -191,6 +191,6 @@ mod tests {
         let rms = 1e300 * (2.25f64 / 3.0).sqrt();
         assert!((e.velocity.rms / rms - 1.0).abs() < 1e-14, "{e:?}");
         assert!((e.velocity.rms_relative.unwrap() - 1.0).abs() < 1e-14);
-        assert!((e.rms_ux / rms - 1.0).abs() < 1e-14);
+        assert!((e.u_error_rms / rms - 1.0).abs() < 1e-14);
     }
 }

@@ -70,11 +70,14 @@ impl TableRow for ErrorRow {
         vec![
             ("step", Field::Count(self.step)),
             ("t", n(Some(self.t))),
-            ("velocity_rms", n(v.map(|v| v.rms))),
-            ("velocity_rms_relative", n(v.and_then(|v| v.rms_relative))),
-            ("velocity_max", n(v.map(|v| v.max))),
-            ("pressure_rms", n(p.map(|p| p.rms))),
-            ("pressure_max", n(p.map(|p| p.max))),
+            ("velocity_error_rms", n(v.map(|v| v.rms))),
+            (
+                "velocity_error_rms_relative",
+                n(v.and_then(|v| v.rms_relative)),
+            ),
+            ("velocity_error_max", n(v.map(|v| v.max))),
+            ("pressure_error_rms", n(p.map(|p| p.rms))),
+            ("pressure_error_max", n(p.map(|p| p.max))),
             ("max_divergence", n(Some(self.max_divergence))),
         ]
     }
@@ -310,9 +313,9 @@ mod tests {
                 rms_relative: None,
                 max: 1.0,
             },
-            rms_ux: 0.5,
-            max_ux: 1.0,
-            max_abs_uy: 0.0,
+            u_error_rms: 0.5,
+            u_error_max: 1.0,
+            max_abs_v: 0.0,
             pressure: None,
         };
         let row = ErrorRow {

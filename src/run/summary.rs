@@ -1,40 +1,24 @@
 //! A run's `summary.json`: what it measured (errors, iterations, timings) and the settings it ran
-//! with.
+//! with. The settings are only in `settings` (the case file's keys); the other fields are
+//! measured or derived, named as in docs/outputs.md ("The names used throughout").
 
 use crate::case::settings::CaseSettings;
-use crate::case::settings::Units;
 use crate::error::Result;
 use crate::flows::exact::ExactSolution;
 use crate::flows::loads::WallLoad;
-use crate::flows::metrics::{PressureError, VelocityError};
-use crate::linalg::krylov::Preconditioner;
-use crate::sph::neighbourhood::Operators;
-use crate::time::model::{Motion, Scheme, StepStats};
-use crate::time::position::PositionRule;
+use crate::time::model::StepStats;
 use crate::time::step::Simulation;
 use crate::timings::Timings;
 
 use super::{errors_now, loads_now};
 
-/// What a run measured; written as `summary.json`.
+/// What a run measured; written as `summary.json`. A value the run could not measure (an error
+/// without an exact solution) is `None`, `null` in JSON.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Summary {
-    /// Case name.
-    pub case: String,
-    /// PMIII or PMII.
-    pub scheme: Scheme,
-    /// Lagrangian or frozen particles.
-    pub motion: Motion,
-    /// Position-update rule of §6.
-    pub position_update: PositionRule,
-    /// Preconditioner of the linear solves.
-    pub preconditioner: Preconditioner,
-    /// `solver.pressure_preconditioner`.
-    pub pressure_preconditioner: Preconditioner,
-    /// `standard` (METHOD.md §4) or `corrected` operators.
-    pub operators: Operators,
     /// `pcg` (IC(0) or MIC(0), symmetric matrices), `bicgstab` (ILU(0), non-symmetric: corrected
-    /// operators, or images weighted per particle on curved walls), or `pcg+bicgstab`.
+    /// operators, or images weighted per particle on curved walls), or `pcg+bicgstab`: the
+    /// methods the solves used.
     pub linear_solver: &'static str,
     /// Particles put back at the minimum distance from a wall over the run (marker walls).
     pub wall_corrections: usize,
@@ -50,16 +34,10 @@ pub struct Summary {
     /// Solve attempts after a Krylov method stagnated or broke down (GMRES, a rebuilt factor,
     /// the other preconditioner family).
     pub solve_retries: usize,
-    /// `solver.reuse_hierarchy`.
-    pub reuse_hierarchy: bool,
-    /// Threads of the parallel loops (`solver.threads`, 0: all cores).
+    /// Threads of the parallel loops used (`solver.threads`, 0: all cores).
     pub threads: usize,
     /// Peak resident memory of the process (MB; absent where `/proc` is not available).
     pub peak_memory_mb: Option<f64>,
-    /// `particles.sort_interval`.
-    pub sort_interval: usize,
-    /// `particles.neighbour_skin` (units of `dx`).
-    pub neighbour_skin: f64,
     /// Neighbour candidate searches in this invocation (with a skin).
     pub neighbour_searches: usize,
     /// Neighbour lists built from the candidates without a search.
@@ -72,67 +50,66 @@ pub struct Summary {
     pub max_linear_residual: f64,
     /// Largest `max |B_ij - B_ji| / max |B_ij|` of the pressure matrix over the run.
     pub pressure_matrix_asymmetry: f64,
-    /// Fickian shifting coefficient `A` (`None`: no shifting).
-    pub shifting_coefficient: Option<f64>,
-    /// `particles.shifting_wall_gap` (dx; `None`: no shift towards a wall within the support).
-    pub shifting_wall_gap: Option<f64>,
-    /// Units of the ParaView series and `profile.csv` (the numbers here are dimensionless).
-    pub output_units: Units,
-    /// Particles per reference length.
-    pub n: usize,
     /// Number of fluid particles.
     pub n_particles: usize,
     /// Steps done (in all, counting those before a restart).
     pub n_steps: usize,
     /// The step this run started from (0 unless restarted).
     pub restarted_from_step: usize,
-    /// Reynolds number.
+    /// Reynolds number `rho U L / eta` of `[physics]`.
     pub re: f64,
-    /// `k = h / dx`.
-    pub k: f64,
-    /// Smoothing length.
+    /// Smoothing length `h = k dx`.
     pub h: f64,
-    /// Initial spacing.
+    /// Initial spacing `1 / resolution.n`.
     pub dx: f64,
-    /// Time step (`time.dt` or the step of `time.cfl`; with `time.adaptive` the largest allowed).
-    pub dt: f64,
-    /// Smallest step taken in this invocation.
+    /// The case's step: `time.dt`, or the step `time.cfl` gives for `time.t_end`; with
+    /// `time.adaptive` the largest allowed.
+    pub dt_case: f64,
+    /// Smallest step taken in this invocation (`steps.csv` `dt`).
     pub dt_min: f64,
     /// Largest step taken in this invocation.
     pub dt_max: f64,
-    /// `time.adaptive`.
-    pub adaptive: bool,
-    /// `physics.gravity` (m/s^2, along `-y`).
-    pub gravity: f64,
-    /// Froude number `U / sqrt(g H)` (absent without gravity).
+    /// Froude number `U / sqrt(g L)` (absent without gravity).
     pub froude: Option<f64>,
     /// Particles near the surface given `p = 0` for a negative pressure, over the run
     /// (`free_surface.positive_pressure`).
     pub positivity_fixes: usize,
-    /// Largest number of free-surface particles in a step (0 without a free surface).
-    pub surface_particles: usize,
+    /// Largest number of free-surface particles in a step (0 without a free surface; each
+    /// step's in `steps.csv` `surface_particles`).
+    pub max_surface_particles: usize,
     /// What the case set-up warned about (also printed).
     pub warnings: Vec<String>,
-    /// Final time.
-    pub t_end: f64,
-    /// Error of the velocity vector at `t_end` (absent without an exact solution).
-    pub velocity_error: Option<VelocityError>,
-    /// Error of `p^{n+1/2}` against the exact pressure at `t_end - dt/2`, means removed.
-    pub pressure_error: Option<PressureError>,
-    /// RMS error of `u_x` alone at `t_end` (null without an exact solution).
-    pub rms_error_ux: f64,
-    /// Largest error of `u_x`.
-    pub max_error_ux: f64,
-    /// Largest `|u_y|` (spurious cross-stream velocity of flows along x).
-    pub max_abs_uy: f64,
+    /// The time reached.
+    pub t: f64,
+    /// RMS over the particles of `|u - u_exact|` at `t`.
+    pub velocity_error_rms: Option<f64>,
+    /// `velocity_error_rms` over the RMS of `|u_exact|` (absent too when that is zero).
+    pub velocity_error_rms_relative: Option<f64>,
+    /// Largest `|u - u_exact|`.
+    pub velocity_error_max: Option<f64>,
+    /// RMS of `p^{n+1/2} - p_exact(t - dt/2)`, both means removed.
+    pub pressure_error_rms: Option<f64>,
+    /// Largest of the same.
+    pub pressure_error_max: Option<f64>,
+    /// `pressure_error_rms / max |p_exact - mean|` (absent too for a uniform exact pressure).
+    pub pressure_error_rms_relative: Option<f64>,
+    /// `pressure_error_max / max |p_exact - mean|` (likewise).
+    pub pressure_error_max_relative: Option<f64>,
+    /// RMS error of the x component `u` alone (unidirectional flows).
+    pub u_error_rms: Option<f64>,
+    /// Largest error of `u`.
+    pub u_error_max: Option<f64>,
+    /// Largest `|v|` (spurious cross-stream velocity of flows along x).
+    pub max_abs_v: Option<f64>,
     /// `max |div u^{n+1}|` of the last step.
     pub max_divergence: f64,
-    /// `max p - min p` at `t_end` (0 for uniform pressure).
+    /// `max p - min p` at `t` (0 for uniform pressure).
     pub pressure_range: f64,
-    /// Mean PCG iterations per viscous solve (over all steps, those before a restart too).
-    pub mean_cg_iterations_viscous: f64,
-    /// Mean PCG iterations per pressure solve.
-    pub mean_cg_iterations_pressure: f64,
+    /// Mean Krylov iterations (PCG or BiCGSTAB, GMRES retries included) per viscous solve, over
+    /// all steps (those before a restart too).
+    pub mean_viscous_iterations: f64,
+    /// Mean Krylov iterations per pressure solve.
+    pub mean_pressure_iterations: f64,
     /// Mean outer position iterations per step.
     pub mean_position_iterations: f64,
     /// Largest Broyden iteration count of any particle.
@@ -151,7 +128,7 @@ pub struct Summary {
     /// `eta U` per unit depth for forces, `eta U L` for torques).
     pub wall_loads: Vec<WallLoad>,
     /// Every setting of the case as it ran: the case file's sections and keys with every
-    /// default written in (`CaseSettings::resolved`).
+    /// default written in (`CaseSettings::resolved`). The only record of the settings.
     pub settings: toml::Table,
 }
 
@@ -165,19 +142,10 @@ pub(super) fn summarize(
     wall: f64,
 ) -> Result<Summary> {
     let errors = exact.map(|e| errors_now(solver, e)).transpose()?;
-    let nan = f64::NAN;
+    let (v, p) = (errors.map(|e| e.velocity), errors.and_then(|e| e.pressure));
     let pr = &solver.particles.pressure;
     let ratio = |a: usize, b: usize| if b == 0 { 0.0 } else { a as f64 / b as f64 };
     Ok(Summary {
-        case: cfg.name.clone(),
-        scheme: cfg.scheme,
-        motion: cfg.motion,
-        position_update: cfg.position_rule,
-        preconditioner: cfg.preconditioner,
-        pressure_preconditioner: cfg.pressure_preconditioner,
-        shifting_coefficient: cfg.shifting.map(|s| s.coefficient),
-        shifting_wall_gap: cfg.shifting.and_then(|s| s.wall_gap),
-        operators: cfg.operators,
         linear_solver: match (total.pcg_solves > 0, total.bicgstab_solves > 0) {
             (true, true) => "pcg+bicgstab",
             (false, true) => "bicgstab",
@@ -189,46 +157,43 @@ pub(super) fn summarize(
         bicgstab_solves: total.bicgstab_solves,
         preconditioner_builds: total.preconditioner_builds,
         solve_retries: total.solve_retries,
-        reuse_hierarchy: cfg.reuse_hierarchy,
         threads: rayon::current_num_threads(),
         peak_memory_mb: crate::timings::peak_memory_mb(),
-        sort_interval: cfg.sort_interval,
-        neighbour_skin: cfg.neighbour_skin,
         neighbour_searches: solver.neighbour_searches().0,
         neighbour_reuses: solver.neighbour_searches().1,
         resorts: total.resorts,
         pressure_matrix_asymmetry: total.pressure_matrix_asymmetry,
         viscous_matrix_asymmetry: total.viscous_matrix_asymmetry,
         max_linear_residual: total.max_residual,
-        output_units: cfg.units,
-        n: cfg.n,
         n_particles: solver.particles.len(),
         n_steps: solver.steps,
         restarted_from_step: solver.steps - done,
         re: cfg.re(),
-        k: cfg.k,
         h: cfg.k * cfg.dx(),
         dx: cfg.dx(),
-        dt: cfg.dt,
+        dt_case: cfg.dt,
         dt_min: cfg.dt,
         dt_max: cfg.dt,
-        adaptive: cfg.adaptive.is_some(),
-        gravity: cfg.gravity,
         froude: cfg.froude(),
-        surface_particles: total.surface_particles,
+        max_surface_particles: total.surface_particles,
         positivity_fixes: total.positivity_fixes,
         warnings: cfg.warnings.clone(),
-        t_end: solver.t,
-        velocity_error: errors.map(|e| e.velocity),
-        pressure_error: errors.and_then(|e| e.pressure),
-        rms_error_ux: errors.map_or(nan, |e| e.rms_ux),
-        max_error_ux: errors.map_or(nan, |e| e.max_ux),
-        max_abs_uy: errors.map_or(nan, |e| e.max_abs_uy),
+        t: solver.t,
+        velocity_error_rms: v.map(|v| v.rms),
+        velocity_error_rms_relative: v.and_then(|v| v.rms_relative),
+        velocity_error_max: v.map(|v| v.max),
+        pressure_error_rms: p.map(|p| p.rms),
+        pressure_error_max: p.map(|p| p.max),
+        pressure_error_rms_relative: p.and_then(|p| p.rms_relative),
+        pressure_error_max_relative: p.and_then(|p| p.max_relative),
+        u_error_rms: errors.map(|e| e.u_error_rms),
+        u_error_max: errors.map(|e| e.u_error_max),
+        max_abs_v: errors.map(|e| e.max_abs_v),
         max_divergence: total.max_divergence,
         pressure_range: pr.iter().copied().fold(f64::MIN, f64::max)
             - pr.iter().copied().fold(f64::MAX, f64::min),
-        mean_cg_iterations_viscous: ratio(total.viscous_iterations, total.viscous_solves),
-        mean_cg_iterations_pressure: ratio(total.pressure_iterations, total.pressure_solves),
+        mean_viscous_iterations: ratio(total.viscous_iterations, total.viscous_solves),
+        mean_pressure_iterations: ratio(total.pressure_iterations, total.pressure_solves),
         mean_position_iterations: ratio(total.position_iterations, solver.steps),
         max_broyden_iterations: total.broyden_iterations,
         wall_seconds: wall,

@@ -25,24 +25,26 @@ pub struct BenchConfig {
 pub struct BenchRow {
     /// `resolution.n`.
     pub n: usize,
-    /// Particles.
-    pub particles: usize,
+    /// Particles (`n_particles` of the run's summary.json).
+    pub n_particles: usize,
     /// `solver.preconditioner`.
     pub preconditioner: String,
     /// Threads used.
     pub threads: usize,
     /// Steps run.
-    pub steps: usize,
+    pub n_steps: usize,
     /// Seconds per step (wall clock of the steps, outputs excluded).
     pub s_per_step: f64,
     /// Particle-steps per second.
-    pub particle_steps_per_s: f64,
+    pub particle_steps_per_second: f64,
     /// Seconds per step in each phase: neighbours, assembly, setup, viscous, pressure, position.
     pub phases: [f64; 6],
-    /// Mean iterations per viscous and per pressure solve.
-    pub iterations: [f64; 2],
-    /// Mean outer (position) iterations per step.
-    pub outer: f64,
+    /// Mean Krylov iterations per viscous solve.
+    pub mean_viscous_iterations: f64,
+    /// Mean Krylov iterations per pressure solve.
+    pub mean_pressure_iterations: f64,
+    /// Mean outer position iterations per step.
+    pub mean_position_iterations: f64,
     /// Peak resident memory (MB); `None` where the system does not say (`null` in bench.json,
     /// `n/a` in bench.md).
     pub peak_memory_mb: Option<f64>,
@@ -125,25 +127,23 @@ fn row(config: &BenchConfig, summary: &Path) -> Result<BenchRow> {
     let s_per_step = per(f("step_seconds"));
     Ok(BenchRow {
         n: config.n,
-        particles,
+        n_particles: particles,
         preconditioner: config.preconditioner.clone(),
         threads: s["threads"].as_u64().unwrap_or(0) as usize,
-        steps,
+        n_steps: steps,
         s_per_step,
-        particle_steps_per_s: particles as f64 / s_per_step,
+        particle_steps_per_second: particles as f64 / s_per_step,
         phases,
-        iterations: [
-            f("mean_cg_iterations_viscous"),
-            f("mean_cg_iterations_pressure"),
-        ],
-        outer: f("mean_position_iterations"),
+        mean_viscous_iterations: f("mean_viscous_iterations"),
+        mean_pressure_iterations: f("mean_pressure_iterations"),
+        mean_position_iterations: f("mean_position_iterations"),
         peak_memory_mb: s["peak_memory_mb"].as_f64(),
     })
 }
 
 /// The exponent `b` of `cost ~ N^b` between two rows.
 pub fn exponent(a: &BenchRow, b: &BenchRow) -> f64 {
-    (b.s_per_step / a.s_per_step).ln() / (b.particles as f64 / a.particles as f64).ln()
+    (b.s_per_step / a.s_per_step).ln() / (b.n_particles as f64 / a.n_particles as f64).ln()
 }
 
 /// A Markdown table of the rows.
@@ -155,10 +155,10 @@ pub fn table(rows: &[BenchRow]) -> String {
         let p = r.phases;
         s.push_str(&format!(
             "| {} | {} | {} | {:.3} | {:.0} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1}/{:.1} | {:.2} | {} | {} |\n",
-            r.particles, r.preconditioner, r.threads, r.s_per_step, r.particle_steps_per_s,
-            p[0], p[1], p[2], p[3], p[4], p[5], r.iterations[0], r.iterations[1], r.outer,
+            r.n_particles, r.preconditioner, r.threads, r.s_per_step, r.particle_steps_per_second,
+            p[0], p[1], p[2], p[3], p[4], p[5], r.mean_viscous_iterations, r.mean_pressure_iterations, r.mean_position_iterations,
             number(r.peak_memory_mb, |m| format!("{m:.0}")),
-            number(r.peak_memory_mb.map(|m| m * 1048576.0 / r.particles.max(1) as f64), |b| format!("{b:.0}"))
+            number(r.peak_memory_mb.map(|m| m * 1048576.0 / r.n_particles.max(1) as f64), |b| format!("{b:.0}"))
         ));
     }
     s
@@ -176,7 +176,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let summary = dir.join("summary.json");
         let text = r#"{"n_steps": 2, "n_particles": 50, "threads": 1, "step_seconds": 0.5,
-            "mean_cg_iterations_viscous": 3.0, "mean_cg_iterations_pressure": 4.0,
+            "mean_viscous_iterations": 3.0, "mean_pressure_iterations": 4.0,
             "mean_position_iterations": 2.0, "peak_memory_mb": null, "timings": {"neighbours": 0.1,
             "assembly": 0.1, "setup": 0.1, "viscous_solve": 0.1, "pressure_solve": 0.1,
             "position_update": 0.1}}"#;

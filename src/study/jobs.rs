@@ -95,11 +95,20 @@ impl Metric {
 
     /// `(rms, max)` of this metric in a run's summary (`None` where the run has none).
     fn of(self, s: &crate::run::Summary) -> (Option<f64>, Option<f64>) {
-        let e = match self {
-            Metric::Velocity => s.velocity_error.map(|e| (e.rms, e.max)),
-            Metric::Pressure => s.pressure_error.map(|e| (e.rms, e.max)),
-        };
-        (e.map(|e| e.0), e.map(|e| e.1))
+        match self {
+            Metric::Velocity => (s.velocity_error_rms, s.velocity_error_max),
+            Metric::Pressure => (s.pressure_error_rms, s.pressure_error_max),
+        }
+    }
+
+    /// The names of its RMS and largest error, as in summary.json and errors.csv
+    /// (`velocity_error_rms`, `velocity_error_max`; `pressure_error_*`): the study's CSV
+    /// columns.
+    pub fn columns(self) -> [&'static str; 2] {
+        match self {
+            Metric::Velocity => ["velocity_error_rms", "velocity_error_max"],
+            Metric::Pressure => ["pressure_error_rms", "pressure_error_max"],
+        }
     }
 }
 
@@ -113,9 +122,9 @@ pub struct Point {
     /// Smoothing length.
     pub h: f64,
     /// RMS error of the study's metric at `t_end` (`None` if the run failed).
-    pub rms_error: Option<f64>,
+    pub error_rms: Option<f64>,
     /// Largest error of the metric (`None` if the run failed).
-    pub max_error: Option<f64>,
+    pub error_max: Option<f64>,
     /// Steps done (`None` if the run failed).
     pub n_steps: Option<usize>,
     /// The time the errors are measured at (`t_end`).
@@ -325,14 +334,14 @@ fn run_jobs(
             let (dx, h) = (cfg.dx(), cfg.k * cfg.dx());
             match result {
                 Ok(s) => {
-                    let (rms_error, max_error) = metric.of(&s);
+                    let (error_rms, error_max) = metric.of(&s);
                     let point = Point {
                         dx,
                         h,
-                        rms_error,
-                        max_error,
+                        error_rms,
+                        error_max,
                         n_steps: Some(s.n_steps),
-                        t_end: s.t_end,
+                        t_end: s.t,
                         wall_seconds: Some(s.wall_seconds),
                         failure: None,
                         job,
@@ -343,8 +352,8 @@ fn run_jobs(
                     let point = Point {
                         dx,
                         h,
-                        rms_error: None,
-                        max_error: None,
+                        error_rms: None,
+                        error_max: None,
                         n_steps: None,
                         t_end: cfg.t_end,
                         wall_seconds: None,

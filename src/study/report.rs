@@ -53,8 +53,8 @@ pub fn kscan(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<String>
         "dx",
         "k",
         "h",
-        "rms_error",
-        "max_error",
+        metric.columns()[0],
+        metric.columns()[1],
         "n_steps",
         "wall_seconds",
         "motion",
@@ -66,8 +66,8 @@ pub fn kscan(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<String>
             format!("{:e}", p.dx),
             p.job.k.to_string(),
             format!("{:e}", p.h),
-            field(p.rms_error, sci),
-            field(p.max_error, sci),
+            field(p.error_rms, sci),
+            field(p.error_max, sci),
             p.n_steps.map_or(String::new(), |s| s.to_string()),
             field(p.wall_seconds, |v| format!("{v:.3}")),
             p.job.motion.clone(),
@@ -81,7 +81,7 @@ pub fn kscan(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<String>
             label: curve_label(c[0], format!("N = {}", c[0].job.n)),
             points: c
                 .iter()
-                .filter_map(|p| Some((p.job.k, p.rms_error?)))
+                .filter_map(|p| Some((p.job.k, p.error_rms?)))
                 .collect(),
             guide: false,
         })
@@ -101,7 +101,7 @@ pub fn kscan(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<String>
     Ok(groups
         .iter()
         .map(|c| {
-            let e: Vec<Option<f64>> = c.iter().map(|p| p.rms_error).collect();
+            let e: Vec<Option<f64>> = c.iter().map(|p| p.error_rms).collect();
             let (g, local) = minima(&e);
             let ks: Vec<String> = local.iter().map(|&i| format!("{}", c[i].job.k)).collect();
             format!(
@@ -129,7 +129,7 @@ pub fn convergence(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<S
     let mut lines = Vec::new();
     for c in &groups {
         let dx: Vec<f64> = c.iter().map(|p| p.dx).collect();
-        let e: Vec<Option<f64>> = c.iter().map(|p| p.rms_error).collect();
+        let e: Vec<Option<f64>> = c.iter().map(|p| p.error_rms).collect();
         let o = orders(&dx, &e);
         for (p, o) in c.iter().zip(&o) {
             rows.push(vec![
@@ -139,8 +139,8 @@ pub fn convergence(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<S
                 p.job.n.to_string(),
                 format!("{:e}", p.dx),
                 format!("{:e}", p.h),
-                field(p.rms_error, sci),
-                field(p.max_error, sci),
+                field(p.error_rms, sci),
+                field(p.error_max, sci),
                 field(*o, |v| format!("{v:.4}")),
             ]);
         }
@@ -186,8 +186,8 @@ pub fn convergence(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<S
         "n",
         "dx",
         "h",
-        "rms_error",
-        "max_error",
+        metric.columns()[0],
+        metric.columns()[1],
         "order",
     ];
     write_atomic(
@@ -235,7 +235,7 @@ fn slope_two_guide(points: &[Point]) -> Option<Curve> {
     let e0 = points
         .iter()
         .filter(|p| p.dx == dmax)
-        .filter_map(|p| p.rms_error.filter(|e| e.is_finite()))
+        .filter_map(|p| p.error_rms.filter(|e| e.is_finite()))
         .reduce(f64::min)?;
     (dmax > dmin).then(|| Curve {
         label: "slope 2".into(),

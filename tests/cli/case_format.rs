@@ -100,10 +100,10 @@ fn straight_walls_reproduce(images: &str, bit_tol: f64, moving_tol: f64) {
             _ => bit_tol,
         };
         assert!(
-            rel(s.rms_error_ux, rms) < tol && rel(s.max_error_ux, max) < tol,
+            rel(s.u_error_rms.unwrap(), rms) < tol && rel(s.u_error_max.unwrap(), max) < tol,
             "{images}: {case} {scheme} {motion}: {:?} {:?} vs {rms:?} {max:?}",
-            s.rms_error_ux,
-            s.max_error_ux
+            s.u_error_rms.unwrap(),
+            s.u_error_max.unwrap()
         );
     }
 }
@@ -120,7 +120,7 @@ fn the_documented_example_runs() {
     ];
     let cfg = isph::case::settings::CaseSettings::parse(text, "docs/cases.md", &sets).unwrap();
     let s = isph::run::run(&cfg, &isph::run::RunOptions::default()).unwrap();
-    assert!(s.velocity_error.unwrap().rms_relative.unwrap() < 0.05);
+    assert!(s.velocity_error_rms_relative.unwrap() < 0.05);
 }
 
 /// `CaseSettings::resolved` is the case as it runs: each shipped case's table with every

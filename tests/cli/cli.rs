@@ -159,17 +159,20 @@ fn a_run_writes_summary_profile_and_paraview_series() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v = summary_of(&dir);
-    for key in [
+    // the settings only under `settings`, in the case file's spelling
+    assert_eq!(v["settings"]["case"]["name"], "poiseuille");
+    assert_eq!(v["settings"]["time"]["scheme"], "pmiii");
+    assert_eq!(v["settings"]["particles"]["motion"], "lagrangian");
+    for echo in [
         "case",
         "scheme",
         "motion",
-        "position_update",
         "preconditioner",
+        "n",
+        "k",
+        "gravity",
     ] {
-        assert!(
-            v[key].as_str().is_some_and(|s| !s.is_empty()),
-            "summary lacks {key}"
-        );
+        assert!(v.get(echo).is_none(), "summary echoes the setting {echo}");
     }
     let number = |path: &[&str]| {
         let x = path.iter().fold(&v, |x, k| &x[*k]);
@@ -179,25 +182,24 @@ fn a_run_writes_summary_profile_and_paraview_series() {
         &["n_particles"][..],
         &["n_steps"],
         &["re"],
-        &["k"],
         &["h"],
         &["dx"],
-        &["dt"],
-        &["t_end"],
-        &["velocity_error", "rms"],
-        &["velocity_error", "rms_relative"],
-        &["velocity_error", "max"],
-        &["pressure_error", "rms"],
-        &["pressure_error", "max"],
-        &["rms_error_ux"],
-        &["max_error_ux"],
-        &["max_abs_uy"],
+        &["dt_case"],
+        &["t"],
+        &["velocity_error_rms"],
+        &["velocity_error_rms_relative"],
+        &["velocity_error_max"],
+        &["pressure_error_rms"],
+        &["pressure_error_max"],
+        &["u_error_rms"],
+        &["u_error_max"],
+        &["max_abs_v"],
         &["max_divergence"],
         &["max_linear_residual"],
         &["pressure_matrix_asymmetry"],
         &["pressure_range"],
-        &["mean_cg_iterations_viscous"],
-        &["mean_cg_iterations_pressure"],
+        &["mean_viscous_iterations"],
+        &["mean_pressure_iterations"],
         &["mean_position_iterations"],
         &["wall_seconds"],
         &["particle_steps_per_second"],
@@ -209,14 +211,14 @@ fn a_run_writes_summary_profile_and_paraview_series() {
         );
     }
     // the exact pressure of Poiseuille is uniform: no relative pressure error to report
-    assert!(v["pressure_error"]["rms_relative"].is_null());
+    assert!(v["pressure_error_rms_relative"].is_null());
     assert_eq!(v["n_particles"], 50);
     assert_eq!(v["n_steps"], 4);
     let profile = std::fs::read_to_string(dir.join("profile.csv")).unwrap();
     assert!(profile.starts_with("x,y,u,u_exact\n") && profile.lines().count() == 51);
     let pvd = std::fs::read_to_string(dir.join("poiseuille.pvd")).unwrap();
     assert_eq!(pvd.matches("<DataSet").count(), 3);
-    assert!(String::from_utf8_lossy(&out.stdout).contains("velocity_rms="));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("velocity_error_rms="));
 }
 
 #[test]
@@ -526,4 +528,69 @@ fn positive_pressure_fixes_are_counted_only_when_asked() {
     };
     assert!(count(true) > 0);
     assert_eq!(count(false), 0);
+}
+
+/// One name per quantity (docs/outputs.md): the last rows of errors.csv, steps.csv and walls.csv
+/// hold the values summary.json gives under the same names (`velocity_error_rms`, `t`,
+/// `max_divergence`, a wall's `force_x` as `force[0]`).
+#[test]
+fn the_tables_and_the_summary_name_a_quantity_alike() {
+    let dir = scratch("names");
+    let case = case_path("cases/poiseuille.toml").display().to_string();
+    let out = isph_run(&case, &dir, &["resolution.n=10", "time.t_end=5e-4"], &[]);
+    assert!(out.status.success());
+    let v = summary_of(&dir);
+    let last_row = |file: &str| {
+        let text = std::fs::read_to_string(dir.join(file)).unwrap();
+        let header: Vec<String> = text
+            .lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .map(String::from)
+            .collect();
+        let row: Vec<String> = text
+            .lines()
+            .last()
+            .unwrap()
+            .split(',')
+            .map(String::from)
+            .collect();
+        header.into_iter().zip(row).collect::<Vec<_>>()
+    };
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-8 * b.abs().max(1e-300);
+    for file in ["errors.csv", "steps.csv"] {
+        for (name, value) in last_row(file) {
+            let Some(s) = v.get(&name).filter(|_| name != "step") else {
+                continue;
+            };
+            let (a, b) = (value.parse::<f64>().ok(), s.as_f64());
+            match (a, b) {
+                (Some(a), Some(b)) => assert!(close(a, b), "{file} {name} = {a}, summary {b}"),
+                (None, None) => {}
+                _ => panic!("{file} {name} = {value:?}, summary {s}"),
+            }
+        }
+    }
+    let errors = last_row("errors.csv");
+    assert!(
+        errors
+            .iter()
+            .all(|(name, _)| ["step", "t"].contains(&name.as_str()) || v.get(name).is_some()),
+        "an errors.csv column not in summary.json: {errors:?}"
+    );
+    let walls = last_row("walls.csv");
+    let force_x: f64 = walls
+        .iter()
+        .find(|c| c.0 == "force_x")
+        .unwrap()
+        .1
+        .parse()
+        .unwrap();
+    let load = v["wall_loads"].as_array().unwrap().last().unwrap();
+    assert!(
+        close(force_x, load["force"][0].as_f64().unwrap()),
+        "{walls:?} {load}"
+    );
+    assert_eq!(walls[2].1.trim_matches('"'), load["wall"]);
 }

@@ -289,10 +289,10 @@ fn a_missing_value_is_n_a_on_the_console_and_null_in_json() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(
-        text.contains("velocity_rms=n/a (relative n/a) pressure_rms=n/a"),
+        text.contains("velocity_error_rms=n/a (relative n/a) pressure_error_rms=n/a"),
         "{text}"
     );
     assert!(!text.contains("NaN"), "{text}");
     let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
-    assert!(summary.contains("\"velocity_error\": null") && !summary.contains("NaN"));
+    assert!(summary.contains("\"velocity_error_rms\": null") && !summary.contains("NaN"));
 }

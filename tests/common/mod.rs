@@ -49,7 +49,7 @@ pub fn orders(errors: &[f64]) -> Vec<f64> {
 /// RMS errors of the case file `case` ([`case_path`]) at each N for one k and motion.
 pub fn errors(case: &str, ns: &[usize], k: f64, motion: &str) -> Vec<f64> {
     ns.iter()
-        .map(|&n| run_case(case, &sets(n, k, motion)).rms_error_ux)
+        .map(|&n| run_case(case, &sets(n, k, motion)).u_error_rms.unwrap())
         .collect()
 }
 

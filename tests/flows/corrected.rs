@@ -18,10 +18,10 @@ fn couette_moving_particles_converge_at_second_order() {
         .iter()
         .map(|&n| run_case("cases/couette.toml", &corrected(n, "lagrangian")))
         .collect();
-    let e: Vec<f64> = s.iter().map(|s| s.velocity_error.unwrap().rms).collect();
+    let e: Vec<f64> = s.iter().map(|s| s.velocity_error_rms.unwrap()).collect();
     let o = orders(&e);
     let frozen = run_case("cases/couette.toml", &corrected(40, "frozen"));
-    let ef = frozen.velocity_error.unwrap().rms;
+    let ef = frozen.velocity_error_rms.unwrap();
     eprintln!(
         "corrected Couette: lagrangian {e:?}, order {o:?}, frozen N=40 {ef:.4e}, asymmetry {:.2e}",
         s[1].pressure_matrix_asymmetry
@@ -43,7 +43,7 @@ fn couette_moving_particles_second_order_up_to_n80() {
     let e: Vec<f64> = [20, 40, 80]
         .iter()
         .map(|&n| run_case("cases/couette.toml", &corrected(n, "lagrangian")))
-        .map(|s| s.velocity_error.unwrap().rms)
+        .map(|s| s.velocity_error_rms.unwrap())
         .collect();
     let o = orders(&e);
     eprintln!("corrected Couette lagrangian: {e:?}, orders {o:?}");
@@ -64,9 +64,8 @@ fn taylor_green_pressure_converges() {
             "particles.shifting=none".to_string(),
         ];
         run_case("cases/taylor_green.toml", &sets)
-            .pressure_error
+            .pressure_error_rms
             .unwrap()
-            .rms
     };
     let (p20, p40) = (run(20), run(40));
     let o = (p20 / p40).log2();
@@ -87,9 +86,8 @@ fn poiseuille_moving_particles_second_order_at_two_k() {
                 let mut s = sets(n, k, "lagrangian");
                 s.push("kernel.operators=corrected".into());
                 run_case("cases/poiseuille.toml", &s)
-                    .velocity_error
+                    .velocity_error_rms
                     .unwrap()
-                    .rms
             })
             .collect();
         let o = orders(&e);
@@ -109,9 +107,8 @@ fn error_grows_monotonically_with_k() {
             let mut s = sets(20, k, "lagrangian");
             s.push("kernel.operators=corrected".into());
             run_case("cases/poiseuille.toml", &s)
-                .velocity_error
+                .velocity_error_rms
                 .unwrap()
-                .rms
         })
         .collect();
     eprintln!("corrected Poiseuille N = 20 against k: {e:?}");
@@ -131,7 +128,7 @@ fn taylor_green_pmii_velocity_order() {
             "particles.shifting=none".to_string(),
         ];
         let s = run_case("cases/taylor_green.toml", &sets);
-        s.velocity_error.unwrap().rms_relative.unwrap()
+        s.velocity_error_rms_relative.unwrap()
     };
     let (e20, e40) = (run(20), run(40));
     let o = (e20 / e40).log2();

@@ -21,8 +21,10 @@ fn lagrangian_error_stays_near_the_frozen_error() {
     let moving = run_case("cases/couette.toml", &sets(40, K_ROOT, "lagrangian"));
     eprintln!(
         "couette N=40: frozen {:.3e}, lagrangian {:.3e}, max |v| {:.2e}",
-        frozen.rms_error_ux, moving.rms_error_ux, moving.max_abs_uy
+        frozen.u_error_rms.unwrap(),
+        moving.u_error_rms.unwrap(),
+        moving.max_abs_v.unwrap()
     );
-    assert!(moving.rms_error_ux < 2.5 * frozen.rms_error_ux);
-    assert!(moving.max_abs_uy < 1e-2);
+    assert!(moving.u_error_rms.unwrap() < 2.5 * frozen.u_error_rms.unwrap());
+    assert!(moving.max_abs_v.unwrap() < 1e-2);
 }

@@ -86,8 +86,8 @@ fn taylor_green_errors(ns: &[usize]) -> (Vec<f64>, Vec<f64>) {
         .map(|n| {
             let n = format!("resolution.n={n}");
             let s = run_case("cases/taylor_green.toml", &eulerian(&[&n]));
-            let v = s.velocity_error.expect("exact velocity").rms_relative;
-            let p = s.pressure_error.expect("exact pressure").rms_relative;
+            let v = s.velocity_error_rms_relative;
+            let p = s.pressure_error_rms_relative;
             (v.expect("moving fluid"), p.expect("non-zero pressure"))
         })
         .unzip()
@@ -130,7 +130,7 @@ fn parallel_flows_equal_the_frozen_ones() {
                 format!("particles.motion={motion}"),
                 "resolution.n=20".to_string(),
             ];
-            run_case(case, &sets).velocity_error.expect("exact").rms
+            run_case(case, &sets).velocity_error_rms.expect("exact")
         };
         let (frozen, eulerian) = (with("frozen"), with("eulerian"));
         eprintln!("{case}: frozen {frozen:e}, eulerian {eulerian:e}");

@@ -33,11 +33,15 @@ fn lagrangian_at_the_root_is_second_order_up_to_n80() {
         .iter()
         .map(|&n| run_case("cases/poiseuille.toml", &sets(n, K_ROOT, "lagrangian")))
         .collect();
-    let e: Vec<f64> = s.iter().map(|s| s.rms_error_ux).collect();
+    let e: Vec<f64> = s.iter().map(|s| s.u_error_rms.unwrap()).collect();
     let o = orders(&e);
     eprintln!("lagrangian k = {K_ROOT}: errors {e:?}, orders {o:?}");
     assert!(o[0] >= 1.9 && o[1] >= 1.75, "orders {o:?}");
-    assert!(s[1].max_abs_uy < 1e-4, "max |v| = {}", s[1].max_abs_uy);
+    assert!(
+        s[1].max_abs_v.unwrap() < 1e-4,
+        "max |v| = {}",
+        s[1].max_abs_v.unwrap()
+    );
     assert!(s[1].mean_position_iterations <= 3.0);
 }
 
@@ -77,9 +81,14 @@ fn pmii_matches_pmiii_and_pressure_is_uniform() {
     let p2 = run_case("cases/poiseuille.toml", &s);
     eprintln!(
         "PMIII {:.4e} (p range {:.2e}), PMII {:.4e} (p range {:.2e})",
-        p3.rms_error_ux, p3.pressure_range, p2.rms_error_ux, p2.pressure_range
+        p3.u_error_rms.unwrap(),
+        p3.pressure_range,
+        p2.u_error_rms.unwrap(),
+        p2.pressure_range
     );
-    assert!((p3.rms_error_ux - p2.rms_error_ux).abs() < 0.05 * p3.rms_error_ux);
+    assert!(
+        (p3.u_error_rms.unwrap() - p2.u_error_rms.unwrap()).abs() < 0.05 * p3.u_error_rms.unwrap()
+    );
     // The forcing is equivalent to a pressure drop of 8 per unit length. PMIII is uniform to
     // 2.5e-4 of it; PMII accumulates -(1/2) div u* in p^{n+1/2} over the steps: 2.5e-3 of it.
     assert!(
@@ -125,10 +134,10 @@ fn mic0_preconditioner_gives_the_same_solution_in_fewer_iterations() {
     let mic = run_case("cases/poiseuille.toml", &s);
     eprintln!(
         "pressure iterations: IC(0) {:.1}, MIC(0) {:.1}",
-        ic.mean_cg_iterations_pressure, mic.mean_cg_iterations_pressure
+        ic.mean_pressure_iterations, mic.mean_pressure_iterations
     );
-    assert!((ic.rms_error_ux - mic.rms_error_ux).abs() < 1e-8);
-    assert!(mic.mean_cg_iterations_pressure < ic.mean_cg_iterations_pressure);
+    assert!((ic.u_error_rms.unwrap() - mic.u_error_rms.unwrap()).abs() < 1e-8);
+    assert!(mic.mean_pressure_iterations < ic.mean_pressure_iterations);
 }
 
 /// The slow part of the error study: frozen particles at the lattice root stay second order up

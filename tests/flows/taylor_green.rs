@@ -50,9 +50,10 @@ fn moving_particles_recover_the_pressure_and_the_velocity() {
                 &format!("time.scheme={scheme}"),
             ]),
         );
-        let p = s.pressure_error.expect("exact pressure").rms;
-        let v = s.velocity_error.expect("exact velocity");
-        let rel = v.rms_relative.expect("non-zero exact velocity");
+        let p = s.pressure_error_rms.expect("exact pressure");
+        let rel = s
+            .velocity_error_rms_relative
+            .expect("non-zero exact velocity");
         eprintln!("{scheme}: pressure rms {p:.3e}, velocity relative {rel:.3e}");
         assert!(p < 0.25 * rms_exact_pressure(t), "{scheme}: pressure {p}");
         let pressure_driven = PI * t / 0.5f64.sqrt();
@@ -78,9 +79,7 @@ fn ale_particles_are_second_order_in_space() {
                 "time.t_end=0.5".into(),
             ];
             let s = run_case("cases/taylor_green.toml", &sets);
-            s.velocity_error
-                .and_then(|e| e.rms_relative)
-                .expect("moving fluid")
+            s.velocity_error_rms_relative.expect("moving fluid")
         })
         .collect();
     let order = (errors[0] / errors[1]).log2();
@@ -116,9 +115,9 @@ fn tangential_wall_term_keeps_the_fluid_at_rest() {
     let case = "tests/cases/rest_under_conservative_force.toml";
     let run = |n: usize| run_case(case, &sets(&[&format!("resolution.n={n}")]));
     let (s20, s40) = (run(20), run(40));
-    let v = |s: &isph::run::Summary| s.velocity_error.unwrap().rms;
+    let v = |s: &isph::run::Summary| s.velocity_error_rms.unwrap();
     let order = (v(&s20) / v(&s40)).log2();
-    let p40 = s40.pressure_error.unwrap().rms;
+    let p40 = s40.pressure_error_rms.unwrap();
     eprintln!(
         "velocity {:.3e} {:.3e} order {order:.2}, pressure {p40:.3e}",
         v(&s20),

@@ -20,13 +20,13 @@ fn tc(n: usize, extra: &[&str]) -> isph::run::Summary {
 #[test]
 fn taylor_couette_converges_to_the_exact_steady_state() {
     let s: Vec<_> = [10, 20].iter().map(|&n| tc(n, &[])).collect();
-    let e: Vec<f64> = s.iter().map(|s| s.velocity_error.unwrap().rms).collect();
+    let e: Vec<f64> = s.iter().map(|s| s.velocity_error_rms.unwrap()).collect();
     let o = orders(&e);
     let exact = -16.0 * std::f64::consts::PI / 3.0;
     let inner = |s: &isph::run::Summary| {
         s.wall_loads
             .iter()
-            .find(|l| l.name == "inner cylinder")
+            .find(|l| l.wall == "inner cylinder")
             .expect("inner cylinder load")
             .clone()
     };
@@ -206,7 +206,7 @@ fn a_free_slip_circle_couples_the_components_and_holds_its_steady_state() {
         .collect();
     let e: Vec<f64> = s
         .iter()
-        .map(|s| s.velocity_error.unwrap().rms_relative.unwrap())
+        .map(|s| s.velocity_error_rms_relative.unwrap())
         .collect();
     eprintln!("free-slip outer circle: relative errors {e:?}");
     assert!(s.iter().all(|s| s.coupled_viscous_solves > 0));

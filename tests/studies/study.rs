@@ -31,7 +31,7 @@ fn kscan_minima_sit_at_the_minima_of_the_lattice_moment() {
     )
     .unwrap();
     let points = run_all(prepared, Metric::Velocity, || {}).unwrap();
-    let e: Vec<Option<f64>> = points.iter().map(|p| p.rms_error).collect();
+    let e: Vec<Option<f64>> = points.iter().map(|p| p.error_rms).collect();
     let scan: Vec<f64> = minima(&e).1.iter().map(|&i| points[i].job.k).collect();
     let gap: Vec<Option<f64>> = ks
         .iter()
@@ -84,7 +84,8 @@ fn study_commands_write_csv_and_plots() {
         String::from_utf8_lossy(&out.stderr)
     );
     let csv = std::fs::read_to_string(dir.join("kscan.csv")).unwrap();
-    assert!(csv.starts_with("scheme,n,dx,k,h,rms_error,max_error,n_steps,wall_seconds"));
+    assert!(csv
+        .starts_with("scheme,n,dx,k,h,velocity_error_rms,velocity_error_max,n_steps,wall_seconds"));
     assert_eq!(csv.lines().count(), 4);
     assert!(String::from_utf8_lossy(&out.stdout).contains("global minimum at k ="));
     let out = isph(&[
@@ -223,8 +224,8 @@ fn failed_study_runs_are_empty_fields_and_n_a() {
             let f: Vec<&str> = line.split(',').collect();
             assert_eq!(f.len(), header.len(), "{line}");
             let failed = f[col("n")] == "40";
-            assert_eq!(f[col("rms_error")].is_empty(), failed, "{line}");
-            assert_eq!(f[col("max_error")].is_empty(), failed, "{line}");
+            assert_eq!(f[col("velocity_error_rms")].is_empty(), failed, "{line}");
+            assert_eq!(f[col("velocity_error_max")].is_empty(), failed, "{line}");
             if study == "k-scan" {
                 assert_eq!(f[col("n_steps")].is_empty(), failed, "{line}");
                 assert_eq!(f[col("wall_seconds")].is_empty(), failed, "{line}");

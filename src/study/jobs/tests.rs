@@ -39,8 +39,8 @@ fn curves_group_by_key_whatever_the_order() {
         },
         dx: 1.0 / n as f64,
         h: k / n as f64,
-        rms_error: Some(0.0),
-        max_error: Some(0.0),
+        error_rms: Some(0.0),
+        error_max: Some(0.0),
         n_steps: Some(1),
         t_end: 1.0,
         wall_seconds: Some(0.0),
@@ -83,14 +83,14 @@ fn a_diverging_run_is_recorded_not_fatal() {
     let mut prepared = prepare(&path, &sets, &jobs).unwrap();
     prepared[1].1.max_iterations = 0;
     let points = run_all(prepared.clone(), Metric::Velocity, || {}).unwrap();
-    assert!(points[0].failure.is_none() && points[0].rms_error.is_some_and(f64::is_finite));
+    assert!(points[0].failure.is_none() && points[0].error_rms.is_some_and(f64::is_finite));
     assert!(points[1]
         .failure
         .as_deref()
         .unwrap()
         .contains("did not converge"));
     let p = &points[1];
-    assert_eq!((p.rms_error, p.max_error, p.n_steps), (None, None, None));
+    assert_eq!((p.error_rms, p.error_max, p.n_steps), (None, None, None));
     prepared[0].1.max_iterations = 0;
     assert!(matches!(
         run_all(prepared, Metric::Velocity, || {}),
