@@ -95,8 +95,9 @@ pub struct CaseSettings {
     pub neighbour_skin: f64,
     /// `solver.tolerance`: relative residual of both linear solves.
     pub tolerance: f64,
-    /// `solver.preconditioner`: `auto` (default: IC(0) below 6,000 unknowns, AMG above), `ic0`
-    /// (METHOD.md §5), `mic0`, `amg`, or `direct` (sparse Cholesky).
+    /// `solver.preconditioner`, one of five: `auto` (the default: IC(0) or ILU(0) below 6,000
+    /// unknowns, AMG from there), `ic0` (METHOD.md §5), `mic0`, `amg`, or `direct` (sparse
+    /// Cholesky of symmetric matrices).
     pub preconditioner: Preconditioner,
     /// `solver.pressure_preconditioner`: the pressure system's own choice (default: the same
     /// as `solver.preconditioner`), e.g. `direct` for the pressure of fixed particles while the

@@ -249,4 +249,23 @@ mod tests {
         let err = CaseSettings::parse(&text, "p.toml", &[]).unwrap_err();
         assert_eq!(err.to_string(), "p.toml: key `outputs`: unknown key");
     }
+
+    /// `solver.preconditioner` has one default, the reader's and the type's (`auto`; the type's
+    /// was `ic0`), and `pressure_preconditioner` follows it.
+    #[test]
+    fn the_preconditioner_has_one_default() {
+        use crate::linalg::krylov::Preconditioner;
+        let unset: String = CASE
+            .lines()
+            .filter(|l| !l.starts_with("preconditioner"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let cfg = CaseSettings::parse(&unset, "p.toml", &[]).unwrap();
+        assert_eq!(cfg.preconditioner, Preconditioner::default());
+        assert_eq!(cfg.preconditioner, Preconditioner::Auto);
+        assert_eq!(cfg.pressure_preconditioner, Preconditioner::Auto);
+        assert_eq!(CaseSettings::default().preconditioner, Preconditioner::Auto);
+        let mic = CaseSettings::parse(CASE, "p.toml", &["solver.preconditioner=mic0".into()]);
+        assert_eq!(mic.unwrap().pressure_preconditioner, Preconditioner::Mic0);
+    }
 }

@@ -11,12 +11,12 @@ use crate::linalg::ilu0::Ilu0;
 use crate::linalg::pcg;
 use crate::linalg::solve::{Method, SolveError, SolveInfo, SolveParams};
 
-/// Which preconditioner the Krylov solves use.
+/// Which preconditioner the Krylov solves use: the five values of `solver.preconditioner` (and
+/// `solver.pressure_preconditioner`), whose default is also this type's, [`Preconditioner::Auto`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Preconditioner {
     /// IC(0), as in METHOD.md §5 (ILU(0) for a non-symmetric matrix).
-    #[default]
     Ic0,
     /// Relaxed modified IC(0), `omega = MIC_OMEGA`: same pattern, fewer iterations.
     Mic0,
@@ -24,6 +24,7 @@ pub enum Preconditioner {
     Amg,
     /// IC(0) / ILU(0) below [`AUTO_AMG_UNKNOWNS`] unknowns, AMG from there (the measured
     /// crossover of `isph bench`, docs/scale.md).
+    #[default]
     Auto,
     /// Sparse direct Cholesky (nested dissection) of symmetric matrices: exact, so PCG stops
     /// after one iteration; for the constant matrices of fixed particles, factored once.

@@ -16,9 +16,9 @@ use super::{errors_now, loads_now};
 /// without an exact solution) is `None`, `null` in JSON.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Summary {
-    /// `pcg` (IC(0) or MIC(0), symmetric matrices), `bicgstab` (ILU(0), non-symmetric: corrected
-    /// operators, or images weighted per particle on curved walls), or `pcg+bicgstab`: the
-    /// methods the solves used.
+    /// The Krylov methods the solves used: `pcg` (symmetric matrices, whatever the
+    /// preconditioner), `bicgstab` (non-symmetric: corrected operators, or images weighted per
+    /// particle on curved walls), or `pcg+bicgstab`.
     pub linear_solver: &'static str,
     /// Particles put back at the minimum distance from a wall over the run (marker walls).
     pub wall_corrections: usize,

@@ -70,7 +70,7 @@ pub fn manufactured(a: &Csr) -> (Vec<f64>, Vec<f64>) {
 /// What one preconditioner did on one system.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Trial {
-    /// `ic0`, `mic0` or `amg`.
+    /// The preconditioner tried (`isph matrices`: `ic0`, `amg`, `direct`).
     pub preconditioner: Preconditioner,
     /// `pcg` or `bicgstab`.
     pub method: crate::linalg::solve::Method,
