@@ -21,8 +21,10 @@ const RUN_HELP: &str = "Examples:\n  \
     isph run cases/taylor_green.toml --out out/tg --set resolution.n=100 --set time.scheme=pmii\n  \
     isph run cases/poiseuille.toml --out out/p --restart out/p/checkpoint.json\n\n\
     Output files (in --out): summary.json (settings, errors, iterations, timings), errors.csv\n\
-    (errors per step, with an exact solution), profile.csv (x,y,u,u_exact at the end),\n\
-    <name>.pvd + <name>_<step>.vtu (ParaView), checkpoint.json (restart state).\n\n\
+    (errors per step, with an exact solution), steps.csv (every step), profile.csv (x,y,u,u_exact\n\
+    at the end), <name>.pvd + <name>_<step>.vtu (ParaView), checkpoint.json (restart state);\n\
+    walls.csv, probe_<name>.csv, surface.csv where the case has them. Every file and column,\n\
+    under one name per quantity: docs/outputs.md.\n\n\
     Every case key is described in docs/cases.md.\n\n\
     Exit codes:\n  \
     0  the run finished\n  \
