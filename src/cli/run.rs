@@ -36,8 +36,8 @@ pub fn run(
 fn summary_line(s: &Summary, cfg: &CaseSettings, dir: &Path) -> String {
     format!(
         "{}: {} {} N={} k={} n_particles={} n_steps={} velocity_error_rms={} (relative {}) \
-         pressure_error_rms={} max_divergence={:.1e} mean iterations viscous/pressure/position \
-         {:.1}/{:.1}/{:.2} wall_seconds={:.2} -> {}",
+         pressure_error_rms={} max_divergence={:.1e} mean_viscous_iterations={:.1} \
+         mean_pressure_iterations={:.1} mean_position_iterations={:.2} wall_seconds={:.2} -> {}",
         cfg.name,
         format!("{:?}", cfg.scheme).to_lowercase(),
         format!("{:?}", cfg.motion).to_lowercase(),

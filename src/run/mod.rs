@@ -220,9 +220,9 @@ pub fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
             dt,
             viscous_iterations = st.viscous_iterations,
             pressure_iterations = st.pressure_iterations,
-            outer = st.position_iterations,
-            surface = st.surface_particles,
-            max_div = st.max_divergence,
+            position_iterations = st.position_iterations,
+            surface_particles = st.surface_particles,
+            max_divergence = st.max_divergence,
             "step done"
         );
         if let Some(b) = &bar {

@@ -105,8 +105,8 @@ pub struct Summary {
     pub max_divergence: f64,
     /// `max p - min p` at `t` (0 for uniform pressure).
     pub pressure_range: f64,
-    /// Mean Krylov iterations (PCG or BiCGSTAB, GMRES retries included) per viscous solve, over
-    /// all steps (those before a restart too).
+    /// Mean Krylov iterations per viscous solve (PCG or BiCGSTAB; of the attempt that converged,
+    /// GMRES after a fallback), over all steps (those before a restart too).
     pub mean_viscous_iterations: f64,
     /// Mean Krylov iterations per pressure solve.
     pub mean_pressure_iterations: f64,

@@ -125,11 +125,12 @@ pub struct Model {
 /// Iteration counts of one step (or summed over steps).
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepStats {
-    /// PCG iterations over all viscous solves of the step.
+    /// Krylov iterations over all viscous solves of the step, each solve's from the attempt that
+    /// converged (PCG or BiCGSTAB; GMRES when a fallback solved it).
     pub viscous_iterations: usize,
     /// Number of viscous solves (two per outer iteration).
     pub viscous_solves: usize,
-    /// PCG iterations over all pressure solves.
+    /// Krylov iterations over all pressure solves.
     pub pressure_iterations: usize,
     /// Number of pressure solves.
     pub pressure_solves: usize,
