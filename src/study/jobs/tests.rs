@@ -117,3 +117,23 @@ fn missing_errors_are_skipped_by_minima_and_orders() {
     let o = orders(&[0.1, 0.05, 0.025], &[Some(4e-2), None, Some(2.5e-3)]);
     assert_eq!(o, vec![None, None, None]);
 }
+
+/// A study's columns are the summary.json keys of its metric, holding the same values.
+#[test]
+fn the_study_columns_are_the_summary_keys_of_the_metric() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/poiseuille.toml");
+    let sets = [
+        "resolution.n=10".to_string(),
+        "time.t_end=2.5e-4".to_string(),
+    ];
+    let cfg = CaseSettings::load(&path, &sets).unwrap();
+    let s = crate::run::run_here(&cfg, &Default::default()).unwrap();
+    let json = serde_json::to_value(&s).unwrap();
+    for metric in [Metric::Velocity, Metric::Pressure] {
+        let (rms, max) = metric.of(&s);
+        let [rms_key, max_key] = metric.columns();
+        assert_eq!(json[rms_key].as_f64(), rms, "{rms_key}");
+        assert_eq!(json[max_key].as_f64(), max, "{max_key}");
+        assert!(rms.is_some() && max.is_some());
+    }
+}
