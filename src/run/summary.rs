@@ -16,71 +16,6 @@ use super::{errors_now, loads_now};
 /// without an exact solution) is `None`, `null` in JSON.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Summary {
-    /// The Krylov methods the solves used: `pcg` (symmetric matrices, whatever the
-    /// preconditioner), `bicgstab` (non-symmetric: corrected operators, or images weighted per
-    /// particle on curved walls), or `pcg+bicgstab`.
-    pub linear_solver: &'static str,
-    /// Particles put back at the minimum distance from a wall over the run (marker walls).
-    pub wall_corrections: usize,
-    /// Viscous solves over both components at once (symmetry on inclined or curved walls).
-    pub coupled_viscous_solves: usize,
-    /// Solves done by PCG over the run (factor builds choose; a factor serves one step).
-    pub pcg_solves: usize,
-    /// Solves done by BiCGSTAB.
-    pub bicgstab_solves: usize,
-    /// Preconditioners built over the run (with `solver.reuse_hierarchy` an AMG hierarchy
-    /// serves several steps).
-    pub preconditioner_builds: usize,
-    /// Solve attempts after a Krylov method stagnated or broke down (GMRES, a rebuilt factor,
-    /// the other preconditioner family).
-    pub solve_retries: usize,
-    /// Threads of the parallel loops used (`solver.threads`, 0: all cores).
-    pub threads: usize,
-    /// Peak resident memory of the process (MB; absent where `/proc` is not available).
-    pub peak_memory_mb: Option<f64>,
-    /// Neighbour candidate searches in this invocation (with a skin).
-    pub neighbour_searches: usize,
-    /// Neighbour lists built from the candidates without a search.
-    pub neighbour_reuses: usize,
-    /// Re-sorts of the particle memory order over the run.
-    pub resorts: usize,
-    /// Largest `max |A_ij - A_ji| / max |A_ij|` of the viscous matrices over the run.
-    pub viscous_matrix_asymmetry: f64,
-    /// Largest final relative residual of any linear solve of the run.
-    pub max_linear_residual: f64,
-    /// Largest `max |B_ij - B_ji| / max |B_ij|` of the pressure matrix over the run.
-    pub pressure_matrix_asymmetry: f64,
-    /// Number of fluid particles.
-    pub n_particles: usize,
-    /// Steps done (in all, counting those before a restart).
-    pub n_steps: usize,
-    /// The step this run started from (0 unless restarted).
-    pub restarted_from_step: usize,
-    /// Reynolds number `rho U L / eta` of `[physics]`.
-    pub re: f64,
-    /// Smoothing length `h = k dx`.
-    pub h: f64,
-    /// Initial spacing `1 / resolution.n`.
-    pub dx: f64,
-    /// The case's step: `time.dt`, or the step `time.cfl` gives for `time.t_end`; with
-    /// `time.adaptive` the largest allowed.
-    pub dt_case: f64,
-    /// Smallest step taken in this invocation (`steps.csv` `dt`).
-    pub dt_min: f64,
-    /// Largest step taken in this invocation.
-    pub dt_max: f64,
-    /// Froude number `U / sqrt(g L)` (absent without gravity).
-    pub froude: Option<f64>,
-    /// Particles near the surface given `p = 0` for a negative pressure, over the run
-    /// (`free_surface.positive_pressure`).
-    pub positivity_fixes: usize,
-    /// Largest number of free-surface particles in a step (0 without a free surface; each
-    /// step's in `steps.csv` `surface_particles`).
-    pub max_surface_particles: usize,
-    /// What the case set-up warned about (also printed).
-    pub warnings: Vec<String>,
-    /// The time reached.
-    pub t: f64,
     /// RMS over the particles of `|u - u_exact|` at `t`.
     pub velocity_error_rms: Option<f64>,
     /// `velocity_error_rms` over the RMS of `|u_exact|` (absent too when that is zero).
@@ -105,6 +40,57 @@ pub struct Summary {
     pub max_divergence: f64,
     /// `max p - min p` at `t` (0 for uniform pressure).
     pub pressure_range: f64,
+    /// Number of fluid particles.
+    pub n_particles: usize,
+    /// Steps done (in all, counting those before a restart).
+    pub n_steps: usize,
+    /// The step this run started from (0 unless restarted).
+    pub restarted_from_step: usize,
+    /// The time reached.
+    pub t: f64,
+    /// The time the run stopped at because `|d KE / dt| < time.steady_tolerance`.
+    pub steady_at: Option<f64>,
+    /// The case's step: `time.dt`, or the step `time.cfl` gives for `time.t_end`; with
+    /// `time.adaptive` the largest allowed.
+    pub dt_case: f64,
+    /// Smallest step taken in this invocation (`steps.csv` `dt`).
+    pub dt_min: f64,
+    /// Largest step taken in this invocation.
+    pub dt_max: f64,
+    /// Reynolds number `rho U L / eta` of `[physics]`.
+    pub re: f64,
+    /// Smoothing length `h = k dx`.
+    pub h: f64,
+    /// Initial spacing `1 / resolution.n`.
+    pub dx: f64,
+    /// Froude number `U / sqrt(g L)` (absent without gravity).
+    pub froude: Option<f64>,
+    /// Largest number of free-surface particles in a step (0 without a free surface; each
+    /// step's in `steps.csv` `surface_particles`).
+    pub max_surface_particles: usize,
+    /// Particles near the surface given `p = 0` for a negative pressure, over the run
+    /// (`free_surface.positive_pressure`).
+    pub positivity_fixes: usize,
+    /// Particles put back at the minimum distance from a wall over the run (marker walls).
+    pub wall_corrections: usize,
+    /// What the case set-up warned about (also printed).
+    pub warnings: Vec<String>,
+    /// The Krylov methods the solves used: `pcg` (symmetric matrices, whatever the
+    /// preconditioner), `bicgstab` (non-symmetric: corrected operators, or images weighted per
+    /// particle on curved walls), or `pcg+bicgstab`.
+    pub linear_solver: &'static str,
+    /// Solves done by PCG over the run (factor builds choose; a factor serves one step).
+    pub pcg_solves: usize,
+    /// Solves done by BiCGSTAB.
+    pub bicgstab_solves: usize,
+    /// Preconditioners built over the run (with `solver.reuse_hierarchy` an AMG hierarchy
+    /// serves several steps).
+    pub preconditioner_builds: usize,
+    /// Solve attempts after a Krylov method stagnated or broke down (GMRES, a rebuilt factor,
+    /// the other preconditioner family).
+    pub solve_retries: usize,
+    /// Viscous solves over both components at once (symmetry on inclined or curved walls).
+    pub coupled_viscous_solves: usize,
     /// Mean Krylov iterations per viscous solve (PCG or BiCGSTAB; of the attempt that converged,
     /// GMRES after a fallback), over all steps (those before a restart too).
     pub mean_viscous_iterations: f64,
@@ -114,6 +100,18 @@ pub struct Summary {
     pub mean_position_iterations: f64,
     /// Largest Broyden iteration count of any particle.
     pub max_broyden_iterations: usize,
+    /// Largest final relative residual of any linear solve of the run.
+    pub max_linear_residual: f64,
+    /// Largest `max |A_ij - A_ji| / max |A_ij|` of the viscous matrices over the run.
+    pub viscous_matrix_asymmetry: f64,
+    /// Largest `max |B_ij - B_ji| / max |B_ij|` of the pressure matrix over the run.
+    pub pressure_matrix_asymmetry: f64,
+    /// Neighbour candidate searches in this invocation (with a skin).
+    pub neighbour_searches: usize,
+    /// Neighbour lists built from the candidates without a search.
+    pub neighbour_reuses: usize,
+    /// Re-sorts of the particle memory order over the run.
+    pub resorts: usize,
     /// Wall-clock time of the run.
     pub wall_seconds: f64,
     /// Wall-clock time of the steps alone (no setup, errors or outputs) of this invocation.
@@ -122,8 +120,10 @@ pub struct Summary {
     pub particle_steps_per_second: f64,
     /// Time split of the steps.
     pub timings: Timings,
-    /// The time the run stopped at because `|d KE / dt| < time.steady_tolerance`.
-    pub steady_at: Option<f64>,
+    /// Peak resident memory of the process (MB; absent where `/proc` is not available).
+    pub peak_memory_mb: Option<f64>,
+    /// Threads of the parallel loops used (`solver.threads`, 0: all cores).
+    pub threads: usize,
     /// Force and torque on each wall piece at the end (walls with markers; dimensionless, units
     /// `eta U` per unit depth for forces, `eta U L` for torques).
     pub wall_loads: Vec<WallLoad>,
