@@ -182,10 +182,8 @@ fn validate_cavity_fails_on_a_missing_value_and_refuses_a_cut_file() {
 fn dam_break_folder(name: &str, bad: Option<(usize, &str)>) -> PathBuf {
     let dir = scratch(name);
     std::fs::write(dir.join("summary.json"), r#"{"dx": 0.05, "froude": 1.0}"#).unwrap();
-    let mut csv = String::from(
-        "step,t,dt,surface_particles,max_speed,x_min,x_max,y_max,max_divergence,\
-         kinetic_energy,potential_energy\n",
-    );
+    use isph::io::history::{StepRow, TableRow};
+    let mut csv = StepRow::header() + "\n";
     for s in 0..=25 {
         let t = 0.1 * s as f64;
         let x = match bad {
@@ -291,10 +289,10 @@ fn a_missing_value_is_n_a_on_the_console_and_null_in_json() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(
-        text.contains("velocity_rms=n/a (relative n/a) pressure_rms=n/a"),
+        text.contains("velocity_error_rms=n/a (relative n/a) pressure_error_rms=n/a"),
         "{text}"
     );
     assert!(!text.contains("NaN"), "{text}");
     let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
-    assert!(summary.contains("\"velocity_error\": null") && !summary.contains("NaN"));
+    assert!(summary.contains("\"velocity_error_rms\": null") && !summary.contains("NaN"));
 }

@@ -39,8 +39,8 @@ fn curves_group_by_key_whatever_the_order() {
         },
         dx: 1.0 / n as f64,
         h: k / n as f64,
-        rms_error: Some(0.0),
-        max_error: Some(0.0),
+        error_rms: Some(0.0),
+        error_max: Some(0.0),
         n_steps: Some(1),
         t_end: 1.0,
         wall_seconds: Some(0.0),
@@ -83,14 +83,14 @@ fn a_diverging_run_is_recorded_not_fatal() {
     let mut prepared = prepare(&path, &sets, &jobs).unwrap();
     prepared[1].1.max_iterations = 0;
     let points = run_all(prepared.clone(), Metric::Velocity, || {}).unwrap();
-    assert!(points[0].failure.is_none() && points[0].rms_error.is_some_and(f64::is_finite));
+    assert!(points[0].failure.is_none() && points[0].error_rms.is_some_and(f64::is_finite));
     assert!(points[1]
         .failure
         .as_deref()
         .unwrap()
         .contains("did not converge"));
     let p = &points[1];
-    assert_eq!((p.rms_error, p.max_error, p.n_steps), (None, None, None));
+    assert_eq!((p.error_rms, p.error_max, p.n_steps), (None, None, None));
     prepared[0].1.max_iterations = 0;
     assert!(matches!(
         run_all(prepared, Metric::Velocity, || {}),
@@ -116,4 +116,24 @@ fn missing_errors_are_skipped_by_minima_and_orders() {
     assert_eq!(minima(&[None, None]), (None, vec![]));
     let o = orders(&[0.1, 0.05, 0.025], &[Some(4e-2), None, Some(2.5e-3)]);
     assert_eq!(o, vec![None, None, None]);
+}
+
+/// A study's columns are the summary.json keys of its metric, holding the same values.
+#[test]
+fn the_study_columns_are_the_summary_keys_of_the_metric() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/poiseuille.toml");
+    let sets = [
+        "resolution.n=10".to_string(),
+        "time.t_end=2.5e-4".to_string(),
+    ];
+    let cfg = CaseSettings::load(&path, &sets).unwrap();
+    let s = crate::run::run_here(&cfg, &Default::default()).unwrap();
+    let json = serde_json::to_value(&s).unwrap();
+    for metric in [Metric::Velocity, Metric::Pressure] {
+        let (rms, max) = metric.of(&s);
+        let [rms_key, max_key] = metric.columns();
+        assert_eq!(json[rms_key].as_f64(), rms, "{rms_key}");
+        assert_eq!(json[max_key].as_f64(), max, "{max_key}");
+        assert!(rms.is_some() && max.is_some());
+    }
 }
