@@ -162,6 +162,7 @@ fn read_resolution(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
         ("standard", Operators::Standard),
         ("corrected", Operators::Corrected),
         ("corrected_gradient", Operators::CorrectedGradient),
+        ("quartic", Operators::Quartic),
     ];
     cfg.operators = kern.choice("operators", Some(Operators::Standard), &ops)?;
     kern.finish()

@@ -220,7 +220,7 @@ fn solve5(mut m: [[f64; 5]; 5], mut b: [f64; 5]) -> Option<[f64; 5]> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::boundary::images::{ImageValues, Images};
     use crate::geometry::domain::Domain;
@@ -229,7 +229,7 @@ mod tests {
 
     /// A 20 x 20 lattice on the unit square, each particle moved by up to 0.3 dx (fixed seed),
     /// not periodic: the particles away from the edges have full supports.
-    fn perturbed(seed: u64, k: f64) -> (Vec<[f64; 2]>, NeighbourList, f64) {
+    pub(crate) fn perturbed(seed: u64, k: f64) -> (Vec<[f64; 2]>, NeighbourList, f64) {
         let n = 20;
         let dx = 1.0 / n as f64;
         let mut state = seed;
@@ -257,7 +257,7 @@ mod tests {
         (pos, list, k * dx)
     }
 
-    fn interior(p: &[f64; 2], h: f64) -> bool {
+    pub(crate) fn interior(p: &[f64; 2], h: f64) -> bool {
         p.iter()
             .all(|&c| c > 2.0 * h + 0.05 && c < 1.0 - 2.0 * h - 0.05)
     }

@@ -10,5 +10,6 @@ pub mod neighbourhood;
 pub mod neighbours;
 pub mod operators;
 pub mod particles;
+pub mod quartic;
 pub mod sampling;
 pub mod skin;

@@ -9,6 +9,7 @@ use crate::sph::assembly::Pattern;
 use crate::sph::image_filter::TangentFilter;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::{CellList, NeighbourList, Pair};
+use crate::sph::quartic::{self, QuarticCoefficients};
 use crate::sph::skin::SkinList;
 use crate::sph::{corrected, operators};
 use rayon::prelude::*;
@@ -27,6 +28,9 @@ pub enum Operators {
     /// `corrected_gradient`: the corrected gradient and divergence with the standard Laplacian
     /// of §4 (an M-matrix: symmetric, PCG), the robust choice for free surfaces.
     CorrectedGradient,
+    /// `sph::quartic`: least-squares operators exact for polynomials of degree 4 (fourth order
+    /// in space where the fields are smooth; non-symmetric matrices, BiCGSTAB).
+    Quartic,
 }
 
 /// The corrections of one configuration: `L_i` per particle, Laplacian coefficients per pair.
@@ -67,6 +71,7 @@ pub struct Neighbourhood {
     tangents: Option<Arc<TangentWalls>>,
     pattern: OnceLock<Pattern>,
     corrections: OnceLock<Corrections>,
+    quartic: OnceLock<QuarticCoefficients>,
 }
 
 /// What a configuration may take from earlier ones: the image choices of the step's first
@@ -162,6 +167,7 @@ impl Neighbourhood {
             tangents,
             pattern: OnceLock::new(),
             corrections: OnceLock::new(),
+            quartic: OnceLock::new(),
         }
     }
 
@@ -221,9 +227,18 @@ impl Neighbourhood {
         })
     }
 
+    /// The fourth-order operators' coefficients (computed on first use).
+    pub fn quartic(&self) -> &QuarticCoefficients {
+        self.quartic.get_or_init(|| {
+            let c = self.corrections();
+            quartic::coefficients(&self.list, self.kernel.h(), &c.l, &c.laplacian)
+        })
+    }
+
     /// `grad f` with the chosen operators.
     pub fn gradient(&self, ops: Operators, f: Extended) -> Vec<[f64; 2]> {
         match ops {
+            Operators::Quartic => quartic::gradient(&self.list, self.quartic(), f),
             Operators::Standard => operators::gradient(&self.list, f),
             Operators::Corrected | Operators::CorrectedGradient => {
                 corrected::gradient(&self.list, &self.corrections().l, f)
@@ -234,6 +249,7 @@ impl Neighbourhood {
     /// `div u` with the chosen operators.
     pub fn divergence(&self, ops: Operators, ux: Extended, uy: Extended) -> Vec<f64> {
         match ops {
+            Operators::Quartic => quartic::divergence(&self.list, self.quartic(), ux, uy),
             Operators::Standard => operators::divergence(&self.list, ux, uy),
             Operators::Corrected | Operators::CorrectedGradient => {
                 corrected::divergence(&self.list, &self.corrections().l, ux, uy)
@@ -250,12 +266,17 @@ impl Neighbourhood {
             Operators::Corrected => {
                 corrected::laplacian(&self.list, &self.corrections().laplacian, f)
             }
+            Operators::Quartic => quartic::apply_coefficients(&self.list, &self.quartic().lap, &f),
         }
     }
 
     /// The Laplacian coefficients for assembly: `None` for the standard `2 V F`.
     pub fn laplacian_coefficients(&self, ops: Operators) -> Option<&[f64]> {
-        (ops == Operators::Corrected).then(|| self.corrections().laplacian.as_slice())
+        match ops {
+            Operators::Corrected => Some(self.corrections().laplacian.as_slice()),
+            Operators::Quartic => Some(self.quartic().lap.as_slice()),
+            Operators::Standard | Operators::CorrectedGradient => None,
+        }
     }
 
     /// The kernel of this configuration.

@@ -6,7 +6,7 @@
 use crate::boundary::conditions::Boundary;
 use crate::boundary::images::Extended;
 use crate::sph::corrected::{apply, bounded_inverse};
-use crate::sph::neighbourhood::Neighbourhood;
+use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use rayon::prelude::*;
 
 /// `N_i = (u_i . grad) u_i` (E.2): the Bonet–Lok corrected gradient of both velocity components
@@ -21,17 +21,30 @@ use rayon::prelude::*;
 /// `fields` are the two components of `u` seen through their wall values (the explicit side's
 /// own, so that they are built once a step); `carrier` is the velocity that carries `u` past
 /// the particles, `w` in `(w . grad) u`: `u` itself for Eulerian particles, `u - v = -du` for ALE
-/// particles ((A.2)); upwind means upwind of it.
+/// particles ((A.2)); upwind means upwind of it. With `kernel.operators = "quartic"` the rows
+/// without images take the fourth-order gradient of `sph::quartic` instead.
 pub fn advection(
     conf: &Neighbourhood,
     boundaries: &[Boundary],
     fields: &[Extended; 2],
     carrier: &[[f64; 2]],
+    ops: Operators,
 ) -> Vec<[f64; 2]> {
     let (list, images, n) = (&conf.list, &conf.images, conf.n());
+    let quartic = (ops == Operators::Quartic).then(|| {
+        let [gu, gv] = [0, 1].map(|c| conf.gradient(ops, fields[c]));
+        (gu, gv)
+    });
     (0..n)
         .into_par_iter()
         .map(|i| {
+            if let Some((gu, gv)) = &quartic {
+                if list.row(i).iter().all(|p| (p.j as usize) < n) {
+                    let u = carrier[i];
+                    let (gx, gy) = (gu[i], gv[i]);
+                    return [u[0] * gx[0] + u[1] * gx[1], u[0] * gy[0] + u[1] * gy[1]];
+                }
+            }
             let mut moments = [[0.0; 2]; 2];
             let mut sums = [[0.0; 2]; 2];
             // an image of a corner where the wall velocity jumps
@@ -121,7 +134,7 @@ mod tests {
         let vel: Vec<[f64; 2]> = conf.pos.iter().map(u).collect();
         let u = conf.velocity_with_walls(&[], &vel);
         let fields = u.fields(&conf);
-        let n = advection(&conf, &[], &fields, &vel);
+        let n = advection(&conf, &[], &fields, &vel, Operators::Corrected);
         for (ni, ui) in n.iter().zip(&vel) {
             let exact = [
                 g[0][0] * ui[0] + g[0][1] * ui[1],

@@ -91,14 +91,14 @@ impl Simulation {
         self.timings.time(Phase::Assembly, || {
             let u_walls = conf.velocity_with_walls(&m.boundaries, u);
             let fields = u_walls.fields(conf);
-            let now = carrier.map(|w| advection(conf, &m.boundaries, &fields, w));
+            let ops = m.params.operators;
+            let now = carrier.map(|w| advection(conf, &m.boundaries, &fields, w, ops));
             if let Some(now) = &now {
                 let half = extrapolated(now, before, dt, last_dt);
                 for (f, a) in force.iter_mut().zip(half) {
                     *f = [f[0] - a[0], f[1] - a[1]];
                 }
             }
-            let ops = m.params.operators;
             // (A.5): exp(-dt/tau) [div u^n]
             let kept_divergence = m.params.divergence_relaxation.map(|tau| {
                 let keep = (-dt / tau).exp();

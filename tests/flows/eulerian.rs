@@ -194,3 +194,45 @@ fn the_cavity_at_re_1000_survives_its_lid_corners() {
     let _ = std::fs::remove_dir_all(&dir);
     assert!(result.is_ok(), "{:?}", result.err());
 }
+
+/// Fourth-order operators (`kernel.operators = "quartic"`, `sph::quartic`) on the shipped
+/// Eulerian Taylor–Green at cfl 0.5 (the time error below the spatial one): relative velocity
+/// errors at t = 2 measured 1.66e-3, 3.11e-4, 9.21e-5 at N = 20, 30, 40 (orders 4.14, 4.22) and
+/// pressure errors 3.31e-3, 5.43e-4, 1.36e-4 (orders 4.46, 4.81): fourth order, and the issue's
+/// 1e-4 reached at N = 40 (1,600 particles, 160 steps, under a second on one thread). With the
+/// second-order Bonet–Lok gradient in the advection term instead the velocity stays fourth
+/// order (that error is a gradient, which the pressure takes up) but the pressure falls to
+/// second order (3.38e-2, 1.56e-2, 9.14e-3: orders 1.91, 1.85).
+#[test]
+fn quartic_operators_are_fourth_order_in_space_on_taylor_green() {
+    let ns: [f64; 3] = [20.0, 30.0, 40.0];
+    let (velocity, pressure): (Vec<f64>, Vec<f64>) = ns
+        .iter()
+        .map(|n| {
+            let sets = [
+                format!("resolution.n={n}"),
+                "kernel.operators=quartic".to_string(),
+                "time.cfl=0.5".to_string(),
+                "output.vtk=false".to_string(),
+            ];
+            let s = run_case("cases/taylor_green_eulerian.toml", &sets);
+            (
+                s.velocity_error_rms_relative.expect("exact"),
+                s.pressure_error_rms_relative.expect("exact"),
+            )
+        })
+        .unzip();
+    let order = |e: &[f64], k: usize| (e[k] / e[k + 1]).ln() / (ns[k + 1] / ns[k]).ln();
+    let (ov, op) = (
+        [0, 1].map(|k| order(&velocity, k)),
+        [0, 1].map(|k| order(&pressure, k)),
+    );
+    eprintln!(
+        "quartic TG: velocity {velocity:?} orders {ov:?}; pressure {pressure:?} orders {op:?}"
+    );
+    assert!(
+        ov.iter().chain(&op).all(|o| *o >= 3.8),
+        "orders {ov:?} {op:?}"
+    );
+    assert!(velocity[2] <= 1e-4, "N = 40: {}", velocity[2]);
+}
