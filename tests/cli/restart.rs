@@ -150,7 +150,7 @@ fn restart_from_a_checkpoint_is_bit_for_bit() {
 fn an_eulerian_restart_keeps_the_advection_history() {
     // dx = 1/16, cfl 2: dt = 1/8 exactly, 4 steps to t = 0.5
     let case = "cases/taylor_green_eulerian.toml";
-    let sets = ["resolution.n=16", "output.interval=2"];
+    let sets = ["resolution.n=16", "time.cfl=2", "output.interval=2"];
     let (full, resumed, checkpoint) = restarted(case, "eulerian", &sets, "0.25", "0.5");
     assert_eq!(checkpoint["advection"].as_array().map(Vec::len), Some(256));
     assert_eq!(checkpoint["last_dt"].as_f64(), Some(0.125));
