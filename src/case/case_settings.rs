@@ -11,6 +11,16 @@ use crate::time::position::PositionRule;
 use crate::time::shifting::ShiftParams;
 use crate::time::step_size::AdaptiveStep;
 
+/// The length and speed that make a wall's force a coefficient, `c = 2 F / (Re U^2 D)` with
+/// `F` in the units `eta U_case` of walls.csv (per unit depth).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadReference {
+    /// `D`, in units of `physics.length`.
+    pub length: f64,
+    /// `U`, in units of `physics.velocity`.
+    pub speed: f64,
+}
+
 /// How the `.vtu` arrays are written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -67,6 +77,9 @@ pub struct CaseSettings {
     pub images_of_particle: Option<usize>,
     /// `[[probe]]`: where fields are sampled at every output step.
     pub probes: Vec<Probe>,
+    /// `[loads] reference_length, reference_speed` (dimensionless): the drag and lift
+    /// coefficients of every wall piece are written with them.
+    pub load_reference: Option<LoadReference>,
     /// `time.steady_tolerance`: stop once the kinetic energy `sum V |u|^2 / 2` changes by less
     /// than this per unit time over the last time unit; `None` runs to `t_end`.
     pub steady_tolerance: Option<f64>,

@@ -2,7 +2,7 @@
 //! `[output]`.
 
 use crate::boundary::tangents::Weighting;
-use crate::case::case_settings::{CaseSettings, Units, VtkFormat};
+use crate::case::case_settings::{CaseSettings, LoadReference, Units, VtkFormat};
 use crate::case::flow::BoundaryOptions;
 use crate::case::toml_reader::{fraction, positive, Reader};
 use crate::error::Result;
@@ -117,6 +117,7 @@ pub(crate) fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result
     cfg.broyden_tolerance = sol.f64("broyden_tolerance", Some(1e-12), "positive", positive)?;
     cfg.broyden_max_iterations = sol.usize("broyden_max_iterations", Some(50), 1)?;
     sol.finish()?;
+    cfg.load_reference = read_loads(root)?;
     let mut out = root.section("output", false)?;
     cfg.output_interval = out.usize("interval", Some(10), 0)?;
     cfg.vtk = out.bool("vtk", true)?;
@@ -131,4 +132,30 @@ pub(crate) fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result
     ];
     cfg.units = out.choice("units", Some(Units::Dimensionless), &units)?;
     out.finish()
+}
+
+/// `[loads]`: the reference length and speed of the drag and lift coefficients, both or none.
+fn read_loads(root: &mut Reader) -> Result<Option<LoadReference>> {
+    let mut sec = root.section("loads", false)?;
+    let length = sec.opt_f64("reference_length")?;
+    let speed = sec.opt_f64("reference_speed")?;
+    let reference = match (length, speed) {
+        (None, None) => None,
+        (Some(length), Some(speed)) => {
+            for (k, v) in [("reference_length", length), ("reference_speed", speed)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(sec.err(k, format!("{v} is not a positive length or speed")));
+                }
+            }
+            Some(LoadReference { length, speed })
+        }
+        (Some(_), None) => {
+            return Err(sec.err("reference_speed", "missing key (with reference_length)"))
+        }
+        (None, Some(_)) => {
+            return Err(sec.err("reference_length", "missing key (with reference_speed)"))
+        }
+    };
+    sec.finish()?;
+    Ok(reference)
 }

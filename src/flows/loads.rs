@@ -42,6 +42,11 @@ pub struct WallLoad {
     pub volume_force: [f64; 2],
     /// The torque from the same.
     pub volume_torque: f64,
+    /// `2 force_x / (Re U^2 D)` with `[loads]`'s reference speed `U` and length `D`; `None`
+    /// without them.
+    pub drag_coefficient: Option<f64>,
+    /// `2 force_y / (Re U^2 D)`, the same way.
+    pub lift_coefficient: Option<f64>,
 }
 
 /// The fluid particles of one instant.
@@ -270,14 +275,13 @@ fn marker_lengths(markers: &MarkerSet, domain: &Domain) -> Vec<f64> {
     len
 }
 
-/// The loads as CSV rows `step, t, wall, fx, fy, fx_pressure, fy_pressure, fx_viscous,
-/// fy_viscous, torque`.
+/// The loads as CSV rows: [`LOADS_HEADER`]'s columns (coefficients empty without `[loads]`).
 pub fn loads_csv_rows(step: usize, t: f64, loads: &[WallLoad]) -> String {
     loads
         .iter()
         .map(|l| {
             format!(
-                "{step},{t:.9e},\"{}\",{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}\n",
+                "{step},{t:.9e},\"{}\",{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{}\n",
                 l.wall.replace('"', "'"),
                 l.force[0],
                 l.force[1],
@@ -285,13 +289,21 @@ pub fn loads_csv_rows(step: usize, t: f64, loads: &[WallLoad]) -> String {
                 l.pressure_force[1],
                 l.viscous_force[0],
                 l.viscous_force[1],
-                l.torque
+                l.torque,
+                coefficient(l.drag_coefficient),
+                coefficient(l.lift_coefficient),
             )
         })
         .collect()
 }
 
+/// A coefficient's CSV field: empty when there is none (the outputs' missing-value convention).
+fn coefficient(c: Option<f64>) -> String {
+    c.filter(|v| v.is_finite())
+        .map_or(String::new(), |v| format!("{v:.9e}"))
+}
+
 /// Header of [`loads_csv_rows`].
 pub const LOADS_HEADER: &str =
     "step,t,wall,force_x,force_y,pressure_force_x,pressure_force_y,viscous_force_x,\
-     viscous_force_y,torque\n";
+     viscous_force_y,torque,drag_coefficient,lift_coefficient\n";

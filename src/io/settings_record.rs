@@ -9,8 +9,9 @@ use std::collections::BTreeMap;
 /// Keys that do not change the solution: outputs, probes, the end of the run, iteration caps
 /// (they decide whether a solve fails, not what it gives: a run stopped by one can be
 /// restarted with a higher cap) and the thread count.
-const NOT_SOLUTION: [&str; 9] = [
+const NOT_SOLUTION: [&str; 10] = [
     "output",
+    "loads",
     "probe",
     "time.t_end",
     "time.steady_tolerance",

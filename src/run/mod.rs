@@ -62,6 +62,13 @@ pub fn loads_now(cfg: &CaseSettings, solver: &Simulation) -> Vec<WallLoad> {
         force: &force,
     };
     steady_volume_loads(&mut loads, markers, &fluid, &m.domain, &m.kernel, &balance);
+    if let Some(r) = cfg.load_reference {
+        let scale = 2.0 / (m.re * r.speed * r.speed * r.length);
+        for l in &mut loads {
+            l.drag_coefficient = Some(scale * l.force[0]);
+            l.lift_coefficient = Some(scale * l.force[1]);
+        }
+    }
     loads
 }
 

@@ -71,3 +71,32 @@ fn poiseuille_through_an_inflow_and_an_outflow_is_second_order() {
         "dp/dx {gradient:?}: orders {og:?}"
     );
 }
+
+/// `[loads]` turns each wall's force into `c = 2 F / (Re U^2 D)`: with the channel's width and
+/// mean speed the exact wall shear `6 eta Ubar / H` over the length 2 gives the bottom wall
+/// `c_D = 24 / Re` and the pressure `12 (2 - x)` on it `c_L = -48 / Re`. From the marker stresses
+/// (tangent images, which place markers) at N = 10, 20, 40: c_D 24.52, 24.25, 23.97 (2.2%, 1.0%,
+/// 0.13%), c_L -43.9, -46.1, -46.9 (8.5%, 4.0%, 2.2%: first order).
+#[test]
+fn drag_and_lift_coefficients_follow_the_wall_stress() {
+    let sets = [
+        "resolution.n=40".to_string(),
+        "boundary.images=\"tangents\"".to_string(),
+    ];
+    let s = crate::common::run_case("cases/poiseuille_open.toml", &sets);
+    let bottom = s
+        .wall_loads
+        .iter()
+        .find(|l| l.wall == "bottom")
+        .expect("wall");
+    let (cd, cl) = (
+        bottom.drag_coefficient.unwrap(),
+        bottom.lift_coefficient.unwrap(),
+    );
+    // Re = 1, U = 1, D = 1: c = 2 F
+    assert!(
+        (cd - 2.0 * bottom.force[0]).abs() < 1e-12 && (cl - 2.0 * bottom.force[1]).abs() < 1e-12
+    );
+    assert!((cd - 24.0).abs() < 0.02 * 24.0, "c_D = {cd}");
+    assert!((cl + 48.0).abs() < 0.05 * 48.0, "c_L = {cl}");
+}
