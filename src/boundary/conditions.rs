@@ -122,7 +122,7 @@ impl Boundary {
     /// explicit operators); the per-component values below hold only for an axis-aligned line.
     pub fn velocity_bc(&self, set: FieldSet, dt_grad_phi: Vec2, foot: Vec2) -> [ScalarBc; 2] {
         match self.condition {
-            WallCondition::NoSlip(motion) => {
+            WallCondition::NoSlip(motion) | WallCondition::OutflowCorner(motion) => {
                 let mut value = motion.velocity_at(foot);
                 if set == FieldSet::Intermediate {
                     let t = self.normal.perp();
@@ -154,7 +154,9 @@ impl Boundary {
     /// `m = I - 2 n n^T`, `c = 0`, which mixes the components unless `n` is along an axis.
     pub fn velocity_map(&self, set: FieldSet, dt_grad_phi: Vec2, foot: Vec2) -> VelocityMap {
         match self.condition {
-            WallCondition::NoSlip(_) | WallCondition::Inflow(_) => {
+            WallCondition::NoSlip(_)
+            | WallCondition::Inflow(_)
+            | WallCondition::OutflowCorner(_) => {
                 let bc = self.velocity_bc(set, dt_grad_phi, foot);
                 let c = bc.map(|b| b.affine(0.0).1);
                 VelocityMap {
@@ -183,7 +185,7 @@ impl Boundary {
     /// lines and inflows, `phi = 0` at an outflow (`p = 0` there).
     pub fn phi_bc(&self) -> ScalarBc {
         match self.condition {
-            WallCondition::Outflow => ScalarBc::Dirichlet(0.0),
+            WallCondition::Outflow | WallCondition::OutflowCorner(_) => ScalarBc::Dirichlet(0.0),
             _ => ScalarBc::Neumann(0.0),
         }
     }

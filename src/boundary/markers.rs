@@ -420,13 +420,27 @@ fn joint(
     let normal = sum.unit();
     let face = set.faces;
     set.faces += 1;
+    let corner = outflow_corner(m1.condition, m2.condition);
     let half = |m: Marker| Marker {
         normal,
         split: true,
         face,
+        condition: corner.unwrap_or(m.condition),
         ..m
     };
     Ok(vec![push(set, half(m1)), push(set, half(m2))])
+}
+
+/// The condition both halves of a split pair take where an outflow meets a no-slip wall (the
+/// composition of their maps, see [`WallCondition::OutflowCorner`]); `None` elsewhere.
+fn outflow_corner(a: WallCondition, b: WallCondition) -> Option<WallCondition> {
+    match (a, b) {
+        (WallCondition::Outflow, WallCondition::NoSlip(m))
+        | (WallCondition::NoSlip(m), WallCondition::Outflow) => {
+            Some(WallCondition::OutflowCorner(m))
+        }
+        _ => None,
+    }
 }
 
 /// The angle of the fluid wedge between two pieces leaving a joint (pi on a straight joint).

@@ -240,6 +240,7 @@ fn read_condition(sec: &mut Reader, shape: &WallShape) -> Result<WallCondition> 
             }
             Ok(WallCondition::Outflow)
         }
+        WallCondition::OutflowCorner(_) => unreachable!("not among the names"),
     }
 }
 
@@ -303,6 +304,7 @@ fn check_condition(root: &Reader, i: usize, wall: &Wall) -> Result<()> {
             }
         }
         (WallCondition::Outflow, Some(_)) => {}
+        (WallCondition::OutflowCorner(_), _) => unreachable!("made by the markers, not read"),
         (WallCondition::NoSlip(WallMotion::Translation(v)), Some(segs)) => {
             for (a, b) in segs {
                 if v.dot((*b - *a).perp().unit()).abs() > 1e-12 {

@@ -82,6 +82,11 @@ pub enum WallCondition {
     /// An open boundary the fluid leaves through (`outflow`): zero normal gradient of the
     /// velocity (Neumann) and `phi = 0`, so `p = 0` there.
     Outflow,
+    /// The split pair of markers where an outflow meets a no-slip wall: its images (across the
+    /// corner) take the composition of the two sides' mirror maps, the wall's velocity and the
+    /// outflow's `phi = 0`, where each half's own map would average a Dirichlet and a Neumann
+    /// continuation into zero. Made by `boundary::markers`, not read from a case.
+    OutflowCorner(WallMotion),
 }
 
 /// The velocity an inflow boundary imposes, from its `mean` velocity vector.
@@ -124,19 +129,23 @@ impl WallCondition {
     /// free along the wall (symmetry).
     pub fn imposed_velocity(&self, p: Vec2) -> Option<Vec2> {
         match self {
-            WallCondition::NoSlip(motion) => Some(motion.velocity_at(p)),
+            WallCondition::NoSlip(motion) | WallCondition::OutflowCorner(motion) => {
+                Some(motion.velocity_at(p))
+            }
             WallCondition::Inflow(profile) => Some(profile.velocity_at(p)),
             WallCondition::Symmetry | WallCondition::Outflow => None,
         }
     }
 
-    /// Its number in `markers.vtu` (`condition`): 0 no-slip, 1 symmetry, 2 inflow, 3 outflow.
+    /// Its number in `markers.vtu` (`condition`): 0 no-slip, 1 symmetry, 2 inflow, 3 outflow,
+    /// 4 the corner of an outflow and a wall.
     pub fn code(&self) -> u8 {
         match self {
             WallCondition::NoSlip(_) => 0,
             WallCondition::Symmetry => 1,
             WallCondition::Inflow(_) => 2,
             WallCondition::Outflow => 3,
+            WallCondition::OutflowCorner(_) => 4,
         }
     }
 

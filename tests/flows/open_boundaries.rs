@@ -12,9 +12,13 @@ use isph::time::step::Simulation;
 /// Relative RMS velocity error against `6 y (1 - y)` and the error of the pressure gradient
 /// `dp/dx` (least-squares line through the particles of `0.5 <= x <= 1.5`) against `-12`, at
 /// `t_end` (ten viscous times) with `n` particles across the channel.
-fn channel(n: usize) -> (f64, f64) {
+fn channel(n: usize, images: &str) -> (f64, f64) {
     let path = case_path("cases/poiseuille_open.toml");
-    let cfg = CaseSettings::load(&path, &[format!("resolution.n={n}")]).expect("valid case");
+    let sets = [
+        format!("resolution.n={n}"),
+        format!("boundary.images=\"{images}\""),
+    ];
+    let cfg = CaseSettings::load(&path, &sets).expect("valid case");
     let s = setup(&cfg);
     let mut sim = Simulation::new(s.model, s.particles);
     for _ in 0..cfg.n_steps() {
@@ -57,7 +61,10 @@ fn slope(points: &[(f64, f64)]) -> f64 {
 /// orders fall to 1.77 and 1.71.
 #[test]
 fn poiseuille_through_an_inflow_and_an_outflow_is_second_order() {
-    let (velocity, gradient): (Vec<f64>, Vec<f64>) = [10, 20, 40].map(channel).into_iter().unzip();
+    let (velocity, gradient): (Vec<f64>, Vec<f64>) = [10, 20, 40]
+        .map(|n| channel(n, "mirror"))
+        .into_iter()
+        .unzip();
     let (ov, og) = (orders(&velocity), orders(&gradient));
     eprintln!(
         "open channel: velocity {velocity:?} orders {ov:?}; dp/dx {gradient:?} orders {og:?}"
@@ -72,31 +79,63 @@ fn poiseuille_through_an_inflow_and_an_outflow_is_second_order() {
     );
 }
 
+/// The same channel with marker tangents (the images that also serve curved walls): velocity
+/// errors 1.65e-2, 3.82e-3, 9.08e-4 (orders 2.11, 2.07), dp/dx errors 0.357, 0.0976, 0.0251
+/// (orders 1.87, 1.96). The corners of the outflow and the walls take the composition of the two
+/// sides' maps (`WallCondition::OutflowCorner`): with each half's own map there the velocity
+/// error at N = 20 was 6.3e-3 and the pressure next to the corner off by 8 (exact 0.3).
+#[test]
+fn poiseuille_through_open_boundaries_with_marker_tangents_is_second_order() {
+    let (velocity, gradient): (Vec<f64>, Vec<f64>) = [10, 20, 40]
+        .map(|n| channel(n, "tangents"))
+        .into_iter()
+        .unzip();
+    let (ov, og) = (orders(&velocity), orders(&gradient));
+    eprintln!("tangents: velocity {velocity:?} orders {ov:?}; dp/dx {gradient:?} orders {og:?}");
+    assert!(
+        ov.iter().all(|o| *o >= 1.9),
+        "velocity {velocity:?}: orders {ov:?}"
+    );
+    assert!(
+        og[0] >= 1.8 && og[1] >= 1.9,
+        "dp/dx {gradient:?}: orders {og:?}"
+    );
+}
+
 /// `[loads]` turns each wall's force into `c = 2 F / (Re U^2 D)`: with the channel's width and
 /// mean speed the exact wall shear `6 eta Ubar / H` over the length 2 gives the bottom wall
 /// `c_D = 24 / Re` and the pressure `12 (2 - x)` on it `c_L = -48 / Re`. From the marker stresses
-/// (tangent images, which place markers) at N = 10, 20, 40: c_D 24.52, 24.25, 23.97 (2.2%, 1.0%,
-/// 0.13%), c_L -43.9, -46.1, -46.9 (8.5%, 4.0%, 2.2%: first order).
+/// (tangent images, which place markers) at N = 10, 20, 40, 80: c_D 25.44, 25.06, 24.71, 24.47
+/// (errors 6.0%, 4.4%, 2.9%, 2.0%: order about 0.5, the one-sided marker stress next to the
+/// corners), c_L -46.2, -47.5, -47.9, -48.06 (3.8%, 1.0%, 0.2%, 0.1%).
 #[test]
 fn drag_and_lift_coefficients_follow_the_wall_stress() {
-    let sets = [
-        "resolution.n=40".to_string(),
-        "boundary.images=\"tangents\"".to_string(),
-    ];
-    let s = crate::common::run_case("cases/poiseuille_open.toml", &sets);
-    let bottom = s
-        .wall_loads
-        .iter()
-        .find(|l| l.wall == "bottom")
-        .expect("wall");
-    let (cd, cl) = (
-        bottom.drag_coefficient.unwrap(),
-        bottom.lift_coefficient.unwrap(),
-    );
-    // Re = 1, U = 1, D = 1: c = 2 F
+    let coefficients = |n: usize| {
+        let sets = [
+            format!("resolution.n={n}"),
+            "boundary.images=\"tangents\"".to_string(),
+        ];
+        let s = crate::common::run_case("cases/poiseuille_open.toml", &sets);
+        let bottom = s
+            .wall_loads
+            .iter()
+            .find(|l| l.wall == "bottom")
+            .expect("wall");
+        let (cd, cl) = (
+            bottom.drag_coefficient.unwrap(),
+            bottom.lift_coefficient.unwrap(),
+        );
+        // Re = 1, U = 1, D = 1: c = 2 F
+        assert!((cd - 2.0 * bottom.force[0]).abs() < 1e-12);
+        assert!((cl - 2.0 * bottom.force[1]).abs() < 1e-12);
+        (cd, cl)
+    };
+    let (coarse, fine) = (coefficients(20), coefficients(40));
+    eprintln!("c_D, c_L at N = 20: {coarse:?}, N = 40: {fine:?}");
     assert!(
-        (cd - 2.0 * bottom.force[0]).abs() < 1e-12 && (cl - 2.0 * bottom.force[1]).abs() < 1e-12
+        (fine.0 - 24.0).abs() < (coarse.0 - 24.0).abs(),
+        "c_D {coarse:?} {fine:?}"
     );
-    assert!((cd - 24.0).abs() < 0.02 * 24.0, "c_D = {cd}");
-    assert!((cl + 48.0).abs() < 0.05 * 48.0, "c_L = {cl}");
+    assert!((fine.0 - 24.0).abs() < 0.05 * 24.0, "c_D = {}", fine.0);
+    assert!((fine.1 + 48.0).abs() < 0.01 * 48.0, "c_L = {}", fine.1);
 }
