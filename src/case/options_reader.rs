@@ -7,6 +7,7 @@ use crate::case::flow::BoundaryOptions;
 use crate::case::toml_reader::{fraction, positive, Reader};
 use crate::error::Result;
 use crate::linalg::krylov::Preconditioner;
+use crate::sph::neighbourhood::Operators;
 use crate::time::model::Motion;
 use crate::time::position::PositionRule;
 use crate::time::shifting::ShiftParams;
@@ -59,6 +60,12 @@ pub(crate) fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result
     if matches!(cfg.motion, Motion::Eulerian | Motion::Ale) && cfg.free_surface.is_some() {
         let why = "a free surface moves with its particles: use \"lagrangian\"";
         return Err(parts.err("motion", why));
+    }
+    if !cfg.motion.is_fixed() && cfg.operators == Operators::Quartic {
+        let why = "the quartic operators need fixed particles (particles.motion = \"eulerian\" \
+                   or \"frozen\"): on moving particles their pressure matrix loses definiteness \
+                   and its solve fails within a few steps";
+        return Err(root.err("kernel.operators", why));
     }
     if !cfg.motion.is_fixed() && cfg.flow.walls.iter().any(|w| w.condition.is_open()) {
         let why = "inflow and outflow boundaries hold the particles in place (none is created \
