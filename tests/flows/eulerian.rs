@@ -178,15 +178,16 @@ fn the_cavity_converges_to_ghia_within_a_hundredth() {
     }
 }
 
-/// The cavity at Re = 1000, N = 128: within 0.02 of Ghia on both centre-lines (issue 18's target;
-/// measured 0.0167 / 0.0118 at t = 60 in 395 s on both cores, the kinetic energy then changing by
-/// 3.8e-6 per unit time). METHOD.md's operators give 0.0364 / 0.0392. About 7 minutes:
+/// The cavity at Re = 1000, N = 128, to its steady state: within 0.02 of Ghia on both
+/// centre-lines (issue 18's target; measured 0.0167 / 0.0116, steady at t = 80.3, 308 s on both
+/// cores). METHOD.md's operators give 0.0364 / 0.0392. About 5-7 minutes:
 /// `cargo test --release --test flows -- --ignored eulerian::the_cavity_at_re_1000_is`.
 #[test]
 #[ignore]
 fn the_cavity_at_re_1000_is_within_two_hundredths_of_ghia() {
-    let (d, _) = cavity_deviation(128, &["physics.eta=1e-4"], 1000);
-    eprintln!("cavity Re = 1000, N = 128: deviations {d:?}");
+    let (d, steady) = cavity_deviation(128, &["physics.eta=1e-4", "time.t_end=100"], 1000);
+    eprintln!("cavity Re = 1000, N = 128: deviations {d:?}, steady at {steady:?}");
+    assert!(steady.is_some(), "no steady state by t = 100");
     assert!(d.iter().all(|d| *d <= 0.02), "{d:?}");
 }
 
