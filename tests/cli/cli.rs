@@ -272,7 +272,7 @@ fn solver_failure_names_step_and_quantity_and_keeps_earlier_files() {
     }
 }
 
-/// Every shipped case file runs a few steps.
+/// Every shipped case file runs a few steps (at most 12 particles per unit length).
 #[test]
 fn every_shipped_case_runs() {
     let dir = case_path("cases");
@@ -284,7 +284,9 @@ fn every_shipped_case_runs() {
             let end = format!("time.t_end={}", 3.0 * cfg.dt);
             let out_dir = scratch(&format!("shipped-{n}"));
             let file = path.display().to_string();
-            let out = isph_run(&file, &out_dir, &["resolution.n=12", &end], &[]);
+            // at most 12 per unit length (the DFG channel, 4.1 long, takes only its own 10)
+            let res = format!("resolution.n={}", cfg.n.min(12));
+            let out = isph_run(&file, &out_dir, &[&res, &end], &[]);
             assert!(
                 out.status.success(),
                 "{}: {}",

@@ -139,3 +139,78 @@ fn drag_and_lift_coefficients_follow_the_wall_stress() {
     assert!((fine.0 - 24.0).abs() < 0.05 * 24.0, "c_D = {}", fine.0);
     assert!((fine.1 + 48.0).abs() < 0.01 * 48.0, "c_L = {}", fine.1);
 }
+
+/// The DFG 2D-1 quantities of a run folder: the cylinder's `c_D`, `c_L` (last row of walls.csv),
+/// `dp` in Pa (front minus rear probe, times `eta Ubar / D = 2e-3`) and `La` in m (where `u`
+/// turns positive on the wake probe, from the rear point x = 2.5, times D = 0.1).
+fn dfg_quantities(dir: &std::path::Path) -> [f64; 4] {
+    let rows = |file: &str| -> Vec<csv::StringRecord> {
+        let mut r = csv::Reader::from_path(dir.join(file)).expect(file);
+        r.records().map(|x| x.expect("row")).collect()
+    };
+    let number = |r: &csv::StringRecord, k: usize| r[k].parse::<f64>().expect("number");
+    let walls = rows("walls.csv");
+    let cylinder = walls
+        .iter()
+        .rev()
+        .find(|r| &r[2] == "cylinder")
+        .expect("row");
+    let last_step = |rows: &[csv::StringRecord]| {
+        let step = rows.last().expect("rows")[0].to_string();
+        rows.iter()
+            .filter(|r| r[0] == step)
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    // probe columns: step, t, point, x, y, u, v, p
+    let fr = last_step(&rows("probe_front_rear.csv"));
+    let dp = (number(&fr[0], 7) - number(&fr[1], 7)) * 2e-3;
+    let wake = last_step(&rows("probe_wake.csv"));
+    let la = wake
+        .windows(2)
+        .find(|w| number(&w[0], 5) < 0.0 && number(&w[1], 5) >= 0.0)
+        .map(|w| {
+            let (x0, u0, x1, u1) = (
+                number(&w[0], 3),
+                number(&w[0], 5),
+                number(&w[1], 3),
+                number(&w[1], 5),
+            );
+            (x0 + (x1 - x0) * (-u0) / (u1 - u0) - 2.5) * 0.1
+        })
+        .unwrap_or(0.0);
+    [number(cylinder, 10), number(cylinder, 11), dp, la]
+}
+
+/// DFG 2D-1 (cases/dfg_2d1.toml) at 10 and 20 particles per diameter to the steady state,
+/// against the benchmark's intervals (validation/cylinder/, Schafer & Turek 1996): the errors of
+/// c_D and dp fall with the resolution (measured numbers in the case file's header and
+/// CHANGELOG.md). About 15 minutes: `cargo test --release --test flows -- --ignored
+/// open_boundaries::dfg`.
+#[test]
+#[ignore]
+fn dfg_2d1_converges_towards_the_benchmark() {
+    let mid = |lo: f64, hi: f64| 0.5 * (lo + hi);
+    let (cd, dp) = (mid(5.57, 5.59), mid(0.1172, 0.1176));
+    let q: Vec<[f64; 4]> = [10, 20]
+        .iter()
+        .map(|n| {
+            let dir = std::env::temp_dir().join(format!("isph-dfg-{n}-{}", std::process::id()));
+            let _ = std::fs::remove_dir_all(&dir);
+            let sets = [format!("resolution.n={n}"), "output.vtk=false".to_string()];
+            let cfg = CaseSettings::load(&case_path("cases/dfg_2d1.toml"), &sets).expect("case");
+            let opts = isph::run::RunOptions {
+                out: Some(dir.clone()),
+                ..Default::default()
+            };
+            let s = isph::run::run(&cfg, &opts).expect("run");
+            assert!(s.steady_at.is_some(), "N = {n}: not steady");
+            let q = dfg_quantities(&dir);
+            let _ = std::fs::remove_dir_all(&dir);
+            q
+        })
+        .collect();
+    eprintln!("DFG 2D-1 [cD, cL, dp, La] at 10 and 20 per diameter: {q:?}");
+    assert!((q[1][0] - cd).abs() < (q[0][0] - cd).abs(), "c_D {q:?}");
+    assert!((q[1][2] - dp).abs() < (q[0][2] - dp).abs(), "dp {q:?}");
+}
