@@ -129,7 +129,7 @@ fn the_documented_example_runs() {
 #[test]
 fn the_resolved_settings_are_a_complete_case_file() {
     for file in &crate::common::case_files("cases") {
-        let cfg = CaseSettings::load(file, &["resolution.n=12".to_string()]).unwrap();
+        let cfg = CaseSettings::load(file, &["resolution.n=10".to_string()]).unwrap();
         let text = toml::to_string(&cfg.resolved).unwrap();
         let again = CaseSettings::parse(&text, "resolved.toml", &[])
             .unwrap_or_else(|e| panic!("{}: {e}\n{text}", file.display()));
