@@ -47,6 +47,11 @@ pub struct WallLoad {
     pub drag_coefficient: Option<f64>,
     /// `2 force_y / (Re U^2 D)`, the same way.
     pub lift_coefficient: Option<f64>,
+    /// The same coefficients from `volume_force` (steady flows: more accurate than the marker
+    /// stresses, which converge at about order 0.5 next to corners).
+    pub volume_drag_coefficient: Option<f64>,
+    /// See `volume_drag_coefficient`.
+    pub volume_lift_coefficient: Option<f64>,
 }
 
 /// The fluid particles of one instant.

@@ -67,6 +67,8 @@ pub fn loads_now(cfg: &CaseSettings, solver: &Simulation) -> Vec<WallLoad> {
         for l in &mut loads {
             l.drag_coefficient = Some(scale * l.force[0]);
             l.lift_coefficient = Some(scale * l.force[1]);
+            l.volume_drag_coefficient = Some(scale * l.volume_force[0]);
+            l.volume_lift_coefficient = Some(scale * l.volume_force[1]);
         }
     }
     loads

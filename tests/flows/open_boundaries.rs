@@ -140,21 +140,21 @@ fn drag_and_lift_coefficients_follow_the_wall_stress() {
     assert!((fine.1 + 48.0).abs() < 0.01 * 48.0, "c_L = {}", fine.1);
 }
 
-/// The DFG 2D-1 quantities of a run folder: the cylinder's `c_D`, `c_L` (last row of walls.csv),
-/// `dp` in Pa (front minus rear probe, times `eta Ubar / D = 2e-3`) and `La` in m (where `u`
-/// turns positive on the wake probe, from the rear point x = 2.5, times D = 0.1).
-fn dfg_quantities(dir: &std::path::Path) -> [f64; 4] {
+/// The DFG 2D-1 quantities of a run: the cylinder's `c_D`, `c_L` from the steady momentum
+/// balance (summary.json's `volume_*_coefficient`), `dp` in Pa (front minus rear probe, times
+/// `eta Ubar / D = 2e-3`) and `La` in m (where `u` turns positive on the wake probe, from the
+/// rear point x = 2.5, times D = 0.1).
+fn dfg_quantities(dir: &std::path::Path, s: &isph::run::Summary) -> [f64; 4] {
     let rows = |file: &str| -> Vec<csv::StringRecord> {
         let mut r = csv::Reader::from_path(dir.join(file)).expect(file);
         r.records().map(|x| x.expect("row")).collect()
     };
     let number = |r: &csv::StringRecord, k: usize| r[k].parse::<f64>().expect("number");
-    let walls = rows("walls.csv");
-    let cylinder = walls
+    let cylinder = s
+        .wall_loads
         .iter()
-        .rev()
-        .find(|r| &r[2] == "cylinder")
-        .expect("row");
+        .find(|l| l.wall == "cylinder")
+        .expect("cylinder");
     let last_step = |rows: &[csv::StringRecord]| {
         let step = rows.last().expect("rows")[0].to_string();
         rows.iter()
@@ -170,28 +170,36 @@ fn dfg_quantities(dir: &std::path::Path) -> [f64; 4] {
         .windows(2)
         .find(|w| number(&w[0], 5) < 0.0 && number(&w[1], 5) >= 0.0)
         .map(|w| {
-            let (x0, u0, x1, u1) = (
-                number(&w[0], 3),
-                number(&w[0], 5),
-                number(&w[1], 3),
-                number(&w[1], 5),
-            );
+            let (x0, u0) = (number(&w[0], 3), number(&w[0], 5));
+            let (x1, u1) = (number(&w[1], 3), number(&w[1], 5));
             (x0 + (x1 - x0) * (-u0) / (u1 - u0) - 2.5) * 0.1
         })
         .unwrap_or(0.0);
-    [number(cylinder, 10), number(cylinder, 11), dp, la]
+    [
+        cylinder.volume_drag_coefficient.expect("[loads]"),
+        cylinder.volume_lift_coefficient.expect("[loads]"),
+        dp,
+        la,
+    ]
 }
 
 /// DFG 2D-1 (cases/dfg_2d1.toml) at 10 and 20 particles per diameter to the steady state,
-/// against the benchmark's intervals (validation/cylinder/, Schafer & Turek 1996): the errors of
-/// c_D and dp fall with the resolution (measured numbers in the case file's header and
-/// CHANGELOG.md). About 15 minutes: `cargo test --release --test flows -- --ignored
-/// open_boundaries::dfg`.
+/// against the midpoints of the benchmark's intervals (validation/cylinder/, Schafer & Turek
+/// 1996): c_D, dp and La converge. Measured [c_D, c_L, dp (Pa), La (m)]: N = 10: 5.918,
+/// 0.01049, 0.1214, 0.0990; N = 20: 5.638, 0.01103, 0.1184, 0.0869 (885 s) against 5.57-5.59,
+/// 0.0104-0.0110, 0.1172-0.1176, 0.0842-0.0852: errors falling at orders 2.5, 2.0 and 2.7 for
+/// c_D, dp and La; the marker-stress drag (walls.csv) is 5.314, 5.330. About 16 minutes:
+/// `cargo test --release --test flows -- --ignored open_boundaries::dfg`.
 #[test]
 #[ignore]
 fn dfg_2d1_converges_towards_the_benchmark() {
     let mid = |lo: f64, hi: f64| 0.5 * (lo + hi);
-    let (cd, dp) = (mid(5.57, 5.59), mid(0.1172, 0.1176));
+    let target = [
+        mid(5.57, 5.59),
+        mid(0.0104, 0.0110),
+        mid(0.1172, 0.1176),
+        mid(0.0842, 0.0852),
+    ];
     let q: Vec<[f64; 4]> = [10, 20]
         .iter()
         .map(|n| {
@@ -205,12 +213,14 @@ fn dfg_2d1_converges_towards_the_benchmark() {
             };
             let s = isph::run::run(&cfg, &opts).expect("run");
             assert!(s.steady_at.is_some(), "N = {n}: not steady");
-            let q = dfg_quantities(&dir);
+            let q = dfg_quantities(&dir, &s);
             let _ = std::fs::remove_dir_all(&dir);
             q
         })
         .collect();
     eprintln!("DFG 2D-1 [cD, cL, dp, La] at 10 and 20 per diameter: {q:?}");
-    assert!((q[1][0] - cd).abs() < (q[0][0] - cd).abs(), "c_D {q:?}");
-    assert!((q[1][2] - dp).abs() < (q[0][2] - dp).abs(), "dp {q:?}");
+    for k in [0, 2, 3] {
+        let (coarse, fine) = ((q[0][k] - target[k]).abs(), (q[1][k] - target[k]).abs());
+        assert!(fine < 0.5 * coarse, "quantity {k}: {q:?}");
+    }
 }
