@@ -21,11 +21,17 @@ pub struct Pair {
     pub v: f64,
 }
 
-/// The neighbours of each fluid particle, stored row by row.
+/// Rows per chunk of a list: rows are built in parallel chunks and each chunk keeps its own pair
+/// buffer (no concatenation into one array, which cost a copy and a second list's memory).
+const CHUNK: usize = 256;
+
+/// The neighbours of each fluid particle, stored row by row in chunks of [`CHUNK`] rows.
 #[derive(Debug, Clone, Default)]
 pub struct NeighbourList {
+    /// Index of each row's first pair among all pairs (`len + 1` entries).
     offsets: Vec<usize>,
-    pairs: Vec<Pair>,
+    /// The pairs of rows `c CHUNK ..= (c + 1) CHUNK - 1`, for each chunk `c`.
+    chunks: Vec<Vec<Pair>>,
 }
 
 impl NeighbourList {
@@ -67,7 +73,6 @@ impl NeighbourList {
         volume: impl Fn(usize) -> f64 + Sync,
         edit: &RowEdit,
     ) -> Self {
-        const CHUNK: usize = 256;
         let r2 = kernel.support() * kernel.support();
         // rows in parallel chunks: one allocation per chunk, not per particle
         let starts: Vec<usize> = (0..n_rows).step_by(CHUNK).collect();
@@ -106,8 +111,7 @@ impl NeighbourList {
         Self::from_chunks(n_rows, chunks)
     }
 
-    /// Concatenates the chunks' rows; the pairs are copied in parallel, each chunk into its own
-    /// slice of the list (one pass over memory instead of a serial copy).
+    /// The list of the chunks' rows (their lengths and pairs), kept as they are.
     fn from_chunks(n_rows: usize, chunks: Vec<(Vec<usize>, Vec<Pair>)>) -> Self {
         let mut offsets = Vec::with_capacity(n_rows + 1);
         offsets.push(0);
@@ -116,19 +120,8 @@ impl NeighbourList {
                 offsets.push(offsets.last().unwrap() + l);
             }
         }
-        let mut pairs = vec![Pair::default(); *offsets.last().unwrap()];
-        let mut rest = pairs.as_mut_slice();
-        let mut slices = Vec::with_capacity(chunks.len());
-        for (_, chunk) in &chunks {
-            let (head, tail) = rest.split_at_mut(chunk.len());
-            slices.push(head);
-            rest = tail;
-        }
-        slices
-            .into_par_iter()
-            .zip(chunks.par_iter())
-            .for_each(|(dst, (_, src))| dst.copy_from_slice(src));
-        Self { offsets, pairs }
+        let chunks = chunks.into_iter().map(|(_, pairs)| pairs).collect();
+        Self { offsets, chunks }
     }
 
     /// Number of rows (fluid particles).
@@ -143,7 +136,9 @@ impl NeighbourList {
 
     /// The neighbours of particle `i`.
     pub fn row(&self, i: usize) -> &[Pair] {
-        &self.pairs[self.offsets[i]..self.offsets[i + 1]]
+        let c = i / CHUNK;
+        let base = self.offsets[c * CHUNK];
+        &self.chunks[c][self.offsets[i] - base..self.offsets[i + 1] - base]
     }
 
     /// Index of the first pair of row `i` among all stored pairs.
@@ -153,7 +148,7 @@ impl NeighbourList {
 
     /// Total number of stored pairs.
     pub fn n_pairs(&self) -> usize {
-        self.pairs.len()
+        self.offsets.last().copied().unwrap_or(0)
     }
 }
 
