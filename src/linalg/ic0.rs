@@ -22,25 +22,23 @@ impl Ic0 {
     pub fn new(a: &Csr) -> Result<Self> {
         let n = a.n();
         let mut lower = lower_triangle(a);
-        // position of the diagonal in each row (last entry of the row)
+        // where each column of the current row i is stored (usize::MAX: not in row i)
+        let mut at = vec![usize::MAX; n];
         for i in 0..n {
             let (start, end) = (lower.offsets[i], lower.offsets[i + 1]);
             for p in start..end {
+                at[lower.cols[p] as usize] = p;
+            }
+            for p in start..end {
                 let k = lower.cols[p] as usize;
-                // dot of row i and row k over columns < k
+                // dot of row i and row k over columns < k (row k without its diagonal), in
+                // column order; row i's entries of those columns are the ones before p
                 let (ks, ke) = (lower.offsets[k], lower.offsets[k + 1]);
                 let mut s = lower.vals[p];
-                let (mut a1, mut a2) = (start, ks);
-                while a1 < p && a2 < ke - 1 {
-                    let (c1, c2) = (lower.cols[a1], lower.cols[a2]);
-                    if c1 == c2 {
-                        s -= lower.vals[a1] * lower.vals[a2];
-                        a1 += 1;
-                        a2 += 1;
-                    } else if c1 < c2 {
-                        a1 += 1;
-                    } else {
-                        a2 += 1;
+                for q in ks..ke - 1 {
+                    let a1 = at[lower.cols[q] as usize];
+                    if a1 < p {
+                        s -= lower.vals[a1] * lower.vals[q];
                     }
                 }
                 if k == i {
@@ -51,6 +49,9 @@ impl Ic0 {
                 } else {
                     lower.vals[p] = s / lower.vals[ke - 1];
                 }
+            }
+            for p in start..end {
+                at[lower.cols[p] as usize] = usize::MAX;
             }
         }
         let upper = transpose(&lower);
@@ -122,29 +123,63 @@ impl Ic0 {
     }
 }
 
+/// The entries of `a` on and below the diagonal (rows sorted by column, duplicates summed, as
+/// `Csr::from_rows` makes them).
 fn lower_triangle(a: &Csr) -> Csr {
-    let rows = (0..a.n())
-        .map(|i| {
-            let (c, v) = a.row(i);
-            c.iter()
-                .zip(v)
-                .filter(|(&j, _)| j as usize <= i)
-                .map(|(&j, &x)| (j, x))
-                .collect()
-        })
-        .collect();
-    Csr::from_rows(rows)
+    let sorted = (0..a.n()).all(|i| a.row(i).0.windows(2).all(|w| w[0] < w[1]));
+    if !sorted {
+        let rows = (0..a.n())
+            .map(|i| {
+                let (c, v) = a.row(i);
+                let lower = c.iter().zip(v).filter(|(&j, _)| j as usize <= i);
+                lower.map(|(&j, &x)| (j, x)).collect()
+            })
+            .collect();
+        return Csr::from_rows(rows);
+    }
+    let mut m = Csr {
+        offsets: Vec::with_capacity(a.n() + 1),
+        cols: Vec::with_capacity(a.nnz() / 2 + a.n()),
+        vals: Vec::with_capacity(a.nnz() / 2 + a.n()),
+    };
+    m.offsets.push(0);
+    for i in 0..a.n() {
+        let (c, v) = a.row(i);
+        let end = c.partition_point(|&j| j as usize <= i);
+        m.cols.extend_from_slice(&c[..end]);
+        m.vals.extend_from_slice(&v[..end]);
+        m.offsets.push(m.cols.len());
+    }
+    m
 }
 
+/// `m^T` for a matrix with sorted rows (a counting sort by column: each row of the result
+/// comes out sorted).
 fn transpose(m: &Csr) -> Csr {
-    let mut rows: Vec<Vec<(u32, f64)>> = vec![Vec::new(); m.n()];
-    for i in 0..m.n() {
+    let n = m.n();
+    let mut offsets = vec![0usize; n + 1];
+    for &j in &m.cols {
+        offsets[j as usize + 1] += 1;
+    }
+    for j in 0..n {
+        offsets[j + 1] += offsets[j];
+    }
+    let mut fill = offsets.clone();
+    let (mut cols, mut vals) = (vec![0u32; m.nnz()], vec![0.0; m.nnz()]);
+    for i in 0..n {
         let (c, v) = m.row(i);
         for (&j, &x) in c.iter().zip(v) {
-            rows[j as usize].push((i as u32, x));
+            let q = &mut fill[j as usize];
+            cols[*q] = i as u32;
+            vals[*q] = x;
+            *q += 1;
         }
     }
-    Csr::from_rows(rows)
+    Csr {
+        offsets,
+        cols,
+        vals,
+    }
 }
 
 #[cfg(test)]
