@@ -111,12 +111,36 @@ impl CellList {
         self.for_each_copy_within(z, radius, |j, d, _| visit(j, d));
     }
 
+    /// As [`CellList::for_each_within`], for the points `j < below` only (the fluid particles
+    /// of a list of particles then images), visited in the same order: each cell holds its
+    /// points in index order, so the scan of a cell stops at its first point `>= below`.
+    pub fn for_each_below_within(
+        &self,
+        z: [f64; 2],
+        radius: f64,
+        below: usize,
+        mut visit: impl FnMut(usize, [f64; 2]),
+    ) {
+        self.scan(z, radius, below, |j, d, _| visit(j, d));
+    }
+
     /// As [`CellList::for_each_within`], with the periodic copy of each point: `visit(j, d,
     /// shift)` where the copy is `x_j + shift * period` ([`CellList::offset`] recomputes `d`).
     pub fn for_each_copy_within(
         &self,
         z: [f64; 2],
         radius: f64,
+        visit: impl FnMut(usize, [f64; 2], [i8; 2]),
+    ) {
+        self.scan(z, radius, usize::MAX, visit);
+    }
+
+    /// The cell scan of the visits: the copies within `radius` of `z` of the points `j < below`.
+    fn scan(
+        &self,
+        z: [f64; 2],
+        radius: f64,
+        below: usize,
         mut visit: impl FnMut(usize, [f64; 2], [i8; 2]),
     ) {
         let r2 = radius * radius;
@@ -134,6 +158,9 @@ impl CellList {
                 };
                 let cell = cx + self.n[0] * cy;
                 for &j in &self.sorted[self.start[cell]..self.start[cell + 1]] {
+                    if j as usize >= below {
+                        break;
+                    }
                     let d = self.offset(z, j as usize, [kx, ky]);
                     if d[0] * d[0] + d[1] * d[1] < r2 {
                         visit(j as usize, d, [kx, ky]);

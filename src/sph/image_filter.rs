@@ -78,8 +78,10 @@ pub struct TangentFilter<'a> {
 
 impl TangentFilter<'_> {
     /// Filters and weights the candidates `pairs` of the point `z` (`own`: its particle index,
-    /// if it is a particle).
-    pub fn apply(&self, z: [f64; 2], own: Option<usize>, pairs: &mut Vec<Pair>) {
+    /// if it is a particle). `pairs` is a neighbour row: sorted by neighbour, so its fluid
+    /// neighbours come first. Returns the fluid neighbours it rejected (path test), sorted,
+    /// once each, without `own`.
+    pub fn apply(&self, z: [f64; 2], own: Option<usize>, pairs: &mut Vec<Pair>) -> Vec<u32> {
         let support = self.kernel.support();
         let walls = self.walls;
         // markers near z, relative to z
@@ -91,37 +93,48 @@ impl TangentFilter<'_> {
             });
         if near.is_empty() {
             pairs.retain(|p| (p.j as usize) < self.n);
-            return;
+            return Vec::new();
         }
         let chords = self.chords_near(z, &near);
         let n = self.n;
         let depth = SHALLOW * walls.spacing;
-        let blocked: Vec<u32> = pairs
+        debug_assert!(pairs.windows(2).all(|w| w[0].j <= w[1].j), "a sorted row");
+        // the fluid neighbours (a sorted prefix), and those the path test rejects (sorted)
+        let fluid = &pairs[..pairs.partition_point(|p| (p.j as usize) < n)];
+        let blocked: Vec<u32> = fluid
             .iter()
-            .filter(|p| (p.j as usize) < n && hidden(-Vec2::from(p.xij), &chords, depth))
+            .filter(|p| hidden(-Vec2::from(p.xij), &chords, depth))
             .map(|p| p.j)
             .collect();
+        let is_blocked = |j: u32| blocked.binary_search(&j).is_ok();
         let seen = |j: u32| {
             own == Some(j as usize)
-                || pairs
-                    .iter()
-                    .any(|p| p.j == j && !blocked.contains(&j) && (p.j as usize) < n)
+                || (!is_blocked(j) && fluid.binary_search_by_key(&j, |p| p.j).is_ok())
         };
-        let in_support = |k: u32| near.iter().any(|(m, d)| *m == k && d.norm() < support);
+        // the markers within the support of z
+        let close: Vec<u32> = near
+            .iter()
+            .filter(|(_, d)| d.norm() < support)
+            .map(|(m, _)| *m)
+            .collect();
         let keep: Vec<bool> = pairs
             .iter()
             .map(|p| {
                 let j = p.j as usize;
                 if j < n {
-                    return !blocked.contains(&p.j);
+                    return !is_blocked(p.j);
                 }
                 let k = self.images.line(j - n) as u32;
-                in_support(k) && seen(self.images.parent[j - n] as u32)
+                close.contains(&k) && seen(self.images.parent[j - n] as u32)
             })
             .collect();
         let mut it = keep.iter();
         pairs.retain(|_| *it.next().expect("one flag per pair"));
         self.share_volumes(pairs);
+        let mut blocked = blocked;
+        blocked.dedup();
+        blocked.retain(|&j| Some(j as usize) != own);
+        blocked
     }
 
     /// The chords touching the markers near `z`, relative to `z`.
@@ -180,18 +193,21 @@ impl TangentFilter<'_> {
             let m = p.j as usize - n;
             (self.images.parent[m], self.walls.face[self.images.line(m)])
         };
+        // the images: a suffix of the row (sorted by neighbour), with their keys and weights
+        let first = pairs.partition_point(|p| (p.j as usize) < n);
+        let images = &mut pairs[first..];
+        let weighted: Vec<((usize, u32), f64)> =
+            images.iter().map(|p| (key(p), weight(p))).collect();
         let mut sums: Vec<((usize, u32), f64)> = Vec::new();
-        for p in pairs.iter().filter(|p| p.j as usize >= n) {
-            let k = key(p);
+        for &(k, w) in &weighted {
             match sums.iter_mut().find(|(q, _)| *q == k) {
-                Some(s) => s.1 += weight(p),
-                None => sums.push((k, weight(p))),
+                Some(s) => s.1 += w,
+                None => sums.push((k, w)),
             }
         }
-        for p in pairs.iter_mut().filter(|p| p.j as usize >= n) {
-            let k = key(p);
-            let total = sums.iter().find(|(q, _)| *q == k).expect("summed").1;
-            p.v = self.volume * weight(p) / total;
+        for (p, (k, w)) in images.iter_mut().zip(&weighted) {
+            let total = sums.iter().find(|(q, _)| q == k).expect("summed").1;
+            p.v = self.volume * w / total;
         }
     }
 }
@@ -334,6 +350,12 @@ mod tests {
             conf.pos[parent][0] > 0.5
         });
         assert!(!seen_beyond, "a particle behind the plate is a neighbour");
+        // the rejected neighbours the filters recorded are those a search finds again
+        let choices = conf.image_choices().expect("marker tangents");
+        assert!(!choices.blocked[i].is_empty());
+        for (k, blocked) in choices.blocked.iter().enumerate() {
+            assert_eq!(blocked, &conf.rejected_by_search(k), "row {k}");
+        }
         // without the plate's chords it would be: the lattice spacing across is 0.15 < 2h
         assert!(0.15 < 2.0 * 2.5 * dx);
     }

@@ -43,7 +43,7 @@ pub struct Corrections {
 #[derive(Debug, Clone, Default)]
 pub struct ImageChoices {
     chosen: Vec<Vec<(u32, u32)>>,
-    blocked: Vec<Vec<u32>>,
+    pub(crate) blocked: Vec<Vec<u32>>,
     all: Vec<(u32, u32)>,
 }
 
@@ -65,6 +65,9 @@ pub struct Neighbourhood {
     kernel: CubicSpline,
     domain: Domain,
     tangents: Option<Arc<TangentWalls>>,
+    /// The fluid neighbours the filters of §7 rejected, for the rows that rejected any (sorted
+    /// by row), when this configuration chose its own images (`image_choices` reads them).
+    blocked: Option<Vec<(u32, Vec<u32>)>>,
     pattern: OnceLock<Pattern>,
     corrections: OnceLock<Corrections>,
 }
@@ -139,9 +142,20 @@ impl Neighbourhood {
             domain,
             volume,
         });
+        // the fluid neighbours each row's filter rejects, kept for `image_choices`
+        let recording = filter.is_some() && choices.is_none();
+        let rejected: Vec<OnceLock<Vec<u32>>> = match recording {
+            true => (0..pos.len()).map(|_| OnceLock::new()).collect(),
+            false => Vec::new(),
+        };
         let edit = |i: usize, row: &mut Vec<Pair>| match (&filter, choices) {
             (None, _) => {}
-            (Some(f), None) => f.apply(pos[i], Some(i), row),
+            (Some(f), None) => {
+                let blocked = f.apply(pos[i], Some(i), row);
+                if !blocked.is_empty() {
+                    rejected[i].set(blocked).expect("one edit per row");
+                }
+            }
             (Some(f), Some(c)) => f.apply_chosen(&c.chosen[i], &c.blocked[i], row),
         };
         let list = match skin {
@@ -151,6 +165,11 @@ impl Neighbourhood {
             }
             None => NeighbourList::build_edited(&cells, pos.len(), kernel, |_| volume, &edit),
         };
+        let blocked = recording.then(|| {
+            let rows = rejected.into_iter().enumerate();
+            rows.filter_map(|(i, b)| Some((i as u32, b.into_inner()?)))
+                .collect()
+        });
         Self {
             pos,
             images,
@@ -160,6 +179,7 @@ impl Neighbourhood {
             kernel: *kernel,
             domain: *domain,
             tangents,
+            blocked,
             pattern: OnceLock::new(),
             corrections: OnceLock::new(),
         }
@@ -169,7 +189,6 @@ impl Neighbourhood {
     pub fn image_choices(&self) -> Option<ImageChoices> {
         self.tangents.as_ref()?;
         let n = self.n();
-        let support = self.kernel.support();
         let rows: Vec<RowChoices> = (0..n)
             .into_par_iter()
             .map(|i| {
@@ -184,15 +203,12 @@ impl Neighbourhood {
                     .collect();
                 chosen.sort_unstable();
                 chosen.dedup();
-                let mut blocked = Vec::new();
-                self.cells.for_each_within(self.pos[i], support, |j, _| {
-                    let kept = row.iter().any(|p| p.j as usize == j);
-                    if j < n && j != i && !kept {
-                        blocked.push(j as u32);
-                    }
-                });
-                blocked.sort_unstable();
-                blocked.dedup();
+                let blocked = match &self.blocked {
+                    Some(rows) => rows
+                        .binary_search_by_key(&(i as u32), |r| r.0)
+                        .map_or_else(|_| Vec::new(), |k| rows[k].1.clone()),
+                    None => self.rejected_by_search(i),
+                };
                 (chosen, blocked)
             })
             .collect();
@@ -205,6 +221,23 @@ impl Neighbourhood {
             blocked,
             all,
         })
+    }
+
+    /// The fluid particles within the support of particle `i` that its row does not hold
+    /// (rejected by the filters of §7), sorted: searched again, for a configuration that did
+    /// not record them.
+    pub(crate) fn rejected_by_search(&self, i: usize) -> Vec<u32> {
+        let (n, row) = (self.n(), self.list.row(i));
+        let mut blocked = Vec::new();
+        self.cells
+            .for_each_below_within(self.pos[i], self.kernel.support(), n, |j, _| {
+                if j != i && !row.iter().any(|p| p.j as usize == j) {
+                    blocked.push(j as u32);
+                }
+            });
+        blocked.sort_unstable();
+        blocked.dedup();
+        blocked
     }
 
     /// The sparsity pattern shared by this configuration's systems (built on first use).
@@ -292,13 +325,11 @@ impl Neighbourhood {
                 *o += w * f.at(j);
             }
         };
-        self.cells.for_each_within(z, support, |j, d| {
-            if j < n {
-                add(
-                    self.volume * self.kernel.w((d[0] * d[0] + d[1] * d[1]).sqrt()),
-                    j,
-                );
-            }
+        self.cells.for_each_below_within(z, support, n, |j, d| {
+            add(
+                self.volume * self.kernel.w((d[0] * d[0] + d[1] * d[1]).sqrt()),
+                j,
+            );
         });
         for p in self.list.row(i).iter().filter(|p| p.j as usize >= n) {
             let d = self.domain.min_image(z, self.cells.points()[p.j as usize]);
