@@ -17,7 +17,7 @@ use crate::geometry::segment_tree::{Segment, SegmentTree};
 use crate::geometry::vec2::Vec2;
 use crate::geometry::walls::{Wall, WallCondition, WallShape};
 use crate::sph::kernel::CubicSpline;
-use crate::sph::sampling::{around, fit};
+use crate::sph::sampling::{around, fit, fit_all};
 use rayon::prelude::*;
 
 /// The load on one wall piece (dimensionless; per unit depth).
@@ -128,8 +128,8 @@ pub struct Balance<'a> {
     pub force: &'a (dyn Fn([f64; 2]) -> [f64; 2] + Sync),
 }
 
-/// A particle's velocity gradient, pressure and fluid neighbours.
-type Local = ([[f64; 2]; 2], f64, Vec<(usize, [f64; 2], f64)>);
+/// A particle's velocity gradient and the gradient of each wall's test weight `psi`.
+type Local = ([[f64; 2]; 2], Vec<[f64; 2]>);
 
 /// Fills `volume_force` and `volume_torque` of `loads` (steady flows): see the module text.
 /// `psi = d_other / (d_this + d_other)` from the distances to the nearest marker of the wall
@@ -146,35 +146,38 @@ pub fn steady_volume_loads(
     let n = fluid.pos.len();
     let (ux, uy): (Vec<f64>, Vec<f64>) = fluid.vel.iter().map(|u| (u[0], u[1])).unzip();
     let h = kernel.h();
-    // velocity gradients, pressure and neighbours of every particle
+    let diagonal = Vec2::new(domain.length(0), domain.length(1)).norm();
+    let outline = outline_tree(markers, domain);
+    let psi: Vec<Vec<f64>> = (0..loads.len())
+        .map(|w| {
+            let weight = |p: &[f64; 2]| test_weight(&outline, w, *p, domain, diagonal);
+            fluid.pos.par_iter().map(weight).collect()
+        })
+        .collect();
+    // velocity gradients and test weight gradients of every particle: one fit of all fields
+    let mut fields: Vec<&[f64]> = vec![&ux, &uy];
+    fields.extend(psi.iter().map(Vec::as_slice));
     let local: Vec<Option<Local>> = (0..n)
         .into_par_iter()
         .map(|i| {
             let near = around(&cells, n, kernel, fluid.pos[i]);
-            let (fx, fy) = (fit(&near, h, &ux, None)?, fit(&near, h, &uy, None)?);
-            Some(([[fx[1], fx[2]], [fy[1], fy[2]]], fluid.pressure[i], near))
+            let q = fit_all(&near, h, &fields, None)?;
+            let grad_psi = q[2..].iter().map(|f| [f[1], f[2]]).collect();
+            Some(([[q[0][1], q[0][2]], [q[1][1], q[1][2]]], grad_psi))
         })
         .collect();
-    let diagonal = Vec2::new(domain.length(0), domain.length(1)).norm();
-    let outline = outline_tree(markers, domain);
     for (w, load) in loads.iter_mut().enumerate() {
-        let psi: Vec<f64> = fluid
-            .pos
-            .par_iter()
-            .map(|p| test_weight(&outline, w, *p, domain, diagonal))
-            .collect();
+        let psi = &psi[w];
         let centre = Vec2::from(load.centre);
         let mut totals = [0.0; 3];
         for (i, loc) in local.iter().enumerate() {
-            let Some((g, p, near)) = loc else { continue };
-            let Some(fp) = fit(near, h, &psi, None) else {
-                continue;
-            };
+            let Some((g, grad_psi)) = loc else { continue };
+            let p = fluid.pressure[i];
             let x = Vec2::from(fluid.pos[i]);
             let u = fluid.vel[i];
             let accel = [0, 1].map(|a| u[0] * g[a][0] + u[1] * g[a][1]);
             let f = (balance.force)(fluid.pos[i]);
-            let grad_psi = [fp[1], fp[2]];
+            let grad_psi = grad_psi[w];
             let arm = x - centre;
             // test directions: e_x, e_y and the rotation (x - c)^perp, with their gradients
             let rot = [-arm.y, arm.x];

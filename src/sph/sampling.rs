@@ -41,37 +41,53 @@ pub fn fit(
     values: &[f64],
     fixed: Option<f64>,
 ) -> Option<Quadratic> {
+    fit_all(near, h, &[values], fixed).map(|q| q[0])
+}
+
+/// [`fit`] of several fields on the same points at once: one least-squares matrix, eliminated
+/// once with a right-hand side per field (each fit the same, bit for bit, as alone).
+pub fn fit_all(
+    near: &[(usize, [f64; 2], f64)],
+    h: f64,
+    fields: &[&[f64]],
+    fixed: Option<f64>,
+) -> Option<Vec<Quadratic>> {
     let first = usize::from(fixed.is_some());
     let m = 6 - first;
-    let mut a = vec![vec![0.0; m + 1]; m];
+    let mut a = vec![vec![0.0; m + fields.len()]; m];
     for &(j, d, w) in near {
         let b = basis(d, h);
-        let f = values[j] - fixed.unwrap_or(0.0);
         for r in 0..m {
             for c in 0..m {
                 a[r][c] += w * b[first + r] * b[first + c];
             }
-            a[r][m] += w * b[first + r] * f;
+            for (k, values) in fields.iter().enumerate() {
+                let f = values[j] - fixed.unwrap_or(0.0);
+                a[r][m + k] += w * b[first + r] * f;
+            }
         }
     }
-    let x = solve_dense(a)?;
-    let mut q = [0.0; 6];
-    q[0] = fixed.unwrap_or(0.0);
-    for (r, v) in x.into_iter().enumerate() {
-        q[first + r] = v;
-    }
-    // back from the scaled basis (d / h) to physical derivatives
-    q[1] /= h;
-    q[2] /= h;
-    for c in &mut q[3..] {
-        *c /= h * h;
-    }
-    Some(q)
+    let x = solve_dense(a, m)?;
+    let fitted = x.into_iter().map(|x| {
+        let mut q = [0.0; 6];
+        q[0] = fixed.unwrap_or(0.0);
+        for (r, v) in x.into_iter().enumerate() {
+            q[first + r] = v;
+        }
+        // back from the scaled basis (d / h) to physical derivatives
+        q[1] /= h;
+        q[2] /= h;
+        for c in &mut q[3..] {
+            *c /= h * h;
+        }
+        q
+    });
+    Some(fitted.collect())
 }
 
-/// Gaussian elimination with partial pivoting on the augmented matrix `a` (`m x (m + 1)`).
-fn solve_dense(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
-    let m = a.len();
+/// Gaussian elimination with partial pivoting on the augmented matrix `a` (`m` rows, `m`
+/// columns of the matrix then one per right-hand side): the solution of each right-hand side.
+fn solve_dense(mut a: Vec<Vec<f64>>, m: usize) -> Option<Vec<Vec<f64>>> {
     let scale = a
         .iter()
         .flat_map(|r| r[..m].iter())
@@ -90,12 +106,15 @@ fn solve_dense(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
             }
         }
     }
-    let mut x = vec![0.0; m];
-    for r in (0..m).rev() {
-        let s: f64 = (r + 1..m).map(|c| a[r][c] * x[c]).sum();
-        x[r] = (a[r][m] - s) / a[r][r];
-    }
-    Some(x)
+    let solve = |rhs: usize| {
+        let mut x = vec![0.0; m];
+        for r in (0..m).rev() {
+            let s: f64 = (r + 1..m).map(|c| a[r][c] * x[c]).sum();
+            x[r] = (a[r][rhs] - s) / a[r][r];
+        }
+        x
+    };
+    Some((m..a[0].len()).map(solve).collect())
 }
 
 #[cfg(test)]
