@@ -114,7 +114,8 @@ enum Command {
     /// s/step, its split by phase, iterations and peak memory.
     #[command(after_help = "Examples:\n  \
         isph bench --out out/bench\n  \
-        isph bench --n 448 --preconditioners amg --threads 1,2 --out out/threads")]
+        isph bench --n 448 --preconditioners amg --threads 1,2 --out out/threads\n  \
+        isph bench --n 40 --preconditioners auto --steps 100 --repeat 5 --out out/seed   (the seed's case)")]
     Bench {
         /// Output folder (one run folder per configuration inside).
         #[arg(long)]
@@ -125,7 +126,7 @@ enum Command {
         /// Resolutions N (N^2 / 2 particles): about 1e4, 1e5 and 1e6 particles by default.
         #[arg(long, default_value = "142,448,1414")]
         n: String,
-        /// Preconditioners, comma-separated (ic0, mic0, amg).
+        /// Preconditioners, comma-separated (auto, ic0, mic0, amg).
         #[arg(long, default_value = "ic0,amg")]
         preconditioners: String,
         /// Thread counts, comma-separated (0: all cores).
@@ -134,6 +135,9 @@ enum Command {
         /// Steps per configuration.
         #[arg(long, default_value_t = 3)]
         steps: usize,
+        /// Runs per configuration; the row with the median s/step is reported.
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
     },
     /// The error study of METHOD.md §10 on a case with an exact solution.
     #[command(after_help = "Examples:\n  \
@@ -216,7 +220,15 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
             preconditioners,
             threads,
             steps,
-        } => cli::bench::bench(&dir, &case, &n, &preconditioners, &threads, steps, stdout),
+            repeat,
+        } => {
+            let configs = cli::bench::Configs {
+                n: &n,
+                preconditioners: &preconditioners,
+                threads: &threads,
+            };
+            cli::bench::bench(&dir, &case, configs, [steps, repeat], stdout)
+        }
         Command::Matrices {
             case,
             out: dir,

@@ -4,46 +4,59 @@ use anyhow::Context;
 use isph::case::settings::CaseSettings;
 use isph::io::console::{warn_line, Console};
 use isph::io::output::write_atomic;
-use isph::study::bench::{exponent, measure, table, BenchConfig, BenchRow};
+use isph::study::bench::{exponent, measure, significant, table, BenchConfig, BenchRow};
 use isph::study::jobs::{parse_list, parse_n};
 use std::path::Path;
 
-/// Runs every (threads, preconditioner, N) configuration of `case` for `steps` steps into
-/// `out`; writes bench.md and bench.json and prints the table.
+/// The `--n`, `--preconditioners` and `--threads` lists as given.
+pub struct Configs<'a> {
+    /// `--n`.
+    pub n: &'a str,
+    /// `--preconditioners`.
+    pub preconditioners: &'a str,
+    /// `--threads`.
+    pub threads: &'a str,
+}
+
+/// Runs every (threads, preconditioner, N) configuration of `case` for `steps` steps, `repeat`
+/// times each (the median run reported), into `out`; writes bench.md and bench.json and prints
+/// the table.
 pub fn bench(
     out: &Path,
     case: &Path,
-    n: &str,
-    preconditioners: &str,
-    threads: &str,
-    steps: usize,
+    configs: Configs,
+    [steps, repeat]: [usize; 2],
     console: &mut Console,
 ) -> anyhow::Result<()> {
-    let ns = parse_n(n)?;
-    let pres = parse_preconditioners(preconditioners)?;
-    let threads: Vec<usize> = parse_list("--threads", threads)?;
-    if steps == 0 {
-        return Err(isph::Error::Argument {
-            flag: "--steps 0".into(),
-            message: "at least one step".into(),
+    let ns = parse_n(configs.n)?;
+    let pres = parse_preconditioners(configs.preconditioners)?;
+    let threads: Vec<usize> = parse_list("--threads", configs.threads)?;
+    for (flag, value) in [("--steps", steps), ("--repeat", repeat)] {
+        if value == 0 {
+            return Err(isph::Error::Argument {
+                flag: format!("{flag} 0"),
+                message: "at least one".into(),
+            }
+            .into());
         }
-        .into());
     }
     CaseSettings::load(case, &[])?;
-    check_resolutions(case, n, &ns)?;
+    check_resolutions(case, configs.n, &ns)?;
     let _lock = isph::io::run_folder::RunFolder::lock(out)?;
     let exe = std::env::current_exe().context("locating the isph executable")?;
-    let rows = run_configurations(&exe, case, (&ns, &pres, &threads), steps, out)?;
+    let runs = [steps, repeat];
+    let rows = run_configurations(&exe, case, (&ns, &pres, &threads), runs, out)?;
     write_report(out, &rows, console)
 }
 
-/// Measures every (threads, preconditioner, N) configuration, in that nesting order, with a
-/// line on standard error after each.
+/// Measures every (threads, preconditioner, N) configuration, in that nesting order, `repeat`
+/// times each (runs interleaved with nothing else: one after the other), with a line on
+/// standard error after each run; the row of the run with the median s/step is kept.
 fn run_configurations(
     exe: &Path,
     case: &Path,
     (ns, pres, threads): (&[usize], &[String], &[usize]),
-    steps: usize,
+    [steps, repeat]: [usize; 2],
     out: &Path,
 ) -> anyhow::Result<Vec<BenchRow>> {
     let mut rows = Vec::new();
@@ -55,28 +68,34 @@ fn run_configurations(
                     preconditioner: p.clone(),
                     threads: t,
                 };
-                let row = measure(exe, case, &config, steps, out)?;
-                warn_line(format_args!(
-                    "N = {n} {p} threads {}: {:.3} s/step",
-                    row.threads, row.s_per_step
-                ));
-                rows.push(row);
+                let mut runs = Vec::with_capacity(repeat);
+                for _ in 0..repeat {
+                    let row = measure(exe, case, &config, steps, out)?;
+                    warn_line(format_args!(
+                        "N = {n} {p} threads {}: {} s/step",
+                        row.threads,
+                        significant(row.s_per_step)
+                    ));
+                    runs.push(row);
+                }
+                runs.sort_by(|a, b| a.s_per_step.total_cmp(&b.s_per_step));
+                rows.push(runs.swap_remove(repeat / 2));
             }
         }
     }
     Ok(rows)
 }
 
-/// `--preconditioners`: a comma list of ic0, mic0, amg.
+/// `--preconditioners`: a comma list of auto, ic0, mic0, amg.
 fn parse_preconditioners(text: &str) -> anyhow::Result<Vec<String>> {
     let pres: Vec<String> = parse_list("--preconditioners", text)?;
     if let Some(p) = pres
         .iter()
-        .find(|p| !["ic0", "mic0", "amg"].contains(&p.as_str()))
+        .find(|p| !["auto", "ic0", "mic0", "amg"].contains(&p.as_str()))
     {
         return Err(isph::Error::Argument {
             flag: format!("--preconditioners {text}"),
-            message: format!("`{p}` is not one of ic0, mic0, amg"),
+            message: format!("`{p}` is not one of auto, ic0, mic0, amg"),
         }
         .into());
     }

@@ -146,7 +146,17 @@ pub fn exponent(a: &BenchRow, b: &BenchRow) -> f64 {
     (b.s_per_step / a.s_per_step).ln() / (b.particles as f64 / a.particles as f64).ln()
 }
 
-/// A Markdown table of the rows.
+/// `x` to three significant digits (`0.0143`, `2.48`, `35.3`, `209`): the seconds of a
+/// small case's phases are milliseconds.
+pub fn significant(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return format!("{x}");
+    }
+    let digits = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.digits$}")
+}
+
+/// A Markdown table of the rows (times to three significant digits).
 pub fn table(rows: &[BenchRow]) -> String {
     let mut s = String::from(
         "| particles | preconditioner | threads | s/step | particle-steps/s | neighbours | assembly | setup | viscous | pressure | position | its visc/pres | outer | peak MB | B/particle |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
@@ -154,9 +164,10 @@ pub fn table(rows: &[BenchRow]) -> String {
     for r in rows {
         let p = r.phases;
         s.push_str(&format!(
-            "| {} | {} | {} | {:.3} | {:.0} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1}/{:.1} | {:.2} | {} | {} |\n",
-            r.particles, r.preconditioner, r.threads, r.s_per_step, r.particle_steps_per_s,
-            p[0], p[1], p[2], p[3], p[4], p[5], r.iterations[0], r.iterations[1], r.outer,
+            "| {} | {} | {} | {} | {:.0} | {} | {} | {} | {} | {} | {} | {:.1}/{:.1} | {:.2} | {} | {} |\n",
+            r.particles, r.preconditioner, r.threads, significant(r.s_per_step), r.particle_steps_per_s,
+            significant(p[0]), significant(p[1]), significant(p[2]), significant(p[3]),
+            significant(p[4]), significant(p[5]), r.iterations[0], r.iterations[1], r.outer,
             number(r.peak_memory_mb, |m| format!("{m:.0}")),
             number(r.peak_memory_mb.map(|m| m * 1048576.0 / r.particles.max(1) as f64), |b| format!("{b:.0}"))
         ));
@@ -167,6 +178,19 @@ pub fn table(rows: &[BenchRow]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Times keep three significant digits, so that a small case's phases (milliseconds per
+    /// step) are not rounded to 0.000.
+    #[test]
+    fn times_have_three_significant_digits() {
+        let cases = [(0.0143, "0.0143"), (0.002714, "0.00271"), (2.48, "2.48")];
+        for (x, text) in cases
+            .into_iter()
+            .chain([(35.3, "35.3"), (209.4, "209"), (0.0, "0")])
+        {
+            assert_eq!(significant(x), text);
+        }
+    }
 
     /// A summary without peak memory (no /proc) gave `NaN` in bench.md; it is `n/a`, `null` in
     /// bench.json.

@@ -326,7 +326,7 @@ fn bench_and_matrices_flags_are_checked() {
     let dir = scratch("bench-flags");
     let out = dir.display().to_string();
     let poiseuille = case_path("cases/poiseuille.toml").display().to_string();
-    let bad: [(Vec<&str>, &[&str]); 5] = [
+    let bad: [(Vec<&str>, &[&str]); 6] = [
         (
             vec!["bench", "--out", &out, "--preconditioners", "jacobi"],
             &["--preconditioners", "jacobi"],
@@ -341,6 +341,7 @@ fn bench_and_matrices_flags_are_checked() {
             &["--n", "increasing"],
         ),
         (vec!["bench", "--out", &out, "--steps", "0"], &["--steps"]),
+        (vec!["bench", "--out", &out, "--repeat", "0"], &["--repeat"]),
         (
             vec!["matrices", &poiseuille, "--out", &out, "--tolerance", "2"],
             &["--tolerance"],
