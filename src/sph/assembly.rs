@@ -20,6 +20,12 @@ pub struct System {
     pub rhs_shift: Vec<f64>,
 }
 
+thread_local! {
+    /// Per thread: the slot of each column in the row being patterned (entries of other rows
+    /// are stale, never read: only the row's own columns are written, then looked up).
+    static SLOTS: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// The pattern of a chunk of rows: row lengths, columns, pair slots, diagonal slots.
 type ChunkPattern = (Vec<usize>, Vec<u32>, Vec<u32>, Vec<u32>);
 
@@ -47,20 +53,28 @@ impl Pattern {
             .par_iter()
             .map(|&s| {
                 let mut out = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-                let mut cols: Vec<u32> = Vec::with_capacity(64);
-                for i in s..(s + CHUNK).min(n) {
-                    let pairs = list.row(i);
-                    cols.clear();
-                    cols.extend(pairs.iter().map(|p| col(p.j as usize)));
-                    cols.push(i as u32);
-                    cols.sort_unstable();
-                    cols.dedup();
-                    let find = |c: u32| cols.binary_search(&c).expect("column in row") as u32;
-                    out.2.extend(pairs.iter().map(|p| find(col(p.j as usize))));
-                    out.3.push(find(i as u32));
-                    out.0.push(cols.len());
-                    out.1.extend_from_slice(&cols);
-                }
+                let (mut cols, mut pair_cols) = (Vec::with_capacity(64), Vec::with_capacity(64));
+                SLOTS.with_borrow_mut(|slot_of| {
+                    slot_of.resize(slot_of.len().max(n), 0);
+                    for i in s..(s + CHUNK).min(n) {
+                        let pairs = list.row(i);
+                        pair_cols.clear();
+                        pair_cols.extend(pairs.iter().map(|p| col(p.j as usize)));
+                        cols.clear();
+                        cols.extend_from_slice(&pair_cols);
+                        cols.push(i as u32);
+                        cols.sort_unstable();
+                        cols.dedup();
+                        // each column's slot in the sorted row, looked up by column
+                        for (k, &c) in cols.iter().enumerate() {
+                            slot_of[c as usize] = k as u32;
+                        }
+                        out.2.extend(pair_cols.iter().map(|&c| slot_of[c as usize]));
+                        out.3.push(slot_of[i]);
+                        out.0.push(cols.len());
+                        out.1.extend_from_slice(&cols);
+                    }
+                });
                 out
             })
             .collect();

@@ -313,31 +313,48 @@ impl Neighbourhood {
     /// fixed this way it is smooth in `z`. Fluid neighbours are searched at `z`.
     pub fn interpolate(&self, i: usize, z: [f64; 2], fields: &[Extended], out: &mut [f64]) {
         let volume = |_| self.volume;
-        let n = self.n();
         if self.tangents.is_none() {
             operators::interpolate(&self.cells, &self.kernel, volume, z, fields, out);
             return;
         }
-        out.iter_mut().for_each(|o| *o = 0.0);
-        let support = self.kernel.support();
-        let mut add = |w: f64, j: usize| {
-            for (o, f) in out.iter_mut().zip(fields) {
-                *o += w * f.at(j);
+        match fields {
+            // the velocity of §6: both components in one pass
+            [a, b] => out.copy_from_slice(&self.tangent_interpolant(i, z, [a, b])),
+            _ => {
+                for (o, f) in out.iter_mut().zip(fields) {
+                    *o = self.tangent_interpolant(i, z, [f])[0];
+                }
             }
-        };
+        }
+    }
+
+    /// [`Neighbourhood::interpolate`] with marker tangents, of `K` fields (each sum the same,
+    /// term for term, whatever `K`).
+    fn tangent_interpolant<const K: usize>(
+        &self,
+        i: usize,
+        z: [f64; 2],
+        fields: [&Extended; K],
+    ) -> [f64; K] {
+        let (n, support) = (self.n(), self.kernel.support());
+        let mut out = [0.0; K];
         self.cells.for_each_below_within(z, support, n, |j, d| {
-            add(
-                self.volume * self.kernel.w((d[0] * d[0] + d[1] * d[1]).sqrt()),
-                j,
-            );
+            let w = self.volume * self.kernel.w((d[0] * d[0] + d[1] * d[1]).sqrt());
+            for (o, f) in out.iter_mut().zip(fields) {
+                *o += w * f.real[j];
+            }
         });
         for p in self.list.row(i).iter().filter(|p| p.j as usize >= n) {
             let d = self.domain.min_image(z, self.cells.points()[p.j as usize]);
             let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
             if r < support {
-                add(p.v * self.kernel.w(r), p.j as usize);
+                let w = p.v * self.kernel.w(r);
+                for (o, f) in out.iter_mut().zip(fields) {
+                    *o += w * f.at(p.j as usize);
+                }
             }
         }
+        out
     }
 
     /// Image values of velocity component `comp` for the field set `set`; `dt_grad_phi(b,
