@@ -148,10 +148,16 @@ pub fn steady_volume_loads(
     let h = kernel.h();
     let diagonal = Vec2::new(domain.length(0), domain.length(1)).norm();
     let outline = outline_tree(markers, domain);
-    let psi: Vec<Vec<f64>> = (0..loads.len())
+    let walls = loads.len();
+    let distances: Vec<Vec<f64>> = fluid
+        .pos
+        .par_iter()
+        .map(|p| wall_distances(&outline, walls, *p, domain))
+        .collect();
+    let psi: Vec<Vec<f64>> = (0..walls)
         .map(|w| {
-            let weight = |p: &[f64; 2]| test_weight(&outline, w, *p, domain, diagonal);
-            fluid.pos.par_iter().map(weight).collect()
+            let weight = |d: &Vec<f64>| test_weight(d, w, diagonal);
+            distances.iter().map(weight).collect()
         })
         .collect();
     // velocity gradients and test weight gradients of every particle: one fit of all fields
@@ -233,23 +239,26 @@ fn periodic_copies(p: [f64; 2], domain: &Domain) -> Vec<Vec2> {
         .collect()
 }
 
-/// `psi` of wall `w` at `p`: 1 on it, 0 on the other walls; distances to the wall outlines.
-fn test_weight(
-    outline: &SegmentTree,
-    w: usize,
-    p: [f64; 2],
-    domain: &Domain,
-    diagonal: f64,
-) -> f64 {
+/// The distance from `p` (and its periodic copies) to the outline of each of the `walls`
+/// (`f64::MAX` for a wall without markers).
+fn wall_distances(outline: &SegmentTree, walls: usize, p: [f64; 2], domain: &Domain) -> Vec<f64> {
     let copies = periodic_copies(p, domain);
-    let nearest = |accept: &dyn Fn(usize) -> bool| {
-        copies
-            .iter()
-            .map(|&q| outline.nearest(q, accept))
-            .fold(f64::MAX, f64::min)
-    };
-    let own = nearest(&|t| t == w);
-    let other = nearest(&|t| t != w);
+    (0..walls)
+        .map(|w| {
+            let near = |q: &Vec2| outline.nearest(*q, |t| t == w);
+            copies.iter().map(near).fold(f64::MAX, f64::min)
+        })
+        .collect()
+}
+
+/// `psi` of wall `w` at a point at `distances` from the walls' outlines: 1 on wall `w`, 0 on
+/// the other walls (the nearest other wall's distance is the least of theirs: the same as
+/// one search over every other wall's segments).
+fn test_weight(distances: &[f64], w: usize, diagonal: f64) -> f64 {
+    let own = distances[w];
+    let other = (distances.iter().enumerate())
+        .filter(|(t, _)| *t != w)
+        .fold(f64::MAX, |m, (_, d)| m.min(*d));
     if other == f64::MAX {
         (1.0 - own / diagonal).max(0.0)
     } else {
