@@ -13,6 +13,7 @@ use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
 use crate::geometry::region::Region;
 use crate::geometry::vec2::Vec2;
+use std::collections::HashMap;
 
 /// At most this many successive reflections make an image.
 const MAX_CHAIN: usize = 2;
@@ -45,6 +46,9 @@ pub struct Images {
     /// The fluid particle each image mirrors.
     pub parent: Vec<usize>,
     chain: Vec<[Option<Reflection>; MAX_CHAIN]>,
+    /// Multiple boundary tangents: the markers whose tangent line made each image (one, or
+    /// several markers of one straight face, whose reflections of the parent coincide).
+    makers: Vec<Vec<u32>>,
 }
 
 /// The affine map from parent value to image value, for one scalar field.
@@ -90,14 +94,19 @@ impl Images {
     /// fluid side within `support` of the marker, the reflection `j_k` of `j` across the line,
     /// kept only if it falls outside the fluid `region` (§7 step 4, the filter that does not
     /// depend on the particle of interest). Positions are wrapped into the periodic box.
+    /// Markers on one tangent line (`line_of[k] = Some(first marker of the line)`: a straight
+    /// face) reflect `j` to one point: they make one image, listed with all its makers, instead
+    /// of one image per marker (`None`: a marker alone on its line, a curved wall).
     pub fn build_tangents(
         pos: &[[f64; 2]],
         lines: &[Boundary],
+        line_of: &[Option<u32>],
         support: f64,
-        domain: &Domain,
-        region: &Region,
+        (domain, region): (&Domain, &Region),
     ) -> Self {
         let mut images = Images::default();
+        // the image of (parent, line) made so far
+        let mut made: HashMap<(u32, u32), u32> = HashMap::new();
         let cells = CellList::new(pos.to_vec(), domain, support);
         for (k, line) in lines.iter().enumerate() {
             cells.for_each_within(line.point.to_array(), support, |j, d| {
@@ -106,9 +115,18 @@ impl Images {
                 if line.inside_distance(p) <= 0.0 {
                     return;
                 }
+                let key = line_of[k].map(|first| (j as u32, first));
+                if let Some(&m) = key.and_then(|key| made.get(&key)) {
+                    images.makers[m as usize].push(k as u32);
+                    return;
+                }
                 let q = domain.wrap(line.reflect(p));
                 if !region.contains(Vec2::from(q)) {
+                    if let Some(key) = key {
+                        made.insert(key, images.len() as u32);
+                    }
                     images.push(j, q, [Some(Reflection::of(k, line, p)), None]);
+                    images.makers.push(vec![k as u32]);
                 }
             });
         }
@@ -129,6 +147,7 @@ impl Images {
             let d = domain.min_image(pos[j as usize], line.point.to_array());
             let p = [line.point.x + d[0], line.point.y + d[1]];
             let q = domain.wrap(line.reflect(p));
+            images.makers.push(vec![k]);
             let k = k as usize;
             images.push(j as usize, q, [Some(Reflection::of(k, line, p)), None]);
         }
@@ -138,6 +157,11 @@ impl Images {
     /// The line (marker) the image was last reflected across.
     pub fn line(&self, m: usize) -> usize {
         self.chain[m][0].map_or(usize::MAX, |r| r.boundary)
+    }
+
+    /// The markers that made tangent image `m` (empty for mirror images).
+    pub fn makers(&self, m: usize) -> &[u32] {
+        self.makers.get(m).map_or(&[], Vec::as_slice)
     }
 
     /// What identifies each image: its parent and the lines it is reflected across (`usize::MAX`

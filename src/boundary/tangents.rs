@@ -3,12 +3,14 @@
 //! outline for the path test, the fluid region).
 
 use crate::boundary::conditions::{Boundary, BoundaryKind};
+use crate::boundary::images::Images;
 use crate::boundary::markers::{Marker, MarkerSet};
 use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
 use crate::geometry::region::Region;
 use crate::geometry::vec2::Vec2;
 use crate::geometry::walls::WallCondition;
+use std::collections::HashMap;
 use std::sync::Arc;
 
 /// How the images of one parent seen by one particle share the parent's mass (§7 step 5).
@@ -64,6 +66,10 @@ pub struct TangentWalls {
     pub weighting: Weighting,
     /// Largest marker spacing.
     pub spacing: f64,
+    /// For each marker on a tangent line shared with other markers (a straight face: same
+    /// face, wall, condition and normal, on one line), the line's first marker; `None` for a
+    /// marker alone on its line. A shared line makes one image per parent (`Images::build_tangents`).
+    pub line_of: Vec<Option<u32>>,
 }
 
 impl TangentWalls {
@@ -96,7 +102,71 @@ impl TangentWalls {
             region,
             weighting,
             spacing: markers.spacing,
+            line_of: shared_lines(&markers.markers),
         }
+    }
+}
+
+/// The first marker of each marker's tangent line when other markers share it (see
+/// [`TangentWalls::line_of`]): same face, wall, condition, split flag and normal (bit for bit),
+/// points on one line to `1e-12` of their size.
+fn shared_lines(markers: &[Marker]) -> Vec<Option<u32>> {
+    let mut firsts: HashMap<(usize, [u64; 2]), Vec<u32>> = HashMap::new();
+    let first: Vec<u32> = (markers.iter().enumerate())
+        .map(|(k, m)| {
+            let key = (m.face, [m.normal.x.to_bits(), m.normal.y.to_bits()]);
+            let lines = firsts.entry(key).or_default();
+            let on = |f: &&u32| {
+                let q = &markers[**f as usize];
+                let off = (m.pos - q.pos).dot(m.normal).abs();
+                let same = q.wall == m.wall && q.condition == m.condition && q.split == m.split;
+                same && off <= 1e-12 * (1.0 + m.pos.norm().max(q.pos.norm()))
+            };
+            match lines.iter().find(on) {
+                Some(&f) => f,
+                None => {
+                    lines.push(k as u32);
+                    k as u32
+                }
+            }
+        })
+        .collect();
+    let mut count = vec![0u32; markers.len()];
+    first.iter().for_each(|&f| count[f as usize] += 1);
+    first
+        .iter()
+        .map(|&f| (count[f as usize] > 1).then_some(f))
+        .collect()
+}
+
+impl TangentWalls {
+    /// The markers within `support + spacing` of `z` (those whose chords the path test of §7
+    /// may need), with their offsets `x_k - z`.
+    pub fn markers_near(&self, z: [f64; 2], support: f64) -> Vec<(u32, Vec2)> {
+        let mut near = Vec::new();
+        self.cells
+            .for_each_within(z, support + self.spacing, |k, d| {
+                near.push((k as u32, -Vec2::from(d)));
+            });
+        near
+    }
+
+    /// Of the markers `near` a point ([`TangentWalls::markers_near`]), those within `support`
+    /// of it (§7 step 4: an image is kept only if its marker is).
+    pub fn within(near: &[(u32, Vec2)], support: f64) -> Vec<u32> {
+        (near.iter())
+            .filter(|(_, d)| d.norm() < support)
+            .map(|(k, _)| *k)
+            .collect()
+    }
+
+    /// The weight of tangent image `m` of `images` seen from a point whose markers within the
+    /// support are `close`: the summed weights (1, or 1/2 for split markers) of the markers
+    /// that made it and are close, 0 when none is (the image is not kept).
+    pub fn image_weight(&self, images: &Images, m: usize, close: &[u32]) -> f64 {
+        (images.makers(m).iter())
+            .filter(|k| close.contains(k))
+            .fold(0.0, |sum, &k| sum + self.weight[k as usize])
     }
 }
 

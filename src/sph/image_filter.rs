@@ -25,6 +25,7 @@ use crate::boundary::tangents::{segments_cross, TangentWalls, Weighting};
 use crate::geometry::domain::Domain;
 use crate::geometry::vec2::{distance_to_segment, Vec2};
 use crate::sph::kernel::CubicSpline;
+use crate::sph::neighbourhood::RowChoices;
 use crate::sph::neighbours::Pair;
 
 /// A path dipping behind the wall outline by less than this many marker spacings is taken to
@@ -60,6 +61,9 @@ fn hidden(xj: Vec2, chords: &[[Vec2; 2]], depth: f64) -> bool {
     })
 }
 
+/// An image a row keeps, `(parent, line)`, with its weight ([`TangentWalls::image_weight`]).
+pub type ChosenImage = ((u32, u32), f64);
+
 /// The filter of one configuration.
 pub struct TangentFilter<'a> {
     /// Marker data.
@@ -79,21 +83,16 @@ pub struct TangentFilter<'a> {
 impl TangentFilter<'_> {
     /// Filters and weights the candidates `pairs` of the point `z` (`own`: its particle index,
     /// if it is a particle). `pairs` is a neighbour row: sorted by neighbour, so its fluid
-    /// neighbours come first. Returns the fluid neighbours it rejected (path test), sorted,
-    /// once each, without `own`.
-    pub fn apply(&self, z: [f64; 2], own: Option<usize>, pairs: &mut Vec<Pair>) -> Vec<u32> {
+    /// neighbours come first. Returns its choices: the images kept with their weights, and the
+    /// fluid neighbours rejected (path test) without `own`, each sorted, once each.
+    pub fn apply(&self, z: [f64; 2], own: Option<usize>, pairs: &mut Vec<Pair>) -> RowChoices {
         let support = self.kernel.support();
         let walls = self.walls;
         // markers near z, relative to z
-        let mut near: Vec<(u32, Vec2)> = Vec::new();
-        walls
-            .cells
-            .for_each_within(z, support + walls.spacing, |k, d| {
-                near.push((k as u32, -Vec2::from(d)));
-            });
+        let near = walls.markers_near(z, support);
         if near.is_empty() {
             pairs.retain(|p| (p.j as usize) < self.n);
-            return Vec::new();
+            return RowChoices::default();
         }
         let chords = self.chords_near(z, &near);
         let n = self.n;
@@ -111,12 +110,8 @@ impl TangentFilter<'_> {
             own == Some(j as usize)
                 || (!is_blocked(j) && fluid.binary_search_by_key(&j, |p| p.j).is_ok())
         };
-        // the markers within the support of z
-        let close: Vec<u32> = near
-            .iter()
-            .filter(|(_, d)| d.norm() < support)
-            .map(|(m, _)| *m)
-            .collect();
+        // the markers within the support of z: an image is kept if one that made it is
+        let close = TangentWalls::within(&near, support);
         let keep: Vec<bool> = pairs
             .iter()
             .map(|p| {
@@ -124,17 +119,28 @@ impl TangentFilter<'_> {
                 if j < n {
                     return !is_blocked(p.j);
                 }
-                let k = self.images.line(j - n) as u32;
-                close.contains(&k) && seen(self.images.parent[j - n] as u32)
+                let made = self.images.makers(j - n).iter().any(|k| close.contains(k));
+                made && seen(self.images.parent[j - n] as u32)
             })
             .collect();
         let mut it = keep.iter();
         pairs.retain(|_| *it.next().expect("one flag per pair"));
-        self.share_volumes(pairs);
+        let weight = |m: usize| walls.image_weight(self.images, m, &close);
+        self.share_volumes(pairs, weight);
+        let images = pairs.iter().filter(|p| p.j as usize >= n);
+        let mut chosen: Vec<ChosenImage> = images
+            .map(|p| {
+                let m = p.j as usize - n;
+                let key = (self.images.parent[m] as u32, self.images.line(m) as u32);
+                (key, weight(m))
+            })
+            .collect();
+        chosen.sort_unstable_by_key(|c| c.0);
+        chosen.dedup_by_key(|c| c.0);
         let mut blocked = blocked;
         blocked.dedup();
         blocked.retain(|&j| Some(j as usize) != own);
-        blocked
+        (chosen, blocked)
     }
 
     /// The chords touching the markers near `z`, relative to `z`.
@@ -157,28 +163,32 @@ impl TangentFilter<'_> {
     }
 
     /// Keeps the fluid neighbours not in `blocked` and the images `(parent, line)` listed in
-    /// `chosen` (both sorted), then shares the volumes: the filters of a configuration applied
-    /// to a nearby one, so that fields vary smoothly with the positions (outer iterations).
-    pub fn apply_chosen(&self, chosen: &[(u32, u32)], blocked: &[u32], pairs: &mut Vec<Pair>) {
+    /// `chosen` (both sorted, each image with its weight), then shares the volumes: the filters
+    /// of a configuration applied to a nearby one, so that fields vary smoothly with the
+    /// positions (outer iterations).
+    pub fn apply_chosen(&self, chosen: &[ChosenImage], blocked: &[u32], pairs: &mut Vec<Pair>) {
         let n = self.n;
+        let find = |m: usize| {
+            let key = (self.images.parent[m] as u32, self.images.line(m) as u32);
+            chosen.binary_search_by_key(&key, |c| c.0).ok()
+        };
         pairs.retain(|p| {
             let j = p.j as usize;
             if j < n {
                 return blocked.binary_search(&p.j).is_err();
             }
-            let m = j - n;
-            let key = (self.images.parent[m] as u32, self.images.line(m) as u32);
-            chosen.binary_search(&key).is_ok()
+            find(j - n).is_some()
         });
-        self.share_volumes(pairs);
+        self.share_volumes(pairs, |m| find(m).map_or(0.0, |c| chosen[c].1));
     }
 
-    /// Volumes of the kept images: each parent's volume shared among its images.
-    fn share_volumes(&self, pairs: &mut [Pair]) {
+    /// Volumes of the kept images: each parent's volume shared among its images, image `m`
+    /// weighted by `weight_of(m)` (its markers' weights, [`TangentWalls::image_weight`]).
+    fn share_volumes(&self, pairs: &mut [Pair], weight_of: impl Fn(usize) -> f64) {
         let n = self.n;
         let weight = |p: &Pair| {
             let m = p.j as usize - n;
-            let w = self.walls.weight[self.images.line(m)];
+            let w = weight_of(m);
             match self.walls.weighting {
                 Weighting::Kernel => {
                     w * self
@@ -223,7 +233,7 @@ mod tests {
     use crate::geometry::vec2::Vec2;
     use crate::geometry::walls::{Wall, WallCondition, WallMotion, WallShape};
     use crate::sph::kernel::CubicSpline;
-    use crate::sph::neighbourhood::Neighbourhood;
+    use crate::sph::neighbourhood::{Neighbourhood, Operators};
     use std::sync::Arc;
 
     fn rect(lo: [f64; 2], hi: [f64; 2]) -> Vec<Vec2> {
@@ -283,6 +293,108 @@ mod tests {
         let method = ImageMethod::Tangents(Arc::new(filter));
         let conf = Neighbourhood::new(pos, &domain, &lines, &method, &kernel, dx * dx);
         (conf, lines)
+    }
+
+    /// Markers on one straight face reflect a parent to one point: they make one image
+    /// carrying the weights of all of them. The operators are those of one image per marker
+    /// (the method as written, `line_of` all `None`) to rounding, on the configuration that
+    /// chooses its images and on a moved one that reuses the choices (outer iterations).
+    #[test]
+    fn one_image_per_straight_line_is_one_image_per_marker() {
+        let (dx, k) = (0.1, 1.5);
+        let domain = Domain {
+            lo: [0.0; 2],
+            hi: [1.0; 2],
+            periodic: [false; 2],
+        };
+        let region = Region {
+            parts: vec![(
+                Shape::Rectangle {
+                    lo: Vec2::new(0.0, 0.0),
+                    hi: Vec2::new(1.0, 1.0),
+                },
+                Operation::Add,
+            )],
+        };
+        let walls = [Wall {
+            name: "box".into(),
+            shape: WallShape::Polyline {
+                points: rect([0.0, 0.0], [1.0, 1.0]),
+                closed: true,
+            },
+            condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
+        }];
+        let kernel = CubicSpline::new(k * dx);
+        let markers = place(&walls, &region, &domain, dx).unwrap();
+        let lines = marker_lines(&markers, &["box".to_string()]);
+        let merged = TangentWalls::new(
+            &markers,
+            &domain,
+            region,
+            kernel.support(),
+            Weighting::Kernel,
+        );
+        assert!(merged.line_of.iter().any(Option::is_some));
+        let mut single = merged.clone();
+        single.line_of = vec![None; markers.markers.len()];
+        let pos: Vec<[f64; 2]> = merged
+            .region
+            .fill(&domain, dx)
+            .iter()
+            .map(|p| p.to_array())
+            .collect();
+        let moved: Vec<[f64; 2]> = pos
+            .iter()
+            .map(|p| {
+                [
+                    p[0] + 0.01 * dx * (7.0 * p[1]).sin(),
+                    p[1] + 0.01 * dx * (5.0 * p[0]).cos(),
+                ]
+            })
+            .collect();
+        let f: Vec<f64> = pos
+            .iter()
+            .map(|p| p[0] * p[0] + 0.5 * p[1] + p[0] * p[1])
+            .collect();
+        let operators = |walls: TangentWalls| {
+            let method = ImageMethod::Tangents(Arc::new(walls));
+            let conf = Neighbourhood::new(pos.clone(), &domain, &lines, &method, &kernel, dx * dx);
+            let choices = conf.image_choices().unwrap();
+            let reuse = crate::sph::neighbourhood::Reuse {
+                choices: Some(&choices),
+                skin: None,
+            };
+            let next = Neighbourhood::build(
+                moved.clone(),
+                &domain,
+                &lines,
+                &method,
+                &kernel,
+                dx * dx,
+                reuse,
+            );
+            [&conf, &next].map(|c| {
+                let vals = c.phi_values(&lines);
+                (
+                    c.images.len(),
+                    c.laplacian(Operators::Standard, c.extend(&f, &vals)),
+                )
+            })
+        };
+        let (a, b) = (operators(merged), operators(single));
+        for ((na, la), (nb, lb)) in a.into_iter().zip(b) {
+            assert!(na < nb, "{na} merged images against {nb}");
+            let diff = la
+                .iter()
+                .zip(&lb)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            let scale = lb.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            assert!(
+                diff <= 1e-12 * scale,
+                "laplacians differ by {diff} (scale {scale})"
+            );
+        }
     }
 
     /// Next to a corner of a box a particle gets a whole image (volume `V`) beyond each wall
@@ -353,8 +465,10 @@ mod tests {
         // the rejected neighbours the filters recorded are those a search finds again
         let choices = conf.image_choices().expect("marker tangents");
         assert!(!choices.blocked[i].is_empty());
-        for (k, blocked) in choices.blocked.iter().enumerate() {
-            assert_eq!(blocked, &conf.rejected_by_search(k), "row {k}");
+        for k in 0..n {
+            let searched = conf.row_choices_searched(k);
+            assert_eq!(choices.blocked[k], searched.1, "row {k}");
+            assert_eq!(choices.chosen[k], searched.0, "row {k}");
         }
         // without the plate's chords it would be: the lattice spacing across is 0.15 < 2h
         assert!(0.15 < 2.0 * 2.5 * dx);

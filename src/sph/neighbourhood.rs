@@ -6,7 +6,7 @@ use crate::boundary::tangents::{ImageMethod, TangentWalls};
 use crate::geometry::domain::Domain;
 use crate::geometry::vec2::Vec2;
 use crate::sph::assembly::Pattern;
-use crate::sph::image_filter::TangentFilter;
+use crate::sph::image_filter::{ChosenImage, TangentFilter};
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::{CellList, NeighbourList, Pair};
 use crate::sph::skin::SkinList;
@@ -42,13 +42,14 @@ pub struct Corrections {
 /// neighbours rejected by the path test; `all` is every chosen image once.
 #[derive(Debug, Clone, Default)]
 pub struct ImageChoices {
-    chosen: Vec<Vec<(u32, u32)>>,
+    pub(crate) chosen: Vec<Vec<ChosenImage>>,
     pub(crate) blocked: Vec<Vec<u32>>,
     all: Vec<(u32, u32)>,
 }
 
-/// One row's choices: images `(parent, marker)` kept, fluid neighbours rejected.
-type RowChoices = (Vec<(u32, u32)>, Vec<u32>);
+/// One row's choices: images `(parent, marker)` kept (with their weights, sorted), fluid
+/// neighbours rejected (sorted).
+pub type RowChoices = (Vec<ChosenImage>, Vec<u32>);
 
 /// Everything the operators need about where the particles are.
 #[derive(Debug, Clone)]
@@ -65,9 +66,10 @@ pub struct Neighbourhood {
     kernel: CubicSpline,
     domain: Domain,
     tangents: Option<Arc<TangentWalls>>,
-    /// The fluid neighbours the filters of §7 rejected, for the rows that rejected any (sorted
-    /// by row), when this configuration chose its own images (`image_choices` reads them).
-    blocked: Option<Vec<(u32, Vec<u32>)>>,
+    /// The choices the filters of §7 made, for the rows that kept an image or rejected a
+    /// neighbour (sorted by row), when this configuration chose its own images
+    /// (`image_choices` reads them).
+    recorded: Option<Vec<(u32, RowChoices)>>,
     pattern: OnceLock<Pattern>,
     corrections: OnceLock<Corrections>,
 }
@@ -122,7 +124,8 @@ impl Neighbourhood {
         let (images, tangents) = match (method, choices) {
             (ImageMethod::Mirror, _) => (Images::build(&pos, boundaries, support), None),
             (ImageMethod::Tangents(t), None) => {
-                let images = Images::build_tangents(&pos, boundaries, support, domain, &t.region);
+                let at = (domain, &t.region);
+                let images = Images::build_tangents(&pos, boundaries, &t.line_of, support, at);
                 (images, Some(t.clone()))
             }
             (ImageMethod::Tangents(t), Some(c)) => {
@@ -142,18 +145,18 @@ impl Neighbourhood {
             domain,
             volume,
         });
-        // the fluid neighbours each row's filter rejects, kept for `image_choices`
+        // each row's choices (images kept, fluid neighbours rejected), kept for `image_choices`
         let recording = filter.is_some() && choices.is_none();
-        let rejected: Vec<OnceLock<Vec<u32>>> = match recording {
+        let rows: Vec<OnceLock<RowChoices>> = match recording {
             true => (0..pos.len()).map(|_| OnceLock::new()).collect(),
             false => Vec::new(),
         };
         let edit = |i: usize, row: &mut Vec<Pair>| match (&filter, choices) {
             (None, _) => {}
             (Some(f), None) => {
-                let blocked = f.apply(pos[i], Some(i), row);
-                if !blocked.is_empty() {
-                    rejected[i].set(blocked).expect("one edit per row");
+                let made = f.apply(pos[i], Some(i), row);
+                if !made.0.is_empty() || !made.1.is_empty() {
+                    rows[i].set(made).expect("one edit per row");
                 }
             }
             (Some(f), Some(c)) => f.apply_chosen(&c.chosen[i], &c.blocked[i], row),
@@ -165,9 +168,9 @@ impl Neighbourhood {
             }
             None => NeighbourList::build_edited(&cells, pos.len(), kernel, |_| volume, &edit),
         };
-        let blocked = recording.then(|| {
-            let rows = rejected.into_iter().enumerate();
-            rows.filter_map(|(i, b)| Some((i as u32, b.into_inner()?)))
+        let recorded = recording.then(|| {
+            let rows = rows.into_iter().enumerate();
+            rows.filter_map(|(i, r)| Some((i as u32, r.into_inner()?)))
                 .collect()
         });
         Self {
@@ -179,7 +182,7 @@ impl Neighbourhood {
             kernel: *kernel,
             domain: *domain,
             tangents,
-            blocked,
+            recorded,
             pattern: OnceLock::new(),
             corrections: OnceLock::new(),
         }
@@ -188,31 +191,20 @@ impl Neighbourhood {
     /// The images each row keeps and the fluid neighbours it rejects (marker tangents only).
     pub fn image_choices(&self) -> Option<ImageChoices> {
         self.tangents.as_ref()?;
-        let n = self.n();
-        let rows: Vec<RowChoices> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let row = self.list.row(i);
-                let mut chosen: Vec<(u32, u32)> = row
-                    .iter()
-                    .filter(|p| p.j as usize >= n)
-                    .map(|p| {
-                        let m = p.j as usize - n;
-                        (self.images.parent[m] as u32, self.images.line(m) as u32)
-                    })
-                    .collect();
-                chosen.sort_unstable();
-                chosen.dedup();
-                let blocked = match &self.blocked {
-                    Some(rows) => rows
-                        .binary_search_by_key(&(i as u32), |r| r.0)
-                        .map_or_else(|_| Vec::new(), |k| rows[k].1.clone()),
-                    None => self.rejected_by_search(i),
-                };
-                (chosen, blocked)
-            })
-            .collect();
-        let mut all: Vec<(u32, u32)> = rows.iter().flat_map(|r| r.0.iter().copied()).collect();
+        let rows: Vec<RowChoices> = match &self.recorded {
+            Some(recorded) => {
+                let mut rows = vec![RowChoices::default(); self.n()];
+                for (i, r) in recorded {
+                    rows[*i as usize] = r.clone();
+                }
+                rows
+            }
+            None => (0..self.n())
+                .into_par_iter()
+                .map(|i| self.row_choices_searched(i))
+                .collect(),
+        };
+        let mut all: Vec<(u32, u32)> = rows.iter().flat_map(|r| r.0.iter().map(|c| c.0)).collect();
         all.sort_unstable();
         all.dedup();
         let (chosen, blocked) = rows.into_iter().unzip();
@@ -221,6 +213,26 @@ impl Neighbourhood {
             blocked,
             all,
         })
+    }
+
+    /// The choices of row `i` read from the row and searched again (a configuration that did
+    /// not record them): its images with their weights, and [`Self::rejected_by_search`].
+    pub(crate) fn row_choices_searched(&self, i: usize) -> RowChoices {
+        let walls = self.tangents.as_ref().expect("marker tangents");
+        let (n, support) = (self.n(), self.kernel.support());
+        // the weights the filter gave the images (their makers within the support)
+        let close = TangentWalls::within(&walls.markers_near(self.pos[i], support), support);
+        let row = self.list.row(i).iter().filter(|p| p.j as usize >= n);
+        let mut chosen: Vec<ChosenImage> = row
+            .map(|p| {
+                let m = p.j as usize - n;
+                let key = (self.images.parent[m] as u32, self.images.line(m) as u32);
+                (key, walls.image_weight(&self.images, m, &close))
+            })
+            .collect();
+        chosen.sort_unstable_by_key(|c| c.0);
+        chosen.dedup_by_key(|c| c.0);
+        (chosen, self.rejected_by_search(i))
     }
 
     /// The fluid particles within the support of particle `i` that its row does not hold
