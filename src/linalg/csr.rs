@@ -137,16 +137,55 @@ impl Csr {
         }
     }
 
-    /// Largest `|A_ij - A_ji|`.
+    /// Largest `|A_ij - A_ji|` over the stored entries (`A_ji` read from the transpose, row
+    /// by row alongside: one pass, no search per entry).
     pub fn asymmetry(&self) -> f64 {
+        let t = self.transpose();
         (0..self.n())
             .flat_map(|i| {
-                let (c, v) = self.row(i);
-                c.iter()
-                    .zip(v)
-                    .map(move |(&j, &a)| (a - self.get(j as usize, i)).abs())
+                let ((c, v), (tc, tv)) = (self.row(i), t.row(i));
+                let mut q = 0;
+                c.iter().zip(v).map(move |(&j, &a)| {
+                    while q < tc.len() && tc[q] < j {
+                        q += 1;
+                    }
+                    let a_ji = if q < tc.len() && tc[q] == j {
+                        tv[q]
+                    } else {
+                        0.0
+                    };
+                    (a - a_ji).abs()
+                })
             })
             .fold(0.0, f64::max)
+    }
+
+    /// `A^T` (a counting sort by column: each row of the result comes out sorted).
+    pub fn transpose(&self) -> Csr {
+        let n = self.n();
+        let mut offsets = vec![0usize; n + 1];
+        for &j in &self.cols {
+            offsets[j as usize + 1] += 1;
+        }
+        for j in 0..n {
+            offsets[j + 1] += offsets[j];
+        }
+        let mut fill = offsets.clone();
+        let (mut cols, mut vals) = (vec![0u32; self.nnz()], vec![0.0; self.nnz()]);
+        for i in 0..n {
+            let (c, v) = self.row(i);
+            for (&j, &x) in c.iter().zip(v) {
+                let q = &mut fill[j as usize];
+                cols[*q] = i as u32;
+                vals[*q] = x;
+                *q += 1;
+            }
+        }
+        Csr {
+            offsets,
+            cols,
+            vals,
+        }
     }
 }
 
@@ -201,6 +240,40 @@ pub(crate) fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The asymmetry read from the transpose is the one of a search per entry, entries stored
+    /// on one side only included; the transpose is the matrix read by columns.
+    #[test]
+    fn asymmetry_from_the_transpose_is_that_of_a_search() {
+        let rows = (0..40u32)
+            .map(|i| {
+                let mut r = vec![(i, 4.0 + f64::from(i % 3))];
+                for k in [1u32, 3, 7] {
+                    let j = (i * 5 + k * 11) % 40;
+                    r.push((j, f64::from(i + k) * 0.1 - 2.0));
+                }
+                r
+            })
+            .collect();
+        let a = Csr::from_rows(rows);
+        let searched = (0..a.n())
+            .flat_map(|i| {
+                let (c, v) = a.row(i);
+                let a = &a;
+                c.iter()
+                    .zip(v)
+                    .map(move |(&j, &x)| (x - a.get(j as usize, i)).abs())
+            })
+            .fold(0.0, f64::max);
+        assert!(searched > 0.0);
+        assert_eq!(a.asymmetry(), searched);
+        let t = a.transpose();
+        for i in 0..a.n() {
+            for j in 0..a.n() {
+                assert_eq!(t.get(j, i), a.get(i, j));
+            }
+        }
+    }
 
     #[test]
     fn duplicates_are_summed_and_diagonal_inserted() {

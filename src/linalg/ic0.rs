@@ -54,7 +54,7 @@ impl Ic0 {
                 at[lower.cols[p] as usize] = usize::MAX;
             }
         }
-        let upper = transpose(&lower);
+        let upper = lower.transpose();
         Ok(Self { lower, upper })
     }
 
@@ -63,7 +63,7 @@ impl Ic0 {
     /// `omega = 0` is IC(0); `omega -> 1` is MIC(0), which keeps the row sums of `A` and needs
     /// far fewer iterations on Laplacian-like systems.
     pub fn modified(a: &Csr, omega: f64) -> Result<Self> {
-        let mut upper = transpose(&lower_triangle(a));
+        let mut upper = lower_triangle(a).transpose();
         let n = upper.n();
         for j in 0..n {
             let (start, end) = (upper.offsets[j], upper.offsets[j + 1]);
@@ -93,7 +93,7 @@ impl Ic0 {
                 }
             }
         }
-        let lower = transpose(&upper);
+        let lower = upper.transpose();
         Ok(Self { lower, upper })
     }
 
@@ -151,35 +151,6 @@ fn lower_triangle(a: &Csr) -> Csr {
         m.offsets.push(m.cols.len());
     }
     m
-}
-
-/// `m^T` for a matrix with sorted rows (a counting sort by column: each row of the result
-/// comes out sorted).
-fn transpose(m: &Csr) -> Csr {
-    let n = m.n();
-    let mut offsets = vec![0usize; n + 1];
-    for &j in &m.cols {
-        offsets[j as usize + 1] += 1;
-    }
-    for j in 0..n {
-        offsets[j + 1] += offsets[j];
-    }
-    let mut fill = offsets.clone();
-    let (mut cols, mut vals) = (vec![0u32; m.nnz()], vec![0.0; m.nnz()]);
-    for i in 0..n {
-        let (c, v) = m.row(i);
-        for (&j, &x) in c.iter().zip(v) {
-            let q = &mut fill[j as usize];
-            cols[*q] = i as u32;
-            vals[*q] = x;
-            *q += 1;
-        }
-    }
-    Csr {
-        offsets,
-        cols,
-        vals,
-    }
 }
 
 #[cfg(test)]
