@@ -2,6 +2,11 @@
 
 use rayon::prelude::*;
 
+/// Rows (or particles) per parallel task at least: below this a loop runs on one thread. A
+/// task of fewer rows costs more in synchronisation than it saves (the seed's Poiseuille case,
+/// 800 particles, spent more wall time on two threads than on one).
+pub const ROWS_PER_TASK: usize = 1024;
+
 /// A square sparse matrix in CSR form with sorted, unique column indices per row.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Csr {
@@ -77,7 +82,7 @@ impl Csr {
     pub fn mul_into(&self, x: &[f64], y: &mut [f64]) {
         y.par_iter_mut()
             .enumerate()
-            .with_min_len(256)
+            .with_min_len(ROWS_PER_TASK)
             .for_each(|(i, yi)| {
                 let (c, v) = self.row(i);
                 *yi = c.iter().zip(v).map(|(&j, &a)| a * x[j as usize]).sum();

@@ -7,7 +7,7 @@
 
 use crate::boundary::conditions::VelocityMap;
 use crate::boundary::images::{ImageValues, Images};
-use crate::linalg::csr::Csr;
+use crate::linalg::csr::{Csr, ROWS_PER_TASK};
 use crate::sph::neighbours::NeighbourList;
 use rayon::prelude::*;
 
@@ -125,6 +125,7 @@ impl Pattern {
         }
         let rhs_shift = rows
             .into_par_iter()
+            .with_min_len(ROWS_PER_TASK)
             .enumerate()
             .map(|(i, row)| {
                 let start = list.row_start(i);

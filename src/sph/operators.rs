@@ -1,6 +1,7 @@
 //! The SPH operators of METHOD.md §4, on the neighbour list with images folded in.
 
 use crate::boundary::images::Extended;
+use crate::linalg::csr::ROWS_PER_TASK;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::{CellList, NeighbourList};
 use rayon::prelude::*;
@@ -9,6 +10,7 @@ use rayon::prelude::*;
 pub fn gradient(list: &NeighbourList, phi: Extended) -> Vec<[f64; 2]> {
     (0..list.len())
         .into_par_iter()
+        .with_min_len(ROWS_PER_TASK)
         .map(|i| {
             let pi = phi.real[i];
             list.row(i).iter().fold([0.0; 2], |g, p| {
@@ -23,6 +25,7 @@ pub fn gradient(list: &NeighbourList, phi: Extended) -> Vec<[f64; 2]> {
 pub fn divergence(list: &NeighbourList, ux: Extended, uy: Extended) -> Vec<f64> {
     (0..list.len())
         .into_par_iter()
+        .with_min_len(ROWS_PER_TASK)
         .map(|i| {
             let (ui, vi) = (ux.real[i], uy.real[i]);
             list.row(i)
@@ -40,6 +43,7 @@ pub fn divergence(list: &NeighbourList, ux: Extended, uy: Extended) -> Vec<f64> 
 pub fn laplacian(list: &NeighbourList, f: Extended) -> Vec<f64> {
     (0..list.len())
         .into_par_iter()
+        .with_min_len(ROWS_PER_TASK)
         .map(|i| {
             let fi = f.real[i];
             list.row(i)

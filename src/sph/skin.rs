@@ -6,6 +6,7 @@
 
 use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
+use crate::linalg::csr::ROWS_PER_TASK;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::{NeighbourList, RowEdit};
 use rayon::prelude::*;
@@ -71,6 +72,7 @@ impl SkinList {
         let period = [0, 1].map(|a| domain.periodic[a].then(|| domain.length(a)));
         points
             .par_iter()
+            .with_min_len(ROWS_PER_TASK)
             .zip(&self.reference)
             .map(|(p, q)| {
                 let d = domain.min_image(*p, *q);
