@@ -143,7 +143,7 @@ impl TangentWalls {
     /// The markers within `support + spacing` of `z` (those whose chords the path test of §7
     /// may need), with their offsets `x_k - z`.
     pub fn markers_near(&self, z: [f64; 2], support: f64) -> Vec<(u32, Vec2)> {
-        let mut near = Vec::new();
+        let mut near = Vec::with_capacity(16);
         self.cells
             .for_each_within(z, support + self.spacing, |k, d| {
                 near.push((k as u32, -Vec2::from(d)));

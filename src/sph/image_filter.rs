@@ -100,9 +100,15 @@ impl TangentFilter<'_> {
         debug_assert!(pairs.windows(2).all(|w| w[0].j <= w[1].j), "a sorted row");
         // the fluid neighbours (a sorted prefix), and those the path test rejects (sorted)
         let fluid = &pairs[..pairs.partition_point(|p| (p.j as usize) < n)];
+        // a path shorter than the distance to the nearest chord crosses none: not hidden
+        let reach = (chords.iter())
+            .map(|c| distance_to_segment(Vec2::default(), c[0], c[1]))
+            .fold(f64::MAX, f64::min)
+            * (1.0 - 1e-9);
+        let short = |p: &Pair| p.xij[0] * p.xij[0] + p.xij[1] * p.xij[1] < reach * reach;
         let blocked: Vec<u32> = fluid
             .iter()
-            .filter(|p| hidden(-Vec2::from(p.xij), &chords, depth))
+            .filter(|p| !short(p) && hidden(-Vec2::from(p.xij), &chords, depth))
             .map(|p| p.j)
             .collect();
         let is_blocked = |j: u32| blocked.binary_search(&j).is_ok();
@@ -127,8 +133,9 @@ impl TangentFilter<'_> {
         pairs.retain(|_| *it.next().expect("one flag per pair"));
         let weight = |m: usize| walls.image_weight(self.images, m, &close);
         self.share_volumes(pairs, weight);
-        let images = pairs.iter().filter(|p| p.j as usize >= n);
+        let images = &pairs[pairs.partition_point(|p| (p.j as usize) < n)..];
         let mut chosen: Vec<ChosenImage> = images
+            .iter()
             .map(|p| {
                 let m = p.j as usize - n;
                 let key = (self.images.parent[m] as u32, self.images.line(m) as u32);
@@ -208,7 +215,7 @@ impl TangentFilter<'_> {
         let images = &mut pairs[first..];
         let weighted: Vec<((usize, u32), f64)> =
             images.iter().map(|p| (key(p), weight(p))).collect();
-        let mut sums: Vec<((usize, u32), f64)> = Vec::new();
+        let mut sums: Vec<((usize, u32), f64)> = Vec::with_capacity(weighted.len());
         for &(k, w) in &weighted {
             match sums.iter_mut().find(|(q, _)| *q == k) {
                 Some(s) => s.1 += w,
