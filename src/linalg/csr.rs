@@ -134,39 +134,63 @@ impl Csr {
 
     /// `max |A_ij - A_ji| / max |A_ij|` (0 for a zero matrix).
     pub fn relative_asymmetry(&self) -> f64 {
+        self.relative_asymmetry_on(&self.transposed_entries())
+    }
+
+    /// [`Csr::relative_asymmetry`] with the entries `(j, i)` of each `(i, j)` given
+    /// ([`Csr::transposed_entries`] of this matrix's structure: shared by the matrices of one
+    /// pattern).
+    pub fn relative_asymmetry_on(&self, transposed: &[u32]) -> f64 {
         let scale = self.vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if scale > 0.0 {
-            self.asymmetry() / scale
+            self.asymmetry_on(transposed) / scale
         } else {
             0.0
         }
     }
 
-    /// Largest `|A_ij - A_ji|` over the stored entries (`A_ji` read from the transpose, row
-    /// by row alongside: one pass, no search per entry).
+    /// Largest `|A_ij - A_ji|` over the stored entries.
     pub fn asymmetry(&self) -> f64 {
-        let t = self.transpose();
-        (0..self.n())
-            .flat_map(|i| {
-                let ((c, v), (tc, tv)) = (self.row(i), t.row(i));
-                let mut q = 0;
-                c.iter().zip(v).map(move |(&j, &a)| {
-                    while q < tc.len() && tc[q] < j {
-                        q += 1;
-                    }
-                    let a_ji = if q < tc.len() && tc[q] == j {
-                        tv[q]
-                    } else {
-                        0.0
-                    };
-                    (a - a_ji).abs()
-                })
-            })
+        self.asymmetry_on(&self.transposed_entries())
+    }
+
+    fn asymmetry_on(&self, transposed: &[u32]) -> f64 {
+        let a_ji = |k: u32| self.vals.get(k as usize).copied().unwrap_or(0.0);
+        (self.vals.iter().zip(transposed))
+            .map(|(&a, &k)| (a - a_ji(k)).abs())
             .fold(0.0, f64::max)
+    }
+
+    /// For each stored entry `(i, j)`, the index of the stored entry `(j, i)` (`u32::MAX`
+    /// when there is none): row `j` merged with column `j` (the transpose's row), one pass.
+    pub fn transposed_entries(&self) -> Vec<u32> {
+        let t = self.transpose_with_origin();
+        let mut out = vec![u32::MAX; self.nnz()];
+        for j in 0..self.n() {
+            let (c, _) = self.row(j);
+            let (start, tr) = (self.offsets[j], t.0.offsets[j]..t.0.offsets[j + 1]);
+            let (tc, origin) = (&t.0.cols[tr.clone()], &t.1[tr]);
+            let mut q = 0;
+            for (p, &i) in c.iter().enumerate() {
+                while q < tc.len() && tc[q] < i {
+                    q += 1;
+                }
+                if q < tc.len() && tc[q] == i {
+                    // entry (i, j) of A is origin[q]; (j, i) is start + p
+                    out[origin[q] as usize] = (start + p) as u32;
+                }
+            }
+        }
+        out
     }
 
     /// `A^T` (a counting sort by column: each row of the result comes out sorted).
     pub fn transpose(&self) -> Csr {
+        self.transpose_with_origin().0
+    }
+
+    /// `A^T` and the index in `A` of each of its entries.
+    fn transpose_with_origin(&self) -> (Csr, Vec<u32>) {
         let n = self.n();
         let mut offsets = vec![0usize; n + 1];
         for &j in &self.cols {
@@ -177,20 +201,23 @@ impl Csr {
         }
         let mut fill = offsets.clone();
         let (mut cols, mut vals) = (vec![0u32; self.nnz()], vec![0.0; self.nnz()]);
+        let mut origin = vec![0u32; self.nnz()];
         for i in 0..n {
             let (c, v) = self.row(i);
-            for (&j, &x) in c.iter().zip(v) {
+            for (k, (&j, &x)) in c.iter().zip(v).enumerate() {
                 let q = &mut fill[j as usize];
                 cols[*q] = i as u32;
                 vals[*q] = x;
+                origin[*q] = (self.offsets[i] + k) as u32;
                 *q += 1;
             }
         }
-        Csr {
+        let t = Csr {
             offsets,
             cols,
             vals,
-        }
+        };
+        (t, origin)
     }
 }
 

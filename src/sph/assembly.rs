@@ -40,6 +40,8 @@ pub struct Pattern {
     slots: Vec<u32>,
     /// Slot of each row's diagonal, relative to the row's start.
     diag: Vec<u32>,
+    /// The entry `(j, i)` of each entry `(i, j)` (`Csr::transposed_entries`), on first use.
+    transposed: std::sync::OnceLock<Vec<u32>>,
 }
 
 impl Pattern {
@@ -99,7 +101,19 @@ impl Pattern {
             structure,
             slots,
             diag,
+            transposed: std::sync::OnceLock::new(),
         }
+    }
+
+    /// `Csr::relative_asymmetry` of `a` (the same value) when `a` is on this pattern (the
+    /// entries' mirror positions found once for the configuration's systems); `None` otherwise.
+    pub fn relative_asymmetry(&self, a: &Csr) -> Option<f64> {
+        let s = &self.structure;
+        if a.offsets != s.offsets || a.cols != s.cols {
+            return None;
+        }
+        let transposed = self.transposed.get_or_init(|| s.transposed_entries());
+        Some(a.relative_asymmetry_on(transposed))
     }
 
     /// Assembles `alpha I + sum_j gamma V_j F_ij (e_j - e_i)` on this pattern, or with the

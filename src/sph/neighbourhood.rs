@@ -252,6 +252,11 @@ impl Neighbourhood {
         blocked
     }
 
+    /// The sparsity pattern if it has been built.
+    pub fn built_pattern(&self) -> Option<&Pattern> {
+        self.pattern.get()
+    }
+
     /// The sparsity pattern shared by this configuration's systems (built on first use).
     pub fn pattern(&self) -> &Pattern {
         self.pattern
@@ -356,7 +361,9 @@ impl Neighbourhood {
                 *o += w * f.real[j];
             }
         });
-        for p in self.list.row(i).iter().filter(|p| p.j as usize >= n) {
+        // the row's images: its suffix (rows are sorted by neighbour)
+        let row = self.list.row(i);
+        for p in &row[row.partition_point(|p| (p.j as usize) < n)..] {
             let d = self.domain.min_image(z, self.cells.points()[p.j as usize]);
             let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
             if r < support {

@@ -98,7 +98,11 @@ impl Projection<'_> {
     /// true when PCG applies (standard operators and a symmetric matrix: images of curved
     /// walls weighted per particle are not symmetric).
     fn measure_symmetry(&mut self, a: &Csr, slot: System) -> bool {
-        let asym = a.relative_asymmetry();
+        let on_pattern = self
+            .conf
+            .built_pattern()
+            .and_then(|p| p.relative_asymmetry(a));
+        let asym = on_pattern.unwrap_or_else(|| a.relative_asymmetry());
         let stats = &mut self.stats;
         if slot == System::Pressure {
             stats.pressure_matrix_asymmetry = stats.pressure_matrix_asymmetry.max(asym);
