@@ -54,20 +54,23 @@ pub fn fit_all(
 ) -> Option<Vec<Quadratic>> {
     let first = usize::from(fixed.is_some());
     let m = 6 - first;
-    let mut a = vec![vec![0.0; m + fields.len()]; m];
-    for &(j, d, w) in near {
+    // the augmented matrix, row by row: m columns of the matrix, then one per field
+    let w = m + fields.len();
+    let mut a = vec![0.0; m * w];
+    for &(j, d, wj) in near {
         let b = basis(d, h);
         for r in 0..m {
+            let row = &mut a[r * w..(r + 1) * w];
             for c in 0..m {
-                a[r][c] += w * b[first + r] * b[first + c];
+                row[c] += wj * b[first + r] * b[first + c];
             }
             for (k, values) in fields.iter().enumerate() {
                 let f = values[j] - fixed.unwrap_or(0.0);
-                a[r][m + k] += w * b[first + r] * f;
+                row[m + k] += wj * b[first + r] * f;
             }
         }
     }
-    let x = solve_dense(a, m)?;
+    let x = solve_dense(&mut a, m, w)?;
     let fitted = x.into_iter().map(|x| {
         let mut q = [0.0; 6];
         q[0] = fixed.unwrap_or(0.0);
@@ -85,23 +88,29 @@ pub fn fit_all(
     Some(fitted.collect())
 }
 
-/// Gaussian elimination with partial pivoting on the augmented matrix `a` (`m` rows, `m`
-/// columns of the matrix then one per right-hand side): the solution of each right-hand side.
-fn solve_dense(mut a: Vec<Vec<f64>>, m: usize) -> Option<Vec<Vec<f64>>> {
-    let scale = a
-        .iter()
-        .flat_map(|r| r[..m].iter())
-        .fold(0.0f64, |s, v| s.max(v.abs()));
+/// Gaussian elimination with partial pivoting on the augmented matrix `a` (`m` rows of `w`
+/// entries: `m` columns of the matrix then one per right-hand side): the solution of each
+/// right-hand side.
+fn solve_dense(a: &mut [f64], m: usize, w: usize) -> Option<Vec<Vec<f64>>> {
+    let at = |a: &[f64], r: usize, c: usize| a[r * w + c];
+    let scale = (0..m)
+        .flat_map(|r| (0..m).map(move |c| (r, c)))
+        .fold(0.0f64, |s, (r, c)| s.max(at(a, r, c).abs()));
     for col in 0..m {
-        let piv = (col..m).max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))?;
-        if a[piv][col].abs() <= 1e-12 * scale {
+        let piv = (col..m).max_by(|&x, &y| at(a, x, col).abs().total_cmp(&at(a, y, col).abs()))?;
+        if at(a, piv, col).abs() <= 1e-12 * scale {
             return None;
         }
-        a.swap(col, piv);
-        let pivot_row = a[col].clone();
-        for row in a.iter_mut().skip(col + 1) {
+        if piv != col {
+            for c in 0..w {
+                a.swap(col * w + c, piv * w + c);
+            }
+        }
+        let (head, tail) = a.split_at_mut((col + 1) * w);
+        let pivot_row = &head[col * w..];
+        for row in tail.chunks_mut(w) {
             let f = row[col] / pivot_row[col];
-            for (x, p) in row.iter_mut().zip(&pivot_row).skip(col) {
+            for (x, p) in row.iter_mut().zip(pivot_row).skip(col) {
                 *x -= f * p;
             }
         }
@@ -109,12 +118,12 @@ fn solve_dense(mut a: Vec<Vec<f64>>, m: usize) -> Option<Vec<Vec<f64>>> {
     let solve = |rhs: usize| {
         let mut x = vec![0.0; m];
         for r in (0..m).rev() {
-            let s: f64 = (r + 1..m).map(|c| a[r][c] * x[c]).sum();
-            x[r] = (a[r][rhs] - s) / a[r][r];
+            let s: f64 = (r + 1..m).map(|c| at(a, r, c) * x[c]).sum();
+            x[r] = (at(a, r, rhs) - s) / at(a, r, r);
         }
         x
     };
-    Some((m..a[0].len()).map(solve).collect())
+    Some((m..w).map(solve).collect())
 }
 
 #[cfg(test)]
