@@ -2,6 +2,11 @@
 
 use rayon::prelude::*;
 
+/// Rows (or particles) per parallel task at least: below this a loop runs on one thread. A
+/// task of fewer rows costs more in synchronisation than it saves (the seed's Poiseuille case,
+/// 800 particles, spent more wall time on two threads than on one).
+pub const ROWS_PER_TASK: usize = 1024;
+
 /// A square sparse matrix in CSR form with sorted, unique column indices per row.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Csr {
@@ -77,7 +82,7 @@ impl Csr {
     pub fn mul_into(&self, x: &[f64], y: &mut [f64]) {
         y.par_iter_mut()
             .enumerate()
-            .with_min_len(256)
+            .with_min_len(ROWS_PER_TASK)
             .for_each(|(i, yi)| {
                 let (c, v) = self.row(i);
                 *yi = c.iter().zip(v).map(|(&j, &a)| a * x[j as usize]).sum();
@@ -129,24 +134,90 @@ impl Csr {
 
     /// `max |A_ij - A_ji| / max |A_ij|` (0 for a zero matrix).
     pub fn relative_asymmetry(&self) -> f64 {
+        self.relative_asymmetry_on(&self.transposed_entries())
+    }
+
+    /// [`Csr::relative_asymmetry`] with the entries `(j, i)` of each `(i, j)` given
+    /// ([`Csr::transposed_entries`] of this matrix's structure: shared by the matrices of one
+    /// pattern).
+    pub fn relative_asymmetry_on(&self, transposed: &[u32]) -> f64 {
         let scale = self.vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if scale > 0.0 {
-            self.asymmetry() / scale
+            self.asymmetry_on(transposed) / scale
         } else {
             0.0
         }
     }
 
-    /// Largest `|A_ij - A_ji|`.
+    /// Largest `|A_ij - A_ji|` over the stored entries.
     pub fn asymmetry(&self) -> f64 {
-        (0..self.n())
-            .flat_map(|i| {
-                let (c, v) = self.row(i);
-                c.iter()
-                    .zip(v)
-                    .map(move |(&j, &a)| (a - self.get(j as usize, i)).abs())
-            })
+        self.asymmetry_on(&self.transposed_entries())
+    }
+
+    fn asymmetry_on(&self, transposed: &[u32]) -> f64 {
+        let a_ji = |k: u32| self.vals.get(k as usize).copied().unwrap_or(0.0);
+        (self.vals.iter().zip(transposed))
+            .map(|(&a, &k)| (a - a_ji(k)).abs())
             .fold(0.0, f64::max)
+    }
+
+    /// For each stored entry `(i, j)`, the index of the stored entry `(j, i)` (`u32::MAX`
+    /// when there is none): row `j` merged with column `j` (the transpose's row), one pass.
+    pub fn transposed_entries(&self) -> Vec<u32> {
+        let t = self.transpose_with_origin();
+        let mut out = vec![u32::MAX; self.nnz()];
+        for j in 0..self.n() {
+            let (c, _) = self.row(j);
+            let (start, tr) = (self.offsets[j], t.0.offsets[j]..t.0.offsets[j + 1]);
+            let (tc, origin) = (&t.0.cols[tr.clone()], &t.1[tr]);
+            let mut q = 0;
+            for (p, &i) in c.iter().enumerate() {
+                while q < tc.len() && tc[q] < i {
+                    q += 1;
+                }
+                if q < tc.len() && tc[q] == i {
+                    // entry (i, j) of A is origin[q]; (j, i) is start + p
+                    out[origin[q] as usize] = (start + p) as u32;
+                }
+            }
+        }
+        out
+    }
+
+    /// `A^T` (a counting sort by column: each row of the result comes out sorted).
+    pub fn transpose(&self) -> Csr {
+        self.transpose_with_origin().0
+    }
+
+    /// `A^T` and the index in `A` of each of its entries.
+    fn transpose_with_origin(&self) -> (Csr, Vec<u32>) {
+        let n = self.n();
+        let mut offsets = vec![0usize; n + 1];
+        for &j in &self.cols {
+            offsets[j as usize + 1] += 1;
+        }
+        for j in 0..n {
+            offsets[j + 1] += offsets[j];
+        }
+        let mut fill = offsets.clone();
+        let (mut cols, mut vals) = (vec![0u32; self.nnz()], vec![0.0; self.nnz()]);
+        let mut origin = vec![0u32; self.nnz()];
+        for i in 0..n {
+            let (c, v) = self.row(i);
+            for (k, (&j, &x)) in c.iter().zip(v).enumerate() {
+                let q = &mut fill[j as usize];
+                cols[*q] = i as u32;
+                vals[*q] = x;
+                origin[*q] = (self.offsets[i] + k) as u32;
+                *q += 1;
+            }
+        }
+        let t = Csr {
+            offsets,
+            cols,
+            vals,
+        };
+        (t, origin)
     }
 }
 
@@ -201,6 +272,40 @@ pub(crate) fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The asymmetry read from the transpose is the one of a search per entry, entries stored
+    /// on one side only included; the transpose is the matrix read by columns.
+    #[test]
+    fn asymmetry_from_the_transpose_is_that_of_a_search() {
+        let rows = (0..40u32)
+            .map(|i| {
+                let mut r = vec![(i, 4.0 + f64::from(i % 3))];
+                for k in [1u32, 3, 7] {
+                    let j = (i * 5 + k * 11) % 40;
+                    r.push((j, f64::from(i + k) * 0.1 - 2.0));
+                }
+                r
+            })
+            .collect();
+        let a = Csr::from_rows(rows);
+        let searched = (0..a.n())
+            .flat_map(|i| {
+                let (c, v) = a.row(i);
+                let a = &a;
+                c.iter()
+                    .zip(v)
+                    .map(move |(&j, &x)| (x - a.get(j as usize, i)).abs())
+            })
+            .fold(0.0, f64::max);
+        assert!(searched > 0.0);
+        assert_eq!(a.asymmetry(), searched);
+        let t = a.transpose();
+        for i in 0..a.n() {
+            for j in 0..a.n() {
+                assert_eq!(t.get(j, i), a.get(i, j));
+            }
+        }
+    }
 
     #[test]
     fn duplicates_are_summed_and_diagonal_inserted() {

@@ -7,7 +7,7 @@
 
 use crate::boundary::conditions::VelocityMap;
 use crate::boundary::images::{ImageValues, Images};
-use crate::linalg::csr::Csr;
+use crate::linalg::csr::{Csr, ROWS_PER_TASK};
 use crate::sph::neighbours::NeighbourList;
 use rayon::prelude::*;
 
@@ -18,6 +18,12 @@ pub struct System {
     pub matrix: Csr,
     /// Add this to the right-hand side.
     pub rhs_shift: Vec<f64>,
+}
+
+thread_local! {
+    /// Per thread: the slot of each column in the row being patterned (entries of other rows
+    /// are stale, never read: only the row's own columns are written, then looked up).
+    static SLOTS: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// The pattern of a chunk of rows: row lengths, columns, pair slots, diagonal slots.
@@ -34,6 +40,8 @@ pub struct Pattern {
     slots: Vec<u32>,
     /// Slot of each row's diagonal, relative to the row's start.
     diag: Vec<u32>,
+    /// The entry `(j, i)` of each entry `(i, j)` (`Csr::transposed_entries`), on first use.
+    transposed: std::sync::OnceLock<Vec<u32>>,
 }
 
 impl Pattern {
@@ -47,20 +55,28 @@ impl Pattern {
             .par_iter()
             .map(|&s| {
                 let mut out = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-                let mut cols: Vec<u32> = Vec::with_capacity(64);
-                for i in s..(s + CHUNK).min(n) {
-                    let pairs = list.row(i);
-                    cols.clear();
-                    cols.extend(pairs.iter().map(|p| col(p.j as usize)));
-                    cols.push(i as u32);
-                    cols.sort_unstable();
-                    cols.dedup();
-                    let find = |c: u32| cols.binary_search(&c).expect("column in row") as u32;
-                    out.2.extend(pairs.iter().map(|p| find(col(p.j as usize))));
-                    out.3.push(find(i as u32));
-                    out.0.push(cols.len());
-                    out.1.extend_from_slice(&cols);
-                }
+                let (mut cols, mut pair_cols) = (Vec::with_capacity(64), Vec::with_capacity(64));
+                SLOTS.with_borrow_mut(|slot_of| {
+                    slot_of.resize(slot_of.len().max(n), 0);
+                    for i in s..(s + CHUNK).min(n) {
+                        let pairs = list.row(i);
+                        pair_cols.clear();
+                        pair_cols.extend(pairs.iter().map(|p| col(p.j as usize)));
+                        cols.clear();
+                        cols.extend_from_slice(&pair_cols);
+                        cols.push(i as u32);
+                        cols.sort_unstable();
+                        cols.dedup();
+                        // each column's slot in the sorted row, looked up by column
+                        for (k, &c) in cols.iter().enumerate() {
+                            slot_of[c as usize] = k as u32;
+                        }
+                        out.2.extend(pair_cols.iter().map(|&c| slot_of[c as usize]));
+                        out.3.push(slot_of[i]);
+                        out.0.push(cols.len());
+                        out.1.extend_from_slice(&cols);
+                    }
+                });
                 out
             })
             .collect();
@@ -85,7 +101,19 @@ impl Pattern {
             structure,
             slots,
             diag,
+            transposed: std::sync::OnceLock::new(),
         }
+    }
+
+    /// `Csr::relative_asymmetry` of `a` (the same value) when `a` is on this pattern (the
+    /// entries' mirror positions found once for the configuration's systems); `None` otherwise.
+    pub fn relative_asymmetry(&self, a: &Csr) -> Option<f64> {
+        let s = &self.structure;
+        if a.offsets != s.offsets || a.cols != s.cols {
+            return None;
+        }
+        let transposed = self.transposed.get_or_init(|| s.transposed_entries());
+        Some(a.relative_asymmetry_on(transposed))
     }
 
     /// Assembles `alpha I + sum_j gamma V_j F_ij (e_j - e_i)` on this pattern, or with the
@@ -111,6 +139,7 @@ impl Pattern {
         }
         let rhs_shift = rows
             .into_par_iter()
+            .with_min_len(ROWS_PER_TASK)
             .enumerate()
             .map(|(i, row)| {
                 let start = list.row_start(i);

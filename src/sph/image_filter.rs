@@ -25,6 +25,7 @@ use crate::boundary::tangents::{segments_cross, TangentWalls, Weighting};
 use crate::geometry::domain::Domain;
 use crate::geometry::vec2::{distance_to_segment, Vec2};
 use crate::sph::kernel::CubicSpline;
+use crate::sph::neighbourhood::RowChoices;
 use crate::sph::neighbours::Pair;
 
 /// A path dipping behind the wall outline by less than this many marker spacings is taken to
@@ -60,6 +61,9 @@ fn hidden(xj: Vec2, chords: &[[Vec2; 2]], depth: f64) -> bool {
     })
 }
 
+/// An image a row keeps, `(parent, line)`, with its weight ([`TangentWalls::image_weight`]).
+pub type ChosenImage = ((u32, u32), f64);
+
 /// The filter of one configuration.
 pub struct TangentFilter<'a> {
     /// Marker data.
@@ -78,50 +82,72 @@ pub struct TangentFilter<'a> {
 
 impl TangentFilter<'_> {
     /// Filters and weights the candidates `pairs` of the point `z` (`own`: its particle index,
-    /// if it is a particle).
-    pub fn apply(&self, z: [f64; 2], own: Option<usize>, pairs: &mut Vec<Pair>) {
+    /// if it is a particle). `pairs` is a neighbour row: sorted by neighbour, so its fluid
+    /// neighbours come first. Returns its choices: the images kept with their weights, and the
+    /// fluid neighbours rejected (path test) without `own`, each sorted, once each.
+    pub fn apply(&self, z: [f64; 2], own: Option<usize>, pairs: &mut Vec<Pair>) -> RowChoices {
         let support = self.kernel.support();
         let walls = self.walls;
         // markers near z, relative to z
-        let mut near: Vec<(u32, Vec2)> = Vec::new();
-        walls
-            .cells
-            .for_each_within(z, support + walls.spacing, |k, d| {
-                near.push((k as u32, -Vec2::from(d)));
-            });
+        let near = walls.markers_near(z, support);
         if near.is_empty() {
             pairs.retain(|p| (p.j as usize) < self.n);
-            return;
+            return RowChoices::default();
         }
         let chords = self.chords_near(z, &near);
         let n = self.n;
         let depth = SHALLOW * walls.spacing;
-        let blocked: Vec<u32> = pairs
+        debug_assert!(pairs.windows(2).all(|w| w[0].j <= w[1].j), "a sorted row");
+        // the fluid neighbours (a sorted prefix), and those the path test rejects (sorted)
+        let fluid = &pairs[..pairs.partition_point(|p| (p.j as usize) < n)];
+        // a path shorter than the distance to the nearest chord crosses none: not hidden
+        let reach = (chords.iter())
+            .map(|c| distance_to_segment(Vec2::default(), c[0], c[1]))
+            .fold(f64::MAX, f64::min)
+            * (1.0 - 1e-9);
+        let short = |p: &Pair| p.xij[0] * p.xij[0] + p.xij[1] * p.xij[1] < reach * reach;
+        let blocked: Vec<u32> = fluid
             .iter()
-            .filter(|p| (p.j as usize) < n && hidden(-Vec2::from(p.xij), &chords, depth))
+            .filter(|p| !short(p) && hidden(-Vec2::from(p.xij), &chords, depth))
             .map(|p| p.j)
             .collect();
+        let is_blocked = |j: u32| blocked.binary_search(&j).is_ok();
         let seen = |j: u32| {
             own == Some(j as usize)
-                || pairs
-                    .iter()
-                    .any(|p| p.j == j && !blocked.contains(&j) && (p.j as usize) < n)
+                || (!is_blocked(j) && fluid.binary_search_by_key(&j, |p| p.j).is_ok())
         };
-        let in_support = |k: u32| near.iter().any(|(m, d)| *m == k && d.norm() < support);
+        // the markers within the support of z: an image is kept if one that made it is
+        let close = TangentWalls::within(&near, support);
         let keep: Vec<bool> = pairs
             .iter()
             .map(|p| {
                 let j = p.j as usize;
                 if j < n {
-                    return !blocked.contains(&p.j);
+                    return !is_blocked(p.j);
                 }
-                let k = self.images.line(j - n) as u32;
-                in_support(k) && seen(self.images.parent[j - n] as u32)
+                let made = self.images.makers(j - n).iter().any(|k| close.contains(k));
+                made && seen(self.images.parent[j - n] as u32)
             })
             .collect();
         let mut it = keep.iter();
         pairs.retain(|_| *it.next().expect("one flag per pair"));
-        self.share_volumes(pairs);
+        let weight = |m: usize| walls.image_weight(self.images, m, &close);
+        self.share_volumes(pairs, weight);
+        let images = &pairs[pairs.partition_point(|p| (p.j as usize) < n)..];
+        let mut chosen: Vec<ChosenImage> = images
+            .iter()
+            .map(|p| {
+                let m = p.j as usize - n;
+                let key = (self.images.parent[m] as u32, self.images.line(m) as u32);
+                (key, weight(m))
+            })
+            .collect();
+        chosen.sort_unstable_by_key(|c| c.0);
+        chosen.dedup_by_key(|c| c.0);
+        let mut blocked = blocked;
+        blocked.dedup();
+        blocked.retain(|&j| Some(j as usize) != own);
+        (chosen, blocked)
     }
 
     /// The chords touching the markers near `z`, relative to `z`.
@@ -144,28 +170,32 @@ impl TangentFilter<'_> {
     }
 
     /// Keeps the fluid neighbours not in `blocked` and the images `(parent, line)` listed in
-    /// `chosen` (both sorted), then shares the volumes: the filters of a configuration applied
-    /// to a nearby one, so that fields vary smoothly with the positions (outer iterations).
-    pub fn apply_chosen(&self, chosen: &[(u32, u32)], blocked: &[u32], pairs: &mut Vec<Pair>) {
+    /// `chosen` (both sorted, each image with its weight), then shares the volumes: the filters
+    /// of a configuration applied to a nearby one, so that fields vary smoothly with the
+    /// positions (outer iterations).
+    pub fn apply_chosen(&self, chosen: &[ChosenImage], blocked: &[u32], pairs: &mut Vec<Pair>) {
         let n = self.n;
+        let find = |m: usize| {
+            let key = (self.images.parent[m] as u32, self.images.line(m) as u32);
+            chosen.binary_search_by_key(&key, |c| c.0).ok()
+        };
         pairs.retain(|p| {
             let j = p.j as usize;
             if j < n {
                 return blocked.binary_search(&p.j).is_err();
             }
-            let m = j - n;
-            let key = (self.images.parent[m] as u32, self.images.line(m) as u32);
-            chosen.binary_search(&key).is_ok()
+            find(j - n).is_some()
         });
-        self.share_volumes(pairs);
+        self.share_volumes(pairs, |m| find(m).map_or(0.0, |c| chosen[c].1));
     }
 
-    /// Volumes of the kept images: each parent's volume shared among its images.
-    fn share_volumes(&self, pairs: &mut [Pair]) {
+    /// Volumes of the kept images: each parent's volume shared among its images, image `m`
+    /// weighted by `weight_of(m)` (its markers' weights, [`TangentWalls::image_weight`]).
+    fn share_volumes(&self, pairs: &mut [Pair], weight_of: impl Fn(usize) -> f64) {
         let n = self.n;
         let weight = |p: &Pair| {
             let m = p.j as usize - n;
-            let w = self.walls.weight[self.images.line(m)];
+            let w = weight_of(m);
             match self.walls.weighting {
                 Weighting::Kernel => {
                     w * self
@@ -180,210 +210,24 @@ impl TangentFilter<'_> {
             let m = p.j as usize - n;
             (self.images.parent[m], self.walls.face[self.images.line(m)])
         };
-        let mut sums: Vec<((usize, u32), f64)> = Vec::new();
-        for p in pairs.iter().filter(|p| p.j as usize >= n) {
-            let k = key(p);
+        // the images: a suffix of the row (sorted by neighbour), with their keys and weights
+        let first = pairs.partition_point(|p| (p.j as usize) < n);
+        let images = &mut pairs[first..];
+        let weighted: Vec<((usize, u32), f64)> =
+            images.iter().map(|p| (key(p), weight(p))).collect();
+        let mut sums: Vec<((usize, u32), f64)> = Vec::with_capacity(weighted.len());
+        for &(k, w) in &weighted {
             match sums.iter_mut().find(|(q, _)| *q == k) {
-                Some(s) => s.1 += weight(p),
-                None => sums.push((k, weight(p))),
+                Some(s) => s.1 += w,
+                None => sums.push((k, w)),
             }
         }
-        for p in pairs.iter_mut().filter(|p| p.j as usize >= n) {
-            let k = key(p);
-            let total = sums.iter().find(|(q, _)| *q == k).expect("summed").1;
-            p.v = self.volume * weight(p) / total;
+        for (p, (k, w)) in images.iter_mut().zip(&weighted) {
+            let total = sums.iter().find(|(q, _)| q == k).expect("summed").1;
+            p.v = self.volume * w / total;
         }
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use crate::boundary::conditions::Boundary;
-    use crate::boundary::markers::place;
-    use crate::boundary::tangents::{marker_lines, ImageMethod, TangentWalls, Weighting};
-    use crate::geometry::domain::Domain;
-    use crate::geometry::region::{Operation, Region};
-    use crate::geometry::shapes::Shape;
-    use crate::geometry::vec2::Vec2;
-    use crate::geometry::walls::{Wall, WallCondition, WallMotion, WallShape};
-    use crate::sph::kernel::CubicSpline;
-    use crate::sph::neighbourhood::Neighbourhood;
-    use std::sync::Arc;
-
-    fn rect(lo: [f64; 2], hi: [f64; 2]) -> Vec<Vec2> {
-        vec![
-            Vec2::new(lo[0], lo[1]),
-            Vec2::new(hi[0], lo[1]),
-            Vec2::new(hi[0], hi[1]),
-            Vec2::new(lo[0], hi[1]),
-        ]
-    }
-
-    /// The configuration of the lattice of `region` with walls `outlines` (closed polygons).
-    fn configuration(region: Region, outlines: &[Vec<Vec2>], dx: f64, k: f64) -> Neighbourhood {
-        let walls: Vec<Wall> = outlines
-            .iter()
-            .map(|p| Wall {
-                name: "wall".into(),
-                shape: WallShape::Polyline {
-                    points: p.clone(),
-                    closed: true,
-                },
-                condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
-            })
-            .collect();
-        configured(region, &walls, dx, k).0
-    }
-
-    /// The configuration of the lattice of `region` (unit box) with `walls`, and its marker
-    /// lines.
-    fn configured(
-        region: Region,
-        walls: &[Wall],
-        dx: f64,
-        k: f64,
-    ) -> (Neighbourhood, Vec<Boundary>) {
-        let domain = Domain {
-            lo: [0.0; 2],
-            hi: [1.0; 2],
-            periodic: [false; 2],
-        };
-        let kernel = CubicSpline::new(k * dx);
-        let markers = place(walls, &region, &domain, dx).unwrap();
-        let lines = marker_lines(&markers, &vec!["wall".to_string(); walls.len()]);
-        let support = kernel.support();
-        let filter = TangentWalls::new(
-            &markers,
-            &domain,
-            region.clone(),
-            support,
-            Weighting::Kernel,
-        );
-        let pos: Vec<[f64; 2]> = region
-            .fill(&domain, dx)
-            .iter()
-            .map(|p| p.to_array())
-            .collect();
-        let method = ImageMethod::Tangents(Arc::new(filter));
-        let conf = Neighbourhood::new(pos, &domain, &lines, &method, &kernel, dx * dx);
-        (conf, lines)
-    }
-
-    /// Next to a corner of a box a particle gets a whole image (volume `V`) beyond each wall
-    /// and one beyond the corner, as mirror images give it.
-    #[test]
-    fn a_corner_particle_has_one_whole_image_per_face() {
-        let (dx, v) = (0.1, 0.01);
-        let region = Region {
-            parts: vec![(
-                Shape::Rectangle {
-                    lo: Vec2::new(0.0, 0.0),
-                    hi: Vec2::new(1.0, 1.0),
-                },
-                Operation::Add,
-            )],
-        };
-        let conf = configuration(region, &[rect([0.0, 0.0], [1.0, 1.0])], dx, 1.5);
-        let i = conf.pos.iter().position(|p| p == &[0.05, 0.05]).unwrap();
-        let n = conf.n();
-        let own: Vec<_> = conf
-            .list
-            .row(i)
-            .iter()
-            .filter(|p| p.j as usize >= n && conf.images.parent[p.j as usize - n] == i)
-            .collect();
-        let total: f64 = own.iter().map(|p| p.v).sum();
-        assert!((total - 3.0 * v).abs() < 1e-12, "own images carry {total}");
-        // and every image volume is at most V
-        assert!(conf.list.row(i).iter().all(|p| p.v <= v * (1.0 + 1e-12)));
-    }
-
-    /// Across a thin plate (the fluid on both sides, the support wider than the plate) a
-    /// particle does not see the particles on the other side, nor their images.
-    #[test]
-    fn a_thin_plate_hides_the_other_side() {
-        let dx = 0.05;
-        let plate = rect([0.45, 0.2], [0.55, 0.8]);
-        let region = Region {
-            parts: vec![
-                (
-                    Shape::Rectangle {
-                        lo: Vec2::new(0.0, 0.0),
-                        hi: Vec2::new(1.0, 1.0),
-                    },
-                    Operation::Add,
-                ),
-                (
-                    Shape::Polygon {
-                        vertices: plate.clone(),
-                    },
-                    Operation::Subtract,
-                ),
-            ],
-        };
-        let conf = configuration(region, &[plate, rect([0.0, 0.0], [1.0, 1.0])], dx, 2.5);
-        let n = conf.n();
-        let i = conf
-            .pos
-            .iter()
-            .position(|p| (p[0] - 0.425).abs() < 1e-12 && (p[1] - 0.525).abs() < 1e-12)
-            .unwrap();
-        let seen_beyond = conf.list.row(i).iter().any(|p| {
-            let j = p.j as usize;
-            let parent = if j < n { j } else { conf.images.parent[j - n] };
-            conf.pos[parent][0] > 0.5
-        });
-        assert!(!seen_beyond, "a particle behind the plate is a neighbour");
-        // without the plate's chords it would be: the lattice spacing across is 0.15 < 2h
-        assert!(0.15 < 2.0 * 2.5 * dx);
-    }
-
-    /// §7 step 4 on a circle: images whose marker is beyond the support of the particle exist
-    /// among the candidates (their tangent lines are far from the particle's part of the wall),
-    /// and no row keeps one.
-    #[test]
-    fn rows_keep_only_images_of_markers_inside_their_support() {
-        let dx = 0.05;
-        let c = Vec2::new(0.5, 0.5);
-        let region = Region {
-            parts: vec![(
-                Shape::Circle {
-                    centre: c,
-                    radius: 0.4,
-                },
-                Operation::Add,
-            )],
-        };
-        let walls = [Wall {
-            name: "drum".into(),
-            shape: WallShape::Circle {
-                centre: c,
-                radius: 0.4,
-            },
-            condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
-        }];
-        let support = 2.0 * 1.5 * dx;
-        let (conf, lines) = configured(region, &walls, dx, 1.5);
-        let n = conf.n();
-        let dist = |a: [f64; 2], b: Vec2| (Vec2::from(a) - b).norm();
-        let mut far_candidates = 0;
-        for i in 0..n {
-            for (m, q) in conf.images.pos.iter().enumerate() {
-                let marker = lines[conf.images.line(m)].point;
-                if dist(*q, Vec2::from(conf.pos[i])) < support
-                    && dist(conf.pos[i], marker) >= support
-                {
-                    far_candidates += 1;
-                }
-            }
-            for p in conf.list.row(i).iter().filter(|p| p.j as usize >= n) {
-                let marker = lines[conf.images.line(p.j as usize - n)].point;
-                assert!(
-                    dist(conf.pos[i], marker) < support,
-                    "row {i} keeps a far marker's image"
-                );
-            }
-        }
-        assert!(far_candidates > 0, "the filter has nothing to remove here");
-    }
-}
+mod tests;

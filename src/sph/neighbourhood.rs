@@ -6,7 +6,7 @@ use crate::boundary::tangents::{ImageMethod, TangentWalls};
 use crate::geometry::domain::Domain;
 use crate::geometry::vec2::Vec2;
 use crate::sph::assembly::Pattern;
-use crate::sph::image_filter::TangentFilter;
+use crate::sph::image_filter::{ChosenImage, TangentFilter};
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::{CellList, NeighbourList, Pair};
 use crate::sph::quartic::{self, QuarticCoefficients};
@@ -46,13 +46,14 @@ pub struct Corrections {
 /// neighbours rejected by the path test; `all` is every chosen image once.
 #[derive(Debug, Clone, Default)]
 pub struct ImageChoices {
-    chosen: Vec<Vec<(u32, u32)>>,
-    blocked: Vec<Vec<u32>>,
+    pub(crate) chosen: Vec<Vec<ChosenImage>>,
+    pub(crate) blocked: Vec<Vec<u32>>,
     all: Vec<(u32, u32)>,
 }
 
-/// One row's choices: images `(parent, marker)` kept, fluid neighbours rejected.
-type RowChoices = (Vec<(u32, u32)>, Vec<u32>);
+/// One row's choices: images `(parent, marker)` kept (with their weights, sorted), fluid
+/// neighbours rejected (sorted).
+pub type RowChoices = (Vec<ChosenImage>, Vec<u32>);
 
 /// Everything the operators need about where the particles are.
 #[derive(Debug, Clone)]
@@ -69,6 +70,10 @@ pub struct Neighbourhood {
     kernel: CubicSpline,
     domain: Domain,
     tangents: Option<Arc<TangentWalls>>,
+    /// The choices the filters of §7 made, for the rows that kept an image or rejected a
+    /// neighbour (sorted by row), when this configuration chose its own images
+    /// (`image_choices` reads them).
+    recorded: Option<Vec<(u32, RowChoices)>>,
     pattern: OnceLock<Pattern>,
     corrections: OnceLock<Corrections>,
     quartic: OnceLock<QuarticCoefficients>,
@@ -124,7 +129,8 @@ impl Neighbourhood {
         let (images, tangents) = match (method, choices) {
             (ImageMethod::Mirror, _) => (Images::build(&pos, boundaries, support), None),
             (ImageMethod::Tangents(t), None) => {
-                let images = Images::build_tangents(&pos, boundaries, support, domain, &t.region);
+                let at = (domain, &t.region);
+                let images = Images::build_tangents(&pos, boundaries, &t.line_of, support, at);
                 (images, Some(t.clone()))
             }
             (ImageMethod::Tangents(t), Some(c)) => {
@@ -144,9 +150,20 @@ impl Neighbourhood {
             domain,
             volume,
         });
+        // each row's choices (images kept, fluid neighbours rejected), kept for `image_choices`
+        let recording = filter.is_some() && choices.is_none();
+        let rows: Vec<OnceLock<RowChoices>> = match recording {
+            true => (0..pos.len()).map(|_| OnceLock::new()).collect(),
+            false => Vec::new(),
+        };
         let edit = |i: usize, row: &mut Vec<Pair>| match (&filter, choices) {
             (None, _) => {}
-            (Some(f), None) => f.apply(pos[i], Some(i), row),
+            (Some(f), None) => {
+                let made = f.apply(pos[i], Some(i), row);
+                if !made.0.is_empty() || !made.1.is_empty() {
+                    rows[i].set(made).expect("one edit per row");
+                }
+            }
             (Some(f), Some(c)) => f.apply_chosen(&c.chosen[i], &c.blocked[i], row),
         };
         let list = match skin {
@@ -156,6 +173,11 @@ impl Neighbourhood {
             }
             None => NeighbourList::build_edited(&cells, pos.len(), kernel, |_| volume, &edit),
         };
+        let recorded = recording.then(|| {
+            let rows = rows.into_iter().enumerate();
+            rows.filter_map(|(i, r)| Some((i as u32, r.into_inner()?)))
+                .collect()
+        });
         Self {
             pos,
             images,
@@ -165,6 +187,7 @@ impl Neighbourhood {
             kernel: *kernel,
             domain: *domain,
             tangents,
+            recorded,
             pattern: OnceLock::new(),
             corrections: OnceLock::new(),
             quartic: OnceLock::new(),
@@ -174,35 +197,20 @@ impl Neighbourhood {
     /// The images each row keeps and the fluid neighbours it rejects (marker tangents only).
     pub fn image_choices(&self) -> Option<ImageChoices> {
         self.tangents.as_ref()?;
-        let n = self.n();
-        let support = self.kernel.support();
-        let rows: Vec<RowChoices> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let row = self.list.row(i);
-                let mut chosen: Vec<(u32, u32)> = row
-                    .iter()
-                    .filter(|p| p.j as usize >= n)
-                    .map(|p| {
-                        let m = p.j as usize - n;
-                        (self.images.parent[m] as u32, self.images.line(m) as u32)
-                    })
-                    .collect();
-                chosen.sort_unstable();
-                chosen.dedup();
-                let mut blocked = Vec::new();
-                self.cells.for_each_within(self.pos[i], support, |j, _| {
-                    let kept = row.iter().any(|p| p.j as usize == j);
-                    if j < n && j != i && !kept {
-                        blocked.push(j as u32);
-                    }
-                });
-                blocked.sort_unstable();
-                blocked.dedup();
-                (chosen, blocked)
-            })
-            .collect();
-        let mut all: Vec<(u32, u32)> = rows.iter().flat_map(|r| r.0.iter().copied()).collect();
+        let rows: Vec<RowChoices> = match &self.recorded {
+            Some(recorded) => {
+                let mut rows = vec![RowChoices::default(); self.n()];
+                for (i, r) in recorded {
+                    rows[*i as usize] = r.clone();
+                }
+                rows
+            }
+            None => (0..self.n())
+                .into_par_iter()
+                .map(|i| self.row_choices_searched(i))
+                .collect(),
+        };
+        let mut all: Vec<(u32, u32)> = rows.iter().flat_map(|r| r.0.iter().map(|c| c.0)).collect();
         all.sort_unstable();
         all.dedup();
         let (chosen, blocked) = rows.into_iter().unzip();
@@ -211,6 +219,48 @@ impl Neighbourhood {
             blocked,
             all,
         })
+    }
+
+    /// The choices of row `i` read from the row and searched again (a configuration that did
+    /// not record them): its images with their weights, and [`Self::rejected_by_search`].
+    pub(crate) fn row_choices_searched(&self, i: usize) -> RowChoices {
+        let walls = self.tangents.as_ref().expect("marker tangents");
+        let (n, support) = (self.n(), self.kernel.support());
+        // the weights the filter gave the images (their makers within the support)
+        let close = TangentWalls::within(&walls.markers_near(self.pos[i], support), support);
+        let row = self.list.row(i).iter().filter(|p| p.j as usize >= n);
+        let mut chosen: Vec<ChosenImage> = row
+            .map(|p| {
+                let m = p.j as usize - n;
+                let key = (self.images.parent[m] as u32, self.images.line(m) as u32);
+                (key, walls.image_weight(&self.images, m, &close))
+            })
+            .collect();
+        chosen.sort_unstable_by_key(|c| c.0);
+        chosen.dedup_by_key(|c| c.0);
+        (chosen, self.rejected_by_search(i))
+    }
+
+    /// The fluid particles within the support of particle `i` that its row does not hold
+    /// (rejected by the filters of §7), sorted: searched again, for a configuration that did
+    /// not record them.
+    pub(crate) fn rejected_by_search(&self, i: usize) -> Vec<u32> {
+        let (n, row) = (self.n(), self.list.row(i));
+        let mut blocked = Vec::new();
+        self.cells
+            .for_each_below_within(self.pos[i], self.kernel.support(), n, |j, _| {
+                if j != i && !row.iter().any(|p| p.j as usize == j) {
+                    blocked.push(j as u32);
+                }
+            });
+        blocked.sort_unstable();
+        blocked.dedup();
+        blocked
+    }
+
+    /// The sparsity pattern if it has been built.
+    pub fn built_pattern(&self) -> Option<&Pattern> {
+        self.pattern.get()
     }
 
     /// The sparsity pattern shared by this configuration's systems (built on first use).
@@ -301,33 +351,50 @@ impl Neighbourhood {
     /// fixed this way it is smooth in `z`. Fluid neighbours are searched at `z`.
     pub fn interpolate(&self, i: usize, z: [f64; 2], fields: &[Extended], out: &mut [f64]) {
         let volume = |_| self.volume;
-        let n = self.n();
         if self.tangents.is_none() {
             operators::interpolate(&self.cells, &self.kernel, volume, z, fields, out);
             return;
         }
-        out.iter_mut().for_each(|o| *o = 0.0);
-        let support = self.kernel.support();
-        let mut add = |w: f64, j: usize| {
-            for (o, f) in out.iter_mut().zip(fields) {
-                *o += w * f.at(j);
+        match fields {
+            // the velocity of §6: both components in one pass
+            [a, b] => out.copy_from_slice(&self.tangent_interpolant(i, z, [a, b])),
+            _ => {
+                for (o, f) in out.iter_mut().zip(fields) {
+                    *o = self.tangent_interpolant(i, z, [f])[0];
+                }
             }
-        };
-        self.cells.for_each_within(z, support, |j, d| {
-            if j < n {
-                add(
-                    self.volume * self.kernel.w((d[0] * d[0] + d[1] * d[1]).sqrt()),
-                    j,
-                );
+        }
+    }
+
+    /// [`Neighbourhood::interpolate`] with marker tangents, of `K` fields (each sum the same,
+    /// term for term, whatever `K`).
+    fn tangent_interpolant<const K: usize>(
+        &self,
+        i: usize,
+        z: [f64; 2],
+        fields: [&Extended; K],
+    ) -> [f64; K] {
+        let (n, support) = (self.n(), self.kernel.support());
+        let mut out = [0.0; K];
+        self.cells.for_each_below_within(z, support, n, |j, d| {
+            let w = self.volume * self.kernel.w((d[0] * d[0] + d[1] * d[1]).sqrt());
+            for (o, f) in out.iter_mut().zip(fields) {
+                *o += w * f.real[j];
             }
         });
-        for p in self.list.row(i).iter().filter(|p| p.j as usize >= n) {
+        // the row's images: its suffix (rows are sorted by neighbour)
+        let row = self.list.row(i);
+        for p in &row[row.partition_point(|p| (p.j as usize) < n)..] {
             let d = self.domain.min_image(z, self.cells.points()[p.j as usize]);
             let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
             if r < support {
-                add(p.v * self.kernel.w(r), p.j as usize);
+                let w = p.v * self.kernel.w(r);
+                for (o, f) in out.iter_mut().zip(fields) {
+                    *o += w * f.at(p.j as usize);
+                }
             }
         }
+        out
     }
 
     /// Image values of velocity component `comp` for the field set `set`; `dt_grad_phi(b,
