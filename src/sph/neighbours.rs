@@ -25,7 +25,7 @@ pub struct Pair {
 /// buffer (no concatenation into one array, which cost a copy and a second list's memory).
 const CHUNK: usize = 256;
 
-/// The neighbours of each fluid particle, stored row by row in chunks of [`CHUNK`] rows.
+/// The neighbours of each fluid particle, stored row by row in chunks of `CHUNK` rows.
 #[derive(Debug, Clone, Default)]
 pub struct NeighbourList {
     /// Index of each row's first pair among all pairs (`len + 1` entries).
