@@ -134,3 +134,47 @@ fn a_wedge_sharper_than_the_limit_is_refused() {
         err.message
     );
 }
+
+/// Where an outflow meets a no-slip wall both halves of the split pair take
+/// `WallCondition::OutflowCorner` (the wall's velocity, the outflow's `phi = 0`), so that the
+/// corner images compose the two maps; where an inflow meets a wall each half keeps its own.
+#[test]
+fn an_outflow_corner_composes_its_two_conditions() {
+    let segment = |name: &str, from: [f64; 2], to: [f64; 2], condition| Wall {
+        name: name.into(),
+        shape: WallShape::Segment {
+            from: Vec2::from(from),
+            to: Vec2::from(to),
+        },
+        condition,
+    };
+    let inflow = WallCondition::Inflow(crate::geometry::walls::InflowProfile::Uniform(Vec2::new(
+        1.0, 0.0,
+    )));
+    let walls = [
+        segment("bottom", [0.0, 0.0], [1.0, 0.0], no_slip()),
+        segment("outlet", [1.0, 0.0], [1.0, 1.0], WallCondition::Outflow),
+        segment("top", [1.0, 1.0], [0.0, 1.0], no_slip()),
+        segment("inlet", [0.0, 1.0], [0.0, 0.0], inflow),
+    ];
+    let fluid = region(Shape::Rectangle {
+        lo: Vec2::new(0.0, 0.0),
+        hi: Vec2::new(1.0, 1.0),
+    });
+    let set = place(&walls, &fluid, &BOX, 0.1).unwrap();
+    let split = |x: f64| -> Vec<WallCondition> {
+        let at = set
+            .markers
+            .iter()
+            .filter(|m| m.split && (m.pos.x - x).abs() < 1e-12);
+        at.map(|m| m.condition).collect()
+    };
+    let corner = WallCondition::OutflowCorner(WallMotion::Translation(Vec2::default()));
+    assert_eq!(split(1.0), vec![corner; 4], "outflow corners");
+    let inlet = split(0.0);
+    assert_eq!(inlet.len(), 4);
+    assert!(
+        inlet.contains(&inflow) && inlet.contains(&no_slip()),
+        "{inlet:?}"
+    );
+}
