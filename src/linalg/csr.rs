@@ -225,19 +225,7 @@ impl Csr {
 /// the 1D Dirichlet Laplacian).
 #[cfg(test)]
 pub(crate) fn tridiagonal(n: usize, diagonal: f64) -> Csr {
-    let rows = (0..n)
-        .map(|i| {
-            let mut r = vec![(i as u32, diagonal)];
-            if i > 0 {
-                r.push((i as u32 - 1, -1.0));
-            }
-            if i + 1 < n {
-                r.push((i as u32 + 1, -1.0));
-            }
-            r
-        })
-        .collect();
-    Csr::from_rows(rows)
+    banded(n, -1.0, diagonal, -1.0)
 }
 
 /// `+1` above and `-1` below the diagonal, `diagonal` on it, of order `n` (test helper: for
@@ -245,14 +233,20 @@ pub(crate) fn tridiagonal(n: usize, diagonal: f64) -> Csr {
 /// vanishes; of odd order it is then singular).
 #[cfg(test)]
 pub(crate) fn skew_tridiagonal(n: usize, diagonal: f64) -> Csr {
+    banded(n, -1.0, diagonal, 1.0)
+}
+
+/// The tridiagonal matrix `(below, diagonal, above)` of order `n`.
+#[cfg(test)]
+fn banded(n: usize, below: f64, diagonal: f64, above: f64) -> Csr {
     let rows = (0..n)
         .map(|i| {
             let mut r = vec![(i as u32, diagonal)];
             if i > 0 {
-                r.push((i as u32 - 1, -1.0));
+                r.push((i as u32 - 1, below));
             }
             if i + 1 < n {
-                r.push((i as u32 + 1, 1.0));
+                r.push((i as u32 + 1, above));
             }
             r
         })

@@ -174,7 +174,7 @@ fn dfg_quantities(dir: &std::path::Path, s: &isph::run::Summary) -> [f64; 4] {
             let (x1, u1) = (number(&w[1], 3), number(&w[1], 5));
             (x0 + (x1 - x0) * (-u0) / (u1 - u0) - 2.5) * 0.1
         })
-        .unwrap_or(0.0);
+        .expect("the wake's u turns positive on the probe: a recirculation");
     [
         cylinder.volume_drag_coefficient.expect("[loads]"),
         cylinder.volume_lift_coefficient.expect("[loads]"),
