@@ -132,6 +132,20 @@ impl Csr {
         count
     }
 
+    /// `A^T 1`: the sum of each column.
+    pub fn column_sums(&self) -> Vec<f64> {
+        let mut sums = vec![0.0; self.n()];
+        for (&j, &a) in self.cols.iter().zip(&self.vals) {
+            sums[j as usize] += a;
+        }
+        sums
+    }
+
+    /// `max |A_ij|` over the stored entries (0 for a zero matrix).
+    pub fn max_abs(&self) -> f64 {
+        self.vals.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+    }
+
     /// `max |A_ij - A_ji| / max |A_ij|` (0 for a zero matrix).
     pub fn relative_asymmetry(&self) -> f64 {
         self.relative_asymmetry_on(&self.transposed_entries())
@@ -141,7 +155,7 @@ impl Csr {
     /// ([`Csr::transposed_entries`] of this matrix's structure: shared by the matrices of one
     /// pattern).
     pub fn relative_asymmetry_on(&self, transposed: &[u32]) -> f64 {
-        let scale = self.vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let scale = self.max_abs();
         if scale > 0.0 {
             self.asymmetry_on(transposed) / scale
         } else {

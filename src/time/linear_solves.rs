@@ -25,7 +25,7 @@ impl Projection<'_> {
     ) -> Result<usize> {
         let params = &self.model.params;
         let kind = match slot {
-            System::Pressure => params.pressure_preconditioner,
+            System::Pressure | System::PressureAdjoint => params.pressure_preconditioner,
             System::ViscousX | System::ViscousY => params.preconditioner,
         };
         let (kept, fresh) = match self.factors.take(slot) {
@@ -53,7 +53,7 @@ impl Projection<'_> {
         }
         let params = self.model.params.linear_solve;
         let phase = match slot {
-            System::Pressure => Phase::PressureSolve,
+            System::Pressure | System::PressureAdjoint => Phase::PressureSolve,
             _ => Phase::ViscousSolve,
         };
         let first_iterations = kept.first_iterations;
@@ -104,7 +104,7 @@ impl Projection<'_> {
             .and_then(|p| p.relative_asymmetry(a));
         let asym = on_pattern.unwrap_or_else(|| a.relative_asymmetry());
         let stats = &mut self.stats;
-        if slot == System::Pressure {
+        if matches!(slot, System::Pressure | System::PressureAdjoint) {
             stats.pressure_matrix_asymmetry = stats.pressure_matrix_asymmetry.max(asym);
         } else {
             stats.viscous_matrix_asymmetry = stats.viscous_matrix_asymmetry.max(asym);

@@ -3,6 +3,7 @@
 
 pub mod advection;
 pub mod ale;
+pub mod compatibility;
 pub mod linear_solves;
 pub mod model;
 pub mod position;

@@ -178,6 +178,11 @@ pub struct StepStats {
     /// Particles near the free surface given `p = 0` because their pressure came out negative.
     #[serde(default)]
     pub positivity_fixes: usize,
+    /// `|l . b| / l . l` of the singular non-symmetric pressure problem, the part of its right
+    /// side removed along the left null vector `l` (`time::compatibility`); over a run, the
+    /// largest.
+    #[serde(default)]
+    pub incompatibility: f64,
 }
 
 impl StepStats {
@@ -194,6 +199,7 @@ impl StepStats {
         // the last step's, and the largest
         self.max_divergence = other.max_divergence;
         self.max_residual = self.max_residual.max(other.max_residual);
+        self.incompatibility = self.incompatibility.max(other.incompatibility);
         self.pressure_matrix_asymmetry = self
             .pressure_matrix_asymmetry
             .max(other.pressure_matrix_asymmetry);

@@ -36,6 +36,8 @@ pub enum System {
     ViscousY,
     /// (5.2) for `phi`.
     Pressure,
+    /// The transposed pinned pressure matrix (`time::compatibility`).
+    PressureAdjoint,
 }
 
 impl System {
@@ -54,7 +56,7 @@ impl System {
 /// factorisation).
 #[derive(Debug, Clone, Default)]
 pub struct FactorStore {
-    slots: [Option<KeptFactor>; 3],
+    slots: [Option<KeptFactor>; 4],
     /// Keep multigrid hierarchies across steps (moving particles).
     pub reuse_hierarchy: bool,
 }

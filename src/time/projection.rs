@@ -8,6 +8,7 @@ use crate::linalg::csr::Csr;
 use crate::sph::assembly::{assemble_coupled, rhs_shift};
 use crate::sph::free_surface::{normalised_laplacian, Surface};
 use crate::sph::neighbourhood::Neighbourhood;
+use crate::time::compatibility::subtract_mean;
 use crate::time::model::{Model, StepStats};
 use crate::time::preconditioners::{FactorStore, System};
 use crate::timings::{Phase, Timings};
@@ -53,6 +54,9 @@ pub(crate) struct Projected {
     pub phi: Vec<f64>,
     /// `p^{n+1/2}`.
     pub pressure: Vec<f64>,
+    /// The left null vector of the singular non-symmetric pressure matrix
+    /// (`time::compatibility`), the next outer iteration's first guess.
+    pub left_null: Option<Vec<f64>>,
 }
 
 /// One projection's context: what it reads and the solver state it updates.
@@ -85,12 +89,15 @@ pub(crate) struct Projection<'a> {
 #[derive(Debug, Clone, Default)]
 pub struct KeptMatrices {
     slots: [Option<(f64, Arc<Csr>)>; 3],
+    /// The left null vector of the pressure matrix (`time::compatibility`).
+    pub(super) left_null: Option<Vec<f64>>,
 }
 
 impl KeptMatrices {
     /// Forgets every matrix (the configuration changed).
     pub fn clear(&mut self) {
         self.slots = Default::default();
+        self.left_null = None;
     }
 }
 
@@ -114,7 +121,8 @@ impl Projection<'_> {
             Some(kept) => div.iter().zip(kept).map(|(d, k)| d - k).collect(),
             None => div.clone(),
         };
-        let phi = self.potential(&source, start, phi_n.clone(), &phi_vals)?;
+        let l_guess = guess.and_then(|g| g.left_null.as_ref());
+        let (phi, left_null) = self.potential(&source, start, phi_n.clone(), l_guess, &phi_vals)?;
         // (5.3) u^{n+1} = u* - sum_j e_ij (phi_i + phi_j)
         let vel = self.corrected_velocity(&ustar, &phi, &phi_vals)?;
         // (5.4) p^{n+1/2} = q + Re phi - sum_j g_ij . (u*_i + u*_j) + K
@@ -124,6 +132,7 @@ impl Projection<'_> {
             vel,
             phi,
             pressure,
+            left_null,
         })
     }
 
@@ -254,8 +263,9 @@ impl Projection<'_> {
         div: &[f64],
         start: &StepStart,
         mut phi: Vec<f64>,
+        l_guess: Option<&Vec<f64>>,
         vals: &ImageValues,
-    ) -> Result<Vec<f64>> {
+    ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
         let (m, conf) = (self.model, self.conf);
         let singular = Neighbourhood::phi_is_singular(&m.boundaries);
         let coefficients = conf.laplacian_coefficients(m.params.operators);
@@ -270,11 +280,12 @@ impl Projection<'_> {
             let (matrix, shift) = self.system(System::Pressure, vals, 0.0, 2.0, coefficients, pin);
             let dt = self.dt;
             let mut rhs: Vec<f64> = div.iter().zip(&shift).map(|(d, s)| -d / dt + s).collect();
+            let mut left_null = None;
             if singular {
-                subtract_mean(&mut rhs);
+                left_null = self.make_compatible(&matrix, 0, l_guess, &mut rhs)?;
             }
             self.solve_pressure(&matrix, &rhs, &mut phi)?;
-            return Ok(phi);
+            return Ok((phi, left_null));
         }
         let sys = self.timings.time(Phase::Assembly, || {
             conf.pattern()
@@ -301,7 +312,7 @@ impl Projection<'_> {
         if !positive {
             matrix.impose_dirichlet(&fixed, &mut rhs);
             self.solve_pressure(&matrix, &rhs, &mut phi)?;
-            return Ok(phi);
+            return Ok((phi, None));
         }
         // §8 with p >= 0: a particle near the surface whose pressure comes out negative is
         // free-surface fluid too (p = 0 at the particle), and the system is solved again
@@ -328,7 +339,7 @@ impl Projection<'_> {
                 self.held_at_zero[i] = true;
             }
         }
-        Ok(phi)
+        Ok((phi, None))
     }
 
     /// The matrix of system `slot` (`alpha I + gamma` times the Laplacian, images folded, then
@@ -446,11 +457,6 @@ fn surface_value(
 fn zero_pressure_phi(m: &Model, start: &StepStart, div: &[f64], i: usize, x: [f64; 2]) -> f64 {
     let q_i = start.q.as_deref().map_or(0.0, |q| q[i]);
     (0.5 * div[i] - q_i - m.gravity_pressure(x)) / m.re
-}
-
-fn subtract_mean(v: &mut [f64]) {
-    let mean = v.iter().sum::<f64>() / v.len() as f64;
-    v.iter_mut().for_each(|x| *x -= mean);
 }
 
 /// Fails on the first non-finite value; `per` values belong to each particle.

@@ -404,7 +404,8 @@ fn vtu_points(path: &Path) -> Vec<f64> {
 
 /// ParaView frames keep the particles' initial order while the memory order is re-sorted at
 /// every step: the last frame of a re-sorted run lists the same particles, in the same order, at
-/// the same places (to round-off) as a run never re-sorted.
+/// the same places as a run never re-sorted (to the linear solves' tolerance, 1e-10: ILU(0)
+/// depends on the order, and the frames print 12 digits).
 #[test]
 fn paraview_frames_keep_the_particle_order_across_re_sorts() {
     let case = case_path("cases/taylor_green.toml").display().to_string();
@@ -439,7 +440,7 @@ fn paraview_frames_keep_the_particle_order_across_re_sorts() {
         .zip(&every)
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
-    assert!(worst < 1e-12, "positions differ by {worst}");
+    assert!(worst < 1e-10, "positions differ by {worst}");
 }
 
 /// A free-surface run writes what a user reads: the step size of every step (`steps.csv`), the

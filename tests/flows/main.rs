@@ -5,6 +5,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod compatibility;
 mod corrected;
 mod couette;
 mod eulerian;

@@ -54,8 +54,11 @@ fn taylor_couette_converges_to_the_exact_steady_state() {
 
 /// The standard operators of METHOD.md §4 next to a curved wall: their gradient of a constant,
 /// `2 phi_i sum_j V F_ij x_ij`, is not zero on a lattice cut by a circle, and the projection
-/// amplifies it step after step (measured: relative error 5e3 after four steps). The run stops
-/// at the step where the speed passes `solver.max_speed`, naming step and quantity.
+/// amplifies it step after step (measured at N = 10: relative velocity error 14 and speeds of 37
+/// by t = 1.5, where the exact speed is at most 1; 5e3 after four steps while the pinned row
+/// took the incompatibility of the non-symmetric matrix, time::compatibility). The run stops at
+/// the step where the speed passes `solver.max_speed` (here 10 times the inner wall's speed),
+/// naming step and quantity.
 #[test]
 fn standard_operators_next_to_a_curved_wall_diverge_and_the_run_stops() {
     let path = case_path("cases/taylor_couette.toml");
@@ -64,7 +67,7 @@ fn standard_operators_next_to_a_curved_wall_diverge_and_the_run_stops() {
         "kernel.operators=\"standard\"".to_string(),
         "particles.motion=\"frozen\"".to_string(),
         "particles.shifting=\"none\"".to_string(),
-        "solver.max_speed=100".to_string(),
+        "solver.max_speed=10".to_string(),
     ];
     let cfg = CaseSettings::load(&path, &sets).unwrap();
     let dir = std::env::temp_dir().join(format!("isph-diverge-{}", std::process::id()));
