@@ -1,5 +1,6 @@
 //! The library's one error type.
 
+use crate::geometry::vec2::Vec2;
 use std::path::PathBuf;
 
 /// Everything that can go wrong in isph, from a bad case file to a diverging run.
@@ -152,7 +153,7 @@ pub enum Error {
         /// The time it was evaluated at (dimensionless).
         t: f64,
         /// The position (dimensionless).
-        x: [f64; 2],
+        x: Vec2,
     },
     /// A preconditioner could not be built.
     #[error("incomplete factorisation breakdown at row {row} (pivot {pivot:.3e})")]

@@ -9,6 +9,7 @@
 //! boundary here: its `p = 0` is a Dirichlet `phi` on the surface particles that
 //! `crate::sph::free_surface` finds.
 
+use crate::geometry::vec2::Mat2;
 use crate::geometry::vec2::Vec2;
 use crate::geometry::walls::WallCondition;
 
@@ -35,9 +36,9 @@ impl ScalarBc {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VelocityMap {
     /// The linear part.
-    pub m: [[f64; 2]; 2],
+    pub m: Mat2,
     /// The offset.
-    pub c: [f64; 2],
+    pub c: Vec2,
 }
 
 impl VelocityMap {
@@ -50,7 +51,7 @@ impl VelocityMap {
                 *v = a[r][0] * b[0][c] + a[r][1] * b[1][c];
             }
         }
-        let c = [0, 1].map(|r| a[r][0] * first.c[0] + a[r][1] * first.c[1] + self.c[r]);
+        let c = Vec2::from_fn(|r| a[r][0] * first.c[0] + a[r][1] * first.c[1] + self.c[r]);
         VelocityMap { m, c }
     }
 
@@ -60,8 +61,8 @@ impl VelocityMap {
     }
 
     /// `m u + c`.
-    pub fn apply(&self, u: [f64; 2]) -> [f64; 2] {
-        [0, 1].map(|r| self.m[r][0] * u[0] + self.m[r][1] * u[1] + self.c[r])
+    pub fn apply(&self, u: Vec2) -> Vec2 {
+        Vec2::from_fn(|r| self.m[r][0] * u[0] + self.m[r][1] * u[1] + self.c[r])
     }
 }
 
@@ -92,14 +93,14 @@ pub enum FieldSet {
 
 impl Boundary {
     /// Signed distance of `p` from the line, positive on the fluid side.
-    pub fn inside_distance(&self, p: [f64; 2]) -> f64 {
-        -(Vec2::from(p) - self.point).dot(self.normal)
+    pub fn inside_distance(&self, p: Vec2) -> f64 {
+        -(p - self.point).dot(self.normal)
     }
 
     /// The mirror image of `p` across the line.
-    pub fn reflect(&self, p: [f64; 2]) -> [f64; 2] {
+    pub fn reflect(&self, p: Vec2) -> Vec2 {
         let d = self.inside_distance(p);
-        (Vec2::from(p) + self.normal * (2.0 * d)).to_array()
+        p + self.normal * (2.0 * d)
     }
 
     /// The axis of the normal (0 for x, 1 for y) of an axis-aligned line.
@@ -158,7 +159,7 @@ impl Boundary {
             | WallCondition::Inflow(_)
             | WallCondition::OutflowCorner(_) => {
                 let bc = self.velocity_bc(set, dt_grad_phi, foot);
-                let c = bc.map(|b| b.affine(0.0).1);
+                let c = Vec2::from(bc.map(|b| b.affine(0.0).1));
                 VelocityMap {
                     m: [[-1.0, 0.0], [0.0, -1.0]],
                     c,
@@ -171,12 +172,12 @@ impl Boundary {
                         [1.0 - 2.0 * n.x * n.x, -2.0 * n.x * n.y],
                         [-2.0 * n.y * n.x, 1.0 - 2.0 * n.y * n.y],
                     ],
-                    c: [0.0; 2],
+                    c: Vec2::ZERO,
                 }
             }
             WallCondition::Outflow => VelocityMap {
                 m: [[1.0, 0.0], [0.0, 1.0]],
-                c: [0.0; 2],
+                c: Vec2::ZERO,
             },
         }
     }

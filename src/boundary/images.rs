@@ -28,12 +28,12 @@ struct Reflection {
 }
 
 impl Reflection {
-    fn of(boundary: usize, wall: &Boundary, p: [f64; 2]) -> Self {
+    fn of(boundary: usize, wall: &Boundary, p: Vec2) -> Self {
         let r = wall.inside_distance(p);
         Reflection {
             boundary,
             r,
-            foot: Vec2::from(p) + wall.normal * r,
+            foot: p + wall.normal * r,
         }
     }
 }
@@ -42,7 +42,7 @@ impl Reflection {
 #[derive(Debug, Clone, Default)]
 pub struct Images {
     /// Image positions.
-    pub pos: Vec<[f64; 2]>,
+    pub pos: Vec<Vec2>,
     /// The fluid particle each image mirrors.
     pub parent: Vec<usize>,
     chain: Vec<[Option<Reflection>; MAX_CHAIN]>,
@@ -63,7 +63,7 @@ pub struct ImageValues {
 
 impl Images {
     /// Images of `pos` across `boundaries` for a kernel of support `support`.
-    pub fn build(pos: &[[f64; 2]], boundaries: &[Boundary], support: f64) -> Self {
+    pub fn build(pos: &[Vec2], boundaries: &[Boundary], support: f64) -> Self {
         let mut images = Images::default();
         for (i, &p) in pos.iter().enumerate() {
             for (b, wall) in boundaries.iter().enumerate() {
@@ -98,7 +98,7 @@ impl Images {
     /// face) reflect `j` to one point: they make one image, listed with all its makers, instead
     /// of one image per marker (`None`: a marker alone on its line, a curved wall).
     pub fn build_tangents(
-        pos: &[[f64; 2]],
+        pos: &[Vec2],
         lines: &[Boundary],
         line_of: &[Option<u32>],
         support: f64,
@@ -109,9 +109,9 @@ impl Images {
         let mut made: HashMap<(u32, u32), u32> = HashMap::new();
         let cells = CellList::new(pos.to_vec(), domain, support);
         for (k, line) in lines.iter().enumerate() {
-            cells.for_each_within(line.point.to_array(), support, |j, d| {
+            cells.for_each_within(line.point, support, |j, d| {
                 // the copy of j next to the marker
-                let p = [line.point.x - d[0], line.point.y - d[1]];
+                let p = line.point - d;
                 if line.inside_distance(p) <= 0.0 {
                     return;
                 }
@@ -121,7 +121,7 @@ impl Images {
                     return;
                 }
                 let q = domain.wrap(line.reflect(p));
-                if !region.contains(Vec2::from(q)) {
+                if !region.contains(q) {
                     if let Some(key) = key {
                         made.insert(key, images.len() as u32);
                     }
@@ -136,7 +136,7 @@ impl Images {
     /// The images `(parent, line)` listed in `pairs`, each the reflection of the copy of its
     /// parent next to the marker (no filter: the pairs were chosen on another configuration).
     pub fn build_selected(
-        pos: &[[f64; 2]],
+        pos: &[Vec2],
         lines: &[Boundary],
         pairs: &[(u32, u32)],
         domain: &Domain,
@@ -144,8 +144,8 @@ impl Images {
         let mut images = Images::default();
         for &(j, k) in pairs {
             let line = &lines[k as usize];
-            let d = domain.min_image(pos[j as usize], line.point.to_array());
-            let p = [line.point.x + d[0], line.point.y + d[1]];
+            let d = domain.min_image(pos[j as usize], line.point);
+            let p = line.point + d;
             let q = domain.wrap(line.reflect(p));
             images.makers.push(vec![k]);
             let k = k as usize;
@@ -173,7 +173,7 @@ impl Images {
             .collect()
     }
 
-    fn push(&mut self, parent: usize, pos: [f64; 2], chain: [Option<Reflection>; MAX_CHAIN]) {
+    fn push(&mut self, parent: usize, pos: Vec2, chain: [Option<Reflection>; MAX_CHAIN]) {
         self.pos.push(pos);
         self.parent.push(parent);
         self.chain.push(chain);
@@ -257,7 +257,7 @@ impl Images {
     ) -> Vec<VelocityMap> {
         let identity = VelocityMap {
             m: [[1.0, 0.0], [0.0, 1.0]],
-            c: [0.0; 2],
+            c: Vec2::ZERO,
         };
         self.chain
             .iter()
@@ -302,11 +302,11 @@ mod tests {
     use super::*;
     use crate::geometry::walls::{WallCondition, WallMotion};
 
-    fn wall(name: &str, point: [f64; 2], normal: [f64; 2]) -> Boundary {
+    fn wall(name: &str, point: Vec2, normal: Vec2) -> Boundary {
         Boundary {
             name: name.into(),
-            point: point.into(),
-            normal: normal.into(),
+            point,
+            normal,
             condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
             weight: 1.0,
         }
@@ -318,13 +318,16 @@ mod tests {
     fn a_lid_corner_is_a_velocity_jump() {
         let top = |condition| Boundary {
             condition,
-            ..wall("top", [0.0, 1.0], [0.0, 1.0])
+            ..wall("top", Vec2::new(0.0, 1.0), Vec2::new(0.0, 1.0))
         };
         let lid = WallCondition::NoSlip(WallMotion::Translation(Vec2::new(1.0, 0.0)));
         let fixed = WallCondition::NoSlip(WallMotion::Translation(Vec2::default()));
         for (condition, jumps) in [(lid, 1), (fixed, 0), (WallCondition::Symmetry, 0)] {
-            let walls = [top(condition), wall("left", [0.0, 0.0], [-1.0, 0.0])];
-            let images = Images::build(&[[0.1, 0.9]], &walls, 0.5);
+            let walls = [
+                top(condition),
+                wall("left", Vec2::new(0.0, 0.0), Vec2::new(-1.0, 0.0)),
+            ];
+            let images = Images::build(&[Vec2::new(0.1, 0.9)], &walls, 0.5);
             assert_eq!(images.len(), 3);
             let found = (0..images.len())
                 .filter(|&m| images.at_velocity_jump(m, &walls))
@@ -337,13 +340,14 @@ mod tests {
     fn particle_near_a_corner_gets_three_images() {
         // walls y = 0 (normal -y) and x = 0 (normal -x); the particle sees both
         let walls = [
-            wall("bottom", [0.0, 0.0], [0.0, -1.0]),
-            wall("left", [0.0, 0.0], [-1.0, 0.0]),
+            wall("bottom", Vec2::new(0.0, 0.0), Vec2::new(0.0, -1.0)),
+            wall("left", Vec2::new(0.0, 0.0), Vec2::new(-1.0, 0.0)),
         ];
-        let images = Images::build(&[[0.1, 0.2]], &walls, 0.5);
+        let images = Images::build(&[Vec2::new(0.1, 0.2)], &walls, 0.5);
         let mut pos = images.pos.clone();
-        pos.sort_by(|a, b| a.partial_cmp(b).unwrap());
-        assert_eq!(pos, vec![[-0.1, -0.2], [-0.1, 0.2], [0.1, -0.2]]);
+        pos.sort_by(|a, b| a.to_array().partial_cmp(&b.to_array()).unwrap());
+        let want = [[-0.1, -0.2], [-0.1, 0.2], [0.1, -0.2]].map(Vec2::from);
+        assert_eq!(pos, want);
         // Dirichlet f = 1 on the bottom, Neumann df/dn = 0 on the left
         let vals = images.values(|b, _, _| {
             if b == 0 {
@@ -365,8 +369,8 @@ mod tests {
 
     #[test]
     fn particle_far_from_walls_has_none_and_neumann_offsets_scale_with_distance() {
-        let walls = [wall("bottom", [0.0, 0.0], [0.0, -1.0])];
-        let images = Images::build(&[[0.3, 0.7], [0.3, 0.1]], &walls, 0.5);
+        let walls = [wall("bottom", Vec2::new(0.0, 0.0), Vec2::new(0.0, -1.0))];
+        let images = Images::build(&[Vec2::new(0.3, 0.7), Vec2::new(0.3, 0.1)], &walls, 0.5);
         assert_eq!(images.parent, vec![1]);
         let vals = images.values(|_, _, _| ScalarBc::Neumann(2.0));
         // f' = f + 2 r g with r = 0.1
@@ -376,17 +380,17 @@ mod tests {
     #[test]
     fn thin_channel_keeps_both_orders_of_double_reflection() {
         let walls = [
-            wall("bottom", [0.0, 0.0], [0.0, -1.0]),
-            wall("top", [0.0, 0.5], [0.0, 1.0]),
+            wall("bottom", Vec2::new(0.0, 0.0), Vec2::new(0.0, -1.0)),
+            wall("top", Vec2::new(0.0, 0.5), Vec2::new(0.0, 1.0)),
         ];
-        let images = Images::build(&[[0.0, 0.1]], &walls, 0.6);
+        let images = Images::build(&[Vec2::new(0.0, 0.1)], &walls, 0.6);
         let mut ys: Vec<f64> = images.pos.iter().map(|p| p[1]).collect();
         ys.sort_by(|a, b| a.partial_cmp(b).unwrap());
         // across bottom: -0.1; across top: 0.9 (0.4 from the top, inside the support); no second
         // reflection: the images are 0.6 and 0.9 from the other line, not inside the support 0.6
         assert_eq!(ys.len(), 2);
         assert!((ys[0] + 0.1).abs() < 1e-12 && (ys[1] - 0.9).abs() < 1e-12);
-        let images = Images::build(&[[0.0, 0.25]], &walls, 1.0);
+        let images = Images::build(&[Vec2::new(0.0, 0.25)], &walls, 1.0);
         let mut ys: Vec<f64> = images.pos.iter().map(|p| p[1]).collect();
         ys.sort_by(|a, b| a.partial_cmp(b).unwrap());
         let expect = [-0.75, -0.25, 0.75, 1.25];

@@ -53,10 +53,7 @@ impl MarkerSet {
     pub fn chord_ends(&self, c: &[u32; 2], domain: &Domain) -> (Vec2, Vec2) {
         let a = self.markers[c[0] as usize].pos;
         let b = self.markers[c[1] as usize].pos;
-        (
-            a,
-            a + Vec2::from(domain.min_image(b.to_array(), a.to_array())),
-        )
+        (a, a + domain.min_image(b, a))
     }
 }
 
@@ -229,7 +226,7 @@ fn outward_sign(
         }
     }
     let (p, d) = piece.at(0.5);
-    let inside = |q: Vec2| (0..2).all(|a| (domain.lo[a]..=domain.hi[a]).contains(&q.to_array()[a]));
+    let inside = |q: Vec2| (0..2).all(|a| (domain.lo[a]..=domain.hi[a]).contains(&q[a]));
     let n = d.perp() * (1e-3 * piece.length());
     match (inside(p + n), inside(p - n)) {
         (false, true) => Ok(1.0),
@@ -335,13 +332,12 @@ fn join_ends(
         if used[a] {
             continue;
         }
-        let near = grid.near(ends[a].marker.pos.to_array(), domain);
+        let near = grid.near(ends[a].marker.pos, domain);
         let group: Vec<usize> = near
             .into_iter()
             .filter(|&b| {
-                let d =
-                    domain.min_image(ends[a].marker.pos.to_array(), ends[b].marker.pos.to_array());
-                b >= a && !used[b] && Vec2::from(d).norm() <= tol
+                let d = domain.min_image(ends[a].marker.pos, ends[b].marker.pos);
+                b >= a && !used[b] && d.norm() <= tol
             })
             .collect();
         group.iter().for_each(|&g| used[g] = true);

@@ -80,7 +80,7 @@ impl TangentWalls {
         support: f64,
         weighting: Weighting,
     ) -> Self {
-        let points = markers.markers.iter().map(|m| m.pos.to_array()).collect();
+        let points = markers.markers.iter().map(|m| m.pos).collect();
         let mut incident = vec![Vec::new(); markers.markers.len()];
         for (c, ch) in markers.chords.iter().enumerate() {
             for &k in ch {
@@ -141,11 +141,11 @@ fn shared_lines(markers: &[Marker]) -> Vec<Option<u32>> {
 impl TangentWalls {
     /// The markers within `support + spacing` of `z` (those whose chords the path test of §7
     /// may need), with their offsets `x_k - z`.
-    pub fn markers_near(&self, z: [f64; 2], support: f64) -> Vec<(u32, Vec2)> {
+    pub fn markers_near(&self, z: Vec2, support: f64) -> Vec<(u32, Vec2)> {
         let mut near = Vec::with_capacity(16);
         self.cells
             .for_each_within(z, support + self.spacing, |k, d| {
-                near.push((k as u32, -Vec2::from(d)));
+                near.push((k as u32, -d));
             });
         near
     }
@@ -175,15 +175,15 @@ impl TangentWalls {
     /// (particle shifting: no shift through a wall, none that brings a particle closer than
     /// `keep`; a particle already closer is not shifted towards the wall at all). Shifts away
     /// from the wall and along it are kept.
-    pub fn tangential_shift(&self, p: [f64; 2], dr: [f64; 2], radius: f64, keep: f64) -> [f64; 2] {
+    pub fn tangential_shift(&self, p: Vec2, dr: Vec2, radius: f64, keep: f64) -> Vec2 {
         let Some((d, n)) = self.wall_distance(p, radius) else {
             return dr;
         };
-        let towards = dr[0] * n.x + dr[1] * n.y;
+        let towards = dr.dot(n);
         let allowed = (d - keep).max(0.0);
         if towards > allowed {
             let cut = towards - allowed;
-            [dr[0] - cut * n.x, dr[1] - cut * n.y]
+            dr - n * cut
         } else {
             dr
         }
@@ -193,17 +193,17 @@ impl TangentWalls {
 impl TangentWalls {
     /// The distance of `p` from the tangent line of its nearest marker within `radius`
     /// (positive on the fluid side) and that marker's outward normal.
-    pub fn wall_distance(&self, p: [f64; 2], radius: f64) -> Option<(f64, Vec2)> {
-        let mut nearest: Option<(f64, usize, [f64; 2])> = None;
+    pub fn wall_distance(&self, p: Vec2, radius: f64) -> Option<(f64, Vec2)> {
+        let mut nearest: Option<(f64, usize, Vec2)> = None;
         self.cells.for_each_within(p, radius, |k, d| {
-            let r = d[0].hypot(d[1]);
+            let r = d.x.hypot(d.y);
             if nearest.is_none_or(|(best, _, _)| r < best) {
                 nearest = Some((r, k, d));
             }
         });
         let (_, k, d) = nearest?;
         let n = self.normal[k];
-        Some((-(d[0] * n.x + d[1] * n.y), n))
+        Some((-d.dot(n), n))
     }
 }
 
@@ -248,8 +248,8 @@ mod tests {
     #[test]
     fn shifts_never_point_through_a_wall() {
         let domain = Domain {
-            lo: [0.0; 2],
-            hi: [1.0; 2],
+            lo: Vec2::ZERO,
+            hi: Vec2::new(1.0, 1.0),
             periodic: [true, false],
         };
         let region = Region {
@@ -272,32 +272,32 @@ mod tests {
         let markers = place(&walls, &region, &domain, 0.1).unwrap();
         let t = TangentWalls::new(&markers, &domain, region, 0.3, Weighting::Kernel);
         // 0.05 from the floor, kept 0.05 off it: no shift towards it
-        let near = [0.43, 0.05];
+        let near = Vec2::new(0.43, 0.05);
         assert_eq!(
-            t.tangential_shift(near, [0.01, -0.02], 0.3, 0.05),
-            [0.01, 0.0]
+            t.tangential_shift(near, Vec2::new(0.01, -0.02), 0.3, 0.05),
+            Vec2::new(0.01, 0.0)
         );
         assert_eq!(
-            t.tangential_shift(near, [0.01, 0.02], 0.3, 0.05),
-            [0.01, 0.02]
+            t.tangential_shift(near, Vec2::new(0.01, 0.02), 0.3, 0.05),
+            Vec2::new(0.01, 0.02)
         );
         // 0.08 from it: towards it by at most 0.03
-        let farther = [0.43, 0.08];
-        let cut = t.tangential_shift(farther, [0.01, -0.05], 0.3, 0.05);
+        let farther = Vec2::new(0.43, 0.08);
+        let cut = t.tangential_shift(farther, Vec2::new(0.01, -0.05), 0.3, 0.05);
         assert!(
             (cut[0] - 0.01).abs() < 1e-15 && (cut[1] + 0.03).abs() < 1e-12,
             "{cut:?}"
         );
         assert_eq!(
-            t.tangential_shift(farther, [0.01, -0.02], 0.3, 0.05),
-            [0.01, -0.02]
+            t.tangential_shift(farther, Vec2::new(0.01, -0.02), 0.3, 0.05),
+            Vec2::new(0.01, -0.02)
         );
         // far from every marker nothing changes
         assert_eq!(
-            t.tangential_shift([0.43, 0.8], [0.0, -0.02], 0.3, 0.05),
-            [0.0, -0.02]
+            t.tangential_shift(Vec2::new(0.43, 0.8), Vec2::new(0.0, -0.02), 0.3, 0.05),
+            Vec2::new(0.0, -0.02)
         );
-        let (d, n) = t.wall_distance([0.43, -0.01], 0.3).unwrap();
+        let (d, n) = t.wall_distance(Vec2::new(0.43, -0.01), 0.3).unwrap();
         assert!((d + 0.01).abs() < 1e-12 && n == Vec2::new(0.0, -1.0));
     }
 

@@ -12,8 +12,8 @@ use std::collections::HashMap;
 /// that points within `tol` (across periodic sides) lie in neighbouring cells.
 pub struct PointGrid {
     cells: HashMap<[i64; 2], Vec<usize>>,
-    lo: [f64; 2],
-    size: [f64; 2],
+    lo: Vec2,
+    size: Vec2,
     /// Cells along each periodic axis (0 along the others).
     count: [i64; 2],
 }
@@ -21,7 +21,7 @@ pub struct PointGrid {
 impl PointGrid {
     /// The grid of `points` (`tol > 0`) in `domain`.
     pub fn new(points: &[Vec2], domain: &Domain, tol: f64) -> Self {
-        let mut size = [tol; 2];
+        let mut size = Vec2::new(tol, tol);
         let mut count = [0; 2];
         for a in (0..2).filter(|&a| domain.periodic[a]) {
             let cells = (domain.length(a) / tol).floor().clamp(1.0, 1e15);
@@ -35,13 +35,13 @@ impl PointGrid {
             count,
         };
         for (i, p) in points.iter().enumerate() {
-            let key = grid.key(domain.wrap(p.to_array()));
+            let key = grid.key(domain.wrap(*p));
             grid.cells.entry(key).or_default().push(i);
         }
         grid
     }
 
-    fn key(&self, p: [f64; 2]) -> [i64; 2] {
+    fn key(&self, p: Vec2) -> [i64; 2] {
         let k = |a: usize| {
             let i = ((p[a] - self.lo[a]) / self.size[a]).floor() as i64;
             if self.count[a] > 0 {
@@ -54,7 +54,7 @@ impl PointGrid {
     }
 
     /// The points in the 3 x 3 cells around `p` (wrapped `p`), each once, in increasing order.
-    pub fn near(&self, p: [f64; 2], domain: &Domain) -> Vec<usize> {
+    pub fn near(&self, p: Vec2, domain: &Domain) -> Vec<usize> {
         let c = self.key(domain.wrap(p));
         let mut out = Vec::new();
         for di in -1..=1 {
@@ -150,8 +150,8 @@ mod tests {
         use crate::geometry::shapes::Shape;
         use crate::geometry::walls::{Wall, WallCondition, WallMotion, WallShape};
         let domain = Domain {
-            lo: [0.0; 2],
-            hi: [100.0, 1.0],
+            lo: Vec2::ZERO,
+            hi: Vec2::new(100.0, 1.0),
             periodic: [false, false],
         };
         let region = Region {
@@ -189,8 +189,8 @@ mod tests {
     #[test]
     fn near_points_are_found_across_periodic_sides() {
         let domain = Domain {
-            lo: [0.0; 2],
-            hi: [1.0, 2.0],
+            lo: Vec2::ZERO,
+            hi: Vec2::new(1.0, 2.0),
             periodic: [true, false],
         };
         let pts = [
@@ -200,7 +200,7 @@ mod tests {
             Vec2::new(0.5, 0.5 + 5e-7),
         ];
         let grid = PointGrid::new(&pts, &domain, 1e-6);
-        assert_eq!(grid.near(pts[0].to_array(), &domain), vec![0, 1]);
-        assert_eq!(grid.near(pts[2].to_array(), &domain), vec![2, 3]);
+        assert_eq!(grid.near(pts[0], &domain), vec![0, 1]);
+        assert_eq!(grid.near(pts[2], &domain), vec![2, 3]);
     }
 }

@@ -69,8 +69,8 @@ impl Default for BoundaryOptions {
 impl Default for Domain {
     fn default() -> Self {
         Domain {
-            lo: [0.0; 2],
-            hi: [1.0; 2],
+            lo: Vec2::ZERO,
+            hi: Vec2::new(1.0, 1.0),
             periodic: [false; 2],
         }
     }
@@ -230,7 +230,7 @@ fn check_sides(
     let len = (to - from).norm();
     let along = (to - from) * (1.0 / len);
     for p in nodes {
-        let d = bd.inside_distance(p.to_array());
+        let d = bd.inside_distance(*p);
         if d <= 0.0 {
             let msg = format!("fluid particle at {:?} lies beyond this wall", p.to_array());
             return Err(root.err(&key, msg));

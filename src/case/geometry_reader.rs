@@ -21,11 +21,7 @@ pub(crate) fn read_domain(root: &mut Reader) -> Result<Domain> {
     }
     let periodic = sec.bool_pair("periodic", [false, false])?;
     sec.finish()?;
-    Ok(Domain {
-        lo: lo.to_array(),
-        hi: hi.to_array(),
-        periodic,
-    })
+    Ok(Domain { lo, hi, periodic })
 }
 
 /// `[[fluid]]`: shapes added or subtracted in order; each must lie in the domain.
@@ -44,14 +40,14 @@ pub(crate) fn read_fluid(root: &mut Reader, domain: &Domain) -> Result<Region> {
         }
         let (lo, hi) = shape.bounds();
         let eps = 1e-9;
-        let (dlo, dhi) = (Vec2::from(domain.lo), Vec2::from(domain.hi));
+        let (dlo, dhi) = (domain.lo, domain.hi);
         if lo.x < dlo.x - eps || lo.y < dlo.y - eps || hi.x > dhi.x + eps || hi.y > dhi.y + eps {
             let msg = format!(
                 "extends outside the domain: bounds {:?}..{:?}, domain {:?}..{:?}",
                 lo.to_array(),
                 hi.to_array(),
-                domain.lo,
-                domain.hi
+                domain.lo.to_array(),
+                domain.hi.to_array()
             );
             return Err(part.err("shape", msg));
         }

@@ -229,8 +229,8 @@ mod tests {
     #[test]
     fn a_million_particles_fit_and_a_billion_do_not() {
         let unit = Domain {
-            lo: [0.0; 2],
-            hi: [1.0; 2],
+            lo: Vec2::ZERO,
+            hi: Vec2::new(1.0, 1.0),
             periodic: [true; 2],
         };
         assert!((particle_bound(&unit, 1e-3) - 1e6).abs() < 1e-3);

@@ -36,11 +36,7 @@ pub(crate) fn read_probes(root: &mut Reader, flow: &FlowSpec, dx: f64) -> Result
         if !flow.free_surface {
             let cells = lattice.get_or_insert_with(|| {
                 let nodes = flow.region.fill(&flow.domain, dx);
-                CellList::new(
-                    nodes.iter().map(|p| p.to_array()).collect(),
-                    &flow.domain,
-                    dx,
-                )
+                CellList::new(nodes, &flow.domain, dx)
             });
             check_near_fluid(&sec, &points, cells, dx)?;
         }
@@ -99,7 +95,7 @@ fn probe_points(sec: &mut Reader, room: usize) -> Result<Vec<Vec2>> {
 fn check_in_box(sec: &Reader, points: &[Vec2], domain: &Domain) -> Result<()> {
     let outside = points
         .iter()
-        .position(|p| (0..2).any(|a| !(domain.lo[a]..=domain.hi[a]).contains(&p.to_array()[a])));
+        .position(|p| (0..2).any(|a| !(domain.lo[a]..=domain.hi[a]).contains(&p[a])));
     match outside {
         Some(i) => {
             let msg = format!(
@@ -116,7 +112,7 @@ fn check_in_box(sec: &Reader, points: &[Vec2], domain: &Domain) -> Result<()> {
 fn check_near_fluid(sec: &Reader, points: &[Vec2], fluid: &CellList, dx: f64) -> Result<()> {
     let dry = points.iter().position(|p| {
         let mut near = false;
-        fluid.for_each_within(p.to_array(), dx, |_, _| near = true);
+        fluid.for_each_within(*p, dx, |_, _| near = true);
         !near
     });
     match dry {

@@ -188,6 +188,7 @@ fn check_support(root: &Reader, cfg: &CaseSettings) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::vec2::Vec2;
     use crate::time::model::Scheme;
 
     const CASE: &str = include_str!("../../cases/poiseuille.toml");
@@ -216,19 +217,16 @@ mod tests {
         assert_eq!(f[0].eval(0.3, 0.1, 0.0), 8.0 / cfg.re());
         // half-channel walls: the wall at y = 1/2 with normal +y, the symmetry line with -y;
         // with markers (the default) one per dx along each (the ends meet across the period)
-        let normals = |cfg: &CaseSettings| -> Vec<[f64; 2]> {
-            cfg.flow
-                .boundaries
-                .iter()
-                .map(|b| b.normal.into())
-                .collect()
+        let normals = |cfg: &CaseSettings| -> Vec<Vec2> {
+            cfg.flow.boundaries.iter().map(|b| b.normal).collect()
         };
-        let up = normals(&cfg).iter().filter(|n| **n == [0.0, 1.0]).count();
-        let down = normals(&cfg).iter().filter(|n| **n == [0.0, -1.0]).count();
+        let (n_up, n_down) = (Vec2::new(0.0, 1.0), Vec2::new(0.0, -1.0));
+        let up = normals(&cfg).iter().filter(|n| **n == n_up).count();
+        let down = normals(&cfg).iter().filter(|n| **n == n_down).count();
         assert_eq!((up, down, cfg.flow.boundaries.len()), (40, 40, 80));
         let set = ["boundary.images=\"mirror\"".to_string()];
         let mirror = CaseSettings::parse(CASE, "poiseuille.toml", &set).unwrap();
-        assert_eq!(normals(&mirror), vec![[0.0, 1.0], [0.0, -1.0]]);
+        assert_eq!(normals(&mirror), vec![n_up, n_down]);
     }
 
     #[test]

@@ -3,6 +3,7 @@
 use crate::case::case_settings::CaseSettings;
 use crate::case::fields_reader::ExactSpec;
 use crate::flows::exact::{Couette, ExactSolution, FieldSolution, Poiseuille};
+use crate::geometry::vec2::Vec2;
 use crate::linalg::solve::SolveParams;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::particles::Particles;
@@ -24,17 +25,17 @@ pub fn setup(cfg: &CaseSettings) -> Setup {
     let (dx, re) = (cfg.dx(), cfg.re());
     let flow = &cfg.flow;
     let nodes = flow.region.fill(&flow.domain, dx);
-    let mut particles = Particles::at_rest(nodes.iter().map(|p| p.to_array()).collect(), dx * dx);
+    let mut particles = Particles::at_rest(nodes.clone(), dx * dx);
     if let Some(init) = &flow.initial {
         for (i, p) in nodes.iter().enumerate() {
-            particles.vel[i] = [init.u.eval(p.x, p.y, 0.0), init.v.eval(p.x, p.y, 0.0)];
+            particles.vel[i] = Vec2::new(init.u.eval(p.x, p.y, 0.0), init.v.eval(p.x, p.y, 0.0));
             particles.pressure[i] = init.p.as_ref().map_or(0.0, |q| q.eval(p.x, p.y, 0.0));
         }
     }
     let body_force = flow
         .forcing
         .clone()
-        .map_or(BodyForce::Uniform([0.0; 2]), |f| {
+        .map_or(BodyForce::Uniform(Vec2::ZERO), |f| {
             BodyForce::from_expressions(f)
         });
     let exact: Option<Box<dyn ExactSolution>> = flow.exact.as_ref().map(|e| match e {
@@ -50,7 +51,7 @@ pub fn setup(cfg: &CaseSettings) -> Setup {
         dx,
         re,
         body_force,
-        gravity: [0.0, -cfg.gravity_dimensionless()],
+        gravity: Vec2::new(0.0, -cfg.gravity_dimensionless()),
         free_surface: cfg.free_surface,
         params: step_params(cfg),
     };

@@ -22,12 +22,7 @@ pub(crate) fn check_detection(
     let Some(params) = params else {
         return Ok(());
     };
-    let pos = f
-        .region
-        .fill(&f.domain, dx)
-        .iter()
-        .map(|p| p.to_array())
-        .collect();
+    let pos = f.region.fill(&f.domain, dx);
     let kernel = CubicSpline::new(k * dx);
     let conf = Neighbourhood::new(pos, &f.domain, &f.boundaries, &f.images, &kernel, dx * dx);
     if Surface::find(&conf.list, &kernel, params).count() == 0 {

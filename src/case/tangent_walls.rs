@@ -89,22 +89,21 @@ fn check_leaks(
 ) -> Result<()> {
     let reach = 2.0 * dx.max(markers.spacing);
     let cells = crate::geometry::cells::CellList::new(
-        markers.markers.iter().map(|m| m.pos.to_array()).collect(),
+        markers.markers.iter().map(|m| m.pos).collect(),
         domain,
         reach,
     );
     let steps = [[dx, 0.0], [-dx, 0.0], [0.0, dx], [0.0, -dx]];
     for p in nodes {
         let edge = steps.iter().any(|s| {
-            let q = domain.wrap([p.x + s[0], p.y + s[1]]);
+            let q = domain.wrap(Vec2::new(p.x + s[0], p.y + s[1]));
             let inside_box =
                 (0..2).all(|a| domain.periodic[a] || (domain.lo[a]..=domain.hi[a]).contains(&q[a]));
-            !inside_box || !region.contains(Vec2::from(q))
+            !inside_box || !region.contains(q)
         });
         let mut on_wall = None;
-        cells.for_each_within(p.to_array(), reach, |k, d| {
+        cells.for_each_within(*p, reach, |k, d| {
             let m = &markers.markers[k];
-            let d = Vec2::from(d);
             if d.dot(m.normal).abs() < 1e-6 * dx && d.dot(m.normal.perp()).abs() <= markers.spacing
             {
                 on_wall = Some(m.wall);
@@ -120,7 +119,7 @@ fn check_leaks(
         }
         let mut seen = false;
         if edge && !free_surface {
-            cells.for_each_within(p.to_array(), reach, |_, _| seen = true);
+            cells.for_each_within(*p, reach, |_, _| seen = true);
             if !seen {
                 let msg = format!(
                     "the fluid leaks at {:?}: no wall between it and the outside (add a \

@@ -26,7 +26,6 @@ pub(crate) fn check_box(
 ) -> Result<()> {
     for (i, wall) in walls.iter().enumerate() {
         let (lo, hi) = wall.shape.bounds();
-        let (lo, hi) = (lo.to_array(), hi.to_array());
         let out = (0..2).any(|a| lo[a] < domain.lo[a] - support || hi[a] > domain.hi[a] + support);
         if out {
             let msg = format!(
@@ -37,8 +36,8 @@ pub(crate) fn check_box(
                 sci(lo[1]),
                 sci(hi[0]),
                 sci(hi[1]),
-                domain.lo,
-                domain.hi,
+                domain.lo.to_array(),
+                domain.hi.to_array(),
                 sci(support)
             );
             return Err(root.err(&format!("wall[{i}]"), msg));

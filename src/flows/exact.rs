@@ -1,16 +1,17 @@
 //! Exact solutions for error measurement: the built-in series and expressions from case files.
 
 use crate::expression::Expression;
+use crate::geometry::vec2::Vec2;
 use std::f64::consts::PI;
 
 /// A flow with a known velocity field (and perhaps pressure).
 pub trait ExactSolution: Send + Sync {
     /// The exact velocity at `x`, time `t` (dimensionless).
-    fn velocity(&self, x: [f64; 2], t: f64) -> [f64; 2];
+    fn velocity(&self, x: Vec2, t: f64) -> Vec2;
 
     /// The exact pressure at `x`, time `t`, in the solver's units `eta U / L`, up to a
     /// constant; `None` when not known.
-    fn pressure(&self, _x: [f64; 2], _t: f64) -> Option<f64> {
+    fn pressure(&self, _x: Vec2, _t: f64) -> Option<f64> {
         None
     }
 }
@@ -27,12 +28,12 @@ pub struct FieldSolution {
 }
 
 impl ExactSolution for FieldSolution {
-    fn velocity(&self, x: [f64; 2], t: f64) -> [f64; 2] {
-        [self.u.eval(x[0], x[1], t), self.v.eval(x[0], x[1], t)]
+    fn velocity(&self, x: Vec2, t: f64) -> Vec2 {
+        Vec2::new(self.u.eval(x.x, x.y, t), self.v.eval(x.x, x.y, t))
     }
 
-    fn pressure(&self, x: [f64; 2], t: f64) -> Option<f64> {
-        self.p.as_ref().map(|p| p.eval(x[0], x[1], t))
+    fn pressure(&self, x: Vec2, t: f64) -> Option<f64> {
+        self.p.as_ref().map(|p| p.eval(x.x, x.y, t))
     }
 }
 
@@ -63,18 +64,18 @@ pub struct Poiseuille {
 }
 
 impl ExactSolution for Poiseuille {
-    fn velocity(&self, x: [f64; 2], t: f64) -> [f64; 2] {
+    fn velocity(&self, x: Vec2, t: f64) -> Vec2 {
         let y = x[1];
         let steady = -4.0 * (y + 0.5) * (y - 0.5);
         let transient = series(|m| {
             let k = (2 * m + 1) as f64;
             (PI * k * (y + 0.5)).sin() * (-PI * PI * k * k * t / self.re).exp() / (k * k * k)
         });
-        [steady - 32.0 / PI.powi(3) * transient, 0.0]
+        Vec2::new(steady - 32.0 / PI.powi(3) * transient, 0.0)
     }
 
     /// The body force drives the flow: the pressure is uniform.
-    fn pressure(&self, _x: [f64; 2], _t: f64) -> Option<f64> {
+    fn pressure(&self, _x: Vec2, _t: f64) -> Option<f64> {
         Some(0.0)
     }
 }
@@ -88,18 +89,18 @@ pub struct Couette {
 }
 
 impl ExactSolution for Couette {
-    fn velocity(&self, x: [f64; 2], t: f64) -> [f64; 2] {
+    fn velocity(&self, x: Vec2, t: f64) -> Vec2 {
         let y = x[1];
         let transient = series(|m| {
             let k = (m + 1) as f64;
             let sign = if m % 2 == 0 { -1.0 } else { 1.0 };
             2.0 * sign / (k * PI) * (k * PI * y).sin() * (-PI * PI * k * k * t / self.re).exp()
         });
-        [y + transient, 0.0]
+        Vec2::new(y + transient, 0.0)
     }
 
     /// The wall drives the flow: the pressure is uniform.
-    fn pressure(&self, _x: [f64; 2], _t: f64) -> Option<f64> {
+    fn pressure(&self, _x: Vec2, _t: f64) -> Option<f64> {
         Some(0.0)
     }
 }
@@ -112,11 +113,14 @@ mod tests {
     fn poiseuille_starts_at_rest_and_tends_to_the_parabola() {
         let p = Poiseuille { re: 1.25e-2 };
         for y in [0.0, 0.1, 0.3, 0.49] {
-            assert!(p.velocity([0.0, y], 0.0)[0].abs() < 1e-6, "y = {y}");
+            assert!(
+                p.velocity(Vec2::new(0.0, y), 0.0)[0].abs() < 1e-6,
+                "y = {y}"
+            );
             let steady = 1.0 - 4.0 * y * y;
-            assert!((p.velocity([0.0, y], 1.0)[0] - steady).abs() < 1e-14);
+            assert!((p.velocity(Vec2::new(0.0, y), 1.0)[0] - steady).abs() < 1e-14);
         }
-        assert!(p.velocity([0.0, 0.5], 0.3)[0].abs() < 1e-15);
+        assert!(p.velocity(Vec2::new(0.0, 0.5), 0.3)[0].abs() < 1e-15);
     }
 
     /// The series satisfies the heat equation u_t = u_yy / Re (checked by finite differences).
@@ -128,7 +132,7 @@ mod tests {
         let forcing = [8.0 / re, 0.0];
         for (s, f) in sols.iter().zip(forcing) {
             let (y, t, e) = (0.3, 0.05, 1e-4);
-            let u = |y: f64, t: f64| s.velocity([0.0, y], t)[0];
+            let u = |y: f64, t: f64| s.velocity(Vec2::new(0.0, y), t)[0];
             let ut = (u(y, t + e) - u(y, t - e)) / (2.0 * e);
             let uyy = (u(y + e, t) - 2.0 * u(y, t) + u(y - e, t)) / (e * e);
             assert!(
@@ -142,9 +146,9 @@ mod tests {
     #[test]
     fn couette_boundary_and_limit_values() {
         let c = Couette { re: 1.0 };
-        assert!(c.velocity([0.0, 0.0], 0.1)[0].abs() < 1e-15);
-        assert!((c.velocity([0.0, 1.0], 0.1)[0] - 1.0).abs() < 1e-12);
-        assert!((c.velocity([0.0, 0.4], 50.0)[0] - 0.4).abs() < 1e-14);
-        assert!(c.velocity([0.0, 0.5], 1e-4)[0].abs() < 1e-6);
+        assert!(c.velocity(Vec2::new(0.0, 0.0), 0.1)[0].abs() < 1e-15);
+        assert!((c.velocity(Vec2::new(0.0, 1.0), 0.1)[0] - 1.0).abs() < 1e-12);
+        assert!((c.velocity(Vec2::new(0.0, 0.4), 50.0)[0] - 0.4).abs() < 1e-14);
+        assert!(c.velocity(Vec2::new(0.0, 0.5), 1e-4)[0].abs() < 1e-6);
     }
 }

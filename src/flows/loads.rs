@@ -14,6 +14,7 @@ use crate::boundary::markers::MarkerSet;
 use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
 use crate::geometry::segment_tree::{Segment, SegmentTree};
+use crate::geometry::vec2::Mat2;
 use crate::geometry::vec2::Vec2;
 use crate::geometry::walls::{Wall, WallShape};
 use crate::sph::kernel::CubicSpline;
@@ -26,20 +27,20 @@ pub struct WallLoad {
     /// The wall piece's `name` in the case.
     pub wall: String,
     /// Pressure part of the force.
-    pub pressure_force: [f64; 2],
+    pub pressure_force: Vec2,
     /// Viscous part of the force.
-    pub viscous_force: [f64; 2],
+    pub viscous_force: Vec2,
     /// Total force.
-    pub force: [f64; 2],
+    pub force: Vec2,
     /// Torque about `centre` (counter-clockwise positive).
     pub torque: f64,
     /// Where the torque is taken.
-    pub centre: [f64; 2],
+    pub centre: Vec2,
     /// Markers whose fit failed (too few fluid neighbours); they add nothing.
     pub markers_skipped: usize,
     /// The force from the volume (weak) form of the steady momentum balance, see
     /// [`steady_volume_loads`].
-    pub volume_force: [f64; 2],
+    pub volume_force: Vec2,
     /// The torque from the same.
     pub volume_torque: f64,
     /// `2 force_x / (Re U^2 D)` with `[loads]`'s reference speed `U` and length `D`; `None`
@@ -57,9 +58,9 @@ pub struct WallLoad {
 /// The fluid particles of one instant.
 pub struct FluidState<'a> {
     /// Positions.
-    pub pos: &'a [[f64; 2]],
+    pub pos: &'a [Vec2],
     /// Velocities.
-    pub vel: &'a [[f64; 2]],
+    pub vel: &'a [Vec2],
     /// Pressures.
     pub pressure: &'a [f64],
     /// Volume of a particle.
@@ -75,7 +76,7 @@ pub fn wall_loads(
     kernel: &CubicSpline,
 ) -> Vec<WallLoad> {
     let cells = CellList::new(fluid.pos.to_vec(), domain, kernel.support());
-    let (ux, uy): (Vec<f64>, Vec<f64>) = fluid.vel.iter().map(|u| (u[0], u[1])).unzip();
+    let (ux, uy): (Vec<f64>, Vec<f64>) = fluid.vel.iter().map(|u| (u.x, u.y)).unzip();
     let mut loads: Vec<WallLoad> = walls
         .iter()
         .map(|w| WallLoad {
@@ -87,7 +88,7 @@ pub fn wall_loads(
     let lengths = marker_lengths(markers, domain);
     let n = fluid.pos.len();
     for (k, m) in markers.markers.iter().enumerate() {
-        let near = around(&cells, n, kernel, m.pos.to_array());
+        let near = around(&cells, n, kernel, m.pos);
         let wall_velocity = m.condition.imposed_velocity(m.pos);
         let h = kernel.h();
         let fits = (
@@ -105,24 +106,19 @@ pub fn wall_loads(
         let grad = [[fx[1], fx[2]], [fy[1], fy[2]]];
         let viscous = |a: usize| {
             (0..2)
-                .map(|b| (grad[a][b] + grad[b][a]) * [nb.x, nb.y][b])
+                .map(|b| (grad[a][b] + grad[b][a]) * nb[b])
                 .sum::<f64>()
         };
         let ds = lengths[k];
-        let pressure = [-fp[0] * nb.x * ds, -fp[0] * nb.y * ds];
-        let visc = [viscous(0) * ds, viscous(1) * ds];
-        let arm = m.pos - Vec2::from(load.centre);
-        for a in 0..2 {
-            load.pressure_force[a] += pressure[a];
-            load.viscous_force[a] += visc[a];
-        }
-        load.torque += arm.cross(Vec2::new(pressure[0] + visc[0], pressure[1] + visc[1]));
+        let pressure = Vec2::new(-fp[0] * nb.x * ds, -fp[0] * nb.y * ds);
+        let visc = Vec2::new(viscous(0) * ds, viscous(1) * ds);
+        let arm = m.pos - load.centre;
+        load.pressure_force += pressure;
+        load.viscous_force += visc;
+        load.torque += arm.cross(pressure + visc);
     }
     for l in &mut loads {
-        l.force = [
-            l.pressure_force[0] + l.viscous_force[0],
-            l.pressure_force[1] + l.viscous_force[1],
-        ];
+        l.force = l.pressure_force + l.viscous_force;
     }
     loads
 }
@@ -132,11 +128,11 @@ pub struct Balance<'a> {
     /// Reynolds number.
     pub re: f64,
     /// Body force at a position (dimensionless).
-    pub force: &'a (dyn Fn([f64; 2]) -> [f64; 2] + Sync),
+    pub force: &'a (dyn Fn(Vec2) -> Vec2 + Sync),
 }
 
 /// A particle's velocity gradient and the gradient of each wall's test weight `psi`.
-type Local = ([[f64; 2]; 2], Vec<[f64; 2]>);
+type Local = (Mat2, Vec<Vec2>);
 
 /// Fills `volume_force` and `volume_torque` of `loads` (steady flows): see the module text.
 /// `psi = d_other / (d_this + d_other)` from the distances to the nearest marker of the wall
@@ -151,7 +147,7 @@ pub fn steady_volume_loads(
 ) {
     let cells = CellList::new(fluid.pos.to_vec(), domain, kernel.support());
     let n = fluid.pos.len();
-    let (ux, uy): (Vec<f64>, Vec<f64>) = fluid.vel.iter().map(|u| (u[0], u[1])).unzip();
+    let (ux, uy): (Vec<f64>, Vec<f64>) = fluid.vel.iter().map(|u| (u.x, u.y)).unzip();
     let h = kernel.h();
     let diagonal = Vec2::new(domain.length(0), domain.length(1)).norm();
     let outline = outline_tree(markers, domain);
@@ -175,29 +171,29 @@ pub fn steady_volume_loads(
         .map(|i| {
             let near = around(&cells, n, kernel, fluid.pos[i]);
             let q = fit_all(&near, h, &fields, None)?;
-            let grad_psi = q[2..].iter().map(|f| [f[1], f[2]]).collect();
+            let grad_psi = q[2..].iter().map(|f| Vec2::new(f[1], f[2])).collect();
             Some(([[q[0][1], q[0][2]], [q[1][1], q[1][2]]], grad_psi))
         })
         .collect();
     for (w, load) in loads.iter_mut().enumerate() {
         let psi = &psi[w];
-        let centre = Vec2::from(load.centre);
+        let centre = load.centre;
         let mut totals = [0.0; 3];
         for (i, loc) in local.iter().enumerate() {
             let Some((g, grad_psi)) = loc else { continue };
             let p = fluid.pressure[i];
-            let x = Vec2::from(fluid.pos[i]);
+            let x = fluid.pos[i];
             let u = fluid.vel[i];
-            let accel = [0, 1].map(|a| u[0] * g[a][0] + u[1] * g[a][1]);
+            let accel = Vec2::from_fn(|a| u.x * g[a][0] + u.y * g[a][1]);
             let f = (balance.force)(fluid.pos[i]);
             let grad_psi = grad_psi[w];
             let arm = x - centre;
             // test directions: e_x, e_y and the rotation (x - c)^perp, with their gradients
-            let rot = [-arm.y, arm.x];
+            let rot = arm.perp();
             let rot_grad = [[0.0, -1.0], [1.0, 0.0]];
-            let dirs: [([f64; 2], [[f64; 2]; 2]); 3] = [
-                ([1.0, 0.0], [[0.0; 2]; 2]),
-                ([0.0, 1.0], [[0.0; 2]; 2]),
+            let dirs: [(Vec2, Mat2); 3] = [
+                (Vec2::new(1.0, 0.0), [[0.0; 2]; 2]),
+                (Vec2::new(0.0, 1.0), [[0.0; 2]; 2]),
                 (rot, rot_grad),
             ];
             for (k, (e, de)) in dirs.iter().enumerate() {
@@ -212,7 +208,7 @@ pub fn steady_volume_loads(
                 totals[k] -= fluid.volume * (-p * div_w + shear + balance.re * inertia);
             }
         }
-        load.volume_force = [totals[0], totals[1]];
+        load.volume_force = Vec2::new(totals[0], totals[1]);
         load.volume_torque = totals[2];
     }
 }
@@ -232,7 +228,7 @@ fn outline_tree(markers: &MarkerSet, domain: &Domain) -> SegmentTree {
 }
 
 /// `p` and its copies one box length away along the periodic axes.
-fn periodic_copies(p: [f64; 2], domain: &Domain) -> Vec<Vec2> {
+fn periodic_copies(p: Vec2, domain: &Domain) -> Vec<Vec2> {
     let shifts = |a: usize| {
         if domain.periodic[a] {
             vec![0.0, -domain.length(a), domain.length(a)]
@@ -242,13 +238,13 @@ fn periodic_copies(p: [f64; 2], domain: &Domain) -> Vec<Vec2> {
     };
     let (sx, sy) = (shifts(0), shifts(1));
     sx.iter()
-        .flat_map(|dx| sy.iter().map(move |dy| Vec2::new(p[0] + dx, p[1] + dy)))
+        .flat_map(|dx| sy.iter().map(move |dy| Vec2::new(p.x + dx, p.y + dy)))
         .collect()
 }
 
 /// The distance from `p` (and its periodic copies) to the outline of each of the `walls`
 /// (`f64::MAX` for a wall without markers).
-fn wall_distances(outline: &SegmentTree, walls: usize, p: [f64; 2], domain: &Domain) -> Vec<f64> {
+fn wall_distances(outline: &SegmentTree, walls: usize, p: Vec2, domain: &Domain) -> Vec<f64> {
     let copies = periodic_copies(p, domain);
     (0..walls)
         .map(|w| {
@@ -273,10 +269,10 @@ fn test_weight(distances: &[f64], w: usize, diagonal: f64) -> f64 {
     }
 }
 
-fn torque_centre(shape: &WallShape) -> [f64; 2] {
+fn torque_centre(shape: &WallShape) -> Vec2 {
     match shape {
-        WallShape::Arc { centre, .. } | WallShape::Circle { centre, .. } => centre.to_array(),
-        _ => [0.0, 0.0],
+        WallShape::Arc { centre, .. } | WallShape::Circle { centre, .. } => *centre,
+        _ => Vec2::ZERO,
     }
 }
 

@@ -2,6 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::flows::exact::ExactSolution;
+use crate::geometry::vec2::Vec2;
 use crate::sph::particles::Particles;
 
 /// Error of the velocity vector.
@@ -53,35 +54,30 @@ pub fn field_errors(
     t: f64,
     t_pressure: f64,
 ) -> Result<FieldErrors> {
-    let exact_u: Vec<[f64; 2]> = p.pos.iter().map(|x| exact.velocity(*x, t)).collect();
+    let exact_u: Vec<Vec2> = p.pos.iter().map(|x| exact.velocity(*x, t)).collect();
     for (x, ue) in p.pos.iter().zip(&exact_u) {
         if let Some(c) = (0..2).find(|&c| !ue[c].is_finite()) {
             return Err(not_finite(["exact.u", "exact.v"][c], t, *x));
         }
     }
-    let diff: Vec<[f64; 2]> = p
-        .vel
-        .iter()
-        .zip(&exact_u)
-        .map(|(u, ue)| [u[0] - ue[0], u[1] - ue[1]])
-        .collect();
-    let rms = scaled_rms(diff.iter().map(|d| d[0].hypot(d[1])));
-    let exact_rms = scaled_rms(exact_u.iter().map(|u| u[0].hypot(u[1])));
+    let diff: Vec<Vec2> = p.vel.iter().zip(&exact_u).map(|(&u, &ue)| u - ue).collect();
+    let rms = scaled_rms(diff.iter().map(|d| d.x.hypot(d.y)));
+    let exact_rms = scaled_rms(exact_u.iter().map(|u| u.x.hypot(u.y)));
     let largest = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0, f64::max);
     Ok(FieldErrors {
         velocity: VelocityError {
             rms,
             rms_relative: (exact_rms > 0.0).then(|| rms / exact_rms),
-            max: largest(&mut diff.iter().map(|d| d[0].hypot(d[1]))),
+            max: largest(&mut diff.iter().map(|d| d.x.hypot(d.y))),
         },
-        u_error_rms: scaled_rms(diff.iter().map(|d| d[0])),
-        u_error_max: largest(&mut diff.iter().map(|d| d[0].abs())),
-        max_abs_v: largest(&mut p.vel.iter().map(|u| u[1].abs())),
+        u_error_rms: scaled_rms(diff.iter().map(|d| d.x)),
+        u_error_max: largest(&mut diff.iter().map(|d| d.x.abs())),
+        max_abs_v: largest(&mut p.vel.iter().map(|u| u.y.abs())),
         pressure: pressure_error(p, exact, t_pressure)?,
     })
 }
 
-fn not_finite(key: &str, t: f64, x: [f64; 2]) -> Error {
+fn not_finite(key: &str, t: f64, x: Vec2) -> Error {
     Error::ExpressionNotFinite {
         key: key.to_string(),
         t,
@@ -150,8 +146,8 @@ mod tests {
             v: Expression::parse("0", true, 1.0).unwrap(),
             p: Some(Expression::parse("x", true, 1.0).unwrap()),
         };
-        let mut p = Particles::at_rest(vec![[0.0, 0.0], [1.0, 0.0]], 1.0);
-        p.vel = vec![[1.0, 0.3], [1.4, 0.0]];
+        let mut p = Particles::at_rest(vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0)], 1.0);
+        p.vel = vec![Vec2::new(1.0, 0.3), Vec2::new(1.4, 0.0)];
         // computed pressure x + 5 + (0.1, -0.1): the constant goes with the mean
         p.pressure = vec![5.1, 5.9];
         let e = field_errors(&p, &ex, 0.0, 0.0).unwrap();
@@ -171,7 +167,7 @@ mod tests {
 
     #[test]
     fn an_exact_value_that_stops_being_finite_names_its_key_and_time() {
-        let p = Particles::at_rest(vec![[0.0, 0.0], [1.0, 0.0]], 1.0);
+        let p = Particles::at_rest(vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0)], 1.0);
         let ex = solution("sqrt(0.015 - t)");
         assert!(field_errors(&p, &ex, 0.01, 0.01).is_ok());
         let e = field_errors(&p, &ex, 0.02, 0.02).unwrap_err();
@@ -184,8 +180,15 @@ mod tests {
 
     #[test]
     fn norms_of_values_near_the_largest_float_do_not_overflow() {
-        let mut p = Particles::at_rest(vec![[0.0, 1.0], [1.0, 1.0], [0.0, 0.5]], 1.0);
-        p.vel = vec![[0.0, 0.0]; 3];
+        let mut p = Particles::at_rest(
+            vec![
+                Vec2::new(0.0, 1.0),
+                Vec2::new(1.0, 1.0),
+                Vec2::new(0.0, 0.5),
+            ],
+            1.0,
+        );
+        p.vel = vec![Vec2::new(0.0, 0.0); 3];
         let e = field_errors(&p, &solution("1e300 * y"), 0.0, 0.0).unwrap();
         // |u - u_exact| = u_exact: rms sqrt((1 + 1 + 0.25) / 3) 1e300, relative exactly 1
         let rms = 1e300 * (2.25f64 / 3.0).sqrt();

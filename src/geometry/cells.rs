@@ -2,28 +2,29 @@
 //! within a radius, any number of cells per period.
 
 use crate::geometry::domain::Domain;
+use crate::geometry::vec2::Vec2;
 
 /// Points binned into square cells of side at least the kernel support.
 #[derive(Debug, Clone)]
 pub struct CellList {
-    lo: [f64; 2],
-    width: [f64; 2],
+    lo: Vec2,
+    width: Vec2,
     n: [usize; 2],
     periodic: [bool; 2],
-    period: [f64; 2],
+    period: Vec2,
     start: Vec<usize>,
     sorted: Vec<u32>,
-    points: Vec<[f64; 2]>,
+    points: Vec<Vec2>,
 }
 
 impl CellList {
     /// Bins `points` into cells no smaller than `radius`. Periodic axes of `domain` are split
     /// into whole cells of the period; other axes span the points' bounding box.
-    pub fn new(points: Vec<[f64; 2]>, domain: &Domain, radius: f64) -> Self {
-        let mut lo = [0.0; 2];
-        let mut width = [0.0; 2];
+    pub fn new(points: Vec<Vec2>, domain: &Domain, radius: f64) -> Self {
+        let mut lo = Vec2::ZERO;
+        let mut width = Vec2::ZERO;
         let mut n = [0usize; 2];
-        let mut period = [0.0; 2];
+        let mut period = Vec2::ZERO;
         for a in 0..2 {
             if domain.periodic[a] {
                 period[a] = domain.length(a);
@@ -58,7 +59,7 @@ impl CellList {
         list
     }
 
-    fn cell_coord(&self, p: [f64; 2], a: usize) -> isize {
+    fn cell_coord(&self, p: Vec2, a: usize) -> isize {
         let c = ((p[a] - self.lo[a]) / self.width[a]).floor() as isize;
         if self.periodic[a] {
             c.rem_euclid(self.n[a] as isize)
@@ -97,17 +98,12 @@ impl CellList {
     }
 
     /// The binned points.
-    pub fn points(&self) -> &[[f64; 2]] {
+    pub fn points(&self) -> &[Vec2] {
         &self.points
     }
 
     /// Calls `visit(j, z - x_j)` for every point copy `j` within `radius` of `z` (`r < radius`).
-    pub fn for_each_within(
-        &self,
-        z: [f64; 2],
-        radius: f64,
-        mut visit: impl FnMut(usize, [f64; 2]),
-    ) {
+    pub fn for_each_within(&self, z: Vec2, radius: f64, mut visit: impl FnMut(usize, Vec2)) {
         self.for_each_copy_within(z, radius, |j, d, _| visit(j, d));
     }
 
@@ -116,10 +112,10 @@ impl CellList {
     /// points in index order, so the scan of a cell stops at its first point `>= below`.
     pub fn for_each_below_within(
         &self,
-        z: [f64; 2],
+        z: Vec2,
         radius: f64,
         below: usize,
-        mut visit: impl FnMut(usize, [f64; 2]),
+        mut visit: impl FnMut(usize, Vec2),
     ) {
         self.scan(z, radius, below, |j, d, _| visit(j, d));
     }
@@ -128,9 +124,9 @@ impl CellList {
     /// shift)` where the copy is `x_j + shift * period` ([`CellList::offset`] recomputes `d`).
     pub fn for_each_copy_within(
         &self,
-        z: [f64; 2],
+        z: Vec2,
         radius: f64,
-        visit: impl FnMut(usize, [f64; 2], [i8; 2]),
+        visit: impl FnMut(usize, Vec2, [i8; 2]),
     ) {
         self.scan(z, radius, usize::MAX, visit);
     }
@@ -138,10 +134,10 @@ impl CellList {
     /// The cell scan of the visits: the copies within `radius` of `z` of the points `j < below`.
     fn scan(
         &self,
-        z: [f64; 2],
+        z: Vec2,
         radius: f64,
         below: usize,
-        mut visit: impl FnMut(usize, [f64; 2], [i8; 2]),
+        mut visit: impl FnMut(usize, Vec2, [i8; 2]),
     ) {
         let r2 = radius * radius;
         let c = [self.cell_coord(z, 0), self.cell_coord(z, 1)];
@@ -162,7 +158,7 @@ impl CellList {
                         break;
                     }
                     let d = self.offset(z, j as usize, [kx, ky]);
-                    if d[0] * d[0] + d[1] * d[1] < r2 {
+                    if d.norm_squared() < r2 {
                         visit(j as usize, d, [kx, ky]);
                     }
                 }
@@ -171,10 +167,10 @@ impl CellList {
     }
 
     /// `z - (x_j + shift * period)`: the offset from the copy `shift` of point `j`.
-    pub fn offset(&self, z: [f64; 2], j: usize, shift: [i8; 2]) -> [f64; 2] {
+    pub fn offset(&self, z: Vec2, j: usize, shift: [i8; 2]) -> Vec2 {
         let p = self.points[j];
         let s = |a: usize| f64::from(shift[a]) * self.period[a];
-        [z[0] - (p[0] + s(0)), z[1] - (p[1] + s(1))]
+        z - (p + Vec2::from_fn(s))
     }
 
     /// Maps a cell coordinate to a stored cell and the periods to shift its points by.

@@ -1,12 +1,14 @@
 //! The rectangular box the fluid lives in and which of its axes are periodic.
 
+use crate::geometry::vec2::Vec2;
+
 /// An axis-aligned box `[lo, hi)` with optional periodic wrap per axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Domain {
     /// Lower corner.
-    pub lo: [f64; 2],
+    pub lo: Vec2,
     /// Upper corner.
-    pub hi: [f64; 2],
+    pub hi: Vec2,
     /// Periodic axes (x, y).
     pub periodic: [bool; 2],
 }
@@ -18,9 +20,10 @@ impl Domain {
     }
 
     /// Wraps a position into the box along the periodic axes.
-    pub fn wrap(&self, mut p: [f64; 2]) -> [f64; 2] {
-        for (a, c) in p.iter_mut().enumerate() {
+    pub fn wrap(&self, mut p: Vec2) -> Vec2 {
+        for a in 0..2 {
             if self.periodic[a] {
+                let c = &mut p[a];
                 *c = self.lo[a] + (*c - self.lo[a]).rem_euclid(self.length(a));
                 if *c >= self.hi[a] {
                     *c = self.lo[a];
@@ -31,11 +34,12 @@ impl Domain {
     }
 
     /// The shortest vector `a - b` under the periodic wrap (minimum image).
-    pub fn min_image(&self, a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-        let mut d = [a[0] - b[0], a[1] - b[1]];
-        for (ax, dv) in d.iter_mut().enumerate() {
+    pub fn min_image(&self, a: Vec2, b: Vec2) -> Vec2 {
+        let mut d = a - b;
+        for ax in 0..2 {
             if self.periodic[ax] {
                 let l = self.length(ax);
+                let dv = &mut d[ax];
                 *dv -= l * (*dv / l).round();
             }
         }
@@ -50,15 +54,15 @@ mod tests {
     #[test]
     fn wrap_and_min_image() {
         let d = Domain {
-            lo: [-1.0, 0.0],
-            hi: [0.0, 0.5],
+            lo: Vec2::new(-1.0, 0.0),
+            hi: Vec2::new(0.0, 0.5),
             periodic: [true, false],
         };
-        let w = d.wrap([0.25, 0.3]);
+        let w = d.wrap(Vec2::new(0.25, 0.3));
         assert!((w[0] + 0.75).abs() < 1e-15 && w[1] == 0.3);
-        let w = d.wrap([-1.1, 0.7]);
+        let w = d.wrap(Vec2::new(-1.1, 0.7));
         assert!((w[0] + 0.1).abs() < 1e-15 && w[1] == 0.7);
-        let m = d.min_image([-0.95, 0.1], [-0.05, 0.1]);
+        let m = d.min_image(Vec2::new(-0.95, 0.1), Vec2::new(-0.05, 0.1));
         assert!((m[0] - 0.1).abs() < 1e-12 && m[1] == 0.0);
     }
 }

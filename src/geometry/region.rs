@@ -37,7 +37,7 @@ impl Region {
     pub fn fill(&self, domain: &Domain, dx: f64) -> Vec<Vec2> {
         let count = |a: usize| ((domain.length(a) / dx) + 1e-9).floor() as usize;
         let (nx, ny) = (count(0), count(1));
-        let lo = Vec2::from(domain.lo);
+        let lo = domain.lo;
         (0..ny)
             .flat_map(|j| (0..nx).map(move |i| lo + Vec2::new(i as f64 + 0.5, j as f64 + 0.5) * dx))
             .filter(|&p| self.contains(p))
@@ -52,8 +52,8 @@ mod tests {
     #[test]
     fn square_with_a_hole_holds_the_lattice_nodes_outside_the_hole() {
         let domain = Domain {
-            lo: [0.0, 0.0],
-            hi: [1.0, 1.0],
+            lo: Vec2::new(0.0, 0.0),
+            hi: Vec2::new(1.0, 1.0),
             periodic: [true, true],
         };
         let region = Region {

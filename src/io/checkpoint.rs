@@ -39,9 +39,9 @@ pub struct Checkpoint {
     /// Time reached.
     pub t: f64,
     /// Positions.
-    pub pos: Vec<[f64; 2]>,
+    pub pos: Vec<Vec2>,
     /// Velocities.
-    pub vel: Vec<[f64; 2]>,
+    pub vel: Vec<Vec2>,
     /// `p^{n-1/2}` (needed by PMII).
     pub pressure: Vec<f64>,
     /// `phi^n` (needed by the wall condition of `u*`).
@@ -53,12 +53,12 @@ pub struct Checkpoint {
     /// `N^{n-1} = (u . grad) u` of the last step's start, in memory order (Eulerian particles'
     /// Adams–Bashforth advection); empty for the other motions and before the first step.
     #[serde(default)]
-    pub advection: Vec<[f64; 2]>,
+    pub advection: Vec<Vec2>,
     /// `v^{n-1}`, the transport velocity of the last step's start, in memory order (ALE
     /// particles' Adams–Bashforth positions); empty for the other motions and before the first
     /// step.
     #[serde(default)]
-    pub transport: Vec<[f64; 2]>,
+    pub transport: Vec<Vec2>,
     /// The last step's `dt` (the Adams–Bashforth weights of an adaptive step); 0 before the
     /// first step.
     #[serde(default)]
@@ -67,7 +67,7 @@ pub struct Checkpoint {
     /// energy with its value one time unit back): a restart finds a steady state at the step
     /// the uninterrupted run does. Absent in older checkpoints: the history starts afresh.
     #[serde(default)]
-    pub energy: Vec<[f64; 2]>,
+    pub energy: Vec<(f64, f64)>,
 }
 
 impl Checkpoint {
@@ -98,7 +98,7 @@ impl Checkpoint {
             advection: p.advection.clone(),
             transport: p.transport.clone(),
             last_dt: solver.last_dt,
-            energy: energy[from..].iter().map(|&(t, e)| [t, e]).collect(),
+            energy: energy[from..].to_vec(),
         }
     }
 
@@ -224,9 +224,9 @@ impl Checkpoint {
         self.check_time(cfg).map_err(bad)?;
         let fields = self.pos.iter().chain(&self.vel).chain(&self.advection);
         let fields = fields.chain(&self.transport);
-        let fields = fields.flatten();
-        let fields = fields.chain(self.energy.iter().flatten());
-        let scalars = self.pressure.iter().chain(&self.phi);
+        let fields = fields.flat_map(|v| v.to_array());
+        let fields = fields.chain(self.energy.iter().flat_map(|&(t, e)| [t, e]));
+        let scalars = self.pressure.iter().chain(&self.phi).copied();
         if !fields.chain(scalars).all(|v| v.is_finite()) {
             return Err(bad("holds a value that is not finite".into()));
         }
@@ -236,13 +236,16 @@ impl Checkpoint {
             .iter()
             .position(|p| (0..2).any(|a| p[a] < d.lo[a] - 1e-9 || p[a] > d.hi[a] + 1e-9));
         if let Some(i) = outside {
-            let msg = format!("particle {i} at {:?} is outside the domain", self.pos[i]);
+            let msg = format!(
+                "particle {i} at {:?} is outside the domain",
+                self.pos[i].to_array()
+            );
             return Err(bad(msg));
         }
         if let Some((i, wall)) = in_a_wall(&self.pos, cfg, solver) {
             let msg = format!(
                 "particle {i} at {:?} is inside the solid behind wall `{wall}`, not in the fluid",
-                self.pos[i]
+                self.pos[i].to_array()
             );
             return Err(bad(msg));
         }
@@ -302,7 +305,7 @@ fn num(x: f64) -> String {
 /// The first particle (and the wall) on the solid side of a wall: beyond a mirror wall's line,
 /// or on the outer side of its nearest wall marker (whose normal points away from the fluid),
 /// as a particle inside a cylinder is.
-fn in_a_wall(pos: &[[f64; 2]], cfg: &CaseSettings, solver: &Simulation) -> Option<(usize, String)> {
+fn in_a_wall(pos: &[Vec2], cfg: &CaseSettings, solver: &Simulation) -> Option<(usize, String)> {
     use rayon::prelude::*;
     let markers = &cfg.flow.markers.markers;
     // with markers the boundaries are their tangent lines, each seen only near its marker
@@ -311,14 +314,13 @@ fn in_a_wall(pos: &[[f64; 2]], cfg: &CaseSettings, solver: &Simulation) -> Optio
         false => &[],
     };
     let lookup = NearestMarker::new(markers, &solver.model.domain);
-    let beyond = |p: &[f64; 2]| -> Option<String> {
+    let beyond = |p: &Vec2| -> Option<String> {
         if let Some(b) = lines.iter().find(|b| b.inside_distance(*p) < -1e-9) {
             return Some(b.name.clone());
         }
-        let x = Vec2::from(*p);
-        let nearest = lookup.nearest(x)?;
+        let nearest = lookup.nearest(*p)?;
         let wall = || cfg.flow.walls.get(nearest.wall).map(|w| w.name.clone());
-        ((x - nearest.pos).dot(nearest.normal) > 1e-9)
+        ((*p - nearest.pos).dot(nearest.normal) > 1e-9)
             .then(wall)
             .flatten()
     };

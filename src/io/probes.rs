@@ -5,6 +5,7 @@
 pub use crate::case::probes_reader::Probe;
 use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
+use crate::geometry::vec2::Vec2;
 use crate::io::history::csv_field;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::sampling::{around, fit};
@@ -15,19 +16,19 @@ pub const PROBE_HEADER: &str = "step,t,point,x,y,u,v,p\n";
 /// `(u, v, p)` at each point of `probe` (NaN where the fit fails: no fluid around the point).
 pub fn sample(
     probe: &Probe,
-    pos: &[[f64; 2]],
-    vel: &[[f64; 2]],
+    pos: &[Vec2],
+    vel: &[Vec2],
     pressure: &[f64],
     domain: &Domain,
     kernel: &CubicSpline,
 ) -> Vec<[f64; 3]> {
     let cells = CellList::new(pos.to_vec(), domain, kernel.support());
-    let (ux, uy): (Vec<f64>, Vec<f64>) = vel.iter().map(|u| (u[0], u[1])).unzip();
+    let (ux, uy): (Vec<f64>, Vec<f64>) = vel.iter().map(|u| (u.x, u.y)).unzip();
     probe
         .points
         .iter()
         .map(|z| {
-            let near = around(&cells, pos.len(), kernel, z.to_array());
+            let near = around(&cells, pos.len(), kernel, *z);
             let value = |f: &[f64]| fit(&near, kernel.h(), f, None).map_or(f64::NAN, |q| q[0]);
             [value(&ux), value(&uy), value(pressure)]
         })

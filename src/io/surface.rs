@@ -2,6 +2,7 @@
 //! one end, each to its nearest unvisited surface neighbour within reach; a gap starts a new
 //! polyline (a detached drop, the other side of a splash).
 
+use crate::geometry::vec2::Vec2;
 use crate::sph::particles::Particles;
 
 /// The CSV header of `surface.csv`.
@@ -10,7 +11,7 @@ pub const SURFACE_HEADER: &str = "step,t,polyline,order,x,y\n";
 /// The surface particles of `pos` (flags `on`) as polylines of particle indices. Each starts
 /// at the leftmost particle left (lowest first on ties) and follows nearest neighbours closer
 /// than `reach`.
-pub fn polylines(pos: &[[f64; 2]], on: &[bool], reach: f64) -> Vec<Vec<usize>> {
+pub fn polylines(pos: &[Vec2], on: &[bool], reach: f64) -> Vec<Vec<usize>> {
     let mut left: Vec<usize> = (0..pos.len()).filter(|&i| on[i]).collect();
     left.sort_by(|&a, &b| {
         pos[a][0]
@@ -62,10 +63,10 @@ mod tests {
     /// A shuffled arc and a separate drop: two polylines, the arc in order along it.
     #[test]
     fn an_arc_and_a_drop_are_two_ordered_polylines() {
-        let arc: Vec<[f64; 2]> = (0..20)
+        let arc: Vec<Vec2> = (0..20)
             .map(|k| {
                 let a = std::f64::consts::PI * (1.0 - k as f64 / 19.0);
-                [a.cos(), a.sin()]
+                Vec2::new(a.cos(), a.sin())
             })
             .collect();
         let mut pos = Vec::new();
@@ -74,8 +75,8 @@ mod tests {
         ] {
             pos.push(arc[k]);
         }
-        pos.push([0.0, 3.0]);
-        pos.push([0.0, 0.0]); // an interior particle, not on the surface
+        pos.push(Vec2::new(0.0, 3.0));
+        pos.push(Vec2::new(0.0, 0.0)); // an interior particle, not on the surface
         let mut on = vec![true; pos.len()];
         on[21] = false;
         let lines = polylines(&pos, &on, 0.3);

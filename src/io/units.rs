@@ -42,11 +42,10 @@ impl Scales {
 
     /// A copy of `p` in these units, in identity order (stable across the memory re-sorts).
     pub fn particles(&self, p: &Particles) -> Particles {
-        let v2 = |v: &[f64; 2], s: f64| [v[0] * s, v[1] * s];
         let p = &p.in_id_order();
         Particles {
-            pos: p.pos.iter().map(|x| v2(x, self.length)).collect(),
-            vel: p.vel.iter().map(|u| v2(u, self.velocity)).collect(),
+            pos: p.pos.iter().map(|&x| x * self.length).collect(),
+            vel: p.vel.iter().map(|&u| u * self.velocity).collect(),
             pressure: p.pressure.iter().map(|q| q * self.pressure).collect(),
             phi: p.phi.iter().map(|q| q * self.phi).collect(),
             volume: p.volume * self.length * self.length,
@@ -62,6 +61,7 @@ impl Scales {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::vec2::Vec2;
 
     #[test]
     fn physical_scales_of_the_seed_case() {
@@ -72,7 +72,7 @@ mod tests {
         // H = 1e-3 m, U = 1.25e-5 m/s: t = 80 s per unit, p = 1.25e-5 Pa per unit
         assert!((s.length - 1e-3).abs() < 1e-18 && (s.velocity - 1.25e-5).abs() < 1e-20);
         assert!((s.time - 80.0).abs() < 1e-12 && (s.pressure - 1.25e-5).abs() < 1e-20);
-        let p = Particles::lattice(2, 1, 0.5, [0.0, 0.0]);
+        let p = Particles::lattice(2, 1, 0.5, Vec2::new(0.0, 0.0));
         let q = s.particles(&p);
         assert!((q.pos[1][0] - 0.75e-3).abs() < 1e-18);
         cfg.units = Units::Dimensionless;

@@ -200,11 +200,12 @@ impl Series {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::vec2::Vec2;
 
     #[test]
     fn vtu_lists_every_point_and_field() {
-        let mut p = Particles::lattice(2, 1, 0.5, [0.0, 0.0]);
-        p.vel[1] = [1.5, -2.0];
+        let mut p = Particles::lattice(2, 1, 0.5, Vec2::new(0.0, 0.0));
+        p.vel[1] = Vec2::new(1.5, -2.0);
         let s = vtu(&p);
         assert!(s.contains("NumberOfPoints=\"2\""));
         assert!(s.contains("1.5000000000e0 -2.0000000000e0 0.0000000000e0"));
@@ -242,7 +243,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("isph-vtk-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let mut s = Series::new(&dir, "run", VtkFormat::Binary);
-        let p = Particles::lattice(2, 2, 0.5, [0.0, 0.0]);
+        let p = Particles::lattice(2, 2, 0.5, Vec2::new(0.0, 0.0));
         s.write(0, 0.0, &p).unwrap();
         s.write(5, 0.5, &p).unwrap();
         s.write(10, 1.0, &p).unwrap();

@@ -13,7 +13,7 @@ const CELLS: usize = 64;
 /// The markers by cell.
 pub struct NearestMarker<'a> {
     markers: &'a [Marker],
-    lo: [f64; 2],
+    lo: Vec2,
     cell: f64,
     n: [usize; 2],
     candidates: Vec<Vec<u32>>,
@@ -86,8 +86,8 @@ mod tests {
             .chain((0..300).map(|k| marker(2.0, 1.9, k)))
             .collect();
         let domain = Domain {
-            lo: [0.0, 0.0],
-            hi: [4.0, 3.0],
+            lo: Vec2::new(0.0, 0.0),
+            hi: Vec2::new(4.0, 3.0),
             periodic: [false, false],
         };
         let lookup = NearestMarker::new(&markers, &domain);

@@ -4,6 +4,7 @@
 mod summary;
 mod writer;
 
+use crate::geometry::vec2::Vec2;
 use summary::summarize;
 pub use summary::Summary;
 use writer::{kinetic_energy, step_row, write_row, Writer};
@@ -53,9 +54,9 @@ pub fn loads_now(cfg: &CaseSettings, solver: &Simulation) -> Vec<WallLoad> {
     let (walls, markers) = (&cfg.flow.walls, &cfg.flow.markers);
     let mut loads = wall_loads(walls, markers, &fluid, &m.domain, &m.kernel);
     let t = solver.t;
-    let force = |x: [f64; 2]| {
+    let force = |x: Vec2| {
         let f = m.body_force.at(x, t);
-        [f[0] + m.gravity[0], f[1] + m.gravity[1]]
+        f + m.gravity
     };
     let balance = Balance {
         re: m.re,
@@ -144,7 +145,7 @@ pub fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let mut energy = Vec::new();
     if let Some(path) = &opts.restart {
         let checkpoint = Checkpoint::read(path)?;
-        energy = checkpoint.energy.iter().map(|e| (e[0], e[1])).collect();
+        energy = checkpoint.energy.clone();
         total = checkpoint.restore(cfg, &mut solver, path)?;
     }
     if energy.last().is_none_or(|e| e.0 != solver.t) {

@@ -14,11 +14,12 @@
 //! Neighbours include the images, so the walls' conditions enter as for the standard operators.
 
 use crate::boundary::images::Extended;
+use crate::geometry::vec2::{Mat2, Vec2};
 use crate::sph::neighbours::NeighbourList;
 use rayon::prelude::*;
 
 /// `L_i` of every particle (symmetric 2 x 2).
-pub fn gradient_corrections(list: &NeighbourList) -> Vec<[[f64; 2]; 2]> {
+pub fn gradient_corrections(list: &NeighbourList) -> Vec<Mat2> {
     (0..list.len())
         .into_par_iter()
         .map(|i| {
@@ -44,7 +45,7 @@ const MOMENT_FLOOR: f64 = 0.1;
 /// where the neighbours nearly lie on a line (a thin jet, a lone particle off a free surface)
 /// the correction stays bounded instead of dividing by a vanishing determinant. Full and half
 /// supports (walls with images, a flat surface) are far above the floor: unchanged there.
-pub(crate) fn bounded_inverse(b: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+pub(crate) fn bounded_inverse(b: Mat2) -> Mat2 {
     let (a, c, d) = (b[0][0], b[0][1], b[1][1]);
     let mean = 0.5 * (a + d);
     let radius = (0.25 * (a - d) * (a - d) + c * c).sqrt();
@@ -70,25 +71,22 @@ pub(crate) fn bounded_inverse(b: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
     [[e(0, 0), e(0, 1)], [e(1, 0), e(1, 1)]]
 }
 
-pub(crate) fn apply(l: &[[f64; 2]; 2], v: [f64; 2]) -> [f64; 2] {
-    [
-        l[0][0] * v[0] + l[0][1] * v[1],
-        l[1][0] * v[0] + l[1][1] * v[1],
-    ]
+pub(crate) fn apply(l: &Mat2, v: Vec2) -> Vec2 {
+    Vec2::new(l[0][0] * v.x + l[0][1] * v.y, l[1][0] * v.x + l[1][1] * v.y)
 }
 
 /// The difference-form gradient sum `sum_j V_j (f_j - f_i) F_ij x_ij` of particle `i`
 /// (uncorrected: the lattice moment times the gradient on a lattice).
-pub fn difference_gradient(list: &NeighbourList, i: usize, f: &Extended) -> [f64; 2] {
+pub fn difference_gradient(list: &NeighbourList, i: usize, f: &Extended) -> Vec2 {
     let fi = f.real[i];
-    list.row(i).iter().fold([0.0; 2], |g, p| {
+    list.row(i).iter().fold(Vec2::ZERO, |g, p| {
         let s = p.v * (f.at(p.j as usize) - fi) * p.f;
-        [g[0] + s * p.xij[0], g[1] + s * p.xij[1]]
+        g + p.xij * s
     })
 }
 
 /// Corrected gradient `L_i sum_j V_j (f_j - f_i) F_ij x_ij`.
-pub fn gradient(list: &NeighbourList, l: &[[[f64; 2]; 2]], f: Extended) -> Vec<[f64; 2]> {
+pub fn gradient(list: &NeighbourList, l: &[Mat2], f: Extended) -> Vec<Vec2> {
     (0..list.len())
         .into_par_iter()
         .map(|i| apply(&l[i], difference_gradient(list, i, &f)))
@@ -96,12 +94,7 @@ pub fn gradient(list: &NeighbourList, l: &[[[f64; 2]; 2]], f: Extended) -> Vec<[
 }
 
 /// Corrected divergence `sum_j V_j F_ij (u_j - u_i) . (L_i x_ij)`.
-pub fn divergence(
-    list: &NeighbourList,
-    l: &[[[f64; 2]; 2]],
-    ux: Extended,
-    uy: Extended,
-) -> Vec<f64> {
+pub fn divergence(list: &NeighbourList, l: &[Mat2], ux: Extended, uy: Extended) -> Vec<f64> {
     (0..list.len())
         .into_par_iter()
         .map(|i| {
@@ -125,7 +118,7 @@ pub fn laplacian_coefficients(list: &NeighbourList, h: f64) -> Vec<f64> {
         .into_par_iter()
         .map(|i| {
             let row = list.row(i);
-            let monomials = |xij: [f64; 2]| {
+            let monomials = |xij: Vec2| {
                 let (x, y) = (-xij[0] / h, -xij[1] / h);
                 [x, y, 0.5 * x * x, x * y, 0.5 * y * y]
             };
@@ -229,7 +222,7 @@ pub(crate) mod tests {
 
     /// A 20 x 20 lattice on the unit square, each particle moved by up to 0.3 dx (fixed seed),
     /// not periodic: the particles away from the edges have full supports.
-    pub(crate) fn perturbed(seed: u64, k: f64) -> (Vec<[f64; 2]>, NeighbourList, f64) {
+    pub(crate) fn perturbed(seed: u64, k: f64) -> (Vec<Vec2>, NeighbourList, f64) {
         let n = 20;
         let dx = 1.0 / n as f64;
         let mut state = seed;
@@ -240,15 +233,16 @@ pub(crate) mod tests {
             state ^= state << 17;
             (state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
         };
-        let pos: Vec<[f64; 2]> = (0..n * n)
+        let pos: Vec<Vec2> = (0..n * n)
             .map(|m| {
                 let (i, j) = ((m % n) as f64, (m / n) as f64);
-                [(i + 0.5 + 0.3 * rand()) * dx, (j + 0.5 + 0.3 * rand()) * dx]
+                let x = (i + 0.5 + 0.3 * rand()) * dx;
+                Vec2::new(x, (j + 0.5 + 0.3 * rand()) * dx)
             })
             .collect();
         let domain = Domain {
-            lo: [0.0; 2],
-            hi: [1.0; 2],
+            lo: Vec2::ZERO,
+            hi: Vec2::new(1.0, 1.0),
             periodic: [false; 2],
         };
         let kernel = CubicSpline::new(k * dx);
@@ -257,9 +251,8 @@ pub(crate) mod tests {
         (pos, list, k * dx)
     }
 
-    pub(crate) fn interior(p: &[f64; 2], h: f64) -> bool {
-        p.iter()
-            .all(|&c| c > 2.0 * h + 0.05 && c < 1.0 - 2.0 * h - 0.05)
+    pub(crate) fn interior(p: &Vec2, h: f64) -> bool {
+        (0..2).all(|a| p[a] > 2.0 * h + 0.05 && p[a] < 1.0 - 2.0 * h - 0.05)
     }
 
     #[test]
@@ -330,12 +323,12 @@ pub(crate) mod tests {
         let (pos, list, _) = {
             let n = 20;
             let dx = 1.0 / n as f64;
-            let pos: Vec<[f64; 2]> = (0..n * n)
-                .map(|m| [((m % n) as f64 + 0.5) * dx, ((m / n) as f64 + 0.5) * dx])
+            let pos: Vec<Vec2> = (0..n * n)
+                .map(|m| Vec2::new(((m % n) as f64 + 0.5) * dx, ((m / n) as f64 + 0.5) * dx))
                 .collect();
             let domain = Domain {
-                lo: [0.0; 2],
-                hi: [1.0; 2],
+                lo: Vec2::ZERO,
+                hi: Vec2::new(1.0, 1.0),
                 periodic: [true; 2],
             };
             let kernel = CubicSpline::new(1.52 * dx);
@@ -372,13 +365,13 @@ pub(crate) mod tests {
     fn a_singular_fit_falls_back_to_normalised_standard_coefficients() {
         let h = 0.15;
         let kernel = CubicSpline::new(h);
-        let pos = vec![[0.5, 0.5], [0.55, 0.5], [0.45, 0.5], [0.6, 0.5], [0.4, 0.5]];
+        let pos = [[0.5, 0.5], [0.55, 0.5], [0.45, 0.5], [0.6, 0.5], [0.4, 0.5]].map(Vec2::from);
         let domain = Domain {
-            lo: [0.0, 0.0],
-            hi: [1.0, 1.0],
+            lo: Vec2::new(0.0, 0.0),
+            hi: Vec2::new(1.0, 1.0),
             periodic: [false, false],
         };
-        let cells = CellList::new(pos, &domain, kernel.support());
+        let cells = CellList::new(pos.to_vec(), &domain, kernel.support());
         let list = NeighbourList::build(&cells, 1, &kernel, |_| 0.01);
         let row = list.row(0).to_vec();
         assert_eq!(row.len(), 4);

@@ -44,7 +44,7 @@ pub struct Surface {
     /// Surface particles and those with one in their support (normalised kernel).
     pub near: Vec<bool>,
     /// Outward unit normal of each surface particle (zero elsewhere).
-    pub normal: Vec<[f64; 2]>,
+    pub normal: Vec<Vec2>,
 }
 
 impl Surface {
@@ -62,10 +62,7 @@ impl Surface {
                         .any(|p| (p.j as usize) < n && on[p.j as usize])
             })
             .collect();
-        let normal = normal
-            .into_iter()
-            .map(|v| v.map_or([0.0; 2], Vec2::to_array))
-            .collect();
+        let normal = normal.into_iter().map(|v| v.unwrap_or_default()).collect();
         Self { on, near, normal }
     }
 
@@ -73,7 +70,7 @@ impl Surface {
     /// particle among its neighbours in `list`.
     pub fn nearest_normal(&self, list: &NeighbourList, i: usize) -> Option<Vec2> {
         if self.on[i] {
-            return Some(Vec2::from(self.normal[i]));
+            return Some(self.normal[i]);
         }
         let n = self.on.len();
         list.row(i)
@@ -83,7 +80,7 @@ impl Surface {
                 let r = |p: &&Pair| p.xij[0].hypot(p.xij[1]);
                 r(a).total_cmp(&r(b))
             })
-            .map(|p| Vec2::from(self.normal[p.j as usize]))
+            .map(|p| self.normal[p.j as usize])
     }
 
     /// Number of surface particles.
@@ -171,12 +168,9 @@ fn umbrella_is_empty(list: &NeighbourList, i: usize, n: Vec2, h: f64) -> bool {
 /// particle in its row: not the row's own kernel-gradient sum, which near a wall points away
 /// from the wall's images and would cancel the shift that keeps particles off the wall.
 /// Unchanged where no surface particle is in the row.
-pub fn along_surface(list: &NeighbourList, surface: &Surface, i: usize, dr: [f64; 2]) -> [f64; 2] {
+pub fn along_surface(list: &NeighbourList, surface: &Surface, i: usize, dr: Vec2) -> Vec2 {
     match surface.nearest_normal(list, i) {
-        Some(n) => {
-            let d = Vec2::from(dr);
-            (d - n * d.dot(n)).to_array()
-        }
+        Some(n) => dr - n * dr.dot(n),
         None => dr,
     }
 }
@@ -234,20 +228,20 @@ mod tests {
         s: f64,
         jitter: f64,
         dx: f64,
-    ) -> (Vec<[f64; 2]>, NeighbourList, CubicSpline) {
+    ) -> (Vec<Vec2>, NeighbourList, CubicSpline) {
         let shake = |k: usize, a: usize| {
             jitter * s * ((((k * 7919 + a * 104_729) % 997) as f64 / 498.5) - 1.0)
         };
-        let pos: Vec<[f64; 2]> = (0..nx * ny)
+        let pos: Vec<Vec2> = (0..nx * ny)
             .map(|k| {
                 let x = ((k % nx) as f64 + 0.5) * s + shake(k, 0);
-                [x, ((k / nx) as f64 + 0.5) * s + shake(k, 1)]
+                Vec2::new(x, ((k / nx) as f64 + 0.5) * s + shake(k, 1))
             })
             .collect();
         let kernel = CubicSpline::new(1.5470663 * dx);
         let domain = Domain {
-            lo: [-1.0, -1.0],
-            hi: [3.0, 3.0],
+            lo: Vec2::new(-1.0, -1.0),
+            hi: Vec2::new(3.0, 3.0),
             periodic: [false, false],
         };
         let cells = CellList::new(pos.clone(), &domain, kernel.support());
@@ -305,17 +299,17 @@ mod tests {
         nx: usize,
         ny: usize,
         dx: f64,
-        moved: Option<(usize, [f64; 2])>,
+        moved: Option<(usize, Vec2)>,
     ) -> Neighbourhood {
-        let mut pos: Vec<[f64; 2]> = (0..nx * ny)
-            .map(|k| [((k % nx) as f64 + 0.5) * dx, ((k / nx) as f64 + 0.5) * dx])
+        let mut pos: Vec<Vec2> = (0..nx * ny)
+            .map(|k| Vec2::new(((k % nx) as f64 + 0.5) * dx, ((k / nx) as f64 + 0.5) * dx))
             .collect();
         if let Some((k, d)) = moved {
-            pos[k] = [pos[k][0] + d[0], pos[k][1] + d[1]];
+            pos[k] += d;
         }
         let domain = Domain {
-            lo: [-1.0, -1.0],
-            hi: [2.0, 2.0],
+            lo: Vec2::new(-1.0, -1.0),
+            hi: Vec2::new(2.0, 2.0),
             periodic: [false, false],
         };
         let kernel = CubicSpline::new(1.5470663 * dx);
@@ -370,19 +364,19 @@ mod tests {
     fn shifting_near_the_surface_follows_the_nearest_surface_normal() {
         let (nx, ny, dx) = (14usize, 10usize, 0.05);
         let below = (ny - 2) * nx + 7;
-        let conf = open_block_moved(nx, ny, dx, Some((below, [0.3 * dx, 0.0])));
+        let conf = open_block_moved(nx, ny, dx, Some((below, Vec2::new(0.3 * dx, 0.0))));
         let surface = Surface::find(&conf.list, conf.kernel(), SurfaceParams::default());
         assert!(!surface.on[below] && surface.near[below]);
-        let above = Vec2::from(surface.normal[below + nx]);
+        let above = surface.normal[below + nx];
         let own = normal(&conf.list, below).expect("a tilted row");
         assert!(own.x.abs() > 0.05, "own normal {own:?}");
-        let dr = [0.1 * dx, 0.02 * dx];
-        let kept = Vec2::from(along_surface(&conf.list, &surface, below, dr));
+        let dr = Vec2::new(0.1 * dx, 0.02 * dx);
+        let kept = along_surface(&conf.list, &surface, below, dr);
         assert!(
             kept.dot(above).abs() < 1e-15,
             "kept {kept:?}, normal {above:?}"
         );
-        let expected = Vec2::from(dr) - above * Vec2::from(dr).dot(above);
+        let expected = dr - above * dr.dot(above);
         assert!((kept - expected).norm() < 1e-15);
         // deep inside, no surface particle in the row: unchanged
         let deep = 4 * nx + 7;

@@ -85,7 +85,7 @@ impl TangentFilter<'_> {
     /// if it is a particle). `pairs` is a neighbour row: sorted by neighbour, so its fluid
     /// neighbours come first. Returns its choices: the images kept with their weights, and the
     /// fluid neighbours rejected (path test) without `own`, each sorted, once each.
-    pub fn apply(&self, z: [f64; 2], own: Option<usize>, pairs: &mut Vec<Pair>) -> RowChoices {
+    pub fn apply(&self, z: Vec2, own: Option<usize>, pairs: &mut Vec<Pair>) -> RowChoices {
         let support = self.kernel.support();
         let walls = self.walls;
         // markers near z, relative to z
@@ -108,7 +108,7 @@ impl TangentFilter<'_> {
         let short = |p: &Pair| p.xij[0] * p.xij[0] + p.xij[1] * p.xij[1] < reach * reach;
         let blocked: Vec<u32> = fluid
             .iter()
-            .filter(|p| !short(p) && hidden(-Vec2::from(p.xij), &chords, depth))
+            .filter(|p| !short(p) && hidden(-p.xij, &chords, depth))
             .map(|p| p.j)
             .collect();
         let is_blocked = |j: u32| blocked.binary_search(&j).is_ok();
@@ -151,7 +151,7 @@ impl TangentFilter<'_> {
     }
 
     /// The chords touching the markers near `z`, relative to `z`.
-    fn chords_near(&self, z: [f64; 2], near: &[(u32, Vec2)]) -> Vec<[Vec2; 2]> {
+    fn chords_near(&self, z: Vec2, near: &[(u32, Vec2)]) -> Vec<[Vec2; 2]> {
         let walls = self.walls;
         let mut ids: Vec<u32> = near
             .iter()
@@ -163,8 +163,8 @@ impl TangentFilter<'_> {
         ids.iter()
             .map(|&c| {
                 let [a, b] = walls.chords[c as usize].map(|k| pts[k as usize]);
-                let ra = Vec2::from(self.domain.min_image(a, z));
-                [ra, ra + Vec2::from(self.domain.min_image(b, a))]
+                let ra = self.domain.min_image(a, z);
+                [ra, ra + self.domain.min_image(b, a)]
             })
             .collect()
     }

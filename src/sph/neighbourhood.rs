@@ -4,6 +4,7 @@ use crate::boundary::conditions::{Boundary, FieldSet, ScalarBc, VelocityMap};
 use crate::boundary::images::{Extended, ImageValues, Images};
 use crate::boundary::tangents::{ImageMethod, TangentWalls};
 use crate::geometry::domain::Domain;
+use crate::geometry::vec2::Mat2;
 use crate::geometry::vec2::Vec2;
 use crate::sph::assembly::Pattern;
 use crate::sph::image_filter::{ChosenImage, TangentFilter};
@@ -37,7 +38,7 @@ pub enum Operators {
 #[derive(Debug, Clone)]
 pub struct Corrections {
     /// Gradient corrections `L_i`.
-    pub l: Vec<[[f64; 2]; 2]>,
+    pub l: Vec<Mat2>,
     /// `lap f_i = sum_j c_ij (f_j - f_i)`, per pair in neighbour-list order.
     pub laplacian: Vec<f64>,
 }
@@ -59,7 +60,7 @@ pub type RowChoices = (Vec<ChosenImage>, Vec<u32>);
 #[derive(Debug, Clone)]
 pub struct Neighbourhood {
     /// Fluid particle positions.
-    pub pos: Vec<[f64; 2]>,
+    pub pos: Vec<Vec2>,
     /// Their images across the boundaries.
     pub images: Images,
     /// Fluid particles then images, binned.
@@ -94,7 +95,7 @@ pub struct Reuse<'a> {
 impl Neighbourhood {
     /// Builds images and neighbour lists for `pos`, images made by `method` (§7).
     pub fn new(
-        pos: Vec<[f64; 2]>,
+        pos: Vec<Vec2>,
         domain: &Domain,
         boundaries: &[Boundary],
         method: &ImageMethod,
@@ -116,7 +117,7 @@ impl Neighbourhood {
     /// neighbour list taken from the candidates of `reuse.skin` while they hold (`sph::skin`):
     /// the same list as a fresh search.
     pub fn build(
-        pos: Vec<[f64; 2]>,
+        pos: Vec<Vec2>,
         domain: &Domain,
         boundaries: &[Boundary],
         method: &ImageMethod,
@@ -286,7 +287,7 @@ impl Neighbourhood {
     }
 
     /// `grad f` with the chosen operators.
-    pub fn gradient(&self, ops: Operators, f: Extended) -> Vec<[f64; 2]> {
+    pub fn gradient(&self, ops: Operators, f: Extended) -> Vec<Vec2> {
         match ops {
             Operators::Quartic => quartic::gradient(&self.list, self.quartic(), f),
             Operators::Standard => operators::gradient(&self.list, f),
@@ -349,7 +350,7 @@ impl Neighbourhood {
     /// its weights, and `W` is taken at `z`: the filters of §7 switch images on and off as a
     /// point moves, which would make the interpolant (and Broyden's residual) discontinuous;
     /// fixed this way it is smooth in `z`. Fluid neighbours are searched at `z`.
-    pub fn interpolate(&self, i: usize, z: [f64; 2], fields: &[Extended], out: &mut [f64]) {
+    pub fn interpolate(&self, i: usize, z: Vec2, fields: &[Extended], out: &mut [f64]) {
         let volume = |_| self.volume;
         if self.tangents.is_none() {
             operators::interpolate(&self.cells, &self.kernel, volume, z, fields, out);
@@ -371,7 +372,7 @@ impl Neighbourhood {
     fn tangent_interpolant<const K: usize>(
         &self,
         i: usize,
-        z: [f64; 2],
+        z: Vec2,
         fields: [&Extended; K],
     ) -> [f64; K] {
         let (n, support) = (self.n(), self.kernel.support());
@@ -423,8 +424,8 @@ impl Neighbourhood {
 
     /// Image values of both components of a known velocity field `u` through `maps`, as
     /// offsets (sign 0): for the explicit operators when the maps mix the components.
-    pub fn known_velocity_values(&self, maps: &[VelocityMap], u: &[[f64; 2]]) -> [ImageValues; 2] {
-        let values: Vec<[f64; 2]> = maps
+    pub fn known_velocity_values(&self, maps: &[VelocityMap], u: &[Vec2]) -> [ImageValues; 2] {
+        let values: Vec<Vec2> = maps
             .iter()
             .zip(&self.images.parent)
             .map(|(m, &p)| m.apply(u[p]))
@@ -437,7 +438,7 @@ impl Neighbourhood {
 
     /// A velocity field by component with the walls' image values of it: what the operators
     /// read (`WallVelocity::fields`).
-    pub fn velocity_with_walls(&self, boundaries: &[Boundary], u: &[[f64; 2]]) -> WallVelocity {
+    pub fn velocity_with_walls(&self, boundaries: &[Boundary], u: &[Vec2]) -> WallVelocity {
         WallVelocity {
             comps: [0, 1].map(|c| u.iter().map(|v| v[c]).collect()),
             values: self.wall_velocity_values(boundaries, u),
@@ -447,11 +448,7 @@ impl Neighbourhood {
     /// Image values of both components of the known velocity field `u` (the wall values of
     /// `u^n` or `u^{n+1}`): per component as [`Neighbourhood::velocity_values`] when no image
     /// mixes the components, else from the full maps.
-    pub fn wall_velocity_values(
-        &self,
-        boundaries: &[Boundary],
-        u: &[[f64; 2]],
-    ) -> [ImageValues; 2] {
+    pub fn wall_velocity_values(&self, boundaries: &[Boundary], u: &[Vec2]) -> [ImageValues; 2] {
         let maps = self.velocity_maps(boundaries, FieldSet::Velocity, |_, _| Vec2::default());
         if maps.iter().any(VelocityMap::mixes) {
             return self.known_velocity_values(&maps, u);

@@ -5,6 +5,7 @@
 //! index, `x_ij = x_i - x_j` (periodic copies resolved), `F_ij` and the neighbour's volume.
 
 pub use crate::geometry::cells::CellList;
+use crate::geometry::vec2::Vec2;
 use crate::sph::kernel::CubicSpline;
 use rayon::prelude::*;
 
@@ -14,7 +15,7 @@ pub struct Pair {
     /// Index of `j` among the searched points (fluid particles first, then images).
     pub j: u32,
     /// `x_i - x_j`, using the periodic copy of `j` that is inside the support.
-    pub xij: [f64; 2],
+    pub xij: Vec2,
     /// `F_ij = W'(r_ij) / r_ij`.
     pub f: f64,
     /// The volume `V_j` the neighbour carries (image weights enter here).
@@ -56,7 +57,7 @@ impl NeighbourList {
         edit: &RowEdit,
     ) -> Self {
         let radius = kernel.support();
-        let search = |i: usize, visit: &mut dyn FnMut(usize, [f64; 2])| {
+        let search = |i: usize, visit: &mut dyn FnMut(usize, Vec2)| {
             cells.for_each_within(cells.points()[i], radius, &mut *visit)
         };
         Self::from_rows(n_rows, search, true, kernel, volume, edit)
@@ -67,7 +68,7 @@ impl NeighbourList {
     /// that visits in neighbour order need not), then edited by `edit(i, row)`.
     pub fn from_rows(
         n_rows: usize,
-        search: impl Fn(usize, &mut dyn FnMut(usize, [f64; 2])) + Sync,
+        search: impl Fn(usize, &mut dyn FnMut(usize, Vec2)) + Sync,
         sort: bool,
         kernel: &CubicSpline,
         volume: impl Fn(usize) -> f64 + Sync,
@@ -174,7 +175,7 @@ mod tests {
 
     /// The test oracle: every periodic copy of every point, checked one by one.
     fn brute_force(
-        points: &[[f64; 2]],
+        points: &[Vec2],
         i: usize,
         domain: &Domain,
         radius: f64,
@@ -203,7 +204,7 @@ mod tests {
         out
     }
 
-    fn check(points: Vec<[f64; 2]>, domain: Domain, h: f64) {
+    fn check(points: Vec<Vec2>, domain: Domain, h: f64) {
         let kernel = CubicSpline::new(h);
         let cells = CellList::new(points.clone(), &domain, kernel.support());
         let list = NeighbourList::build(&cells, points.len(), &kernel, |_| 1.0);
@@ -239,8 +240,8 @@ mod tests {
             px in any::<bool>(),
             py in any::<bool>(),
         ) {
-            let domain = Domain { lo: [-0.5, 0.0], hi: [0.5, 0.7], periodic: [px, py] };
-            let points = raw.iter().map(|&(a, b)| [-0.5 + a, 0.7 * b]).collect();
+            let domain = Domain { lo: Vec2::new(-0.5, 0.0), hi: Vec2::new(0.5, 0.7), periodic: [px, py] };
+            let points = raw.iter().map(|&(a, b)| Vec2::new(-0.5 + a, 0.7 * b)).collect();
             // the support must not exceed a period
             prop_assume!(2.0 * h <= 0.7);
             check(points, domain, h);
@@ -252,11 +253,12 @@ mod tests {
         // one and two cells across the period, where several copies of a point are neighbours
         for h in [0.3, 0.2, 0.11] {
             let domain = Domain {
-                lo: [0.0, 0.0],
-                hi: [1.0, 1.0],
+                lo: Vec2::new(0.0, 0.0),
+                hi: Vec2::new(1.0, 1.0),
                 periodic: [true, false],
             };
-            let points = vec![[0.02, 0.5], [0.97, 0.5], [0.5, 0.52], [0.02, 0.9]];
+            let points = [[0.02, 0.5], [0.97, 0.5], [0.5, 0.52], [0.02, 0.9]].map(Vec2::from);
+            let points = points.to_vec();
             check(points, domain, h);
         }
     }

@@ -1,21 +1,22 @@
 //! The SPH operators of METHOD.md §4, on the neighbour list with images folded in.
 
 use crate::boundary::images::Extended;
+use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::ROWS_PER_TASK;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::{CellList, NeighbourList};
 use rayon::prelude::*;
 
 /// `[grad phi]_i = sum_j V_j (phi_i + phi_j) F_ij x_ij`.
-pub fn gradient(list: &NeighbourList, phi: Extended) -> Vec<[f64; 2]> {
+pub fn gradient(list: &NeighbourList, phi: Extended) -> Vec<Vec2> {
     (0..list.len())
         .into_par_iter()
         .with_min_len(ROWS_PER_TASK)
         .map(|i| {
             let pi = phi.real[i];
-            list.row(i).iter().fold([0.0; 2], |g, p| {
+            list.row(i).iter().fold(Vec2::ZERO, |g, p| {
                 let s = p.v * (pi + phi.at(p.j as usize)) * p.f;
-                [g[0] + s * p.xij[0], g[1] + s * p.xij[1]]
+                g + p.xij * s
             })
         })
         .collect()
@@ -59,7 +60,7 @@ pub fn interpolate(
     cells: &CellList,
     kernel: &CubicSpline,
     volume: impl Fn(usize) -> f64,
-    z: [f64; 2],
+    z: Vec2,
     fields: &[Extended],
     out: &mut [f64],
 ) {
@@ -82,10 +83,10 @@ mod tests {
     /// A periodic square lattice of `n x n` particles on the unit square.
     fn lattice(n: usize, k: f64) -> (Particles, NeighbourList, CubicSpline) {
         let dx = 1.0 / n as f64;
-        let particles = Particles::lattice(n, n, dx, [0.0, 0.0]);
+        let particles = Particles::lattice(n, n, dx, Vec2::new(0.0, 0.0));
         let domain = Domain {
-            lo: [0.0; 2],
-            hi: [1.0; 2],
+            lo: Vec2::ZERO,
+            hi: Vec2::new(1.0, 1.0),
             periodic: [true, true],
         };
         let kernel = CubicSpline::new(k * dx);
@@ -139,7 +140,7 @@ mod tests {
             let g = gradient(&list, ext(&phi, &e));
             let margin = 2.0 * k / 40.0 + 1e-9;
             for (i, p) in parts.pos.iter().enumerate() {
-                if p.iter().all(|&c| c > margin && c < 1.0 - margin) {
+                if (0..2).all(|a| p[a] > margin && p[a] < 1.0 - margin) {
                     assert!((g[i][0] - 3.0 * m).abs() < 1e-11, "{:?}", g[i]);
                     assert!((g[i][1] + 2.0 * m).abs() < 1e-11, "{:?}", g[i]);
                 }
@@ -156,7 +157,7 @@ mod tests {
         let uy: Vec<f64> = parts.pos.iter().map(|p| p[0] - 0.5 * p[1]).collect();
         let d = divergence(&list, ext(&ux, &e), ext(&uy, &e));
         for (i, p) in parts.pos.iter().enumerate() {
-            if p.iter().all(|&c| c > 0.1 && c < 0.9) {
+            if (0..2).all(|a| p[a] > 0.1 && p[a] < 0.9) {
                 // div u = 2 - 0.5, scaled by the moment
                 assert!((d[i] - 1.5 * m).abs() < 1e-11);
             }
@@ -177,7 +178,7 @@ mod tests {
                 .collect();
             let l = laplacian(&list, ext(&f, &e));
             for (i, p) in parts.pos.iter().enumerate() {
-                if p.iter().all(|&c| c > 0.2 && c < 0.8) {
+                if (0..2).all(|a| p[a] > 0.2 && p[a] < 0.8) {
                     // lap f = 2 + 6
                     assert!((l[i] - 8.0 * m).abs() < 1e-9, "n = {n}: {}", l[i]);
                 }
@@ -190,8 +191,8 @@ mod tests {
         let e = empty();
         let (parts, _, kernel) = lattice(20, 1.52);
         let domain = Domain {
-            lo: [0.0; 2],
-            hi: [1.0; 2],
+            lo: Vec2::ZERO,
+            hi: Vec2::new(1.0, 1.0),
             periodic: [true, true],
         };
         let cells = CellList::new(parts.pos.clone(), &domain, kernel.support());
@@ -201,7 +202,7 @@ mod tests {
             &cells,
             &kernel,
             |_| 0.0025,
-            [0.5, 0.5],
+            Vec2::new(0.5, 0.5),
             &[ext(&ones, &e)],
             &mut out,
         );

@@ -1,12 +1,14 @@
 //! Fluid particles as a struct of arrays.
 
+use crate::geometry::vec2::Vec2;
+
 /// The fluid particles: one entry per particle in every array.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Particles {
     /// Positions `x_i`.
-    pub pos: Vec<[f64; 2]>,
+    pub pos: Vec<Vec2>,
     /// Velocities `u_i`.
-    pub vel: Vec<[f64; 2]>,
+    pub vel: Vec<Vec2>,
     /// Pressure `p^{n+1/2}_i` of the last step.
     pub pressure: Vec<f64>,
     /// Projection potential `phi^{n+1}_i` of the last step.
@@ -21,19 +23,19 @@ pub struct Particles {
     pub surface: Vec<bool>,
     /// `(u . grad) u` of the last step's start, `N^{n-1}` for the Adams–Bashforth advection of
     /// Eulerian particles (empty otherwise and before the first step).
-    pub advection: Vec<[f64; 2]>,
+    pub advection: Vec<Vec2>,
     /// The transport velocity `v^{n-1}` of the last step's start (ALE particles' Adams–Bashforth
     /// positions, docs/eulerian.md (A.3); empty otherwise and before the first step).
-    pub transport: Vec<[f64; 2]>,
+    pub transport: Vec<Vec2>,
 }
 
 impl Particles {
     /// Particles at rest at the given positions, each of volume `volume`.
-    pub fn at_rest(pos: Vec<[f64; 2]>, volume: f64) -> Self {
+    pub fn at_rest(pos: Vec<Vec2>, volume: f64) -> Self {
         let n = pos.len();
         Self {
             pos,
-            vel: vec![[0.0; 2]; n],
+            vel: vec![Vec2::ZERO; n],
             pressure: vec![0.0; n],
             phi: vec![0.0; n],
             volume,
@@ -68,8 +70,8 @@ impl Particles {
     /// Sorts the particles along the Morton (Z-order) curve of the cells of size `cell` over the
     /// box from `lo`, so that neighbours in space are near in memory; returns whether the order
     /// changed.
-    pub fn sort_by_cells(&mut self, lo: [f64; 2], cell: f64) -> bool {
-        let key = |p: &[f64; 2]| {
+    pub fn sort_by_cells(&mut self, lo: Vec2, cell: f64) -> bool {
+        let key = |p: &Vec2| {
             let c = |a: usize| ((p[a] - lo[a]) / cell).floor().max(0.0) as u32;
             morton(c(0), c(1))
         };
@@ -104,14 +106,14 @@ impl Particles {
     }
 
     /// The square lattice `((i - 1/2) dx + x0, (j - 1/2) dx + y0)`, `1 <= i <= nx`, `1 <= j <= ny`.
-    pub fn lattice(nx: usize, ny: usize, dx: f64, origin: [f64; 2]) -> Self {
+    pub fn lattice(nx: usize, ny: usize, dx: f64, origin: Vec2) -> Self {
         let pos = (0..ny)
             .flat_map(|j| {
                 (0..nx).map(move |i| {
-                    [
-                        origin[0] + (i as f64 + 0.5) * dx,
-                        origin[1] + (j as f64 + 0.5) * dx,
-                    ]
+                    Vec2::new(
+                        origin.x + (i as f64 + 0.5) * dx,
+                        origin.y + (j as f64 + 0.5) * dx,
+                    )
                 })
             })
             .collect();
@@ -148,14 +150,14 @@ mod tests {
     /// order gives the initial arrays back bit for bit.
     #[test]
     fn sorting_permutes_whole_particles_and_the_id_order_undoes_it() {
-        let mut p = Particles::lattice(13, 7, 0.1, [0.0, 0.0]);
+        let mut p = Particles::lattice(13, 7, 0.1, Vec2::new(0.0, 0.0));
         for i in 0..p.len() {
-            p.vel[i] = [i as f64, -(i as f64)];
+            p.vel[i] = Vec2::new(i as f64, -(i as f64));
             p.pressure[i] = 0.5 * i as f64;
             p.phi[i] = 2.0 * i as f64;
         }
         let before = p.clone();
-        assert!(p.sort_by_cells([0.0, 0.0], 0.2));
+        assert!(p.sort_by_cells(Vec2::new(0.0, 0.0), 0.2));
         assert_ne!(p.pos, before.pos);
         for k in 0..p.len() {
             let i = p.id[k] as usize;
@@ -167,7 +169,7 @@ mod tests {
         }
         // the first four entries are the 2 x 2 particles of cell (0, 0)
         assert_eq!(&p.id[..4], &[0, 1, 13, 14]);
-        assert!(!p.sort_by_cells([0.0, 0.0], 0.2));
+        assert!(!p.sort_by_cells(Vec2::new(0.0, 0.0), 0.2));
         assert_eq!(p.in_id_order(), before);
     }
 }

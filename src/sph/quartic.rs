@@ -16,6 +16,7 @@
 //! The lattice root `k = 1.547` gives about 28 neighbours, enough on a lattice.
 
 use crate::boundary::images::Extended;
+use crate::geometry::vec2::{Mat2, Vec2};
 use crate::sph::corrected::apply;
 use crate::sph::neighbours::NeighbourList;
 use rayon::prelude::*;
@@ -39,7 +40,7 @@ pub struct QuarticCoefficients {
 }
 
 /// The monomials of `d / h`: `x, y, x^2/2, x y, y^2/2`, then degrees 3 and 4.
-fn monomials(d: [f64; 2], h: f64) -> [f64; TERMS] {
+fn monomials(d: Vec2, h: f64) -> [f64; TERMS] {
     let (x, y) = (d[0] / h, d[1] / h);
     let (x2, y2) = (x * x, y * y);
     [
@@ -65,7 +66,7 @@ fn monomials(d: [f64; 2], h: f64) -> [f64; TERMS] {
 pub fn coefficients(
     list: &NeighbourList,
     h: f64,
-    l: &[[[f64; 2]; 2]],
+    l: &[Mat2],
     laplacian: &[f64],
 ) -> QuarticCoefficients {
     let rows: Vec<Vec<[f64; 3]>> = (0..list.len())
@@ -92,7 +93,7 @@ fn row_coefficients(list: &NeighbourList, i: usize, h: f64) -> Option<Vec<[f64; 
     }
     let mut m = [[0.0; TERMS]; TERMS];
     for p in row {
-        let (w, q) = (-p.v * p.f, monomials([-p.xij[0], -p.xij[1]], h));
+        let (w, q) = (-p.v * p.f, monomials(-p.xij, h));
         for (r, mr) in m.iter_mut().enumerate() {
             for (c, e) in mr.iter_mut().enumerate() {
                 *e += w * q[r] * q[c];
@@ -109,7 +110,7 @@ fn row_coefficients(list: &NeighbourList, i: usize, h: f64) -> Option<Vec<[f64; 
     let coefficients = row
         .iter()
         .map(|p| {
-            let (w, q) = (-p.v * p.f, monomials([-p.xij[0], -p.xij[1]], h));
+            let (w, q) = (-p.v * p.f, monomials(-p.xij, h));
             let dot = |t: &[f64; TERMS]| t.iter().zip(&q).map(|(a, b)| a * b).sum::<f64>();
             [
                 w * dot(&t[0]) / h,
@@ -122,18 +123,13 @@ fn row_coefficients(list: &NeighbourList, i: usize, h: f64) -> Option<Vec<[f64; 
 }
 
 /// Row `i` with the second-order corrected operators in coefficient form.
-fn second_order_row(
-    list: &NeighbourList,
-    i: usize,
-    l: &[[f64; 2]; 2],
-    laplacian: &[f64],
-) -> Vec<[f64; 3]> {
+fn second_order_row(list: &NeighbourList, i: usize, l: &Mat2, laplacian: &[f64]) -> Vec<[f64; 3]> {
     let start = list.row_start(i);
     list.row(i)
         .iter()
         .enumerate()
         .map(|(k, p)| {
-            let g = apply(l, [p.v * p.f * p.xij[0], p.v * p.f * p.xij[1]]);
+            let g = apply(l, p.xij * (p.v * p.f));
             [g[0], g[1], laplacian[start + k]]
         })
         .collect()
@@ -196,10 +192,13 @@ pub fn apply_coefficients(list: &NeighbourList, c: &[f64], f: &Extended) -> Vec<
 }
 
 /// `grad f` from the coefficients.
-pub fn gradient(list: &NeighbourList, c: &QuarticCoefficients, f: Extended) -> Vec<[f64; 2]> {
+pub fn gradient(list: &NeighbourList, c: &QuarticCoefficients, f: Extended) -> Vec<Vec2> {
     let gx = apply_coefficients(list, &c.gx, &f);
     let gy = apply_coefficients(list, &c.gy, &f);
-    gx.into_iter().zip(gy).map(|(a, b)| [a, b]).collect()
+    gx.into_iter()
+        .zip(gy)
+        .map(|(a, b)| Vec2::new(a, b))
+        .collect()
 }
 
 /// `div u` from the coefficients.
@@ -222,7 +221,7 @@ mod tests {
     use crate::sph::corrected::{gradient_corrections, laplacian_coefficients};
 
     /// `f` of degree 4 and its exact gradient and Laplacian.
-    fn quartic_field(p: [f64; 2]) -> (f64, [f64; 2], f64) {
+    fn quartic_field(p: Vec2) -> (f64, Vec2, f64) {
         let (x, y) = (p[0], p[1]);
         let f = x.powi(4) - 2.0 * x.powi(3) * y + 1.5 * x * x * y * y + x * y.powi(3)
             - 0.5 * y.powi(4)
@@ -236,7 +235,7 @@ mod tests {
         let fy =
             -2.0 * x.powi(3) + 3.0 * x * x * y + 3.0 * x * y * y - 2.0 * y.powi(3) + 4.0 * y + 3.0;
         let lap = 15.0 * x * x - 6.0 * x * y - 3.0 * y * y + 6.0 * x + 4.0;
-        (f, [fx, fy], lap)
+        (f, Vec2::new(fx, fy), lap)
     }
 
     /// On disordered particles the fit reproduces the gradient and Laplacian of a polynomial of

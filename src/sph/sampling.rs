@@ -4,6 +4,7 @@
 //! Images are not used: a point on a wall sees only fluid, and a wall value can be imposed.
 
 use crate::geometry::cells::CellList;
+use crate::geometry::vec2::Vec2;
 use crate::sph::kernel::CubicSpline;
 
 /// `f(z + d) ~ c[0] + c[1] d_x + c[2] d_y + c[3] d_x^2 / 2 + c[4] d_x d_y + c[5] d_y^2 / 2`.
@@ -15,19 +16,18 @@ pub fn around(
     cells: &CellList,
     n: usize,
     kernel: &CubicSpline,
-    z: [f64; 2],
-) -> Vec<(usize, [f64; 2], f64)> {
+    z: Vec2,
+) -> Vec<(usize, Vec2, f64)> {
     let mut out = Vec::new();
     cells.for_each_within(z, kernel.support(), |j, d| {
         if j < n {
-            let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
-            out.push((j, [-d[0], -d[1]], kernel.w(r)));
+            out.push((j, -d, kernel.w(d.norm())));
         }
     });
     out
 }
 
-fn basis(d: [f64; 2], h: f64) -> [f64; 6] {
+fn basis(d: Vec2, h: f64) -> [f64; 6] {
     let (x, y) = (d[0] / h, d[1] / h);
     [1.0, x, y, 0.5 * x * x, x * y, 0.5 * y * y]
 }
@@ -36,7 +36,7 @@ fn basis(d: [f64; 2], h: f64) -> [f64; 6] {
 /// With `fixed = Some(v)` the value at `z` is imposed (a wall's Dirichlet value) and only the
 /// derivatives are fitted. `None` when the points do not determine the fit.
 pub fn fit(
-    near: &[(usize, [f64; 2], f64)],
+    near: &[(usize, Vec2, f64)],
     h: f64,
     values: &[f64],
     fixed: Option<f64>,
@@ -47,7 +47,7 @@ pub fn fit(
 /// [`fit`] of several fields on the same points at once: one least-squares matrix, eliminated
 /// once with a right-hand side per field (each fit the same, bit for bit, as alone).
 pub fn fit_all(
-    near: &[(usize, [f64; 2], f64)],
+    near: &[(usize, Vec2, f64)],
     h: f64,
     fields: &[&[f64]],
     fixed: Option<f64>,
@@ -139,21 +139,23 @@ mod tests {
         for i in 0..20 {
             for j in 0..6 {
                 let jitter = 0.2 * dx * ((i * 7 + j * 3) as f64).sin();
-                pts.push([i as f64 * dx + jitter, (j as f64 + 0.5) * dx - 0.3 * jitter]);
+                pts.push(Vec2::new(
+                    i as f64 * dx + jitter,
+                    (j as f64 + 0.5) * dx - 0.3 * jitter,
+                ));
             }
         }
-        let f = |p: [f64; 2]| {
-            1.0 + 2.0 * p[0] - p[1] + 3.0 * p[0] * p[0] - p[0] * p[1] + 0.5 * p[1] * p[1]
-        };
+        let f =
+            |p: Vec2| 1.0 + 2.0 * p[0] - p[1] + 3.0 * p[0] * p[0] - p[0] * p[1] + 0.5 * p[1] * p[1];
         let values: Vec<f64> = pts.iter().map(|&p| f(p)).collect();
         let domain = Domain {
-            lo: [0.0; 2],
-            hi: [2.0, 1.0],
+            lo: Vec2::ZERO,
+            hi: Vec2::new(2.0, 1.0),
             periodic: [false; 2],
         };
         let kernel = CubicSpline::new(1.5 * dx);
         let cells = CellList::new(pts.clone(), &domain, kernel.support());
-        let z = [1.0, 0.0];
+        let z = Vec2::new(1.0, 0.0);
         let near = around(&cells, pts.len(), &kernel, z);
         let q = fit(&near, kernel.h(), &values, None).unwrap();
         let expect = [

@@ -6,6 +6,7 @@
 
 use crate::geometry::cells::CellList;
 use crate::geometry::domain::Domain;
+use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::ROWS_PER_TASK;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::{NeighbourList, RowEdit};
@@ -26,7 +27,7 @@ pub struct SkinList {
     /// The box, for the periodic jumps.
     domain: Domain,
     /// Searched points (particles, then images) of the reference configuration.
-    reference: Vec<[f64; 2]>,
+    reference: Vec<Vec2>,
     /// What identifies each image (parent and reflection lines) in the reference.
     image_key: Vec<[usize; 3]>,
     offsets: Vec<usize>,
@@ -60,7 +61,7 @@ impl SkinList {
     /// The periodic jumps of every point since the reference (`x_now + jump * period` continues
     /// `x_ref`), when the candidates still hold every neighbour of `points` (images keyed `key`):
     /// no point has moved more than half the skin.
-    fn jumps(&self, points: &[[f64; 2]], key: &[[usize; 3]]) -> Option<Vec<[i8; 2]>> {
+    fn jumps(&self, points: &[Vec2], key: &[[usize; 3]]) -> Option<Vec<[i8; 2]>> {
         let domain = &self.domain;
         if self.offsets.is_empty()
             || points.len() != self.reference.len()
@@ -156,24 +157,24 @@ mod tests {
 
     fn domain() -> Domain {
         Domain {
-            lo: [0.0, 0.0],
-            hi: [1.0, 0.6],
+            lo: Vec2::new(0.0, 0.0),
+            hi: Vec2::new(1.0, 0.6),
             periodic: [true, false],
         }
     }
 
     /// A jittered lattice, moved by `step` along a swirl.
-    fn points(step: f64) -> Vec<[f64; 2]> {
+    fn points(step: f64) -> Vec<Vec2> {
         (0..400)
             .map(|k| {
                 let (i, j) = ((k % 25) as f64, (k / 25) as f64);
                 let (x, y) = ((i + 0.5) / 25.0, (j + 0.5) / 27.0);
                 let jitter = 0.01 * ((k * 7919) % 13) as f64 / 13.0;
-                let p = [
+                let p = Vec2::new(
                     x + jitter + step * (6.0 * y).sin(),
                     y + step * (6.0 * x).cos(),
-                ];
-                [p[0].rem_euclid(1.0), p[1]]
+                );
+                Vec2::new(p.x.rem_euclid(1.0), p.y)
             })
             .collect()
     }

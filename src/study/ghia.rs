@@ -52,7 +52,8 @@ pub struct CavityComparison {
     pub u: Vec<(f64, f64)>,
     /// `(x, v)` on `y = 0.5`.
     pub v: Vec<(f64, f64)>,
-    /// Largest `|u - u_Ghia|` and `|v - v_Ghia|` (lid speeds).
+    /// Largest `|u - u_Ghia|` and `|v - v_Ghia|` (lid speeds): two profiles' deviations, not a
+    /// vector.
     pub max_deviation: [f64; 2],
     /// The step of the frame compared.
     pub step: usize,

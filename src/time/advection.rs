@@ -5,6 +5,7 @@
 
 use crate::boundary::conditions::Boundary;
 use crate::boundary::images::Extended;
+use crate::geometry::vec2::Vec2;
 use crate::sph::corrected::{apply, bounded_inverse};
 use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use rayon::prelude::*;
@@ -27,9 +28,9 @@ pub fn advection(
     conf: &Neighbourhood,
     boundaries: &[Boundary],
     fields: &[Extended; 2],
-    carrier: &[[f64; 2]],
+    carrier: &[Vec2],
     ops: Operators,
-) -> Vec<[f64; 2]> {
+) -> Vec<Vec2> {
     let (list, images, n) = (&conf.list, &conf.images, conf.n());
     let quartic = (ops == Operators::Quartic).then(|| {
         let [gu, gv] = [0, 1].map(|c| conf.gradient(ops, fields[c]));
@@ -42,11 +43,11 @@ pub fn advection(
                 if list.row(i).iter().all(|p| (p.j as usize) < n) {
                     let u = carrier[i];
                     let (gx, gy) = (gu[i], gv[i]);
-                    return [u[0] * gx[0] + u[1] * gx[1], u[0] * gy[0] + u[1] * gy[1]];
+                    return Vec2::new(u.dot(gx), u.dot(gy));
                 }
             }
             let mut moments = [[0.0; 2]; 2];
-            let mut sums = [[0.0; 2]; 2];
+            let mut sums = [Vec2::ZERO; 2];
             // an image of a corner where the wall velocity jumps
             let singular = list.row(i).iter().any(|p| {
                 let j = p.j as usize;
@@ -55,14 +56,14 @@ pub fn advection(
             let ui = carrier[i];
             let kept = list.row(i).iter().filter(|p| {
                 let j = p.j as usize;
-                let upwind = !singular || p.xij[0] * ui[0] + p.xij[1] * ui[1] > 0.0;
+                let upwind = !singular || p.xij.dot(ui) > 0.0;
                 (j < n || !images.at_corner(j - n, boundaries)) && upwind
             });
             for p in kept {
                 let w = p.v * p.f;
                 for (c, f) in fields.iter().enumerate() {
                     let df = w * (f.at(p.j as usize) - f.real[i]);
-                    sums[c] = [sums[c][0] + df * p.xij[0], sums[c][1] + df * p.xij[1]];
+                    sums[c] += p.xij * df;
                 }
                 for (r, row) in moments.iter_mut().enumerate() {
                     for (k, e) in row.iter_mut().enumerate() {
@@ -73,7 +74,7 @@ pub fn advection(
             let l = bounded_inverse(moments);
             let u = carrier[i];
             let [gx, gy] = sums.map(|s| apply(&l, s));
-            [u[0] * gx[0] + u[1] * gx[1], u[0] * gy[0] + u[1] * gy[1]]
+            Vec2::new(u.dot(gx), u.dot(gy))
         })
         .collect()
 }
@@ -81,12 +82,7 @@ pub fn advection(
 /// `N^{n+1/2}` by (E.3): `(1 + w/2) N^n - (w/2) N^{n-1}`, `w = dt^n / dt^{n-1}` (second-order
 /// Adams–Bashforth for steps of any length); `N^n` alone on the first step (one first-order
 /// step: its `O(dt^2)` error does not change the global order).
-pub fn extrapolated(
-    now: &[[f64; 2]],
-    before: &[[f64; 2]],
-    dt: f64,
-    dt_before: f64,
-) -> Vec<[f64; 2]> {
+pub fn extrapolated(now: &[Vec2], before: &[Vec2], dt: f64, dt_before: f64) -> Vec<Vec2> {
     if before.len() != now.len() || dt_before <= 0.0 {
         return now.to_vec();
     }
@@ -94,7 +90,7 @@ pub fn extrapolated(
     let (a, b) = (1.0 + 0.5 * w, 0.5 * w);
     now.iter()
         .zip(before)
-        .map(|(n, p)| [a * n[0] - b * p[0], a * n[1] - b * p[1]])
+        .map(|(&n, &p)| n * a - p * b)
         .collect()
 }
 
@@ -110,28 +106,28 @@ mod tests {
     #[test]
     fn advection_of_a_linear_field_is_exact_on_a_disordered_block() {
         let (nx, dx) = (12, 0.1);
-        let pos: Vec<[f64; 2]> = (0..nx * nx)
+        let pos: Vec<Vec2> = (0..nx * nx)
             .map(|k| {
                 let wobble = 0.2 * dx * ((k * 7919 % 13) as f64 / 13.0 - 0.5);
                 let (i, j) = ((k % nx) as f64, (k / nx) as f64);
-                [(i + 0.5) * dx + wobble, (j + 0.5) * dx - 0.7 * wobble]
+                Vec2::new((i + 0.5) * dx + wobble, (j + 0.5) * dx - 0.7 * wobble)
             })
             .collect();
         let domain = Domain {
-            lo: [-1.0, -1.0],
-            hi: [2.0, 2.0],
+            lo: Vec2::new(-1.0, -1.0),
+            hi: Vec2::new(2.0, 2.0),
             periodic: [false, false],
         };
         let kernel = CubicSpline::new(1.5 * dx);
         let conf = Neighbourhood::new(pos, &domain, &[], &ImageMethod::Mirror, &kernel, dx * dx);
         let g = [[0.3, -1.2], [0.7, -0.3]];
-        let u = |x: &[f64; 2]| {
-            [
+        let u = |x: &Vec2| {
+            Vec2::new(
                 g[0][0] * x[0] + g[0][1] * x[1] + 0.5,
                 g[1][0] * x[0] + g[1][1] * x[1] - 0.25,
-            ]
+            )
         };
-        let vel: Vec<[f64; 2]> = conf.pos.iter().map(u).collect();
+        let vel: Vec<Vec2> = conf.pos.iter().map(u).collect();
         let u = conf.velocity_with_walls(&[], &vel);
         let fields = u.fields(&conf);
         let n = advection(&conf, &[], &fields, &vel, Operators::Corrected);
@@ -147,11 +143,17 @@ mod tests {
     /// Equal steps give the classical weights 3/2, -1/2; a first step (no history) is `N^n`.
     #[test]
     fn adams_bashforth_weights() {
-        let now = [[2.0, -4.0]];
-        let before = [[1.0, 2.0]];
-        assert_eq!(extrapolated(&now, &before, 0.1, 0.1), vec![[2.5, -7.0]]);
-        assert_eq!(extrapolated(&now, &[], 0.1, 0.0), vec![[2.0, -4.0]]);
+        let now = [Vec2::new(2.0, -4.0)];
+        let before = [Vec2::new(1.0, 2.0)];
+        assert_eq!(
+            extrapolated(&now, &before, 0.1, 0.1),
+            [Vec2::new(2.5, -7.0)]
+        );
+        assert_eq!(extrapolated(&now, &[], 0.1, 0.0), now);
         // a step twice the last: (1 + 1) N^n - N^{n-1}, exact for N linear in t
-        assert_eq!(extrapolated(&now, &before, 0.2, 0.1), vec![[3.0, -10.0]]);
+        assert_eq!(
+            extrapolated(&now, &before, 0.2, 0.1),
+            [Vec2::new(3.0, -10.0)]
+        );
     }
 }

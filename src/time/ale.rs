@@ -11,6 +11,7 @@
 //! (`time::shifting`), divided by `dt`: `du = -A h |u|_max grad C` does not depend on the step.
 
 use crate::geometry::domain::Domain;
+use crate::geometry::vec2::Vec2;
 use crate::sph::neighbourhood::Neighbourhood;
 use crate::time::advection::extrapolated;
 use crate::time::model::Model;
@@ -19,50 +20,42 @@ use crate::time::shifting::{limit_at_walls, shifts};
 /// The shifting velocity `du^n` on the configuration `conf` of `x^n` whose velocities are `vel`
 /// ((A.1)); zero without `particles.shifting`. Next to walls with markers its part towards the
 /// wall is limited as the shifting's is (`particles.shifting_wall_gap`).
-pub fn shifting_velocity(
-    conf: &Neighbourhood,
-    model: &Model,
-    dt: f64,
-    vel: &[[f64; 2]],
-) -> Vec<[f64; 2]> {
+pub fn shifting_velocity(conf: &Neighbourhood, model: &Model, dt: f64, vel: &[Vec2]) -> Vec<Vec2> {
     let Some(params) = model.params.shifting else {
-        return vec![[0.0; 2]; vel.len()];
+        return vec![Vec2::ZERO; vel.len()];
     };
     let (kernel, dx) = (model.kernel, model.dx);
     let mut dr = shifts(&conf.list, &kernel, dx, dt, vel, params);
     let scales = (dx, kernel.support());
     limit_at_walls(&model.images, params, scales, &conf.pos, &mut dr);
-    dr.iter().map(|d| [d[0] / dt, d[1] / dt]).collect()
+    dr.iter().map(|&d| d / dt).collect()
 }
 
 /// `v^n = u^n + du^n` (A.1).
-pub fn transport_velocity(vel: &[[f64; 2]], shift: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    vel.iter()
-        .zip(shift)
-        .map(|(u, d)| [u[0] + d[0], u[1] + d[1]])
-        .collect()
+pub fn transport_velocity(vel: &[Vec2], shift: &[Vec2]) -> Vec<Vec2> {
+    vel.iter().zip(shift).map(|(&u, &d)| u + d).collect()
 }
 
 /// The velocity carrying `u` past the particles, `u - v = -du`, in `N = ((u - v) . grad) u`
 /// (A.2).
-pub fn relative_velocity(shift: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    shift.iter().map(|d| [-d[0], -d[1]]).collect()
+pub fn relative_velocity(shift: &[Vec2]) -> Vec<Vec2> {
+    shift.iter().map(|&d| -d).collect()
 }
 
 /// `x^{n+1} = x^n + dt ((1 + w/2) v^n - (w/2) v^{n-1})`, `w = dt / dt_before` (A.3):
 /// second-order Adams–Bashforth for steps of any length, `x^n + dt v^n` on the first step.
 pub fn advanced_positions(
     domain: &Domain,
-    pos: &[[f64; 2]],
-    now: &[[f64; 2]],
-    before: &[[f64; 2]],
+    pos: &[Vec2],
+    now: &[Vec2],
+    before: &[Vec2],
     dt: f64,
     dt_before: f64,
-) -> Vec<[f64; 2]> {
+) -> Vec<Vec2> {
     let v = extrapolated(now, before, dt, dt_before);
     pos.iter()
         .zip(v)
-        .map(|(x, v)| domain.wrap([x[0] + dt * v[0], x[1] + dt * v[1]]))
+        .map(|(&x, v)| domain.wrap(x + v * dt))
         .collect()
 }
 
@@ -75,15 +68,15 @@ mod tests {
     #[test]
     fn adams_bashforth_positions_are_second_order() {
         let domain = Domain {
-            lo: [-10.0, -10.0],
-            hi: [10.0, 10.0],
+            lo: Vec2::new(-10.0, -10.0),
+            hi: Vec2::new(10.0, 10.0),
             periodic: [false, false],
         };
         let error = |steps: usize| {
             let dt = 1.0 / steps as f64;
-            let (mut x, mut before) = (vec![[1.0, 0.0]], Vec::new());
+            let (mut x, mut before) = (vec![Vec2::new(1.0, 0.0)], Vec::new());
             for _ in 0..steps {
-                let now = vec![[-x[0][1], x[0][0]]];
+                let now = vec![x[0].perp()];
                 let last = if before.is_empty() { 0.0 } else { dt };
                 x = advanced_positions(&domain, &x, &now, &before, dt, last);
                 before = now;

@@ -6,6 +6,7 @@ use crate::boundary::tangents::ImageMethod;
 use crate::error::{Error, Result};
 use crate::expression::Expression;
 use crate::geometry::domain::Domain;
+use crate::geometry::vec2::Vec2;
 use crate::linalg::krylov::Preconditioner;
 use crate::linalg::solve::SolveParams;
 use crate::sph::free_surface::SurfaceParams;
@@ -115,7 +116,7 @@ pub struct Model {
     /// Uniform gravity `g` (dimensionless, `1 / Fr^2` along `-y`): it enters through the
     /// pressure, `p = P + Re g . x`, so that (5.1)-(5.4) solve for `P` with no body force and
     /// the walls' `dphi/dn = 0` of §8 holds for a fluid at rest (`time::projection`).
-    pub gravity: [f64; 2],
+    pub gravity: Vec2,
     /// Free-surface detection (METHOD.md §8), when the fluid has a free surface.
     pub free_surface: Option<SurfaceParams>,
     /// Numerical settings.
@@ -216,7 +217,7 @@ impl StepStats {
 #[derive(Debug, Clone, PartialEq)]
 pub enum BodyForce {
     /// The same vector everywhere at all times.
-    Uniform([f64; 2]),
+    Uniform(Vec2),
     /// Components as expressions in `x, y, t`.
     Field(Box<[Expression; 2]>),
 }
@@ -225,7 +226,10 @@ impl BodyForce {
     /// From expressions: uniform when neither depends on `x, y, t`.
     pub fn from_expressions(f: [Expression; 2]) -> Self {
         if f.iter().all(Expression::is_constant) {
-            BodyForce::Uniform([f[0].eval(0.0, 0.0, 0.0), f[1].eval(0.0, 0.0, 0.0)])
+            BodyForce::Uniform(Vec2::new(
+                f[0].eval(0.0, 0.0, 0.0),
+                f[1].eval(0.0, 0.0, 0.0),
+            ))
         } else {
             BodyForce::Field(Box::new(f))
         }
@@ -233,8 +237,8 @@ impl BodyForce {
 
     /// `f(x_i, t)` at every position; fails on the first non-finite component, naming its key
     /// (`forcing.x`, `forcing.y`).
-    pub fn checked_at(&self, pos: &[[f64; 2]], t: f64) -> Result<Vec<[f64; 2]>> {
-        let force: Vec<[f64; 2]> = pos.iter().map(|x| self.at(*x, t)).collect();
+    pub fn checked_at(&self, pos: &[Vec2], t: f64) -> Result<Vec<Vec2>> {
+        let force: Vec<Vec2> = pos.iter().map(|x| self.at(*x, t)).collect();
         let bad = force
             .iter()
             .enumerate()
@@ -250,17 +254,17 @@ impl BodyForce {
     }
 
     /// `f(x, t)`.
-    pub fn at(&self, x: [f64; 2], t: f64) -> [f64; 2] {
+    pub fn at(&self, x: Vec2, t: f64) -> Vec2 {
         match self {
             BodyForce::Uniform(f) => *f,
-            BodyForce::Field(f) => [f[0].eval(x[0], x[1], t), f[1].eval(x[0], x[1], t)],
+            BodyForce::Field(f) => Vec2::new(f[0].eval(x.x, x.y, t), f[1].eval(x.x, x.y, t)),
         }
     }
 }
 
 impl Model {
     /// `Re g . x`: the part of the pressure that balances gravity at `x` (`p = P + Re g . x`).
-    pub fn gravity_pressure(&self, x: [f64; 2]) -> f64 {
-        self.re * (self.gravity[0] * x[0] + self.gravity[1] * x[1])
+    pub fn gravity_pressure(&self, x: Vec2) -> f64 {
+        self.re * self.gravity.dot(x)
     }
 }

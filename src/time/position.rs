@@ -2,6 +2,7 @@
 
 use crate::boundary::images::Extended;
 use crate::geometry::domain::Domain;
+use crate::geometry::vec2::Vec2;
 use crate::sph::neighbourhood::Neighbourhood;
 use rayon::prelude::*;
 
@@ -18,7 +19,7 @@ pub struct BroydenParams {
 #[derive(Debug, Clone)]
 pub struct PositionUpdate {
     /// `x^{n,[k+1]}`, wrapped into the periodic box.
-    pub pos: Vec<[f64; 2]>,
+    pub pos: Vec<Vec2>,
     /// Largest number of Broyden iterations any particle needed.
     pub max_iterations: usize,
 }
@@ -45,9 +46,9 @@ pub enum PositionRule {
 /// Inputs of `g_i(z) = z - x^n_i - (dt/2) [u^n_i + u^{n+1,[k]}(z)]`.
 pub struct Trajectory<'a> {
     /// Positions `x^n`.
-    pub x_n: &'a [[f64; 2]],
+    pub x_n: &'a [Vec2],
     /// Velocities `u^n`.
-    pub u_n: &'a [[f64; 2]],
+    pub u_n: &'a [Vec2],
     /// `u^{n+1,[k]}` by component, with its images, on configuration `conf`.
     pub u_next: [Extended<'a>; 2],
     /// The time step.
@@ -64,34 +65,30 @@ pub fn update_positions(
     dx: f64,
     params: BroydenParams,
 ) -> Result<PositionUpdate, usize> {
-    let results: Vec<Result<([f64; 2], usize), usize>> = (0..conf.n())
+    let results: Vec<Result<(Vec2, usize), usize>> = (0..conf.n())
         .into_par_iter()
         .map(|i| {
-            let field = |z: [f64; 2]| {
+            let field = |z: Vec2| {
                 let mut u = [0.0; 2];
                 conf.interpolate(i, domain.wrap(z), &traj.u_next, &mut u);
-                u
+                Vec2::from(u)
             };
             // anchored: shift the interpolant so that it equals u_i^{n+1} at x_i^{n,[k]}
             let shift = match traj.rule {
-                PositionRule::Interpolated => [0.0; 2],
+                PositionRule::Interpolated => Vec2::ZERO,
                 PositionRule::Anchored => {
                     let at = field(conf.pos[i]);
-                    let own = [traj.u_next[0].real[i], traj.u_next[1].real[i]];
-                    [own[0] - at[0], own[1] - at[1]]
+                    Vec2::new(traj.u_next[0].real[i], traj.u_next[1].real[i]) - at
                 }
             };
-            let g = |z: [f64; 2]| {
+            let g = |z: Vec2| {
                 let u = field(z);
                 let (x, un) = (traj.x_n[i], traj.u_n[i]);
-                [
-                    z[0] - x[0] - 0.5 * traj.dt * (un[0] + u[0] + shift[0]),
-                    z[1] - x[1] - 0.5 * traj.dt * (un[1] + u[1] + shift[1]),
-                ]
+                z - x - (un + u + shift) * (0.5 * traj.dt)
             };
             // start from the current approximation, unwrapped next to x^n
             let d = domain.min_image(conf.pos[i], traj.x_n[i]);
-            let z0 = [traj.x_n[i][0] + d[0], traj.x_n[i][1] + d[1]];
+            let z0 = traj.x_n[i] + d;
             broyden(g, z0, params.tolerance * dx, params.max_iterations)
                 .map(|(z, it)| (domain.wrap(z), it))
                 .ok_or(i)
@@ -113,29 +110,29 @@ pub fn update_positions(
 /// Broyden's ("good") method in 2D from `z`, with the identity as first Jacobian.
 /// Returns the root and the iteration count, or `None` if it did not reach `tol`.
 pub fn broyden(
-    g: impl Fn([f64; 2]) -> [f64; 2],
-    mut z: [f64; 2],
+    g: impl Fn(Vec2) -> Vec2,
+    mut z: Vec2,
     tol: f64,
     max_iterations: usize,
-) -> Option<([f64; 2], usize)> {
+) -> Option<(Vec2, usize)> {
     let mut j = [[1.0, 0.0], [0.0, 1.0]];
     let mut gz = g(z);
     for it in 0..=max_iterations {
-        if norm(gz) <= tol {
+        if gz.norm() <= tol {
             return Some((z, it));
         }
-        if it == max_iterations || !gz[0].is_finite() || !gz[1].is_finite() {
+        if it == max_iterations || !gz.is_finite() {
             break;
         }
         let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-        let dz = [
-            -(j[1][1] * gz[0] - j[0][1] * gz[1]) / det,
-            -(-j[1][0] * gz[0] + j[0][0] * gz[1]) / det,
-        ];
-        z = [z[0] + dz[0], z[1] + dz[1]];
+        let dz = Vec2::new(
+            -(j[1][1] * gz.x - j[0][1] * gz.y) / det,
+            -(-j[1][0] * gz.x + j[0][0] * gz.y) / det,
+        );
+        z += dz;
         let g_new = g(z);
-        let dg = [g_new[0] - gz[0], g_new[1] - gz[1]];
-        let dz2 = dz[0] * dz[0] + dz[1] * dz[1];
+        let dg = g_new - gz;
+        let dz2 = dz.norm_squared();
         if dz2 > 0.0 {
             for (r, row) in j.iter_mut().enumerate() {
                 let resid = dg[r] - (row[0] * dz[0] + row[1] * dz[1]);
@@ -148,10 +145,6 @@ pub fn broyden(
     None
 }
 
-fn norm(v: [f64; 2]) -> f64 {
-    (v[0] * v[0] + v[1] * v[1]).sqrt()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,21 +153,21 @@ mod tests {
     fn broyden_solves_a_nonlinear_system() {
         // z - c - 0.1 (sin z_1, z_0^2) = 0
         let c = [0.3, -0.2];
-        let g = |z: [f64; 2]| {
-            [
+        let g = |z: Vec2| {
+            Vec2::new(
                 z[0] - c[0] - 0.1 * z[1].sin(),
                 z[1] - c[1] - 0.1 * z[0] * z[0],
-            ]
+            )
         };
-        let (z, it) = broyden(g, [0.0, 0.0], 1e-14, 30).unwrap();
+        let (z, it) = broyden(g, Vec2::ZERO, 1e-14, 30).unwrap();
         let r = g(z);
-        assert!(norm(r) <= 1e-14 && it < 15, "{it} iterations");
+        assert!(r.norm() <= 1e-14 && it < 15, "{it} iterations");
     }
 
     #[test]
     fn broyden_reports_failure() {
         // no real root
-        let g = |z: [f64; 2]| [z[0] * z[0] + 1.0, z[1]];
-        assert!(broyden(g, [0.5, 0.0], 1e-12, 20).is_none());
+        let g = |z: Vec2| Vec2::new(z[0] * z[0] + 1.0, z[1]);
+        assert!(broyden(g, Vec2::new(0.5, 0.0), 1e-12, 20).is_none());
     }
 }

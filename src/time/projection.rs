@@ -21,11 +21,11 @@ pub(crate) struct StepStart {
     /// Right side of (5.1) without images: `u^n + (dt/2Re) lap u^n + dt f`, per component.
     pub rhs0: [Vec<f64>; 2],
     /// `dt grad phi^n`, for the tangential `u*` at rigid walls (§8).
-    pub dt_gphi: Vec<[f64; 2]>,
+    pub dt_gphi: Vec<Vec2>,
     /// `q^{n+1/2}`: 0 for PMIII, `P^{n-1/2} = p^{n-1/2} - Re g . x^n` for PMII.
     pub q: Option<Vec<f64>>,
     /// `grad q` on the configuration `x^n` (PMII).
-    pub grad_q_n: Option<Vec<[f64; 2]>>,
+    pub grad_q_n: Option<Vec<Vec2>>,
     /// Initial guesses of the first outer iteration: `u^n` per component and `phi^n`.
     pub u_n: [Vec<f64>; 2],
     /// See `u_n`.
@@ -34,10 +34,10 @@ pub(crate) struct StepStart {
     pub surface: Option<Surface>,
     /// Eulerian particles: `N^n = (u^n . grad) u^n` (docs/eulerian.md (E.2)), the next step's
     /// `N^{n-1}`.
-    pub advection_n: Option<Vec<[f64; 2]>>,
+    pub advection_n: Option<Vec<Vec2>>,
     /// ALE particles: the transport velocity `v^n = u^n + du^n` (docs/eulerian.md (A.1)), the
     /// next step's `v^{n-1}`.
-    pub transport_n: Option<Vec<[f64; 2]>>,
+    pub transport_n: Option<Vec<Vec2>>,
     /// With `time.divergence_relaxation = tau`: `exp(-dt/tau) [div u^n]` on `x^n`, the part of
     /// the last projection's leftover divergence this step keeps ((A.5)).
     pub kept_divergence: Option<Vec<f64>>,
@@ -48,7 +48,7 @@ pub(crate) struct Projected {
     /// `u*` per component.
     pub ustar: [Vec<f64>; 2],
     /// `u^{n+1}`.
-    pub vel: Vec<[f64; 2]>,
+    pub vel: Vec<Vec2>,
     /// `phi^{n+1}`.
     pub phi: Vec<f64>,
     /// `p^{n+1/2}`.
@@ -151,11 +151,11 @@ impl Projection<'_> {
                 let g = conf.gradient(m.params.operators, conf.extend(q, phi_vals));
                 g.iter()
                     .zip(g_n)
-                    .map(|(a, b)| [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])])
+                    .map(|(a, b)| Vec2::new(0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])))
                     .collect::<Vec<_>>()
             });
         let maps = conf.velocity_maps(&m.boundaries, FieldSet::Intermediate, |_, p| {
-            Vec2::from(start.dt_gphi[p])
+            start.dt_gphi[p]
         });
         if maps.iter().any(VelocityMap::mixes) {
             return self.coupled_intermediate_velocity(start, guess, &maps, grad_q.as_deref());
@@ -170,7 +170,7 @@ impl Projection<'_> {
         let mut values = [ImageValues::default(), ImageValues::default()];
         for c in 0..2 {
             let vals = conf.velocity_values(&m.boundaries, FieldSet::Intermediate, c, |_, p| {
-                Vec2::from(start.dt_gphi[p])
+                start.dt_gphi[p]
             });
             let coefficients = normalised.as_deref().or(conf.laplacian_coefficients(ops));
             let (matrix, shift) =
@@ -202,7 +202,7 @@ impl Projection<'_> {
         start: &StepStart,
         guess: Option<&Projected>,
         maps: &[VelocityMap],
-        grad_q: Option<&[[f64; 2]]>,
+        grad_q: Option<&[Vec2]>,
     ) -> Result<([Vec<f64>; 2], [ImageValues; 2])> {
         let (m, conf) = (self.model, self.conf);
         let coef = self.dt / m.re;
@@ -241,7 +241,9 @@ impl Projection<'_> {
         self.stats.coupled_viscous_solves += 1;
         check_finite(self.step, "u*", 1, x.iter().copied())?;
         let ustar = [x[..n].to_vec(), x[n..].to_vec()];
-        let field: Vec<[f64; 2]> = (0..n).map(|i| [ustar[0][i], ustar[1][i]]).collect();
+        let field: Vec<Vec2> = (0..n)
+            .map(|i| Vec2::new(ustar[0][i], ustar[1][i]))
+            .collect();
         let values = conf.known_velocity_values(maps, &field);
         Ok((ustar, values))
     }
@@ -375,15 +377,20 @@ impl Projection<'_> {
         ustar: &[Vec<f64>; 2],
         phi: &[f64],
         vals: &ImageValues,
-    ) -> Result<Vec<[f64; 2]>> {
+    ) -> Result<Vec<Vec2>> {
         let g = self
             .conf
             .gradient(self.model.params.operators, self.conf.extend(phi, vals));
         let dt = self.dt;
-        let vel: Vec<[f64; 2]> = (0..self.conf.n())
-            .map(|i| [ustar[0][i] - dt * g[i][0], ustar[1][i] - dt * g[i][1]])
+        let vel: Vec<Vec2> = (0..self.conf.n())
+            .map(|i| Vec2::new(ustar[0][i] - dt * g[i][0], ustar[1][i] - dt * g[i][1]))
             .collect();
-        check_finite(self.step, "u^{n+1}", 2, vel.iter().flatten().copied())?;
+        check_finite(
+            self.step,
+            "u^{n+1}",
+            2,
+            vel.iter().flat_map(|v| v.to_array()),
+        )?;
         Ok(vel)
     }
 
@@ -414,7 +421,7 @@ impl Projection<'_> {
 /// gravity `phi = div u* / (2 Re)` as §8 writes it; PMII: `q = P^{n-1/2}`).
 fn surface_potential(
     m: &Model,
-    pos: &[[f64; 2]],
+    pos: &[Vec2],
     start: &StepStart,
     div: &[f64],
 ) -> Option<Vec<Option<f64>>> {
@@ -429,7 +436,7 @@ fn surface_potential(
 /// The §8 value of `phi` at surface particle `i`: `p = 0` at its edge `x_i + delta n_i`.
 fn surface_value(
     m: &Model,
-    pos: &[[f64; 2]],
+    pos: &[Vec2],
     surface: &Surface,
     start: &StepStart,
     div: &[f64],
@@ -437,13 +444,13 @@ fn surface_value(
 ) -> f64 {
     let delta = m.free_surface.map_or(0.0, |f| f.offset) * m.dx;
     let n = surface.normal[i];
-    let edge = [pos[i][0] + delta * n[0], pos[i][1] + delta * n[1]];
+    let edge = Vec2::new(pos[i][0] + delta * n[0], pos[i][1] + delta * n[1]);
     zero_pressure_phi(m, start, div, i, edge)
 }
 
 /// The `phi_i` that makes `p = 0` at `x` with the hydrostatic gradient between `x` and the
 /// particle: `((1/2) div u*_i - q_i) / Re - g . x`.
-fn zero_pressure_phi(m: &Model, start: &StepStart, div: &[f64], i: usize, x: [f64; 2]) -> f64 {
+fn zero_pressure_phi(m: &Model, start: &StepStart, div: &[f64], i: usize, x: Vec2) -> f64 {
     let q_i = start.q.as_deref().map_or(0.0, |q| q[i]);
     (0.5 * div[i] - q_i - m.gravity_pressure(x)) / m.re
 }

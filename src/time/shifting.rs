@@ -12,6 +12,7 @@
 
 use crate::boundary::images::Extended;
 use crate::boundary::tangents::ImageMethod;
+use crate::geometry::vec2::Vec2;
 use crate::sph::corrected::difference_gradient;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::NeighbourList;
@@ -41,27 +42,27 @@ pub fn shifts(
     kernel: &CubicSpline,
     dx: f64,
     dt: f64,
-    vel: &[[f64; 2]],
+    vel: &[Vec2],
     params: ShiftParams,
-) -> Vec<[f64; 2]> {
+) -> Vec<Vec2> {
     let w_dx = kernel.w(dx);
     let h = kernel.h();
-    let umax = vel.iter().fold(0.0f64, |m, u| m.max(u[0].hypot(u[1])));
+    let umax = vel.iter().fold(0.0f64, |m, u| m.max(u.x.hypot(u.y)));
     let d = params.coefficient * h * umax * dt;
     (0..list.len())
         .into_par_iter()
         .map(|i| {
-            let grad_c = list.row(i).iter().fold([0.0; 2], |g, p| {
-                let r = p.xij[0].hypot(p.xij[1]);
+            let grad_c = list.row(i).iter().fold(Vec2::ZERO, |g, p| {
+                let r = p.xij.x.hypot(p.xij.y);
                 let tensile = 1.0 + TENSILE_R * (kernel.w(r) / w_dx).powi(TENSILE_N);
                 let s = p.v * tensile * p.f;
-                [g[0] + s * p.xij[0], g[1] + s * p.xij[1]]
+                g + p.xij * s
             });
-            let dr = [-d * grad_c[0], -d * grad_c[1]];
-            let len = dr[0].hypot(dr[1]);
+            let dr = grad_c * -d;
+            let len = dr.x.hypot(dr.y);
             let cap = MAX_SHIFT * dx;
             if len > cap {
-                [dr[0] * cap / len, dr[1] * cap / len]
+                dr * cap / len
             } else {
                 dr
             }
@@ -76,8 +77,8 @@ pub fn limit_at_walls(
     images: &ImageMethod,
     params: ShiftParams,
     (dx, reach): (f64, f64),
-    pos: &[[f64; 2]],
-    dr: &mut [[f64; 2]],
+    pos: &[Vec2],
+    dr: &mut [Vec2],
 ) {
     let ImageMethod::Tangents(walls) = images else {
         return;
@@ -89,7 +90,7 @@ pub fn limit_at_walls(
 }
 
 /// `f_i + dr_i . grad f_i` with the difference-form gradient.
-pub fn carry(list: &NeighbourList, f: Extended, dr: &[[f64; 2]]) -> Vec<f64> {
+pub fn carry(list: &NeighbourList, f: Extended, dr: &[Vec2]) -> Vec<f64> {
     (0..list.len())
         .into_par_iter()
         .map(|i| {
@@ -106,10 +107,10 @@ mod tests {
     use crate::geometry::domain::Domain;
     use crate::sph::neighbours::CellList;
 
-    fn periodic_list(pos: Vec<[f64; 2]>, kernel: &CubicSpline, v: f64) -> NeighbourList {
+    fn periodic_list(pos: Vec<Vec2>, kernel: &CubicSpline, v: f64) -> NeighbourList {
         let domain = Domain {
-            lo: [0.0, 0.0],
-            hi: [1.0, 1.0],
+            lo: Vec2::new(0.0, 0.0),
+            hi: Vec2::new(1.0, 1.0),
             periodic: [true, true],
         };
         let n = pos.len();
@@ -124,10 +125,10 @@ mod tests {
         let n = 20;
         let dx = 1.0 / n as f64;
         let kernel = CubicSpline::new(2.0 * dx);
-        let mut pos: Vec<[f64; 2]> = (0..n * n)
-            .map(|m| [((m % n) as f64 + 0.5) * dx, ((m / n) as f64 + 0.5) * dx])
+        let mut pos: Vec<Vec2> = (0..n * n)
+            .map(|m| Vec2::new(((m % n) as f64 + 0.5) * dx, ((m / n) as f64 + 0.5) * dx))
             .collect();
-        let vel = vec![[1.0, 0.0]; n * n];
+        let vel = vec![Vec2::new(1.0, 0.0); n * n];
         let params = ShiftParams {
             coefficient: 2.0,
             wall_gap: None,
@@ -152,7 +153,7 @@ mod tests {
             images: &images,
             values: &values,
         };
-        let shift = vec![[0.0, 0.1 * dx]; n * n];
+        let shift = vec![Vec2::new(0.0, 0.1 * dx); n * n];
         let carried = carry(&list, ext, &shift);
         let i = 5 * n + 5;
         // interior of the periodic box: y_j - y_i wraps for j across y = 0, so pick row 5

@@ -4,6 +4,7 @@
 use crate::boundary::tangents::ImageMethod;
 use crate::error::{Error, Result};
 use crate::geometry::domain::Domain;
+use crate::geometry::vec2::Vec2;
 use crate::sph::free_surface::{along_surface, Surface};
 use crate::sph::neighbourhood::Reuse;
 use crate::sph::neighbourhood::{ImageChoices, Neighbourhood};
@@ -74,7 +75,7 @@ impl Simulation {
     }
 
     /// The configuration of `pos`, its images chosen on `like` if given (outer iterations).
-    fn configure(&mut self, pos: Vec<[f64; 2]>, like: Option<&ImageChoices>) -> Neighbourhood {
+    fn configure(&mut self, pos: Vec<Vec2>, like: Option<&ImageChoices>) -> Neighbourhood {
         let m = &self.model;
         let v = self.particles.volume;
         let (d, b, i, k) = (&m.domain, &m.boundaries, &m.images, &m.kernel);
@@ -116,7 +117,12 @@ impl Simulation {
     pub fn step(&mut self) -> Result<StepStats> {
         let step = self.steps + 1;
         let mut stats = StepStats::default();
-        check_finite(step, "u^n", 2, self.particles.vel.iter().flatten().copied())?;
+        check_finite(
+            step,
+            "u^n",
+            2,
+            self.particles.vel.iter().flat_map(|v| v.to_array()),
+        )?;
         // (0) memory order along the Morton curve, every `sort_interval` steps
         self.resort(&mut stats);
         // (1) configuration at t^n (kept, with its preconditioners, when particles are fixed;
@@ -174,7 +180,7 @@ impl Simulation {
                     Some(sp) => self.shift(&conf, pos, out, sp, start.surface.as_ref()),
                     None => (pos, out),
                 };
-                check_finite(step, "position", 2, pos.iter().flatten().copied())?;
+                check_finite(step, "position", 2, pos.iter().flat_map(|p| p.to_array()))?;
                 (self.keep_inside(pos, &mut stats), out)
             }
         };
@@ -215,7 +221,7 @@ impl Simulation {
 
     /// ALE particles' `x^{n+1}` by (A.3) from `v^n` and the last step's `v^{n-1}`, kept off
     /// the walls as every step's end positions are ([`Self::keep_inside`]).
-    fn ale_positions(&self, v_n: Option<&[[f64; 2]]>, stats: &mut StepStats) -> Vec<[f64; 2]> {
+    fn ale_positions(&self, v_n: Option<&[Vec2]>, stats: &mut StepStats) -> Vec<Vec2> {
         let p = &self.particles;
         let v_n = v_n.unwrap_or(&p.vel);
         let (dt, last_dt) = (self.dt, self.last_dt);
@@ -227,7 +233,7 @@ impl Simulation {
     /// closer to the tangent of its nearest marker than `boundary.min_wall_distance` dx (or than it
     /// started the step, if the lattice put it closer); one that does is put back at that
     /// distance along the marker's normal, and counted in the step's statistics.
-    fn keep_inside(&self, mut pos: Vec<[f64; 2]>, stats: &mut StepStats) -> Vec<[f64; 2]> {
+    fn keep_inside(&self, mut pos: Vec<Vec2>, stats: &mut StepStats) -> Vec<Vec2> {
         let ImageMethod::Tangents(walls) = &self.model.images else {
             return pos;
         };
@@ -240,10 +246,7 @@ impl Simulation {
             let least = (self.model.params.min_wall_distance * dx).min(before.max(1e-3 * dx));
             if d < least {
                 let push = least - d;
-                *p = self
-                    .model
-                    .domain
-                    .wrap([p[0] - push * n.x, p[1] - push * n.y]);
+                *p = self.model.domain.wrap(*p - n * push);
                 stats.wall_corrections += 1;
             }
         }
@@ -257,12 +260,11 @@ impl Simulation {
         choices: Option<&ImageChoices>,
         step: usize,
         stats: &mut StepStats,
-    ) -> Result<(Vec<[f64; 2]>, Projected, Neighbourhood)> {
+    ) -> Result<(Vec<Vec2>, Projected, Neighbourhood)> {
         let (dt, dx) = (self.dt, self.model.dx);
         // (4) x^{n,[0]} = x^n + dt u^n
         let first = self.particles.pos.iter().zip(&self.particles.vel);
-        let first =
-            first.map(|(x, u)| self.model.domain.wrap([x[0] + dt * u[0], x[1] + dt * u[1]]));
+        let first = first.map(|(&x, &u)| self.model.domain.wrap(x + u * dt));
         let mut conf = self.configure(first.collect(), choices);
         let mut previous: Option<Projected> = None;
         loop {
@@ -296,7 +298,7 @@ impl Simulation {
         step: usize,
         k: usize,
         conf: &Neighbourhood,
-        to: &[[f64; 2]],
+        to: &[Vec2],
         out: &Projected,
     ) {
         let (domain, from) = (&self.model.domain, &conf.pos);
@@ -314,14 +316,14 @@ impl Simulation {
     /// `max_i |[div u^{n+1}]_i|` on the configuration the last projection ran on, with the wall
     /// values of `u^{n+1}`, over the particles that are not on a free surface (whose `phi` is
     /// fixed by §8, not by `div u = 0`).
-    fn max_divergence(&mut self, conf: &Neighbourhood, vel: &[[f64; 2]], start: &StepStart) -> f64 {
+    fn max_divergence(&mut self, conf: &Neighbourhood, vel: &[Vec2], start: &StepStart) -> f64 {
         let mut timings = std::mem::take(&mut self.timings);
         let max = timings.time(Phase::Assembly, || self.divergence_of(conf, vel, start));
         self.timings = timings;
         max
     }
 
-    fn divergence_of(&self, conf: &Neighbourhood, vel: &[[f64; 2]], start: &StepStart) -> f64 {
+    fn divergence_of(&self, conf: &Neighbourhood, vel: &[Vec2], start: &StepStart) -> f64 {
         let div = self.divergence_field(conf, vel);
         let on = start.surface.as_ref().map(|s| s.on.as_slice());
         div.iter()
@@ -331,7 +333,7 @@ impl Simulation {
     }
 
     /// `[div u]_i` on `conf` with the wall values of `vel`.
-    fn divergence_field(&self, conf: &Neighbourhood, vel: &[[f64; 2]]) -> Vec<f64> {
+    fn divergence_field(&self, conf: &Neighbourhood, vel: &[Vec2]) -> Vec<f64> {
         let m = &self.model;
         let u = conf.velocity_with_walls(&m.boundaries, vel);
         let [ux, uy] = u.fields(conf);
@@ -342,11 +344,11 @@ impl Simulation {
     fn shift(
         &mut self,
         conf: &Neighbourhood,
-        pos: Vec<[f64; 2]>,
+        pos: Vec<Vec2>,
         mut out: Projected,
         params: ShiftParams,
         surface: Option<&Surface>,
-    ) -> (Vec<[f64; 2]>, Projected) {
+    ) -> (Vec<Vec2>, Projected) {
         let m = &self.model;
         let (kernel, dx, dt) = (m.kernel, m.dx, self.dt);
         self.timings.time(Phase::PositionUpdate, || {
@@ -363,7 +365,7 @@ impl Simulation {
             out.vel = carried[0]
                 .iter()
                 .zip(&carried[1])
-                .map(|(a, b)| [*a, *b])
+                .map(|(&a, &b)| Vec2::new(a, b))
                 .collect();
             let phi_vals = conf.phi_values(&m.boundaries);
             out.pressure = carry(&conf.list, conf.extend(&out.pressure, &phi_vals), &dr);
@@ -371,7 +373,7 @@ impl Simulation {
             let pos = pos
                 .iter()
                 .zip(&dr)
-                .map(|(x, d)| m.domain.wrap([x[0] + d[0], x[1] + d[1]]))
+                .map(|(&x, &d)| m.domain.wrap(x + d))
                 .collect();
             (pos, out)
         })
@@ -404,10 +406,10 @@ impl Simulation {
     fn move_particles(
         &mut self,
         conf: &Neighbourhood,
-        vel: &[[f64; 2]],
+        vel: &[Vec2],
         step: usize,
         stats: &mut StepStats,
-    ) -> Result<Vec<[f64; 2]>> {
+    ) -> Result<Vec<Vec2>> {
         let m = &self.model;
         let u_next = conf.velocity_with_walls(&m.boundaries, vel);
         let traj = Trajectory {
@@ -435,12 +437,9 @@ impl Simulation {
     }
 }
 
-fn max_displacement(domain: &Domain, a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+fn max_displacement(domain: &Domain, a: &[Vec2], b: &[Vec2]) -> f64 {
     a.iter()
         .zip(b)
-        .map(|(p, q)| {
-            let d = domain.min_image(*p, *q);
-            (d[0] * d[0] + d[1] * d[1]).sqrt()
-        })
+        .map(|(&p, &q)| domain.min_image(p, q).norm())
         .fold(0.0, f64::max)
 }

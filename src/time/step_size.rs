@@ -3,6 +3,7 @@
 //! `t_end`. Crank–Nicolson viscosity is implicit: no viscous condition.
 
 use crate::error::{Error, Result};
+use crate::geometry::vec2::Vec2;
 use crate::time::model::BodyForce;
 
 /// A step must hold at least this many units of the last place of `t_end`: below it `t + dt`
@@ -36,13 +37,13 @@ pub struct AdaptiveStep {
 /// What the step size is taken from.
 pub struct StepInputs<'a> {
     /// Particle positions (where a non-uniform force is evaluated).
-    pub pos: &'a [[f64; 2]],
+    pub pos: &'a [Vec2],
     /// Particle velocities.
-    pub vel: &'a [[f64; 2]],
+    pub vel: &'a [Vec2],
     /// The body force.
     pub force: &'a BodyForce,
     /// Uniform gravity.
-    pub gravity: [f64; 2],
+    pub gravity: Vec2,
     /// Current time.
     pub t: f64,
     /// Initial spacing and smoothing length.
@@ -99,16 +100,12 @@ mod tests {
         assert!(!err.is_input_error());
     }
 
-    fn inputs<'a>(
-        vel: &'a [[f64; 2]],
-        force: &'a BodyForce,
-        pos: &'a [[f64; 2]],
-    ) -> StepInputs<'a> {
+    fn inputs<'a>(vel: &'a [Vec2], force: &'a BodyForce, pos: &'a [Vec2]) -> StepInputs<'a> {
         StepInputs {
             pos,
             vel,
             force,
-            gravity: [0.0; 2],
+            gravity: Vec2::ZERO,
             t: 0.0,
             dx: 0.1,
             h: 0.15,
@@ -117,22 +114,22 @@ mod tests {
 
     #[test]
     fn the_tightest_condition_wins() {
-        let pos = [[0.0; 2]; 2];
-        let g = BodyForce::Uniform([0.0, -1.0]);
+        let pos = [Vec2::ZERO; 2];
+        let g = BodyForce::Uniform(Vec2::new(0.0, -1.0));
         let rule = AdaptiveStep {
             cfl: 0.25,
             gravity_wave: 0.25,
         };
         // at rest: gravity waves, 0.25 sqrt(0.15)
-        let rest = [[0.0; 2]; 2];
+        let rest = [Vec2::ZERO; 2];
         let dt = rule.next(&inputs(&rest, &g, &pos), 1.0, 100.0);
         assert!((dt - 0.25 * 0.15f64.sqrt()).abs() < 1e-15);
         // fast: advection, 0.25 * 0.1 / 5
-        let fast = [[3.0, 4.0], [0.0, 0.0]];
+        let fast = [Vec2::new(3.0, 4.0), Vec2::ZERO];
         let dt = rule.next(&inputs(&fast, &g, &pos), 1.0, 100.0);
         assert!((dt - 0.005).abs() < 1e-15);
         // no force, at rest: the cap
-        let none = BodyForce::Uniform([0.0; 2]);
+        let none = BodyForce::Uniform(Vec2::ZERO);
         assert_eq!(rule.next(&inputs(&rest, &none, &pos), 0.01, 100.0), 0.01);
         // the end is reached exactly
         assert_eq!(

@@ -2,6 +2,7 @@
 //! Crank–Nicolson (5.1) with the advection of Eulerian and ALE particles ((E.1)–(E.3), (A.2)),
 //! `dt grad phi^n` (§8), `q^{n+1/2}` (§2) and the kept divergence of (A.5).
 
+use crate::geometry::vec2::Vec2;
 use crate::sph::corrected;
 use crate::sph::free_surface::{normalised_laplacian, Surface};
 use crate::sph::neighbourhood::Neighbourhood;
@@ -15,7 +16,7 @@ use crate::timings::Phase;
 impl Simulation {
     /// (2)–(3) of the step: what it knows at `t^n` (the explicit half of (5.1), `dt grad phi^n`,
     /// `q^{n+1/2}`, the ALE transport velocity), shared by all outer iterations.
-    pub(super) fn step_start(&mut self, conf_n: &Neighbourhood, force: Vec<[f64; 2]>) -> StepStart {
+    pub(super) fn step_start(&mut self, conf_n: &Neighbourhood, force: Vec<Vec2>) -> StepStart {
         // §8: the free surface of x^n, kept for the outer iterations of the step
         let m = &self.model;
         let surface = m.free_surface.map(|params| {
@@ -75,8 +76,8 @@ impl Simulation {
         &mut self,
         conf: &Neighbourhood,
         surface: Option<&Surface>,
-        relative: Option<&[[f64; 2]]>,
-        mut force: Vec<[f64; 2]>,
+        relative: Option<&[Vec2]>,
+        mut force: Vec<Vec2>,
     ) -> ExplicitSide {
         let m = &self.model;
         let u = &self.particles.vel;
@@ -96,7 +97,7 @@ impl Simulation {
             if let Some(now) = &now {
                 let half = extrapolated(now, before, dt, last_dt);
                 for (f, a) in force.iter_mut().zip(half) {
-                    *f = [f[0] - a[0], f[1] - a[1]];
+                    *f -= a;
                 }
             }
             // (A.5): exp(-dt/tau) [div u^n]
@@ -128,14 +129,14 @@ impl Simulation {
         })
     }
 
-    fn scaled_phi_gradient(&mut self, conf: &Neighbourhood, dt: f64) -> Vec<[f64; 2]> {
+    fn scaled_phi_gradient(&mut self, conf: &Neighbourhood, dt: f64) -> Vec<Vec2> {
         let m = &self.model;
         let phi = &self.particles.phi;
         self.timings.time(Phase::Assembly, || {
             let vals = conf.phi_values(&m.boundaries);
             conf.gradient(m.params.operators, conf.extend(phi, &vals))
                 .into_iter()
-                .map(|g| [dt * g[0], dt * g[1]])
+                .map(|g| g * dt)
                 .collect()
         })
     }
@@ -148,7 +149,7 @@ struct ExplicitSide {
     /// `u^n` per component.
     u_n: [Vec<f64>; 2],
     /// `N^n` (Eulerian and ALE particles).
-    advection_n: Option<Vec<[f64; 2]>>,
+    advection_n: Option<Vec<Vec2>>,
     /// `exp(-dt/tau) [div u^n]` (A.5).
     kept_divergence: Option<Vec<f64>>,
 }

@@ -6,6 +6,7 @@
 use crate::common::{case_path, ghia_deviation, orders, run_case, K_ROOT};
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
+use isph::geometry::vec2::Vec2;
 use isph::time::step::Simulation;
 
 /// METHOD.md's operators at the lattice root, PMII, Eulerian particles, the direct solver.
@@ -26,7 +27,7 @@ fn eulerian(list: &[&str]) -> Vec<String> {
 /// Velocity and pressure per particle (identity order) of `case` at its end time `t^N`: the
 /// pressure, computed at the half steps, extrapolated as `(3 p^{N-1/2} - p^{N-3/2}) / 2`
 /// (second order), so that runs with different steps compare at the same time.
-fn final_fields(case: &str, sets: &[String]) -> (Vec<[f64; 2]>, Vec<f64>) {
+fn final_fields(case: &str, sets: &[String]) -> (Vec<Vec2>, Vec<f64>) {
     let cfg = CaseSettings::load(&case_path(case), sets).expect("valid case");
     let s = setup(&cfg);
     let mut solver = Simulation::new(s.model, s.particles);

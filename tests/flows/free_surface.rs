@@ -5,6 +5,7 @@ use crate::common::case_path;
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
 use isph::geometry::domain::Domain;
+use isph::geometry::vec2::Vec2;
 use isph::linalg::pcg::solve;
 use isph::linalg::solve::SolveParams;
 use isph::run::next_step_size;
@@ -150,12 +151,12 @@ fn the_surface_at_the_particles_is_half_a_spacing_low_first_order() {
 #[test]
 fn surface_rows_make_the_pressure_matrix_non_singular() {
     let (nx, ny, dx) = (16usize, 10usize, 0.1);
-    let pos: Vec<[f64; 2]> = (0..nx * ny)
-        .map(|k| [((k % nx) as f64 + 0.5) * dx, ((k / nx) as f64 + 0.5) * dx])
+    let pos: Vec<Vec2> = (0..nx * ny)
+        .map(|k| Vec2::new(((k % nx) as f64 + 0.5) * dx, ((k / nx) as f64 + 0.5) * dx))
         .collect();
     let domain = Domain {
-        lo: [-1.0, -1.0],
-        hi: [3.0, 3.0],
+        lo: Vec2::new(-1.0, -1.0),
+        hi: Vec2::new(3.0, 3.0),
         periodic: [false, false],
     };
     let kernel = CubicSpline::new(1.5470663 * dx);

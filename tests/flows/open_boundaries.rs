@@ -7,6 +7,7 @@
 use crate::common::{case_path, orders};
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
+use isph::geometry::vec2::Vec2;
 use isph::time::step::Simulation;
 
 /// Relative RMS velocity error against `6 y (1 - y)` and the error of the pressure gradient
@@ -25,7 +26,7 @@ fn channel(n: usize, images: &str) -> (f64, f64) {
         sim.step().expect("step");
     }
     let p = sim.particles.in_id_order();
-    let exact = |x: [f64; 2]| 6.0 * x[1] * (1.0 - x[1]);
+    let exact = |x: Vec2| 6.0 * x[1] * (1.0 - x[1]);
     let (mut err, mut norm) = (0.0, 0.0);
     for (x, u) in p.pos.iter().zip(&p.vel) {
         err += (u[0] - exact(*x)).powi(2) + u[1].powi(2);

@@ -6,6 +6,7 @@
 use crate::common::case_path;
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
+use isph::geometry::vec2::Vec2;
 use isph::sph::particles::Particles;
 use isph::time::step::Simulation;
 
@@ -37,7 +38,7 @@ fn final_state(case: &str, sets: &[&str]) -> (Particles, usize, usize, usize) {
     )
 }
 
-fn max_difference(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+fn max_difference(a: &[Vec2], b: &[Vec2]) -> f64 {
     a.iter()
         .zip(b)
         .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))

@@ -4,6 +4,7 @@
 use crate::common::{case_path, run_case};
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
+use isph::geometry::vec2::Vec2;
 use isph::time::step::Simulation;
 use std::f64::consts::PI;
 
@@ -128,7 +129,7 @@ fn tangential_wall_term_keeps_the_fluid_at_rest() {
 }
 
 /// Velocities and positions after `t = 0.08` on TG at N = 20 with `time.cfl = cfl`.
-fn final_state(cfl: f64, extra: &[&str]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+fn final_state(cfl: f64, extra: &[&str]) -> (Vec<Vec2>, Vec<Vec2>) {
     let mut list = sets(&["resolution.n=20", "time.t_end=0.08"]);
     list.push(format!("time.cfl={cfl}"));
     list.extend(sets(extra));
@@ -141,7 +142,7 @@ fn final_state(cfl: f64, extra: &[&str]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
     (p.vel, p.pos)
 }
 
-fn rms_diff(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+fn rms_diff(a: &[Vec2], b: &[Vec2]) -> f64 {
     let wrap = |d: f64| d - d.round();
     let s: f64 = a
         .iter()

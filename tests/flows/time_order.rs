@@ -4,10 +4,11 @@
 use crate::common::case_path;
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
+use isph::geometry::vec2::Vec2;
 use isph::time::step::Simulation;
 
 /// Final velocities and positions of the case file `case` ([`case_path`]) at `dt` with `sets`.
-fn final_state(case: &str, dt: f64, sets: &[&str]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+fn final_state(case: &str, dt: f64, sets: &[&str]) -> (Vec<Vec2>, Vec<Vec2>) {
     let path = case_path(case);
     let mut all: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     all.push(format!("time.dt={dt}"));
@@ -21,7 +22,7 @@ fn final_state(case: &str, dt: f64, sets: &[&str]) -> (Vec<[f64; 2]>, Vec<[f64; 
     (p.vel, p.pos)
 }
 
-fn rms_diff(a: &[[f64; 2]], b: &[[f64; 2]], period: f64) -> f64 {
+fn rms_diff(a: &[Vec2], b: &[Vec2], period: f64) -> f64 {
     let s: f64 = a
         .iter()
         .zip(b)

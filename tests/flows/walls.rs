@@ -3,6 +3,7 @@
 
 use crate::common::{case_path, ghia_deviation, orders, run_case};
 use isph::case::settings::CaseSettings;
+use isph::geometry::vec2::Vec2;
 use isph::run::{run, RunOptions};
 
 fn tc(n: usize, extra: &[&str]) -> isph::run::Summary {
@@ -159,7 +160,7 @@ fn wall_loads_of_an_exact_shear_flow() {
     let cfg = CaseSettings::load(&path, &["resolution.n=10".to_string()]).unwrap();
     let s = isph::case::setup::setup(&cfg);
     let pos = s.particles.pos.clone();
-    let vel: Vec<[f64; 2]> = pos.iter().map(|p| [p[1], 0.0]).collect();
+    let vel: Vec<Vec2> = pos.iter().map(|p| Vec2::new(p.y, 0.0)).collect();
     let pressure = vec![0.0; pos.len()];
     let fluid = isph::flows::loads::FluidState {
         pos: &pos,
@@ -170,7 +171,7 @@ fn wall_loads_of_an_exact_shear_flow() {
     let m = &s.model;
     let (walls, markers) = (&cfg.flow.walls, &cfg.flow.markers);
     let mut loads = isph::flows::loads::wall_loads(walls, markers, &fluid, &m.domain, &m.kernel);
-    let no_force = |_: [f64; 2]| [0.0; 2];
+    let no_force = |_: Vec2| Vec2::ZERO;
     let balance = isph::flows::loads::Balance {
         re: m.re,
         force: &no_force,

@@ -3,6 +3,7 @@
 use super::*;
 use crate::geometry::region::Operation;
 use crate::geometry::shapes::Shape;
+use crate::geometry::vec2::Vec2;
 use crate::geometry::walls::WallMotion;
 
 fn region(shape: Shape) -> Region {
@@ -16,8 +17,8 @@ fn no_slip() -> WallCondition {
 }
 
 const BOX: Domain = Domain {
-    lo: [0.0, 0.0],
-    hi: [1.0, 1.0],
+    lo: Vec2::new(0.0, 0.0),
+    hi: Vec2::new(1.0, 1.0),
     periodic: [false, false],
 };
 
@@ -140,22 +141,29 @@ fn a_wedge_sharper_than_the_limit_is_refused() {
 /// corner images compose the two maps; where an inflow meets a wall each half keeps its own.
 #[test]
 fn an_outflow_corner_composes_its_two_conditions() {
-    let segment = |name: &str, from: [f64; 2], to: [f64; 2], condition| Wall {
+    let segment = |name: &str, from: Vec2, to: Vec2, condition| Wall {
         name: name.into(),
-        shape: WallShape::Segment {
-            from: Vec2::from(from),
-            to: Vec2::from(to),
-        },
+        shape: WallShape::Segment { from, to },
         condition,
     };
     let inflow = WallCondition::Inflow(crate::geometry::walls::InflowProfile::Uniform(Vec2::new(
         1.0, 0.0,
     )));
     let walls = [
-        segment("bottom", [0.0, 0.0], [1.0, 0.0], no_slip()),
-        segment("outlet", [1.0, 0.0], [1.0, 1.0], WallCondition::Outflow),
-        segment("top", [1.0, 1.0], [0.0, 1.0], no_slip()),
-        segment("inlet", [0.0, 1.0], [0.0, 0.0], inflow),
+        segment(
+            "bottom",
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            no_slip(),
+        ),
+        segment(
+            "outlet",
+            Vec2::new(1.0, 0.0),
+            Vec2::new(1.0, 1.0),
+            WallCondition::Outflow,
+        ),
+        segment("top", Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0), no_slip()),
+        segment("inlet", Vec2::new(0.0, 1.0), Vec2::new(0.0, 0.0), inflow),
     ];
     let fluid = region(Shape::Rectangle {
         lo: Vec2::new(0.0, 0.0),

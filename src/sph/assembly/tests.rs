@@ -12,10 +12,10 @@ use crate::sph::particles::Particles;
 /// The Poiseuille half channel at `n`: wall on top, symmetry at the bottom, periodic in x.
 fn half_channel(n: usize, k: f64) -> (NeighbourList, Images, Vec<Boundary>) {
     let dx = 1.0 / n as f64;
-    let parts = Particles::lattice(n, n / 2, dx, [-1.0, 0.0]);
+    let parts = Particles::lattice(n, n / 2, dx, Vec2::new(-1.0, 0.0));
     let domain = Domain {
-        lo: [-1.0, 0.0],
-        hi: [0.0, 0.5],
+        lo: Vec2::new(-1.0, 0.0),
+        hi: Vec2::new(0.0, 0.5),
         periodic: [true, false],
     };
     let kernel = CubicSpline::new(k * dx);
@@ -218,10 +218,10 @@ fn inhomogeneous_images_move_to_the_rhs() {
 #[test]
 fn coupled_system_matches_the_explicit_laplacian_on_an_inclined_symmetry_line() {
     let dx = 0.1;
-    let parts = Particles::lattice(10, 10, dx, [0.0, 0.0]);
+    let parts = Particles::lattice(10, 10, dx, Vec2::new(0.0, 0.0));
     let domain = Domain {
-        lo: [-1.0, -1.0],
-        hi: [2.0, 2.0],
+        lo: Vec2::new(-1.0, -1.0),
+        hi: Vec2::new(2.0, 2.0),
         periodic: [false, false],
     };
     let (a, b) = (30f64.to_radians().sin(), 30f64.to_radians().cos());
@@ -233,7 +233,7 @@ fn coupled_system_matches_the_explicit_laplacian_on_an_inclined_symmetry_line() 
         weight: 1.0,
     };
     let kernel = CubicSpline::new(1.5 * dx);
-    let keep: Vec<[f64; 2]> = parts
+    let keep: Vec<Vec2> = parts
         .pos
         .iter()
         .copied()
@@ -248,9 +248,9 @@ fn coupled_system_matches_the_explicit_laplacian_on_an_inclined_symmetry_line() 
     let maps = images.vector_values(|_, _, foot| line.velocity_map(set, Vec2::default(), foot));
     assert!(maps.iter().any(|m| m.mixes()));
     let n = keep.len();
-    let u: Vec<[f64; 2]> = keep
+    let u: Vec<Vec2> = keep
         .iter()
-        .map(|p| [1.0 + p[0] * p[1], p[0] - 2.0 * p[1]])
+        .map(|p| Vec2::new(1.0 + p[0] * p[1], p[0] - 2.0 * p[1]))
         .collect();
     let gamma = 0.3;
     let sys = assemble_coupled(&list, &images, &maps, 1.0, gamma, None);
@@ -258,7 +258,7 @@ fn coupled_system_matches_the_explicit_laplacian_on_an_inclined_symmetry_line() 
     let ax = sys.matrix.mul(&x);
     for c in 0..2 {
         let real: Vec<f64> = u.iter().map(|v| v[c]).collect();
-        let values: Vec<[f64; 2]> = maps
+        let values: Vec<Vec2> = maps
             .iter()
             .zip(&images.parent)
             .map(|(m, &p)| m.apply(u[p]))

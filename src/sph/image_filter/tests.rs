@@ -13,7 +13,7 @@ use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use std::sync::Arc;
 
-fn rect(lo: [f64; 2], hi: [f64; 2]) -> Vec<Vec2> {
+fn rect(lo: Vec2, hi: Vec2) -> Vec<Vec2> {
     vec![
         Vec2::new(lo[0], lo[1]),
         Vec2::new(hi[0], lo[1]),
@@ -42,8 +42,8 @@ fn configuration(region: Region, outlines: &[Vec<Vec2>], dx: f64, k: f64) -> Nei
 /// lines.
 fn configured(region: Region, walls: &[Wall], dx: f64, k: f64) -> (Neighbourhood, Vec<Boundary>) {
     let domain = Domain {
-        lo: [0.0; 2],
-        hi: [1.0; 2],
+        lo: Vec2::ZERO,
+        hi: Vec2::new(1.0, 1.0),
         periodic: [false; 2],
     };
     let kernel = CubicSpline::new(k * dx);
@@ -57,11 +57,7 @@ fn configured(region: Region, walls: &[Wall], dx: f64, k: f64) -> (Neighbourhood
         support,
         Weighting::Kernel,
     );
-    let pos: Vec<[f64; 2]> = region
-        .fill(&domain, dx)
-        .iter()
-        .map(|p| p.to_array())
-        .collect();
+    let pos: Vec<Vec2> = region.fill(&domain, dx);
     let method = ImageMethod::Tangents(Arc::new(filter));
     let conf = Neighbourhood::new(pos, &domain, &lines, &method, &kernel, dx * dx);
     (conf, lines)
@@ -75,8 +71,8 @@ fn configured(region: Region, walls: &[Wall], dx: f64, k: f64) -> (Neighbourhood
 fn one_image_per_straight_line_is_one_image_per_marker() {
     let (dx, k) = (0.1, 1.5);
     let domain = Domain {
-        lo: [0.0; 2],
-        hi: [1.0; 2],
+        lo: Vec2::ZERO,
+        hi: Vec2::new(1.0, 1.0),
         periodic: [false; 2],
     };
     let region = Region {
@@ -91,7 +87,7 @@ fn one_image_per_straight_line_is_one_image_per_marker() {
     let walls = [Wall {
         name: "box".into(),
         shape: WallShape::Polyline {
-            points: rect([0.0, 0.0], [1.0, 1.0]),
+            points: rect(Vec2::new(0.0, 0.0), Vec2::new(1.0, 1.0)),
             closed: true,
         },
         condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
@@ -109,19 +105,14 @@ fn one_image_per_straight_line_is_one_image_per_marker() {
     assert!(merged.line_of.iter().any(Option::is_some));
     let mut single = merged.clone();
     single.line_of = vec![None; markers.markers.len()];
-    let pos: Vec<[f64; 2]> = merged
-        .region
-        .fill(&domain, dx)
-        .iter()
-        .map(|p| p.to_array())
-        .collect();
-    let moved: Vec<[f64; 2]> = pos
+    let pos: Vec<Vec2> = merged.region.fill(&domain, dx);
+    let moved: Vec<Vec2> = pos
         .iter()
         .map(|p| {
-            [
+            Vec2::new(
                 p[0] + 0.01 * dx * (7.0 * p[1]).sin(),
                 p[1] + 0.01 * dx * (5.0 * p[0]).cos(),
-            ]
+            )
         })
         .collect();
     let f: Vec<f64> = pos
@@ -183,8 +174,17 @@ fn a_corner_particle_has_one_whole_image_per_face() {
             Operation::Add,
         )],
     };
-    let conf = configuration(region, &[rect([0.0, 0.0], [1.0, 1.0])], dx, 1.5);
-    let i = conf.pos.iter().position(|p| p == &[0.05, 0.05]).unwrap();
+    let conf = configuration(
+        region,
+        &[rect(Vec2::new(0.0, 0.0), Vec2::new(1.0, 1.0))],
+        dx,
+        1.5,
+    );
+    let i = conf
+        .pos
+        .iter()
+        .position(|p| *p == Vec2::new(0.05, 0.05))
+        .unwrap();
     let n = conf.n();
     let own: Vec<_> = conf
         .list
@@ -203,7 +203,7 @@ fn a_corner_particle_has_one_whole_image_per_face() {
 #[test]
 fn a_thin_plate_hides_the_other_side() {
     let dx = 0.05;
-    let plate = rect([0.45, 0.2], [0.55, 0.8]);
+    let plate = rect(Vec2::new(0.45, 0.2), Vec2::new(0.55, 0.8));
     let region = Region {
         parts: vec![
             (
@@ -221,7 +221,12 @@ fn a_thin_plate_hides_the_other_side() {
             ),
         ],
     };
-    let conf = configuration(region, &[plate, rect([0.0, 0.0], [1.0, 1.0])], dx, 2.5);
+    let conf = configuration(
+        region,
+        &[plate, rect(Vec2::new(0.0, 0.0), Vec2::new(1.0, 1.0))],
+        dx,
+        2.5,
+    );
     let n = conf.n();
     let i = conf
         .pos
@@ -273,12 +278,12 @@ fn rows_keep_only_images_of_markers_inside_their_support() {
     let support = 2.0 * 1.5 * dx;
     let (conf, lines) = configured(region, &walls, dx, 1.5);
     let n = conf.n();
-    let dist = |a: [f64; 2], b: Vec2| (Vec2::from(a) - b).norm();
+    let dist = |a: Vec2, b: Vec2| (a - b).norm();
     let mut far_candidates = 0;
     for i in 0..n {
         for (m, q) in conf.images.pos.iter().enumerate() {
             let marker = lines[conf.images.line(m)].point;
-            if dist(*q, Vec2::from(conf.pos[i])) < support && dist(conf.pos[i], marker) >= support {
+            if dist(*q, conf.pos[i]) < support && dist(conf.pos[i], marker) >= support {
                 far_candidates += 1;
             }
         }
