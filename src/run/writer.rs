@@ -40,7 +40,7 @@ pub(super) fn write_row(solver: &Simulation, id: usize, dir: &Path, length: f64)
 /// `sum_i V |u_i|^2 / 2` (dimensionless).
 pub(super) fn kinetic_energy(solver: &Simulation) -> f64 {
     let p = &solver.particles;
-    0.5 * p.volume * p.vel.iter().map(|u| u[0] * u[0] + u[1] * u[1]).sum::<f64>()
+    0.5 * p.volume * p.vel.iter().map(|u| u.norm_squared()).sum::<f64>()
 }
 
 /// Where a run writes, and in which units.
@@ -218,5 +218,5 @@ pub(super) fn step_row(solver: &Simulation, step: usize, dt: f64, st: &StepStats
 /// kinetic energy, the energy budget of a free-surface flow.
 pub(super) fn potential_energy(solver: &Simulation) -> f64 {
     let (p, g) = (&solver.particles, solver.model.gravity);
-    -p.volume * p.pos.iter().map(|x| g[0] * x[0] + g[1] * x[1]).sum::<f64>()
+    -p.volume * p.pos.iter().map(|&x| g.dot(x)).sum::<f64>()
 }

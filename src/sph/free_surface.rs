@@ -132,7 +132,7 @@ pub fn position_divergence(list: &NeighbourList) -> Vec<f64> {
         .map(|i| {
             list.row(i)
                 .iter()
-                .map(|p| -p.v * p.f * (p.xij[0] * p.xij[0] + p.xij[1] * p.xij[1]))
+                .map(|p| -p.v * p.f * p.xij.norm_squared())
                 .sum()
         })
         .collect()

@@ -105,7 +105,7 @@ impl TangentFilter<'_> {
             .map(|c| distance_to_segment(Vec2::default(), c[0], c[1]))
             .fold(f64::MAX, f64::min)
             * (1.0 - 1e-9);
-        let short = |p: &Pair| p.xij[0] * p.xij[0] + p.xij[1] * p.xij[1] < reach * reach;
+        let short = |p: &Pair| p.xij.norm_squared() < reach * reach;
         let blocked: Vec<u32> = fluid
             .iter()
             .filter(|p| !short(p) && hidden(-p.xij, &chords, depth))
@@ -197,11 +197,7 @@ impl TangentFilter<'_> {
             let m = p.j as usize - n;
             let w = weight_of(m);
             match self.walls.weighting {
-                Weighting::Kernel => {
-                    w * self
-                        .kernel
-                        .w((p.xij[0] * p.xij[0] + p.xij[1] * p.xij[1]).sqrt())
-                }
+                Weighting::Kernel => w * self.kernel.w(p.xij.norm()),
                 Weighting::Count => w,
             }
         };

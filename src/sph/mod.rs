@@ -13,3 +13,4 @@ pub mod particles;
 pub mod quartic;
 pub mod sampling;
 pub mod skin;
+pub mod wall_velocity;

@@ -378,7 +378,7 @@ impl Neighbourhood {
         let (n, support) = (self.n(), self.kernel.support());
         let mut out = [0.0; K];
         self.cells.for_each_below_within(z, support, n, |j, d| {
-            let w = self.volume * self.kernel.w((d[0] * d[0] + d[1] * d[1]).sqrt());
+            let w = self.volume * self.kernel.w(d.norm());
             for (o, f) in out.iter_mut().zip(fields) {
                 *o += w * f.real[j];
             }
@@ -387,7 +387,7 @@ impl Neighbourhood {
         let row = self.list.row(i);
         for p in &row[row.partition_point(|p| (p.j as usize) < n)..] {
             let d = self.domain.min_image(z, self.cells.points()[p.j as usize]);
-            let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            let r = d.norm();
             if r < support {
                 let w = p.v * self.kernel.w(r);
                 for (o, f) in out.iter_mut().zip(fields) {
@@ -422,42 +422,6 @@ impl Neighbourhood {
             .vector_values(|b, p, foot| boundaries[b].velocity_map(set, dt_grad_phi(b, p), foot))
     }
 
-    /// Image values of both components of a known velocity field `u` through `maps`, as
-    /// offsets (sign 0): for the explicit operators when the maps mix the components.
-    pub fn known_velocity_values(&self, maps: &[VelocityMap], u: &[Vec2]) -> [ImageValues; 2] {
-        let values: Vec<Vec2> = maps
-            .iter()
-            .zip(&self.images.parent)
-            .map(|(m, &p)| m.apply(u[p]))
-            .collect();
-        [0, 1].map(|c| ImageValues {
-            sign: vec![0.0; values.len()],
-            offset: values.iter().map(|v| v[c]).collect(),
-        })
-    }
-
-    /// A velocity field by component with the walls' image values of it: what the operators
-    /// read (`WallVelocity::fields`).
-    pub fn velocity_with_walls(&self, boundaries: &[Boundary], u: &[Vec2]) -> WallVelocity {
-        WallVelocity {
-            comps: [0, 1].map(|c| u.iter().map(|v| v[c]).collect()),
-            values: self.wall_velocity_values(boundaries, u),
-        }
-    }
-
-    /// Image values of both components of the known velocity field `u` (the wall values of
-    /// `u^n` or `u^{n+1}`): per component as [`Neighbourhood::velocity_values`] when no image
-    /// mixes the components, else from the full maps.
-    pub fn wall_velocity_values(&self, boundaries: &[Boundary], u: &[Vec2]) -> [ImageValues; 2] {
-        let maps = self.velocity_maps(boundaries, FieldSet::Velocity, |_, _| Vec2::default());
-        if maps.iter().any(VelocityMap::mixes) {
-            return self.known_velocity_values(&maps, u);
-        }
-        [0, 1].map(|c| {
-            self.velocity_values(boundaries, FieldSet::Velocity, c, |_, _| Vec2::default())
-        })
-    }
-
     /// Image values of `phi` (and of the pressure).
     pub fn phi_values(&self, boundaries: &[Boundary]) -> ImageValues {
         self.images.values(|b, _, _| boundaries[b].phi_bc())
@@ -477,20 +441,5 @@ impl Neighbourhood {
         boundaries
             .iter()
             .all(|b| matches!(b.phi_bc(), ScalarBc::Neumann(_)))
-    }
-}
-
-/// A velocity by component with the wall images' values of it (`Neighbourhood::velocity_with_walls`).
-pub struct WallVelocity {
-    /// `u_x` and `u_y` on the fluid particles.
-    pub comps: [Vec<f64>; 2],
-    /// Their image values.
-    pub values: [ImageValues; 2],
-}
-
-impl WallVelocity {
-    /// Both components as fields the operators of `conf` read.
-    pub fn fields<'a>(&'a self, conf: &'a Neighbourhood) -> [Extended<'a>; 2] {
-        [0, 1].map(|c| conf.extend(&self.comps[c], &self.values[c]))
     }
 }

@@ -87,7 +87,7 @@ impl NeighbourList {
                 for i in rows {
                     row.clear();
                     search(i, &mut |j, d| {
-                        let rr = d[0] * d[0] + d[1] * d[1];
+                        let rr = d.norm_squared();
                         if rr < r2 && (j != i || rr != 0.0) {
                             let r = rr.sqrt();
                             let (f, v) = (kernel.f(r), volume(j));
@@ -185,12 +185,12 @@ mod tests {
         for (j, p) in points.iter().enumerate() {
             for sx in copies(0) {
                 for sy in copies(1) {
-                    let q = [
-                        p[0] + sx as f64 * domain.length(0),
-                        p[1] + sy as f64 * domain.length(1),
-                    ];
-                    let d = [points[i][0] - q[0], points[i][1] - q[1]];
-                    let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                    let q = Vec2::new(
+                        p.x + sx as f64 * domain.length(0),
+                        p.y + sy as f64 * domain.length(1),
+                    );
+                    let d = points[i] - q;
+                    let r = d.norm();
                     if r < radius && !(j == i && r == 0.0) {
                         out.push((
                             j,

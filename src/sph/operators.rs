@@ -66,7 +66,7 @@ pub fn interpolate(
 ) {
     out.iter_mut().for_each(|o| *o = 0.0);
     cells.for_each_within(z, kernel.support(), |j, d| {
-        let w = volume(j) * kernel.w((d[0] * d[0] + d[1] * d[1]).sqrt());
+        let w = volume(j) * kernel.w(d.norm());
         for (o, f) in out.iter_mut().zip(fields) {
             *o += w * f.at(j);
         }

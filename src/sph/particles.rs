@@ -2,7 +2,9 @@
 
 use crate::geometry::vec2::Vec2;
 
-/// The fluid particles: one entry per particle in every array.
+/// The fluid particles: one entry per particle in every array. Positions and velocities are
+/// `Vec<Vec2>` (the layout the `[f64; 2]` arrays had); the linear solves take a velocity apart
+/// by component ([`crate::sph::wall_velocity::WallVelocity`]).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Particles {
     /// Positions `x_i`.

@@ -78,7 +78,7 @@ impl SkinList {
             .map(|(p, q)| {
                 let d = domain.min_image(*p, *q);
                 let jump = |a: usize| period[a].map_or(0, |l| ((q[a] - p[a]) / l).round() as i8);
-                (d[0] * d[0] + d[1] * d[1] < limit).then(|| [jump(0), jump(1)])
+                (d.norm_squared() < limit).then(|| [jump(0), jump(1)])
             })
             .collect()
     }

@@ -8,6 +8,7 @@ use crate::linalg::csr::Csr;
 use crate::sph::assembly::{assemble_coupled, rhs_shift};
 use crate::sph::free_surface::{normalised_laplacian, Surface};
 use crate::sph::neighbourhood::Neighbourhood;
+use crate::sph::wall_velocity::WallVelocity;
 use crate::time::model::{Model, StepStats};
 use crate::time::preconditioners::{FactorStore, System};
 use crate::timings::{Phase, Timings};
@@ -18,7 +19,8 @@ const MAX_POSITIVITY_PASSES: usize = 4;
 
 /// What the step knows at `t^n`, shared by all outer iterations.
 pub(crate) struct StepStart {
-    /// Right side of (5.1) without images: `u^n + (dt/2Re) lap u^n + dt f`, per component.
+    /// Right side of (5.1) without images: `u^n + (dt/2Re) lap u^n + dt f`, per component (not
+    /// `Vec<Vec2>`: each component is the contiguous right side of its own linear system).
     pub rhs0: [Vec<f64>; 2],
     /// `dt grad phi^n`, for the tangential `u*` at rigid walls (§8).
     pub dt_gphi: Vec<Vec2>,
@@ -26,7 +28,8 @@ pub(crate) struct StepStart {
     pub q: Option<Vec<f64>>,
     /// `grad q` on the configuration `x^n` (PMII).
     pub grad_q_n: Option<Vec<Vec2>>,
-    /// Initial guesses of the first outer iteration: `u^n` per component and `phi^n`.
+    /// Initial guesses of the first outer iteration: `u^n` per component (the solves' vectors)
+    /// and `phi^n`.
     pub u_n: [Vec<f64>; 2],
     /// See `u_n`.
     pub phi_n: Vec<f64>,
@@ -45,7 +48,7 @@ pub(crate) struct StepStart {
 
 /// Fields produced by one projection.
 pub(crate) struct Projected {
-    /// `u*` per component.
+    /// `u*` per component (the solves' vectors, the next outer iteration's guesses).
     pub ustar: [Vec<f64>; 2],
     /// `u^{n+1}`.
     pub vel: Vec<Vec2>,
@@ -100,13 +103,9 @@ impl Projection<'_> {
         // images of phi (and of q for PMII): Neumann at walls and symmetry lines
         let phi_vals = self.conf.phi_values(&self.model.boundaries);
         // (5.1) A u* = a, one SPD system per velocity component
-        let (ustar, ustar_vals) = self.intermediate_velocity(start, guess, &phi_vals)?;
-        let ops = self.model.params.operators;
-        let div = self.conf.divergence(
-            ops,
-            self.conf.extend(&ustar[0], &ustar_vals[0]),
-            self.conf.extend(&ustar[1], &ustar_vals[1]),
-        );
+        let ustar = self.intermediate_velocity(start, guess, &phi_vals)?;
+        let [ux, uy] = ustar.fields(self.conf);
+        let div = self.conf.divergence(self.model.params.operators, ux, uy);
         // (5.2) -B phi = -b, b = (1/dt) div u*
         let phi_n = guess.map_or(&start.phi_n, |g| &g.phi);
         let source = match &start.kept_divergence {
@@ -116,11 +115,11 @@ impl Projection<'_> {
         };
         let phi = self.potential(&source, start, phi_n.clone(), &phi_vals)?;
         // (5.3) u^{n+1} = u* - sum_j e_ij (phi_i + phi_j)
-        let vel = self.corrected_velocity(&ustar, &phi, &phi_vals)?;
+        let vel = self.corrected_velocity(&ustar.comps, &phi, &phi_vals)?;
         // (5.4) p^{n+1/2} = q + Re phi - sum_j g_ij . (u*_i + u*_j) + K
         let pressure = self.pressure(start, &phi, &div);
         Ok(Projected {
-            ustar,
+            ustar: ustar.comps,
             vel,
             phi,
             pressure,
@@ -132,7 +131,7 @@ impl Projection<'_> {
         start: &StepStart,
         guess: Option<&Projected>,
         phi_vals: &ImageValues,
-    ) -> Result<([Vec<f64>; 2], [ImageValues; 2])> {
+    ) -> Result<WallVelocity> {
         let (m, conf) = (self.model, self.conf);
         let coef = self.dt / m.re;
         // PMII: -(dt/Re) grad q^{n+1/2} on the right, with Neumann images for q. The particles
@@ -192,7 +191,10 @@ impl Projection<'_> {
             ustar[c] = x;
             values[c] = vals;
         }
-        Ok((ustar, values))
+        Ok(WallVelocity {
+            comps: ustar,
+            values,
+        })
     }
 
     /// (5.1) as one system over both components, when images mix them (symmetry on an
@@ -203,7 +205,7 @@ impl Projection<'_> {
         guess: Option<&Projected>,
         maps: &[VelocityMap],
         grad_q: Option<&[Vec2]>,
-    ) -> Result<([Vec<f64>; 2], [ImageValues; 2])> {
+    ) -> Result<WallVelocity> {
         let (m, conf) = (self.model, self.conf);
         let coef = self.dt / m.re;
         let n = conf.n();
@@ -245,7 +247,10 @@ impl Projection<'_> {
             .map(|i| Vec2::new(ustar[0][i], ustar[1][i]))
             .collect();
         let values = conf.known_velocity_values(maps, &field);
-        Ok((ustar, values))
+        Ok(WallVelocity {
+            comps: ustar,
+            values,
+        })
     }
 
     /// Solves for `phi^{n+1}`: with a free surface, the Dirichlet values of §8 on its particles

@@ -144,7 +144,8 @@ impl Simulation {
 
 /// What the explicit side of (5.1) computes from `u^n` on `x^n`.
 struct ExplicitSide {
-    /// `u^n + (dt/2Re) lap u^n + dt f` (and `- dt N^{n+1/2}`), per component.
+    /// `u^n + (dt/2Re) lap u^n + dt f` (and `- dt N^{n+1/2}`), per component (not `Vec<Vec2>`:
+    /// each component is the contiguous right side of its own linear system).
     rhs: [Vec<f64>; 2],
     /// `u^n` per component.
     u_n: [Vec<f64>; 2],
