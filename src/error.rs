@@ -144,8 +144,8 @@ pub enum Error {
     #[error(
         "key `{key}` is not finite at t = {t:.6e}, (x, y) = ({:.6e}, {:.6e}): the case's \
          expression cannot be used there",
-        x[0],
-        x[1]
+        x.x,
+        x.y
     )]
     ExpressionNotFinite {
         /// The dotted key of the expression, e.g. `forcing.x`.

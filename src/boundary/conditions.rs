@@ -51,7 +51,7 @@ impl VelocityMap {
                 *v = a[r][0] * b[0][c] + a[r][1] * b[1][c];
             }
         }
-        let c = Vec2::from_fn(|r| a[r][0] * first.c[0] + a[r][1] * first.c[1] + self.c[r]);
+        let c = Vec2::from_fn(|r| a[r][0] * first.c.x + a[r][1] * first.c.y + self.c[r]);
         VelocityMap { m, c }
     }
 
@@ -62,7 +62,7 @@ impl VelocityMap {
 
     /// `m u + c`.
     pub fn apply(&self, u: Vec2) -> Vec2 {
-        Vec2::from_fn(|r| self.m[r][0] * u[0] + self.m[r][1] * u[1] + self.c[r])
+        Vec2::from_fn(|r| self.m[r][0] * u.x + self.m[r][1] * u.y + self.c[r])
     }
 }
 

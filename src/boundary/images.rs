@@ -357,7 +357,7 @@ mod tests {
             }
         });
         for (m, p) in images.pos.iter().enumerate() {
-            let expect = match (p[0] < 0.0, p[1] < 0.0) {
+            let expect = match (p.x < 0.0, p.y < 0.0) {
                 (false, true) => (-1.0, 2.0),
                 (true, false) => (1.0, 0.0),
                 (true, true) => (-1.0, 2.0),
@@ -384,14 +384,14 @@ mod tests {
             wall("top", Vec2::new(0.0, 0.5), Vec2::new(0.0, 1.0)),
         ];
         let images = Images::build(&[Vec2::new(0.0, 0.1)], &walls, 0.6);
-        let mut ys: Vec<f64> = images.pos.iter().map(|p| p[1]).collect();
+        let mut ys: Vec<f64> = images.pos.iter().map(|p| p.y).collect();
         ys.sort_by(|a, b| a.partial_cmp(b).unwrap());
         // across bottom: -0.1; across top: 0.9 (0.4 from the top, inside the support); no second
         // reflection: the images are 0.6 and 0.9 from the other line, not inside the support 0.6
         assert_eq!(ys.len(), 2);
         assert!((ys[0] + 0.1).abs() < 1e-12 && (ys[1] - 0.9).abs() < 1e-12);
         let images = Images::build(&[Vec2::new(0.0, 0.25)], &walls, 1.0);
-        let mut ys: Vec<f64> = images.pos.iter().map(|p| p[1]).collect();
+        let mut ys: Vec<f64> = images.pos.iter().map(|p| p.y).collect();
         ys.sort_by(|a, b| a.partial_cmp(b).unwrap());
         let expect = [-0.75, -0.25, 0.75, 1.25];
         assert_eq!(ys.len(), 4);

@@ -285,7 +285,7 @@ mod tests {
         let farther = Vec2::new(0.43, 0.08);
         let cut = t.tangential_shift(farther, Vec2::new(0.01, -0.05), 0.3, 0.05);
         assert!(
-            (cut[0] - 0.01).abs() < 1e-15 && (cut[1] + 0.03).abs() < 1e-12,
+            (cut.x - 0.01).abs() < 1e-15 && (cut.y + 0.03).abs() < 1e-12,
             "{cut:?}"
         );
         assert_eq!(

@@ -174,7 +174,7 @@ fn straight_boundaries(
         }
         let normal = outward_normal(root, key, *a, *b, &flow.region)?;
         let axis = if normal.x.abs() > 0.5 { 0 } else { 1 };
-        let offset = ([a.x, a.y][axis] - flow.domain.lo[axis]) / dx;
+        let offset = (a[axis] - flow.domain.lo[axis]) / dx;
         if (offset - offset.round()).abs() > 1e-6 {
             let msg = format!(
                 "{key} (`{}`) lies {offset} spacings dx from domain.lo: a wall must lie on a \

@@ -93,10 +93,10 @@ fn check_leaks(
         domain,
         reach,
     );
-    let steps = [[dx, 0.0], [-dx, 0.0], [0.0, dx], [0.0, -dx]];
+    let steps = [[dx, 0.0], [-dx, 0.0], [0.0, dx], [0.0, -dx]].map(Vec2::from);
     for p in nodes {
-        let edge = steps.iter().any(|s| {
-            let q = domain.wrap(Vec2::new(p.x + s[0], p.y + s[1]));
+        let edge = steps.iter().any(|&s| {
+            let q = domain.wrap(*p + s);
             let inside_box =
                 (0..2).all(|a| domain.periodic[a] || (domain.lo[a]..=domain.hi[a]).contains(&q[a]));
             !inside_box || !region.contains(q)

@@ -32,10 +32,10 @@ pub(crate) fn check_box(
                 "(`{}`) spans [{}, {}] to [{}, {}], beyond the domain {:?} to {:?} by more than \
                  the kernel support 2h = {}",
                 wall.name,
-                sci(lo[0]),
-                sci(lo[1]),
-                sci(hi[0]),
-                sci(hi[1]),
+                sci(lo.x),
+                sci(lo.y),
+                sci(hi.x),
+                sci(hi.y),
                 domain.lo.to_array(),
                 domain.hi.to_array(),
                 sci(support)

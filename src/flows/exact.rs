@@ -65,7 +65,7 @@ pub struct Poiseuille {
 
 impl ExactSolution for Poiseuille {
     fn velocity(&self, x: Vec2, t: f64) -> Vec2 {
-        let y = x[1];
+        let y = x.y;
         let steady = -4.0 * (y + 0.5) * (y - 0.5);
         let transient = series(|m| {
             let k = (2 * m + 1) as f64;
@@ -90,7 +90,7 @@ pub struct Couette {
 
 impl ExactSolution for Couette {
     fn velocity(&self, x: Vec2, t: f64) -> Vec2 {
-        let y = x[1];
+        let y = x.y;
         let transient = series(|m| {
             let k = (m + 1) as f64;
             let sign = if m % 2 == 0 { -1.0 } else { 1.0 };
@@ -113,14 +113,11 @@ mod tests {
     fn poiseuille_starts_at_rest_and_tends_to_the_parabola() {
         let p = Poiseuille { re: 1.25e-2 };
         for y in [0.0, 0.1, 0.3, 0.49] {
-            assert!(
-                p.velocity(Vec2::new(0.0, y), 0.0)[0].abs() < 1e-6,
-                "y = {y}"
-            );
+            assert!(p.velocity(Vec2::new(0.0, y), 0.0).x.abs() < 1e-6, "y = {y}");
             let steady = 1.0 - 4.0 * y * y;
-            assert!((p.velocity(Vec2::new(0.0, y), 1.0)[0] - steady).abs() < 1e-14);
+            assert!((p.velocity(Vec2::new(0.0, y), 1.0).x - steady).abs() < 1e-14);
         }
-        assert!(p.velocity(Vec2::new(0.0, 0.5), 0.3)[0].abs() < 1e-15);
+        assert!(p.velocity(Vec2::new(0.0, 0.5), 0.3).x.abs() < 1e-15);
     }
 
     /// The series satisfies the heat equation u_t = u_yy / Re (checked by finite differences).
@@ -132,7 +129,7 @@ mod tests {
         let forcing = [8.0 / re, 0.0];
         for (s, f) in sols.iter().zip(forcing) {
             let (y, t, e) = (0.3, 0.05, 1e-4);
-            let u = |y: f64, t: f64| s.velocity(Vec2::new(0.0, y), t)[0];
+            let u = |y: f64, t: f64| s.velocity(Vec2::new(0.0, y), t).x;
             let ut = (u(y, t + e) - u(y, t - e)) / (2.0 * e);
             let uyy = (u(y + e, t) - 2.0 * u(y, t) + u(y - e, t)) / (e * e);
             assert!(
@@ -146,9 +143,9 @@ mod tests {
     #[test]
     fn couette_boundary_and_limit_values() {
         let c = Couette { re: 1.0 };
-        assert!(c.velocity(Vec2::new(0.0, 0.0), 0.1)[0].abs() < 1e-15);
-        assert!((c.velocity(Vec2::new(0.0, 1.0), 0.1)[0] - 1.0).abs() < 1e-12);
-        assert!((c.velocity(Vec2::new(0.0, 0.4), 50.0)[0] - 0.4).abs() < 1e-14);
-        assert!(c.velocity(Vec2::new(0.0, 0.5), 1e-4)[0].abs() < 1e-6);
+        assert!(c.velocity(Vec2::new(0.0, 0.0), 0.1).x.abs() < 1e-15);
+        assert!((c.velocity(Vec2::new(0.0, 1.0), 0.1).x - 1.0).abs() < 1e-12);
+        assert!((c.velocity(Vec2::new(0.0, 0.4), 50.0).x - 0.4).abs() < 1e-14);
+        assert!(c.velocity(Vec2::new(0.0, 0.5), 1e-4).x.abs() < 1e-6);
     }
 }

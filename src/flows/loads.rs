@@ -110,7 +110,7 @@ pub fn wall_loads(
                 .sum::<f64>()
         };
         let ds = lengths[k];
-        let pressure = Vec2::new(-fp[0] * nb.x * ds, -fp[0] * nb.y * ds);
+        let pressure = nb * -fp[0] * ds;
         let visc = Vec2::new(viscous(0) * ds, viscous(1) * ds);
         let arm = m.pos - load.centre;
         load.pressure_force += pressure;
@@ -296,12 +296,12 @@ pub fn loads_csv_rows(step: usize, t: f64, loads: &[WallLoad]) -> String {
             format!(
                 "{step},{t:.9e},\"{}\",{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{}\n",
                 l.wall.replace('"', "'"),
-                l.force[0],
-                l.force[1],
-                l.pressure_force[0],
-                l.pressure_force[1],
-                l.viscous_force[0],
-                l.viscous_force[1],
+                l.force.x,
+                l.force.y,
+                l.pressure_force.x,
+                l.pressure_force.y,
+                l.viscous_force.x,
+                l.viscous_force.y,
                 l.torque,
                 coefficient(l.drag_coefficient),
                 coefficient(l.lift_coefficient),

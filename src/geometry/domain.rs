@@ -59,10 +59,10 @@ mod tests {
             periodic: [true, false],
         };
         let w = d.wrap(Vec2::new(0.25, 0.3));
-        assert!((w[0] + 0.75).abs() < 1e-15 && w[1] == 0.3);
+        assert!((w.x + 0.75).abs() < 1e-15 && w.y == 0.3);
         let w = d.wrap(Vec2::new(-1.1, 0.7));
-        assert!((w[0] + 0.1).abs() < 1e-15 && w[1] == 0.7);
+        assert!((w.x + 0.1).abs() < 1e-15 && w.y == 0.7);
         let m = d.min_image(Vec2::new(-0.95, 0.1), Vec2::new(-0.05, 0.1));
-        assert!((m[0] - 0.1).abs() < 1e-12 && m[1] == 0.0);
+        assert!((m.x - 0.1).abs() < 1e-12 && m.y == 0.0);
     }
 }

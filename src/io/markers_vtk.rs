@@ -124,7 +124,7 @@ pub fn row_vtu(
     array("parent", pts.iter().map(|p| ids[p.3].to_string()).collect());
     s.push_str("</PointData>\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
     for p in &pts {
-        let _ = writeln!(s, "{:.10e} {:.10e} 0", p.0[0] * length, p.0[1] * length);
+        let _ = writeln!(s, "{:.10e} {:.10e} 0", p.0.x * length, p.0.y * length);
     }
     s.push_str("</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
     let _ = writeln!(

@@ -14,9 +14,10 @@ pub const SURFACE_HEADER: &str = "step,t,polyline,order,x,y\n";
 pub fn polylines(pos: &[Vec2], on: &[bool], reach: f64) -> Vec<Vec<usize>> {
     let mut left: Vec<usize> = (0..pos.len()).filter(|&i| on[i]).collect();
     left.sort_by(|&a, &b| {
-        pos[a][0]
-            .total_cmp(&pos[b][0])
-            .then(pos[a][1].total_cmp(&pos[b][1]))
+        pos[a]
+            .x
+            .total_cmp(&pos[b].x)
+            .then(pos[a].y.total_cmp(&pos[b].y))
     });
     let mut lines = Vec::new();
     while !left.is_empty() {
@@ -26,7 +27,7 @@ pub fn polylines(pos: &[Vec2], on: &[bool], reach: f64) -> Vec<Vec<usize>> {
             let nearest = left
                 .iter()
                 .enumerate()
-                .map(|(k, &j)| (k, (pos[j][0] - here[0]).hypot(pos[j][1] - here[1])))
+                .map(|(k, &j)| (k, (pos[j].x - here.x).hypot(pos[j].y - here.y)))
                 .min_by(|a, b| a.1.total_cmp(&b.1));
             match nearest {
                 Some((k, d)) if d < reach => line.push(left.remove(k)),
@@ -47,10 +48,7 @@ pub fn surface_rows(step: usize, t: f64, particles: &Particles, reach: f64) -> S
     {
         for (k, &i) in line.iter().enumerate() {
             let x = particles.pos[i];
-            s.push_str(&format!(
-                "{step},{t:.9e},{l},{k},{:.9e},{:.9e}\n",
-                x[0], x[1]
-            ));
+            s.push_str(&format!("{step},{t:.9e},{l},{k},{:.9e},{:.9e}\n", x.x, x.y));
         }
     }
     s
@@ -81,7 +79,7 @@ mod tests {
         on[21] = false;
         let lines = polylines(&pos, &on, 0.3);
         assert_eq!(lines.len(), 2);
-        let xs: Vec<f64> = lines[0].iter().map(|&i| pos[i][0]).collect();
+        let xs: Vec<f64> = lines[0].iter().map(|&i| pos[i].x).collect();
         assert_eq!(xs.len(), 20);
         assert!(xs.windows(2).all(|w| w[1] > w[0]), "{xs:?}");
         assert_eq!(lines[1], vec![20]);

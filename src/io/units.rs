@@ -74,7 +74,7 @@ mod tests {
         assert!((s.time - 80.0).abs() < 1e-12 && (s.pressure - 1.25e-5).abs() < 1e-20);
         let p = Particles::lattice(2, 1, 0.5, Vec2::new(0.0, 0.0));
         let q = s.particles(&p);
-        assert!((q.pos[1][0] - 0.75e-3).abs() < 1e-18);
+        assert!((q.pos[1].x - 0.75e-3).abs() < 1e-18);
         cfg.units = Units::Dimensionless;
         assert_eq!(Scales::of(&cfg).particles(&p).pos, p.pos);
     }

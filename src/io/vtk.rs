@@ -24,11 +24,7 @@ pub fn vtu_as(particles: &Particles, format: VtkFormat) -> String {
         VtkFormat::Ascii => data_array(s, name, comps, values.into_iter()),
         VtkFormat::Binary => binary_array(s, name, comps, &values),
     };
-    let vel = particles
-        .vel
-        .iter()
-        .flat_map(|v| [v[0], v[1], 0.0])
-        .collect();
+    let vel = particles.vel.iter().flat_map(|v| [v.x, v.y, 0.0]).collect();
     arr(&mut s, "velocity", 3, vel);
     arr(&mut s, "pressure", 1, particles.pressure.clone());
     arr(&mut s, "phi", 1, particles.phi.clone());
@@ -37,11 +33,7 @@ pub fn vtu_as(particles: &Particles, format: VtkFormat) -> String {
         arr(&mut s, "free_surface", 1, flags.collect());
     }
     s.push_str("</PointData>\n<Points>\n");
-    let pos = particles
-        .pos
-        .iter()
-        .flat_map(|p| [p[0], p[1], 0.0])
-        .collect();
+    let pos = particles.pos.iter().flat_map(|p| [p.x, p.y, 0.0]).collect();
     arr(&mut s, "position", 3, pos);
     s.push_str("</Points>\n<Cells>\n");
     match format {

@@ -28,8 +28,8 @@ impl<'a> NearestMarker<'a> {
         let candidates = (0..n[0] * n[1])
             .map(|k| {
                 let c = Vec2::new(
-                    domain.lo[0] + (k % n[0]) as f64 * cell + 0.5 * cell,
-                    domain.lo[1] + (k / n[0]) as f64 * cell + 0.5 * cell,
+                    domain.lo.x + (k % n[0]) as f64 * cell + 0.5 * cell,
+                    domain.lo.y + (k / n[0]) as f64 * cell + 0.5 * cell,
                 );
                 let d: Vec<f64> = markers.iter().map(|m| (m.pos - c).norm()).collect();
                 let near = d.iter().copied().fold(f64::INFINITY, f64::min) + reach;

@@ -66,10 +66,10 @@ pub fn loads_now(cfg: &CaseSettings, solver: &Simulation) -> Vec<WallLoad> {
     if let Some(r) = cfg.load_reference {
         let scale = 2.0 / (m.re * r.speed * r.speed * r.length);
         for l in &mut loads {
-            l.drag_coefficient = Some(scale * l.force[0]);
-            l.lift_coefficient = Some(scale * l.force[1]);
-            l.volume_drag_coefficient = Some(scale * l.volume_force[0]);
-            l.volume_lift_coefficient = Some(scale * l.volume_force[1]);
+            l.drag_coefficient = Some(scale * l.force.x);
+            l.lift_coefficient = Some(scale * l.force.y);
+            l.volume_drag_coefficient = Some(scale * l.volume_force.x);
+            l.volume_lift_coefficient = Some(scale * l.volume_force.y);
         }
     }
     loads
@@ -82,7 +82,7 @@ fn check_speed(solver: &Simulation, limit: f64) -> Result<()> {
         .vel
         .iter()
         .enumerate()
-        .map(|(i, u)| (i, u[0].hypot(u[1])))
+        .map(|(i, u)| (i, u.x.hypot(u.y)))
         .fold((0, 0.0f64), |a, b| if b.1 > a.1 { b } else { a });
     if fastest.1 > limit {
         return Err(crate::error::Error::Diverged {

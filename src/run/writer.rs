@@ -175,14 +175,7 @@ impl Writer {
                 .pos
                 .iter()
                 .zip(&p.vel)
-                .map(|(x, u)| {
-                    [
-                        x[0] * l,
-                        x[1] * l,
-                        u[0] * v,
-                        e.velocity(*x, solver.t)[0] * v,
-                    ]
-                })
+                .map(|(x, u)| [x.x * l, x.y * l, u.x * v, e.velocity(*x, solver.t).x * v])
                 .collect();
             write_atomic(&self.dir.join("profile.csv"), &profile_csv(&rows))?;
         }
@@ -194,10 +187,10 @@ impl Writer {
 /// The row of `steps.csv` after step `step` of size `dt`.
 pub(super) fn step_row(solver: &Simulation, step: usize, dt: f64, st: &StepStats) -> StepRow {
     let p = &solver.particles;
-    let speed = p.vel.iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
+    let speed = p.vel.iter().map(|u| u.x.hypot(u.y)).fold(0.0, f64::max);
     let (x_min, x_max, y_max) = p.pos.iter().fold(
         (f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY),
-        |(a, b, c), x| (a.min(x[0]), b.max(x[0]), c.max(x[1])),
+        |(a, b, c), x| (a.min(x.x), b.max(x.x), c.max(x.y)),
     );
     StepRow {
         step,

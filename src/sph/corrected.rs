@@ -104,7 +104,7 @@ pub fn divergence(list: &NeighbourList, l: &[Mat2], ux: Extended, uy: Extended) 
                 .map(|p| {
                     let j = p.j as usize;
                     let e = apply(&l[i], p.xij);
-                    p.v * p.f * ((ux.at(j) - ui) * e[0] + (uy.at(j) - vi) * e[1])
+                    p.v * p.f * ((ux.at(j) - ui) * e.x + (uy.at(j) - vi) * e.y)
                 })
                 .sum()
         })
@@ -119,7 +119,7 @@ pub fn laplacian_coefficients(list: &NeighbourList, h: f64) -> Vec<f64> {
         .map(|i| {
             let row = list.row(i);
             let monomials = |xij: Vec2| {
-                let (x, y) = (-xij[0] / h, -xij[1] / h);
+                let (x, y) = (-xij.x / h, -xij.y / h);
                 [x, y, 0.5 * x * x, x * y, 0.5 * y * y]
             };
             let mut m = [[0.0; 5]; 5];
@@ -174,7 +174,7 @@ fn shepard_coefficients(row: &[crate::sph::neighbours::Pair], h: f64) -> Vec<f64
     let sum: f64 = own
         + row
             .iter()
-            .map(|p| p.v * kernel.w(p.xij[0].hypot(p.xij[1])))
+            .map(|p| p.v * kernel.w(p.xij.x.hypot(p.xij.y)))
             .sum::<f64>();
     row.iter().map(|p| -2.0 * p.v * p.f / sum).collect()
 }
@@ -262,12 +262,12 @@ pub(crate) mod tests {
             let (pos, list, h) = perturbed(seed, k);
             let l = gradient_corrections(&list);
             let c = laplacian_coefficients(&list, h);
-            let lin: Vec<f64> = pos.iter().map(|p| 3.0 * p[0] - 2.0 * p[1] + 0.5).collect();
+            let lin: Vec<f64> = pos.iter().map(|p| 3.0 * p.x - 2.0 * p.y + 0.5).collect();
             let quad: Vec<f64> = pos
                 .iter()
-                .map(|p| 1.5 * p[0] * p[0] - 0.7 * p[0] * p[1] + 2.0 * p[1] * p[1] + p[0])
+                .map(|p| 1.5 * p.x * p.x - 0.7 * p.x * p.y + 2.0 * p.y * p.y + p.x)
                 .collect();
-            let vy: Vec<f64> = pos.iter().map(|p| p[0] + 4.0 * p[1]).collect();
+            let vy: Vec<f64> = pos.iter().map(|p| p.x + 4.0 * p.y).collect();
             fn e<'a>(f: &'a [f64], none: &'a (Images, ImageValues)) -> Extended<'a> {
                 Extended {
                     real: f,
@@ -281,7 +281,7 @@ pub(crate) mod tests {
             let mut checked = 0;
             for (i, p) in pos.iter().enumerate().filter(|(_, p)| interior(p, h)) {
                 assert!(
-                    (g[i][0] - 3.0).abs() < 1e-10 && (g[i][1] + 2.0).abs() < 1e-10,
+                    (g[i].x - 3.0).abs() < 1e-10 && (g[i].y + 2.0).abs() < 1e-10,
                     "{:?}",
                     g[i]
                 );
@@ -304,7 +304,7 @@ pub(crate) mod tests {
                 .enumerate()
                 .filter(|(_, p)| interior(p, h))
                 .fold((0.0f64, 0.0f64), |(a, b), (i, _)| {
-                    (a.max((gs[i][0] - 3.0).abs()), b.max((ls[i] - 7.0).abs()))
+                    (a.max((gs[i].x - 3.0).abs()), b.max((ls[i] - 7.0).abs()))
                 });
             eprintln!("standard operators, seed {seed}, k {k}: gradient {worst_g:.3}, Laplacian {worst_l:.3}");
             assert!(
@@ -376,7 +376,7 @@ pub(crate) mod tests {
         let row = list.row(0).to_vec();
         assert_eq!(row.len(), 4);
         let c = laplacian_coefficients(&list, h);
-        let others: f64 = row.iter().map(|p| 0.01 * kernel.w(p.xij[0].abs())).sum();
+        let others: f64 = row.iter().map(|p| 0.01 * kernel.w(p.xij.x.abs())).sum();
         let sum = 0.01 * kernel.w(0.0) + others;
         for (ci, p) in c.iter().zip(&row) {
             assert!(

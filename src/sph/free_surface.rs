@@ -77,7 +77,7 @@ impl Surface {
             .iter()
             .filter(|p| (p.j as usize) < n && self.on[p.j as usize])
             .min_by(|a, b| {
-                let r = |p: &&Pair| p.xij[0].hypot(p.xij[1]);
+                let r = |p: &&Pair| p.xij.x.hypot(p.xij.y);
                 r(a).total_cmp(&r(b))
             })
             .map(|p| self.normal[p.j as usize])
@@ -96,7 +96,7 @@ pub fn kernel_sums(list: &NeighbourList, kernel: &CubicSpline, volume: f64) -> V
             let others: f64 = list
                 .row(i)
                 .iter()
-                .map(|p| p.v * kernel.w(p.xij[0].hypot(p.xij[1])))
+                .map(|p| p.v * kernel.w(p.xij.x.hypot(p.xij.y)))
                 .sum();
             volume * kernel.w(0.0) + others
         })
@@ -141,9 +141,10 @@ pub fn position_divergence(list: &NeighbourList) -> Vec<f64> {
 /// The outward normal estimate at row `i`: minus the kernel gradient sum `sum_j V_j grad W_ij`
 /// (which points into the fluid), normalised; `None` where it vanishes (a full support).
 pub fn normal(list: &NeighbourList, i: usize) -> Option<Vec2> {
-    let g = list.row(i).iter().fold(Vec2::default(), |g, p| {
-        g + Vec2::new(p.xij[0], p.xij[1]) * (p.v * p.f)
-    });
+    let g = list
+        .row(i)
+        .iter()
+        .fold(Vec2::default(), |g, p| g + p.xij * (p.v * p.f));
     (g.norm() > 1e-12).then(|| (-g).unit())
 }
 
@@ -152,7 +153,7 @@ pub fn normal(list: &NeighbourList, i: usize) -> Option<Vec2> {
 fn umbrella_is_empty(list: &NeighbourList, i: usize, n: Vec2, h: f64) -> bool {
     let tau = n.perp();
     list.row(i).iter().all(|p| {
-        let x_ji = -Vec2::new(p.xij[0], p.xij[1]);
+        let x_ji = -p.xij;
         let x_jt = x_ji - n * h;
         if x_ji.norm() >= std::f64::consts::SQRT_2 * h {
             x_jt.norm() >= h

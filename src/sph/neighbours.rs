@@ -162,8 +162,8 @@ pub type RowEdit<'a> = dyn Fn(usize, &mut Vec<Pair>) + Sync + 'a;
 fn sort_row(row: &mut [Pair]) {
     row.sort_unstable_by(|a, b| {
         a.j.cmp(&b.j)
-            .then(b.xij[0].total_cmp(&a.xij[0]))
-            .then(b.xij[1].total_cmp(&a.xij[1]))
+            .then(b.xij.x.total_cmp(&a.xij.x))
+            .then(b.xij.y.total_cmp(&a.xij.y))
     });
 }
 
@@ -192,10 +192,7 @@ mod tests {
                     let d = points[i] - q;
                     let r = d.norm();
                     if r < radius && !(j == i && r == 0.0) {
-                        out.push((
-                            j,
-                            [(d[0] * 1e9).round() as i64, (d[1] * 1e9).round() as i64],
-                        ));
+                        out.push((j, [(d.x * 1e9).round() as i64, (d.y * 1e9).round() as i64]));
                     }
                 }
             }
@@ -216,8 +213,8 @@ mod tests {
                     (
                         p.j as usize,
                         [
-                            (p.xij[0] * 1e9).round() as i64,
-                            (p.xij[1] * 1e9).round() as i64,
+                            (p.xij.x * 1e9).round() as i64,
+                            (p.xij.y * 1e9).round() as i64,
                         ],
                     )
                 })

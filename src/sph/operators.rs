@@ -33,7 +33,7 @@ pub fn divergence(list: &NeighbourList, ux: Extended, uy: Extended) -> Vec<f64> 
                 .iter()
                 .map(|p| {
                     let j = p.j as usize;
-                    p.v * p.f * ((ui + ux.at(j)) * p.xij[0] + (vi + uy.at(j)) * p.xij[1])
+                    p.v * p.f * ((ui + ux.at(j)) * p.xij.x + (vi + uy.at(j)) * p.xij.y)
                 })
                 .sum()
         })
@@ -99,7 +99,7 @@ mod tests {
     fn moment(list: &NeighbourList) -> f64 {
         list.row(0)
             .iter()
-            .map(|p| -p.v * p.f * p.xij[0] * p.xij[0])
+            .map(|p| -p.v * p.f * p.xij.x * p.xij.x)
             .sum()
     }
 
@@ -136,13 +136,13 @@ mod tests {
                 "k = {k}: moment {m} vs {oracle}"
             );
             // periodic in both axes: use a field linear in the interior of the box
-            let phi: Vec<f64> = parts.pos.iter().map(|p| 3.0 * p[0] - 2.0 * p[1]).collect();
+            let phi: Vec<f64> = parts.pos.iter().map(|p| 3.0 * p.x - 2.0 * p.y).collect();
             let g = gradient(&list, ext(&phi, &e));
             let margin = 2.0 * k / 40.0 + 1e-9;
             for (i, p) in parts.pos.iter().enumerate() {
                 if (0..2).all(|a| p[a] > margin && p[a] < 1.0 - margin) {
-                    assert!((g[i][0] - 3.0 * m).abs() < 1e-11, "{:?}", g[i]);
-                    assert!((g[i][1] + 2.0 * m).abs() < 1e-11, "{:?}", g[i]);
+                    assert!((g[i].x - 3.0 * m).abs() < 1e-11, "{:?}", g[i]);
+                    assert!((g[i].y + 2.0 * m).abs() < 1e-11, "{:?}", g[i]);
                 }
             }
         }
@@ -153,8 +153,8 @@ mod tests {
         let e = empty();
         let (parts, list, _) = lattice(32, 1.52);
         let m = moment(&list);
-        let ux: Vec<f64> = parts.pos.iter().map(|p| 2.0 * p[0] + p[1]).collect();
-        let uy: Vec<f64> = parts.pos.iter().map(|p| p[0] - 0.5 * p[1]).collect();
+        let ux: Vec<f64> = parts.pos.iter().map(|p| 2.0 * p.x + p.y).collect();
+        let uy: Vec<f64> = parts.pos.iter().map(|p| p.x - 0.5 * p.y).collect();
         let d = divergence(&list, ext(&ux, &e), ext(&uy, &e));
         for (i, p) in parts.pos.iter().enumerate() {
             if (0..2).all(|a| p[a] > 0.1 && p[a] < 0.9) {
@@ -174,7 +174,7 @@ mod tests {
             let f: Vec<f64> = parts
                 .pos
                 .iter()
-                .map(|p| p[0] * p[0] + 3.0 * p[1] * p[1] - p[0] * p[1])
+                .map(|p| p.x * p.x + 3.0 * p.y * p.y - p.x * p.y)
                 .collect();
             let l = laplacian(&list, ext(&f, &e));
             for (i, p) in parts.pos.iter().enumerate() {

@@ -41,7 +41,7 @@ pub struct QuarticCoefficients {
 
 /// The monomials of `d / h`: `x, y, x^2/2, x y, y^2/2`, then degrees 3 and 4.
 fn monomials(d: Vec2, h: f64) -> [f64; TERMS] {
-    let (x, y) = (d[0] / h, d[1] / h);
+    let (x, y) = (d.x / h, d.y / h);
     let (x2, y2) = (x * x, y * y);
     [
         x,
@@ -130,7 +130,7 @@ fn second_order_row(list: &NeighbourList, i: usize, l: &Mat2, laplacian: &[f64])
         .enumerate()
         .map(|(k, p)| {
             let g = apply(l, p.xij * (p.v * p.f));
-            [g[0], g[1], laplacian[start + k]]
+            [g.x, g.y, laplacian[start + k]]
         })
         .collect()
 }
@@ -222,7 +222,7 @@ mod tests {
 
     /// `f` of degree 4 and its exact gradient and Laplacian.
     fn quartic_field(p: Vec2) -> (f64, Vec2, f64) {
-        let (x, y) = (p[0], p[1]);
+        let (x, y) = (p.x, p.y);
         let f = x.powi(4) - 2.0 * x.powi(3) * y + 1.5 * x * x * y * y + x * y.powi(3)
             - 0.5 * y.powi(4)
             + x.powi(3)
@@ -264,7 +264,7 @@ mod tests {
             let (mut checked, mut worst_second) = (0, 0.0f64);
             for (i, p) in pos.iter().enumerate().filter(|(_, p)| interior(p, h)) {
                 let (_, ge, le) = quartic_field(*p);
-                let err = (g[i][0] - ge[0]).abs().max((g[i][1] - ge[1]).abs());
+                let err = (g[i].x - ge.x).abs().max((g[i].y - ge.y).abs());
                 assert!(
                     err < 1e-9,
                     "seed {seed} k {k} at {p:?}: gradient off by {err}"

@@ -28,7 +28,7 @@ pub fn around(
 }
 
 fn basis(d: Vec2, h: f64) -> [f64; 6] {
-    let (x, y) = (d[0] / h, d[1] / h);
+    let (x, y) = (d.x / h, d.y / h);
     [1.0, x, y, 0.5 * x * x, x * y, 0.5 * y * y]
 }
 
@@ -145,8 +145,7 @@ mod tests {
                 ));
             }
         }
-        let f =
-            |p: Vec2| 1.0 + 2.0 * p[0] - p[1] + 3.0 * p[0] * p[0] - p[0] * p[1] + 0.5 * p[1] * p[1];
+        let f = |p: Vec2| 1.0 + 2.0 * p.x - p.y + 3.0 * p.x * p.x - p.x * p.y + 0.5 * p.y * p.y;
         let values: Vec<f64> = pts.iter().map(|&p| f(p)).collect();
         let domain = Domain {
             lo: Vec2::ZERO,
@@ -160,8 +159,8 @@ mod tests {
         let q = fit(&near, kernel.h(), &values, None).unwrap();
         let expect = [
             f(z),
-            2.0 + 6.0 * z[0] - z[1],
-            -1.0 - z[0] + z[1],
+            2.0 + 6.0 * z.x - z.y,
+            -1.0 - z.x + z.y,
             6.0,
             -1.0,
             1.0,

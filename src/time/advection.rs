@@ -123,8 +123,8 @@ mod tests {
         let g = [[0.3, -1.2], [0.7, -0.3]];
         let u = |x: &Vec2| {
             Vec2::new(
-                g[0][0] * x[0] + g[0][1] * x[1] + 0.5,
-                g[1][0] * x[0] + g[1][1] * x[1] - 0.25,
+                g[0][0] * x.x + g[0][1] * x.y + 0.5,
+                g[1][0] * x.x + g[1][1] * x.y - 0.25,
             )
         };
         let vel: Vec<Vec2> = conf.pos.iter().map(u).collect();
@@ -133,10 +133,10 @@ mod tests {
         let n = advection(&conf, &[], &fields, &vel, Operators::Corrected);
         for (ni, ui) in n.iter().zip(&vel) {
             let exact = [
-                g[0][0] * ui[0] + g[0][1] * ui[1],
-                g[1][0] * ui[0] + g[1][1] * ui[1],
+                g[0][0] * ui.x + g[0][1] * ui.y,
+                g[1][0] * ui.x + g[1][1] * ui.y,
             ];
-            assert!((ni[0] - exact[0]).abs() < 1e-10 && (ni[1] - exact[1]).abs() < 1e-10);
+            assert!((ni.x - exact[0]).abs() < 1e-10 && (ni.y - exact[1]).abs() < 1e-10);
         }
     }
 

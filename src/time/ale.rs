@@ -81,7 +81,7 @@ mod tests {
                 x = advanced_positions(&domain, &x, &now, &before, dt, last);
                 before = now;
             }
-            (x[0][0] - 1f64.cos()).hypot(x[0][1] - 1f64.sin())
+            (x[0].x - 1f64.cos()).hypot(x[0].y - 1f64.sin())
         };
         let e = [error(20), error(40), error(80)];
         let orders = [(e[0] / e[1]).log2(), (e[1] / e[2]).log2()];

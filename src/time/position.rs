@@ -135,9 +135,9 @@ pub fn broyden(
         let dz2 = dz.norm_squared();
         if dz2 > 0.0 {
             for (r, row) in j.iter_mut().enumerate() {
-                let resid = dg[r] - (row[0] * dz[0] + row[1] * dz[1]);
-                row[0] += resid * dz[0] / dz2;
-                row[1] += resid * dz[1] / dz2;
+                let resid = dg[r] - (row[0] * dz.x + row[1] * dz.y);
+                row[0] += resid * dz.x / dz2;
+                row[1] += resid * dz.y / dz2;
             }
         }
         gz = g_new;
@@ -153,12 +153,7 @@ mod tests {
     fn broyden_solves_a_nonlinear_system() {
         // z - c - 0.1 (sin z_1, z_0^2) = 0
         let c = [0.3, -0.2];
-        let g = |z: Vec2| {
-            Vec2::new(
-                z[0] - c[0] - 0.1 * z[1].sin(),
-                z[1] - c[1] - 0.1 * z[0] * z[0],
-            )
-        };
+        let g = |z: Vec2| Vec2::new(z.x - c[0] - 0.1 * z.y.sin(), z.y - c[1] - 0.1 * z.x * z.x);
         let (z, it) = broyden(g, Vec2::ZERO, 1e-14, 30).unwrap();
         let r = g(z);
         assert!(r.norm() <= 1e-14 && it < 15, "{it} iterations");
@@ -167,7 +162,7 @@ mod tests {
     #[test]
     fn broyden_reports_failure() {
         // no real root
-        let g = |z: Vec2| Vec2::new(z[0] * z[0] + 1.0, z[1]);
+        let g = |z: Vec2| Vec2::new(z.x * z.x + 1.0, z.y);
         assert!(broyden(g, Vec2::new(0.5, 0.0), 1e-12, 20).is_none());
     }
 }

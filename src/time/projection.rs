@@ -150,7 +150,7 @@ impl Projection<'_> {
                 let g = conf.gradient(m.params.operators, conf.extend(q, phi_vals));
                 g.iter()
                     .zip(g_n)
-                    .map(|(a, b)| Vec2::new(0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])))
+                    .map(|(a, b)| Vec2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)))
                     .collect::<Vec<_>>()
             });
         let maps = conf.velocity_maps(&m.boundaries, FieldSet::Intermediate, |_, p| {
@@ -388,7 +388,7 @@ impl Projection<'_> {
             .gradient(self.model.params.operators, self.conf.extend(phi, vals));
         let dt = self.dt;
         let vel: Vec<Vec2> = (0..self.conf.n())
-            .map(|i| Vec2::new(ustar[0][i] - dt * g[i][0], ustar[1][i] - dt * g[i][1]))
+            .map(|i| Vec2::new(ustar[0][i] - dt * g[i].x, ustar[1][i] - dt * g[i].y))
             .collect();
         check_finite(
             self.step,
@@ -449,7 +449,7 @@ fn surface_value(
 ) -> f64 {
     let delta = m.free_surface.map_or(0.0, |f| f.offset) * m.dx;
     let n = surface.normal[i];
-    let edge = Vec2::new(pos[i][0] + delta * n[0], pos[i][1] + delta * n[1]);
+    let edge = Vec2::new(pos[i].x + delta * n.x, pos[i].y + delta * n.y);
     zero_pressure_phi(m, start, div, i, edge)
 }
 

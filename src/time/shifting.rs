@@ -95,7 +95,7 @@ pub fn carry(list: &NeighbourList, f: Extended, dr: &[Vec2]) -> Vec<f64> {
         .into_par_iter()
         .map(|i| {
             let g = difference_gradient(list, i, &f);
-            f.real[i] + dr[i][0] * g[0] + dr[i][1] * g[1]
+            f.real[i] + dr[i].x * g.x + dr[i].y * g.y
         })
         .collect()
 }
@@ -135,18 +135,18 @@ mod tests {
         };
         let list = periodic_list(pos.clone(), &kernel, dx * dx);
         let dr = shifts(&list, &kernel, dx, 0.01, &vel, params);
-        assert!(dr.iter().all(|d| d[0].hypot(d[1]) < 1e-15));
+        assert!(dr.iter().all(|d| d.x.hypot(d.y) < 1e-15));
         let moved = 210; // pushed by 0.3 dx towards its right neighbour
-        pos[moved][0] += 0.3 * dx;
+        pos[moved].x += 0.3 * dx;
         let list = periodic_list(pos.clone(), &kernel, dx * dx);
         let dr = shifts(&list, &kernel, dx, 0.01, &vel, params);
         assert!(
-            dr[moved][0] < 0.0 && dr[moved][1].abs() < 1e-12,
+            dr[moved].x < 0.0 && dr[moved].y.abs() < 1e-12,
             "{:?}",
             dr[moved]
         );
         // f = y on particles away from the moved one: carried by dr . (0, M)
-        let f: Vec<f64> = pos.iter().map(|p| p[1]).collect();
+        let f: Vec<f64> = pos.iter().map(|p| p.y).collect();
         let (images, values) = (Images::default(), ImageValues::default());
         let ext = Extended {
             real: &f,
@@ -160,7 +160,7 @@ mod tests {
         let m = -list
             .row(i)
             .iter()
-            .map(|p| p.v * p.f * p.xij[1] * p.xij[1])
+            .map(|p| p.v * p.f * p.xij.y * p.xij.y)
             .sum::<f64>();
         assert!((carried[i] - (f[i] + 0.1 * dx * m)).abs() < 1e-14);
     }

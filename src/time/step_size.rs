@@ -56,13 +56,13 @@ impl AdaptiveStep {
     /// The next step: at most `dt_max`, landing on `t_end` (the last two steps share what is
     /// left when it is less than two steps).
     pub fn next(&self, s: &StepInputs, dt_max: f64, t_end: f64) -> f64 {
-        let speed = s.vel.iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
+        let speed = s.vel.iter().map(|u| u.x.hypot(u.y)).fold(0.0, f64::max);
         let force = s
             .pos
             .iter()
             .map(|x| {
                 let f = s.force.at(*x, s.t);
-                (f[0] + s.gravity[0]).hypot(f[1] + s.gravity[1])
+                (f.x + s.gravity.x).hypot(f.y + s.gravity.y)
             })
             .fold(0.0, f64::max);
         let mut dt = dt_max;

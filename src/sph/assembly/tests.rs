@@ -250,7 +250,7 @@ fn coupled_system_matches_the_explicit_laplacian_on_an_inclined_symmetry_line() 
     let n = keep.len();
     let u: Vec<Vec2> = keep
         .iter()
-        .map(|p| Vec2::new(1.0 + p[0] * p[1], p[0] - 2.0 * p[1]))
+        .map(|p| Vec2::new(1.0 + p.x * p.y, p.x - 2.0 * p.y))
         .collect();
     let gamma = 0.3;
     let sys = assemble_coupled(&list, &images, &maps, 1.0, gamma, None);

@@ -14,12 +14,7 @@ use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use std::sync::Arc;
 
 fn rect(lo: Vec2, hi: Vec2) -> Vec<Vec2> {
-    vec![
-        Vec2::new(lo[0], lo[1]),
-        Vec2::new(hi[0], lo[1]),
-        Vec2::new(hi[0], hi[1]),
-        Vec2::new(lo[0], hi[1]),
-    ]
+    vec![lo, Vec2::new(hi.x, lo.y), hi, Vec2::new(lo.x, hi.y)]
 }
 
 /// The configuration of the lattice of `region` with walls `outlines` (closed polygons).
@@ -110,14 +105,14 @@ fn one_image_per_straight_line_is_one_image_per_marker() {
         .iter()
         .map(|p| {
             Vec2::new(
-                p[0] + 0.01 * dx * (7.0 * p[1]).sin(),
-                p[1] + 0.01 * dx * (5.0 * p[0]).cos(),
+                p.x + 0.01 * dx * (7.0 * p.y).sin(),
+                p.y + 0.01 * dx * (5.0 * p.x).cos(),
             )
         })
         .collect();
     let f: Vec<f64> = pos
         .iter()
-        .map(|p| p[0] * p[0] + 0.5 * p[1] + p[0] * p[1])
+        .map(|p| p.x * p.x + 0.5 * p.y + p.x * p.y)
         .collect();
     let operators = |walls: TangentWalls| {
         let method = ImageMethod::Tangents(Arc::new(walls));
@@ -231,12 +226,12 @@ fn a_thin_plate_hides_the_other_side() {
     let i = conf
         .pos
         .iter()
-        .position(|p| (p[0] - 0.425).abs() < 1e-12 && (p[1] - 0.525).abs() < 1e-12)
+        .position(|p| (p.x - 0.425).abs() < 1e-12 && (p.y - 0.525).abs() < 1e-12)
         .unwrap();
     let seen_beyond = conf.list.row(i).iter().any(|p| {
         let j = p.j as usize;
         let parent = if j < n { j } else { conf.images.parent[j - n] };
-        conf.pos[parent][0] > 0.5
+        conf.pos[parent].x > 0.5
     });
     assert!(!seen_beyond, "a particle behind the plate is a neighbour");
     // the rejected neighbours the filters recorded are those a search finds again
