@@ -14,7 +14,7 @@ git -C "$repo" worktree add --detach "$work" HEAD >/dev/null
 cd "$work"
 # name | file | perl substitution (applied once per line that matches)
 mutations=(
-  "skip the phi solve (u^{n+1} = u*)|src/time/projection.rs|s/let vel = self.corrected_velocity\(&ustar, &phi, &phi_vals\)\?;/let vel = self.corrected_velocity(&ustar, &vec![0.0; phi.len()], &phi_vals)?;/"
+  "skip the phi solve (u^{n+1} = u*)|src/time/projection.rs|s/let vel = self.corrected_velocity\(&ustar\.comps, &phi, &phi_vals\)\?;/let vel = self.corrected_velocity(&ustar.comps, &vec![0.0; phi.len()], &phi_vals)?;/"
   "p^{n+1/2} = 0|src/time/projection.rs|s/let pressure = self.pressure\(start, &phi, &div\);/let pressure = vec![0.0; phi.len()];/"
   "PMII with q = 0|src/time/step_start.rs|s/\.map\(\|\(q, x\)\| q - self\.model\.gravity_pressure\(\*x\)\)/.map(|(q, _x)| 0.0 * q)/"
   "free surface: no Dirichlet rows (pinned instead)|src/time/projection.rs|s/\.map_or\(0, \|f\| matrix\.impose_dirichlet\(f, &mut rhs\)\);/.map_or(0, |_f| 0);/"
@@ -24,9 +24,9 @@ mutations=(
   "free surface: positivity set not kept across outer iterations|src/time/projection.rs|s/self\.held_at_zero\[i\] = true;/();/"
   "free surface: shifting along the row's own normal|src/sph/free_surface.rs|s/match surface\.nearest_normal\(list, i\)/match normal(list, i)/"
   "shifting never towards a wall within the support|src/boundary/tangents.rs|s/let allowed = \(d - keep\)\.max\(0\.0\);/let allowed = 0.0;/"
-  "drop the wall term dt dphi~/dtau (§8)|src/time/projection.rs|s/Vec2::from\(start\.dt_gphi\[p\]\)/Vec2::default()/"
+  "drop the wall term dt dphi~/dtau (§8)|src/time/projection.rs|s/start\.dt_gphi\[p\]/Vec2::default()/"
   "one outer position iteration only|src/time/step.rs|s/if change <= self\.model\.params\.position_tolerance \* dx \{/if true {/"
-  "PMII grad q on x^{n+1} only (no path midpoint)|src/time/projection.rs|s/\.map\(\|\(a, b\)\| \[0\.5 \* \(a\[0\] \+ b\[0\]\), 0\.5 \* \(a\[1\] \+ b\[1\]\)\]\)/.map(|(a, _b)| [a[0], a[1]])/"
+  "PMII grad q on x^{n+1} only (no path midpoint)|src/time/projection.rs|s/\.map\(\|\(a, b\)\| Vec2::new\(0\.5 \* \(a\.x \+ b\.x\), 0\.5 \* \(a\.y \+ b\.y\)\)\)/.map(|(a, _b)| *a)/"
   "tangent images shared per parent, not per face (§7 step 5)|src/sph/image_filter.rs|s/\(self\.images\.parent\[m\], self\.walls\.face\[self\.images\.line\(m\)\]\)/(self.images.parent[m], 0)/"
   "no path test (§7 step 4)|src/sph/image_filter.rs|s/\.filter\(\|p\| \(p\.j as usize\) < n && hidden\(/.filter(|p| (p.j as usize) < n \&\& false \&\& hidden(/"
   "no marker-in-support filter (§7 step 4)|src/sph/image_filter.rs|s/in_support\(k\) && seen/seen/"
@@ -37,7 +37,7 @@ mutations=(
   "memory re-sort leaves the velocities behind|src/sph/particles.rs|s/self\.vel = take\(&self\.vel, order\);//"
   "Verlet candidates ignore periodic jumps|src/sph/skin.rs|s/let shift = \[0, 1\]\.map\(\|a\| c\.shift\[a\] \+ jj\[a\] - ji\[a\]\);/let shift = c.shift;/"
   "Eulerian advection by forward Euler (no Adams-Bashforth)|src/time/advection.rs|s/if before\.len\(\) != now\.len\(\) \|\| dt_before <= 0\.0 \{/if true {/"
-  "Eulerian particles without the advection term|src/time/advection.rs|s/\[u\[0\] \* gx\[0\] \+ u\[1\] \* gx\[1\], u\[0\] \* gy\[0\] \+ u\[1\] \* gy\[1\]\]/[0.0, 0.0]/"
+  "Eulerian particles without the advection term|src/time/advection.rs|s/Vec2::new\(u\.dot\(gx\), u\.dot\(gy\)\)/Vec2::ZERO/"
   "solve fallbacks skipped (a failed solve stops the run)|src/linalg/fallback.rs|s/    let error = match ladder\.with\(&factor\) \{/    return ladder.with(\&factor).map(|info| Solved { info, retries: 0, builds: 0, factor: None }).map_err(|error| Failed { error, retries: 0 });\n    let error = match ladder.with(\&factor) {/"
   "forcing not checked finite at each step|src/time/model.rs|s/None => Ok\(force\),/_ => Ok(force),/"
   "exact solution not checked finite when errors are taken|src/flows/metrics.rs|s/return Err\(not_finite\(\[\x22exact\.u\x22, \x22exact\.v\x22\]\[c\], t, \*x\)\);/let _ = c;/"
@@ -48,7 +48,7 @@ mutations=(
   "divergence relaxation ignored (A.5)|src/time/projection.rs|s/Some\(kept\) => div\.iter\(\)\.zip\(kept\)\.map\(\|\(d, k\)\| d - k\)\.collect\(\),/Some(_kept) => div.clone(),/"
   "ALE without its correction ((u - v) . grad) u|src/time/step_start.rs|s/Some\(du\) if self\.model\.params\.shifting\.is_some\(\) => Some\(relative_velocity\(du\)\),/Some(du) if false => Some(relative_velocity(du)),/"
   "the checkpoint drops v^{n-1} on restore|src/io/checkpoint.rs|s/transport: self\.transport,/transport: Vec::new(),/"
-  "explicit Euler positions|src/time/position.rs|s/0\.5 \* traj\.dt \* \(un\[(\d)\] \+ u\[\d\] \+ shift\[\d\]\)/traj.dt * un[\$1]/"
+  "explicit Euler positions|src/time/position.rs|s/z - x - \(un \+ u \+ shift\) \* \(0\.5 \* traj\.dt\)/z - x - un * traj.dt/"
 )
 printf '| mutation | applied | suite | failing tests |\n|---|---|---|---|\n'
 for m in "${mutations[@]}"; do

@@ -169,8 +169,13 @@ impl CellList {
     /// `z - (x_j + shift * period)`: the offset from the copy `shift` of point `j`.
     pub fn offset(&self, z: Vec2, j: usize, shift: [i8; 2]) -> Vec2 {
         let p = self.points[j];
-        let s = |a: usize| f64::from(shift[a]) * self.period[a];
-        z - (p + Vec2::from_fn(s))
+        // written by component: `z - (p + Vec2::from_fn(..))` ran 6% more instructions in the
+        // interpolation of §6 (callgrind)
+        let (sx, sy) = (f64::from(shift[0]), f64::from(shift[1]));
+        Vec2::new(
+            z.x - (p.x + sx * self.period.x),
+            z.y - (p.y + sy * self.period.y),
+        )
     }
 
     /// Maps a cell coordinate to a stored cell and the periods to shift its points by.

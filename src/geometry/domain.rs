@@ -20,30 +20,36 @@ impl Domain {
     }
 
     /// Wraps a position into the box along the periodic axes.
-    pub fn wrap(&self, mut p: Vec2) -> Vec2 {
-        for a in 0..2 {
-            if self.periodic[a] {
-                let c = &mut p[a];
-                *c = self.lo[a] + (*c - self.lo[a]).rem_euclid(self.length(a));
-                if *c >= self.hi[a] {
-                    *c = self.lo[a];
-                }
-            }
+    pub fn wrap(&self, p: Vec2) -> Vec2 {
+        Vec2::new(self.wrap_axis(p.x, 0), self.wrap_axis(p.y, 1))
+    }
+
+    /// Coordinate `c` along axis `a` wrapped into the box.
+    fn wrap_axis(&self, c: f64, a: usize) -> f64 {
+        if !self.periodic[a] {
+            return c;
         }
-        p
+        let c = self.lo[a] + (c - self.lo[a]).rem_euclid(self.length(a));
+        if c >= self.hi[a] {
+            self.lo[a]
+        } else {
+            c
+        }
     }
 
     /// The shortest vector `a - b` under the periodic wrap (minimum image).
     pub fn min_image(&self, a: Vec2, b: Vec2) -> Vec2 {
-        let mut d = a - b;
-        for ax in 0..2 {
-            if self.periodic[ax] {
-                let l = self.length(ax);
-                let dv = &mut d[ax];
-                *dv -= l * (*dv / l).round();
-            }
+        let d = a - b;
+        Vec2::new(self.min_image_axis(d.x, 0), self.min_image_axis(d.y, 1))
+    }
+
+    /// Component `d` along axis `ax` of a difference, shortened by whole periods.
+    fn min_image_axis(&self, d: f64, ax: usize) -> f64 {
+        if !self.periodic[ax] {
+            return d;
         }
-        d
+        let l = self.length(ax);
+        d - l * (d / l).round()
     }
 }
 
