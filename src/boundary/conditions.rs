@@ -9,8 +9,7 @@
 //! boundary here: its `p = 0` is a Dirichlet `phi` on the surface particles that
 //! `crate::sph::free_surface` finds.
 
-use crate::geometry::vec2::Mat2;
-use crate::geometry::vec2::Vec2;
+use crate::geometry::vec2::{Mat2, Vec2};
 use crate::geometry::walls::WallCondition;
 
 /// A condition on one scalar field at a boundary point.
