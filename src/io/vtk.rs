@@ -24,11 +24,7 @@ pub fn vtu_as(particles: &Particles, format: VtkFormat) -> String {
         VtkFormat::Ascii => data_array(s, name, comps, values.into_iter()),
         VtkFormat::Binary => binary_array(s, name, comps, &values),
     };
-    let vel = particles
-        .vel
-        .iter()
-        .flat_map(|v| [v[0], v[1], 0.0])
-        .collect();
+    let vel = particles.vel.iter().flat_map(|v| [v.x, v.y, 0.0]).collect();
     arr(&mut s, "velocity", 3, vel);
     arr(&mut s, "pressure", 1, particles.pressure.clone());
     arr(&mut s, "phi", 1, particles.phi.clone());
@@ -37,11 +33,7 @@ pub fn vtu_as(particles: &Particles, format: VtkFormat) -> String {
         arr(&mut s, "free_surface", 1, flags.collect());
     }
     s.push_str("</PointData>\n<Points>\n");
-    let pos = particles
-        .pos
-        .iter()
-        .flat_map(|p| [p[0], p[1], 0.0])
-        .collect();
+    let pos = particles.pos.iter().flat_map(|p| [p.x, p.y, 0.0]).collect();
     arr(&mut s, "position", 3, pos);
     s.push_str("</Points>\n<Cells>\n");
     match format {
@@ -200,11 +192,12 @@ impl Series {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::vec2::Vec2;
 
     #[test]
     fn vtu_lists_every_point_and_field() {
-        let mut p = Particles::lattice(2, 1, 0.5, [0.0, 0.0]);
-        p.vel[1] = [1.5, -2.0];
+        let mut p = Particles::lattice(2, 1, 0.5, Vec2::new(0.0, 0.0));
+        p.vel[1] = Vec2::new(1.5, -2.0);
         let s = vtu(&p);
         assert!(s.contains("NumberOfPoints=\"2\""));
         assert!(s.contains("1.5000000000e0 -2.0000000000e0 0.0000000000e0"));
@@ -242,7 +235,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("isph-vtk-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let mut s = Series::new(&dir, "run", VtkFormat::Binary);
-        let p = Particles::lattice(2, 2, 0.5, [0.0, 0.0]);
+        let p = Particles::lattice(2, 2, 0.5, Vec2::new(0.0, 0.0));
         s.write(0, 0.0, &p).unwrap();
         s.write(5, 0.5, &p).unwrap();
         s.write(10, 1.0, &p).unwrap();

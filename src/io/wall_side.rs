@@ -13,7 +13,7 @@ const CELLS: usize = 64;
 /// The markers by cell.
 pub struct NearestMarker<'a> {
     markers: &'a [Marker],
-    lo: [f64; 2],
+    lo: Vec2,
     cell: f64,
     n: [usize; 2],
     candidates: Vec<Vec<u32>>,
@@ -28,8 +28,8 @@ impl<'a> NearestMarker<'a> {
         let candidates = (0..n[0] * n[1])
             .map(|k| {
                 let c = Vec2::new(
-                    domain.lo[0] + (k % n[0]) as f64 * cell + 0.5 * cell,
-                    domain.lo[1] + (k / n[0]) as f64 * cell + 0.5 * cell,
+                    domain.lo.x + (k % n[0]) as f64 * cell + 0.5 * cell,
+                    domain.lo.y + (k / n[0]) as f64 * cell + 0.5 * cell,
                 );
                 let d: Vec<f64> = markers.iter().map(|m| (m.pos - c).norm()).collect();
                 let near = d.iter().copied().fold(f64::INFINITY, f64::min) + reach;
@@ -86,8 +86,8 @@ mod tests {
             .chain((0..300).map(|k| marker(2.0, 1.9, k)))
             .collect();
         let domain = Domain {
-            lo: [0.0, 0.0],
-            hi: [4.0, 3.0],
+            lo: Vec2::new(0.0, 0.0),
+            hi: Vec2::new(4.0, 3.0),
             periodic: [false, false],
         };
         let lookup = NearestMarker::new(&markers, &domain);

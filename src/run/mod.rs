@@ -4,6 +4,7 @@
 mod summary;
 mod writer;
 
+use crate::geometry::vec2::Vec2;
 use summary::summarize;
 pub use summary::Summary;
 use writer::{kinetic_energy, step_row, write_row, Writer};
@@ -53,9 +54,9 @@ pub fn loads_now(cfg: &CaseSettings, solver: &Simulation) -> Vec<WallLoad> {
     let (walls, markers) = (&cfg.flow.walls, &cfg.flow.markers);
     let mut loads = wall_loads(walls, markers, &fluid, &m.domain, &m.kernel);
     let t = solver.t;
-    let force = |x: [f64; 2]| {
+    let force = |x: Vec2| {
         let f = m.body_force.at(x, t);
-        [f[0] + m.gravity[0], f[1] + m.gravity[1]]
+        f + m.gravity
     };
     let balance = Balance {
         re: m.re,
@@ -65,10 +66,10 @@ pub fn loads_now(cfg: &CaseSettings, solver: &Simulation) -> Vec<WallLoad> {
     if let Some(r) = cfg.load_reference {
         let scale = 2.0 / (m.re * r.speed * r.speed * r.length);
         for l in &mut loads {
-            l.drag_coefficient = Some(scale * l.force[0]);
-            l.lift_coefficient = Some(scale * l.force[1]);
-            l.volume_drag_coefficient = Some(scale * l.volume_force[0]);
-            l.volume_lift_coefficient = Some(scale * l.volume_force[1]);
+            l.drag_coefficient = Some(scale * l.force.x);
+            l.lift_coefficient = Some(scale * l.force.y);
+            l.volume_drag_coefficient = Some(scale * l.volume_force.x);
+            l.volume_lift_coefficient = Some(scale * l.volume_force.y);
         }
     }
     loads
@@ -81,7 +82,7 @@ fn check_speed(solver: &Simulation, limit: f64) -> Result<()> {
         .vel
         .iter()
         .enumerate()
-        .map(|(i, u)| (i, u[0].hypot(u[1])))
+        .map(|(i, u)| (i, u.x.hypot(u.y)))
         .fold((0, 0.0f64), |a, b| if b.1 > a.1 { b } else { a });
     if fastest.1 > limit {
         return Err(crate::error::Error::Diverged {
@@ -144,7 +145,7 @@ pub fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let mut energy = Vec::new();
     if let Some(path) = &opts.restart {
         let checkpoint = Checkpoint::read(path)?;
-        energy = checkpoint.energy.iter().map(|e| (e[0], e[1])).collect();
+        energy = checkpoint.energy.clone();
         total = checkpoint.restore(cfg, &mut solver, path)?;
     }
     if energy.last().is_none_or(|e| e.0 != solver.t) {

@@ -5,6 +5,7 @@
 //! index, `x_ij = x_i - x_j` (periodic copies resolved), `F_ij` and the neighbour's volume.
 
 pub use crate::geometry::cells::CellList;
+use crate::geometry::vec2::Vec2;
 use crate::sph::kernel::CubicSpline;
 use rayon::prelude::*;
 
@@ -14,7 +15,7 @@ pub struct Pair {
     /// Index of `j` among the searched points (fluid particles first, then images).
     pub j: u32,
     /// `x_i - x_j`, using the periodic copy of `j` that is inside the support.
-    pub xij: [f64; 2],
+    pub xij: Vec2,
     /// `F_ij = W'(r_ij) / r_ij`.
     pub f: f64,
     /// The volume `V_j` the neighbour carries (image weights enter here).
@@ -56,7 +57,7 @@ impl NeighbourList {
         edit: &RowEdit,
     ) -> Self {
         let radius = kernel.support();
-        let search = |i: usize, visit: &mut dyn FnMut(usize, [f64; 2])| {
+        let search = |i: usize, visit: &mut dyn FnMut(usize, Vec2)| {
             cells.for_each_within(cells.points()[i], radius, &mut *visit)
         };
         Self::from_rows(n_rows, search, true, kernel, volume, edit)
@@ -67,7 +68,7 @@ impl NeighbourList {
     /// that visits in neighbour order need not), then edited by `edit(i, row)`.
     pub fn from_rows(
         n_rows: usize,
-        search: impl Fn(usize, &mut dyn FnMut(usize, [f64; 2])) + Sync,
+        search: impl Fn(usize, &mut dyn FnMut(usize, Vec2)) + Sync,
         sort: bool,
         kernel: &CubicSpline,
         volume: impl Fn(usize) -> f64 + Sync,
@@ -86,7 +87,7 @@ impl NeighbourList {
                 for i in rows {
                     row.clear();
                     search(i, &mut |j, d| {
-                        let rr = d[0] * d[0] + d[1] * d[1];
+                        let rr = d.norm_squared();
                         if rr < r2 && (j != i || rr != 0.0) {
                             let r = rr.sqrt();
                             let (f, v) = (kernel.f(r), volume(j));
@@ -161,8 +162,8 @@ pub type RowEdit<'a> = dyn Fn(usize, &mut Vec<Pair>) + Sync + 'a;
 fn sort_row(row: &mut [Pair]) {
     row.sort_unstable_by(|a, b| {
         a.j.cmp(&b.j)
-            .then(b.xij[0].total_cmp(&a.xij[0]))
-            .then(b.xij[1].total_cmp(&a.xij[1]))
+            .then(b.xij.x.total_cmp(&a.xij.x))
+            .then(b.xij.y.total_cmp(&a.xij.y))
     });
 }
 
@@ -174,7 +175,7 @@ mod tests {
 
     /// The test oracle: every periodic copy of every point, checked one by one.
     fn brute_force(
-        points: &[[f64; 2]],
+        points: &[Vec2],
         i: usize,
         domain: &Domain,
         radius: f64,
@@ -184,17 +185,14 @@ mod tests {
         for (j, p) in points.iter().enumerate() {
             for sx in copies(0) {
                 for sy in copies(1) {
-                    let q = [
-                        p[0] + sx as f64 * domain.length(0),
-                        p[1] + sy as f64 * domain.length(1),
-                    ];
-                    let d = [points[i][0] - q[0], points[i][1] - q[1]];
-                    let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                    let q = Vec2::new(
+                        p.x + sx as f64 * domain.length(0),
+                        p.y + sy as f64 * domain.length(1),
+                    );
+                    let d = points[i] - q;
+                    let r = d.norm();
                     if r < radius && !(j == i && r == 0.0) {
-                        out.push((
-                            j,
-                            [(d[0] * 1e9).round() as i64, (d[1] * 1e9).round() as i64],
-                        ));
+                        out.push((j, [(d.x * 1e9).round() as i64, (d.y * 1e9).round() as i64]));
                     }
                 }
             }
@@ -203,7 +201,7 @@ mod tests {
         out
     }
 
-    fn check(points: Vec<[f64; 2]>, domain: Domain, h: f64) {
+    fn check(points: Vec<Vec2>, domain: Domain, h: f64) {
         let kernel = CubicSpline::new(h);
         let cells = CellList::new(points.clone(), &domain, kernel.support());
         let list = NeighbourList::build(&cells, points.len(), &kernel, |_| 1.0);
@@ -215,8 +213,8 @@ mod tests {
                     (
                         p.j as usize,
                         [
-                            (p.xij[0] * 1e9).round() as i64,
-                            (p.xij[1] * 1e9).round() as i64,
+                            (p.xij.x * 1e9).round() as i64,
+                            (p.xij.y * 1e9).round() as i64,
                         ],
                     )
                 })
@@ -239,8 +237,8 @@ mod tests {
             px in any::<bool>(),
             py in any::<bool>(),
         ) {
-            let domain = Domain { lo: [-0.5, 0.0], hi: [0.5, 0.7], periodic: [px, py] };
-            let points = raw.iter().map(|&(a, b)| [-0.5 + a, 0.7 * b]).collect();
+            let domain = Domain { lo: Vec2::new(-0.5, 0.0), hi: Vec2::new(0.5, 0.7), periodic: [px, py] };
+            let points = raw.iter().map(|&(a, b)| Vec2::new(-0.5 + a, 0.7 * b)).collect();
             // the support must not exceed a period
             prop_assume!(2.0 * h <= 0.7);
             check(points, domain, h);
@@ -252,11 +250,12 @@ mod tests {
         // one and two cells across the period, where several copies of a point are neighbours
         for h in [0.3, 0.2, 0.11] {
             let domain = Domain {
-                lo: [0.0, 0.0],
-                hi: [1.0, 1.0],
+                lo: Vec2::new(0.0, 0.0),
+                hi: Vec2::new(1.0, 1.0),
                 periodic: [true, false],
             };
-            let points = vec![[0.02, 0.5], [0.97, 0.5], [0.5, 0.52], [0.02, 0.9]];
+            let points = [[0.02, 0.5], [0.97, 0.5], [0.5, 0.52], [0.02, 0.9]].map(Vec2::from);
+            let points = points.to_vec();
             check(points, domain, h);
         }
     }

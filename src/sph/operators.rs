@@ -1,21 +1,22 @@
 //! The SPH operators of METHOD.md §4, on the neighbour list with images folded in.
 
 use crate::boundary::images::Extended;
+use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::ROWS_PER_TASK;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::{CellList, NeighbourList};
 use rayon::prelude::*;
 
 /// `[grad phi]_i = sum_j V_j (phi_i + phi_j) F_ij x_ij`.
-pub fn gradient(list: &NeighbourList, phi: Extended) -> Vec<[f64; 2]> {
+pub fn gradient(list: &NeighbourList, phi: Extended) -> Vec<Vec2> {
     (0..list.len())
         .into_par_iter()
         .with_min_len(ROWS_PER_TASK)
         .map(|i| {
             let pi = phi.real[i];
-            list.row(i).iter().fold([0.0; 2], |g, p| {
+            list.row(i).iter().fold(Vec2::ZERO, |g, p| {
                 let s = p.v * (pi + phi.at(p.j as usize)) * p.f;
-                [g[0] + s * p.xij[0], g[1] + s * p.xij[1]]
+                g + p.xij * s
             })
         })
         .collect()
@@ -32,7 +33,7 @@ pub fn divergence(list: &NeighbourList, ux: Extended, uy: Extended) -> Vec<f64> 
                 .iter()
                 .map(|p| {
                     let j = p.j as usize;
-                    p.v * p.f * ((ui + ux.at(j)) * p.xij[0] + (vi + uy.at(j)) * p.xij[1])
+                    p.v * p.f * ((ui + ux.at(j)) * p.xij.x + (vi + uy.at(j)) * p.xij.y)
                 })
                 .sum()
         })
@@ -59,13 +60,13 @@ pub fn interpolate(
     cells: &CellList,
     kernel: &CubicSpline,
     volume: impl Fn(usize) -> f64,
-    z: [f64; 2],
+    z: Vec2,
     fields: &[Extended],
     out: &mut [f64],
 ) {
     out.iter_mut().for_each(|o| *o = 0.0);
     cells.for_each_within(z, kernel.support(), |j, d| {
-        let w = volume(j) * kernel.w((d[0] * d[0] + d[1] * d[1]).sqrt());
+        let w = volume(j) * kernel.w(d.norm());
         for (o, f) in out.iter_mut().zip(fields) {
             *o += w * f.at(j);
         }
@@ -82,10 +83,10 @@ mod tests {
     /// A periodic square lattice of `n x n` particles on the unit square.
     fn lattice(n: usize, k: f64) -> (Particles, NeighbourList, CubicSpline) {
         let dx = 1.0 / n as f64;
-        let particles = Particles::lattice(n, n, dx, [0.0, 0.0]);
+        let particles = Particles::lattice(n, n, dx, Vec2::new(0.0, 0.0));
         let domain = Domain {
-            lo: [0.0; 2],
-            hi: [1.0; 2],
+            lo: Vec2::ZERO,
+            hi: Vec2::new(1.0, 1.0),
             periodic: [true, true],
         };
         let kernel = CubicSpline::new(k * dx);
@@ -98,7 +99,7 @@ mod tests {
     fn moment(list: &NeighbourList) -> f64 {
         list.row(0)
             .iter()
-            .map(|p| -p.v * p.f * p.xij[0] * p.xij[0])
+            .map(|p| -p.v * p.f * p.xij.x * p.xij.x)
             .sum()
     }
 
@@ -135,13 +136,13 @@ mod tests {
                 "k = {k}: moment {m} vs {oracle}"
             );
             // periodic in both axes: use a field linear in the interior of the box
-            let phi: Vec<f64> = parts.pos.iter().map(|p| 3.0 * p[0] - 2.0 * p[1]).collect();
+            let phi: Vec<f64> = parts.pos.iter().map(|p| 3.0 * p.x - 2.0 * p.y).collect();
             let g = gradient(&list, ext(&phi, &e));
             let margin = 2.0 * k / 40.0 + 1e-9;
             for (i, p) in parts.pos.iter().enumerate() {
-                if p.iter().all(|&c| c > margin && c < 1.0 - margin) {
-                    assert!((g[i][0] - 3.0 * m).abs() < 1e-11, "{:?}", g[i]);
-                    assert!((g[i][1] + 2.0 * m).abs() < 1e-11, "{:?}", g[i]);
+                if (0..2).all(|a| p[a] > margin && p[a] < 1.0 - margin) {
+                    assert!((g[i].x - 3.0 * m).abs() < 1e-11, "{:?}", g[i]);
+                    assert!((g[i].y + 2.0 * m).abs() < 1e-11, "{:?}", g[i]);
                 }
             }
         }
@@ -152,11 +153,11 @@ mod tests {
         let e = empty();
         let (parts, list, _) = lattice(32, 1.52);
         let m = moment(&list);
-        let ux: Vec<f64> = parts.pos.iter().map(|p| 2.0 * p[0] + p[1]).collect();
-        let uy: Vec<f64> = parts.pos.iter().map(|p| p[0] - 0.5 * p[1]).collect();
+        let ux: Vec<f64> = parts.pos.iter().map(|p| 2.0 * p.x + p.y).collect();
+        let uy: Vec<f64> = parts.pos.iter().map(|p| p.x - 0.5 * p.y).collect();
         let d = divergence(&list, ext(&ux, &e), ext(&uy, &e));
         for (i, p) in parts.pos.iter().enumerate() {
-            if p.iter().all(|&c| c > 0.1 && c < 0.9) {
+            if (0..2).all(|a| p[a] > 0.1 && p[a] < 0.9) {
                 // div u = 2 - 0.5, scaled by the moment
                 assert!((d[i] - 1.5 * m).abs() < 1e-11);
             }
@@ -173,11 +174,11 @@ mod tests {
             let f: Vec<f64> = parts
                 .pos
                 .iter()
-                .map(|p| p[0] * p[0] + 3.0 * p[1] * p[1] - p[0] * p[1])
+                .map(|p| p.x * p.x + 3.0 * p.y * p.y - p.x * p.y)
                 .collect();
             let l = laplacian(&list, ext(&f, &e));
             for (i, p) in parts.pos.iter().enumerate() {
-                if p.iter().all(|&c| c > 0.2 && c < 0.8) {
+                if (0..2).all(|a| p[a] > 0.2 && p[a] < 0.8) {
                     // lap f = 2 + 6
                     assert!((l[i] - 8.0 * m).abs() < 1e-9, "n = {n}: {}", l[i]);
                 }
@@ -190,8 +191,8 @@ mod tests {
         let e = empty();
         let (parts, _, kernel) = lattice(20, 1.52);
         let domain = Domain {
-            lo: [0.0; 2],
-            hi: [1.0; 2],
+            lo: Vec2::ZERO,
+            hi: Vec2::new(1.0, 1.0),
             periodic: [true, true],
         };
         let cells = CellList::new(parts.pos.clone(), &domain, kernel.support());
@@ -201,7 +202,7 @@ mod tests {
             &cells,
             &kernel,
             |_| 0.0025,
-            [0.5, 0.5],
+            Vec2::new(0.5, 0.5),
             &[ext(&ones, &e)],
             &mut out,
         );
