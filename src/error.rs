@@ -162,6 +162,30 @@ pub enum Error {
         /// The pivot.
         pivot: f64,
     },
+    /// A hypre call failed (feature `mpi`): a bad argument, memory, or hypre's own error.
+    #[error("hypre: {call} failed with code {code} ({description})")]
+    Hypre {
+        /// The function, e.g. `HYPRE_IJMatrixAssemble`.
+        call: String,
+        /// hypre's error code (a bit set).
+        code: i32,
+        /// Its bits in words.
+        description: String,
+    },
+    /// A distributed system whose ranks disagree (feature `mpi`): row ranges that do not tile
+    /// `0..n`, rows that are not CSR, columns out of range, vectors of the wrong length. Every
+    /// rank returns it, the offending rank with the reason.
+    #[error("distributed system: {message}")]
+    Distributed {
+        /// What is wrong, and on which rank.
+        message: String,
+    },
+    /// MPI could not be initialised (feature `mpi`).
+    #[error("MPI: {message}")]
+    Mpi {
+        /// Why.
+        message: String,
+    },
 }
 
 impl Error {

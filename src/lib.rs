@@ -2,7 +2,7 @@
 //!
 //! The method is `shared/METHOD.md`; `ARCHITECTURE.md` maps its sections to these modules.
 //! Layers, lowest first (each uses only those before it): `linalg`, `geometry`, `boundary`,
-//! `sph`, `time`, `flows`, `case`, `io`, `run`, `study`.
+//! `sph`, `parallel`, `time`, `flows`, `case`, `io`, `run`, `study`.
 
 pub mod boundary;
 pub mod case;
@@ -12,6 +12,7 @@ pub mod flows;
 pub mod geometry;
 pub mod io;
 pub mod linalg;
+pub mod parallel;
 pub mod run;
 pub mod sph;
 pub mod study;
