@@ -1,6 +1,8 @@
-//! Runs over several processes: with the feature `mpi`, the MPI environment and its
-//! reductions (`comm`). The domain decomposition of issue 21 (partition, ghost exchange,
-//! migration, distributed assembly) builds on these.
+//! Runs over several processes: the Morton partition of particle cells into ranges of equal
+//! weight (serial, always built) and, with the feature `mpi`, the MPI environment and its
+//! reductions (`comm`). The domain decomposition of issue 21 (ghost exchange, migration,
+//! distributed assembly) builds on these; docs/parallel.md is its design.
 
 #[cfg(feature = "mpi")]
 pub mod comm;
+pub mod partition;

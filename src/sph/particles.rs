@@ -120,7 +120,7 @@ impl Particles {
 }
 
 /// The Morton code of cell `(x, y)`: the bits of `x` and `y` interleaved.
-fn morton(x: u32, y: u32) -> u64 {
+pub(crate) fn morton(x: u32, y: u32) -> u64 {
     fn spread(v: u32) -> u64 {
         let mut v = v as u64;
         v = (v | (v << 16)) & 0x0000_ffff_0000_ffff;
