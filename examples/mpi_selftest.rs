@@ -9,7 +9,8 @@
 //! BoomerAMG-PCG and an upwind convection-diffusion matrix by GMRES and BiCGSTAB, each
 //! partitioned by rows over the ranks, against `x_true` (bounds from the tolerance and the
 //! condition number) and against the same system solved on one rank; an empty rank; the
-//! stops (zero right side, iteration limit); inconsistent rows refused on every rank. Rank 0
+//! stops (zero right side, iteration limit); inconsistent rows refused on every rank, and a
+//! second hypre token. Rank 0
 //! prints one line per check and `mpi: N passed, M failed`; the exit code is 1 on a failure.
 
 use isph::linalg::hypre::{DistributedMatrix, Hypre, RowBlock, SolveOutcome};
@@ -45,6 +46,9 @@ fn run() -> isph::Result<usize> {
         failed: 0,
     };
     reductions(&mut checks, &mpi);
+    let second = mpi.hypre().err().map(|e| e.to_string()).unwrap_or_default();
+    let ok = second.contains("already initialised");
+    checks.check("a second hypre token refused", ok, &second);
     for (name, beta, method) in [
         ("Poisson, BoomerAMG-PCG", 0.0, Method::Pcg),
         ("convection-diffusion, BoomerAMG-GMRES", 1.0, Method::Gmres),

@@ -20,6 +20,10 @@ pub use system::{DistributedMatrix, RowBlock, SolveOutcome};
 
 use crate::error::{Error, Result};
 use std::marker::PhantomData;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Whether a [`Hypre`] token is alive in this process.
+static ACTIVE: AtomicBool = AtomicBool::new(false);
 
 /// hypre initialised on this rank (`HYPRE_Init`), finalised when dropped; borrows the MPI
 /// universe it runs in, which therefore outlives it.
@@ -28,10 +32,21 @@ pub struct Hypre<'u> {
 }
 
 impl<'u> Hypre<'u> {
-    /// Initialises hypre inside an initialised MPI `universe`.
+    /// Initialises hypre inside an initialised MPI `universe`; an error while another token
+    /// is alive (its drop would finalise hypre under the other's objects).
     pub fn init(_universe: &'u mpi::environment::Universe) -> Result<Self> {
+        if ACTIVE.swap(true, Ordering::SeqCst) {
+            return Err(Error::Hypre {
+                call: "HYPRE_Init".into(),
+                code: 0,
+                description: "hypre is already initialised in this process".into(),
+            });
+        }
         // SAFETY: MPI is initialised (the universe exists); HYPRE_Init takes no arguments
-        check("HYPRE_Init", unsafe { ffi::HYPRE_Init() })?;
+        if let Err(e) = check("HYPRE_Init", unsafe { ffi::HYPRE_Init() }) {
+            ACTIVE.store(false, Ordering::SeqCst);
+            return Err(e);
+        }
         Ok(Self {
             _universe: PhantomData,
         })
@@ -44,6 +59,7 @@ impl Drop for Hypre<'_> {
         unsafe {
             ffi::HYPRE_Finalize();
         }
+        ACTIVE.store(false, Ordering::SeqCst);
     }
 }
 
