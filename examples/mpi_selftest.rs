@@ -61,6 +61,7 @@ fn run() -> isph::Result<usize> {
         against_exact_and_one_rank(&mut checks, &hypre, name, beta, method)?;
     }
     with_an_empty_rank(&mut checks, &hypre)?;
+    repeated_entries(&mut checks, &hypre)?;
     stops(&mut checks, &hypre)?;
     refusals(&mut checks, &hypre)?;
     if mpi.rank() == 0 {
@@ -271,6 +272,39 @@ fn with_an_empty_rank(checks: &mut Checks, hypre: &Hypre) -> isph::Result<()> {
     let detail = format!("{outcome:?}, error {error:.1e}");
     let ok = outcome.is_ok() && error <= error_bound(0.0);
     checks.check("an empty rank, BoomerAMG-PCG", ok, &detail);
+    Ok(())
+}
+
+/// Each diagonal given as two halves, at both ends of its row: repeats are summed.
+fn repeated_entries(checks: &mut Checks, hypre: &Hypre) -> isph::Result<()> {
+    let range = share(M * M, checks.size(), checks.rank());
+    let whole = block(0.0, range);
+    let mut halves = RowBlock {
+        n: whole.n,
+        lo: whole.lo,
+        offsets: vec![0],
+        ..Default::default()
+    };
+    for w in whole.offsets.windows(2) {
+        for e in w[0]..w[1] {
+            let diagonal = e == w[0];
+            halves.cols.push(whole.cols[e]);
+            halves
+                .vals
+                .push(whole.vals[e] * if diagonal { 0.5 } else { 1.0 });
+        }
+        halves.cols.push(whole.cols[w[0]]);
+        halves.vals.push(0.5 * whole.vals[w[0]]);
+        halves.offsets.push(halves.cols.len());
+    }
+    let a = DistributedMatrix::assemble(hypre, checks.comm, &halves)?;
+    let mut x = vec![0.0; whole.offsets.len() - 1];
+    let outcome = a.solve(Method::Pcg, &rhs(&whole), &mut x, params())?;
+    let exact: Vec<f64> = (range.0..range.1).map(x_true).collect();
+    let error = relative(checks.comm, &x, &exact, false);
+    let ok = outcome.is_ok() && error <= error_bound(0.0);
+    let detail = format!("{outcome:?}, error {error:.1e}");
+    checks.check("repeated entries summed", ok, &detail);
     Ok(())
 }
 

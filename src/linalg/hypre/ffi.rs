@@ -75,7 +75,7 @@ extern "C" {
     pub fn HYPRE_IJMatrixSetObjectType(matrix: HypreIjMatrix, kind: HypreInt) -> HypreInt;
     pub fn HYPRE_IJMatrixSetRowSizes(matrix: HypreIjMatrix, sizes: *const HypreInt) -> HypreInt;
     pub fn HYPRE_IJMatrixInitialize(matrix: HypreIjMatrix) -> HypreInt;
-    pub fn HYPRE_IJMatrixSetValues(
+    pub fn HYPRE_IJMatrixAddToValues(
         matrix: HypreIjMatrix,
         nrows: HypreInt,
         ncols: *mut HypreInt,

@@ -52,9 +52,10 @@ impl<'h> IjMatrix<'h> {
         Ok(m)
     }
 
-    /// Sets the rows `rows` (`ncols[k]` entries each, in `cols`/`values` one row after the
-    /// other) and assembles the matrix.
-    pub(super) fn set_and_assemble(
+    /// Adds the rows `rows` (`ncols[k]` entries each, in `cols`/`values` one row after the
+    /// other, no column twice in a row: hypre would keep both) to the zero matrix and
+    /// assembles it.
+    pub(super) fn add_and_assemble(
         &self,
         rows: &[HypreBigInt],
         ncols: &mut [HypreInt],
@@ -67,8 +68,8 @@ impl<'h> IjMatrix<'h> {
         // SAFETY: the slices have the lengths hypre reads (the caller checked their sums)
         unsafe {
             check(
-                "HYPRE_IJMatrixSetValues",
-                ffi::HYPRE_IJMatrixSetValues(
+                "HYPRE_IJMatrixAddToValues",
+                ffi::HYPRE_IJMatrixAddToValues(
                     self.handle,
                     nrows,
                     ncols.as_mut_ptr(),

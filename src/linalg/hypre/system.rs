@@ -17,7 +17,7 @@ use mpi::traits::*;
 pub type SolveOutcome = std::result::Result<SolveInfo, SolveError>;
 
 /// This rank's rows `lo..hi()` of a global `n x n` matrix, in CSR with global column ids
-/// (repeats and any order within a row allowed: hypre sums repeats). The ranks' ranges tile
+/// (repeats and any order within a row allowed: repeats are summed, as in `Csr::from_rows`). The ranks' ranges tile
 /// `0..n` in rank order; a rank may own no rows.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RowBlock {
@@ -37,6 +37,30 @@ impl RowBlock {
     /// One past the last row of this rank.
     pub fn hi(&self) -> usize {
         self.lo + self.offsets.len().saturating_sub(1)
+    }
+
+    /// The rows with repeated columns summed, in hypre's types: entries per row, columns
+    /// (ascending in each row), values. hypre keeps repeats within one call as separate
+    /// entries, which BoomerAMG's diagonal then misses. Ids below `n` fit (checked first).
+    fn merged(&self) -> (Vec<HypreInt>, Vec<HypreBigInt>, Vec<f64>) {
+        let (mut sizes, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
+        let mut row: Vec<(usize, f64)> = Vec::new();
+        for w in self.offsets.windows(2) {
+            row.clear();
+            row.extend((w[0]..w[1]).map(|e| (self.cols[e], self.vals[e])));
+            row.sort_unstable_by_key(|e| e.0);
+            let start = cols.len();
+            for &(c, v) in &row {
+                if cols.len() > start && cols.last() == Some(&(c as HypreBigInt)) {
+                    *vals.last_mut().expect("a value per column") += v;
+                } else {
+                    cols.push(c as HypreBigInt);
+                    vals.push(v);
+                }
+            }
+            sizes.push((cols.len() - start) as HypreInt);
+        }
+        (sizes, cols, vals)
     }
 
     /// What is wrong with these rows on their own, if anything.
@@ -137,12 +161,10 @@ impl<'h> DistributedMatrix<'h> {
             return Err(Error::Distributed { message });
         }
         // every id is below n, which fits a HypreBigInt (checked above)
-        let big = |i: usize| i as HypreBigInt;
-        let indices: Vec<HypreBigInt> = (rows.lo..rows.hi()).map(big).collect();
-        let mut sizes: Vec<HypreInt> = rows.offsets.windows(2).map(|w| big(w[1] - w[0])).collect();
-        let cols: Vec<HypreBigInt> = rows.cols.iter().map(|&c| big(c)).collect();
+        let indices: Vec<HypreBigInt> = (rows.lo..rows.hi()).map(|i| i as HypreBigInt).collect();
+        let (mut sizes, cols, vals) = rows.merged();
         let matrix = IjMatrix::new(hypre, comm.as_raw(), range(&indices, rows.lo), &sizes)?;
-        matrix.set_and_assemble(&indices, &mut sizes, &cols, &rows.vals)?;
+        matrix.add_and_assemble(&indices, &mut sizes, &cols, &vals)?;
         Ok(Self {
             hypre,
             comm,

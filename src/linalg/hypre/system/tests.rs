@@ -52,6 +52,22 @@ fn each_inconsistency_of_a_block_is_named() {
     }
 }
 
+/// hypre keeps repeated columns of one call apart: they are summed before, columns sorted.
+#[test]
+fn repeated_columns_are_summed_before_hypre_sees_them() {
+    let b = RowBlock {
+        n: 5,
+        lo: 2,
+        offsets: vec![0, 4, 4, 6],
+        cols: vec![3, 1, 3, 2, 0, 0],
+        vals: vec![1.0, 2.0, 0.5, 4.0, 1.0, -1.0],
+    };
+    let (sizes, cols, vals) = b.merged();
+    assert_eq!(sizes, [3, 0, 1]);
+    assert_eq!(cols, [1, 2, 3, 0]);
+    assert_eq!(vals, [2.0, 4.0, 1.5, 0.0]);
+}
+
 #[test]
 fn ranges_must_tile_the_rows_in_rank_order() {
     assert_eq!(tiling_problem(&[[0, 3, 7], [3, 3, 7], [3, 7, 7]]), None);
