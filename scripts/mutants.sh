@@ -48,6 +48,7 @@ mutations=(
   "divergence relaxation ignored (A.5)|src/time/projection.rs|s/Some\(kept\) => div\.iter\(\)\.zip\(kept\)\.map\(\|\(d, k\)\| d - k\)\.collect\(\),/Some(_kept) => div.clone(),/"
   "ALE without its correction ((u - v) . grad) u|src/time/step_start.rs|s/Some\(du\) if self\.model\.params\.shifting\.is_some\(\) => Some\(relative_velocity\(du\)\),/Some(du) if false => Some(relative_velocity(du)),/"
   "the checkpoint drops v^{n-1} on restore|src/io/checkpoint.rs|s/transport: self\.transport,/transport: Vec::new(),/"
+  "pinned pressure row without the left-null-vector compatibility|src/time/projection.rs|s/left_null = self\.make_compatible\(&matrix, 0, l_guess, &mut rhs\)\?;/subtract_mean(\&mut rhs);/"
   "explicit Euler positions|src/time/position.rs|s/z - x - \(un \+ u \+ shift\) \* \(0\.5 \* traj\.dt\)/z - x - un * traj.dt/"
 )
 printf '| mutation | applied | suite | failing tests |\n|---|---|---|---|\n'
