@@ -1,25 +1,21 @@
 //! A whole run: set up a case, step to `t_end`, measure errors, write outputs (`writer`), and
 //! summarise it (`summary`).
 
+mod run_loop;
 mod summary;
 mod writer;
 
 use crate::geometry::vec2::Vec2;
-use summary::summarize;
+use run_loop::RunLoop;
 pub use summary::Summary;
-use writer::{kinetic_energy, step_row, write_row, Writer};
 
 use crate::case::settings::CaseSettings;
-use crate::case::setup::setup;
 use crate::error::Result;
 use crate::flows::exact::ExactSolution;
 use crate::flows::loads::{steady_volume_loads, wall_loads, Balance, FluidState, WallLoad};
 use crate::flows::metrics::{field_errors, FieldErrors};
-use crate::io::checkpoint::Checkpoint;
-use crate::io::history::ErrorRow;
-use crate::time::model::StepStats;
 use crate::time::step::Simulation;
-use crate::time::step_size::{check_resolved, AdaptiveStep, StepInputs};
+use crate::time::step_size::{AdaptiveStep, StepInputs};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -135,113 +131,19 @@ pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
 /// [`run`] on the current thread pool, whatever `solver.threads` says.
 pub fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let start = Instant::now();
-    let s = setup(cfg);
-    let exact = s.exact;
-    for w in &cfg.warnings {
-        tracing::warn!("{}: {w}", cfg.name);
-    }
-    let mut solver = Simulation::new(s.model, s.particles);
-    let mut total = StepStats::default();
-    let mut energy = Vec::new();
-    if let Some(path) = &opts.restart {
-        let checkpoint = Checkpoint::read(path)?;
-        energy = checkpoint.energy.clone();
-        total = checkpoint.restore(cfg, &mut solver, path)?;
-    }
-    if energy.last().is_none_or(|e| e.0 != solver.t) {
-        energy = vec![(solver.t, kinetic_energy(&solver))];
-    }
-    solver.find_surface();
-    let first = solver.steps + 1;
+    let mut run = RunLoop::start(cfg, opts)?;
     let n_steps = cfg.n_steps();
-    let in_place = opts.restart.as_deref().is_some_and(|r| in_folder(r, opts));
-    let mut writer = opts
-        .out
-        .as_deref()
-        .map(|d| Writer::new(d, cfg, in_place.then_some(first - 1)))
-        .transpose()?;
-    // restarted in its own folder, the frame of the checkpoint's step is there already (its
-    // surface flags were found on the positions before it): written again it would differ
-    if let (Some(w), false) = (writer.as_mut(), in_place) {
-        w.frame(cfg, &solver, &total, &energy)?;
-        if let Some(i) = cfg.images_of_particle {
-            write_row(&solver, i, &w.dir, w.scales.length)?;
-        }
-    }
-    let bar = opts.progress.then(|| progress_bar(n_steps, first - 1));
-    let mut steady_at = None;
-    let mut step_seconds = 0.0;
-    let mut dt_range = (f64::INFINITY, 0.0f64);
-    let mut step = first;
-    while !finished(cfg, &solver, step) {
-        if let Some(rule) = cfg.adaptive {
-            solver.dt = next_step_size(&rule, cfg, &solver);
-        }
-        let dt = solver.dt;
-        dt_range = (dt_range.0.min(dt), dt_range.1.max(dt));
-        let clock = Instant::now();
-        // a step that fails leaves the per-step tables written up to the step before it
-        let resolved = match cfg.adaptive {
-            Some(_) => check_resolved(step, solver.t, dt, cfg.t_end),
-            None => Ok(()),
-        };
-        let st = resolved
-            .and_then(|()| solver.step())
-            .and_then(|st| check_speed(&solver, cfg.max_speed).map(|()| st))
-            .inspect_err(|_| {
-                if let Some(w) = &writer {
-                    // the step's own error is what the user needs; a failed write here adds
-                    // nothing to it
-                    let _ = w.write_tables();
-                }
-            })?;
-        step_seconds += clock.elapsed().as_secs_f64();
-        total.add(&st);
-        energy.push((solver.t, kinetic_energy(&solver)));
-        if cfg
-            .steady_tolerance
-            .is_some_and(|tol| energy_rate(&energy, STEADY_WINDOW) < tol)
-        {
-            steady_at = Some(solver.t);
-        }
-        if let Some(w) = writer.as_mut() {
-            if let Some(e) = exact.as_deref() {
-                w.history.push(&ErrorRow {
-                    step,
-                    t: solver.t,
-                    errors: Some(errors_now(&solver, e)?),
-                    max_divergence: st.max_divergence,
-                });
-            }
-            w.steps.push(&step_row(&solver, step, dt, &st));
-        }
-        let last = finished(cfg, &solver, step + 1) || steady_at.is_some();
-        let frame = last || (cfg.output_interval > 0 && step.is_multiple_of(cfg.output_interval));
-        if let (Some(w), true) = (writer.as_mut(), frame) {
-            w.frame(cfg, &solver, &total, &energy)?;
-        }
-        if frame {
-            // with or without outputs, so a study's run gives what `isph run` writes
-            solver.at_checkpoint();
-        }
-        tracing::info!(
-            step,
-            t = solver.t,
-            dt,
-            viscous_iterations = st.viscous_iterations,
-            pressure_iterations = st.pressure_iterations,
-            position_iterations = st.position_iterations,
-            surface_particles = st.surface_particles,
-            max_divergence = st.max_divergence,
-            "step done"
-        );
+    let bar = opts.progress.then(|| progress_bar(n_steps, run.first - 1));
+    let mut step = run.first;
+    while !finished(cfg, &run.solver, step) {
+        run.advance(step)?;
         if let Some(b) = &bar {
             match cfg.adaptive {
                 None => b.inc(1),
-                Some(_) => b.set_position((solver.t / cfg.t_end * n_steps as f64) as u64),
+                Some(_) => b.set_position((run.solver.t / cfg.t_end * n_steps as f64) as u64),
             }
         }
-        if steady_at.is_some() {
+        if run.steady_at.is_some() {
             break;
         }
         step += 1;
@@ -249,19 +151,7 @@ pub fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let done = solver.steps + 1 - first;
-    let wall = start.elapsed().as_secs_f64();
-    let mut summary = summarize(cfg, &solver, exact.as_deref(), &total, done, wall)?;
-    summary.steady_at = steady_at;
-    summary.step_seconds = step_seconds;
-    if done > 0 {
-        summary.dt_min = dt_range.0;
-        summary.dt_max = dt_range.1;
-    }
-    if let Some(w) = &writer {
-        w.finish(&summary, &solver, exact.as_deref())?;
-    }
-    Ok(summary)
+    run.finish(start.elapsed().as_secs_f64())
 }
 
 /// True when the checkpoint `restart` lies in the run's output folder: the restart continues
