@@ -122,62 +122,16 @@ pub fn kscan(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<String>
 /// Writes `convergence.csv`, `convergence.png` and `order.png`; returns one line per curve.
 pub fn convergence(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<String>> {
     let name = metric.name();
-    let groups = curves(points, |j| j.k.to_bits());
     let mut rows = Vec::new();
     let mut err_curves = Vec::new();
     let mut order_curves = Vec::new();
     let mut lines = Vec::new();
-    for c in &groups {
-        let dx: Vec<f64> = c.iter().map(|p| p.dx).collect();
-        let e: Vec<Option<f64>> = c.iter().map(|p| p.error_rms).collect();
-        let o = orders(&dx, &e);
-        for (p, o) in c.iter().zip(&o) {
-            rows.push(vec![
-                p.job.scheme.clone(),
-                p.job.motion.clone(),
-                p.job.k.to_string(),
-                p.job.n.to_string(),
-                format!("{:e}", p.dx),
-                format!("{:e}", p.h),
-                field(p.error_rms, sci),
-                field(p.error_max, sci),
-                field(*o, |v| format!("{v:.4}")),
-            ]);
-        }
-        let label = curve_label(c[0], format!("k = {}", c[0].job.k));
-        err_curves.push(Curve {
-            label: label.clone(),
-            points: dx
-                .iter()
-                .zip(&e)
-                .filter_map(|(&d, e)| Some((d, (*e)?)))
-                .collect(),
-            guide: false,
-        });
-        // order between dx_{i-1} and dx_i, plotted at their geometric mean
-        let op: Vec<(f64, f64)> = (1..dx.len())
-            .filter_map(|i| o[i].map(|v| ((dx[i - 1] * dx[i]).sqrt(), v)))
-            .collect();
-        order_curves.push(Curve {
-            label: label.clone(),
-            points: op,
-            guide: false,
-        });
-        // the first point has no order; a failed run's error and the orders beside it are n/a
-        let os: Vec<String> = o
-            .iter()
-            .skip(1)
-            .map(|&v| number(v, |v| format!("{v:.2}")))
-            .collect();
-        let es: Vec<String> = e
-            .iter()
-            .map(|&v| number(v, |v| format!("{v:.2e}")))
-            .collect();
-        lines.push(format!(
-            "{label}: {name} errors {} ; orders {}",
-            es.join(", "),
-            os.join(", ")
-        ));
+    for c in &curves(points, |j| j.k.to_bits()) {
+        let curve = KCurve::of(c);
+        rows.extend(curve.rows(c));
+        lines.push(curve.line(name));
+        err_curves.push(curve.errors);
+        order_curves.push(curve.orders);
     }
     let header = [
         "scheme",
@@ -194,8 +148,91 @@ pub fn convergence(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<S
         &dir.join("convergence.csv"),
         &csv_bytes(&header, rows.into_iter()),
     )?;
+    plot_errors(dir, points, name, err_curves)?;
+    plot_orders(dir, points, name, order_curves)?;
+    Ok(lines)
+}
+
+/// One curve of fixed `k` of the convergence study: its errors, orders and plotted curves.
+struct KCurve {
+    label: String,
+    error: Vec<Option<f64>>,
+    order: Vec<Option<f64>>,
+    errors: Curve,
+    orders: Curve,
+}
+
+impl KCurve {
+    fn of(c: &[&Point]) -> Self {
+        let dx: Vec<f64> = c.iter().map(|p| p.dx).collect();
+        let error: Vec<Option<f64>> = c.iter().map(|p| p.error_rms).collect();
+        let order = orders(&dx, &error);
+        let label = curve_label(c[0], format!("k = {}", c[0].job.k));
+        let errors = Curve {
+            label: label.clone(),
+            points: (dx.iter().zip(&error))
+                .filter_map(|(&d, e)| Some((d, (*e)?)))
+                .collect(),
+            guide: false,
+        };
+        // order between dx_{i-1} and dx_i, plotted at their geometric mean
+        let orders = Curve {
+            label: label.clone(),
+            points: (1..dx.len())
+                .filter_map(|i| order[i].map(|v| ((dx[i - 1] * dx[i]).sqrt(), v)))
+                .collect(),
+            guide: false,
+        };
+        Self {
+            label,
+            error,
+            order,
+            errors,
+            orders,
+        }
+    }
+
+    /// The rows of convergence.csv.
+    fn rows(&self, c: &[&Point]) -> Vec<Vec<String>> {
+        (c.iter().zip(&self.order))
+            .map(|(p, o)| {
+                vec![
+                    p.job.scheme.clone(),
+                    p.job.motion.clone(),
+                    p.job.k.to_string(),
+                    p.job.n.to_string(),
+                    format!("{:e}", p.dx),
+                    format!("{:e}", p.h),
+                    field(p.error_rms, sci),
+                    field(p.error_max, sci),
+                    field(*o, |v| format!("{v:.4}")),
+                ]
+            })
+            .collect()
+    }
+
+    /// The summary line: errors and orders (the first point has no order; a failed run's
+    /// error and the orders beside it are n/a).
+    fn line(&self, name: &str) -> String {
+        let os: Vec<String> = (self.order.iter().skip(1))
+            .map(|&v| number(v, |v| format!("{v:.2}")))
+            .collect();
+        let es: Vec<String> = (self.error.iter())
+            .map(|&v| number(v, |v| format!("{v:.2e}")))
+            .collect();
+        format!(
+            "{}: {name} errors {} ; orders {}",
+            self.label,
+            es.join(", "),
+            os.join(", ")
+        )
+    }
+}
+
+/// convergence.png: the RMS error against dx, with a slope-2 guide.
+fn plot_errors(dir: &Path, points: &[Point], name: &str, mut curves: Vec<Curve>) -> Result<()> {
     if let Some(guide) = slope_two_guide(points) {
-        err_curves.push(guide);
+        curves.push(guide);
     }
     let spec = PlotSpec {
         title: &format!("RMS error of {name} at {} against dx", at_time(points)),
@@ -205,7 +242,11 @@ pub fn convergence(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<S
         log_y: true,
         legend: SeriesLabelPosition::LowerRight,
     };
-    line_plot(&dir.join("convergence.png"), &spec, &err_curves)?;
+    line_plot(&dir.join("convergence.png"), &spec, &curves)
+}
+
+/// order.png: the observed orders against dx, with the line of order 2.
+fn plot_orders(dir: &Path, points: &[Point], name: &str, mut curves: Vec<Curve>) -> Result<()> {
     let spec = PlotSpec {
         title: &format!("Observed order of the {name} error at {}", at_time(points)),
         x_label: "dx",
@@ -218,14 +259,13 @@ pub fn convergence(dir: &Path, points: &[Point], metric: Metric) -> Result<Vec<S
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.dx), b.max(p.dx)));
     if dmax > dmin {
-        order_curves.push(Curve {
+        curves.push(Curve {
             label: "order 2".into(),
             points: vec![(dmin, 2.0), (dmax, 2.0)],
             guide: true,
         });
     }
-    line_plot(&dir.join("order.png"), &spec, &order_curves)?;
-    Ok(lines)
+    line_plot(&dir.join("order.png"), &spec, &curves)
 }
 
 /// A slope-2 line through the smallest error at the coarsest dx.
