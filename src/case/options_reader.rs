@@ -47,8 +47,17 @@ pub(crate) fn read_boundary(root: &mut Reader) -> Result<BoundaryOptions> {
     })
 }
 
-/// The optional sections: particles, solver, output.
+/// The optional sections: particles, solver, loads, output (in that order: the first error found is the one reported).
 pub(crate) fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
+    read_particles(root, cfg)?;
+    read_solver(root, cfg)?;
+    cfg.load_reference = read_loads(root)?;
+    read_output(root, cfg)
+}
+
+/// `[particles]`: their motion (checked against the free surface, the operators and open
+/// boundaries), the position rule, re-sorting, the Verlet skin and the shifting.
+fn read_particles(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut parts = root.section("particles", false)?;
     let motions = [
         ("lagrangian", Motion::Lagrangian),
@@ -96,7 +105,11 @@ pub(crate) fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result
         coefficient,
         wall_gap,
     });
-    parts.finish()?;
+    parts.finish()
+}
+
+/// `[solver]`: the linear solves, their preconditioners, threads and the position iterations.
+fn read_solver(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut sol = root.section("solver", false)?;
     cfg.tolerance = sol.f64("tolerance", Some(1e-10), "in (0, 1)", fraction)?;
     cfg.max_iterations = sol.usize("max_iterations", Some(2000), 1)?;
@@ -123,8 +136,11 @@ pub(crate) fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result
     cfg.max_position_iterations = sol.usize("max_position_iterations", Some(20), 1)?;
     cfg.broyden_tolerance = sol.f64("broyden_tolerance", Some(1e-12), "positive", positive)?;
     cfg.broyden_max_iterations = sol.usize("broyden_max_iterations", Some(50), 1)?;
-    sol.finish()?;
-    cfg.load_reference = read_loads(root)?;
+    sol.finish()
+}
+
+/// `[output]`: frame interval and format, units.
+fn read_output(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut out = root.section("output", false)?;
     cfg.output_interval = out.usize("interval", Some(10), 0)?;
     cfg.vtk = out.bool("vtk", true)?;
