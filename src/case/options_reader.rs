@@ -47,7 +47,8 @@ pub(crate) fn read_boundary(root: &mut Reader) -> Result<BoundaryOptions> {
     })
 }
 
-/// The optional sections: particles, solver, loads, output (in that order: the first error found is the one reported).
+/// The optional sections: particles, solver, loads, output (in that order: the first error
+/// found is the one reported).
 pub(crate) fn read_numerics(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     read_particles(root, cfg)?;
     read_solver(root, cfg)?;
