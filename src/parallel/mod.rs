@@ -1,11 +1,14 @@
-//! Runs over several processes: the Morton partition of particle cells into ranges of equal
-//! weight (serial, always built), the cells of the decomposition and its cuts from per-rank
-//! sums (serial logic), and, with the feature `mpi`, the MPI environment and its reductions
-//! (`comm`). The domain decomposition of issue 21 (ghost exchange, migration, distributed
-//! assembly) builds on these; docs/parallel.md is its design.
+//! Runs over several processes. Serial logic, always built: the Morton partition of particle
+//! cells into ranges of equal weight (`partition`), the cells of the decomposition (`grid`),
+//! its cuts from per-rank sums (`cuts`), ownership and ghost lists (`decomposition`), and
+//! particles as flat records (`records`). With the feature `mpi`: the MPI environment and its
+//! reductions (`comm`), and the distributed decomposition (`distributed`: balanced cuts,
+//! migration, the ghost layer). docs/parallel.md is the design.
 
 #[cfg(feature = "mpi")]
 pub mod comm;
 pub mod cuts;
+pub mod decomposition;
 pub mod grid;
 pub mod partition;
+pub mod records;
