@@ -1,9 +1,11 @@
 //! MPI on this process (feature `mpi`): initialised once, finalised when dropped, with the
-//! world communicator, the reductions the runs need (sums, maxima) and hypre started inside it.
+//! world communicator, the reductions the runs need (sums, maxima), the agreement on errors, the
+//! all-to-all exchange of numbers, and hypre started inside it.
 
 use crate::error::{Error, Result};
 use crate::linalg::hypre::Hypre;
 use mpi::collective::SystemOperation;
+use mpi::datatype::{Partition, PartitionMut};
 use mpi::environment::Universe;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -75,4 +77,68 @@ pub fn sum_count(comm: &SimpleCommunicator, x: u64) -> u64 {
     let mut total = 0;
     comm.all_reduce_into(&x, &mut total, SystemOperation::sum());
     total
+}
+
+/// Every rank learns whether any rank has a problem: `Err` on all of them (the reason on the
+/// first offender, a pointer to it on the others), so that none goes on into a collective
+/// call alone (collective).
+pub fn agree(comm: &SimpleCommunicator, problem: Option<String>) -> Result<()> {
+    let size = comm.size();
+    let mine = if problem.is_some() { comm.rank() } else { size };
+    let mut first = size;
+    comm.all_reduce_into(&mine, &mut first, SystemOperation::min());
+    match (first == size, problem) {
+        (true, _) => Ok(()),
+        (false, Some(p)) if first == comm.rank() => Err(Error::Distributed {
+            message: format!("rank {first}: {p}"),
+        }),
+        (false, _) => Err(Error::Distributed {
+            message: format!("rank {first} failed (see its error)"),
+        }),
+    }
+}
+
+/// Sends `send[q]` to rank `q`, for every `q` (one `MPI_Alltoall` of the counts, one
+/// `MPI_Alltoallv` of the numbers); returns what arrived, in rank order, with how many numbers
+/// came from each rank (collective; an error on every rank if a message is too long for MPI's
+/// counts).
+pub fn exchange(comm: &SimpleCommunicator, send: &[Vec<f64>]) -> Result<(Vec<f64>, Vec<usize>)> {
+    let size = comm.size() as usize;
+    let sent: usize = send.iter().map(Vec::len).sum();
+    let problem = if send.len() != size {
+        Some(format!("{} messages for {size} ranks", send.len()))
+    } else {
+        (sent > i32::MAX as usize).then(|| format!("{sent} numbers to send exceed MPI's counts"))
+    };
+    agree(comm, problem)?;
+    let counts: Vec<i32> = send.iter().map(|s| s.len() as i32).collect();
+    let mut arriving = vec![0i32; size];
+    comm.all_to_all_into(&counts[..], &mut arriving[..]);
+    let total: usize = arriving.iter().map(|&c| c as usize).sum();
+    agree(
+        comm,
+        (total > i32::MAX as usize)
+            .then(|| format!("{total} numbers arriving exceed MPI's counts")),
+    )?;
+    let flat: Vec<f64> = send.concat();
+    let mut received = vec![0.0; total];
+    {
+        let out = Partition::new(&flat[..], &counts[..], displacements(&counts));
+        let mut into =
+            PartitionMut::new(&mut received[..], &arriving[..], displacements(&arriving));
+        comm.all_to_all_varcount_into(&out, &mut into);
+    }
+    Ok((received, arriving.iter().map(|&c| c as usize).collect()))
+}
+
+/// The offsets of consecutive blocks of `counts`.
+fn displacements(counts: &[i32]) -> Vec<i32> {
+    counts
+        .iter()
+        .scan(0, |at, &c| {
+            let d = *at;
+            *at += c;
+            Some(d)
+        })
+        .collect()
 }

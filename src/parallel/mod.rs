@@ -9,6 +9,8 @@
 pub mod comm;
 pub mod cuts;
 pub mod decomposition;
+#[cfg(feature = "mpi")]
+pub mod distributed;
 pub mod grid;
 pub mod partition;
 pub mod records;

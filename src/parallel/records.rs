@@ -83,7 +83,7 @@ pub fn pack(p: &Particles, layout: Layout, which: &[u32], out: &mut Vec<f64>) {
 /// Appends the particles of `records` to `p` (whose layout must be `layout`, or `p` empty).
 pub fn unpack(records: &[f64], layout: Layout, p: &mut Particles) -> Result<()> {
     let width = layout.width();
-    if records.len() % width != 0 || !(p.is_empty() || Layout::of(p) == layout) {
+    if !records.len().is_multiple_of(width) || !(p.is_empty() || Layout::of(p) == layout) {
         return Err(Error::Distributed {
             message: format!(
                 "particle records: {} numbers for records of {width}, or {:?} appended to {:?}",

@@ -1,0 +1,319 @@
+//! The decomposition under `mpirun` (feature `mpi`): the ghost exchange reproduces the serial
+//! neighbour lists by global id (issue 21, item 5's first test).
+//!
+//! ```text
+//! cargo build --release --features mpi --example mpi_ghosts
+//! mpirun -np 3 target/release/examples/mpi_ghosts
+//! ```
+//!
+//! For the initial particles of five shipped cases at small `n`, every rank first holds the
+//! particles whose id is its rank modulo P (not their owners). Then: the balanced cuts against
+//! the serial partition of all particles; migration (each particle on its owner, exactly
+//! once); the ghost layer, and the neighbour rows of the owned particles built by the serial
+//! search (`CellList`, `NeighbourList`) over owned + ghost particles, mapped to global ids,
+//! against the rows of the same particles in the serial list of all particles (same ids, same
+//! offsets `x_ij` and `F_ij`). The same after a move below half the skin with the ghosts
+//! refreshed along their lists, after a move of a few cells migrated under the old cuts, and
+//! after a rebalance weighted by the neighbour counts. Rank 0 prints one line per check and
+//! `mpi ghosts: N passed, M failed`; the exit code is 1 on a failure.
+
+use isph::case::settings::CaseSettings;
+use isph::case::setup::setup;
+use isph::geometry::domain::Domain;
+use isph::geometry::vec2::Vec2;
+use isph::parallel::comm::{self, Mpi};
+use isph::parallel::decomposition::Decomposition;
+use isph::parallel::distributed::{migrate, Ghosts};
+use isph::parallel::grid::Grid;
+use isph::parallel::partition::Partition;
+use isph::sph::kernel::CubicSpline;
+use isph::sph::neighbours::{CellList, NeighbourList, Pair};
+use isph::sph::particles::Particles;
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
+use std::path::Path;
+use std::process::ExitCode;
+
+/// The cases and their resolutions `n`.
+const CASES: [(&str, usize); 5] = [
+    ("poiseuille", 20),
+    ("taylor_green", 24),
+    ("taylor_couette", 10),
+    ("cavity", 24),
+    ("dam_break", 12),
+];
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(0) => ExitCode::SUCCESS,
+        Ok(_) => ExitCode::FAILURE,
+        Err(e) => {
+            eprintln!("mpi_ghosts: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> isph::Result<usize> {
+    let mpi = Mpi::init()?;
+    let mut checks = Checks {
+        comm: mpi.world(),
+        passed: 0,
+        failed: 0,
+    };
+    for (name, n) in CASES {
+        one_case(&mut checks, name, n)?;
+    }
+    if checks.rank() == 0 {
+        println!(
+            "mpi ghosts: {} passed, {} failed",
+            checks.passed, checks.failed
+        );
+    }
+    Ok(checks.failed)
+}
+
+/// A case's particles (in id order, all of them on every rank) and its search.
+struct Case {
+    name: String,
+    all: Particles,
+    domain: Domain,
+    kernel: CubicSpline,
+    /// Support plus the Verlet skin.
+    radius: f64,
+    skin: f64,
+}
+
+fn one_case(checks: &mut Checks, name: &str, n: usize) -> isph::Result<()> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("cases/{name}.toml"));
+    let s = setup(&CaseSettings::load(&path, &[format!("resolution.n={n}")])?);
+    let skin = s.model.params.neighbour_skin * s.model.dx;
+    let mut case = Case {
+        name: format!("{name} (n = {n}, {} particles)", s.particles.len()),
+        all: s.particles,
+        domain: s.model.domain,
+        kernel: s.model.kernel,
+        radius: s.model.kernel.support() + skin,
+        skin,
+    };
+    let (p, r) = (checks.size(), checks.rank());
+    let grid = Grid::new(&case.domain, case.kernel.support())?;
+    // every rank starts with the ids equal to its rank modulo P
+    let mine: Vec<u32> = (0..case.all.len() as u32)
+        .filter(|&id| id as usize % p == r)
+        .collect();
+    let mine = select(&case.all, &mine);
+    let d = Decomposition::balance(checks.comm, grid, &mine.pos, None)?;
+    check_cuts(checks, &case, &d, None);
+    let mut owned = migrate(checks.comm, &d, &mine)?;
+    check_owners(checks, &case, &d, &owned);
+    let mut ghosts = Ghosts::build(checks.comm, &d, &owned, case.radius)?;
+    compare_rows(checks, &case, "initial", &owned, &ghosts);
+    // below half the skin: the same lists, the ghosts' new positions
+    let small = 0.49 * case.skin / 2f64.sqrt();
+    displace(&mut case, &mut owned, small, 0.0);
+    ghosts.refresh(checks.comm, &owned)?;
+    compare_rows(checks, &case, "moved < skin/2, refreshed", &owned, &ghosts);
+    // a few cells: migrated under the old cuts, a new layer
+    let big = 2.0 * case.kernel.support();
+    displace(&mut case, &mut owned, big, 0.4);
+    let owned = migrate(checks.comm, &d, &owned)?;
+    check_owners(checks, &case, &d, &owned);
+    let ghosts = Ghosts::build(checks.comm, &d, &owned, case.radius)?;
+    compare_rows(checks, &case, "moved 2 supports, migrated", &owned, &ghosts);
+    // rebalanced by the neighbour counts
+    let weights = neighbour_counts(&case, &owned, &ghosts);
+    let d = Decomposition::balance(checks.comm, grid, &owned.pos, Some(&weights))?;
+    let by_id = weights_by_id(checks.comm, &case, &owned, &weights);
+    check_cuts(checks, &case, &d, Some(&by_id));
+    let owned = migrate(checks.comm, &d, &owned)?;
+    check_owners(checks, &case, &d, &owned);
+    let ghosts = Ghosts::build(checks.comm, &d, &owned, case.radius)?;
+    compare_rows(checks, &case, "rebalanced by neighbours", &owned, &ghosts);
+    Ok(())
+}
+
+/// Particles `which` of `p`.
+fn select(p: &Particles, which: &[u32]) -> Particles {
+    let mut out = p.clone();
+    out.permute(which);
+    out
+}
+
+/// Every particle (owned here and in the serial copy) moved by the smooth field of amplitude
+/// `a` and phase `phase`, wrapped into the box: the same numbers on every rank.
+fn displace(case: &mut Case, owned: &mut Particles, a: f64, phase: f64) {
+    let l = Vec2::new(case.domain.length(0), case.domain.length(1));
+    let tau = 2.0 * std::f64::consts::PI;
+    let field = |x: Vec2| {
+        let d = Vec2::new(
+            (tau * x.x / l.x + 1.3 * x.y + phase).sin(),
+            (tau * x.y / l.y - 0.7 * x.x + phase).cos(),
+        );
+        case.domain.wrap(x + d * a)
+    };
+    for x in owned.pos.iter_mut().chain(case.all.pos.iter_mut()) {
+        *x = field(*x);
+    }
+}
+
+/// The splitters against the serial partition of all particles (weights by id, or one each).
+fn check_cuts(checks: &mut Checks, case: &Case, d: &Decomposition, weights: Option<&[f64]>) {
+    let cells: Vec<[u32; 2]> = case.all.pos.iter().map(|&x| d.grid.cell(x)).collect();
+    let ones = vec![1.0; cells.len()];
+    let serial = Partition::morton(&cells, weights.unwrap_or(&ones), checks.size());
+    let ok = serial.as_ref().is_ok_and(|s| s.splitters == d.splitters);
+    let kind = if weights.is_some() {
+        "neighbour counts"
+    } else {
+        "counts"
+    };
+    let detail = format!("{}: splitters {:?}", case.name, d.splitters);
+    checks.check(&format!("cuts by {kind} = serial"), ok, &detail);
+}
+
+/// This rank owns exactly the particles the decomposition gives it, in (key, id) order.
+fn check_owners(checks: &mut Checks, case: &Case, d: &Decomposition, owned: &Particles) {
+    let r = checks.rank();
+    let mut expected: Vec<(u64, u32)> = (0..case.all.len())
+        .filter(|&k| d.owner(case.all.pos[k]) == r)
+        .map(|k| (d.grid.key(case.all.pos[k]), case.all.id[k]))
+        .collect();
+    expected.sort_unstable();
+    let got: Vec<(u64, u32)> = owned
+        .pos
+        .iter()
+        .zip(&owned.id)
+        .map(|(&x, &id)| (d.grid.key(x), id))
+        .collect();
+    let same_state = owned.id.iter().enumerate().all(|(k, &id)| {
+        let s = id as usize;
+        owned.pos[k] == case.all.pos[s] && owned.vel[k] == case.all.vel[s]
+    });
+    let total = comm::sum_count(checks.comm, owned.len() as u64);
+    let ok = got == expected && same_state && total == case.all.len() as u64;
+    let detail = format!("{}: {total} particles owned once", case.name);
+    checks.check("migration to the owners", ok, &detail);
+}
+
+/// The neighbour rows of the owned particles over owned + ghost particles, by global id:
+/// `(id_j, x_ij, F_ij)` sorted by id, then by periodic copy.
+fn local_rows(case: &Case, owned: &Particles, ghosts: &Ghosts) -> Vec<Vec<(u32, Vec2, f64)>> {
+    let mut points = owned.pos.clone();
+    points.extend_from_slice(&ghosts.particles.pos);
+    let ids: Vec<u32> = owned
+        .id
+        .iter()
+        .chain(&ghosts.particles.id)
+        .copied()
+        .collect();
+    let cells = CellList::new(points, &case.domain, case.kernel.support());
+    let list = NeighbourList::build(&cells, owned.len(), &case.kernel, |_| 1.0);
+    (0..owned.len())
+        .map(|i| by_id(list.row(i), |j| ids[j]))
+        .collect()
+}
+
+/// A row mapped to global ids, in the order of the serial rows (id, then copy).
+fn by_id(row: &[Pair], id: impl Fn(usize) -> u32) -> Vec<(u32, Vec2, f64)> {
+    let mut out: Vec<(u32, Vec2, f64)> =
+        row.iter().map(|q| (id(q.j as usize), q.xij, q.f)).collect();
+    out.sort_by(|a, b| {
+        a.0.cmp(&b.0)
+            .then(b.1.x.total_cmp(&a.1.x))
+            .then(b.1.y.total_cmp(&a.1.y))
+    });
+    out
+}
+
+fn neighbour_counts(case: &Case, owned: &Particles, ghosts: &Ghosts) -> Vec<u64> {
+    let rows = local_rows(case, owned, ghosts);
+    rows.iter().map(|row| row.len() as u64).collect()
+}
+
+/// The serial neighbour count of every particle, by id (each rank has the rows of its own).
+fn weights_by_id(
+    world: &SimpleCommunicator,
+    case: &Case,
+    owned: &Particles,
+    weights: &[u64],
+) -> Vec<f64> {
+    let mut by_id = vec![0.0; case.all.len()];
+    for (k, &id) in owned.id.iter().enumerate() {
+        by_id[id as usize] = weights[k] as f64;
+    }
+    comm::sum_each(world, &by_id)
+}
+
+fn compare_rows(checks: &mut Checks, case: &Case, stage: &str, owned: &Particles, g: &Ghosts) {
+    let rows = local_rows(case, owned, g);
+    let cells = CellList::new(case.all.pos.clone(), &case.domain, case.kernel.support());
+    let serial = NeighbourList::build(&cells, case.all.len(), &case.kernel, |_| 1.0);
+    let (mut pairs, mut wrong, mut dx, mut df) = (0u64, 0u64, 0.0f64, 0.0f64);
+    for (i, row) in rows.iter().enumerate() {
+        let expected = by_id(serial.row(owned.id[i] as usize), |j| case.all.id[j]);
+        pairs += row.len() as u64;
+        let ids_match =
+            row.len() == expected.len() && row.iter().zip(&expected).all(|(a, b)| a.0 == b.0);
+        if !ids_match {
+            wrong += 1;
+            continue;
+        }
+        for (a, b) in row.iter().zip(&expected) {
+            dx = dx.max((a.1 - b.1).norm());
+            df = df.max((a.2 - b.2).abs());
+        }
+    }
+    let world = checks.comm;
+    let counts = gather(world, [owned.len() as u64, g.particles.len() as u64]);
+    let (rows_all, pairs_all) = (
+        comm::sum_count(world, rows.len() as u64),
+        comm::sum_count(world, pairs),
+    );
+    let wrong = comm::sum_count(world, wrong);
+    let (dx, df) = (comm::max(world, dx), comm::max(world, df));
+    let ok = wrong == 0 && rows_all == case.all.len() as u64 && dx == 0.0 && df == 0.0;
+    let detail = format!(
+        "{}: {rows_all} rows, {pairs_all} pairs, {wrong} rows differ, max |dx_ij| {dx:.1e}, \
+         max |dF_ij| {df:.1e}; (owned, ghosts) per rank {counts:?}",
+        case.name
+    );
+    checks.check(&format!("rows by global id = serial, {stage}"), ok, &detail);
+}
+
+/// `x` of every rank, in rank order.
+fn gather(comm: &SimpleCommunicator, x: [u64; 2]) -> Vec<[u64; 2]> {
+    let mut all = vec![0u64; 2 * comm.size() as usize];
+    comm.all_gather_into(&x[..], &mut all[..]);
+    all.chunks_exact(2).map(|c| [c[0], c[1]]).collect()
+}
+
+/// Results agreed over the ranks: a check passes when it passed on every rank.
+struct Checks<'a> {
+    comm: &'a SimpleCommunicator,
+    passed: usize,
+    failed: usize,
+}
+
+impl Checks<'_> {
+    fn check(&mut self, name: &str, ok: bool, detail: &str) {
+        let ok = comm::max(self.comm, if ok { 0.0 } else { 1.0 }) == 0.0;
+        if ok {
+            self.passed += 1;
+        } else {
+            self.failed += 1;
+        }
+        if self.rank() == 0 {
+            let verdict = if ok { "ok  " } else { "FAIL" };
+            println!("{verdict} {name} (P = {}): {detail}", self.size());
+        }
+    }
+
+    fn rank(&self) -> usize {
+        self.comm.rank() as usize
+    }
+
+    fn size(&self) -> usize {
+        self.comm.size() as usize
+    }
+}
