@@ -14,7 +14,9 @@
 //! against the rows of the same particles in the serial list of all particles (same ids, same
 //! offsets `x_ij` and `F_ij`). The same after a move below half the skin with the ghosts
 //! refreshed along their lists, after a move of a few cells migrated under the old cuts, and
-//! after a rebalance weighted by the neighbour counts. Rank 0 prints one line per check and
+//! after a rebalance weighted by the neighbour counts. Refusals: weights of the wrong length,
+//! ghosts of particles not migrated, particles whose fields differ between ranks, each an
+//! error on every rank (none hangs). Rank 0 prints one line per check and
 //! `mpi ghosts: N passed, M failed`; the exit code is 1 on a failure.
 
 use isph::case::settings::CaseSettings;
@@ -64,6 +66,7 @@ fn run() -> isph::Result<usize> {
     for (name, n) in CASES {
         one_case(&mut checks, name, n)?;
     }
+    refusals(&mut checks)?;
     if checks.rank() == 0 {
         println!(
             "mpi ghosts: {} passed, {} failed",
@@ -279,6 +282,61 @@ fn compare_rows(checks: &mut Checks, case: &Case, stage: &str, owned: &Particles
         case.name
     );
     checks.check(&format!("rows by global id = serial, {stage}"), ok, &detail);
+}
+
+/// Bad input on one rank is an error on every rank, with the reason on the offender.
+fn refusals(checks: &mut Checks) -> isph::Result<()> {
+    let (p, r) = (checks.size(), checks.rank());
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/cavity.toml");
+    let all = setup(&CaseSettings::load(&path, &["resolution.n=8".into()])?).particles;
+    let domain = Domain {
+        lo: Vec2::new(0.0, 0.0),
+        hi: Vec2::new(1.0, 1.0),
+        periodic: [false, false],
+    };
+    let grid = Grid::new(&domain, 0.25)?;
+    let last = r + 1 == p;
+    let weights = vec![1; all.len() - usize::from(last)];
+    let e = Decomposition::balance(checks.comm, grid, &all.pos, Some(&weights)).err();
+    let ok = refused(&e, last, "63 weights for 64 particles");
+    checks.check("weights of the wrong length refused", ok, &format!("{e:?}"));
+    let mine: Vec<u32> = (0..all.len() as u32)
+        .filter(|&id| id as usize % p == r)
+        .collect();
+    let mine = select(&all, &mine);
+    let d = Decomposition::balance(checks.comm, grid, &mine.pos, None)?;
+    if p > 1 {
+        let e = Ghosts::build(checks.comm, &d, &mine, 0.3).err();
+        let stray = (0..mine.len()).any(|k| d.owner(mine.pos[k]) != r);
+        let first = comm::max(checks.comm, if stray { -(r as f64) } else { -(p as f64) });
+        let ok = refused(&e, -first == r as f64, "is not its own (migrate first)");
+        checks.check(
+            "ghosts of particles not migrated refused",
+            ok,
+            &format!("{e:?}"),
+        );
+        let mut odd = mine.clone();
+        if r == 0 {
+            odd.surface = vec![false; odd.len()];
+        }
+        let e = migrate(checks.comm, &d, &odd).err();
+        let ok = refused(
+            &e,
+            true,
+            "fields differ between ranks: Layout { surface: true",
+        );
+        checks.check("particles with other fields refused", ok, &format!("{e:?}"));
+    }
+    Ok(())
+}
+
+/// Whether `error` is a `Distributed` error saying `expected` on the offender, pointing at
+/// the offender elsewhere.
+fn refused(error: &Option<isph::Error>, offender: bool, expected: &str) -> bool {
+    let Some(isph::Error::Distributed { message }) = error else {
+        return false;
+    };
+    message.contains(if offender { expected } else { "see its error" })
 }
 
 /// `x` of every rank, in rank order.

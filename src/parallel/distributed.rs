@@ -4,7 +4,7 @@
 //! Every call here is collective on its communicator; a problem on one rank is an error on
 //! all of them (`comm::agree`).
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::geometry::vec2::Vec2;
 use crate::parallel::comm::{agree, exchange};
 use crate::parallel::cuts::{splitters, GlobalKeys, LocalKeys};
@@ -84,12 +84,11 @@ impl Decomposition {
 }
 
 /// The layout every rank's particles share and their volume (ranks without particles take
-/// it from the others); an error on every rank if two ranks with particles disagree.
+/// them from the others); the same error on every rank if two ranks with particles disagree.
 fn agreed_layout(comm: &SimpleCommunicator, p: &Particles) -> Result<(Layout, f64)> {
     let held = !p.is_empty();
-    let (bits, volume) = (Layout::of(p).bits(), p.volume);
-    let mut any = 0u32;
-    let mut every = 0u32;
+    let bits = Layout::of(p).bits();
+    let (mut any, mut every) = (0u32, 0u32);
     comm.all_reduce_into(
         &(if held { bits } else { 0 }),
         &mut any,
@@ -97,28 +96,25 @@ fn agreed_layout(comm: &SimpleCommunicator, p: &Particles) -> Result<(Layout, f6
     );
     let mine = if held { bits } else { u32::MAX };
     comm.all_reduce_into(&mine, &mut every, SystemOperation::bitwise_and());
-    let (mut top, mut bottom) = (0.0, 0.0);
-    let v = if held { volume } else { f64::NEG_INFINITY };
+    let (mut top, mut bottom) = (0.0f64, 0.0f64);
+    let v = if held { p.volume } else { f64::NEG_INFINITY };
     comm.all_reduce_into(&v, &mut top, SystemOperation::max());
-    let v = if held { volume } else { f64::INFINITY };
+    let v = if held { p.volume } else { f64::INFINITY };
     comm.all_reduce_into(&v, &mut bottom, SystemOperation::min());
-    let problem = if held && bits != any {
-        Some(format!(
-            "its particles carry {:?}, another rank's {:?}",
-            Layout::of(p),
-            Layout::from_bits(any)
-        ))
-    } else if held && (volume != top || volume != bottom) {
-        Some(format!(
-            "particle volume {volume}, others in [{bottom}, {top}]"
-        ))
+    // every rank decides from the same reduced numbers: no agreement needed
+    let message = if top.is_finite() && any != every {
+        format!(
+            "the particles' fields differ between ranks: {:?} on some, only {:?} on all",
+            Layout::from_bits(any),
+            Layout::from_bits(every)
+        )
+    } else if top != bottom && top.is_finite() {
+        format!("the particle volume differs between ranks: {bottom} to {top}")
     } else {
-        None
+        let volume = if top.is_finite() { top } else { p.volume };
+        return Ok((Layout::from_bits(any), volume));
     };
-    agree(comm, problem)?;
-    let volume = if top.is_finite() { top } else { p.volume };
-    debug_assert!(any == every || !held);
-    Ok((Layout::from_bits(any), volume))
+    Err(Error::Distributed { message })
 }
 
 /// Sends particles `lists[q]` of `p` to rank `q` (every field, with the ids); the particles
