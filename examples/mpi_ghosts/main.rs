@@ -12,13 +12,18 @@
 //! once); the ghost layer, and the neighbour rows of the owned particles built by the serial
 //! search (`CellList`, `NeighbourList`) over owned + ghost particles, mapped to global ids,
 //! against the rows of the same particles in the serial list of all particles (same ids, same
-//! offsets `x_ij` and `F_ij`). The same after a move below half the skin with the ghosts
+//! offsets `x_ij` and `F_ij`); and the rows with wall images (`Neighbourhood` over owned + ghost
+//! particles: each rank makes its ghosts' images from their positions; marker tangents with
+//! their filters and weights where the case has them) against the serial `Neighbourhood`'s,
+//! by id (an image by its parent's id and lines). The same after a move below half the skin with the ghosts
 //! refreshed along their lists, after a move of a few cells migrated under the old cuts, and
 //! after a rebalance weighted by the neighbour counts. Refusals: weights of the wrong length,
 //! ghosts of particles not migrated, particles whose fields differ between ranks, each an
 //! error on every rank (none hangs). Rank 0 prints one line per check and
 //! `mpi ghosts: N passed, M failed`; the exit code is 1 on a failure.
 
+use isph::boundary::conditions::Boundary;
+use isph::boundary::tangents::ImageMethod;
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
 use isph::geometry::domain::Domain;
@@ -29,12 +34,14 @@ use isph::parallel::distributed::{migrate, Ghosts};
 use isph::parallel::grid::Grid;
 use isph::parallel::partition::Partition;
 use isph::sph::kernel::CubicSpline;
-use isph::sph::neighbours::{CellList, NeighbourList, Pair};
 use isph::sph::particles::Particles;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
+use rows::{compare_image_rows, compare_rows, neighbour_counts, weights_by_id};
 use std::path::Path;
 use std::process::ExitCode;
+
+mod rows;
 
 /// The cases and their resolutions `n`.
 const CASES: [(&str, usize); 5] = [
@@ -85,6 +92,8 @@ struct Case {
     /// Support plus the Verlet skin.
     radius: f64,
     skin: f64,
+    boundaries: Vec<Boundary>,
+    images: ImageMethod,
 }
 
 fn one_case(checks: &mut Checks, name: &str, n: usize) -> isph::Result<()> {
@@ -98,6 +107,8 @@ fn one_case(checks: &mut Checks, name: &str, n: usize) -> isph::Result<()> {
         kernel: s.model.kernel,
         radius: s.model.kernel.support() + skin,
         skin,
+        boundaries: s.model.boundaries.clone(),
+        images: s.model.images.clone(),
     };
     let (p, r) = (checks.size(), checks.rank());
     let grid = Grid::new(&case.domain, case.kernel.support())?;
@@ -112,11 +123,13 @@ fn one_case(checks: &mut Checks, name: &str, n: usize) -> isph::Result<()> {
     check_owners(checks, &case, &d, &owned);
     let mut ghosts = Ghosts::build(checks.comm, &d, &owned, case.radius)?;
     compare_rows(checks, &case, "initial", &owned, &ghosts);
+    compare_image_rows(checks, &case, "initial", &owned, &ghosts);
     // below half the skin: the same lists, the ghosts' new positions
     let small = 0.49 * case.skin / 2f64.sqrt();
     displace(&mut case, &mut owned, small, 0.0);
     ghosts.refresh(checks.comm, &owned)?;
     compare_rows(checks, &case, "moved < skin/2, refreshed", &owned, &ghosts);
+    compare_image_rows(checks, &case, "moved < skin/2", &owned, &ghosts);
     // a few cells: migrated under the old cuts, a new layer
     let big = 2.0 * case.kernel.support();
     displace(&mut case, &mut owned, big, 0.4);
@@ -199,91 +212,6 @@ fn check_owners(checks: &mut Checks, case: &Case, d: &Decomposition, owned: &Par
     checks.check("migration to the owners", ok, &detail);
 }
 
-/// The neighbour rows of the owned particles over owned + ghost particles, by global id:
-/// `(id_j, x_ij, F_ij)` sorted by id, then by periodic copy.
-fn local_rows(case: &Case, owned: &Particles, ghosts: &Ghosts) -> Vec<Vec<(u32, Vec2, f64)>> {
-    let mut points = owned.pos.clone();
-    points.extend_from_slice(&ghosts.particles.pos);
-    let ids: Vec<u32> = owned
-        .id
-        .iter()
-        .chain(&ghosts.particles.id)
-        .copied()
-        .collect();
-    let cells = CellList::new(points, &case.domain, case.kernel.support());
-    let list = NeighbourList::build(&cells, owned.len(), &case.kernel, |_| 1.0);
-    (0..owned.len())
-        .map(|i| by_id(list.row(i), |j| ids[j]))
-        .collect()
-}
-
-/// A row mapped to global ids, in the order of the serial rows (id, then copy).
-fn by_id(row: &[Pair], id: impl Fn(usize) -> u32) -> Vec<(u32, Vec2, f64)> {
-    let mut out: Vec<(u32, Vec2, f64)> =
-        row.iter().map(|q| (id(q.j as usize), q.xij, q.f)).collect();
-    out.sort_by(|a, b| {
-        a.0.cmp(&b.0)
-            .then(b.1.x.total_cmp(&a.1.x))
-            .then(b.1.y.total_cmp(&a.1.y))
-    });
-    out
-}
-
-fn neighbour_counts(case: &Case, owned: &Particles, ghosts: &Ghosts) -> Vec<u64> {
-    let rows = local_rows(case, owned, ghosts);
-    rows.iter().map(|row| row.len() as u64).collect()
-}
-
-/// The serial neighbour count of every particle, by id (each rank has the rows of its own).
-fn weights_by_id(
-    world: &SimpleCommunicator,
-    case: &Case,
-    owned: &Particles,
-    weights: &[u64],
-) -> Vec<f64> {
-    let mut by_id = vec![0.0; case.all.len()];
-    for (k, &id) in owned.id.iter().enumerate() {
-        by_id[id as usize] = weights[k] as f64;
-    }
-    comm::sum_each(world, &by_id)
-}
-
-fn compare_rows(checks: &mut Checks, case: &Case, stage: &str, owned: &Particles, g: &Ghosts) {
-    let rows = local_rows(case, owned, g);
-    let cells = CellList::new(case.all.pos.clone(), &case.domain, case.kernel.support());
-    let serial = NeighbourList::build(&cells, case.all.len(), &case.kernel, |_| 1.0);
-    let (mut pairs, mut wrong, mut dx, mut df) = (0u64, 0u64, 0.0f64, 0.0f64);
-    for (i, row) in rows.iter().enumerate() {
-        let expected = by_id(serial.row(owned.id[i] as usize), |j| case.all.id[j]);
-        pairs += row.len() as u64;
-        let ids_match =
-            row.len() == expected.len() && row.iter().zip(&expected).all(|(a, b)| a.0 == b.0);
-        if !ids_match {
-            wrong += 1;
-            continue;
-        }
-        for (a, b) in row.iter().zip(&expected) {
-            dx = dx.max((a.1 - b.1).norm());
-            df = df.max((a.2 - b.2).abs());
-        }
-    }
-    let world = checks.comm;
-    let counts = gather(world, [owned.len() as u64, g.particles.len() as u64]);
-    let (rows_all, pairs_all) = (
-        comm::sum_count(world, rows.len() as u64),
-        comm::sum_count(world, pairs),
-    );
-    let wrong = comm::sum_count(world, wrong);
-    let (dx, df) = (comm::max(world, dx), comm::max(world, df));
-    let ok = wrong == 0 && rows_all == case.all.len() as u64 && dx == 0.0 && df == 0.0;
-    let detail = format!(
-        "{}: {rows_all} rows, {pairs_all} pairs, {wrong} rows differ, max |dx_ij| {dx:.1e}, \
-         max |dF_ij| {df:.1e}; (owned, ghosts) per rank {counts:?}",
-        case.name
-    );
-    checks.check(&format!("rows by global id = serial, {stage}"), ok, &detail);
-}
-
 /// Bad input on one rank is an error on every rank, with the reason on the offender.
 fn refusals(checks: &mut Checks) -> isph::Result<()> {
     let (p, r) = (checks.size(), checks.rank());
@@ -337,13 +265,6 @@ fn refused(error: &Option<isph::Error>, offender: bool, expected: &str) -> bool 
         return false;
     };
     message.contains(if offender { expected } else { "see its error" })
-}
-
-/// `x` of every rank, in rank order.
-fn gather(comm: &SimpleCommunicator, x: [u64; 2]) -> Vec<[u64; 2]> {
-    let mut all = vec![0u64; 2 * comm.size() as usize];
-    comm.all_gather_into(&x[..], &mut all[..]);
-    all.chunks_exact(2).map(|c| [c[0], c[1]]).collect()
 }
 
 /// Results agreed over the ranks: a check passes when it passed on every rank.
