@@ -152,54 +152,97 @@ impl Simulation {
         stats.surface_particles = start.surface.as_ref().map_or(0, Surface::count);
         let (pos, out) = match self.model.params.motion {
             Motion::Frozen | Motion::Eulerian => {
-                let out = self.project(&conf_n, &start, None, step, &mut stats)?;
-                stats.max_divergence = self.max_divergence(&conf_n, &out.vel, &start);
-                self.frozen = Some(conf_n);
-                (self.particles.pos.clone(), out)
+                self.advance_fixed(conf_n, &start, step, &mut stats)?
             }
             Motion::Ale => {
-                let pos = self.ale_positions(transport_n.as_deref(), &mut stats);
                 drop(conf_n);
-                // (4) (5.1)-(5.4) once, on x^{n+1}; its configuration is the next step's x^n
-                self.factors.new_configuration();
-                let conf = self.configure(pos.clone(), None);
-                let out = self.project(&conf, &start, None, step, &mut stats)?;
-                stats.max_divergence = self.max_divergence(&conf, &out.vel, &start);
-                self.frozen = Some(conf);
-                (pos, out)
+                self.advance_ale(transport_n.as_deref(), &start, step, &mut stats)?
             }
-            Motion::Lagrangian => {
-                let choices = conf_n.image_choices();
-                // x^n's configuration has served: freed before the outer iterations build theirs
-                drop(conf_n);
-                let (pos, out, conf) =
-                    self.iterate_positions(&start, choices.as_ref(), step, &mut stats)?;
-                stats.max_divergence = self.max_divergence(&conf, &out.vel, &start);
-                let (pos, out) = match self.model.params.shifting {
-                    // (5) optional Fickian shifting on the last configuration (time::shifting)
-                    Some(sp) => self.shift(&conf, pos, out, sp, start.surface.as_ref()),
-                    None => (pos, out),
-                };
-                check_finite(step, "position", 2, pos.iter().flat_map(|p| p.to_array()))?;
-                (self.keep_inside(pos, &mut stats), out)
-            }
+            Motion::Lagrangian => self.advance_lagrangian(conf_n, &start, step, &mut stats)?,
         };
         // (6) accept x^{n+1}, u^{n+1}, phi^{n+1}, p^{n+1/2}
+        self.accept(pos, out, start.surface, advection_n, transport_n);
+        self.last_dt = self.dt;
+        self.t += self.dt;
+        self.steps = step;
+        Ok(stats)
+    }
+
+    /// Fixed particles: (4) (5.1)-(5.4) once on `x^n`, whose configuration serves the next step.
+    fn advance_fixed(
+        &mut self,
+        conf_n: Neighbourhood,
+        start: &StepStart,
+        step: usize,
+        stats: &mut StepStats,
+    ) -> Result<(Vec<Vec2>, Projected)> {
+        let out = self.project(&conf_n, start, None, step, stats)?;
+        stats.max_divergence = self.max_divergence(&conf_n, &out.vel, start);
+        self.frozen = Some(conf_n);
+        Ok((self.particles.pos.clone(), out))
+    }
+
+    /// ALE particles: x^{n+1} by (A.3) from the transport velocities, then (4) (5.1)-(5.4) once
+    /// on x^{n+1}; its configuration is the next step's x^n.
+    fn advance_ale(
+        &mut self,
+        transport_n: Option<&[Vec2]>,
+        start: &StepStart,
+        step: usize,
+        stats: &mut StepStats,
+    ) -> Result<(Vec<Vec2>, Projected)> {
+        let pos = self.ale_positions(transport_n, stats);
+        self.factors.new_configuration();
+        let conf = self.configure(pos.clone(), None);
+        let out = self.project(&conf, start, None, step, stats)?;
+        stats.max_divergence = self.max_divergence(&conf, &out.vel, start);
+        self.frozen = Some(conf);
+        Ok((pos, out))
+    }
+
+    /// Lagrangian particles: (4) the outer iterations of (5.1)-(5.4) and §6 on the images
+    /// chosen on `x^n`, (5) the optional shifting, and the wall distance kept.
+    fn advance_lagrangian(
+        &mut self,
+        conf_n: Neighbourhood,
+        start: &StepStart,
+        step: usize,
+        stats: &mut StepStats,
+    ) -> Result<(Vec<Vec2>, Projected)> {
+        let choices = conf_n.image_choices();
+        // x^n's configuration has served: freed before the outer iterations build theirs
+        drop(conf_n);
+        let (pos, out, conf) = self.iterate_positions(start, choices.as_ref(), step, stats)?;
+        stats.max_divergence = self.max_divergence(&conf, &out.vel, start);
+        let (pos, out) = match self.model.params.shifting {
+            // (5) optional Fickian shifting on the last configuration (time::shifting)
+            Some(sp) => self.shift(&conf, pos, out, sp, start.surface.as_ref()),
+            None => (pos, out),
+        };
+        check_finite(step, "position", 2, pos.iter().flat_map(|p| p.to_array()))?;
+        Ok((self.keep_inside(pos, stats), out))
+    }
+
+    /// (6) The step's fields become the particles' (and the histories of (E.3) and (A.3)).
+    fn accept(
+        &mut self,
+        pos: Vec<Vec2>,
+        out: Projected,
+        surface: Option<Surface>,
+        advection_n: Option<Vec<Vec2>>,
+        transport_n: Option<Vec<Vec2>>,
+    ) {
         self.particles.pos = pos;
         self.particles.vel = out.vel;
         self.particles.phi = out.phi;
         self.particles.pressure = out.pressure;
-        self.particles.surface = start.surface.map(|s| s.on).unwrap_or_default();
+        self.particles.surface = surface.map(|s| s.on).unwrap_or_default();
         if let Some(a) = advection_n {
             self.particles.advection = a;
         }
         if let Some(v) = transport_n {
             self.particles.transport = v;
         }
-        self.last_dt = self.dt;
-        self.t += self.dt;
-        self.steps = step;
-        Ok(stats)
     }
 
     /// Re-sorts the particles by cell (Morton order) when the step count is a multiple of
