@@ -13,3 +13,4 @@ pub mod shifting;
 pub mod step;
 pub mod step_size;
 pub mod step_start;
+pub mod surface_potential;

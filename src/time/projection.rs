@@ -12,11 +12,9 @@ use crate::sph::wall_velocity::WallVelocity;
 use crate::time::compatibility::subtract_mean;
 use crate::time::model::{Model, StepStats};
 use crate::time::preconditioners::{FactorStore, System};
+use crate::time::surface_potential::surface_potential;
 use crate::timings::{Phase, Timings};
 use std::sync::Arc;
-
-/// At most this many re-solves for `p >= 0` near the free surface per projection.
-const MAX_POSITIVITY_PASSES: usize = 4;
 
 /// What the step knows at `t^n`, shared by all outer iterations.
 pub(crate) struct StepStart {
@@ -263,90 +261,52 @@ impl Projection<'_> {
     }
 
     /// Solves for `phi^{n+1}`: with a free surface, the Dirichlet values of §8 on its particles
-    /// (`p^{n+1/2} = 0`); otherwise compatibility (zero-mean right side) and a pinned entry when
-    /// no boundary fixes `phi`.
+    /// (`p^{n+1/2} = 0`, `time::surface_potential`); otherwise compatibility
+    /// (`time::compatibility`) and a pinned entry when no boundary fixes `phi`. Returns `phi`
+    /// and the left null vector of a singular non-symmetric matrix.
     fn potential(
         &mut self,
         div: &[f64],
         start: &StepStart,
+        phi: Vec<f64>,
+        l_guess: Option<&Vec<f64>>,
+        vals: &ImageValues,
+    ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
+        match surface_potential(self.model, &self.conf.pos, start, div) {
+            Some(fixed) => Ok((
+                self.free_surface_potential(div, start, phi, vals, fixed)?,
+                None,
+            )),
+            None => self.pinned_potential(div, phi, l_guess, vals),
+        }
+    }
+
+    /// (5.2) with walls and periodic sides only: a pinned entry removes the constants from the
+    /// null space (§5) and the right side is made compatible with it.
+    fn pinned_potential(
+        &mut self,
+        div: &[f64],
         mut phi: Vec<f64>,
         l_guess: Option<&Vec<f64>>,
         vals: &ImageValues,
     ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
-        let (m, conf) = (self.model, self.conf);
+        let m = self.model;
         let singular = Neighbourhood::phi_is_singular(&m.boundaries);
-        let coefficients = conf.laplacian_coefficients(m.params.operators);
-        let mut fixed = surface_potential(m, &conf.pos, start, div);
-        if fixed.is_none() {
-            // compatibility: a pinned entry removes the constants from the null space (§5)
-            let pin = |a: &mut Csr| {
-                if singular {
-                    a.add_to_diagonal(0, 1.0);
-                }
-            };
-            let (matrix, shift) = self.system(System::Pressure, vals, 0.0, 2.0, coefficients, pin);
-            let dt = self.dt;
-            let mut rhs: Vec<f64> = div.iter().zip(&shift).map(|(d, s)| -d / dt + s).collect();
-            let mut left_null = None;
+        let coefficients = self.conf.laplacian_coefficients(m.params.operators);
+        let pin = |a: &mut Csr| {
             if singular {
-                left_null = self.make_compatible(&matrix, 0, l_guess, &mut rhs)?;
+                a.add_to_diagonal(0, 1.0);
             }
-            self.solve_pressure(&matrix, &rhs, &mut phi)?;
-            return Ok((phi, left_null));
-        }
-        let sys = self.timings.time(Phase::Assembly, || {
-            conf.pattern()
-                .assemble(&conf.list, vals, 0.0, 2.0, coefficients)
-        });
-        let mut matrix = sys.matrix;
+        };
+        let (matrix, shift) = self.system(System::Pressure, vals, 0.0, 2.0, coefficients, pin);
         let dt = self.dt;
-        let mut rhs: Vec<f64> = div
-            .iter()
-            .zip(&sys.rhs_shift)
-            .map(|(d, s)| -d / dt + s)
-            .collect();
-        // a particle left with no fluid neighbour during the step (a drop flung off) has an
-        // empty row: it is free-surface fluid, p = 0 (its value as if on the surface)
-        if let Some(f) = fixed.as_mut() {
-            for (i, slot) in f.iter_mut().enumerate() {
-                if slot.is_none() && matrix.get(i, i) == 0.0 {
-                    *slot = Some(zero_pressure_phi(m, start, div, i, conf.pos[i]));
-                }
-            }
+        let mut rhs: Vec<f64> = div.iter().zip(&shift).map(|(d, s)| -d / dt + s).collect();
+        let mut left_null = None;
+        if singular {
+            left_null = self.make_compatible(&matrix, 0, l_guess, &mut rhs)?;
         }
-        let mut fixed = fixed.expect("a free surface");
-        let positive = m.free_surface.is_some_and(|f| f.positive_pressure);
-        if !positive {
-            matrix.impose_dirichlet(&fixed, &mut rhs);
-            self.solve_pressure(&matrix, &rhs, &mut phi)?;
-            return Ok((phi, None));
-        }
-        // §8 with p >= 0: a particle near the surface whose pressure comes out negative is
-        // free-surface fluid too (p = 0 at the particle), and the system is solved again
-        let near = &start.surface.as_ref().expect("a surface").near;
-        for (i, slot) in fixed.iter_mut().enumerate() {
-            if slot.is_none() && self.held_at_zero[i] {
-                *slot = Some(zero_pressure_phi(m, start, div, i, conf.pos[i]));
-            }
-        }
-        for _ in 0..=MAX_POSITIVITY_PASSES {
-            let (mut a, mut b) = (matrix.clone(), rhs.clone());
-            a.impose_dirichlet(&fixed, &mut b);
-            self.solve_pressure(&a, &b, &mut phi)?;
-            let p = self.pressure(start, &phi, div);
-            let negative: Vec<usize> = (0..phi.len())
-                .filter(|&i| near[i] && fixed[i].is_none() && p[i] < 0.0)
-                .collect();
-            if negative.is_empty() {
-                break;
-            }
-            self.stats.positivity_fixes += negative.len();
-            for i in negative {
-                fixed[i] = Some(zero_pressure_phi(m, start, div, i, conf.pos[i]));
-                self.held_at_zero[i] = true;
-            }
-        }
-        Ok((phi, None))
+        self.solve_pressure(&matrix, &rhs, &mut phi)?;
+        Ok((phi, left_null))
     }
 
     /// The matrix of system `slot` (`alpha I + gamma` times the Laplacian, images folded, then
@@ -382,7 +342,7 @@ impl Projection<'_> {
         })
     }
 
-    fn solve_pressure(&mut self, a: &Csr, b: &[f64], phi: &mut [f64]) -> Result<()> {
+    pub(super) fn solve_pressure(&mut self, a: &Csr, b: &[f64], phi: &mut [f64]) -> Result<()> {
         self.stats.pressure_iterations += self.solve(a, b, phi, System::Pressure, "pressure")?;
         self.stats.pressure_solves += 1;
         check_finite(self.step, "phi", 1, phi.iter().copied())
@@ -412,7 +372,7 @@ impl Projection<'_> {
 
     /// `K` makes the mean pressure zero when the potential is fixed only up to a constant (no
     /// free surface, no boundary fixing `phi`); a free surface fixes it (`K = 0`).
-    fn pressure(&self, start: &StepStart, phi: &[f64], div: &[f64]) -> Vec<f64> {
+    pub(super) fn pressure(&self, start: &StepStart, phi: &[f64], div: &[f64]) -> Vec<f64> {
         let (m, q) = (self.model, start.q.as_deref());
         let pos = &self.conf.pos;
         // P^{n+1/2} of (5.4), plus Re g . x: the pressure p
@@ -428,47 +388,6 @@ impl Projection<'_> {
         }
         p
     }
-}
-
-/// §8 on the surface particles: `p^{n+1/2} = 0` on the surface, `delta = offset dx` beyond the
-/// particle along its normal `n`, with the hydrostatic gradient in between: `p_i = -Re delta
-/// g . n`. With `p = P + Re g . x` and `P = q + Re phi - (1/2) div u*` this is
-/// `phi_i = ((1/2) div u*_i - q_i) / Re - g . (x_i + delta n_i)` (PMIII: `q = 0`, and without
-/// gravity `phi = div u* / (2 Re)` as §8 writes it; PMII: `q = P^{n-1/2}`).
-fn surface_potential(
-    m: &Model,
-    pos: &[Vec2],
-    start: &StepStart,
-    div: &[f64],
-) -> Option<Vec<Option<f64>>> {
-    let surface = start.surface.as_ref()?;
-    Some(
-        (0..surface.on.len())
-            .map(|i| surface.on[i].then(|| surface_value(m, pos, surface, start, div, i)))
-            .collect(),
-    )
-}
-
-/// The §8 value of `phi` at surface particle `i`: `p = 0` at its edge `x_i + delta n_i`.
-fn surface_value(
-    m: &Model,
-    pos: &[Vec2],
-    surface: &Surface,
-    start: &StepStart,
-    div: &[f64],
-    i: usize,
-) -> f64 {
-    let delta = m.free_surface.map_or(0.0, |f| f.offset) * m.dx;
-    let n = surface.normal[i];
-    let edge = Vec2::new(pos[i].x + delta * n.x, pos[i].y + delta * n.y);
-    zero_pressure_phi(m, start, div, i, edge)
-}
-
-/// The `phi_i` that makes `p = 0` at `x` with the hydrostatic gradient between `x` and the
-/// particle: `((1/2) div u*_i - q_i) / Re - g . x`.
-fn zero_pressure_phi(m: &Model, start: &StepStart, div: &[f64], i: usize, x: Vec2) -> f64 {
-    let q_i = start.q.as_deref().map_or(0.0, |q| q[i]);
-    (0.5 * div[i] - q_i - m.gravity_pressure(x)) / m.re
 }
 
 /// Fails on the first non-finite value; `per` values belong to each particle.

@@ -1,0 +1,135 @@
+//! (5.2) with a free surface (METHOD.md §8): Dirichlet values of `phi` on the surface
+//! particles (`p^{n+1/2} = 0` at the fluid's edge), and with `free_surface.positive_pressure`
+//! the particles near it whose pressure comes out negative held at `p = 0` too.
+
+use crate::boundary::images::ImageValues;
+use crate::error::Result;
+use crate::geometry::vec2::Vec2;
+use crate::linalg::csr::Csr;
+use crate::sph::free_surface::Surface;
+use crate::time::model::Model;
+use crate::time::projection::{Projection, StepStart};
+use crate::timings::Phase;
+
+/// At most this many re-solves for `p >= 0` near the free surface per projection.
+const MAX_POSITIVITY_PASSES: usize = 4;
+
+impl Projection<'_> {
+    /// `phi^{n+1}` with the surface values `fixed` (`Some` on surface particles).
+    pub(super) fn free_surface_potential(
+        &mut self,
+        div: &[f64],
+        start: &StepStart,
+        mut phi: Vec<f64>,
+        vals: &ImageValues,
+        mut fixed: Vec<Option<f64>>,
+    ) -> Result<Vec<f64>> {
+        let (m, conf) = (self.model, self.conf);
+        let coefficients = conf.laplacian_coefficients(m.params.operators);
+        let sys = self.timings.time(Phase::Assembly, || {
+            conf.pattern()
+                .assemble(&conf.list, vals, 0.0, 2.0, coefficients)
+        });
+        let mut matrix = sys.matrix;
+        let dt = self.dt;
+        let mut rhs: Vec<f64> = div
+            .iter()
+            .zip(&sys.rhs_shift)
+            .map(|(d, s)| -d / dt + s)
+            .collect();
+        // a particle left with no fluid neighbour during the step (a drop flung off) has an
+        // empty row: it is free-surface fluid, p = 0 (its value as if on the surface)
+        for (i, slot) in fixed.iter_mut().enumerate() {
+            if slot.is_none() && matrix.get(i, i) == 0.0 {
+                *slot = Some(zero_pressure_phi(m, start, div, i, conf.pos[i]));
+            }
+        }
+        let positive = m.free_surface.is_some_and(|f| f.positive_pressure);
+        if !positive {
+            matrix.impose_dirichlet(&fixed, &mut rhs);
+            self.solve_pressure(&matrix, &rhs, &mut phi)?;
+            return Ok(phi);
+        }
+        let system = (&matrix, rhs.as_slice());
+        self.positive_potential(div, start, phi, system, fixed)
+    }
+
+    /// §8 with `p >= 0`: a particle near the surface whose pressure comes out negative is
+    /// free-surface fluid too (`p = 0` at the particle), and the system is solved again; the
+    /// particles held so in earlier outer iterations of the step start held.
+    fn positive_potential(
+        &mut self,
+        div: &[f64],
+        start: &StepStart,
+        mut phi: Vec<f64>,
+        (matrix, rhs): (&Csr, &[f64]),
+        mut fixed: Vec<Option<f64>>,
+    ) -> Result<Vec<f64>> {
+        let (m, conf) = (self.model, self.conf);
+        let near = &start.surface.as_ref().expect("a surface").near;
+        for (i, slot) in fixed.iter_mut().enumerate() {
+            if slot.is_none() && self.held_at_zero[i] {
+                *slot = Some(zero_pressure_phi(m, start, div, i, conf.pos[i]));
+            }
+        }
+        for _ in 0..=MAX_POSITIVITY_PASSES {
+            let (mut a, mut b) = (matrix.clone(), rhs.to_vec());
+            a.impose_dirichlet(&fixed, &mut b);
+            self.solve_pressure(&a, &b, &mut phi)?;
+            let p = self.pressure(start, &phi, div);
+            let negative: Vec<usize> = (0..phi.len())
+                .filter(|&i| near[i] && fixed[i].is_none() && p[i] < 0.0)
+                .collect();
+            if negative.is_empty() {
+                break;
+            }
+            self.stats.positivity_fixes += negative.len();
+            for i in negative {
+                fixed[i] = Some(zero_pressure_phi(m, start, div, i, conf.pos[i]));
+                self.held_at_zero[i] = true;
+            }
+        }
+        Ok(phi)
+    }
+}
+
+/// §8 on the surface particles: `p^{n+1/2} = 0` on the surface, `delta = offset dx` beyond the
+/// particle along its normal `n`, with the hydrostatic gradient in between: `p_i = -Re delta
+/// g . n`. With `p = P + Re g . x` and `P = q + Re phi - (1/2) div u*` this is
+/// `phi_i = ((1/2) div u*_i - q_i) / Re - g . (x_i + delta n_i)` (PMIII: `q = 0`, and without
+/// gravity `phi = div u* / (2 Re)` as §8 writes it; PMII: `q = P^{n-1/2}`).
+pub(super) fn surface_potential(
+    m: &Model,
+    pos: &[Vec2],
+    start: &StepStart,
+    div: &[f64],
+) -> Option<Vec<Option<f64>>> {
+    let surface = start.surface.as_ref()?;
+    Some(
+        (0..surface.on.len())
+            .map(|i| surface.on[i].then(|| surface_value(m, pos, surface, start, div, i)))
+            .collect(),
+    )
+}
+
+/// The §8 value of `phi` at surface particle `i`: `p = 0` at its edge `x_i + delta n_i`.
+fn surface_value(
+    m: &Model,
+    pos: &[Vec2],
+    surface: &Surface,
+    start: &StepStart,
+    div: &[f64],
+    i: usize,
+) -> f64 {
+    let delta = m.free_surface.map_or(0.0, |f| f.offset) * m.dx;
+    let n = surface.normal[i];
+    let edge = Vec2::new(pos[i].x + delta * n.x, pos[i].y + delta * n.y);
+    zero_pressure_phi(m, start, div, i, edge)
+}
+
+/// The `phi_i` that makes `p = 0` at `x` with the hydrostatic gradient between `x` and the
+/// particle: `((1/2) div u*_i - q_i) / Re - g . x`.
+fn zero_pressure_phi(m: &Model, start: &StepStart, div: &[f64], i: usize, x: Vec2) -> f64 {
+    let q_i = start.q.as_deref().map_or(0.0, |q| q[i]);
+    (0.5 * div[i] - q_i - m.gravity_pressure(x)) / m.re
+}
