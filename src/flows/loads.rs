@@ -144,28 +144,60 @@ pub fn steady_volume_loads(
     kernel: &CubicSpline,
     balance: &Balance,
 ) {
-    let cells = CellList::new(fluid.pos.to_vec(), domain, kernel.support());
-    let n = fluid.pos.len();
-    let (ux, uy): (Vec<f64>, Vec<f64>) = fluid.vel.iter().map(|u| (u.x, u.y)).unzip();
-    let h = kernel.h();
+    let psi = test_weights(loads.len(), markers, fluid, domain);
+    let local = local_gradients(fluid, domain, kernel, &psi);
+    for (w, load) in loads.iter_mut().enumerate() {
+        let (psi, centre) = (&psi[w], load.centre);
+        let mut totals = [0.0; 3];
+        for (i, loc) in local.iter().enumerate() {
+            let Some((g, grad_psi)) = loc else { continue };
+            let work = particle_work(fluid, balance, i, (g, psi[i], grad_psi[w]), centre);
+            for (t, v) in totals.iter_mut().zip(work) {
+                *t -= fluid.volume * v;
+            }
+        }
+        load.volume_force = Vec2::new(totals[0], totals[1]);
+        load.volume_torque = totals[2];
+    }
+}
+
+/// `psi_w` of every wall `w` at every particle (see [`steady_volume_loads`]).
+fn test_weights(
+    walls: usize,
+    markers: &MarkerSet,
+    fluid: &FluidState,
+    domain: &Domain,
+) -> Vec<Vec<f64>> {
     let diagonal = Vec2::new(domain.length(0), domain.length(1)).norm();
     let outline = outline_tree(markers, domain);
-    let walls = loads.len();
     let distances: Vec<Vec<f64>> = fluid
         .pos
         .par_iter()
         .map(|p| wall_distances(&outline, walls, *p, domain))
         .collect();
-    let psi: Vec<Vec<f64>> = (0..walls)
+    (0..walls)
         .map(|w| {
             let weight = |d: &Vec<f64>| test_weight(d, w, diagonal);
             distances.iter().map(weight).collect()
         })
-        .collect();
-    // velocity gradients and test weight gradients of every particle: one fit of all fields
+        .collect()
+}
+
+/// The velocity gradient and the gradient of every `psi_w` at every particle: one
+/// least-squares fit of all the fields (`None` where it cannot be fitted).
+fn local_gradients(
+    fluid: &FluidState,
+    domain: &Domain,
+    kernel: &CubicSpline,
+    psi: &[Vec<f64>],
+) -> Vec<Option<Local>> {
+    let cells = CellList::new(fluid.pos.to_vec(), domain, kernel.support());
+    let n = fluid.pos.len();
+    let (ux, uy): (Vec<f64>, Vec<f64>) = fluid.vel.iter().map(|u| (u.x, u.y)).unzip();
+    let h = kernel.h();
     let mut fields: Vec<&[f64]> = vec![&ux, &uy];
     fields.extend(psi.iter().map(Vec::as_slice));
-    let local: Vec<Option<Local>> = (0..n)
+    (0..n)
         .into_par_iter()
         .map(|i| {
             let near = around(&cells, n, kernel, fluid.pos[i]);
@@ -173,43 +205,42 @@ pub fn steady_volume_loads(
             let grad_psi = q[2..].iter().map(|f| Vec2::new(f[1], f[2])).collect();
             Some(([[q[0][1], q[0][2]], [q[1][1], q[1][2]]], grad_psi))
         })
-        .collect();
-    for (w, load) in loads.iter_mut().enumerate() {
-        let psi = &psi[w];
-        let centre = load.centre;
-        let mut totals = [0.0; 3];
-        for (i, loc) in local.iter().enumerate() {
-            let Some((g, grad_psi)) = loc else { continue };
-            let p = fluid.pressure[i];
-            let x = fluid.pos[i];
-            let u = fluid.vel[i];
-            let accel = Vec2::from_fn(|a| u.x * g[a][0] + u.y * g[a][1]);
-            let f = (balance.force)(fluid.pos[i]);
-            let grad_psi = grad_psi[w];
-            let arm = x - centre;
-            // test directions: e_x, e_y and the rotation (x - c)^perp, with their gradients
-            let rot = arm.perp();
-            let rot_grad = [[0.0, -1.0], [1.0, 0.0]];
-            let dirs: [(Vec2, Mat2); 3] = [
-                (Vec2::new(1.0, 0.0), [[0.0; 2]; 2]),
-                (Vec2::new(0.0, 1.0), [[0.0; 2]; 2]),
-                (rot, rot_grad),
-            ];
-            for (k, (e, de)) in dirs.iter().enumerate() {
-                // W = psi e: grad W_ab = e_a d_b psi + psi d_b e_a
-                let gw = |a: usize, b: usize| e[a] * grad_psi[b] + psi[i] * de[a][b];
-                let div_w = gw(0, 0) + gw(1, 1);
-                let shear: f64 = (0..2)
-                    .flat_map(|a| (0..2).map(move |b| (a, b)))
-                    .map(|(a, b)| (g[a][b] + g[b][a]) * gw(a, b))
-                    .sum();
-                let inertia: f64 = (0..2).map(|a| (accel[a] - f[a]) * psi[i] * e[a]).sum();
-                totals[k] -= fluid.volume * (-p * div_w + shear + balance.re * inertia);
-            }
-        }
-        load.volume_force = Vec2::new(totals[0], totals[1]);
-        load.volume_torque = totals[2];
-    }
+        .collect()
+}
+
+/// Particle `i`'s part of the weak momentum balance for the test directions `e_x`, `e_y` and
+/// the rotation `(x - c)^perp` about `centre`, each times `psi` (velocity gradient `g`):
+/// `-p div W + (grad u + grad u^T) : grad W + Re (u . grad u - f) . W`.
+fn particle_work(
+    fluid: &FluidState,
+    balance: &Balance,
+    i: usize,
+    (g, psi, grad_psi): (&Mat2, f64, Vec2),
+    centre: Vec2,
+) -> [f64; 3] {
+    let (p, x, u) = (fluid.pressure[i], fluid.pos[i], fluid.vel[i]);
+    let accel = Vec2::from_fn(|a| u.x * g[a][0] + u.y * g[a][1]);
+    let f = (balance.force)(fluid.pos[i]);
+    let arm = x - centre;
+    // test directions: e_x, e_y and the rotation (x - c)^perp, with their gradients
+    let rot = arm.perp();
+    let rot_grad = [[0.0, -1.0], [1.0, 0.0]];
+    let dirs: [(Vec2, Mat2); 3] = [
+        (Vec2::new(1.0, 0.0), [[0.0; 2]; 2]),
+        (Vec2::new(0.0, 1.0), [[0.0; 2]; 2]),
+        (rot, rot_grad),
+    ];
+    dirs.map(|(e, de)| {
+        // W = psi e: grad W_ab = e_a d_b psi + psi d_b e_a
+        let gw = |a: usize, b: usize| e[a] * grad_psi[b] + psi * de[a][b];
+        let div_w = gw(0, 0) + gw(1, 1);
+        let shear: f64 = (0..2)
+            .flat_map(|a| (0..2).map(move |b| (a, b)))
+            .map(|(a, b)| (g[a][b] + g[b][a]) * gw(a, b))
+            .sum();
+        let inertia: f64 = (0..2).map(|a| (accel[a] - f[a]) * psi * e[a]).sum();
+        -p * div_w + shear + balance.re * inertia
+    })
 }
 
 /// The wall outlines (the chords between markers), tagged by wall.
