@@ -178,6 +178,38 @@ impl Csr {
     /// For each stored entry `(i, j)`, the index of the stored entry `(j, i)` (`u32::MAX`
     /// when there is none): row `j` merged with column `j` (the transpose's row), one pass.
     pub fn transposed_entries(&self) -> Vec<u32> {
+        self.symmetric_transposed_entries()
+            .unwrap_or_else(|| self.transposed_entries_merged())
+    }
+
+    /// [`Csr::transposed_entries`] of a structurally symmetric matrix with sorted rows, without
+    /// forming the transpose: rows taken in order, each row's entries `(j, i)` with `i <= j`
+    /// are met in the order of `i` (one cursor per row); `None` when the structure is not
+    /// symmetric.
+    fn symmetric_transposed_entries(&self) -> Option<Vec<u32>> {
+        let mut out = vec![u32::MAX; self.nnz()];
+        let mut cursor: Vec<usize> = self.offsets[..self.n()].to_vec();
+        for i in 0..self.n() {
+            for k in self.offsets[i]..self.offsets[i + 1] {
+                let j = self.cols[k] as usize;
+                if j < i {
+                    continue;
+                }
+                let q = cursor.get(j).copied()?;
+                if q >= self.offsets[j + 1] || self.cols[q] as usize != i {
+                    return None;
+                }
+                cursor[j] += 1;
+                out[k] = q as u32;
+                out[q] = k as u32;
+            }
+        }
+        // every entry matched: each row's cursor reached its diagonal's end
+        out.iter().all(|&k| k != u32::MAX).then_some(out)
+    }
+
+    /// [`Csr::transposed_entries`] by merging each row with the transpose's.
+    fn transposed_entries_merged(&self) -> Vec<u32> {
         let t = self.transpose_with_origin();
         let mut out = vec![u32::MAX; self.nnz()];
         for j in 0..self.n() {
@@ -313,6 +345,31 @@ mod tests {
                 assert_eq!(t.get(j, i), a.get(i, j));
             }
         }
+    }
+
+    /// The mirror entries of a structurally symmetric matrix (one pass with cursors) are
+    /// those of the merge with the transpose; a structure that is not symmetric gets the
+    /// merge's, with `u32::MAX` for the entries without a mirror.
+    #[test]
+    fn mirror_entries_with_and_without_a_symmetric_structure() {
+        let banded = |skew: bool| {
+            let rows = (0..30u32).map(|i| {
+                let mut r = vec![(i, 4.0)];
+                r.extend((i >= 1).then(|| (i - 1, -1.0 - f64::from(i))));
+                r.extend((i + 1 < 30).then(|| (i + 1, -2.0)));
+                r.extend((skew && i + 3 < 30).then(|| (i + 3, 0.5)));
+                r
+            });
+            Csr::from_rows(rows.collect())
+        };
+        let symmetric = banded(false);
+        let fast = symmetric.symmetric_transposed_entries().expect("symmetric");
+        assert_eq!(fast, symmetric.transposed_entries_merged());
+        let skew = banded(true);
+        assert!(skew.symmetric_transposed_entries().is_none());
+        let merged = skew.transposed_entries();
+        assert_eq!(merged, skew.transposed_entries_merged());
+        assert!(merged.contains(&u32::MAX));
     }
 
     #[test]

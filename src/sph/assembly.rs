@@ -116,6 +116,26 @@ impl Pattern {
         Some(a.relative_asymmetry_on(transposed))
     }
 
+    /// `a^T` (the same matrix as `Csr::transpose`, bit for bit) when `a` is on this pattern
+    /// and the pattern is structurally symmetric: the structure of `a` with its values read
+    /// through the entries' mirror positions, found once for the configuration; `None`
+    /// otherwise.
+    pub fn transpose(&self, a: &Csr) -> Option<Csr> {
+        let s = &self.structure;
+        if a.offsets != s.offsets || a.cols != s.cols {
+            return None;
+        }
+        let transposed = self.transposed.get_or_init(|| s.transposed_entries());
+        if transposed.contains(&u32::MAX) {
+            return None;
+        }
+        Some(Csr {
+            offsets: a.offsets.clone(),
+            cols: a.cols.clone(),
+            vals: transposed.iter().map(|&k| a.vals[k as usize]).collect(),
+        })
+    }
+
     /// Assembles `alpha I + sum_j gamma V_j F_ij (e_j - e_i)` on this pattern, or with the
     /// Laplacian coefficients `c_ij` of [`crate::sph::corrected`] in place of `2 V_j F_ij`:
     /// `alpha I - (gamma / 2) sum_j c_ij (e_j - e_i)` (not symmetric).

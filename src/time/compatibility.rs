@@ -79,7 +79,9 @@ impl Projection<'_> {
             Some(l) => l.iter().map(|v| v - 1.0).collect(),
             None => vec![0.0; pinned.n()],
         };
-        let transposed = pinned.transpose();
+        // from the configuration's pattern when it is the pinned matrix's (bit for bit)
+        let on_pattern = self.conf.built_pattern().and_then(|p| p.transpose(pinned));
+        let transposed = on_pattern.unwrap_or_else(|| pinned.transpose());
         let name = "pressure (left null vector)";
         let iterations = self.solve(&transposed, &defect, &mut d, System::PressureAdjoint, name)?;
         self.stats.pressure_iterations += iterations;

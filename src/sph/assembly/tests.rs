@@ -283,3 +283,27 @@ fn coupled_system_matches_the_explicit_laplacian_on_an_inclined_symmetry_line() 
         }
     }
 }
+
+/// The pattern's transpose of a non-symmetric matrix on it (per-pair coefficients, pinned
+/// diagonal) is `Csr::transpose`'s, bit for bit; a matrix off the pattern gets none.
+#[test]
+fn pattern_transpose_is_the_csr_transpose() {
+    let (list, images, walls) = half_channel(16, 2.2);
+    let pattern = Pattern::new(&list, &images);
+    let vals = images.values(|b, _, _| walls[b].phi_bc());
+    let c: Vec<f64> = (0..list.n_pairs()).map(|k| 1.0 + (k % 7) as f64).collect();
+    let mut a = pattern.assemble(&list, &vals, 0.0, 2.0, Some(&c)).matrix;
+    a.add_to_diagonal(0, 1.0);
+    assert!(a.asymmetry() > 0.0);
+    let t = pattern.transpose(&a).expect("on the pattern");
+    let direct = a.transpose();
+    assert_eq!((t.offsets, t.cols), (direct.offsets, direct.cols));
+    assert!(t
+        .vals
+        .iter()
+        .zip(&direct.vals)
+        .all(|(x, y)| x.to_bits() == y.to_bits()));
+    assert!(pattern
+        .transpose(&Csr::from_rows(vec![vec![(0, 1.0)]]))
+        .is_none());
+}
