@@ -4,6 +4,23 @@
 use crate::geometry::domain::Domain;
 use crate::geometry::vec2::Vec2;
 
+/// The copies a scan around a point may visit, kept for
+/// [`CellList::for_each_below_within_cached`]: point index and periodic shift, in scan order.
+#[derive(Debug, Clone, Default)]
+pub struct Candidates {
+    /// The scan's cell, radius, margin and bound; `None` before the first scan.
+    key: Option<([isize; 2], f64, f64, usize)>,
+    at: Vec2,
+    items: Vec<(u32, [i8; 2])>,
+}
+
+impl Candidates {
+    /// Forgets the kept copies (the next visit scans).
+    pub fn forget(&mut self) {
+        self.key = None;
+    }
+}
+
 /// Points binned into square cells of side at least the kernel support.
 #[derive(Debug, Clone)]
 pub struct CellList {
@@ -131,15 +148,57 @@ impl CellList {
         self.scan(z, radius, usize::MAX, visit);
     }
 
+    /// As [`CellList::for_each_below_within`], the same copies visited in the same order (so
+    /// sums over them are bit for bit the same), from `cache` while `z` stays in the cell of
+    /// the scan that filled it and within `margin / 2` of its point; otherwise a scan that
+    /// visits and refills `cache` with the copies within `radius + margin`, in its order.
+    /// For the repeated visits around one moving point (the Broyden iterations of §6).
+    pub fn for_each_below_within_cached(
+        &self,
+        z: Vec2,
+        (radius, margin): (f64, f64),
+        below: usize,
+        cache: &mut Candidates,
+        mut visit: impl FnMut(usize, Vec2),
+    ) {
+        let r2 = radius * radius;
+        let c = [self.cell_coord(z, 0), self.cell_coord(z, 1)];
+        let key = (c, radius, margin, below);
+        if cache.key == Some(key) && (z - cache.at).norm() <= 0.5 * margin {
+            for &(j, shift) in &cache.items {
+                let d = self.offset(z, j as usize, shift);
+                if d.norm_squared() < r2 {
+                    visit(j as usize, d);
+                }
+            }
+            return;
+        }
+        cache.items.clear();
+        let wide = (radius + margin) * (radius + margin);
+        self.scan_accepting(z, radius, wide, below, |j, d, shift| {
+            cache.items.push((j as u32, shift));
+            if d.norm_squared() < r2 {
+                visit(j, d);
+            }
+        });
+        (cache.key, cache.at) = (Some(key), z);
+    }
+
     /// The cell scan of the visits: the copies within `radius` of `z` of the points `j < below`.
-    fn scan(
+    fn scan(&self, z: Vec2, radius: f64, below: usize, visit: impl FnMut(usize, Vec2, [i8; 2])) {
+        self.scan_accepting(z, radius, radius * radius, below, visit);
+    }
+
+    /// The cells of [`CellList::scan`] for `radius`, visiting the copies at squared distance
+    /// below `r2`.
+    fn scan_accepting(
         &self,
         z: Vec2,
         radius: f64,
+        r2: f64,
         below: usize,
         mut visit: impl FnMut(usize, Vec2, [i8; 2]),
     ) {
-        let r2 = radius * radius;
         let c = [self.cell_coord(z, 0), self.cell_coord(z, 1)];
         // cells are at least the binning radius wide: one ring, more for a larger radius
         let reach = |a: usize| ((radius / self.width[a]).ceil() as isize).max(1);
@@ -190,5 +249,52 @@ impl CellList {
         } else {
             None
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cached visits of a point walking across cells and the periodic edge are those of
+    /// a fresh scan, in the same order, with the same offsets, bit for bit.
+    #[test]
+    fn cached_visits_are_the_scan_s() {
+        let domain = Domain {
+            lo: Vec2::ZERO,
+            hi: Vec2::new(1.0, 1.0),
+            periodic: [true, false],
+        };
+        let points: Vec<Vec2> = (0..400u32)
+            .map(|k| {
+                let (a, b) = (f64::from(k * 37 % 400), f64::from(k * 91 % 400));
+                Vec2::new(a / 400.0, b / 400.0)
+            })
+            .collect();
+        let cells = CellList::new(points, &domain, 0.15);
+        let mut cache = Candidates::default();
+        let (mut reused, mut z) = (0, Vec2::new(0.93, 0.4));
+        for step in 0..200 {
+            let below = if step < 100 { usize::MAX } else { 300 };
+            z = domain.wrap(z + Vec2::new(0.0031, 0.0017 * (f64::from(step) * 0.3).sin()));
+            let mut fresh = Vec::new();
+            cells.for_each_below_within(z, 0.15, below, |j, d| fresh.push((j, d)));
+            let kept = cache.key.is_some_and(|k| k.3 == below);
+            let mut cached = Vec::new();
+            let reach = (0.15, 0.04);
+            cells.for_each_below_within_cached(z, reach, below, &mut cache, |j, d| {
+                cached.push((j, d))
+            });
+            reused += usize::from(kept && cache.at != z);
+            assert!(!fresh.is_empty());
+            assert_eq!(fresh.len(), cached.len());
+            for ((j, d), (k, e)) in fresh.iter().zip(&cached) {
+                assert_eq!(
+                    (j, d.x.to_bits(), d.y.to_bits()),
+                    (k, e.x.to_bits(), e.y.to_bits())
+                );
+            }
+        }
+        assert!(reused > 100, "{reused} visits from the cache");
     }
 }

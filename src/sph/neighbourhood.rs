@@ -3,6 +3,7 @@
 use crate::boundary::conditions::{Boundary, FieldSet, ScalarBc, VelocityMap};
 use crate::boundary::images::{Extended, ImageValues, Images};
 use crate::boundary::tangents::{ImageMethod, TangentWalls};
+use crate::geometry::cells::Candidates;
 use crate::geometry::domain::Domain;
 use crate::geometry::vec2::{Mat2, Vec2};
 use crate::sph::assembly::Pattern;
@@ -349,18 +350,27 @@ impl Neighbourhood {
     /// its weights, and `W` is taken at `z`: the filters of §7 switch images on and off as a
     /// point moves, which would make the interpolant (and Broyden's residual) discontinuous;
     /// fixed this way it is smooth in `z`. Fluid neighbours are searched at `z`.
-    pub fn interpolate(&self, i: usize, z: Vec2, fields: &[Extended], out: &mut [f64]) {
-        let volume = |_| self.volume;
+    /// `cache` keeps the cell scan's candidates for the next trial point of the same particle
+    /// (the same sums, bit for bit; [`CellList::for_each_below_within_cached`]).
+    pub fn interpolate(
+        &self,
+        i: usize,
+        z: Vec2,
+        fields: &[Extended],
+        out: &mut [f64],
+        cache: &mut Candidates,
+    ) {
         if self.tangents.is_none() {
-            operators::interpolate(&self.cells, &self.kernel, volume, z, fields, out);
+            let (cells, kernel) = (&self.cells, &self.kernel);
+            operators::interpolate(cells, kernel, self.volume, z, fields, out, cache);
             return;
         }
         match fields {
             // the velocity of §6: both components in one pass
-            [a, b] => out.copy_from_slice(&self.tangent_interpolant(i, z, [a, b])),
+            [a, b] => out.copy_from_slice(&self.tangent_interpolant(i, z, [a, b], cache)),
             _ => {
                 for (o, f) in out.iter_mut().zip(fields) {
-                    *o = self.tangent_interpolant(i, z, [f])[0];
+                    *o = self.tangent_interpolant(i, z, [f], cache)[0];
                 }
             }
         }
@@ -373,15 +383,18 @@ impl Neighbourhood {
         i: usize,
         z: Vec2,
         fields: [&Extended; K],
+        cache: &mut Candidates,
     ) -> [f64; K] {
         let (n, support) = (self.n(), self.kernel.support());
         let mut out = [0.0; K];
-        self.cells.for_each_below_within(z, support, n, |j, d| {
-            let w = self.volume * self.kernel.w(d.norm());
-            for (o, f) in out.iter_mut().zip(fields) {
-                *o += w * f.real[j];
-            }
-        });
+        let reach = (support, operators::CACHE_MARGIN * support);
+        self.cells
+            .for_each_below_within_cached(z, reach, n, cache, |j, d| {
+                let w = self.volume * self.kernel.w(d.norm());
+                for (o, f) in out.iter_mut().zip(fields) {
+                    *o += w * f.real[j];
+                }
+            });
         // the row's images: its suffix (rows are sorted by neighbour)
         let row = self.list.row(i);
         for p in &row[row.partition_point(|p| (p.j as usize) < n)..] {

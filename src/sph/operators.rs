@@ -1,11 +1,16 @@
 //! The SPH operators of METHOD.md §4, on the neighbour list with images folded in.
 
 use crate::boundary::images::Extended;
+use crate::geometry::cells::Candidates;
 use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::ROWS_PER_TASK;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::{CellList, NeighbourList};
 use rayon::prelude::*;
+
+/// The margin of the kept candidates of [`interpolate`], in supports: a trial point that moves
+/// less than half of it from where they were found reads them instead of scanning its cells.
+pub const CACHE_MARGIN: f64 = 0.25;
 
 /// `[grad phi]_i = sum_j V_j (phi_i + phi_j) F_ij x_ij`.
 pub fn gradient(list: &NeighbourList, phi: Extended) -> Vec<Vec2> {
@@ -55,18 +60,21 @@ pub fn laplacian(list: &NeighbourList, f: Extended) -> Vec<f64> {
         .collect()
 }
 
-/// `f(z) = sum_j V_j f_j W(z - x_j, h)` over the points of `cells` (fluid and images).
+/// `f(z) = sum_j V_j f_j W(z - x_j, h)` over the points of `cells` (fluid and images), the
+/// candidates of the cell scan kept in `cache` for a nearby `z` (the same sum, bit for bit).
 pub fn interpolate(
     cells: &CellList,
     kernel: &CubicSpline,
-    volume: impl Fn(usize) -> f64,
+    volume: f64,
     z: Vec2,
     fields: &[Extended],
     out: &mut [f64],
+    cache: &mut Candidates,
 ) {
     out.iter_mut().for_each(|o| *o = 0.0);
-    cells.for_each_within(z, kernel.support(), |j, d| {
-        let w = volume(j) * kernel.w(d.norm());
+    let reach = (kernel.support(), CACHE_MARGIN * kernel.support());
+    cells.for_each_below_within_cached(z, reach, usize::MAX, cache, |j, d| {
+        let w = volume * kernel.w(d.norm());
         for (o, f) in out.iter_mut().zip(fields) {
             *o += w * f.at(j);
         }
@@ -201,10 +209,11 @@ mod tests {
         interpolate(
             &cells,
             &kernel,
-            |_| 0.0025,
+            0.0025,
             Vec2::new(0.5, 0.5),
             &[ext(&ones, &e)],
             &mut out,
+            &mut Candidates::default(),
         );
         // half a spacing off the nodes in x and y: the lattice sum of scripts/lattice_sums.py
         assert!((out[0] - 0.9960712930985548).abs() < 1e-12, "{}", out[0]);

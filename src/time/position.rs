@@ -1,6 +1,7 @@
 //! The implicit position update of METHOD.md §6: Broyden's method per particle.
 
 use crate::boundary::images::Extended;
+use crate::geometry::cells::Candidates;
 use crate::geometry::domain::Domain;
 use crate::geometry::vec2::Vec2;
 use crate::sph::neighbourhood::Neighbourhood;
@@ -67,10 +68,14 @@ pub fn update_positions(
 ) -> Result<PositionUpdate, usize> {
     let results: Vec<Result<(Vec2, usize), usize>> = (0..conf.n())
         .into_par_iter()
-        .map(|i| {
+        .map_init(Candidates::default, |cache, i| {
+            // the cell scan's candidates serve this particle's trial points, not the next's
+            cache.forget();
+            let cache = std::cell::RefCell::new(cache);
             let field = |z: Vec2| {
                 let mut u = [0.0; 2];
-                conf.interpolate(i, domain.wrap(z), &traj.u_next, &mut u);
+                let cache = &mut **cache.borrow_mut();
+                conf.interpolate(i, domain.wrap(z), &traj.u_next, &mut u, cache);
                 Vec2::from(u)
             };
             // anchored: shift the interpolant so that it equals u_i^{n+1} at x_i^{n,[k]}
