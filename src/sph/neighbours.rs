@@ -82,7 +82,7 @@ impl NeighbourList {
             .map(|&s| {
                 let rows = s..(s + CHUNK).min(n_rows);
                 let mut lens = Vec::with_capacity(rows.len());
-                let mut pairs = Vec::with_capacity(rows.len() * 48);
+                let (mut pairs, n_rows) = (Vec::new(), rows.len());
                 let mut row: Vec<Pair> = Vec::with_capacity(64);
                 for i in rows {
                     row.clear();
@@ -103,6 +103,11 @@ impl NeighbourList {
                         sort_row(&mut row);
                     }
                     edit(i, &mut row);
+                    if lens.is_empty() {
+                        // sized from the chunk's first row, an eighth over: the chunk's pairs
+                        // are not copied again as they grow (a Vec doubling from a guess did)
+                        pairs.reserve((row.len() + row.len() / 8 + 2) * n_rows);
+                    }
                     lens.push(row.len());
                     pairs.extend_from_slice(&row);
                 }
