@@ -114,39 +114,48 @@ pub fn divergence(list: &NeighbourList, l: &[Mat2], ux: Extended, uy: Extended) 
 /// The Laplacian coefficients `c_ij` of every pair, in neighbour-list order:
 /// `lap f_i = sum_j c_ij (f_j - f_i)`, exact for quadratic `f`. `h` scales the fit.
 pub fn laplacian_coefficients(list: &NeighbourList, h: f64) -> Vec<f64> {
-    let rows: Vec<Vec<f64>> = (0..list.len())
-        .into_par_iter()
-        .map(|i| {
-            let row = list.row(i);
-            let monomials = |xij: Vec2| {
-                let (x, y) = (-xij.x / h, -xij.y / h);
-                [x, y, 0.5 * x * x, x * y, 0.5 * y * y]
-            };
-            let mut m = [[0.0; 5]; 5];
-            for p in row {
-                let (w, q) = (-p.v * p.f, monomials(p.xij));
-                for (r, mr) in m.iter_mut().enumerate() {
-                    for (c, e) in mr.iter_mut().enumerate() {
-                        *e += w * q[r] * q[c];
-                    }
-                }
+    // written in place, row by row (no vector per row, no concatenation)
+    let mut out = vec![0.0; list.n_pairs()];
+    let mut rows: Vec<&mut [f64]> = Vec::with_capacity(list.len());
+    let mut rest = out.as_mut_slice();
+    for i in 0..list.len() {
+        let (row, tail) = rest.split_at_mut(list.row(i).len());
+        rows.push(row);
+        rest = tail;
+    }
+    rows.into_par_iter()
+        .enumerate()
+        .for_each(|(i, out)| row_laplacian_coefficients(list.row(i), h, out));
+    out
+}
+
+/// [`laplacian_coefficients`] of one row, into `out`.
+fn row_laplacian_coefficients(row: &[crate::sph::neighbours::Pair], h: f64, out: &mut [f64]) {
+    let monomials = |xij: Vec2| {
+        let (x, y) = (-xij.x / h, -xij.y / h);
+        [x, y, 0.5 * x * x, x * y, 0.5 * y * y]
+    };
+    let mut m = [[0.0; 5]; 5];
+    for p in row {
+        let (w, q) = (-p.v * p.f, monomials(p.xij));
+        for (r, mr) in m.iter_mut().enumerate() {
+            for (c, e) in mr.iter_mut().enumerate() {
+                *e += w * q[r] * q[c];
             }
-            // tr H = a_2 + a_4 in scaled coordinates: q = M^{-1} (e_2 + e_4); where the
-            // neighbours do not span the five monomials (a thin jet, a lone particle) the
-            // Shepard-normalised standard coefficients -2 V F / sum V W stand in
-            let Some(t) = solve5(m, [0.0, 0.0, 1.0, 0.0, 1.0]) else {
-                return shepard_coefficients(row, h);
-            };
-            row.iter()
-                .map(|p| {
-                    let q = monomials(p.xij);
-                    let dot: f64 = t.iter().zip(q).map(|(a, b)| a * b).sum();
-                    -p.v * p.f * dot / (h * h)
-                })
-                .collect()
-        })
-        .collect();
-    rows.concat()
+        }
+    }
+    // tr H = a_2 + a_4 in scaled coordinates: q = M^{-1} (e_2 + e_4); where the
+    // neighbours do not span the five monomials (a thin jet, a lone particle) the
+    // Shepard-normalised standard coefficients -2 V F / sum V W stand in
+    let Some(t) = solve5(m, [0.0, 0.0, 1.0, 0.0, 1.0]) else {
+        out.copy_from_slice(&shepard_coefficients(row, h));
+        return;
+    };
+    for (o, p) in out.iter_mut().zip(row) {
+        let q = monomials(p.xij);
+        let dot: f64 = t.iter().zip(q).map(|(a, b)| a * b).sum();
+        *o = -p.v * p.f * dot / (h * h);
+    }
 }
 
 /// Corrected Laplacian from its coefficients.
