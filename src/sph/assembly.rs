@@ -44,6 +44,26 @@ pub struct Pattern {
     transposed: std::sync::OnceLock<Vec<u32>>,
 }
 
+/// The sorted distinct columns of a row: its pairs' columns and its diagonal `i`. Without images
+/// the pairs' columns are already increasing (rows are sorted by neighbour) and `i` is merged in
+/// where it belongs; otherwise they are sorted.
+fn sorted_columns(pair_cols: &[u32], i: u32, cols: &mut Vec<u32>) {
+    cols.clear();
+    if pair_cols.windows(2).all(|w| w[0] < w[1]) {
+        let at = pair_cols.partition_point(|&c| c < i);
+        cols.extend_from_slice(&pair_cols[..at]);
+        if pair_cols.get(at) != Some(&i) {
+            cols.push(i);
+        }
+        cols.extend_from_slice(&pair_cols[at..]);
+        return;
+    }
+    cols.extend_from_slice(pair_cols);
+    cols.push(i);
+    cols.sort_unstable();
+    cols.dedup();
+}
+
 impl Pattern {
     /// The pattern of `list` with images folded into their parents.
     pub fn new(list: &NeighbourList, images: &Images) -> Self {
@@ -62,11 +82,7 @@ impl Pattern {
                         let pairs = list.row(i);
                         pair_cols.clear();
                         pair_cols.extend(pairs.iter().map(|p| col(p.j as usize)));
-                        cols.clear();
-                        cols.extend_from_slice(&pair_cols);
-                        cols.push(i as u32);
-                        cols.sort_unstable();
-                        cols.dedup();
+                        sorted_columns(&pair_cols, i as u32, &mut cols);
                         // each column's slot in the sorted row, looked up by column
                         for (k, &c) in cols.iter().enumerate() {
                             slot_of[c as usize] = k as u32;

@@ -307,3 +307,21 @@ fn pattern_transpose_is_the_csr_transpose() {
         .transpose(&Csr::from_rows(vec![vec![(0, 1.0)]]))
         .is_none());
 }
+
+/// A row's columns merged with its diagonal are the sorted distinct set, whether the pairs'
+/// columns come increasing (no images) or not (folded images repeat and disorder them).
+#[test]
+fn row_columns_are_sorted_and_distinct() {
+    let mut cols = Vec::new();
+    for (pairs, i, want) in [
+        (vec![1u32, 4, 9], 5u32, vec![1u32, 4, 5, 9]),
+        (vec![1, 4, 9], 0, vec![0, 1, 4, 9]),
+        (vec![1, 4, 9], 12, vec![1, 4, 9, 12]),
+        (vec![1, 4, 9], 4, vec![1, 4, 9]),
+        (vec![], 3, vec![3]),
+        (vec![7, 2, 7, 5], 5, vec![2, 5, 7]),
+    ] {
+        super::sorted_columns(&pairs, i, &mut cols);
+        assert_eq!(cols, want, "pairs {pairs:?}, diagonal {i}");
+    }
+}
