@@ -44,6 +44,26 @@ pub struct Pattern {
     transposed: std::sync::OnceLock<Vec<u32>>,
 }
 
+/// The sorted distinct columns of a row: its pairs' columns and its diagonal `i`. Without images
+/// the pairs' columns are already increasing (rows are sorted by neighbour) and `i` is merged in
+/// where it belongs; otherwise they are sorted.
+fn sorted_columns(pair_cols: &[u32], i: u32, cols: &mut Vec<u32>) {
+    cols.clear();
+    if pair_cols.windows(2).all(|w| w[0] < w[1]) {
+        let at = pair_cols.partition_point(|&c| c < i);
+        cols.extend_from_slice(&pair_cols[..at]);
+        if pair_cols.get(at) != Some(&i) {
+            cols.push(i);
+        }
+        cols.extend_from_slice(&pair_cols[at..]);
+        return;
+    }
+    cols.extend_from_slice(pair_cols);
+    cols.push(i);
+    cols.sort_unstable();
+    cols.dedup();
+}
+
 impl Pattern {
     /// The pattern of `list` with images folded into their parents.
     pub fn new(list: &NeighbourList, images: &Images) -> Self {
@@ -62,11 +82,7 @@ impl Pattern {
                         let pairs = list.row(i);
                         pair_cols.clear();
                         pair_cols.extend(pairs.iter().map(|p| col(p.j as usize)));
-                        cols.clear();
-                        cols.extend_from_slice(&pair_cols);
-                        cols.push(i as u32);
-                        cols.sort_unstable();
-                        cols.dedup();
+                        sorted_columns(&pair_cols, i as u32, &mut cols);
                         // each column's slot in the sorted row, looked up by column
                         for (k, &c) in cols.iter().enumerate() {
                             slot_of[c as usize] = k as u32;
@@ -114,6 +130,26 @@ impl Pattern {
         }
         let transposed = self.transposed.get_or_init(|| s.transposed_entries());
         Some(a.relative_asymmetry_on(transposed))
+    }
+
+    /// `a^T` (the same matrix as `Csr::transpose`, bit for bit) when `a` is on this pattern
+    /// and the pattern is structurally symmetric: the structure of `a` with its values read
+    /// through the entries' mirror positions, found once for the configuration; `None`
+    /// otherwise.
+    pub fn transpose(&self, a: &Csr) -> Option<Csr> {
+        let s = &self.structure;
+        if a.offsets != s.offsets || a.cols != s.cols {
+            return None;
+        }
+        let transposed = self.transposed.get_or_init(|| s.transposed_entries());
+        if transposed.contains(&u32::MAX) {
+            return None;
+        }
+        Some(Csr {
+            offsets: a.offsets.clone(),
+            cols: a.cols.clone(),
+            vals: transposed.iter().map(|&k| a.vals[k as usize]).collect(),
+        })
     }
 
     /// Assembles `alpha I + sum_j gamma V_j F_ij (e_j - e_i)` on this pattern, or with the

@@ -283,3 +283,45 @@ fn coupled_system_matches_the_explicit_laplacian_on_an_inclined_symmetry_line() 
         }
     }
 }
+
+/// The pattern's transpose of a non-symmetric matrix on it (per-pair coefficients, pinned
+/// diagonal) is `Csr::transpose`'s, bit for bit; a matrix off the pattern gets none.
+#[test]
+fn pattern_transpose_is_the_csr_transpose() {
+    let (list, images, walls) = half_channel(16, 2.2);
+    let pattern = Pattern::new(&list, &images);
+    let vals = images.values(|b, _, _| walls[b].phi_bc());
+    let c: Vec<f64> = (0..list.n_pairs()).map(|k| 1.0 + (k % 7) as f64).collect();
+    let mut a = pattern.assemble(&list, &vals, 0.0, 2.0, Some(&c)).matrix;
+    a.add_to_diagonal(0, 1.0);
+    assert!(a.asymmetry() > 0.0);
+    let t = pattern.transpose(&a).expect("on the pattern");
+    let direct = a.transpose();
+    assert_eq!((t.offsets, t.cols), (direct.offsets, direct.cols));
+    assert!(t
+        .vals
+        .iter()
+        .zip(&direct.vals)
+        .all(|(x, y)| x.to_bits() == y.to_bits()));
+    assert!(pattern
+        .transpose(&Csr::from_rows(vec![vec![(0, 1.0)]]))
+        .is_none());
+}
+
+/// A row's columns merged with its diagonal are the sorted distinct set, whether the pairs'
+/// columns come increasing (no images) or not (folded images repeat and disorder them).
+#[test]
+fn row_columns_are_sorted_and_distinct() {
+    let mut cols = Vec::new();
+    for (pairs, i, want) in [
+        (vec![1u32, 4, 9], 5u32, vec![1u32, 4, 5, 9]),
+        (vec![1, 4, 9], 0, vec![0, 1, 4, 9]),
+        (vec![1, 4, 9], 12, vec![1, 4, 9, 12]),
+        (vec![1, 4, 9], 4, vec![1, 4, 9]),
+        (vec![], 3, vec![3]),
+        (vec![7, 2, 7, 5], 5, vec![2, 5, 7]),
+    ] {
+        super::sorted_columns(&pairs, i, &mut cols);
+        assert_eq!(cols, want, "pairs {pairs:?}, diagonal {i}");
+    }
+}
