@@ -29,7 +29,8 @@ impl Projection<'_> {
     /// Removes from `rhs` its component along the left null vector `l` of the singular
     /// pressure matrix whose pinned form is `pinned` (diagonal raised in row `pin`): its mean
     /// when the columns of the matrix sum to zero (`l = 1`).
-    /// `guess` is an earlier `l` of the step; returns this `l`.
+    /// `guess` is an earlier `l` of the step; returns this `l` for the next outer iteration
+    /// (`None` when kept with the configuration's matrices, or when `l = 1`).
     pub(super) fn make_compatible(
         &mut self,
         pinned: &Csr,
@@ -37,27 +38,27 @@ impl Projection<'_> {
         guess: Option<&Vec<f64>>,
         rhs: &mut [f64],
     ) -> Result<Option<Vec<f64>>> {
-        let kept = self
+        if let Some(l) = self
             .kept_matrices
             .as_ref()
-            .and_then(|k| k.left_null.clone());
-        let l = match kept {
-            Some(l) => l,
-            None => match self.left_null_vector(pinned, pin, guess)? {
-                Some(l) => l,
-                None => {
-                    subtract_mean(rhs);
-                    return Ok(None);
-                }
-            },
-        };
-        let c = dot(&l, rhs) / dot(&l, &l);
-        rhs.iter_mut().zip(&l).for_each(|(b, li)| *b -= c * li);
-        self.stats.incompatibility = self.stats.incompatibility.max(c.abs());
-        if let Some(k) = self.kept_matrices.as_mut() {
-            k.left_null = Some(l.clone());
+            .and_then(|k| k.left_null.as_ref())
+        {
+            self.stats.incompatibility = self.stats.incompatibility.max(remove_along(rhs, l));
+            return Ok(None);
         }
-        Ok(Some(l))
+        let Some(l) = self.left_null_vector(pinned, pin, guess)? else {
+            subtract_mean(rhs);
+            return Ok(None);
+        };
+        self.stats.incompatibility = self.stats.incompatibility.max(remove_along(rhs, &l));
+        match self.kept_matrices.as_mut() {
+            // kept for every later step of the configuration: no guess needed
+            Some(k) => {
+                k.left_null = Some(l);
+                Ok(None)
+            }
+            None => Ok(Some(l)),
+        }
     }
 
     /// `l = 1 + d` with `pinned^T d = -A^T 1`, warm-started from `guess`; `None` when
@@ -88,6 +89,13 @@ impl Projection<'_> {
         self.stats.pressure_solves += 1;
         Ok(Some(d.into_iter().map(|v| 1.0 + v).collect()))
     }
+}
+
+/// `b -= (l . b / l . l) l`; returns `|l . b| / l . l`.
+fn remove_along(b: &mut [f64], l: &[f64]) -> f64 {
+    let c = dot(l, b) / dot(l, l);
+    b.iter_mut().zip(l).for_each(|(bi, li)| *bi -= c * li);
+    c.abs()
 }
 
 /// Removes the mean of `v`.
