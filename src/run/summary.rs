@@ -106,6 +106,10 @@ pub struct Summary {
     pub viscous_matrix_asymmetry: f64,
     /// Largest `max |B_ij - B_ji| / max |B_ij|` of the pressure matrix over the run.
     pub pressure_matrix_asymmetry: f64,
+    /// Largest `|l . b| / l . l` removed from the right side of the singular non-symmetric
+    /// pressure problem along its left null vector `l` over the run (`time::compatibility`):
+    /// 0 when the problem is not singular or its matrix's columns sum to zero.
+    pub pressure_incompatibility: f64,
     /// Neighbour candidate searches in this invocation (with a skin).
     pub neighbour_searches: usize,
     /// Neighbour lists built from the candidates without a search.
@@ -163,6 +167,7 @@ pub(super) fn summarize(
         neighbour_reuses: solver.neighbour_searches().1,
         resorts: total.resorts,
         pressure_matrix_asymmetry: total.pressure_matrix_asymmetry,
+        pressure_incompatibility: total.incompatibility,
         viscous_matrix_asymmetry: total.viscous_matrix_asymmetry,
         max_linear_residual: total.max_residual,
         n_particles: solver.particles.len(),

@@ -197,6 +197,7 @@ fn a_run_writes_summary_profile_and_paraview_series() {
         &["max_divergence"],
         &["max_linear_residual"],
         &["pressure_matrix_asymmetry"],
+        &["pressure_incompatibility"],
         &["pressure_range"],
         &["mean_viscous_iterations"],
         &["mean_pressure_iterations"],
