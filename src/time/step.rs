@@ -176,10 +176,22 @@ impl Simulation {
         step: usize,
         stats: &mut StepStats,
     ) -> Result<(Vec<Vec2>, Projected)> {
-        let out = self.project(&conf_n, start, None, step, stats)?;
-        stats.max_divergence = self.max_divergence(&conf_n, &out.vel, start);
-        self.frozen = Some(conf_n);
+        let out = self.project_once(conf_n, start, step, stats)?;
         Ok((self.particles.pos.clone(), out))
+    }
+
+    /// (4) (5.1)-(5.4) once on `conf`, which is kept as the next step's `x^n`.
+    fn project_once(
+        &mut self,
+        conf: Neighbourhood,
+        start: &StepStart,
+        step: usize,
+        stats: &mut StepStats,
+    ) -> Result<Projected> {
+        let out = self.project(&conf, start, None, step, stats)?;
+        stats.max_divergence = self.max_divergence(&conf, &out.vel, start);
+        self.frozen = Some(conf);
+        Ok(out)
     }
 
     /// ALE particles: x^{n+1} by (A.3) from the transport velocities, then (4) (5.1)-(5.4) once
@@ -194,9 +206,7 @@ impl Simulation {
         let pos = self.ale_positions(transport_n, stats);
         self.factors.new_configuration();
         let conf = self.configure(pos.clone(), None);
-        let out = self.project(&conf, start, None, step, stats)?;
-        stats.max_divergence = self.max_divergence(&conf, &out.vel, start);
-        self.frozen = Some(conf);
+        let out = self.project_once(conf, start, step, stats)?;
         Ok((pos, out))
     }
 
