@@ -93,6 +93,24 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Compare runs of flow past a cylinder (cases/dfg_2d1.toml; Re = 20 or 100) with the DFG
+    /// benchmark's intervals (Schäfer & Turek 1996, validation/cylinder/): 2D-1's cD, cL, La and
+    /// dp from the final state, 2D-2's cD_max, cL_max, St and dp from the last period of the
+    /// lift in walls.csv; cylinder_drag.png and cylinder_lift.png of the histories.
+    #[command(after_help = "Example:\n  \
+        isph run cases/dfg_2d1.toml --out out/dfg\n  \
+        isph validate-cylinder out/dfg --out out/dfg-check")]
+    ValidateCylinder {
+        /// Run folders (walls.csv, probe_*.csv, summary.json or checkpoint.json).
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Where the PNGs go.
+        #[arg(long)]
+        out: PathBuf,
+        /// `2d-1` or `2d-2` (default: from each run's Reynolds number, 20 or 100).
+        #[arg(long, value_parser = ["2d-1", "2d-2"])]
+        benchmark: Option<String>,
+    },
     /// The matrices of a case's first step (viscous x component and pressure) as Matrix Market
     /// files, each solved with IC(0), AMG and the direct Cholesky from b = A x_true: solves.json
     /// (setup and solve times, iterations; for direct the fill nnz(L)/nnz(A) as complexity). scripts/pyamg_compare.py solves the same files with pyamg.
@@ -212,6 +230,11 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
         Command::ValidateCavity { runs, out: dir, re } => {
             cli::validate::validate_cavity(&runs, &dir, re, stdout)
         }
+        Command::ValidateCylinder {
+            runs,
+            out: dir,
+            benchmark,
+        } => cli::validate::validate_cylinder(&runs, &dir, benchmark.as_deref(), stdout),
         Command::ValidateDamBreak { runs, out: dir } => {
             cli::validate::validate_dam_break(&runs, &dir, stdout)
         }

@@ -1,4 +1,5 @@
-//! `isph validate-cavity` and `isph validate-dam-break`: run folders against measured data.
+//! `isph validate-cavity`, `validate-cylinder` and `validate-dam-break`: run folders against
+//! measured or benchmark data.
 
 use crate::cli::make_output_dir;
 use isph::io::console::Console;
@@ -65,5 +66,53 @@ pub fn validate_dam_break(
     }
     plot(out, &all)?;
     console.line(format_args!("wrote {}/dam_break_front.png", out.display()))?;
+    Ok(())
+}
+
+/// Cylinder runs against the DFG benchmark's intervals: a table per run, PNGs in `out`.
+pub fn validate_cylinder(
+    runs: &[PathBuf],
+    out: &Path,
+    benchmark: Option<&str>,
+    console: &mut Console,
+) -> anyhow::Result<()> {
+    use isph::study::cylinder::{compare, plot, Benchmark};
+    let benchmark = benchmark.map(|b| match b {
+        "2d-1" => Benchmark::Steady,
+        _ => Benchmark::Periodic,
+    });
+    make_output_dir(out)?;
+    let mut all = Vec::new();
+    console.line("run | benchmark | quantity | lower | upper | run's value | outside by")?;
+    for dir in runs {
+        let c = compare(dir, benchmark)?;
+        let label = run_label(dir);
+        for r in &c.rows {
+            let outside = match r.deviation() {
+                0.0 => "inside".to_string(),
+                d => format!("{:+.2}%", 100.0 * d),
+            };
+            console.line(format_args!(
+                "{label} | {} | {} | {} | {} | {:.5} | {outside}",
+                c.benchmark.name(),
+                r.quantity,
+                r.lower,
+                r.upper,
+                r.value
+            ))?;
+        }
+        if let Some(p) = c.periodicity {
+            let p = 100.0 * p;
+            console.line(format_args!(
+                "{label}: the lift's maximum changed by {p:.3}% over the last period"
+            ))?;
+        }
+        all.push((label, c));
+    }
+    plot(out, &all)?;
+    console.line(format_args!(
+        "wrote {}/cylinder_drag.png and cylinder_lift.png",
+        out.display()
+    ))?;
     Ok(())
 }

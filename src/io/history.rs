@@ -229,6 +229,16 @@ impl<R: TableRow> StepTable<R> {
 /// the column or the line): every write ends with a newline and gives each row the header's
 /// fields.
 pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<Option<f64>>>> {
+    read_columns_where(path, None, names)
+}
+
+/// [`read_columns`] of the rows whose text column `key` holds `value` (quotes removed), as
+/// `walls.csv`'s rows of one wall piece: `read_columns_where(path, Some(("wall", name)), ..)`.
+pub fn read_columns_where(
+    path: &Path,
+    key: Option<(&str, &str)>,
+    names: &[&str],
+) -> Result<Vec<Vec<Option<f64>>>> {
     let bad = |message: String| crate::error::Error::Argument {
         flag: path.display().to_string(),
         message,
@@ -247,6 +257,7 @@ pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<Option<f64>>>
         .collect();
     let missing: Vec<&str> = names
         .iter()
+        .chain(key.as_ref().map(|k| &k.0))
         .filter(|n| !header.contains(n))
         .copied()
         .collect();
@@ -257,22 +268,28 @@ pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<Option<f64>>>
         .iter()
         .filter_map(|n| header.iter().position(|h| h == n))
         .collect();
+    let key = key.map(|(name, value)| (header.iter().position(|h| *h == name), value));
     let columns = header.len();
-    lines
-        .enumerate()
-        .map(|(k, line)| {
-            let fields: Vec<&str> = line.split(',').collect();
-            if fields.len() != columns {
-                let n = fields.len();
-                let msg = format!("line {} has {n} of {columns} fields: a damaged file", k + 2);
-                return Err(bad(msg));
+    let mut rows = Vec::new();
+    for (k, line) in lines.enumerate() {
+        let fields: Vec<&str> = line.split(',').collect();
+        if fields.len() != columns {
+            let n = fields.len();
+            let msg = format!("line {} has {n} of {columns} fields: a damaged file", k + 2);
+            return Err(bad(msg));
+        }
+        if let Some((Some(at), value)) = key {
+            if fields[at].trim().trim_matches('"') != value {
+                continue;
             }
-            wanted
-                .iter()
-                .map(|&i| field(fields[i], k + 2, &bad))
-                .collect()
-        })
-        .collect()
+        }
+        let row: Result<Vec<Option<f64>>> = wanted
+            .iter()
+            .map(|&i| field(fields[i], k + 2, &bad))
+            .collect();
+        rows.push(row?);
+    }
+    Ok(rows)
 }
 
 /// One field of [`read_columns`]: `None` when empty or not finite.

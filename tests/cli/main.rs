@@ -7,6 +7,7 @@ mod common;
 mod bad_input;
 mod case_format;
 mod cli;
+mod cylinder;
 mod files;
 mod fuzz;
 mod limits;

@@ -8,6 +8,7 @@ use crate::common::{case_path, orders};
 use isph::case::settings::CaseSettings;
 use isph::case::setup::setup;
 use isph::geometry::vec2::Vec2;
+use isph::study::cylinder;
 use isph::time::step::Simulation;
 
 /// Relative RMS velocity error against `6 y (1 - y)` and the error of the pressure gradient
@@ -141,46 +142,22 @@ fn drag_and_lift_coefficients_follow_the_wall_stress() {
     assert!((fine.1 + 48.0).abs() < 0.01 * 48.0, "c_L = {}", fine.1);
 }
 
-/// The DFG 2D-1 quantities of a run: the cylinder's `c_D`, `c_L` from the steady momentum
-/// balance (summary.json's `volume_*_coefficient`), `dp` in Pa (front minus rear probe, times
-/// `eta Ubar / D = 2e-3`) and `La` in m (where `u` turns positive on the wake probe, from the
-/// rear point x = 2.5, times D = 0.1).
-fn dfg_quantities(dir: &std::path::Path, s: &isph::run::Summary) -> [f64; 4] {
-    let rows = |file: &str| -> Vec<csv::StringRecord> {
-        let mut r = csv::Reader::from_path(dir.join(file)).expect(file);
-        r.records().map(|x| x.expect("row")).collect()
+/// `[cD, cL, dp (Pa), La (m)]` of a DFG 2D-1 run folder as `isph validate-cylinder` reads them
+/// (`isph::study::cylinder`): the momentum balance's coefficients, the probes' dp and La.
+fn dfg_quantities(dir: &std::path::Path) -> [f64; 4] {
+    let c = cylinder::compare(dir, Some(cylinder::Benchmark::Steady)).expect("comparison");
+    let value = |q: &str| {
+        c.rows
+            .iter()
+            .find(|r| r.quantity == q)
+            .unwrap_or_else(|| panic!("no {q}"))
+            .value
     };
-    let number = |r: &csv::StringRecord, k: usize| r[k].parse::<f64>().expect("number");
-    let cylinder = s
-        .wall_loads
-        .iter()
-        .find(|l| l.wall == "cylinder")
-        .expect("cylinder");
-    let last_step = |rows: &[csv::StringRecord]| {
-        let step = rows.last().expect("rows")[0].to_string();
-        rows.iter()
-            .filter(|r| r[0] == step)
-            .cloned()
-            .collect::<Vec<_>>()
-    };
-    // probe columns: step, t, point, x, y, u, v, p
-    let fr = last_step(&rows("probe_front_rear.csv"));
-    let dp = (number(&fr[0], 7) - number(&fr[1], 7)) * 2e-3;
-    let wake = last_step(&rows("probe_wake.csv"));
-    let la = wake
-        .windows(2)
-        .find(|w| number(&w[0], 5) < 0.0 && number(&w[1], 5) >= 0.0)
-        .map(|w| {
-            let (x0, u0) = (number(&w[0], 3), number(&w[0], 5));
-            let (x1, u1) = (number(&w[1], 3), number(&w[1], 5));
-            (x0 + (x1 - x0) * (-u0) / (u1 - u0) - 2.5) * 0.1
-        })
-        .expect("the wake's u turns positive on the probe: a recirculation");
     [
-        cylinder.volume_drag_coefficient.expect("[loads]"),
-        cylinder.volume_lift_coefficient.expect("[loads]"),
-        dp,
-        la,
+        value("cD (momentum balance)"),
+        value("cL (momentum balance)"),
+        value("dp (Pa)"),
+        value("La (m)"),
     ]
 }
 
@@ -194,13 +171,11 @@ fn dfg_quantities(dir: &std::path::Path, s: &isph::run::Summary) -> [f64; 4] {
 #[test]
 #[ignore]
 fn dfg_2d1_converges_towards_the_benchmark() {
-    let mid = |lo: f64, hi: f64| 0.5 * (lo + hi);
-    let target = [
-        mid(5.57, 5.59),
-        mid(0.0104, 0.0110),
-        mid(0.1172, 0.1176),
-        mid(0.0842, 0.0852),
-    ];
+    let mid = |q: &str| {
+        let (lo, hi) = cylinder::interval(cylinder::Benchmark::Steady, q);
+        0.5 * (lo + hi)
+    };
+    let target = [mid("cD"), mid("cL"), mid("dp"), mid("La")];
     let q: Vec<[f64; 4]> = [10, 20]
         .iter()
         .map(|n| {
@@ -214,7 +189,7 @@ fn dfg_2d1_converges_towards_the_benchmark() {
             };
             let s = isph::run::run(&cfg, &opts).expect("run");
             assert!(s.steady_at.is_some(), "N = {n}: not steady");
-            let q = dfg_quantities(&dir, &s);
+            let q = dfg_quantities(&dir);
             let _ = std::fs::remove_dir_all(&dir);
             q
         })
