@@ -29,6 +29,23 @@ impl ScalarBc {
             ScalarBc::Neumann(g) => (1.0, 2.0 * r * g),
         }
     }
+
+    /// [`ScalarBc::affine`] for a point at distance `r` from the reflection line whose path
+    /// along the line's normal meets the wall itself at distance `r_wall` (a curved wall, see
+    /// [`Boundary::circle`]): a Dirichlet value is extrapolated linearly through the parent and
+    /// the wall point to the image at `2 r`, `f' = v + (v - f) (2 r - r_wall) / r_wall`,
+    /// consistent for fields linear along the normal, where `2 v - f` (the reflection about
+    /// the tangent line) misses the wall by its curvature. `r_wall = r` (a straight wall)
+    /// gives `affine` exactly.
+    pub fn affine_to_wall(self, r: f64, r_wall: f64) -> (f64, f64) {
+        match self {
+            ScalarBc::Dirichlet(v) if r_wall != r => {
+                let beyond = (2.0 * r - r_wall) / r_wall;
+                (-beyond, v * (1.0 + beyond))
+            }
+            _ => self.affine(r),
+        }
+    }
 }
 
 /// An image velocity as an affine map of its parent's: `u' = m u + c`.
@@ -79,6 +96,10 @@ pub struct Boundary {
     pub condition: WallCondition,
     /// Weight of the images made across this line: 1, or 1/2 for a split marker (§7, corners).
     pub weight: f64,
+    /// The circle `(centre, radius)` of a curved wall this line is tangent to, when its
+    /// Dirichlet images are extrapolated to the wall (`boundary.curved_walls =
+    /// "extrapolated"`, [`ScalarBc::affine_to_wall`]); `None`: reflected about the line.
+    pub circle: Option<(Vec2, f64)>,
 }
 
 /// Which fields the image values are for.
@@ -94,6 +115,30 @@ impl Boundary {
     /// Signed distance of `p` from the line, positive on the fluid side.
     pub fn inside_distance(&self, p: Vec2) -> f64 {
         -(p - self.point).dot(self.normal)
+    }
+
+    /// The distance from `p` along the outward normal to the wall itself: to [`Boundary::circle`]
+    /// (the nearest crossing ahead), held within `[r / 2, 2 r]` of the distance `r` to the line
+    /// (an image is then at most three times its parent's value away from the wall's); `r` for
+    /// a straight wall or a path that misses the circle.
+    pub fn wall_distance(&self, p: Vec2) -> f64 {
+        let r = self.inside_distance(p);
+        let Some((centre, radius)) = self.circle else {
+            return r;
+        };
+        // |p - c + t n|^2 = R^2: t^2 + 2 b t + q = 0
+        let d = p - centre;
+        let (b, q) = (d.dot(self.normal), d.dot(d) - radius * radius);
+        let disc = b * b - q;
+        if disc < 0.0 {
+            return r;
+        }
+        let roots = [-b - disc.sqrt(), -b + disc.sqrt()];
+        roots
+            .into_iter()
+            .filter(|t| *t > 0.0)
+            .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.min(t))))
+            .map_or(r, |t| t.clamp(0.5 * r, 2.0 * r))
     }
 
     /// The mirror image of `p` across the line.

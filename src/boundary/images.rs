@@ -19,21 +19,25 @@ use std::collections::HashMap;
 const MAX_CHAIN: usize = 2;
 
 /// One reflection in an image's history: across `boundary`, of a point at distance `r` whose
-/// foot point on the line is `foot`.
+/// path along the normal meets the wall at distance `r_wall` (`r` but at a curved wall whose
+/// Dirichlet images are extrapolated, [`Boundary::wall_distance`]) at the point `foot` (on
+/// the line when `r_wall = r`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Reflection {
     boundary: usize,
     r: f64,
+    r_wall: f64,
     foot: Vec2,
 }
 
 impl Reflection {
     fn of(boundary: usize, wall: &Boundary, p: Vec2) -> Self {
-        let r = wall.inside_distance(p);
+        let (r, r_wall) = (wall.inside_distance(p), wall.wall_distance(p));
         Reflection {
             boundary,
             r,
-            foot: p + wall.normal * r,
+            r_wall,
+            foot: p + wall.normal * r_wall,
         }
     }
 }
@@ -239,7 +243,8 @@ impl Images {
             .zip(&self.parent)
             .map(|(chain, &parent)| {
                 chain.iter().flatten().fold((1.0, 0.0), |(s, c), refl| {
-                    let (s2, c2) = bc(refl.boundary, parent, refl.foot).affine(refl.r);
+                    let bc = bc(refl.boundary, parent, refl.foot);
+                    let (s2, c2) = bc.affine_to_wall(refl.r, refl.r_wall);
                     (s2 * s, s2 * c + c2)
                 })
             })
@@ -309,6 +314,7 @@ mod tests {
             normal,
             condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
             weight: 1.0,
+            circle: None,
         }
     }
 

@@ -224,6 +224,7 @@ fn marker_line(k: usize, m: &Marker, wall_names: &[String]) -> Boundary {
         normal: m.normal,
         condition: m.condition,
         weight: if m.split { 0.5 } else { 1.0 },
+        circle: None,
     }
 }
 

@@ -53,6 +53,9 @@ pub struct BoundaryOptions {
     pub marker_spacing: f64,
     /// `min_wall_distance`: closest approach of a particle to a marker wall after a step (`dx`).
     pub min_wall_distance: f64,
+    /// `curved_walls = "extrapolated"`: Dirichlet images of circles and arcs extrapolated to
+    /// the wall itself (`Boundary::circle`); `"reflected"` (the default): about the tangent.
+    pub extrapolate_curved: bool,
 }
 
 impl Default for BoundaryOptions {
@@ -62,6 +65,7 @@ impl Default for BoundaryOptions {
             weighting: Weighting::Kernel,
             marker_spacing: 1.0,
             min_wall_distance: 0.1,
+            extrapolate_curved: false,
         }
     }
 }
@@ -87,6 +91,7 @@ pub(crate) fn check(root: &Reader, flow: &mut FlowSpec, dx: f64, support: f64) -
             flow.options.marker_spacing,
             flow.options.weighting,
             flow.free_surface,
+            flow.options.extrapolate_curved,
         );
         let (region, domain) = (&flow.region, &flow.domain);
         let (lines, markers, filter) =
@@ -194,6 +199,7 @@ fn straight_boundaries(
             normal,
             condition: wall.condition,
             weight: 1.0,
+            circle: None,
         });
     }
     Ok(out)

@@ -18,21 +18,23 @@ pub(crate) fn read_boundary(root: &mut Reader) -> Result<BoundaryOptions> {
     let methods = [("tangents", true), ("mirror", false)];
     let tangents = sec.choice("images", Some(true), &methods)?;
     // mirror images have no markers: their keys are refused, not defaulted
-    for key in ["weighting", "marker_spacing"] {
+    for key in ["weighting", "marker_spacing", "curved_walls"] {
         if !tangents && sec.has(key) {
             let msg = "mirror images have no markers: remove it or use images = \"tangents\"";
             return Err(sec.err(key, msg));
         }
     }
     let rules = [("kernel", Weighting::Kernel), ("count", Weighting::Count)];
-    let (weighting, marker_spacing) = if tangents {
+    let curved = [("reflected", false), ("extrapolated", true)];
+    let (weighting, marker_spacing, extrapolate_curved) = if tangents {
         let weighting = sec.choice("weighting", Some(Weighting::Kernel), &rules)?;
         (
             weighting,
             sec.f64("marker_spacing", Some(1.0), "positive", positive)?,
+            sec.choice("curved_walls", Some(false), &curved)?,
         )
     } else {
-        (Weighting::Kernel, 1.0)
+        (Weighting::Kernel, 1.0, false)
     };
     let what = "in [0, 0.5] (dx; the lattice puts particles dx/2 from a wall)";
     let min_wall_distance = sec.f64("min_wall_distance", Some(0.1), what, |d| {
@@ -44,6 +46,7 @@ pub(crate) fn read_boundary(root: &mut Reader) -> Result<BoundaryOptions> {
         weighting,
         marker_spacing,
         min_wall_distance,
+        extrapolate_curved,
     })
 }
 

@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::geometry::domain::Domain;
 use crate::geometry::region::Region;
 use crate::geometry::vec2::Vec2;
-use crate::geometry::walls::Wall;
+use crate::geometry::walls::{Wall, WallShape};
 
 /// The marker lines and filter data of `walls` around `region`, checked on the lattice `nodes`.
 #[allow(clippy::too_many_arguments)] // reason: each argument is one independent case input
@@ -23,9 +23,9 @@ pub(crate) fn tangent_walls(
     nodes: &[Vec2],
     dx: f64,
     support: f64,
-    options: (f64, Weighting, bool),
+    options: (f64, Weighting, bool, bool),
 ) -> Result<(Vec<Boundary>, MarkerSet, TangentWalls)> {
-    let (spacing_dx, weighting, free_surface) = options;
+    let (spacing_dx, weighting, free_surface, extrapolate_curved) = options;
     let spacing = spacing_dx * dx;
     if spacing >= support {
         let msg = format!(
@@ -43,7 +43,17 @@ pub(crate) fn tangent_walls(
     check_crossings(root, walls, &markers, domain)?;
     check_leaks(root, region, domain, nodes, &markers, dx, free_surface)?;
     let names: Vec<String> = walls.iter().map(|w| w.name.clone()).collect();
-    let lines = marker_lines(&markers, &names);
+    let mut lines = marker_lines(&markers, &names);
+    if extrapolate_curved {
+        for (line, m) in lines.iter_mut().zip(&markers.markers) {
+            line.circle = match walls[m.wall].shape {
+                WallShape::Circle { centre, radius } | WallShape::Arc { centre, radius, .. } => {
+                    Some((centre, radius))
+                }
+                _ => None,
+            };
+        }
+    }
     let filter = TangentWalls::new(&markers, domain, region.clone(), support, weighting);
     Ok((lines, markers, filter))
 }

@@ -26,6 +26,7 @@ fn half_channel(n: usize, k: f64) -> (NeighbourList, Images, Vec<Boundary>) {
             normal: Vec2::new(0.0, 1.0),
             condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
             weight: 1.0,
+            circle: None,
         },
         Boundary {
             name: "axis".into(),
@@ -33,6 +34,7 @@ fn half_channel(n: usize, k: f64) -> (NeighbourList, Images, Vec<Boundary>) {
             normal: Vec2::new(0.0, -1.0),
             condition: WallCondition::Symmetry,
             weight: 1.0,
+            circle: None,
         },
     ];
     let images = Images::build(&parts.pos, &walls, kernel.support());
@@ -231,6 +233,7 @@ fn coupled_system_matches_the_explicit_laplacian_on_an_inclined_symmetry_line() 
         normal: Vec2::new(a, -b),
         condition: WallCondition::Symmetry,
         weight: 1.0,
+        circle: None,
     };
     let kernel = CubicSpline::new(1.5 * dx);
     let keep: Vec<Vec2> = parts
