@@ -13,6 +13,7 @@ mod free_surface;
 mod open_boundaries;
 mod poiseuille;
 mod scale;
+mod taylor_couette;
 mod taylor_green;
 mod time_order;
 mod walls;
