@@ -13,12 +13,15 @@
 //! second hypre token. Rank 0
 //! prints one line per check and `mpi: N passed, M failed`; the exit code is 1 on a failure.
 
+use checks::{exit_code, refused, Checks};
 use isph::linalg::hypre::{DistributedMatrix, Hypre, RowBlock, SolveOutcome};
 use isph::linalg::solve::{Method, SolveParams, StopReason};
 use isph::parallel::comm::{self, Mpi};
-use isph::Error;
 use mpi::topology::SimpleCommunicator;
 use std::process::ExitCode;
+
+#[path = "mpi_common/checks.rs"]
+mod checks;
 
 /// Grid points per side: `N = M * M` unknowns.
 const M: usize = 40;
@@ -26,25 +29,14 @@ const M: usize = 40;
 const TOLERANCE: f64 = 1e-12;
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(0) => ExitCode::SUCCESS,
-        Ok(_) => ExitCode::FAILURE,
-        Err(e) => {
-            eprintln!("mpi_selftest: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    exit_code("mpi_selftest", run())
 }
 
 /// The checks; how many failed.
 fn run() -> isph::Result<usize> {
     let mpi = Mpi::init()?;
     let hypre = mpi.hypre()?;
-    let mut checks = Checks {
-        comm: mpi.world(),
-        passed: 0,
-        failed: 0,
-    };
+    let mut checks = Checks::new(mpi.world());
     reductions(&mut checks, &mpi);
     let second = mpi.hypre().err().map(|e| e.to_string()).unwrap_or_default();
     let ok = second.contains("already initialised");
@@ -64,40 +56,7 @@ fn run() -> isph::Result<usize> {
     repeated_entries(&mut checks, &hypre)?;
     stops(&mut checks, &hypre)?;
     refusals(&mut checks, &hypre)?;
-    if mpi.rank() == 0 {
-        println!("mpi: {} passed, {} failed", checks.passed, checks.failed);
-    }
-    Ok(checks.failed)
-}
-
-/// Results agreed over the ranks: a check passes when it passed on every rank.
-struct Checks<'a> {
-    comm: &'a SimpleCommunicator,
-    passed: usize,
-    failed: usize,
-}
-
-impl Checks<'_> {
-    fn check(&mut self, name: &str, ok: bool, detail: &str) {
-        let ok = comm::max(self.comm, if ok { 0.0 } else { 1.0 }) == 0.0;
-        if ok {
-            self.passed += 1;
-        } else {
-            self.failed += 1;
-        }
-        if self.rank() == 0 {
-            let verdict = if ok { "ok  " } else { "FAIL" };
-            println!("{verdict} {name} (P = {}): {detail}", self.size());
-        }
-    }
-
-    fn rank(&self) -> usize {
-        mpi::traits::Communicator::rank(self.comm) as usize
-    }
-
-    fn size(&self) -> usize {
-        mpi::traits::Communicator::size(self.comm) as usize
-    }
+    Ok(checks.finish("mpi"))
 }
 
 fn reductions(checks: &mut Checks, mpi: &Mpi) {
@@ -366,16 +325,4 @@ fn refusals(checks: &mut Checks, hypre: &Hypre) -> isph::Result<()> {
         &format!("{error:?}"),
     );
     Ok(())
-}
-
-/// Whether `error` is a `Distributed` error that says `expected`; where one rank is at fault
-/// (`offender`: `Some(true)` on it), the others' message points at it instead.
-fn refused(error: &Option<Error>, offender: Option<bool>, expected: &str) -> bool {
-    let Some(Error::Distributed { message }) = error else {
-        return false;
-    };
-    match offender {
-        Some(false) => message.contains("see its error"),
-        _ => message.contains(expected),
-    }
 }

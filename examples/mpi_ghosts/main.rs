@@ -22,6 +22,7 @@
 //! error on every rank (none hangs). Rank 0 prints one line per check and
 //! `mpi ghosts: N passed, M failed`; the exit code is 1 on a failure.
 
+use checks::{exit_code, refused, Checks};
 use isph::boundary::conditions::Boundary;
 use isph::boundary::tangents::ImageMethod;
 use isph::case::settings::CaseSettings;
@@ -35,12 +36,12 @@ use isph::parallel::grid::Grid;
 use isph::parallel::partition::Partition;
 use isph::sph::kernel::CubicSpline;
 use isph::sph::particles::Particles;
-use mpi::topology::SimpleCommunicator;
-use mpi::traits::*;
 use rows::{compare_image_rows, compare_rows, neighbour_counts, weights_by_id};
 use std::path::Path;
 use std::process::ExitCode;
 
+#[path = "../mpi_common/checks.rs"]
+mod checks;
 mod rows;
 
 /// The cases and their resolutions `n`.
@@ -53,34 +54,17 @@ const CASES: [(&str, usize); 5] = [
 ];
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(0) => ExitCode::SUCCESS,
-        Ok(_) => ExitCode::FAILURE,
-        Err(e) => {
-            eprintln!("mpi_ghosts: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    exit_code("mpi_ghosts", run())
 }
 
 fn run() -> isph::Result<usize> {
     let mpi = Mpi::init()?;
-    let mut checks = Checks {
-        comm: mpi.world(),
-        passed: 0,
-        failed: 0,
-    };
+    let mut checks = Checks::new(mpi.world());
     for (name, n) in CASES {
         one_case(&mut checks, name, n)?;
     }
     refusals(&mut checks)?;
-    if checks.rank() == 0 {
-        println!(
-            "mpi ghosts: {} passed, {} failed",
-            checks.passed, checks.failed
-        );
-    }
-    Ok(checks.failed)
+    Ok(checks.finish("mpi ghosts"))
 }
 
 /// A case's particles (in id order, all of them on every rank) and its search.
@@ -226,7 +210,7 @@ fn refusals(checks: &mut Checks) -> isph::Result<()> {
     let last = r + 1 == p;
     let weights = vec![1; all.len() - usize::from(last)];
     let e = Decomposition::balance(checks.comm, grid, &all.pos, Some(&weights)).err();
-    let ok = refused(&e, last, "63 weights for 64 particles");
+    let ok = refused(&e, Some(last), "63 weights for 64 particles");
     checks.check("weights of the wrong length refused", ok, &format!("{e:?}"));
     let mine: Vec<u32> = (0..all.len() as u32)
         .filter(|&id| id as usize % p == r)
@@ -237,7 +221,11 @@ fn refusals(checks: &mut Checks) -> isph::Result<()> {
         let e = Ghosts::build(checks.comm, &d, &mine, 0.3).err();
         let stray = (0..mine.len()).any(|k| d.owner(mine.pos[k]) != r);
         let first = comm::max(checks.comm, if stray { -(r as f64) } else { -(p as f64) });
-        let ok = refused(&e, -first == r as f64, "is not its own (migrate first)");
+        let ok = refused(
+            &e,
+            Some(-first == r as f64),
+            "is not its own (migrate first)",
+        );
         checks.check(
             "ghosts of particles not migrated refused",
             ok,
@@ -250,49 +238,10 @@ fn refusals(checks: &mut Checks) -> isph::Result<()> {
         let e = migrate(checks.comm, &d, &odd).err();
         let ok = refused(
             &e,
-            true,
+            Some(true),
             "fields differ between ranks: Layout { surface: true",
         );
         checks.check("particles with other fields refused", ok, &format!("{e:?}"));
     }
     Ok(())
-}
-
-/// Whether `error` is a `Distributed` error saying `expected` on the offender, pointing at
-/// the offender elsewhere.
-fn refused(error: &Option<isph::Error>, offender: bool, expected: &str) -> bool {
-    let Some(isph::Error::Distributed { message }) = error else {
-        return false;
-    };
-    message.contains(if offender { expected } else { "see its error" })
-}
-
-/// Results agreed over the ranks: a check passes when it passed on every rank.
-struct Checks<'a> {
-    comm: &'a SimpleCommunicator,
-    passed: usize,
-    failed: usize,
-}
-
-impl Checks<'_> {
-    fn check(&mut self, name: &str, ok: bool, detail: &str) {
-        let ok = comm::max(self.comm, if ok { 0.0 } else { 1.0 }) == 0.0;
-        if ok {
-            self.passed += 1;
-        } else {
-            self.failed += 1;
-        }
-        if self.rank() == 0 {
-            let verdict = if ok { "ok  " } else { "FAIL" };
-            println!("{verdict} {name} (P = {}): {detail}", self.size());
-        }
-    }
-
-    fn rank(&self) -> usize {
-        self.comm.rank() as usize
-    }
-
-    fn size(&self) -> usize {
-        self.comm.size() as usize
-    }
 }

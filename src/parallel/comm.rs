@@ -3,7 +3,7 @@
 //! all-to-all exchange of numbers, and hypre started inside it.
 
 use crate::error::{Error, Result};
-use crate::linalg::hypre::Hypre;
+use crate::linalg::hypre::{agree_or, Hypre};
 use mpi::collective::SystemOperation;
 use mpi::datatype::{Partition, PartitionMut};
 use mpi::environment::Universe;
@@ -81,21 +81,9 @@ pub fn sum_count(comm: &SimpleCommunicator, x: u64) -> u64 {
 
 /// Every rank learns whether any rank has a problem: `Err` on all of them (the reason on the
 /// first offender, a pointer to it on the others), so that none goes on into a collective
-/// call alone (collective).
+/// call alone (collective; [`agree_or`] with `failed`).
 pub fn agree(comm: &SimpleCommunicator, problem: Option<String>) -> Result<()> {
-    let size = comm.size();
-    let mine = if problem.is_some() { comm.rank() } else { size };
-    let mut first = size;
-    comm.all_reduce_into(&mine, &mut first, SystemOperation::min());
-    match (first == size, problem) {
-        (true, _) => Ok(()),
-        (false, Some(p)) if first == comm.rank() => Err(Error::Distributed {
-            message: format!("rank {first}: {p}"),
-        }),
-        (false, _) => Err(Error::Distributed {
-            message: format!("rank {first} failed (see its error)"),
-        }),
-    }
+    agree_or(comm, problem, "failed")
 }
 
 /// Sends `send[q]` to rank `q`, for every `q` (one `MPI_Alltoall` of the counts, one

@@ -19,6 +19,9 @@ mod system;
 pub use system::{DistributedMatrix, RowBlock, SolveOutcome};
 
 use crate::error::{Error, Result};
+use mpi::collective::SystemOperation;
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
 use std::marker::PhantomData;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -60,6 +63,25 @@ impl Drop for Hypre<'_> {
             ffi::HYPRE_Finalize();
         }
         ACTIVE.store(false, Ordering::SeqCst);
+    }
+}
+
+/// Every rank learns whether any rank has a problem: `Err` on all of them (the reason on the
+/// first offender, `rank R {elsewhere} (see its error)` on the others), so that none goes on
+/// into a collective call alone (collective). `parallel::comm::agree` is this one.
+pub fn agree_or(comm: &SimpleCommunicator, problem: Option<String>, elsewhere: &str) -> Result<()> {
+    let size = comm.size();
+    let mine = if problem.is_some() { comm.rank() } else { size };
+    let mut first = size;
+    comm.all_reduce_into(&mine, &mut first, SystemOperation::min());
+    match (first == size, problem) {
+        (true, _) => Ok(()),
+        (false, Some(p)) if first == comm.rank() => Err(Error::Distributed {
+            message: format!("rank {first}: {p}"),
+        }),
+        (false, _) => Err(Error::Distributed {
+            message: format!("rank {first} {elsewhere} (see its error)"),
+        }),
     }
 }
 

@@ -4,10 +4,9 @@
 use super::ffi::{HypreBigInt, HypreInt};
 use super::objects::{inner, matvec, IjMatrix, IjVector};
 use super::solvers::Solver;
-use super::Hypre;
+use super::{agree_or, Hypre};
 use crate::error::{Error, Result};
 use crate::linalg::solve::{Method, SolveError, SolveInfo, SolveParams, StopReason};
-use mpi::collective::SystemOperation;
 use mpi::raw::AsRaw;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -115,23 +114,9 @@ fn tiling_problem(ranges: &[[u64; 3]]) -> Option<String> {
     (next != n).then(|| format!("the last rank ends at row {next}, not n = {n}"))
 }
 
-/// Every rank learns whether any rank has a problem: `Err` on all of them (with the reason on
-/// the first offender, a pointer to it on the others), so that none goes on into a collective
-/// call alone.
+/// [`agree_or`] with the pointer the other ranks get.
 fn agree(comm: &SimpleCommunicator, problem: Option<String>) -> Result<()> {
-    let size = comm.size();
-    let mine = if problem.is_some() { comm.rank() } else { size };
-    let mut first = size;
-    comm.all_reduce_into(&mine, &mut first, SystemOperation::min());
-    match (first == size, problem) {
-        (true, _) => Ok(()),
-        (false, Some(p)) if first == comm.rank() => Err(Error::Distributed {
-            message: format!("rank {first}: {p}"),
-        }),
-        (false, _) => Err(Error::Distributed {
-            message: format!("rank {first} gave inconsistent rows or vectors (see its error)"),
-        }),
-    }
+    agree_or(comm, problem, "gave inconsistent rows or vectors")
 }
 
 /// A global matrix assembled in hypre from every rank's [`RowBlock`].
