@@ -42,6 +42,8 @@ pub struct Pattern {
     diag: Vec<u32>,
     /// The entry `(j, i)` of each entry `(i, j)` (`Csr::transposed_entries`), on first use.
     transposed: std::sync::OnceLock<Vec<u32>>,
+    /// The fluid points: the neighbours below are columns, those from it on images.
+    points: usize,
 }
 
 /// The sorted distinct columns of a row: its pairs' columns and its diagonal `i`. Without images
@@ -67,10 +69,17 @@ fn sorted_columns(pair_cols: &[u32], i: u32, cols: &mut Vec<u32>) {
 impl Pattern {
     /// The pattern of `list` with images folded into their parents.
     pub fn new(list: &NeighbourList, images: &Images) -> Self {
-        let n = list.len();
+        Self::with_points(list, list.len(), images)
+    }
+
+    /// [`Pattern::new`] for rows of the first of `points` fluid points (a rank's owned
+    /// particles among its owned and ghost ones): columns `0..points`, images numbered from
+    /// `points`.
+    pub fn with_points(list: &NeighbourList, points: usize, images: &Images) -> Self {
+        let (n, rows) = (points, list.len());
         let col = |j: usize| if j < n { j } else { images.parent[j - n] } as u32;
         const CHUNK: usize = 256;
-        let starts: Vec<usize> = (0..n).step_by(CHUNK).collect();
+        let starts: Vec<usize> = (0..rows).step_by(CHUNK).collect();
         let chunks: Vec<ChunkPattern> = starts
             .par_iter()
             .map(|&s| {
@@ -78,7 +87,7 @@ impl Pattern {
                 let (mut cols, mut pair_cols) = (Vec::with_capacity(64), Vec::with_capacity(64));
                 SLOTS.with_borrow_mut(|slot_of| {
                     slot_of.resize(slot_of.len().max(n), 0);
-                    for i in s..(s + CHUNK).min(n) {
+                    for i in s..(s + CHUNK).min(rows) {
                         let pairs = list.row(i);
                         pair_cols.clear();
                         pair_cols.extend(pairs.iter().map(|p| col(p.j as usize)));
@@ -97,11 +106,11 @@ impl Pattern {
             })
             .collect();
         let mut structure = Csr {
-            offsets: Vec::with_capacity(n + 1),
+            offsets: Vec::with_capacity(rows + 1),
             ..Default::default()
         };
         structure.offsets.push(0);
-        let (mut slots, mut diag) = (Vec::with_capacity(list.n_pairs()), Vec::with_capacity(n));
+        let (mut slots, mut diag) = (Vec::with_capacity(list.n_pairs()), Vec::with_capacity(rows));
         for (lens, c, s, d) in chunks {
             for l in lens {
                 structure
@@ -118,6 +127,7 @@ impl Pattern {
             slots,
             diag,
             transposed: std::sync::OnceLock::new(),
+            points,
         }
     }
 
@@ -163,11 +173,11 @@ impl Pattern {
         gamma: f64,
         coefficients: Option<&[f64]>,
     ) -> System {
-        let n = list.len();
+        let n = self.points;
         let mut matrix = self.structure.clone();
-        let mut rows: Vec<&mut [f64]> = Vec::with_capacity(n);
+        let mut rows: Vec<&mut [f64]> = Vec::with_capacity(list.len());
         let mut rest = matrix.vals.as_mut_slice();
-        for i in 0..n {
+        for i in 0..list.len() {
             let (row, tail) =
                 rest.split_at_mut(self.structure.offsets[i + 1] - self.structure.offsets[i]);
             rows.push(row);

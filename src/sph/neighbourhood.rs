@@ -56,6 +56,36 @@ pub struct ImageChoices {
 /// neighbours rejected (sorted).
 pub type RowChoices = (Vec<ChosenImage>, Vec<u32>);
 
+/// The rows of a rank's configuration ([`Neighbourhood::build_owned`]): its points are its
+/// owned particles, then its ghosts.
+#[derive(Debug, Clone, Copy)]
+pub struct OwnedRows<'a> {
+    /// Rows for the first `n` points (the owned particles); the others (ghosts) are
+    /// neighbours only.
+    pub n: usize,
+    /// The global position of every point (owned and ghost; the global row numbers): each
+    /// row's fluid neighbours ordered by it, then its images by their parents' (each parent's
+    /// in the order they were made), periodic copies of one point as they were. The serial
+    /// rows of the particles in that order are so ordered, and every sum over a row then
+    /// adds in the serial order.
+    pub order: &'a [u64],
+}
+
+impl OwnedRows<'_> {
+    /// Row `row` (sorted by local index, as every row) in the global order.
+    fn order_row(&self, row: &mut [Pair], parent: &[usize]) {
+        let n = self.order.len();
+        // stable: the periodic copies of one point keep their order
+        row.sort_by_key(|p| {
+            let j = p.j as usize;
+            match j.checked_sub(n) {
+                None => (false, self.order[j], 0),
+                Some(m) => (true, self.order[parent[m]], m),
+            }
+        });
+    }
+}
+
 /// Everything the operators need about where the particles are.
 #[derive(Debug, Clone)]
 pub struct Neighbourhood {
@@ -125,7 +155,56 @@ impl Neighbourhood {
         volume: f64,
         reuse: Reuse,
     ) -> Self {
+        Self::build_rows(pos, None, domain, boundaries, method, kernel, volume, reuse)
+    }
+
+    /// As [`Neighbourhood::build`] over a rank's points, its owned particles then its ghosts
+    /// (`parallel`): rows for the owned particles only, each summed in the global order
+    /// (`rows`), so that they are the serial rows of the same particles bit for bit.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "build's configuration and reuse, and the rows"
+    )]
+    pub fn build_owned(
+        pos: Vec<Vec2>,
+        rows: OwnedRows,
+        domain: &Domain,
+        boundaries: &[Boundary],
+        method: &ImageMethod,
+        kernel: &CubicSpline,
+        volume: f64,
+        reuse: Reuse,
+    ) -> Self {
+        Self::build_rows(
+            pos,
+            Some(rows),
+            domain,
+            boundaries,
+            method,
+            kernel,
+            volume,
+            reuse,
+        )
+    }
+
+    /// [`Neighbourhood::build`] with rows for all points (`owned = None`) or as
+    /// [`Neighbourhood::build_owned`].
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "build's configuration and reuse, and the rows"
+    )]
+    fn build_rows(
+        pos: Vec<Vec2>,
+        owned: Option<OwnedRows>,
+        domain: &Domain,
+        boundaries: &[Boundary],
+        method: &ImageMethod,
+        kernel: &CubicSpline,
+        volume: f64,
+        reuse: Reuse,
+    ) -> Self {
         let Reuse { choices, skin } = reuse;
+        let n_rows = owned.as_ref().map_or(pos.len(), |o| o.n);
         let support = kernel.support();
         let (images, tangents) = match (method, choices) {
             (ImageMethod::Mirror, _) => (Images::build(&pos, boundaries, support), None),
@@ -154,10 +233,10 @@ impl Neighbourhood {
         // each row's choices (images kept, fluid neighbours rejected), kept for `image_choices`
         let recording = filter.is_some() && choices.is_none();
         let rows: Vec<OnceLock<RowChoices>> = match recording {
-            true => (0..pos.len()).map(|_| OnceLock::new()).collect(),
+            true => (0..n_rows).map(|_| OnceLock::new()).collect(),
             false => Vec::new(),
         };
-        let edit = |i: usize, row: &mut Vec<Pair>| match (&filter, choices) {
+        let filter_edit = |i: usize, row: &mut Vec<Pair>| match (&filter, choices) {
             (None, _) => {}
             (Some(f), None) => {
                 let made = f.apply(pos[i], Some(i), row);
@@ -167,12 +246,20 @@ impl Neighbourhood {
             }
             (Some(f), Some(c)) => f.apply_chosen(&c.chosen[i], &c.blocked[i], row),
         };
+        // a rank's rows: filtered as the serial rows (sorted by local index), then in the
+        // serial order
+        let edit = |i: usize, row: &mut Vec<Pair>| {
+            filter_edit(i, row);
+            if let Some(o) = &owned {
+                o.order_row(row, &images.parent);
+            }
+        };
         let list = match skin {
             Some(skin) => {
                 let keys = images.keys();
-                skin.list(&cells, pos.len(), kernel, |_| volume, keys, &edit)
+                skin.list(&cells, n_rows, kernel, |_| volume, keys, &edit)
             }
-            None => NeighbourList::build_edited(&cells, pos.len(), kernel, |_| volume, &edit),
+            None => NeighbourList::build_edited(&cells, n_rows, kernel, |_| volume, &edit),
         };
         let recorded = recording.then(|| {
             let rows = rows.into_iter().enumerate();
@@ -200,13 +287,13 @@ impl Neighbourhood {
         self.tangents.as_ref()?;
         let rows: Vec<RowChoices> = match &self.recorded {
             Some(recorded) => {
-                let mut rows = vec![RowChoices::default(); self.n()];
+                let mut rows = vec![RowChoices::default(); self.n_rows()];
                 for (i, r) in recorded {
                     rows[*i as usize] = r.clone();
                 }
                 rows
             }
-            None => (0..self.n())
+            None => (0..self.n_rows())
                 .into_par_iter()
                 .map(|i| self.row_choices_searched(i))
                 .collect(),
@@ -267,7 +354,7 @@ impl Neighbourhood {
     /// The sparsity pattern shared by this configuration's systems (built on first use).
     pub fn pattern(&self) -> &Pattern {
         self.pattern
-            .get_or_init(|| Pattern::new(&self.list, &self.images))
+            .get_or_init(|| Pattern::with_points(&self.list, self.n(), &self.images))
     }
 
     /// The consistent-operator corrections (computed on first use).
@@ -340,9 +427,15 @@ impl Neighbourhood {
         self.volume
     }
 
-    /// Number of fluid particles.
+    /// Number of fluid particles (on a rank: owned and ghosts; images are numbered from it).
     pub fn n(&self) -> usize {
         self.pos.len()
+    }
+
+    /// Number of rows: the fluid particles, or on a rank the owned ones
+    /// ([`Neighbourhood::build_owned`]).
+    pub fn n_rows(&self) -> usize {
+        self.list.len()
     }
 
     /// The SPH interpolant `sum_j V_j f_j W(z - x_j)` of `fields` at a trial position `z` of
@@ -455,3 +548,6 @@ impl Neighbourhood {
             .all(|b| matches!(b.phi_bc(), ScalarBc::Neumann(_)))
     }
 }
+
+#[cfg(test)]
+mod tests;
