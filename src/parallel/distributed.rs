@@ -228,6 +228,25 @@ impl Ghosts {
         Ok(())
     }
 
+    /// The ghosts' values of a per-particle quantity, from `owned[k]` of each owned particle
+    /// `k` (a field, a global row number below 2^53), sent along the lists: in the ghosts'
+    /// order. Collective.
+    pub fn values(&self, comm: &SimpleCommunicator, owned: &[f64]) -> Result<Vec<f64>> {
+        let short = self
+            .send
+            .iter()
+            .flatten()
+            .any(|&k| k as usize >= owned.len());
+        let problem = short.then(|| format!("ghost values from {} values", owned.len()));
+        agree(comm, problem)?;
+        let send: Vec<Vec<f64>> = (self.send.iter())
+            .map(|list| list.iter().map(|&k| owned[k as usize]).collect())
+            .collect();
+        let (values, from) = exchange(comm, &send)?;
+        debug_assert_eq!(from, self.from);
+        Ok(values)
+    }
+
     /// How many particles this rank sends as ghosts (counted once per rank they go to).
     pub fn sent(&self) -> usize {
         self.send.iter().map(Vec::len).sum()

@@ -2,15 +2,21 @@
 //! cells into ranges of equal weight (`partition`), the cells of the decomposition (`grid`),
 //! its cuts from per-rank sums (`cuts`), ownership and ghost lists (`decomposition`), and
 //! particles as flat records (`records`). With the feature `mpi`: the MPI environment and its
-//! reductions (`comm`), and the distributed decomposition (`distributed`: balanced cuts,
-//! migration, the ghost layer). docs/parallel.md is the design.
+//! reductions (`comm`), the distributed decomposition (`distributed`: balanced cuts,
+//! migration, the ghost layer), the global rows of the distributed systems and their assembly
+//! (`numbering`), and the pinned pressure problem's compatibility (`compatibility`).
+//! docs/parallel.md is the design.
 
 #[cfg(feature = "mpi")]
 pub mod comm;
+#[cfg(feature = "mpi")]
+pub mod compatibility;
 pub mod cuts;
 pub mod decomposition;
 #[cfg(feature = "mpi")]
 pub mod distributed;
 pub mod grid;
+#[cfg(feature = "mpi")]
+pub mod numbering;
 pub mod partition;
 pub mod records;

@@ -38,6 +38,30 @@ impl RowBlock {
         self.lo + self.offsets.len().saturating_sub(1)
     }
 
+    /// This rank's row `k` (global row `lo + k`): columns and values.
+    pub fn row(&self, k: usize) -> (&[usize], &[f64]) {
+        let r = self.offsets[k]..self.offsets[k + 1];
+        (&self.cols[r.clone()], &self.vals[r])
+    }
+
+    /// Adds `value` to the diagonal of global row `row` when this rank holds it, as
+    /// `Csr::add_to_diagonal`: to the entry stored, or as a new one.
+    pub fn add_to_diagonal(&mut self, row: usize, value: f64) {
+        if !(self.lo..self.hi()).contains(&row) {
+            return;
+        }
+        let k = row - self.lo;
+        let (start, end) = (self.offsets[k], self.offsets[k + 1]);
+        match (start..end).find(|&e| self.cols[e] == row) {
+            Some(e) => self.vals[e] += value,
+            None => {
+                self.cols.insert(end, row);
+                self.vals.insert(end, value);
+                self.offsets[k + 1..].iter_mut().for_each(|o| *o += 1);
+            }
+        }
+    }
+
     /// The rows with repeated columns summed, in hypre's types: entries per row, columns
     /// (ascending in each row), values. hypre keeps repeats within one call as separate
     /// entries, which BoomerAMG's diagonal then misses. Ids below `n` fit (checked first).
