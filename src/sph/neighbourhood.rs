@@ -16,6 +16,9 @@ use crate::sph::{corrected, operators};
 use rayon::prelude::*;
 use std::sync::{Arc, OnceLock};
 
+mod owned_rows;
+pub use owned_rows::OwnedRows;
+
 /// Which discrete operators the step uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -55,36 +58,6 @@ pub struct ImageChoices {
 /// One row's choices: images `(parent, marker)` kept (with their weights, sorted), fluid
 /// neighbours rejected (sorted).
 pub type RowChoices = (Vec<ChosenImage>, Vec<u32>);
-
-/// The rows of a rank's configuration ([`Neighbourhood::build_owned`]): its points are its
-/// owned particles, then its ghosts.
-#[derive(Debug, Clone, Copy)]
-pub struct OwnedRows<'a> {
-    /// Rows for the first `n` points (the owned particles); the others (ghosts) are
-    /// neighbours only.
-    pub n: usize,
-    /// The global position of every point (owned and ghost; the global row numbers): each
-    /// row's fluid neighbours ordered by it, then its images by their parents' (each parent's
-    /// in the order they were made), periodic copies of one point as they were. The serial
-    /// rows of the particles in that order are so ordered, and every sum over a row then
-    /// adds in the serial order.
-    pub order: &'a [u64],
-}
-
-impl OwnedRows<'_> {
-    /// Row `row` (sorted by local index, as every row) in the global order.
-    fn order_row(&self, row: &mut [Pair], parent: &[usize]) {
-        let n = self.order.len();
-        // stable: the periodic copies of one point keep their order
-        row.sort_by_key(|p| {
-            let j = p.j as usize;
-            match j.checked_sub(n) {
-                None => (false, self.order[j], 0),
-                Some(m) => (true, self.order[parent[m]], m),
-            }
-        });
-    }
-}
 
 /// Everything the operators need about where the particles are.
 #[derive(Debug, Clone)]
@@ -160,7 +133,8 @@ impl Neighbourhood {
 
     /// As [`Neighbourhood::build`] over a rank's points, its owned particles then its ghosts
     /// (`parallel`): rows for the owned particles only, each summed in the global order
-    /// (`rows`), so that they are the serial rows of the same particles bit for bit.
+    /// (`rows`), so that they are the serial rows of the same particles bit for bit (with
+    /// marker tangents, to rounding: [`OwnedRows::order`]).
     #[allow(
         clippy::too_many_arguments,
         reason = "build's configuration and reuse, and the rows"
@@ -251,7 +225,7 @@ impl Neighbourhood {
         let edit = |i: usize, row: &mut Vec<Pair>| {
             filter_edit(i, row);
             if let Some(o) = &owned {
-                o.order_row(row, &images.parent);
+                o.order_row(row, &images.parent, tangents.is_none());
             }
         };
         let list = match skin {
