@@ -68,6 +68,7 @@ impl<'a> Checks<'a> {
 
 /// Whether `error` is a `Distributed` error that says `expected`; where one rank is at fault
 /// (`offender`: `Some(true)` on it), the others' message points at it instead.
+#[allow(dead_code, reason = "not every example checks refusals")]
 pub fn refused(error: &Option<isph::Error>, offender: Option<bool>, expected: &str) -> bool {
     let Some(isph::Error::Distributed { message }) = error else {
         return false;
