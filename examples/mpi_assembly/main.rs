@@ -182,8 +182,7 @@ fn select(p: &Particles, which: &[u32]) -> Particles {
 /// least-squares fits to sums over the row, which move by rounding too: every entry of such
 /// a row is allowed this slack (the measured differences are a thousandth of it).
 fn slack(case: &Case, g: usize, gamma: f64, coefficients: Option<&[f64]>, offset: f64) -> f64 {
-    let tangents = matches!(case.model.images, ImageMethod::Tangents(_));
-    if !tangents || case.size == 1 {
+    if !reordered(case) {
         return 0.0;
     }
     let (list, start) = (&case.whole.list, case.whole.list.row_start(g));
@@ -195,6 +194,12 @@ fn slack(case: &Case, g: usize, gamma: f64, coefficients: Option<&[f64]>, offset
         })
         .sum();
     2.0 * row.len() as f64 * f64::EPSILON / 2.0 * sum * offset.max(1.0)
+}
+
+/// Whether a row may add its images in another order than the serial one: marker tangents
+/// on more than one rank.
+fn reordered(case: &Case) -> bool {
+    matches!(case.model.images, ImageMethod::Tangents(_)) && case.size > 1
 }
 
 /// This rank's rows and shifts against the serial ones by global column: bit for bit or
@@ -233,10 +238,10 @@ fn differences(
 fn report(checks: &mut Checks, what: &str, case: &Case, (wrong, largest): (u64, f64)) {
     let wrong = comm::sum_count(checks.comm, wrong);
     let largest = comm::max(checks.comm, largest);
-    let how = if largest == 0.0 {
-        "bit for bit"
-    } else {
+    let how = if reordered(case) {
         "to rounding (marker tangents' images added in another order)"
+    } else {
+        "bit for bit"
     };
     let detail = format!(
         "{}: {} rows, {wrong} differ, max |difference| {largest:.1e}",
@@ -293,6 +298,8 @@ pub struct Pressure {
     pub singular: bool,
     /// The relative asymmetry (the same on both).
     pub asymmetry: f64,
+    /// How far each global row's entries and shift may be from the serial ones (`slack`).
+    pub slacks: Vec<f64>,
 }
 
 /// The pressure matrix `-B` (`alpha = 0`, `gamma = 2`), pinned at global row 0 when singular;
@@ -317,41 +324,12 @@ fn compare_pressure(checks: &mut Checks, case: &Case) -> isph::Result<Pressure> 
         rows.add_to_diagonal(0, 1.0);
     }
     let offset = largest_offset(&vw);
-    let slack = |g: usize| slack(case, g, 2.0, cw, offset);
-    let diff = differences(&rows, &shift, &pinned, &serial.rhs_shift, &slack);
+    let slacks: Vec<f64> = (0..case.numbering.n())
+        .map(|g| slack(case, g, 2.0, cw, offset))
+        .collect();
+    let diff = differences(&rows, &shift, &pinned, &serial.rhs_shift, &|g| slacks[g]);
     report(checks, "pinned pressure", case, diff);
-    let at = transpose(checks.comm, &case.numbering, &rows)?;
-    let sums = row_sums(&at);
-    let serial_sums = pinned.column_sums();
-    let lo = case.numbering.lo();
-    // a column's sum: each term within its row's slack, the sum rounded once per term
-    let column_ok = |k: usize, s: f64| {
-        let (rows_of, v) = at.row(k);
-        let moved: f64 = rows_of.iter().map(|&i| slack(i)).sum();
-        let size: f64 = v.iter().map(|x| x.abs()).sum();
-        let rounding = v.len() as f64 * f64::EPSILON * size;
-        let t = serial_sums[lo + k];
-        s.to_bits() == t.to_bits() || (s - t).abs() <= moved + rounding
-    };
-    let same = sums.iter().enumerate().all(|(k, &s)| column_ok(k, s));
-    let asymmetry = relative_asymmetry(checks.comm, &rows, &at);
-    let serial_asymmetry = pinned.relative_asymmetry();
-    // |a_ij - a_ji| moves by at most the two rows' slacks
-    let most = (0..case.numbering.n()).map(slack).fold(0.0, f64::max);
-    let d = (asymmetry - serial_asymmetry).abs();
-    let same = same
-        && (asymmetry.to_bits() == serial_asymmetry.to_bits()
-            || d <= 2.0 * most / pinned.max_abs());
-    let largest = serial_sums.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let detail = format!(
-        "{}: max |column sum| {largest:.2e}, relative asymmetry {asymmetry:.2e} (serial {serial_asymmetry:.2e})",
-        case.name
-    );
-    checks.check(
-        "column sums and asymmetry = serial (as the rows)",
-        same,
-        &detail,
-    );
+    let asymmetry = compare_columns(checks, case, &pinned, &rows, &slacks)?;
     Ok(Pressure {
         serial: pinned,
         serial_shift: serial.rhs_shift,
@@ -359,5 +337,52 @@ fn compare_pressure(checks: &mut Checks, case: &Case) -> isph::Result<Pressure> 
         shift,
         singular,
         asymmetry,
+        slacks,
     })
+}
+
+/// The pinned matrix's column sums (the rows of its transpose, [`transpose`]) and relative
+/// asymmetry against the serial ones, each within what the rows' `slacks` move it by; the
+/// relative asymmetry.
+fn compare_columns(
+    checks: &mut Checks,
+    case: &Case,
+    pinned: &Csr,
+    rows: &RowBlock,
+    slacks: &[f64],
+) -> isph::Result<f64> {
+    let at = transpose(checks.comm, &case.numbering, rows)?;
+    let serial_sums = pinned.column_sums();
+    let lo = case.numbering.lo();
+    // a column's sum: each term within its row's slack, the sum rounded once per term
+    let column_ok = |(k, s): (usize, &f64)| {
+        let (rows_of, v) = at.row(k);
+        let moved: f64 = rows_of.iter().map(|&i| slacks[i]).sum();
+        let size: f64 = v.iter().map(|x| x.abs()).sum();
+        let rounding = v.len() as f64 * f64::EPSILON * size;
+        let t = serial_sums[lo + k];
+        (
+            s.to_bits() == t.to_bits() || (s - t).abs() <= moved + rounding,
+            (s - t).abs(),
+        )
+    };
+    let sums: Vec<(bool, f64)> = row_sums(&at).iter().enumerate().map(column_ok).collect();
+    let asymmetry = relative_asymmetry(checks.comm, rows, &at);
+    let serial_asymmetry = pinned.relative_asymmetry();
+    // |a_ij - a_ji| moves by at most the two rows' slacks
+    let most = slacks.iter().fold(0.0f64, |a, &v| a.max(v));
+    let d = (asymmetry - serial_asymmetry).abs();
+    let same = sums.iter().all(|s| s.0)
+        && (asymmetry.to_bits() == serial_asymmetry.to_bits()
+            || d <= 2.0 * most / pinned.max_abs());
+    let moved = comm::max(checks.comm, sums.iter().fold(0.0f64, |a, s| a.max(s.1)));
+    let largest = serial_sums.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let detail = format!(
+        "{}: max |column sum| {largest:.2e}, differs {moved:.1e}; relative asymmetry \
+         {asymmetry:.2e} (serial {serial_asymmetry:.2e})",
+        case.name
+    );
+    let name = "column sums and asymmetry = serial (as the rows)";
+    checks.check(name, same, &detail);
+    Ok(asymmetry)
 }

@@ -1,13 +1,24 @@
 //! The pressure solve distributed against the serial one.
 //!
-//! Both systems are the same matrix `A` (bit for bit, `main.rs`) with right sides made
-//! compatible on each side (`b_P`, `b_1`: equal to rounding) and solved to a relative
-//! residual of 1e-12. Then `x_P - x_1 = A^-1 ((b_P - r_P) - (b_1 - r_1))` and
-//! `|x_1| >= (|b_1| - |r_1|) / |A|`, so
-//! `|x_P - x_1| / |x_1| <= kappa_2(A) (|r_P| + |r_1| + |b_P - b_1|) / (|b_1| - |r_1|)`,
-//! with the true residuals `r = b - A x` and `kappa_2` from the largest and smallest singular
-//! values (power and inverse iteration on `A^T A`, dense LU: the cases are small). The left
-//! null vector's transposed solve is bounded the same way.
+//! Both systems are the same pinned matrix `A` (bit for bit, or within each row's slack
+//! `s_g` with marker tangents, `main.rs`) with right sides made compatible on each side
+//! (`b_P`, `b_1`) and solved to a relative residual of 1e-12. Every quantity that a check
+//! compares is bounded a priori, from the tolerance, the slacks and the rounding unit `u`,
+//! never from the difference it bounds:
+//! - each side's true residual against the serial matrix, `|b - A x| <= rho = tol |b| +
+//!   (E_A + m u |A|_F) (|x| + s) + m u |b|`, with `E_A = sqrt(sum_g m_g s_g^2)` (the rows'
+//!   difference), `m` the most entries of a row or column, and `s = sqrt(n)` for the left
+//!   null vector's solve (its right side `-(A^T 1 - e_0)` is a product with `1`), else 0;
+//! - the right sides, `|b_P - b_1| <= beta = E_b + (delta + 2 (2n + 3) u) |b_raw|`, with
+//!   `E_b = sqrt(sum_g s_g^2)` (the shifts' difference), the rounding of the mean or of the
+//!   component along `l` on either side, and `delta = |l_P - l_1| / |l_1|` bounded by the
+//!   left null vector's own check (`|P_l - P_l'| <= |l - l'| / |l|`), 0 for the mean;
+//! - then `x_P - x_1 = A^-1 ((b_P - r_P) - (b_1 - r_1))`, so
+//!   `|x_P - x_1| <= (rho_P + rho_1 + beta) / sigma_min(A)`, with `sigma_min` and
+//!   `kappa_2` by power and inverse iteration on `A^T A` (dense LU: the cases are small).
+//!
+//! A wrong distributed matrix leaves `x_P` a solution of another system, whose residual
+//! against the serial matrix is far above `rho`.
 
 use super::{Case, Checks, Pressure};
 use isph::linalg::amg::dense::DenseLu;
@@ -87,10 +98,9 @@ fn minus(a: &[f64], b: &[f64]) -> Vec<f64> {
     a.iter().zip(b).map(|(x, y)| x - y).collect()
 }
 
-/// `kappa_2(a)`: `sqrt` of the largest eigenvalue of `a^T a` by power iteration and of the
-/// smallest by inverse iteration (two dense LU solves per step).
-fn condition_number(a: &Csr) -> isph::Result<f64> {
-    let at = a.transpose();
+/// `(sigma_max, sigma_min)` of `a`: `sqrt` of the largest eigenvalue of `a^T a` by power
+/// iteration and of the smallest by inverse iteration (two dense LU solves per step).
+fn singular_values(a: &Csr, at: &Csr) -> isph::Result<(f64, f64)> {
     let start: Vec<f64> = (0..a.n()).map(|i| 1.0 + (0.7 * i as f64).sin()).collect();
     let rayleigh = |step: &dyn Fn(&[f64]) -> Vec<f64>| {
         let mut v = start.clone();
@@ -104,22 +114,142 @@ fn condition_number(a: &Csr) -> isph::Result<f64> {
         ratio
     };
     let largest = rayleigh(&|v| at.mul(&a.mul(v)));
-    let (lu, lut) = (DenseLu::new(a)?, DenseLu::new(&at)?);
+    let (lu, lut) = (DenseLu::new(a)?, DenseLu::new(at)?);
     let inverse = rayleigh(&|v| {
         let (mut w, mut z) = (vec![0.0; v.len()], vec![0.0; v.len()]);
         lut.solve(v, &mut w);
         lu.solve(&w, &mut z);
         z
     });
-    Ok((largest * inverse).sqrt())
+    Ok((largest.sqrt(), 1.0 / inverse.sqrt()))
 }
 
-/// `|x_P - x_1| / |x_1|` and its bound (module comment) for `a x = b` solved both ways.
-fn difference_and_bound(a: &Csr, kappa: f64, x: [&[f64]; 2], b: [&[f64]; 2]) -> (f64, f64) {
-    let r = [0, 1].map(|k| norm(&minus(b[k], &a.mul(x[k]))));
-    let db = norm(&minus(b[0], b[1]));
-    let difference = norm(&minus(x[0], x[1])) / norm(x[1]);
-    (difference, kappa * (r[0] + r[1] + db) / (norm(b[1]) - r[1]))
+/// The sizes the solves are bounded by (module comment).
+struct Bounds {
+    sigma_min: f64,
+    kappa: f64,
+    /// `|A|_F`, `m` (the most entries of a row or column), `E_A`, `E_b`.
+    frobenius: f64,
+    most: f64,
+    rows_differ: f64,
+    shifts_differ: f64,
+}
+
+impl Bounds {
+    fn new(a: &Csr, at: &Csr, slacks: &[f64]) -> isph::Result<Self> {
+        let (largest, sigma_min) = singular_values(a, at)?;
+        let entries = |m: &Csr| (0..m.n()).map(|i| m.row(i).0.len()).max().unwrap_or(0);
+        let rows_differ: f64 = (slacks.iter().enumerate())
+            .map(|(g, s)| a.row(g).0.len() as f64 * s * s)
+            .sum();
+        Ok(Self {
+            sigma_min,
+            kappa: largest / sigma_min,
+            frobenius: norm(&a.vals),
+            most: entries(a).max(entries(at)) as f64,
+            rows_differ: rows_differ.sqrt(),
+            shifts_differ: norm(slacks),
+        })
+    }
+
+    /// `rho`: the most `|b - A x|` of a solution `x` to the tolerance on either side.
+    fn residual(&self, x: &[f64], b: &[f64], s: f64) -> f64 {
+        let u = f64::EPSILON / 2.0;
+        let product = self.rows_differ + self.most * u * self.frobenius;
+        TOLERANCE * norm(b) + product * (norm(x) + s) + self.most * u * norm(b)
+    }
+
+    /// `beta`: the most `|b_P - b_1|` of right sides made compatible from `b_raw` (`n`
+    /// entries) along left null vectors `delta` apart.
+    fn right_sides(&self, b_raw: &[f64], delta: f64) -> f64 {
+        let u = f64::EPSILON / 2.0;
+        let n = b_raw.len() as f64;
+        self.shifts_differ + (delta + 2.0 * (2.0 * n + 3.0) * u) * norm(b_raw)
+    }
+}
+
+/// `a x = b` solved both ways (`[P, 1]`): whether both true residuals are within `rho` and
+/// the right sides within `beta`; `|x_P - x_1| / |x_1|` and its bound.
+struct Agreement {
+    ok: bool,
+    difference: f64,
+    bound: f64,
+}
+
+fn agreement(
+    bounds: &Bounds,
+    a: &Csr,
+    x: [&[f64]; 2],
+    b: [&[f64]; 2],
+    beta: f64,
+    s: f64,
+) -> Agreement {
+    let rho = [0, 1].map(|k| bounds.residual(x[k], b[k], s));
+    let within = (0..2).all(|k| norm(&minus(b[k], &a.mul(x[k]))) <= rho[k]);
+    let scale = norm(x[1]);
+    let difference = norm(&minus(x[0], x[1])) / scale;
+    let bound = (rho[0] + rho[1] + beta) / bounds.sigma_min / scale;
+    let sides = norm(&minus(b[0], b[1])) <= beta;
+    Agreement {
+        ok: within && sides && difference <= bound,
+        difference,
+        bound,
+    }
+}
+
+/// The right sides made compatible on both sides (this rank's entries of `b_P`, all of
+/// `b_1`), against each other: whether the left null vectors agree (`None` without one),
+/// the bound `delta` on `|l_P - l_1| / |l_1|`, and what was done.
+struct Compatibility {
+    left: Option<bool>,
+    delta: f64,
+    detail: String,
+}
+
+fn compare_compatible(
+    checks: &Checks,
+    hypre: &Hypre,
+    case: &Case,
+    p: &Pressure,
+    bounds: &Bounds,
+    [bp, b1]: [&mut [f64]; 2],
+) -> isph::Result<Compatibility> {
+    let nb = &case.numbering;
+    let serial_null = serial_compatible(&p.serial, b1)?;
+    let null = NullSolve {
+        threshold: SYMMETRIC,
+        method: Method::Gmres,
+        params: params(),
+    };
+    let compatible = make_compatible(hypre, checks.comm, nb, &p.rows, 0, bp, null)?;
+    let (left, delta, detail) = match (&compatible, serial_null) {
+        (Compatible::Mean, None) => (None, 0.0, "mean removed".into()),
+        (Compatible::LeftNull { l, outcome, .. }, Some((l1, rhs))) => {
+            let lp = gather(checks, nb.n(), nb.lo(), l);
+            // l = 1 + d: the transposed system's solutions are d
+            let dp: Vec<f64> = lp.iter().map(|v| v - 1.0).collect();
+            let d1: Vec<f64> = l1.iter().map(|v| v - 1.0).collect();
+            let at = p.serial.transpose();
+            let s = (nb.n() as f64).sqrt();
+            let d = agreement(bounds, &at, [&dp, &d1], [&rhs, &rhs], 0.0, s);
+            let its = outcome.as_ref().map_or(0, |i| i.iterations);
+            let detail = format!(
+                "left null vector ({its} its): d differs {:.1e} <= {:.1e}",
+                d.difference, d.bound
+            );
+            (Some(d.ok), d.bound * norm(&d1) / norm(&l1), detail)
+        }
+        _ => (
+            Some(false),
+            0.0,
+            "the two sides disagree on the left null vector".into(),
+        ),
+    };
+    Ok(Compatibility {
+        left,
+        delta,
+        detail,
+    })
 }
 
 /// The compatible right side and the solve on P ranks against one.
@@ -137,35 +267,16 @@ pub fn compare_solves(
     let mut bp: Vec<f64> = (case.mine.pos[..nb.owned()].iter().zip(&p.shift))
         .map(|(&x, s)| source(case, x) + s)
         .collect();
-    let kappa = condition_number(&p.serial)?;
-    let (mut left, mut null_detail) = (None, String::from("no pin"));
-    if p.singular {
-        let serial_null = serial_compatible(&p.serial, &mut b1)?;
-        let null = NullSolve {
-            threshold: SYMMETRIC,
-            method: Method::Gmres,
-            params: params(),
-        };
-        let compatible = make_compatible(hypre, checks.comm, nb, &p.rows, 0, &mut bp, null)?;
-        null_detail = match (&compatible, serial_null) {
-            (Compatible::Mean, None) => "mean removed".into(),
-            (Compatible::LeftNull { l, outcome, .. }, Some((l1, rhs))) => {
-                let lp = gather(checks, nb.n(), lo, l);
-                // l = 1 + d: the transposed system's solutions are d
-                let dp: Vec<f64> = lp.iter().map(|v| v - 1.0).collect();
-                let d1: Vec<f64> = l1.iter().map(|v| v - 1.0).collect();
-                let at = p.serial.transpose();
-                let (diff, bound) = difference_and_bound(&at, kappa, [&dp, &d1], [&rhs, &rhs]);
-                let its = outcome.as_ref().map_or(0, |i| i.iterations);
-                left = Some(diff <= bound);
-                format!("left null vector ({its} its): d differs {diff:.1e} <= {bound:.1e}")
-            }
-            _ => {
-                left = Some(false);
-                "the two sides disagree on the left null vector".into()
-            }
-        };
-    }
+    let b_raw = b1.clone();
+    let bounds = Bounds::new(&p.serial, &p.serial.transpose(), &p.slacks)?;
+    let c = match p.singular {
+        true => compare_compatible(checks, hypre, case, &p, &bounds, [&mut bp, &mut b1])?,
+        false => Compatibility {
+            left: None,
+            delta: 0.0,
+            detail: "no pin".into(),
+        },
+    };
     let symmetric = case.model.params.operators != Operators::Corrected && p.asymmetry <= SYMMETRIC;
     let mut x1 = vec![0.0; b1.len()];
     let serial = Factor::new(&p.serial, symmetric, Preconditioner::Ic0)?;
@@ -182,15 +293,19 @@ pub fn compare_solves(
         gather(checks, nb.n(), lo, &xp),
         gather(checks, nb.n(), lo, &bp),
     );
-    let (diff, bound) = difference_and_bound(&p.serial, kappa, [&xp, &x1], [&bp, &b1]);
-    let ok = s.is_ok() && outcome.is_ok() && diff <= bound && left.unwrap_or(true);
+    let beta = bounds.right_sides(&b_raw, c.delta);
+    let phi = agreement(&bounds, &p.serial, [&xp, &x1], [&bp, &b1], beta, 0.0);
+    let ok = s.is_ok() && outcome.is_ok() && phi.ok && c.left.unwrap_or(true);
     let its = |o: &isph::linalg::hypre::SolveOutcome| o.as_ref().map_or(0, |i| i.iterations);
     let detail = format!(
-        "{}: {null_detail}; {method} {} its, serial {} its; kappa_2 {kappa:.2e}; \
-         phi differs {diff:.1e} <= {bound:.1e}",
+        "{}: {}; {method} {} its, serial {} its; kappa_2 {:.2e}; phi differs {:.1e} <= {:.1e}",
         case.name,
+        c.detail,
         its(&outcome),
-        its(&s)
+        its(&s),
+        bounds.kappa,
+        phi.difference,
+        phi.bound
     );
     checks.check("pressure solve = serial to the bound", ok, &detail);
     Ok(())
