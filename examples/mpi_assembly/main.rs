@@ -8,19 +8,22 @@
 //! ```
 //!
 //! For the initial particles of shipped cases at small `n` (Poiseuille: standard operators and
-//! mirror images; Taylor–Green on Eulerian particles: quartic operators, periodic; the cavity:
-//! corrected operators and marker tangents), the serial reference is the particles in the
-//! global order (cell key, id) and every rank starts with the ids equal to its rank modulo P.
-//! After migration and the ghost layer: the global rows (`parallel::numbering`) are the serial
-//! order; each rank's rows of the pinned pressure matrix and of the two viscous matrices
+//! mirror images; Taylor–Green on Eulerian particles: quartic operators, periodic; the cavity,
+//! on the lattice and moved: corrected operators and marker tangents; Taylor–Couette: curved
+//! walls' marker tangents), the serial reference is the particles in the global order (cell
+//! key, id) and every rank starts with the ids equal to its rank modulo P. After migration
+//! and the ghost layer: the global rows (`parallel::numbering`) are the serial order; each
+//! rank's rows of the pinned pressure matrix and of the two viscous matrices
 //! (`Neighbourhood::build_owned`, `Numbering::assemble`), with their right-side shifts, equal
-//! the serial rows bit for bit by global column; so do the pinned matrix's column sums and its
+//! the serial rows by global column, bit for bit (marker tangents' images on more than one
+//! rank: within a rounding bound, `slack`); so do the pinned matrix's column sums and its
 //! relative asymmetry (`parallel::compatibility`). Then a pressure solve: the right side made
 //! compatible (mean removal, or the left null vector from hypre's transposed solve) and solved
 //! by BoomerAMG-PCG (symmetric) or -GMRES, against the serial code's solve (IC(0)-PCG /
-//! ILU(0)-BiCGSTAB) to `kappa_2 (|r_P| + |r_1| + |b_P - b_1|) / |b|`, both at a relative
-//! residual of 1e-12 (`solve.rs`). Rank 0 prints one line per check and
-//! `mpi assembly: N passed, M failed`; the exit code is 1 on a failure.
+//! ILU(0)-BiCGSTAB), both at a relative residual of 1e-12: residuals, right sides and
+//! solutions within bounds from the tolerance and the rounding unit (`solve.rs`). Rank 0
+//! prints one line per check and `mpi assembly: N passed, M failed`; the exit code is 1 on a
+//! failure.
 
 use checks::{exit_code, Checks};
 use isph::boundary::conditions::FieldSet;
@@ -47,15 +50,16 @@ use std::process::ExitCode;
 mod checks;
 mod solve;
 
-/// The cases, their resolutions `n`, and the amplitude (in `dx`) of a smooth displacement of
+/// The cases, their resolutions `n`, the amplitude (in `dx`) of a smooth displacement of
 /// the lattice (an irregular arrangement: the corrected operators' matrices are then not
-/// symmetric and their columns do not sum to zero).
-const CASES: [(&str, usize, f64); 5] = [
-    ("poiseuille", 16, 0.0),
-    ("taylor_green_eulerian", 16, 0.0),
-    ("cavity", 14, 0.0),
-    ("cavity", 14, 0.3),
-    ("taylor_couette", 8, 0.0),
+/// symmetric and their columns do not sum to zero), and a setting (Poiseuille with mirror
+/// images: the shipped case has marker tangents, as the cavity and Taylor–Couette).
+const CASES: [(&str, usize, f64, Option<&str>); 5] = [
+    ("poiseuille", 16, 0.0, Some("boundary.images=\"mirror\"")),
+    ("taylor_green_eulerian", 16, 0.0, None),
+    ("cavity", 14, 0.0, None),
+    ("cavity", 14, 0.3, None),
+    ("taylor_couette", 8, 0.0, None),
 ];
 
 /// The time step of the viscous matrices (`alpha = 1`, `gamma = dt / Re`).
@@ -69,8 +73,8 @@ fn run() -> isph::Result<usize> {
     let mpi = Mpi::init()?;
     let hypre = mpi.hypre()?;
     let mut checks = Checks::new(mpi.world());
-    for (name, n, moved) in CASES {
-        one_case(&mut checks, &hypre, name, n, moved)?;
+    for (name, n, moved, setting) in CASES {
+        one_case(&mut checks, &hypre, (name, setting), n, moved)?;
     }
     Ok(checks.finish("mpi assembly"))
 }
@@ -92,12 +96,14 @@ pub struct Case {
 fn one_case(
     checks: &mut Checks,
     hypre: &Hypre,
-    name: &str,
+    (name, setting): (&str, Option<&str>),
     n: usize,
     moved: f64,
 ) -> isph::Result<()> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("cases/{name}.toml"));
-    let s = setup(&CaseSettings::load(&path, &[format!("resolution.n={n}")])?);
+    let mut settings = vec![format!("resolution.n={n}")];
+    settings.extend(setting.map(String::from));
+    let s = setup(&CaseSettings::load(&path, &settings)?);
     let (model, mut all) = (s.model, s.particles);
     displace(&model, &mut all.pos, moved * model.dx);
     let support = model.kernel.support();
@@ -123,9 +129,16 @@ fn one_case(
         .collect();
     let in_order = numbering.n() == serial.len()
         && (ids.iter().zip(numbering.order())).all(|(&id, &g)| serial.id[g as usize] == id);
+    let images = match model.images {
+        ImageMethod::Mirror => "mirror images",
+        ImageMethod::Tangents(_) => "marker tangents",
+    };
     let label = match moved {
-        0.0 => format!("{name} (n = {n}, {} particles)", all.len()),
-        a => format!("{name} (n = {n}, {} particles moved {a} dx)", all.len()),
+        0.0 => format!("{name} (n = {n}, {} particles, {images})", all.len()),
+        a => format!(
+            "{name} (n = {n}, {} particles moved {a} dx, {images})",
+            all.len()
+        ),
     };
     let detail = format!("{label}: rows {}..{}", numbering.lo(), numbering.hi());
     checks.check("global rows = the serial order", in_order, &detail);
@@ -196,10 +209,11 @@ fn slack(case: &Case, g: usize, gamma: f64, coefficients: Option<&[f64]>, offset
     2.0 * row.len() as f64 * f64::EPSILON / 2.0 * sum * offset.max(1.0)
 }
 
-/// Whether a row may add its images in another order than the serial one: marker tangents
-/// on more than one rank.
+/// Whether a row may add its images in another order than the serial one: marker tangents'
+/// images on more than one rank.
 fn reordered(case: &Case) -> bool {
-    matches!(case.model.images, ImageMethod::Tangents(_)) && case.size > 1
+    let tangents = matches!(case.model.images, ImageMethod::Tangents(_));
+    tangents && case.size > 1 && !case.whole.images.is_empty()
 }
 
 /// This rank's rows and shifts against the serial ones by global column: bit for bit or
