@@ -5,6 +5,8 @@ use crate::sph::neighbours::Pair;
 
 /// The rows of a rank's configuration ([`Neighbourhood::build_owned`]): its points are its
 /// owned particles, then its ghosts.
+///
+/// [`Neighbourhood::build_owned`]: super::Neighbourhood::build_owned
 #[derive(Debug, Clone, Copy)]
 pub struct OwnedRows<'a> {
     /// Rows for the first `n` points (the owned particles); the others (ghosts) are
