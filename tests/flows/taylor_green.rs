@@ -71,7 +71,7 @@ fn moving_particles_recover_the_pressure_and_the_velocity() {
 /// 7.68e-3, 1.15e-2 at N = 25, 50, 100 (at N = 100 it grows from 9.7e-4 at t = 0.2 to 8.3e-3 at
 /// t = 0.3, on the particles' disorder near the stagnation points: issue 18). The ALE correction
 /// `((u - v) . grad) u` of (A.2) matters only later: without it N = 50 gives 1.01e-3 at t = 0.1
-/// but 2.80e-2 at t = 0.5 (7.68e-3 with it), which this test does not see (issue 18).
+/// but 2.80e-2 at t = 0.5 (7.68e-3 with it), which this test does not see (the next one does).
 #[test]
 fn ale_particles_are_second_order_in_space() {
     let errors: Vec<f64> = [50, 100]
@@ -89,6 +89,32 @@ fn ale_particles_are_second_order_in_space() {
     let order = (errors[0] / errors[1]).log2();
     eprintln!("ale: relative velocity errors {errors:?}, order {order:.2}");
     assert!(order >= 1.9, "{errors:?}: order {order}");
+}
+
+/// The ALE correction `((u - v) . grad) u` of (A.2) at t = 0.5, where the shifting velocity has
+/// moved the particles away from the fluid's paths: the relative velocity error falls from
+/// N = 25 to 50 at order 1.5 at least (expected 2; measured 2.50e-2, 7.68e-3: order 1.70; the
+/// disorder near the stagnation points costs the rest, issue 18). Without the correction the
+/// momentum equation is that of particles carried by `u` while they move along `v`, an O(1)
+/// error in `du . grad u` that refinement does not remove (mutation measured: 5.22e-2, 2.80e-2,
+/// order 0.90).
+#[test]
+fn the_ale_correction_keeps_the_order_in_space() {
+    let errors: Vec<f64> = [25, 50]
+        .iter()
+        .map(|n| {
+            let sets = [
+                format!("resolution.n={n}"),
+                "particles.motion=ale".into(),
+                "time.t_end=0.5".into(),
+            ];
+            let s = run_case("cases/taylor_green.toml", &sets);
+            s.velocity_error_rms_relative.expect("moving fluid")
+        })
+        .collect();
+    let order = (errors[0] / errors[1]).log2();
+    eprintln!("ale to t = 0.5: relative velocity errors {errors:?}, order {order:.2}");
+    assert!(order >= 1.5, "{errors:?}: order {order}");
 }
 
 #[test]
