@@ -98,15 +98,16 @@ mod tests {
             .map(|k| {
                 let (i, j) = (k / m, k % m);
                 let mut row = vec![(k as u32, 4.0 + peclet)];
-                let mut add = |ok: bool, c: u32, v: f64| {
-                    if ok {
+                // the neighbour's column, `None` past the boundary
+                let mut add = |c: Option<u32>, v: f64| {
+                    if let Some(c) = c {
                         row.push((c, v));
                     }
                 };
-                add(i > 0, id(i.wrapping_sub(1), j), -1.0 - peclet);
-                add(i + 1 < m, id(i + 1, j), -1.0);
-                add(j > 0, id(i, j.wrapping_sub(1)), -1.0);
-                add(j + 1 < m, id(i, j + 1), -1.0);
+                add(i.checked_sub(1).map(|i| id(i, j)), -1.0 - peclet);
+                add((i + 1 < m).then(|| id(i + 1, j)), -1.0);
+                add(j.checked_sub(1).map(|j| id(i, j)), -1.0);
+                add((j + 1 < m).then(|| id(i, j + 1)), -1.0);
                 row
             })
             .collect();

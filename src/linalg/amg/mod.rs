@@ -238,18 +238,19 @@ mod tests {
             .map(|k| {
                 let (i, j) = (k % m, k / m);
                 let mut row = Vec::new();
-                let mut link = |ok: bool, c: u32| {
-                    if ok {
+                // the neighbour's column, `None` past the boundary
+                let mut link = |c: Option<u32>| {
+                    if let Some(c) = c {
                         row.push((c, -1.0));
                     }
-                    if ok || !neumann {
+                    if c.is_some() || !neumann {
                         row.push((k as u32, 1.0));
                     }
                 };
-                link(i > 0, id(i.wrapping_sub(1), j));
-                link(i + 1 < m, id(i + 1, j));
-                link(j > 0, id(i, j.wrapping_sub(1)));
-                link(j + 1 < m, id(i, j + 1));
+                link(i.checked_sub(1).map(|i| id(i, j)));
+                link((i + 1 < m).then(|| id(i + 1, j)));
+                link(j.checked_sub(1).map(|j| id(i, j)));
+                link((j + 1 < m).then(|| id(i, j + 1)));
                 row
             })
             .collect();
