@@ -25,6 +25,7 @@ fn half_channel(n: usize) -> (Vec<Vec2>, Domain, Vec<Boundary>, CubicSpline, f64
         normal: Vec2::new(0.0, ny),
         condition,
         weight: 1.0,
+        circle: None,
     };
     let walls = vec![
         wall(
