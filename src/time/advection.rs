@@ -8,6 +8,7 @@ use crate::boundary::images::Extended;
 use crate::geometry::vec2::Vec2;
 use crate::sph::corrected::{apply, bounded_inverse};
 use crate::sph::neighbourhood::{Neighbourhood, Operators};
+use crate::sph::neighbours::Pair;
 use rayon::prelude::*;
 
 /// `N_i = (u_i . grad) u_i` (E.2): the Bonet–Lok corrected gradient of both velocity components
@@ -22,8 +23,13 @@ use rayon::prelude::*;
 /// `fields` are the two components of `u` seen through their wall values (the explicit side's
 /// own, so that they are built once a step); `carrier` is the velocity that carries `u` past
 /// the particles, `w` in `(w . grad) u`: `u` itself for Eulerian particles, `u - v = -du` for ALE
-/// particles ((A.2)); upwind means upwind of it. With `kernel.operators = "quartic"` the rows
-/// without images take the fourth-order gradient of `sph::quartic` instead.
+/// particles ((A.2)); upwind means upwind of it. With `kernel.operators = "quartic"` every row
+/// without a corner image takes the fourth-order gradient of `sph::quartic` instead, images
+/// and all, as the row's other operators do: with the Bonet–Lok gradient in the rows next to
+/// the walls (its error is `h^2` times the third derivatives, large in a boundary layer thinner
+/// than the support) DFG 2D-2 (Re = 100, `n = 10`) diverged at t = 13 from the particle next
+/// to the cylinder's front stagnation point, whose velocity into the wall the advection term
+/// then fed (docs/eulerian.md).
 pub fn advection(
     conf: &Neighbourhood,
     boundaries: &[Boundary],
@@ -40,7 +46,13 @@ pub fn advection(
         .into_par_iter()
         .map(|i| {
             if let Some((gu, gv)) = &quartic {
-                if list.row(i).iter().all(|p| (p.j as usize) < n) {
+                // every row but those holding a corner image (two reflections: at a lid they
+                // give two values, and (E.4) may upwind the row)
+                let corner = |p: &Pair| {
+                    let j = p.j as usize;
+                    j >= n && images.at_corner(j - n, boundaries)
+                };
+                if !list.row(i).iter().any(corner) {
                     let u = carrier[i];
                     let (gx, gy) = (gu[i], gv[i]);
                     return Vec2::new(u.dot(gx), u.dot(gy));

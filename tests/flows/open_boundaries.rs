@@ -200,3 +200,16 @@ fn dfg_2d1_converges_towards_the_benchmark() {
         assert!(fine < 0.5 * coarse, "quantity {k}: {q:?}");
     }
 }
+
+/// DFG 2D-2's flow (Re = 100 from rest, n = 10) in its channel cut to `[0, 6]`
+/// (tests/cases/dfg_2d2_short.toml, 2,380 particles) runs to t = 22 without diverging: with the
+/// Bonet-Lok gradient in the advection term of the rows next to the walls (docs/eulerian.md,
+/// (E.2)) the particle next to the front stagnation point, half a spacing from the cylinder,
+/// took a velocity into the wall that the advection term fed, and the run stopped at t = 19.4
+/// (the whole channel, cases/dfg_2d2.toml: t = 13.3). About 20 s on one thread.
+#[test]
+fn re_100_past_the_cylinder_outlasts_the_front_stagnation_point() {
+    let cfg = CaseSettings::load(&case_path("tests/cases/dfg_2d2_short.toml"), &[]).expect("case");
+    let s = isph::run::run(&cfg, &isph::run::RunOptions::default()).expect("no divergence");
+    assert_eq!(s.n_steps, cfg.n_steps());
+}
