@@ -163,10 +163,10 @@ fn dfg_quantities(dir: &std::path::Path) -> [f64; 4] {
 
 /// DFG 2D-1 (cases/dfg_2d1.toml) at 10 and 20 particles per diameter to the steady state,
 /// against the midpoints of the benchmark's intervals (validation/cylinder/, Schafer & Turek
-/// 1996): c_D, dp and La converge. Measured [c_D, c_L, dp (Pa), La (m)]: N = 10: 5.918,
-/// 0.01049, 0.1214, 0.0990; N = 20: 5.638, 0.01103, 0.1184, 0.0869 (885 s) against 5.57-5.59,
-/// 0.0104-0.0110, 0.1172-0.1176, 0.0842-0.0852: errors falling at orders 2.5, 2.0 and 2.7 for
-/// c_D, dp and La; the marker-stress drag (walls.csv) is 5.314, 5.330. About 16 minutes:
+/// 1996): c_D, dp and La converge. Measured [c_D, c_L, dp (Pa), La (m)]: N = 10: 5.771,
+/// 0.01314, 0.1209, 0.0936; N = 20: 5.610, 0.01163, 0.1182, 0.0860 (436 s, one thread) against
+/// 5.57-5.59, 0.0104-0.0110, 0.1172-0.1176, 0.0842-0.0852: errors falling at orders 2.7, 2.1 and
+/// 2.8 for c_D, dp and La; the marker-stress drag (walls.csv) is 5.105, 5.297. About 8 minutes:
 /// `cargo test --release --test flows -- --ignored open_boundaries::dfg`.
 #[test]
 #[ignore]
