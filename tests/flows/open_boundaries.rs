@@ -163,10 +163,10 @@ fn dfg_quantities(dir: &std::path::Path) -> [f64; 4] {
 
 /// DFG 2D-1 (cases/dfg_2d1.toml) at 10 and 20 particles per diameter to the steady state,
 /// against the midpoints of the benchmark's intervals (validation/cylinder/, Schafer & Turek
-/// 1996): c_D, dp and La converge. Measured [c_D, c_L, dp (Pa), La (m)]: N = 10: 5.918,
-/// 0.01049, 0.1214, 0.0990; N = 20: 5.638, 0.01103, 0.1184, 0.0869 (885 s) against 5.57-5.59,
-/// 0.0104-0.0110, 0.1172-0.1176, 0.0842-0.0852: errors falling at orders 2.5, 2.0 and 2.7 for
-/// c_D, dp and La; the marker-stress drag (walls.csv) is 5.314, 5.330. About 16 minutes:
+/// 1996): c_D, dp and La converge. Measured [c_D, c_L, dp (Pa), La (m)]: N = 10: 5.771,
+/// 0.01314, 0.1209, 0.0936; N = 20: 5.610, 0.01163, 0.1182, 0.0860 (436 s, one thread) against
+/// 5.57-5.59, 0.0104-0.0110, 0.1172-0.1176, 0.0842-0.0852: errors falling at orders 2.7, 2.1 and
+/// 2.8 for c_D, dp and La; the marker-stress drag (walls.csv) is 5.105, 5.297. About 8 minutes:
 /// `cargo test --release --test flows -- --ignored open_boundaries::dfg`.
 #[test]
 #[ignore]
@@ -199,4 +199,17 @@ fn dfg_2d1_converges_towards_the_benchmark() {
         let (coarse, fine) = ((q[0][k] - target[k]).abs(), (q[1][k] - target[k]).abs());
         assert!(fine < 0.5 * coarse, "quantity {k}: {q:?}");
     }
+}
+
+/// DFG 2D-2's flow (Re = 100 from rest, n = 10) in its channel cut to `[0, 6]`
+/// (tests/cases/dfg_2d2_short.toml, 2,380 particles) runs to t = 22 without diverging: with the
+/// Bonet-Lok gradient in the advection term of the rows next to the walls (docs/eulerian.md,
+/// (E.2)) the particle next to the front stagnation point, half a spacing from the cylinder,
+/// took a velocity into the wall that the advection term fed, and the run stopped at t = 19.4
+/// (the whole channel, cases/dfg_2d2.toml: t = 13.3). About 20 s on one thread.
+#[test]
+fn re_100_past_the_cylinder_outlasts_the_front_stagnation_point() {
+    let cfg = CaseSettings::load(&case_path("tests/cases/dfg_2d2_short.toml"), &[]).expect("case");
+    let s = isph::run::run(&cfg, &isph::run::RunOptions::default()).expect("no divergence");
+    assert_eq!(s.n_steps, cfg.n_steps());
 }
