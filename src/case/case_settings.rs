@@ -85,6 +85,10 @@ pub struct CaseSettings {
     pub steady_tolerance: Option<f64>,
     /// `kernel.operators`: `standard` (METHOD.md §4) or `corrected`.
     pub operators: Operators,
+    /// `kernel.wall_advection = "quartic"`: with the quartic operators the advection term of
+    /// rows holding wall images (corner images aside) takes the fourth-order gradient; `false`
+    /// (`"corrected"`, the default): the Bonet–Lok gradient (E.2) there.
+    pub quartic_wall_advection: bool,
     /// `time.dt` (dimensionless), given or from `time.cfl`.
     pub dt: f64,
     /// `time.cfl`, when the step comes from the advective condition `dt <= C dx / max |u_0|`.

@@ -165,6 +165,12 @@ fn read_resolution(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
         ("quartic", Operators::Quartic),
     ];
     cfg.operators = kern.choice("operators", Some(Operators::Standard), &ops)?;
+    let rules = [("corrected", false), ("quartic", true)];
+    cfg.quartic_wall_advection = kern.choice("wall_advection", Some(false), &rules)?;
+    if cfg.quartic_wall_advection && cfg.operators != Operators::Quartic {
+        let why = "\"quartic\" needs kernel.operators = \"quartic\" (its fourth-order gradient)";
+        return Err(kern.err("wall_advection", why));
+    }
     kern.finish()
 }
 

@@ -83,6 +83,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
         neighbour_skin: cfg.neighbour_skin,
         shifting: cfg.shifting,
         operators: cfg.operators,
+        quartic_wall_advection: cfg.quartic_wall_advection,
         broyden: BroydenParams {
             tolerance: cfg.broyden_tolerance,
             max_iterations: cfg.broyden_max_iterations,

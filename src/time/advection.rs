@@ -11,6 +11,16 @@ use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use crate::sph::neighbours::Pair;
 use rayon::prelude::*;
 
+/// Which gradient the advection term takes (`kernel.operators`, `kernel.wall_advection`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AdvectionGradient {
+    /// The operators: with `Quartic` the fourth-order gradient in the rows without images.
+    pub ops: Operators,
+    /// With `Quartic`: the fourth-order gradient also in the rows with wall images, corner
+    /// images aside.
+    pub at_walls: bool,
+}
+
 /// `N_i = (u_i . grad) u_i` (E.2): the Bonet–Lok corrected gradient of both velocity components
 /// (exact for linear fields on any arrangement), with the walls' values of `u` in the images.
 /// Corner images (two mirror reflections across walls that meet) are left out: where the walls' velocities differ at a
@@ -23,21 +33,24 @@ use rayon::prelude::*;
 /// `fields` are the two components of `u` seen through their wall values (the explicit side's
 /// own, so that they are built once a step); `carrier` is the velocity that carries `u` past
 /// the particles, `w` in `(w . grad) u`: `u` itself for Eulerian particles, `u - v = -du` for ALE
-/// particles ((A.2)); upwind means upwind of it. With `kernel.operators = "quartic"` every row
-/// without a corner image takes the fourth-order gradient of `sph::quartic` instead, images
-/// and all, as the row's other operators do: with the Bonet–Lok gradient in the rows next to
-/// the walls (its error is `h^2` times the third derivatives, large in a boundary layer thinner
-/// than the support) DFG 2D-2 (Re = 100, `n = 10`) diverged at t = 13 from the particle next
-/// to the cylinder's front stagnation point, whose velocity into the wall the advection term
-/// then fed (docs/eulerian.md).
+/// particles ((A.2)); upwind means upwind of it. With `kernel.operators = "quartic"` the rows
+/// without images take the fourth-order gradient of `sph::quartic` instead, and with
+/// `kernel.wall_advection = "quartic"` ([`AdvectionGradient::at_walls`]) so do the rows next to
+/// the walls, images and all (corner rows aside). Neither choice is stable everywhere (measured,
+/// docs/eulerian.md): with the Bonet–Lok gradient next to the walls, whose error is `h^2` times
+/// the third derivatives, large in a boundary layer thinner than the support, DFG 2D-2
+/// (Re = 100, `n = 10`) diverges at t = 13 from the particle next to the cylinder's front
+/// stagnation point; with the fourth-order one the cavity at Re = 1000 (128 x 128) diverges at
+/// step 485 next to its lid.
 pub fn advection(
     conf: &Neighbourhood,
     boundaries: &[Boundary],
     fields: &[Extended; 2],
     carrier: &[Vec2],
-    ops: Operators,
+    gradient: AdvectionGradient,
 ) -> Vec<Vec2> {
     let (list, images, n) = (&conf.list, &conf.images, conf.n());
+    let ops = gradient.ops;
     let quartic = (ops == Operators::Quartic).then(|| {
         let [gu, gv] = [0, 1].map(|c| conf.gradient(ops, fields[c]));
         (gu, gv)
@@ -46,13 +59,14 @@ pub fn advection(
         .into_par_iter()
         .map(|i| {
             if let Some((gu, gv)) = &quartic {
-                // every row but those holding a corner image (two reflections: at a lid they
-                // give two values, and (E.4) may upwind the row)
-                let corner = |p: &Pair| {
+                // rows without images, or with `at_walls` every row but those holding a
+                // corner image (two reflections: at a lid they give two values, and (E.4) may
+                // upwind the row)
+                let excluded = |p: &Pair| {
                     let j = p.j as usize;
-                    j >= n && images.at_corner(j - n, boundaries)
+                    j >= n && (!gradient.at_walls || images.at_corner(j - n, boundaries))
                 };
-                if !list.row(i).iter().any(corner) {
+                if !list.row(i).iter().any(excluded) {
                     let u = carrier[i];
                     let (gx, gy) = (gu[i], gv[i]);
                     return Vec2::new(u.dot(gx), u.dot(gy));
@@ -142,7 +156,11 @@ mod tests {
         let vel: Vec<Vec2> = conf.pos.iter().map(u).collect();
         let u = conf.velocity_with_walls(&[], &vel);
         let fields = u.fields(&conf);
-        let n = advection(&conf, &[], &fields, &vel, Operators::Corrected);
+        let gradient = AdvectionGradient {
+            ops: Operators::Corrected,
+            at_walls: false,
+        };
+        let n = advection(&conf, &[], &fields, &vel, gradient);
         for (ni, ui) in n.iter().zip(&vel) {
             let exact = [
                 g[0][0] * ui.x + g[0][1] * ui.y,

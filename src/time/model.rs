@@ -94,6 +94,8 @@ pub struct StepParams {
     pub shifting: Option<ShiftParams>,
     /// Standard (METHOD.md §4) or corrected operators.
     pub operators: Operators,
+    /// `kernel.wall_advection = "quartic"` (`time::advection`).
+    pub quartic_wall_advection: bool,
 }
 
 /// The fixed data of a run: geometry, boundaries and physics (dimensionless).

@@ -6,7 +6,7 @@ use crate::geometry::vec2::Vec2;
 use crate::sph::corrected;
 use crate::sph::free_surface::{normalised_laplacian, Surface};
 use crate::sph::neighbourhood::Neighbourhood;
-use crate::time::advection::{advection, extrapolated};
+use crate::time::advection::{advection, extrapolated, AdvectionGradient};
 use crate::time::ale::{relative_velocity, shifting_velocity, transport_velocity};
 use crate::time::model::{Motion, Scheme};
 use crate::time::projection::StepStart;
@@ -93,7 +93,11 @@ impl Simulation {
             let u_walls = conf.velocity_with_walls(&m.boundaries, u);
             let fields = u_walls.fields(conf);
             let ops = m.params.operators;
-            let now = carrier.map(|w| advection(conf, &m.boundaries, &fields, w, ops));
+            let gradient = AdvectionGradient {
+                ops,
+                at_walls: m.params.quartic_wall_advection,
+            };
+            let now = carrier.map(|w| advection(conf, &m.boundaries, &fields, w, gradient));
             if let Some(now) = &now {
                 let half = extrapolated(now, before, dt, last_dt);
                 for (f, a) in force.iter_mut().zip(half) {
