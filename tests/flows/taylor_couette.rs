@@ -8,10 +8,11 @@
 use crate::common::{orders, run_case};
 use isph::run::Summary;
 
-fn tc(n: usize, extra: &[&str]) -> Summary {
-    let mut s = vec![format!("resolution.n={n}")];
-    s.extend(extra.iter().map(|e| e.to_string()));
-    run_case("cases/taylor_couette_eulerian.toml", &s)
+fn tc(n: usize) -> Summary {
+    run_case(
+        "cases/taylor_couette_eulerian.toml",
+        &[format!("resolution.n={n}")],
+    )
 }
 
 const EXACT_TORQUE: f64 = -16.0 * std::f64::consts::PI / 3.0;
@@ -32,7 +33,7 @@ fn torque_errors(s: &Summary) -> (f64, f64) {
 /// within 4% (measured 0.03% and 0.50%).
 #[test]
 fn the_eulerian_taylor_couette_meets_the_targets_scaled_to_n20() {
-    let s = tc(20, &[]);
+    let s = tc(20);
     let e = s.velocity_error_rms_relative.unwrap();
     let (stress, volume) = torque_errors(&s);
     eprintln!("Taylor-Couette N = 20: velocity {e:.3e}, torques {stress:.3e} {volume:.3e}");
@@ -48,7 +49,7 @@ fn the_eulerian_taylor_couette_meets_the_targets_scaled_to_n20() {
 #[test]
 #[ignore]
 fn the_eulerian_taylor_couette_converges_to_the_targets() {
-    let s: Vec<Summary> = [20, 40, 80].iter().map(|&n| tc(n, &[])).collect();
+    let s: Vec<Summary> = [20, 40, 80].iter().map(|&n| tc(n)).collect();
     let e: Vec<f64> = s
         .iter()
         .map(|s| s.velocity_error_rms_relative.unwrap())
