@@ -6,7 +6,7 @@ use crate::case::probes_reader::Probe;
 use crate::linalg::krylov::Preconditioner;
 use crate::sph::free_surface::SurfaceParams;
 use crate::sph::neighbourhood::Operators;
-use crate::time::model::{Motion, Scheme};
+use crate::time::model::{Motion, PressureUpdate, Scheme};
 use crate::time::position::PositionRule;
 use crate::time::shifting::ShiftParams;
 use crate::time::step_size::AdaptiveStep;
@@ -100,6 +100,9 @@ pub struct CaseSettings {
     /// `time.divergence_relaxation`: the time over which the divergence an approximate
     /// projection leaves is removed (docs/eulerian.md (A.5)); `None`: in every step (§2).
     pub divergence_relaxation: Option<f64>,
+    /// `time.pressure_update`: PMII's `p^{n+1/2}` incremented (METHOD.md §2) or recomputed
+    /// (docs/eulerian.md (A.6)).
+    pub pressure_update: PressureUpdate,
     /// `particles.motion`.
     pub motion: Motion,
     /// `particles.position_update`: `interpolated` (METHOD.md §6) or `anchored`.

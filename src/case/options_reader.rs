@@ -8,7 +8,7 @@ use crate::case::toml_reader::{fraction, positive, Reader};
 use crate::error::Result;
 use crate::linalg::krylov::Preconditioner;
 use crate::sph::neighbourhood::Operators;
-use crate::time::model::Motion;
+use crate::time::model::{Motion, PressureUpdate};
 use crate::time::position::PositionRule;
 use crate::time::shifting::ShiftParams;
 
@@ -73,6 +73,11 @@ fn read_particles(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     if matches!(cfg.motion, Motion::Eulerian | Motion::Ale) && cfg.free_surface.is_some() {
         let why = "a free surface moves with its particles: use \"lagrangian\"";
         return Err(parts.err("motion", why));
+    }
+    if cfg.motion.is_fixed() && cfg.pressure_update == PressureUpdate::Recomputed {
+        let why = "\"recomputed\" is for moving particles (lagrangian, ale): with fixed ones \
+                   the incremental pressure of METHOD.md §2 is stable and second order in time";
+        return Err(root.err("time.pressure_update", why));
     }
     if !cfg.motion.is_fixed() && cfg.operators == Operators::Quartic {
         let why = "the quartic operators need fixed particles (particles.motion = \"eulerian\" \

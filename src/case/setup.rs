@@ -67,6 +67,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
         dt: cfg.dt,
         scheme: cfg.scheme,
         divergence_relaxation: cfg.divergence_relaxation,
+        pressure_update: cfg.pressure_update,
         motion: cfg.motion,
         linear_solve: SolveParams {
             tolerance: cfg.tolerance,

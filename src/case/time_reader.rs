@@ -7,7 +7,7 @@ use crate::case::toml_reader::{positive, Reader};
 use crate::error::Result;
 use crate::sph::free_surface::SurfaceParams;
 use crate::sph::neighbourhood::Operators;
-use crate::time::model::Scheme;
+use crate::time::model::{PressureUpdate, Scheme};
 use crate::time::position::PositionRule;
 use crate::time::step_size::AdaptiveStep;
 
@@ -51,6 +51,7 @@ pub(crate) fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()>
         }
         cfg.divergence_relaxation = Some(tau);
     }
+    read_pressure_update(&mut time, cfg)?;
     if adaptive {
         let c = time.f64("cfl", Some(0.25), "in (0, 1]", |c| c > 0.0 && c <= 1.0)?;
         let cg = time.f64("gravity_wave", Some(0.25), "in (0, 1]", |c| {
@@ -63,6 +64,33 @@ pub(crate) fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()>
     }
     cfg.t_end = t_end;
     time.finish()
+}
+
+/// `time.pressure_update` (docs/eulerian.md (A.6)); checked against the motion with
+/// `[particles]` (`options_reader`).
+fn read_pressure_update(time: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
+    let updates = [
+        ("incremental", PressureUpdate::Incremental),
+        ("recomputed", PressureUpdate::Recomputed),
+    ];
+    cfg.pressure_update = time.choice(
+        "pressure_update",
+        Some(PressureUpdate::Incremental),
+        &updates,
+    )?;
+    if cfg.pressure_update == PressureUpdate::Incremental {
+        return Ok(());
+    }
+    if cfg.scheme != Scheme::Pmii {
+        let why = "applies to PMII only (PMIII solves for its whole pressure in every step)";
+        return Err(time.err("pressure_update", why));
+    }
+    if cfg.divergence_relaxation.is_none() {
+        let why = "\"recomputed\" needs time.divergence_relaxation: without it the last step's \
+                   leftover divergence, re-projected, enters every step's pressure as e^n / dt";
+        return Err(time.err("pressure_update", why));
+    }
+    Ok(())
 }
 
 /// Free-surface choices that are allowed but known to be poor (docs/free_surface.md).

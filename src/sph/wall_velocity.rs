@@ -46,6 +46,23 @@ impl Neighbourhood {
         })
     }
 
+    /// Image values of both components of a vector field `g` through the linear parts of `maps`
+    /// (the field vanishes at the walls): `grad q` of (A.6) with the images of `u*`.
+    pub fn homogeneous_velocity_values(
+        &self,
+        maps: &[VelocityMap],
+        g: &[Vec2],
+    ) -> [ImageValues; 2] {
+        let linear: Vec<VelocityMap> = maps
+            .iter()
+            .map(|m| VelocityMap {
+                m: m.m,
+                c: Vec2::ZERO,
+            })
+            .collect();
+        self.known_velocity_values(&linear, g)
+    }
+
     /// Image values of both components of a known velocity field `u` through `maps`, as
     /// offsets (sign 0): for the explicit operators when the maps mix the components.
     pub fn known_velocity_values(&self, maps: &[VelocityMap], u: &[Vec2]) -> [ImageValues; 2] {

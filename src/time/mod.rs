@@ -9,6 +9,7 @@ pub mod model;
 pub mod position;
 pub mod preconditioners;
 pub mod projection;
+mod recomputed_pressure;
 pub mod shifting;
 pub mod step;
 pub mod step_size;

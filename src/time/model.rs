@@ -26,6 +26,19 @@ pub enum Scheme {
     Pmii,
 }
 
+/// How PMII's pressure `p^{n+1/2}` is obtained (`time.pressure_update`, docs/eulerian.md
+/// (A.6)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PressureUpdate {
+    /// METHOD.md §2: `p^{n+1/2} = q^{n+1/2} + Re phi^{n+1} - (1/2) div u*`.
+    #[default]
+    Incremental,
+    /// The whole pressure solved again from the velocity before its pressure gradient:
+    /// `p^{n+1/2} = Re phi + chi - (1/2) (div u* - kept)`, `[lap chi] = [div grad q]` (A.6).
+    Recomputed,
+}
+
 /// Whether particles move with the flow.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -65,6 +78,8 @@ pub struct StepParams {
     /// `tau` of (A.5): the divergence the last projection left is removed over this time, not in
     /// one step (`None`: in every step, METHOD.md §2).
     pub divergence_relaxation: Option<f64>,
+    /// PMII's pressure update (`time.pressure_update`).
+    pub pressure_update: PressureUpdate,
     /// Particle motion.
     pub motion: Motion,
     /// Linear solver settings (both systems).

@@ -10,7 +10,7 @@ use crate::sph::free_surface::{normalised_laplacian, Surface};
 use crate::sph::neighbourhood::Neighbourhood;
 use crate::sph::wall_velocity::WallVelocity;
 use crate::time::compatibility::subtract_mean;
-use crate::time::model::{Model, StepStats};
+use crate::time::model::{Model, PressureUpdate, StepStats};
 use crate::time::preconditioners::{FactorStore, System};
 use crate::time::surface_potential::surface_potential;
 use crate::timings::{Phase, Timings};
@@ -83,6 +83,9 @@ pub(crate) struct Projection<'a> {
     /// The matrices of a configuration that serves every step (fixed particles, no free
     /// surface), kept after their first assembly; `None` when each projection assembles.
     pub kept_matrices: Option<&'a mut KeptMatrices>,
+    /// The pinned pressure matrix of (5.2) and its right-side shift, once assembled on `conf`
+    /// (a second solve with it: (A.6)).
+    pub pressure_matrix: Option<(Arc<Csr>, Vec<f64>)>,
 }
 
 /// The assembled matrices of the three systems with the scale `gamma` they were assembled with
@@ -107,8 +110,10 @@ impl Projection<'_> {
     pub fn run(&mut self, start: &StepStart, guess: Option<&Projected>) -> Result<Projected> {
         // images of phi (and of q for PMII): Neumann at walls and symmetry lines
         let phi_vals = self.conf.phi_values(&self.model.boundaries);
+        // PMII: grad q^{n+1/2} at the midpoint of the particles' paths
+        let grad_q = self.midpoint_grad_q(start, &phi_vals);
         // (5.1) A u* = a, one SPD system per velocity component
-        let ustar = self.intermediate_velocity(start, guess, &phi_vals)?;
+        let ustar = self.intermediate_velocity(start, guess, grad_q.as_deref())?;
         let [ux, uy] = ustar.fields(self.conf);
         let div = self.conf.divergence(self.model.params.operators, ux, uy);
         // (5.2) -B phi = -b, b = (1/dt) div u*
@@ -122,8 +127,14 @@ impl Projection<'_> {
         let (phi, left_null) = self.potential(&source, start, phi_n.clone(), l_guess, &phi_vals)?;
         // (5.3) u^{n+1} = u* - sum_j e_ij (phi_i + phi_j)
         let vel = self.corrected_velocity(&ustar.comps, &phi, &phi_vals)?;
-        // (5.4) p^{n+1/2} = q + Re phi - sum_j g_ij . (u*_i + u*_j) + K
-        let pressure = self.pressure(start, &phi, &div);
+        // (5.4) p^{n+1/2} = q + Re phi - sum_j g_ij . (u*_i + u*_j) + K, or recomputed (A.6)
+        let pressure = match (self.model.params.pressure_update, &grad_q) {
+            (PressureUpdate::Recomputed, Some(g)) => {
+                let chi = self.pressure_of_grad_q(start, g, left_null.as_ref(), &phi_vals)?;
+                self.pressure(start, Some(&chi), &phi, &source)
+            }
+            _ => self.pressure(start, start.q.as_deref(), &phi, &div),
+        };
         Ok(Projected {
             ustar: ustar.comps,
             vel,
@@ -133,38 +144,39 @@ impl Projection<'_> {
         })
     }
 
+    /// PMII: `grad q^{n+1/2}` with Neumann images for `q`. The particles move during the step,
+    /// so it is taken at the midpoint of their paths: the mean of the gradients on `x^n` and on
+    /// `x^{n+1,[k]}` (one configuration when fixed).
+    fn midpoint_grad_q(&self, start: &StepStart, phi_vals: &ImageValues) -> Option<Vec<Vec2>> {
+        let (m, conf) = (self.model, self.conf);
+        let fixed = m.params.motion.is_fixed();
+        let (q, g_n) = start.q.as_ref().zip(start.grad_q_n.as_ref())?;
+        if fixed {
+            // one configuration: the midpoint gradient is the one of x^n
+            return Some(g_n.clone());
+        }
+        let g = conf.gradient(m.params.operators, conf.extend(q, phi_vals));
+        let mid = g
+            .iter()
+            .zip(g_n)
+            .map(|(a, b)| Vec2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)));
+        Some(mid.collect())
+    }
+
+    /// (5.1) with `-(dt/Re) grad q^{n+1/2}` (PMII) on the right.
     fn intermediate_velocity(
         &mut self,
         start: &StepStart,
         guess: Option<&Projected>,
-        phi_vals: &ImageValues,
+        grad_q: Option<&[Vec2]>,
     ) -> Result<WallVelocity> {
         let (m, conf) = (self.model, self.conf);
         let coef = self.dt / m.re;
-        // PMII: -(dt/Re) grad q^{n+1/2} on the right, with Neumann images for q. The particles
-        // move during the step, so grad q^{n+1/2} is taken at the midpoint of their paths: the
-        // mean of the gradients on x^n and on x^{n+1,[k]} (one configuration when frozen).
-        let fixed = m.params.motion.is_fixed();
-        let grad_q = start
-            .q
-            .as_ref()
-            .zip(start.grad_q_n.as_ref())
-            .map(|(q, g_n)| {
-                if fixed {
-                    // one configuration: the midpoint gradient is the one of x^n
-                    return g_n.clone();
-                }
-                let g = conf.gradient(m.params.operators, conf.extend(q, phi_vals));
-                g.iter()
-                    .zip(g_n)
-                    .map(|(a, b)| Vec2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)))
-                    .collect::<Vec<_>>()
-            });
         let maps = conf.velocity_maps(&m.boundaries, FieldSet::Intermediate, |_, p| {
             start.dt_gphi[p]
         });
         if maps.iter().any(VelocityMap::mixes) {
-            return self.coupled_intermediate_velocity(start, guess, &maps, grad_q.as_deref());
+            return self.coupled_intermediate_velocity(start, guess, &maps, grad_q);
         }
         let ops = m.params.operators;
         // §8: the normalised kernel near the free surface
@@ -186,7 +198,7 @@ impl Projection<'_> {
                 .zip(&shift)
                 .map(|(a, s)| a + s)
                 .collect();
-            if let Some(g) = &grad_q {
+            if let Some(g) = grad_q {
                 rhs.iter_mut().zip(g).for_each(|(r, g)| *r -= coef * g[c]);
             }
             let mut x = guess.map_or(&start.u_n[c], |g| &g.ustar[c]).clone();
@@ -283,7 +295,7 @@ impl Projection<'_> {
 
     /// (5.2) with walls and periodic sides only: a pinned entry removes the constants from the
     /// null space (§5) and the right side is made compatible with it.
-    fn pinned_potential(
+    pub(super) fn pinned_potential(
         &mut self,
         div: &[f64],
         mut phi: Vec<f64>,
@@ -298,7 +310,11 @@ impl Projection<'_> {
                 a.add_to_diagonal(0, 1.0);
             }
         };
-        let (matrix, shift) = self.system(System::Pressure, vals, 0.0, 2.0, coefficients, pin);
+        let (matrix, shift) = match self.pressure_matrix.take() {
+            Some(kept) => kept,
+            None => self.system(System::Pressure, vals, 0.0, 2.0, coefficients, pin),
+        };
+        self.pressure_matrix = Some((matrix.clone(), shift.clone()));
         let dt = self.dt;
         let mut rhs: Vec<f64> = div.iter().zip(&shift).map(|(d, s)| -d / dt + s).collect();
         let mut left_null = None;
@@ -372,8 +388,16 @@ impl Projection<'_> {
 
     /// `K` makes the mean pressure zero when the potential is fixed only up to a constant (no
     /// free surface, no boundary fixing `phi`); a free surface fixes it (`K = 0`).
-    pub(super) fn pressure(&self, start: &StepStart, phi: &[f64], div: &[f64]) -> Vec<f64> {
-        let (m, q) = (self.model, start.q.as_deref());
+    /// `q`: `q^{n+1/2}` (PMII), or `chi` of (A.6); `div`: `div u*`, or the step's own change of
+    /// the divergence (A.6).
+    pub(super) fn pressure(
+        &self,
+        start: &StepStart,
+        q: Option<&[f64]>,
+        phi: &[f64],
+        div: &[f64],
+    ) -> Vec<f64> {
+        let m = self.model;
         let pos = &self.conf.pos;
         // P^{n+1/2} of (5.4), plus Re g . x: the pressure p
         let mut p: Vec<f64> = (0..phi.len())

@@ -451,6 +451,7 @@ impl Simulation {
             step,
             dt: self.dt,
             held_at_zero: &mut self.held_at_zero,
+            pressure_matrix: None,
         };
         projection.run(start, guess)
     }

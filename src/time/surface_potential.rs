@@ -76,7 +76,7 @@ impl Projection<'_> {
             let (mut a, mut b) = (matrix.clone(), rhs.to_vec());
             a.impose_dirichlet(&fixed, &mut b);
             self.solve_pressure(&a, &b, &mut phi)?;
-            let p = self.pressure(start, &phi, div);
+            let p = self.pressure(start, start.q.as_deref(), &phi, div);
             let negative: Vec<usize> = (0..phi.len())
                 .filter(|&i| near[i] && fixed[i].is_none() && p[i] < 0.0)
                 .collect();

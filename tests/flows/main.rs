@@ -10,6 +10,7 @@ mod corrected;
 mod couette;
 mod eulerian;
 mod free_surface;
+mod moving_pressure;
 mod open_boundaries;
 mod poiseuille;
 mod scale;

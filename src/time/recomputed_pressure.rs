@@ -1,0 +1,56 @@
+//! PMII's pressure recomputed in every step (`time.pressure_update = "recomputed"`,
+//! docs/eulerian.md (A.6)), for moving particles.
+//!
+//! METHOD.md §2 increments the pressure, `p^{n+1/2} = q + Re phi - (1/2) div u*` with
+//! `q = p^{n-1/2}`. Since `[lap phi] = [div u*] / dt` holds `-(dt/Re) [div grad q]`, that is
+//! `p^{n+1/2} = (I - L^{-1} D G) q + ...`: one Richardson step per time step towards the pressure
+//! of the exact projection `D G p = ...`. Where the approximate projection is poor (`L` far from
+//! `D G`: stretched or disordered particles) `I - L^{-1} D G` has modes outside the unit disc,
+//! which grow by a fixed factor in every step: at fixed `N` the pressure error grows as `dt`
+//! shrinks. (A.6) solves for the whole pressure of the velocity before its pressure gradient,
+//! `w = u* + (dt/Re) grad q`:
+//!
+//! ```text
+//!     [lap chi] = [div grad q^{n+1/2}]                                          (A.6)
+//!     p^{n+1/2} = Re phi^{n+1} + chi - (1/2) ([div u*] - kept) + K
+//! ```
+//!
+//! so that `p^{n+1/2} = Re L^{-1} ([div w] - kept) / dt - ...` no longer carries the last step's
+//! pressure forward. The velocity `u^{n+1} = u* - dt grad phi` is the incremental scheme's, and
+//! the rotational term takes the step's own change of the divergence (`kept`: (A.5)). One more
+//! solve with the pressure matrix per projection.
+
+use crate::boundary::conditions::FieldSet;
+use crate::boundary::images::ImageValues;
+use crate::error::Result;
+use crate::geometry::vec2::Vec2;
+use crate::time::projection::{Projection, StepStart};
+
+impl Projection<'_> {
+    /// `chi` of (A.6): `[lap chi] = [div grad q]`, `grad q` the midpoint gradient (5.1) used,
+    /// seen through the linear part of `u*`'s image maps; with (5.2)'s matrix, pin and
+    /// compatibility (`left_null`: its left null vector, when singular and non-symmetric).
+    pub(super) fn pressure_of_grad_q(
+        &mut self,
+        start: &StepStart,
+        grad_q: &[Vec2],
+        left_null: Option<&Vec<f64>>,
+        phi_vals: &ImageValues,
+    ) -> Result<Vec<f64>> {
+        let (m, conf) = (self.model, self.conf);
+        let maps = conf.velocity_maps(&m.boundaries, FieldSet::Intermediate, |_, p| {
+            start.dt_gphi[p]
+        });
+        let [vx, vy] = conf.homogeneous_velocity_values(&maps, grad_q);
+        let gx: Vec<f64> = grad_q.iter().map(|g| g.x).collect();
+        let gy: Vec<f64> = grad_q.iter().map(|g| g.y).collect();
+        let ops = m.params.operators;
+        let div = conf.divergence(ops, conf.extend(&gx, &vx), conf.extend(&gy, &vy));
+        // the pinned solve takes [lap chi] = source / dt
+        let source: Vec<f64> = div.iter().map(|d| d * self.dt).collect();
+        // where L = D G, chi = q: the best first guess
+        let guess = start.q.clone().unwrap_or_else(|| vec![0.0; conf.n()]);
+        let (chi, _) = self.pinned_potential(&source, guess, left_null, phi_vals)?;
+        Ok(chi)
+    }
+}
