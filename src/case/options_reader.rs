@@ -76,7 +76,8 @@ fn read_particles(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     }
     if cfg.motion.is_fixed() && cfg.pressure_update == PressureUpdate::Recomputed {
         let why = "\"recomputed\" is for moving particles (lagrangian, ale): with fixed ones \
-                   the incremental pressure of METHOD.md §2 is stable and second order in time";
+                   the incremental pressure of METHOD.md §2 is stable and its velocity second \
+                   order in time";
         return Err(root.err("time.pressure_update", why));
     }
     if !cfg.motion.is_fixed() && cfg.operators == Operators::Quartic {

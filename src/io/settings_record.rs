@@ -22,6 +22,15 @@ const NOT_SOLUTION: [&str; 10] = [
     "solver.threads",
 ];
 
+/// Solution keys added after checkpoints were first written, with their defaults (in TOML
+/// syntax): a checkpoint without one was written with the default, so it restarts a case that
+/// holds the default.
+const ADDED_LATER: [(&str, &str); 3] = [
+    ("boundary.curved_walls", "\"reflected\""),
+    ("kernel.wall_advection", "\"corrected\""),
+    ("time.pressure_update", "\"incremental\""),
+];
+
 /// Every setting of the case as it runs (summary.json's `settings`).
 pub fn all_settings(cfg: &CaseSettings) -> toml::Table {
     cfg.resolved.clone()
@@ -73,8 +82,18 @@ fn flatten_into(key: &str, value: &toml::Value, out: &mut BTreeMap<String, Strin
 pub fn differences(checkpoint: &toml::Table, case: &toml::Table) -> Vec<String> {
     let (theirs, ours) = (flatten(checkpoint), flatten(case));
     let keys: std::collections::BTreeSet<&String> = theirs.keys().chain(ours.keys()).collect();
+    let default_of = |k: &str| {
+        ADDED_LATER
+            .iter()
+            .find(|(key, _)| *key == k)
+            .map(|(_, v)| *v)
+    };
+    let same = |k: &String| match (theirs.get(k), ours.get(k)) {
+        (None, Some(v)) => default_of(k) == Some(v.as_str()),
+        (a, b) => a == b,
+    };
     keys.into_iter()
-        .filter(|k| theirs.get(*k) != ours.get(*k))
+        .filter(|k| !same(k))
         .map(|k| {
             let show = |m: &BTreeMap<String, String>| {
                 m.get(k).cloned().unwrap_or_else(|| "(absent)".into())
@@ -110,5 +129,19 @@ mod tests {
         assert!(differences(&a, &a).is_empty());
         let c = table("[kernel]\nk = 1.5\n");
         assert!(differences(&a, &c)[0].contains("in the checkpoint, (absent) in the case"));
+    }
+
+    #[test]
+    fn a_key_added_later_is_absent_from_old_checkpoints_only_at_its_default() {
+        let old = table("[time]\nscheme = \"pmii\"\n");
+        let default = table("[time]\nscheme = \"pmii\"\npressure_update = \"incremental\"\n");
+        let other = table("[time]\nscheme = \"pmii\"\npressure_update = \"recomputed\"\n");
+        assert!(differences(&old, &default).is_empty());
+        assert_eq!(
+            differences(&old, &other),
+            ["time.pressure_update = (absent) in the checkpoint, \"recomputed\" in the case"]
+        );
+        // the other way round (a newer checkpoint, an older case) is still a difference
+        assert_eq!(differences(&default, &old).len(), 1);
     }
 }
