@@ -35,7 +35,7 @@ pub enum PressureUpdate {
     #[default]
     Incremental,
     /// The whole pressure solved again from the velocity before its pressure gradient:
-    /// `p^{n+1/2} = Re phi + chi - (1/2) (div u* - kept)`, `[lap chi] = [div grad q]` (A.6).
+    /// `p^{n+1/2} = Re phi + chi - (1/2) div u*`, `[lap chi] = [div grad q]` (A.6).
     Recomputed,
 }
 

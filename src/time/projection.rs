@@ -127,14 +127,15 @@ impl Projection<'_> {
         let (phi, left_null) = self.potential(&source, start, phi_n.clone(), l_guess, &phi_vals)?;
         // (5.3) u^{n+1} = u* - sum_j e_ij (phi_i + phi_j)
         let vel = self.corrected_velocity(&ustar.comps, &phi, &phi_vals)?;
-        // (5.4) p^{n+1/2} = q + Re phi - sum_j g_ij . (u*_i + u*_j) + K, or recomputed (A.6)
-        let pressure = match (self.model.params.pressure_update, &grad_q) {
+        // (5.4) p^{n+1/2} = q + Re phi - sum_j g_ij . (u*_i + u*_j) + K; recomputed (A.6):
+        // chi in place of q
+        let chi = match (self.model.params.pressure_update, &grad_q) {
             (PressureUpdate::Recomputed, Some(g)) => {
-                let chi = self.pressure_of_grad_q(start, g, left_null.as_ref(), &phi_vals)?;
-                self.pressure(start, Some(&chi), &phi, &source)
+                Some(self.pressure_of_grad_q(start, g, left_null.as_ref(), &phi_vals)?)
             }
-            _ => self.pressure(start, start.q.as_deref(), &phi, &div),
+            _ => None,
         };
+        let pressure = self.pressure(start, chi.as_deref().or(start.q.as_deref()), &phi, &div);
         Ok(Projected {
             ustar: ustar.comps,
             vel,
@@ -314,7 +315,10 @@ impl Projection<'_> {
             Some(kept) => kept,
             None => self.system(System::Pressure, vals, 0.0, 2.0, coefficients, pin),
         };
-        self.pressure_matrix = Some((matrix.clone(), shift.clone()));
+        if self.model.params.pressure_update == PressureUpdate::Recomputed {
+            // kept for the second solve of (A.6) only (no copy on the incremental path)
+            self.pressure_matrix = Some((matrix.clone(), shift.clone()));
+        }
         let dt = self.dt;
         let mut rhs: Vec<f64> = div.iter().zip(&shift).map(|(d, s)| -d / dt + s).collect();
         let mut left_null = None;
@@ -388,8 +392,7 @@ impl Projection<'_> {
 
     /// `K` makes the mean pressure zero when the potential is fixed only up to a constant (no
     /// free surface, no boundary fixing `phi`); a free surface fixes it (`K = 0`).
-    /// `q`: `q^{n+1/2}` (PMII), or `chi` of (A.6); `div`: `div u*`, or the step's own change of
-    /// the divergence (A.6).
+    /// `q`: `q^{n+1/2}` (PMII), or `chi` of (A.6); `div`: `div u*`.
     pub(super) fn pressure(
         &self,
         start: &StepStart,

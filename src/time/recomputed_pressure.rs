@@ -12,13 +12,13 @@
 //!
 //! ```text
 //!     [lap chi] = [div grad q^{n+1/2}]                                          (A.6)
-//!     p^{n+1/2} = Re phi^{n+1} + chi - (1/2) ([div u*] - kept) + K
+//!     p^{n+1/2} = Re phi^{n+1} + chi - (1/2) [div u*] + K
 //! ```
 //!
-//! so that `p^{n+1/2} = Re L^{-1} ([div w] - kept) / dt - ...` no longer carries the last step's
-//! pressure forward. The velocity `u^{n+1} = u* - dt grad phi` is the incremental scheme's, and
-//! the rotational term takes the step's own change of the divergence (`kept`: (A.5)). One more
-//! solve with the pressure matrix per projection.
+//! so that `p^{n+1/2} = Re L^{-1} ([div w] - kept) / dt - ...` (`kept`: (A.5)) no longer carries
+//! the last step's pressure forward. The velocity `u^{n+1} = u* - dt grad phi` and the
+//! rotational term are the incremental scheme's. One more solve with the pressure matrix per
+//! projection.
 
 use crate::boundary::conditions::FieldSet;
 use crate::boundary::images::ImageValues;

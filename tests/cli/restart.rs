@@ -176,6 +176,17 @@ fn an_ale_restart_keeps_the_transport_history() {
     assert_same_outputs(&full, &resumed);
 }
 
+/// The recomputed pressure of (A.6) (cases/taylor_green_ale.toml) starts each step from the
+/// checkpoint's `p^{n-1/2}` alone (its `chi` solve is warm-started from it): every output of a
+/// restarted run equals the uninterrupted run's.
+#[test]
+fn a_restart_with_the_recomputed_pressure_is_bit_for_bit() {
+    let sets = ["resolution.n=16", "time.cfl=0.5", "output.interval=4"];
+    let case = "cases/taylor_green_ale.toml";
+    let (full, resumed, _) = restarted(case, "recomputed", &sets, "0.125", "0.25");
+    assert_same_outputs(&full, &resumed);
+}
+
 /// The cavity (walls with markers, probes) at N = 12: 48 steps, stopped at step 24 and
 /// continued in place. Every output file equals the uninterrupted run's (walls.csv and the
 /// probes held only the rows from the restart on), with re-sorts every 3 steps and AMG

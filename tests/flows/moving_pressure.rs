@@ -106,7 +106,7 @@ fn differences(s: &State, reference: &State) -> [f64; 3] {
 /// 1.09 / 1.01 / 0.87 and 1.08 / 1.04 / 1.01 from 16, 32, 64 steps against 1,024), and its
 /// velocity error against the exact solution does not grow from dt to dt/64 (measured 1.79e-2
 /// to 1.42e-2; the pressure's, relative to the exact RMS with both means removed, goes from
-/// 3.96e-2 to 4.70e-2, its dt -> 0 limit). The incremental update (METHOD.md §2) fails these
+/// 4.00e-2 to 4.64e-2, its dt -> 0 limit). The incremental update (METHOD.md §2) fails these
 /// checks.
 #[test]
 fn the_recomputed_pressure_converges_as_the_step_shrinks() {
