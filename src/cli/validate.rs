@@ -64,8 +64,48 @@ pub fn validate_dam_break(
         }
         all.push((label, c));
     }
+    for (label, c) in &all {
+        front_fit_lines(label, c, console)?;
+    }
     plot(out, &all)?;
     console.line(format_args!("wrote {}/dam_break_front.png", out.display()))?;
+    Ok(())
+}
+
+/// A dam-break run's front speed against Martin & Moyce's and its fitted start offsets.
+fn front_fit_lines(
+    label: &str,
+    c: &isph::study::dam_break::FrontComparison,
+    console: &mut Console,
+) -> anyhow::Result<()> {
+    use isph::study::dam_break::{fit, MEASURED_SPEED};
+    let (t0, t1) = fit::SPEED_RANGE;
+    match c.speed {
+        Some(s) => console.line(format_args!(
+            "{label}: front speed dZ/dT over {t0} <= T <= {t1}: {s:.3} (Martin & Moyce \
+             {MEASURED_SPEED}: {:+.1}%)",
+            100.0 * (s / MEASURED_SPEED - 1.0)
+        ))?,
+        None => console.line(format_args!(
+            "{label}: front speed: the run does not cover {t0} <= T <= {t1}"
+        ))?,
+    }
+    let (t0, t1) = fit::OFFSET_RANGE;
+    for f in &c.offsets {
+        let shown: Vec<String> = f
+            .points
+            .iter()
+            .map(|p| format!("T {:.3}: {:+.1}%", p.t, 100.0 * p.deviation()))
+            .collect();
+        console.line(format_args!(
+            "{label}: start offset fitted to {} over {t0} <= T <= {t1}: dT = {:.3}, worst \
+             deviation {:.1}% ({})",
+            f.source,
+            f.dt,
+            100.0 * f.worst(),
+            shown.join(", ")
+        ))?;
+    }
     Ok(())
 }
 

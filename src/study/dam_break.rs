@@ -11,6 +11,13 @@ use crate::io::plot::{line_plot, Curve, PlotSpec};
 use plotters::prelude::SeriesLabelPosition;
 use std::path::Path;
 
+pub mod fit;
+
+/// The front speed `dZ/dT` over `fit::SPEED_RANGE` that Martin & Moyce's measurements give:
+/// the mean over digitisations of their Fig. 3 (1.24-1.34, issue 19; the two points of the
+/// `a = 2.25 in` table in the range give 1.278).
+pub const MEASURED_SPEED: f64 = 1.29;
+
 const MARTIN_MOYCE: &str =
     include_str!("../../validation/dam_break/martin_moyce1952_dam_break_front.csv");
 const KOSHIZUKA_OKA: &str =
@@ -71,6 +78,11 @@ pub struct FrontComparison {
     pub points: Vec<FrontPoint>,
     /// The run's last `T`.
     pub t_reached: f64,
+    /// The least-squares `dZ/dT` over `fit::SPEED_RANGE`, if the run covers it.
+    pub speed: Option<f64>,
+    /// The start offset fitted to each measurement over `fit::OFFSET_RANGE` (Martin & Moyce,
+    /// the target; Koshizuka & Oka, a cross-check), if the run covers it.
+    pub offsets: Vec<fit::OffsetFit>,
 }
 
 /// Reads `steps.csv` and `summary.json` of the run in `dir` (lengths in units of `a`).
@@ -111,7 +123,16 @@ pub fn compare(dir: &Path) -> Result<FrontComparison> {
             ),
         });
     }
+    let offsets = [
+        ("Martin & Moyce", martin_moyce()),
+        ("Koshizuka & Oka", koshizuka_oka()),
+    ]
+    .into_iter()
+    .filter_map(|(source, data)| fit::offset(source, &front, &data))
+    .collect();
     Ok(FrontComparison {
+        speed: fit::speed(&front),
+        offsets,
         front,
         points,
         t_reached,

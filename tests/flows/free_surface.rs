@@ -266,11 +266,30 @@ fn a_standing_wave_keeps_the_period_of_linear_theory() {
 /// `KE + PE` of an inviscid column is conserved (viscous dissipation at `Re = 42,800` is below
 /// 1e-4 of it over the run): a loose bound, 2% (measured 0.93%; that the drift goes to zero at
 /// first order is the N = 40 test below). How far the front is from the
-/// measurements is measured, not asserted (docs/free_surface.md).
+/// measurements is judged after one fitted start offset (below).
 #[test]
 fn the_dam_break_runs_to_its_end_with_a_front_below_the_shallow_water_bound() {
-    let drift = dam_break_runs_to_its_end(20, "default");
+    let (drift, front) = dam_break_runs_to_its_end(20, "default");
     assert!(drift < 0.02, "energy drift {drift:.3e}");
+    front_within_five_percent_of_martin_moyce_after_one_offset(&front);
+}
+
+/// Martin & Moyce's front (`a = 2.25 in`, 0.85 <= T <= 2.9) within 5% of the run's after one
+/// start offset `dT` fitted by least squares (the experiment's gate and contact line delay its
+/// release; published codes need 0.15-0.3): at most 5% (the target of issue 19) at every
+/// measured point, with the offset itself a delay of at most 0.5 (measured 0.28 at N = 20, 0.30
+/// at 40; deviation 0.5% and 0.2%).
+fn front_within_five_percent_of_martin_moyce_after_one_offset(
+    front: &isph::study::dam_break::FrontComparison,
+) {
+    let fit = front
+        .offsets
+        .iter()
+        .find(|f| f.source == "Martin & Moyce")
+        .expect("the run covers Martin & Moyce's points");
+    assert_eq!(fit.points.len(), 3, "{fit:?}");
+    assert!(fit.worst() < 0.05, "{fit:?}");
+    assert!((0.0..0.5).contains(&fit.dt), "{fit:?}");
 }
 
 /// The same at N = 40 (about a minute; `cargo test --release --test flows -- --ignored
@@ -280,8 +299,9 @@ fn the_dam_break_runs_to_its_end_with_a_front_below_the_shallow_water_bound() {
 #[test]
 #[ignore]
 fn the_dam_break_at_40_per_column_width_runs_to_its_end() {
-    let coarse = dam_break_runs_to_its_end(20, "study");
-    let fine = dam_break_runs_to_its_end(40, "study");
+    let (coarse, _) = dam_break_runs_to_its_end(20, "study");
+    let (fine, front) = dam_break_runs_to_its_end(40, "study");
+    front_within_five_percent_of_martin_moyce_after_one_offset(&front);
     let order = (coarse / fine).log2();
     assert!(
         order > 0.8,
@@ -290,9 +310,12 @@ fn the_dam_break_at_40_per_column_width_runs_to_its_end() {
 }
 
 /// Runs the dam break at `n` particles per `a` to its end, checks the front, and returns the
-/// largest `|E(t) - E(0)| / E(0)` of `E = KE + PE` (`steps.csv`); `tag` keeps the output
-/// folders of tests running at once apart.
-fn dam_break_runs_to_its_end(n: usize, tag: &str) -> f64 {
+/// largest `|E(t) - E(0)| / E(0)` of `E = KE + PE` (`steps.csv`) with the front against the
+/// measurements; `tag` keeps the output folders of tests running at once apart.
+fn dam_break_runs_to_its_end(
+    n: usize,
+    tag: &str,
+) -> (f64, isph::study::dam_break::FrontComparison) {
     let pid = std::process::id();
     let dir = std::env::temp_dir().join(format!("isph-dam-break-{tag}-{n}-{pid}"));
     let _ = std::fs::remove_dir_all(&dir);
@@ -307,9 +330,8 @@ fn dam_break_runs_to_its_end(n: usize, tag: &str) -> f64 {
         ..Default::default()
     };
     isph::run::run(&cfg, &opts).expect("the dam break runs to t_end");
-    let front = isph::study::dam_break::compare(&dir)
-        .expect("steps.csv")
-        .front;
+    let comparison = isph::study::dam_break::compare(&dir).expect("steps.csv");
+    let front = &comparison.front;
     let steps = std::fs::read_to_string(dir.join("steps.csv")).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
     let (t_end, _) = *front.last().unwrap();
@@ -321,7 +343,7 @@ fn dam_break_runs_to_its_end(n: usize, tag: &str) -> f64 {
             w[1].0
         );
     }
-    for &(t, z) in &front {
+    for &(t, z) in front {
         assert!(z > 1.0 && z <= 1.0 + 2.0 * t, "Z({t}) = {z}");
     }
     // the column at rest: KE = 0, PE = sum V y = a^2 (2a)^2 / 2 / a^3 = 2
@@ -333,7 +355,8 @@ fn dam_break_runs_to_its_end(n: usize, tag: &str) -> f64 {
             v[9] + v[10]
         })
         .collect();
-    energy
+    let drift = energy
         .iter()
-        .fold(0.0f64, |m, e| m.max((e - 2.0).abs() / 2.0))
+        .fold(0.0f64, |m, e| m.max((e - 2.0).abs() / 2.0));
+    (drift, comparison)
 }
