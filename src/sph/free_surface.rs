@@ -139,7 +139,8 @@ pub fn position_divergence(list: &NeighbourList) -> Vec<f64> {
 }
 
 /// The outward normal estimate at row `i`: minus the kernel gradient sum `sum_j V_j grad W_ij`
-/// (which points into the fluid), normalised; `None` where it vanishes (a full support).
+/// (which points into the fluid), normalised; `None` where it vanishes (a full support). The
+/// normal a surface particle keeps (`Surface::normal`: the shifting's surface direction).
 pub fn normal(list: &NeighbourList, i: usize) -> Option<Vec2> {
     let g = list
         .row(i)
@@ -148,11 +149,74 @@ pub fn normal(list: &NeighbourList, i: usize) -> Option<Vec2> {
     (g.norm() > 1e-12).then(|| (-g).unit())
 }
 
+/// The normal the umbrella scan looks along, Marrone et al.'s (2010, Comput. Methods Appl.
+/// Mech. Engrg. 199:1526, eq. 11): minus the renormalised kernel gradient sum
+/// `M^{-1} sum_j V_j grad W_ij`, `M = sum_j V_j (x_j - x_i) (x) grad W_ij` the moment matrix of
+/// the consistent gradient, normalised; `None` where the sum vanishes. Without `M^{-1}` the
+/// normal of a particle whose support is cut unevenly (at a step in the surface) leans towards
+/// its denser side, the scan along it finds the particles above the step, and the particle,
+/// its support a third short, was solved as interior: on the dam break at N = 80 its pressure
+/// rose to 60% of the head at the foot of the column and dug a crack into the surface
+/// (docs/free_surface.md). Where `M` is nearly singular (one or two neighbours) the plain
+/// sum's direction is kept.
+fn scan_normal(list: &NeighbourList, i: usize) -> Option<Vec2> {
+    let g = list
+        .row(i)
+        .iter()
+        .fold(Vec2::default(), |g, p| g + p.xij * (p.v * p.f));
+    let m = moments(list, i);
+    if g.norm() <= 1e-12 {
+        return None;
+    }
+    let det = m[0] * m[2] - m[1] * m[1];
+    let trace = m[0] + m[2];
+    if det <= 1e-6 * trace * trace {
+        return Some((-g).unit());
+    }
+    let renormalised = Vec2::new(m[2] * g.x - m[1] * g.y, m[0] * g.y - m[1] * g.x) / det;
+    Some((-renormalised).unit())
+}
+
+/// The moment matrix `M = -sum_j V_j F_ij x_ij x_ij^T` of row `i` as `[Mxx, Mxy, Myy]`: the
+/// identity for a full support, `I / 2` for a half plane; its trace is `div r`.
+fn moments(list: &NeighbourList, i: usize) -> [f64; 3] {
+    list.row(i).iter().fold([0.0; 3], |m, p| {
+        let w = p.v * p.f;
+        [
+            m[0] - w * p.xij.x * p.xij.x,
+            m[1] - w * p.xij.x * p.xij.y,
+            m[2] - w * p.xij.y * p.xij.y,
+        ]
+    })
+}
+
+/// Marrone et al.'s bound on the smallest eigenvalue of `M` below which a particle is a
+/// splash, alone or nearly (their lambda <= 0.2).
+const SPLASH_MOMENT: f64 = 0.2;
+
+/// Which rows are splash particles: the smallest eigenvalue of their `M` at most
+/// `SPLASH_MOMENT`.
+fn splashes(list: &NeighbourList) -> Vec<bool> {
+    (0..list.len())
+        .map(|i| {
+            let m = moments(list, i);
+            let mean = 0.5 * (m[0] + m[2]);
+            let radius = (0.25 * (m[0] - m[2]).powi(2) + m[1] * m[1]).sqrt();
+            mean - radius <= SPLASH_MOMENT
+        })
+        .collect()
+}
+
 /// Marrone's scan: no neighbour in the umbrella of radius `h` around `x_i + h n` (farther than
 /// `sqrt(2) h`), nor in the band `|tau . x_jT| + |n . x_jT| < h` (nearer).
-fn umbrella_is_empty(list: &NeighbourList, i: usize, n: Vec2, h: f64) -> bool {
+/// Splash particles (`splash`, fluid rows only) do not fill the umbrella: one droplet above a
+/// particle whose support is a quarter short does not make it interior (on the dam break at
+/// N = 80 two such particles under one droplet were solved as interior and reached half the
+/// head at the foot of the column).
+fn umbrella_is_empty(list: &NeighbourList, i: usize, n: Vec2, h: f64, splash: &[bool]) -> bool {
     let tau = n.perp();
-    list.row(i).iter().all(|p| {
+    let fills = |p: &&Pair| (p.j as usize) >= splash.len() || !splash[p.j as usize];
+    list.row(i).iter().filter(fills).all(|p| {
         let x_ji = -p.xij;
         let x_jt = x_ji - n * h;
         if x_ji.norm() >= std::f64::consts::SQRT_2 * h {
@@ -183,12 +247,15 @@ fn surface_normals(
     params: SurfaceParams,
 ) -> Vec<Option<Vec2>> {
     let div = position_divergence(list);
+    let splash = splashes(list);
     (0..list.len())
         .map(|i| {
             if div[i] >= params.divergence {
                 return None;
             }
-            normal(list, i).filter(|n| umbrella_is_empty(list, i, *n, kernel.h()))
+            scan_normal(list, i)
+                .filter(|n| umbrella_is_empty(list, i, *n, kernel.h(), &splash))
+                .and_then(|_| normal(list, i))
         })
         .collect()
 }
@@ -289,6 +356,159 @@ mod tests {
             }
             assert_eq!(surface[k], ring, "particle ({i}, {j}), div r = {}", div[k]);
         }
+    }
+
+    /// A particle at a step in a sloping surface (the dam break at N = 80, step 800, at
+    /// x = 1.26 a: its support a third short, `div r` = 1.19, 16 neighbours, in units of dx
+    /// about it) is on the surface. Along the plain kernel-gradient normal, which leans 20
+    /// degrees towards the denser side, the umbrella scan finds the particle above the step
+    /// (at (-1.12, 1.56)) and the particle was solved as interior; along Marrone's
+    /// renormalised normal the umbrella is empty.
+    #[test]
+    fn a_particle_at_a_step_in_a_sloping_surface_is_on_the_surface() {
+        let dx = 0.05;
+        let offsets = [
+            (-0.984, -2.462),
+            (-1.851, -1.293),
+            (1.097, -2.695),
+            (0.079, -1.66),
+            (-2.274, -0.469),
+            (-0.952, -0.68),
+            (0.456, -0.837),
+            (2.202, -1.642),
+            (-1.649, 0.216),
+            (1.372, -0.199),
+            (-1.12, 1.555),
+            (2.684, -0.89),
+            (0.0, 0.0),
+            (0.555, -2.252),
+            (-0.891, -1.713),
+            (-2.959, 0.133),
+            (1.587, -1.043),
+        ];
+        let (list, kernel) = list_of(&offsets, dx);
+        let k = 12;
+        assert_eq!(list.row(k).len(), 16);
+        let div = position_divergence(&list)[k];
+        assert!((div - 1.191).abs() < 1e-3, "div r = {div}");
+        let surface = detect(&list, &kernel, SurfaceParams::default());
+        assert!(surface[k], "the particle at the step is not on the surface");
+        // its kept normal is the plain one (the shifting's direction)
+        let found = Surface::find(&list, &kernel, SurfaceParams::default());
+        let plain = normal(&list, k).unwrap();
+        assert!((found.normal[k] - plain).norm() < 1e-15);
+    }
+
+    /// A particle whose support is a quarter short (`div r` = 1.25; the dam break at N = 80,
+    /// step 925, x = 1.55 a: every particle within two supports of it, in units of dx about
+    /// it) with two droplets in its umbrella (the smallest eigenvalues of their moment
+    /// matrices 0.13 and 0.08) is on the surface: the droplets do not fill the umbrella.
+    #[test]
+    fn a_droplet_does_not_make_the_particles_below_it_interior() {
+        let dx = 0.05;
+        let offsets = [
+            (-0.932, -6.025),
+            (-0.081, -5.399),
+            (-2.772, -5.226),
+            (1.938, -5.605),
+            (-3.766, -4.315),
+            (-1.208, -5.09),
+            (-2.062, -4.532),
+            (0.927, -5.738),
+            (-4.81, -3.831),
+            (-0.191, -4.407),
+            (2.664, -4.858),
+            (-5.417, -2.814),
+            (-2.821, -4.014),
+            (0.884, -4.741),
+            (-3.91, -3.388),
+            (-1.199, -4.077),
+            (1.799, -4.433),
+            (-2.414, -3.177),
+            (0.637, -3.747),
+            (3.464, -4.255),
+            (-4.461, -2.571),
+            (-1.237, -3.184),
+            (2.48, -3.613),
+            (-3.275, -2.642),
+            (-0.189, -3.303),
+            (4.507, -3.899),
+            (-4.841, -1.777),
+            (-2.008, -2.258),
+            (1.522, -3.4),
+            (-3.401, -1.762),
+            (0.116, -2.339),
+            (3.371, -3.189),
+            (-5.447, -1.115),
+            (-0.957, -0.876),
+            (1.185, -2.49),
+            (5.115, -3.127),
+            (-4.083, -1.147),
+            (0.384, -1.188),
+            (2.666, -2.571),
+            (-5.559, -0.146),
+            (-2.562, -0.284),
+            (2.065, -1.975),
+            (4.373, -2.128),
+            (-4.484, -0.177),
+            (-1.289, 0.04),
+            (3.22, -1.641),
+            (-6.113, 0.854),
+            (-3.578, 0.239),
+            (0.0, 0.0),
+            (3.402, -0.662),
+            (-1.87, -0.495),
+            (1.1, -1.78),
+            (6.029, -0.704),
+            (-3.969, 0.942),
+            (1.439, 0.988),
+            (4.436, -0.921),
+            (-5.714, 2.2),
+            (-3.18, -0.416),
+            (-0.442, -1.441),
+            (4.025, -2.78),
+            (-4.793, 2.428),
+            (-0.984, 2.232),
+            (2.31, -0.884),
+            (5.156, -1.788),
+            (-5.381, 0.4),
+            (-2.367, -1.539),
+            (1.406, -0.277),
+            (-4.759, 1.375),
+            (-1.106, -2.321),
+            (-2.754, 1.433),
+        ];
+        let (list, kernel) = list_of(&offsets, dx);
+        let k = 48;
+        assert_eq!(list.row(k).len(), 17);
+        let div = position_divergence(&list)[k];
+        assert!((div - 1.250).abs() < 1e-3, "div r = {div}");
+        let splash = splashes(&list);
+        let droplets = list.row(k).iter().filter(|p| splash[p.j as usize]).count();
+        assert_eq!(droplets, 2);
+        let surface = detect(&list, &kernel, SurfaceParams::default());
+        assert!(
+            surface[k],
+            "the particle under the droplets is not on the surface"
+        );
+    }
+
+    /// The neighbour list of particles at `offsets` (in units of `dx`) about (1, 1), volume
+    /// `dx^2`, `h = 1.547 dx`.
+    fn list_of(offsets: &[(f64, f64)], dx: f64) -> (NeighbourList, CubicSpline) {
+        let pos: Vec<Vec2> = offsets
+            .iter()
+            .map(|&(a, b)| Vec2::new(1.0 + a * dx, 1.0 + b * dx))
+            .collect();
+        let kernel = CubicSpline::new(1.5470663 * dx);
+        let domain = Domain {
+            lo: Vec2::new(-1.0, -1.0),
+            hi: Vec2::new(3.0, 3.0),
+            periodic: [false, false],
+        };
+        let cells = CellList::new(pos.clone(), &domain, kernel.support());
+        let list = NeighbourList::build(&cells, pos.len(), &kernel, |_| dx * dx);
+        (list, kernel)
     }
 
     fn open_block(nx: usize, ny: usize, dx: f64) -> Neighbourhood {

@@ -309,6 +309,24 @@ fn the_dam_break_at_40_per_column_width_runs_to_its_end() {
     );
 }
 
+/// The same at N = 80 (about 4 minutes on two cores; run by CI with the others): it broke down
+/// at `T = 2.81` where particles a quarter to a third short of support were solved as interior
+/// (the scan's normal, droplets in the umbrella; `sph::free_surface`). The energy drift falls
+/// from N = 40 at first order or better (measured 0.38% and 0.17%: order 1.2), Martin & Moyce
+/// within 5% after one offset.
+#[test]
+#[ignore]
+fn the_dam_break_at_80_per_column_width_runs_to_its_end() {
+    let (coarse, _) = dam_break_runs_to_its_end(40, "fine");
+    let (fine, front) = dam_break_runs_to_its_end(80, "fine");
+    let order = (coarse / fine).log2();
+    assert!(
+        order > 0.8,
+        "energy drift {coarse:.3e}, {fine:.3e}: order {order:.2}"
+    );
+    front_within_five_percent_of_martin_moyce_after_one_offset(&front);
+}
+
 /// Runs the dam break at `n` particles per `a` to its end, checks the front, and returns the
 /// largest `|E(t) - E(0)| / E(0)` of `E = KE + PE` (`steps.csv`) with the front against the
 /// measurements; `tag` keeps the output folders of tests running at once apart.
