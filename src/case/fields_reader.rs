@@ -24,6 +24,9 @@ pub enum ExactSpec {
     Poiseuille,
     /// Start-up Couette flow: walls at `y = 0` (fixed) and `y = 1` (moving at 1).
     Couette,
+    /// The strained free patch (`flows::strained_patch`): the unit circle about the origin
+    /// released with `u = (x, -y)`.
+    StrainedPatch,
     /// Expressions in `x, y, t`; the pressure in the solver's units `eta U / L`.
     Fields(Box<FieldSolution>),
 }
@@ -47,7 +50,7 @@ pub(crate) fn read_forcing(root: &mut Reader, re: f64) -> Result<[Expression; 2]
     Ok([fx, fy])
 }
 
-/// `[exact]`: `builtin = "poiseuille" | "couette"`, or expressions `u`, `v` (and `p`).
+/// `[exact]`: `builtin = "poiseuille" | "couette" | "strained_patch"`, or expressions `u`, `v` (and `p`).
 pub(crate) fn read_exact(root: &mut Reader, re: f64) -> Result<Option<ExactSpec>> {
     if !root.has("exact") {
         return Ok(None);
@@ -59,10 +62,11 @@ pub(crate) fn read_exact(root: &mut Reader, re: f64) -> Result<Option<ExactSpec>
                 return Err(sec.err(k, "give either builtin or expressions, not both"));
             }
         }
-        let names = [("poiseuille", 0), ("couette", 1)];
+        let names = [("poiseuille", 0), ("couette", 1), ("strained_patch", 2)];
         match sec.choice("builtin", None, &names)? {
             0 => ExactSpec::Poiseuille,
-            _ => ExactSpec::Couette,
+            1 => ExactSpec::Couette,
+            _ => ExactSpec::StrainedPatch,
         }
     } else {
         let missing = "missing key: give builtin, or the expressions u and v (and p)";

@@ -3,6 +3,7 @@
 use crate::case::case_settings::CaseSettings;
 use crate::case::fields_reader::ExactSpec;
 use crate::flows::exact::{Couette, ExactSolution, FieldSolution, Poiseuille};
+use crate::flows::strained_patch::StrainedPatch;
 use crate::geometry::vec2::Vec2;
 use crate::linalg::solve::SolveParams;
 use crate::sph::kernel::CubicSpline;
@@ -41,6 +42,7 @@ pub fn setup(cfg: &CaseSettings) -> Setup {
     let exact: Option<Box<dyn ExactSolution>> = flow.exact.as_ref().map(|e| match e {
         ExactSpec::Poiseuille => Box::new(Poiseuille { re }) as Box<dyn ExactSolution>,
         ExactSpec::Couette => Box::new(Couette { re }),
+        ExactSpec::StrainedPatch => Box::new(StrainedPatch::new(re)),
         ExactSpec::Fields(f) => Box::new(FieldSolution::clone(f)),
     });
     let model = Model {

@@ -3,3 +3,4 @@
 pub mod exact;
 pub mod loads;
 pub mod metrics;
+pub mod strained_patch;

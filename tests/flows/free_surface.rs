@@ -378,3 +378,39 @@ fn dam_break_runs_to_its_end(
         .fold(0.0f64, |m, e| m.max((e - 2.0).abs() / 2.0));
     (drift, comparison)
 }
+
+/// The strained patch (cases/strained_patch.toml, `flows::strained_patch`) at `n` particles per
+/// radius to `t = 0.8`, stepped as `isph run` steps it: the fluid's half-extents
+/// `(max x + dx / 2, max y + dx / 2)` and the exact semi-axes `(a, 1 / a)` at the end.
+fn strained_patch(n: usize) -> ((f64, f64), (f64, f64)) {
+    let sets = [format!("resolution.n={n}")];
+    let cfg = case("cases/strained_patch.toml", &sets);
+    let s = setup(&cfg);
+    let rule = cfg.adaptive.expect("adaptive");
+    let mut solver = Simulation::new(s.model, s.particles);
+    while solver.t < cfg.t_end * (1.0 - 1e-12) {
+        solver.dt = next_step_size(&rule, &cfg, &solver);
+        solver.step().expect("the patch runs to its end");
+    }
+    let half = 0.5 / n as f64;
+    let p = &solver.particles;
+    let x = p.pos.iter().fold(f64::MIN, |m, q| m.max(q.x)) + half;
+    let y = p.pos.iter().fold(f64::MIN, |m, q| m.max(q.y)) + half;
+    let exact = isph::flows::strained_patch::StrainedPatch::new(1e6);
+    let (a, _, _) = exact.axis_and_strain(solver.t);
+    ((x, y), (a, 1.0 / a))
+}
+
+/// The patch stretched to 4 : 1 (`a` = 2.0, `b` = 0.5 at `t = 0.8`) runs to its end at 20
+/// particles per radius (it stopped at 40 and 80 before session 18's surface detection unless
+/// both shifting and `positive_pressure` were on), and its extent along both axes is the exact
+/// ellipse's to within one particle spacing (measured: 0.25 dx along x, 0.78 dx along y).
+#[test]
+fn the_strained_patch_stretches_as_the_exact_ellipse() {
+    let n = 20;
+    let ((x, y), (a, b)) = strained_patch(n);
+    let dx = 1.0 / n as f64;
+    assert!((a - 1.9993).abs() < 1e-4, "a = {a}");
+    assert!((x - a).abs() < dx, "half-length {x} against a = {a}");
+    assert!((y - b).abs() < dx, "half-width {y} against b = {b}");
+}
