@@ -44,11 +44,6 @@ pub(crate) fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()>
     cfg.scheme = time.choice("scheme", None, &schemes)?;
     if time.has("divergence_relaxation") {
         let tau = time.f64("divergence_relaxation", None, "positive", |v| v > 0.0)?;
-        if cfg.free_surface.is_some() {
-            let why =
-                "not with a free surface (its Dirichlet rows hold div u*, not the relaxed source)";
-            return Err(time.err("divergence_relaxation", why));
-        }
         cfg.divergence_relaxation = Some(tau);
     }
     read_pressure_update(&mut time, cfg)?;

@@ -105,6 +105,17 @@ impl KeptMatrices {
     }
 }
 
+/// The right side of (5.2) and what the surface's Dirichlet rows need: `source` is `div u*`,
+/// or with (A.5) `div u* - exp(-dt/tau) div u^n`; `div` is `div u*` itself, whose half the
+/// pressure (5.4) subtracts and the surface rows' `phi` must therefore carry (§8).
+#[derive(Clone, Copy)]
+pub(super) struct Sources<'s> {
+    /// The divergence (5.2) removes, over `dt`.
+    pub source: &'s [f64],
+    /// `[div u*]`.
+    pub div: &'s [f64],
+}
+
 impl Projection<'_> {
     /// Eqs. (5.1)–(5.4), warm-started from `guess` (the previous outer iteration).
     pub fn run(&mut self, start: &StepStart, guess: Option<&Projected>) -> Result<Projected> {
@@ -124,7 +135,11 @@ impl Projection<'_> {
             None => div.clone(),
         };
         let l_guess = guess.and_then(|g| g.left_null.as_ref());
-        let (phi, left_null) = self.potential(&source, start, phi_n.clone(), l_guess, &phi_vals)?;
+        let sources = Sources {
+            source: &source,
+            div: &div,
+        };
+        let (phi, left_null) = self.potential(sources, start, phi_n.clone(), l_guess, &phi_vals)?;
         // (5.3) u^{n+1} = u* - sum_j e_ij (phi_i + phi_j)
         let vel = self.corrected_velocity(&ustar.comps, &phi, &phi_vals)?;
         // (5.4) p^{n+1/2} = q + Re phi - sum_j g_ij . (u*_i + u*_j) + K; recomputed (A.6):
@@ -279,18 +294,18 @@ impl Projection<'_> {
     /// and the left null vector of a singular non-symmetric matrix.
     fn potential(
         &mut self,
-        div: &[f64],
+        sources: Sources,
         start: &StepStart,
         phi: Vec<f64>,
         l_guess: Option<&Vec<f64>>,
         vals: &ImageValues,
     ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
-        match surface_potential(self.model, &self.conf.pos, start, div) {
+        match surface_potential(self.model, &self.conf.pos, start, sources.div) {
             Some(fixed) => Ok((
-                self.free_surface_potential(div, start, phi, vals, fixed)?,
+                self.free_surface_potential(sources, start, phi, vals, fixed)?,
                 None,
             )),
-            None => self.pinned_potential(div, phi, l_guess, vals),
+            None => self.pinned_potential(sources.source, phi, l_guess, vals),
         }
     }
 

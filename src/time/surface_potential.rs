@@ -8,7 +8,7 @@ use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::Csr;
 use crate::sph::free_surface::Surface;
 use crate::time::model::Model;
-use crate::time::projection::{Projection, StepStart};
+use crate::time::projection::{Projection, Sources, StepStart};
 use crate::timings::Phase;
 
 /// At most this many re-solves for `p >= 0` near the free surface per projection.
@@ -18,7 +18,7 @@ impl Projection<'_> {
     /// `phi^{n+1}` with the surface values `fixed` (`Some` on surface particles).
     pub(super) fn free_surface_potential(
         &mut self,
-        div: &[f64],
+        sources: Sources,
         start: &StepStart,
         mut phi: Vec<f64>,
         vals: &ImageValues,
@@ -31,8 +31,9 @@ impl Projection<'_> {
                 .assemble(&conf.list, vals, 0.0, 2.0, coefficients)
         });
         let mut matrix = sys.matrix;
-        let dt = self.dt;
-        let mut rhs: Vec<f64> = div
+        let (dt, div) = (self.dt, sources.div);
+        let mut rhs: Vec<f64> = sources
+            .source
             .iter()
             .zip(&sys.rhs_shift)
             .map(|(d, s)| -d / dt + s)

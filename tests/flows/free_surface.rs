@@ -380,11 +380,13 @@ fn dam_break_runs_to_its_end(
 }
 
 /// The strained patch (cases/strained_patch.toml, `flows::strained_patch`) at `n` particles per
-/// radius to `t = 0.8`, stepped as `isph run` steps it: the fluid's half-extents
-/// `(max x + dx / 2, max y + dx / 2)` and the exact semi-axes `(a, 1 / a)` at the end.
-fn strained_patch(n: usize) -> ((f64, f64), (f64, f64)) {
-    let sets = [format!("resolution.n={n}")];
-    let cfg = case("cases/strained_patch.toml", &sets);
+/// radius to `t = 0.8` with `sets`, stepped as `isph run` steps it: the semi-axes of the fluid
+/// from its second moments (`a = 2 sqrt(<x^2>)`, `b = 2 sqrt(<y^2>)` for a uniform ellipse
+/// about the origin), the exact `(a, 1 / a)` at the end, and the relative velocity RMS error.
+pub(crate) fn strained_patch(n: usize, sets: &[&str]) -> ((f64, f64), (f64, f64), f64) {
+    let mut all = vec![format!("resolution.n={n}")];
+    all.extend(sets.iter().map(|s| s.to_string()));
+    let cfg = case("cases/strained_patch.toml", &all);
     let s = setup(&cfg);
     let rule = cfg.adaptive.expect("adaptive");
     let mut solver = Simulation::new(s.model, s.particles);
@@ -392,25 +394,32 @@ fn strained_patch(n: usize) -> ((f64, f64), (f64, f64)) {
         solver.dt = next_step_size(&rule, &cfg, &solver);
         solver.step().expect("the patch runs to its end");
     }
-    let half = 0.5 / n as f64;
     let p = &solver.particles;
-    let x = p.pos.iter().fold(f64::MIN, |m, q| m.max(q.x)) + half;
-    let y = p.pos.iter().fold(f64::MIN, |m, q| m.max(q.y)) + half;
+    let count = p.len() as f64;
+    let moment = |c: usize| p.pos.iter().map(|q| q[c] * q[c]).sum::<f64>() / count;
+    use isph::flows::exact::ExactSolution;
     let exact = isph::flows::strained_patch::StrainedPatch::new(1e6);
     let (a, _, _) = exact.axis_and_strain(solver.t);
-    ((x, y), (a, 1.0 / a))
+    let (mut err, mut norm) = (0.0, 0.0);
+    for (x, u) in p.pos.iter().zip(&p.vel) {
+        let e = exact.velocity(*x, solver.t);
+        err += (u[0] - e.x).powi(2) + (u[1] - e.y).powi(2);
+        norm += e.x * e.x + e.y * e.y;
+    }
+    let axes = (2.0 * moment(0).sqrt(), 2.0 * moment(1).sqrt());
+    (axes, (a, 1.0 / a), (err / norm).sqrt())
 }
 
 /// The patch stretched to 4 : 1 (`a` = 2.0, `b` = 0.5 at `t = 0.8`) runs to its end at 20
 /// particles per radius (it stopped at 40 and 80 before session 18's surface detection unless
-/// both shifting and `positive_pressure` were on), and its extent along both axes is the exact
-/// ellipse's to within one particle spacing (measured: 0.25 dx along x, 0.78 dx along y).
+/// both shifting and `positive_pressure` were on), and its semi-axes are the exact ellipse's to
+/// within half a spacing (measured: 0.05 dx along x, 0.13 dx along y).
 #[test]
 fn the_strained_patch_stretches_as_the_exact_ellipse() {
     let n = 20;
-    let ((x, y), (a, b)) = strained_patch(n);
+    let ((x, y), (a, b), _) = strained_patch(n, &[]);
     let dx = 1.0 / n as f64;
     assert!((a - 1.9993).abs() < 1e-4, "a = {a}");
-    assert!((x - a).abs() < dx, "half-length {x} against a = {a}");
-    assert!((y - b).abs() < dx, "half-width {y} against b = {b}");
+    assert!((x - a).abs() < 0.5 * dx, "semi-axis {x} against a = {a}");
+    assert!((y - b).abs() < 0.5 * dx, "semi-axis {y} against b = {b}");
 }

@@ -132,3 +132,25 @@ fn the_recomputed_pressure_converges_as_the_step_shrinks() {
     );
     assert!(finest[1].is_finite(), "pressure {finest:?}");
 }
+
+/// With (A.5) the strained patch at N = 20 converges as the step shrinks: the velocity error
+/// against the exact solution at dt/32 and dt/64 stays that of dt (measured 2.993e-2 at cfl
+/// 0.25, 3.058e-2 at 0.25/32, 3.053e-2 at 0.25/64: the dt -> 0 limit, 2% above the coarse
+/// run's, whose first-order time error happens to cancel part of the spatial one), with 5% for
+/// that time error. Without `time.divergence_relaxation` the error grew with the number of
+/// steps, threefold per halving (N = 40: 4.2e-2 at cfl 0.25, 0.128 at 0.125; without shifting
+/// the run diverged). About 4 minutes: `cargo test --release --test flows -- --ignored
+/// moving_pressure::the_strained_patch`.
+#[test]
+#[ignore]
+fn the_strained_patch_converges_as_the_step_shrinks() {
+    let (_, _, coarse) = crate::free_surface::strained_patch(20, &[]);
+    for cfl in ["0.0078125", "0.00390625"] {
+        let set = format!("time.cfl={cfl}");
+        let (_, _, fine) = crate::free_surface::strained_patch(20, &[&set]);
+        assert!(
+            fine <= 1.05 * coarse,
+            "velocity error {coarse:.3e} at cfl 0.25, {fine:.3e} at {cfl}"
+        );
+    }
+}
