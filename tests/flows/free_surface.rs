@@ -413,13 +413,27 @@ pub(crate) fn strained_patch(n: usize, sets: &[&str]) -> ((f64, f64), (f64, f64)
 /// The patch stretched to 4 : 1 (`a` = 2.0, `b` = 0.5 at `t = 0.8`) runs to its end at 20
 /// particles per radius (it stopped at 40 and 80 before session 18's surface detection unless
 /// both shifting and `positive_pressure` were on), and its semi-axes are the exact ellipse's to
-/// within half a spacing (measured: 0.05 dx along x, 0.13 dx along y).
+/// within half a spacing (measured: 0.05 dx along x, 0.13 dx along y); and so without shifting
+/// and without `positive_pressure` (0.20 dx, 0.11 dx): negative pressures near the stretched
+/// surface need no clipping.
 #[test]
 fn the_strained_patch_stretches_as_the_exact_ellipse() {
     let n = 20;
-    let ((x, y), (a, b), _) = strained_patch(n, &[]);
     let dx = 1.0 / n as f64;
-    assert!((a - 1.9993).abs() < 1e-4, "a = {a}");
-    assert!((x - a).abs() < 0.5 * dx, "semi-axis {x} against a = {a}");
-    assert!((y - b).abs() < 0.5 * dx, "semi-axis {y} against b = {b}");
+    let bare = [
+        "free_surface.positive_pressure=false",
+        "particles.shifting=none",
+    ];
+    for sets in [&[][..], &bare[..]] {
+        let ((x, y), (a, b), _) = strained_patch(n, sets);
+        assert!((a - 1.9993).abs() < 1e-4, "a = {a}");
+        assert!(
+            (x - a).abs() < 0.5 * dx,
+            "{sets:?}: semi-axis {x} against a = {a}"
+        );
+        assert!(
+            (y - b).abs() < 0.5 * dx,
+            "{sets:?}: semi-axis {y} against b = {b}"
+        );
+    }
 }
