@@ -124,8 +124,8 @@ mod tests {
         }
     }
 
-    /// The area `pi a b` stays `pi`, `a` grows, and `s' = 1 / sqrt(cosh 2s)` integrates to
-    /// `t = int_0^s sqrt(cosh 2 sigma) d sigma` (Simpson's rule on the inverse).
+    /// `s' = 1 / sqrt(cosh 2s)` integrates to `t = int_0^s sqrt(cosh 2 sigma) d sigma`
+    /// (Simpson's rule on the inverse), and `a = e^s` grows.
     #[test]
     fn the_stretch_inverts_its_integral() {
         let patch = StrainedPatch::new(1.0);

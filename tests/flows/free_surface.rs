@@ -437,3 +437,39 @@ fn the_strained_patch_stretches_as_the_exact_ellipse() {
         );
     }
 }
+
+/// With (A.5) the surface rows keep `p = 0` (§8): their `phi` carries (5.4)'s unrelaxed
+/// `(1/2) div u*`, not the relaxed source `div u* - exp(-dt/tau) div u^n` of the other rows
+/// (with the relaxed one `p = -kept / 2` there). The strained patch at Re = 10 (where the
+/// rotational term is not negligible), no shifting and no positivity pass (which would move or
+/// re-impose the pressure), three steps: every particle on the last step's surface has
+/// `|p|` below 1e-12 of the largest.
+#[test]
+fn the_relaxed_divergence_keeps_the_surface_at_zero_pressure() {
+    let sets = [
+        "resolution.n=10".to_string(),
+        "physics.eta=0.1".to_string(),
+        "particles.shifting=none".to_string(),
+        "free_surface.positive_pressure=false".to_string(),
+    ];
+    let cfg = case("cases/strained_patch.toml", &sets);
+    assert!(cfg.divergence_relaxation.is_some());
+    let s = setup(&cfg);
+    let rule = cfg.adaptive.expect("adaptive");
+    let mut solver = Simulation::new(s.model, s.particles);
+    for _ in 0..3 {
+        solver.dt = next_step_size(&rule, &cfg, &solver);
+        solver.step().expect("step");
+    }
+    let p = &solver.particles;
+    let largest = p.pressure.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let on: Vec<usize> = (0..p.len()).filter(|&i| p.surface[i]).collect();
+    assert!(on.len() > 20, "{} surface particles", on.len());
+    for i in on {
+        assert!(
+            p.pressure[i].abs() <= 1e-12 * largest,
+            "p = {} at surface particle {i} (largest {largest})",
+            p.pressure[i]
+        );
+    }
+}

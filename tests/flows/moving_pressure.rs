@@ -134,7 +134,8 @@ fn the_recomputed_pressure_converges_as_the_step_shrinks() {
 }
 
 /// With (A.5) the strained patch at N = 20 converges as the step shrinks: the velocity error
-/// against the exact solution at dt/32 and dt/64 stays that of dt (measured 2.993e-2 at cfl
+/// against the exact solution at cfl/32 and cfl/64 (31 and 61 times the steps: the coarse run's
+/// step is mostly capped by `time.dt = 0.01`) stays that of dt (measured 2.993e-2 at cfl
 /// 0.25, 3.058e-2 at 0.25/32, 3.053e-2 at 0.25/64: the dt -> 0 limit, 2% above the coarse
 /// run's, whose first-order time error happens to cancel part of the spatial one), with 5% for
 /// that time error. Without `time.divergence_relaxation` the error grew with the number of

@@ -106,8 +106,9 @@ fn minimise(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
     let steps = ((hi - lo) / 1e-3).ceil().max(1.0) as usize;
     let at = |k: usize| lo + (hi - lo) * k as f64 / steps as f64;
     let best = (0..=steps)
-        .min_by(|&a, &b| f(at(a)).total_cmp(&f(at(b))))
-        .unwrap_or(0);
+        .map(|k| (k, f(at(k))))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map_or(0, |(k, _)| k);
     let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(steps)));
     let r = 0.5 * (5f64.sqrt() - 1.0);
     while b - a > 1e-7 {
