@@ -82,7 +82,9 @@ enum Command {
     },
     /// Compare dam-break runs (cases/dam_break.toml) with Martin & Moyce (1952) and Koshizuka &
     /// Oka (1996): the surge front Z(T) at each measured T in [0.8, 3] the run reached, its
-    /// deviation, and dam_break_front.png.
+    /// deviation, the front speed dZ/dT over 1.5 <= T <= 2.9 against Martin & Moyce's 1.29, the
+    /// start offset dT fitted to each data set over 0.85 <= T <= 2.9 with the shifted front's
+    /// deviations, and dam_break_front.png.
     #[command(after_help = "Example:\n  \
         isph validate-dam-break out/dam20 out/dam40 --out docs/free_surface")]
     ValidateDamBreak {

@@ -142,11 +142,15 @@ pub fn position_divergence(list: &NeighbourList) -> Vec<f64> {
 /// (which points into the fluid), normalised; `None` where it vanishes (a full support). The
 /// normal a surface particle keeps (`Surface::normal`: the shifting's surface direction).
 pub fn normal(list: &NeighbourList, i: usize) -> Option<Vec2> {
-    let g = list
-        .row(i)
-        .iter()
-        .fold(Vec2::default(), |g, p| g + p.xij * (p.v * p.f));
+    let g = kernel_gradient_sum(list, i);
     (g.norm() > 1e-12).then(|| (-g).unit())
+}
+
+/// `sum_j V_j grad W_ij` of row `i`.
+fn kernel_gradient_sum(list: &NeighbourList, i: usize) -> Vec2 {
+    list.row(i)
+        .iter()
+        .fold(Vec2::default(), |g, p| g + p.xij * (p.v * p.f))
 }
 
 /// The normal the umbrella scan looks along, Marrone et al.'s (2010, Comput. Methods Appl.
@@ -158,16 +162,12 @@ pub fn normal(list: &NeighbourList, i: usize) -> Option<Vec2> {
 /// its support a third short, was solved as interior: on the dam break at N = 80 its pressure
 /// rose to 60% of the head at the foot of the column and dug a crack into the surface
 /// (docs/free_surface.md). Where `M` is nearly singular (one or two neighbours) the plain
-/// sum's direction is kept.
-fn scan_normal(list: &NeighbourList, i: usize) -> Option<Vec2> {
-    let g = list
-        .row(i)
-        .iter()
-        .fold(Vec2::default(), |g, p| g + p.xij * (p.v * p.f));
+/// sum's direction is kept. `m`: the row's [`moments`].
+fn scan_normal(list: &NeighbourList, i: usize, m: [f64; 3]) -> Option<Vec2> {
+    let g = kernel_gradient_sum(list, i);
     if g.norm() <= 1e-12 {
         return None;
     }
-    let m = moments(list, i);
     let det = m[0] * m[2] - m[1] * m[1];
     let trace = m[0] + m[2];
     if det <= 1e-6 * trace * trace {
@@ -195,12 +195,12 @@ fn moments(list: &NeighbourList, i: usize) -> [f64; 3] {
 /// corner of the fluid (0.09 at a right angle), none of which fills another particle's umbrella.
 const SPLASH_MOMENT: f64 = 0.2;
 
-/// Which rows are splash particles: the smallest eigenvalue of their `M` at most
-/// `SPLASH_MOMENT`.
-fn splashes(list: &NeighbourList) -> Vec<bool> {
-    (0..list.len())
-        .map(|i| {
-            let m = moments(list, i);
+/// Which rows are splash particles: the smallest eigenvalue of their `M` (`moments`, one per
+/// row) at most `SPLASH_MOMENT`.
+fn splashes(moments: &[[f64; 3]]) -> Vec<bool> {
+    moments
+        .iter()
+        .map(|m| {
             let mean = 0.5 * (m[0] + m[2]);
             let radius = (0.25 * (m[0] - m[2]).powi(2) + m[1] * m[1]).sqrt();
             mean - radius <= SPLASH_MOMENT
@@ -248,13 +248,14 @@ fn surface_normals(
     params: SurfaceParams,
 ) -> Vec<Option<Vec2>> {
     let div = position_divergence(list);
-    let splash = splashes(list);
+    let m: Vec<[f64; 3]> = (0..list.len()).map(|i| moments(list, i)).collect();
+    let splash = splashes(&m);
     (0..list.len())
         .map(|i| {
             if div[i] >= params.divergence {
                 return None;
             }
-            scan_normal(list, i)
+            scan_normal(list, i, m[i])
                 .filter(|n| umbrella_is_empty(list, i, *n, kernel.h(), &splash))
                 .and_then(|_| normal(list, i))
         })

@@ -249,6 +249,22 @@ fn a_restart_in_place_keeps_the_surface_history_once() {
     assert_same_outputs(&full, &resumed);
 }
 
+/// The strained patch (free surface, `time.divergence_relaxation`, the built-in exact solution
+/// in errors.csv; fixed steps so that the restart's step is a frame of both runs): every output
+/// of the restarted run equals the uninterrupted run's.
+#[test]
+fn a_restart_of_the_strained_patch_is_bit_for_bit() {
+    let sets = [
+        "resolution.n=10",
+        "output.interval=4",
+        "time.adaptive=false",
+        "time.dt=0.01",
+    ];
+    let case = "cases/strained_patch.toml";
+    let (full, resumed, _) = restarted(case, "patch", &sets, "0.08", "0.16");
+    assert_same_outputs(&full, &resumed);
+}
+
 /// `summary.json` of the run in `dir`.
 fn summary_of(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()

@@ -35,15 +35,21 @@ fn lattice(
             Vec2::new(x, ((k / nx) as f64 + 0.5) * s + shake(k, 1))
         })
         .collect();
+    let (list, kernel) = list_at(&pos, dx);
+    (pos, list, kernel)
+}
+
+/// The neighbour list of particles at `pos` in open space, volume `dx^2`, `h = 1.547 dx`.
+fn list_at(pos: &[Vec2], dx: f64) -> (NeighbourList, CubicSpline) {
     let kernel = CubicSpline::new(1.5470663 * dx);
     let domain = Domain {
         lo: Vec2::new(-1.0, -1.0),
         hi: Vec2::new(3.0, 3.0),
         periodic: [false, false],
     };
-    let cells = CellList::new(pos.clone(), &domain, kernel.support());
+    let cells = CellList::new(pos.to_vec(), &domain, kernel.support());
     let list = NeighbourList::build(&cells, pos.len(), &kernel, |_| dx * dx);
-    (pos, list, kernel)
+    (list, kernel)
 }
 
 fn block(jitter: f64) {
@@ -212,7 +218,8 @@ fn a_droplet_does_not_make_the_particles_below_it_interior() {
     assert_eq!(list.row(k).len(), 17);
     let div = position_divergence(&list)[k];
     assert!((div - 1.250).abs() < 1e-3, "div r = {div}");
-    let splash = splashes(&list);
+    let moments: Vec<[f64; 3]> = (0..list.len()).map(|i| moments(&list, i)).collect();
+    let splash = splashes(&moments);
     let droplets = list.row(k).iter().filter(|p| splash[p.j as usize]).count();
     assert_eq!(droplets, 2);
     let surface = detect(&list, &kernel, SurfaceParams::default());
@@ -229,15 +236,7 @@ fn list_of(offsets: &[(f64, f64)], dx: f64) -> (NeighbourList, CubicSpline) {
         .iter()
         .map(|&(a, b)| Vec2::new(1.0 + a * dx, 1.0 + b * dx))
         .collect();
-    let kernel = CubicSpline::new(1.5470663 * dx);
-    let domain = Domain {
-        lo: Vec2::new(-1.0, -1.0),
-        hi: Vec2::new(3.0, 3.0),
-        periodic: [false, false],
-    };
-    let cells = CellList::new(pos.clone(), &domain, kernel.support());
-    let list = NeighbourList::build(&cells, pos.len(), &kernel, |_| dx * dx);
-    (list, kernel)
+    list_at(&pos, dx)
 }
 
 fn open_block(nx: usize, ny: usize, dx: f64) -> Neighbourhood {

@@ -14,18 +14,21 @@ pub const OFFSET_RANGE: (f64, f64) = (0.85, 2.9);
 /// The largest `|dT|` searched.
 const MAX_OFFSET: f64 = 1.0;
 
-/// The least-squares slope `dZ/dT` of `points` whose `T` is in `SPEED_RANGE`, if at least
-/// two are and they span at least half the range.
+/// The least-squares slope `dZ/dT` of the front `points` (`(T, Z)` of every step), sampled
+/// every `SPEED_SAMPLE` in `T` (linear between steps) over `SPEED_RANGE`, if the run covers at
+/// least half the range.
 pub fn speed(points: &[(f64, f64)]) -> Option<f64> {
-    let inside: Vec<(f64, f64)> = points
-        .iter()
-        .copied()
-        .filter(|p| (SPEED_RANGE.0..=SPEED_RANGE.1).contains(&p.0))
-        .collect();
-    let span = inside.last()?.0 - inside.first()?.0;
-    if inside.len() < 2 || span < 0.5 * (SPEED_RANGE.1 - SPEED_RANGE.0) {
+    let t0 = points.first()?.0.max(SPEED_RANGE.0);
+    let t1 = points.last()?.0.min(SPEED_RANGE.1);
+    if t1 - t0 < 0.5 * (SPEED_RANGE.1 - SPEED_RANGE.0) {
         return None;
     }
+    // on a uniform grid in T: adaptive steps would weigh densely stepped stretches more
+    let m = ((t1 - t0) / SPEED_SAMPLE).ceil() as usize;
+    let inside: Vec<(f64, f64)> = (0..=m)
+        .map(|k| t0 + (t1 - t0) * k as f64 / m as f64)
+        .map(|t| (t, super::interpolate(points, t)))
+        .collect();
     let n = inside.len() as f64;
     let mean_t = inside.iter().map(|p| p.0).sum::<f64>() / n;
     let mean_z = inside.iter().map(|p| p.1).sum::<f64>() / n;
@@ -36,6 +39,9 @@ pub fn speed(points: &[(f64, f64)]) -> Option<f64> {
     }
     Some(tz / tt)
 }
+
+/// The spacing in `T` of the samples the speed is fitted to.
+const SPEED_SAMPLE: f64 = 1e-3;
 
 /// A run's front against one measurement after a start offset.
 #[derive(Debug, Clone, PartialEq)]
