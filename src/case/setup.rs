@@ -87,6 +87,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
         shifting: cfg.shifting,
         operators: cfg.operators,
         quartic_wall_advection: cfg.quartic_wall_advection,
+        keep_last_velocity: cfg.motion.is_fixed() && !cfg.flow.markers.markers.is_empty(),
         broyden: BroydenParams {
             tolerance: cfg.broyden_tolerance,
             max_iterations: cfg.broyden_max_iterations,

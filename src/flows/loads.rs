@@ -5,10 +5,14 @@
 //! Torques are about the centre of an arc or circle, about the origin for straight pieces.
 //!
 //! The wall stress inherits the velocity error divided by `h` (first order where the velocity
-//! is second order). For steady flows the loads also come from the volume form of the
-//! momentum balance (a test field `W = psi e` equal to the direction `e` on the wall and 0 on
-//! the others): `F . e = -sum_i V_i [sigma_i : grad W_i + Re (u_i . grad u_i - f_i) . W_i]`,
-//! whose particle errors average out (second order where the velocity is).
+//! is second order). The loads also come from the volume form of the momentum balance (a test
+//! field `W = psi e` equal to the direction `e` on the wall and 0 on the others):
+//! `F . e = -sum_i V_i [sigma_i : grad W_i + Re (du_i/dt + u_i . grad u_i - f_i) . W_i]`,
+//! whose particle errors average out (second order where the velocity is; John 2004, Int. J.
+//! Numer. Meth. Fluids 44:777, for the DFG benchmark). With the last step's start velocity
+//! `u^n` ([`FluidState::last`]: fixed particles) the form is unsteady and evaluated at
+//! `t^{n+1/2}`: `du/dt = (u^{n+1} - u^n) / dt`, the velocity `(u^n + u^{n+1}) / 2`, the pressure
+//! `p^{n+1/2}` (second order in time); without it, steady (`du/dt = 0`, `u^{n+1}`).
 
 use crate::boundary::markers::MarkerSet;
 use crate::geometry::cells::CellList;
@@ -37,8 +41,7 @@ pub struct WallLoad {
     pub centre: Vec2,
     /// Markers whose fit failed (too few fluid neighbours); they add nothing.
     pub markers_skipped: usize,
-    /// The force from the volume (weak) form of the steady momentum balance, see
-    /// [`steady_volume_loads`].
+    /// The force from the volume (weak) form of the momentum balance, see [`volume_loads`].
     pub volume_force: Vec2,
     /// The torque from the same.
     pub volume_torque: f64,
@@ -47,8 +50,8 @@ pub struct WallLoad {
     pub drag_coefficient: Option<f64>,
     /// `2 force_y / (Re U^2 D)`, the same way.
     pub lift_coefficient: Option<f64>,
-    /// The same coefficients from `volume_force` (steady flows: more accurate than the marker
-    /// stresses, which converge at about order 0.5 next to corners).
+    /// The same coefficients from `volume_force` (more accurate than the marker stresses, which
+    /// converge at about order 0.5 next to corners; unsteady flows need `FluidState::last`).
     pub volume_drag_coefficient: Option<f64>,
     /// See `volume_drag_coefficient`.
     pub volume_lift_coefficient: Option<f64>,
@@ -64,6 +67,9 @@ pub struct FluidState<'a> {
     pub pressure: &'a [f64],
     /// Volume of a particle.
     pub volume: f64,
+    /// `(u^n, dt)`: the velocities at the start of the step that ended here and its size (fixed
+    /// particles), for the unsteady volume form; `None`: the steady one.
+    pub last: Option<(&'a [Vec2], f64)>,
 }
 
 /// The loads on every wall of `walls`, from `fluid` and the `markers` placed on the walls.
@@ -133,10 +139,11 @@ pub struct Balance<'a> {
 /// A particle's velocity gradient and the gradient of each wall's test weight `psi`.
 type Local = (Mat2, Vec<Vec2>);
 
-/// Fills `volume_force` and `volume_torque` of `loads` (steady flows): see the module text.
-/// `psi = d_other / (d_this + d_other)` from the distances to the nearest marker of the wall
-/// and of every other wall (outlines; `1 - d_this / L` with `L` the box diagonal when there is no other).
-pub fn steady_volume_loads(
+/// Fills `volume_force` and `volume_torque` of `loads`: see the module text (steady without
+/// `fluid.last`). `psi = d_other / (d_this + d_other)` from the distances to the nearest marker
+/// of the wall and of every other wall (outlines; `1 - d_this / L` with `L` the box diagonal
+/// when there is no other).
+pub fn volume_loads(
     loads: &mut [WallLoad],
     markers: &MarkerSet,
     fluid: &FluidState,
@@ -145,13 +152,20 @@ pub fn steady_volume_loads(
     balance: &Balance,
 ) {
     let psi = test_weights(loads.len(), markers, fluid, domain);
+    let (mid, rate) = time_centred(fluid);
+    let fluid = &FluidState {
+        vel: &mid,
+        ..*fluid
+    };
     let local = local_gradients(fluid, domain, kernel, &psi);
     for (w, load) in loads.iter_mut().enumerate() {
         let (psi, centre) = (&psi[w], load.centre);
         let mut totals = [0.0; 3];
         for (i, loc) in local.iter().enumerate() {
             let Some((g, grad_psi)) = loc else { continue };
-            let work = particle_work(fluid, balance, i, (g, psi[i], grad_psi[w]), centre);
+            let rate_i = rate.get(i).copied().unwrap_or(Vec2::ZERO);
+            let local_i = (g, psi[i], grad_psi[w]);
+            let work = particle_work(fluid, balance, (i, rate_i), local_i, centre);
             for (t, v) in totals.iter_mut().zip(work) {
                 *t -= fluid.volume * v;
             }
@@ -161,7 +175,22 @@ pub fn steady_volume_loads(
     }
 }
 
-/// `psi_w` of every wall `w` at every particle (see [`steady_volume_loads`]).
+/// The velocity the volume form takes and `du/dt` at each particle: `(u^n + u^{n+1}) / 2` and
+/// `(u^{n+1} - u^n) / dt` with `fluid.last`, else `u^{n+1}` and none.
+fn time_centred(fluid: &FluidState) -> (Vec<Vec2>, Vec<Vec2>) {
+    let Some((last, dt)) = fluid
+        .last
+        .filter(|(l, dt)| l.len() == fluid.vel.len() && *dt > 0.0)
+    else {
+        return (fluid.vel.to_vec(), Vec::new());
+    };
+    let pairs = fluid.vel.iter().zip(last);
+    pairs
+        .map(|(&u, &u_n)| ((u + u_n) * 0.5, (u - u_n) * (1.0 / dt)))
+        .unzip()
+}
+
+/// `psi_w` of every wall `w` at every particle (see [`volume_loads`]).
 fn test_weights(
     walls: usize,
     markers: &MarkerSet,
@@ -209,17 +238,17 @@ fn local_gradients(
 }
 
 /// Particle `i`'s part of the weak momentum balance for the test directions `e_x`, `e_y` and
-/// the rotation `(x - c)^perp` about `centre`, each times `psi` (velocity gradient `g`):
-/// `-p div W + (grad u + grad u^T) : grad W + Re (u . grad u - f) . W`.
+/// the rotation `(x - c)^perp` about `centre`, each times `psi` (velocity gradient `g`, `du/dt`
+/// `rate`): `-p div W + (grad u + grad u^T) : grad W + Re (du/dt + u . grad u - f) . W`.
 fn particle_work(
     fluid: &FluidState,
     balance: &Balance,
-    i: usize,
+    (i, rate): (usize, Vec2),
     (g, psi, grad_psi): (&Mat2, f64, Vec2),
     centre: Vec2,
 ) -> [f64; 3] {
     let (p, x, u) = (fluid.pressure[i], fluid.pos[i], fluid.vel[i]);
-    let accel = Vec2::from_fn(|a| u.x * g[a][0] + u.y * g[a][1]);
+    let accel = Vec2::from_fn(|a| rate[a] + u.x * g[a][0] + u.y * g[a][1]);
     let f = (balance.force)(fluid.pos[i]);
     let arm = x - centre;
     // test directions: e_x, e_y and the rotation (x - c)^perp, with their gradients
@@ -324,7 +353,8 @@ pub fn loads_csv_rows(step: usize, t: f64, loads: &[WallLoad]) -> String {
         .iter()
         .map(|l| {
             format!(
-                "{step},{t:.9e},\"{}\",{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{}\n",
+                "{step},{t:.9e},\"{}\",{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{},\
+                 {:.9e},{:.9e},{:.9e},{},{}\n",
                 l.wall.replace('"', "'"),
                 l.force.x,
                 l.force.y,
@@ -335,6 +365,11 @@ pub fn loads_csv_rows(step: usize, t: f64, loads: &[WallLoad]) -> String {
                 l.torque,
                 coefficient(l.drag_coefficient),
                 coefficient(l.lift_coefficient),
+                l.volume_force.x,
+                l.volume_force.y,
+                l.volume_torque,
+                coefficient(l.volume_drag_coefficient),
+                coefficient(l.volume_lift_coefficient),
             )
         })
         .collect()
@@ -349,4 +384,5 @@ fn coefficient(c: Option<f64>) -> String {
 /// Header of [`loads_csv_rows`].
 pub const LOADS_HEADER: &str =
     "step,t,wall,force_x,force_y,pressure_force_x,pressure_force_y,viscous_force_x,\
-     viscous_force_y,torque,drag_coefficient,lift_coefficient\n";
+     viscous_force_y,torque,drag_coefficient,lift_coefficient,volume_force_x,volume_force_y,\
+     volume_torque,volume_drag_coefficient,volume_lift_coefficient\n";

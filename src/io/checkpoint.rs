@@ -59,6 +59,10 @@ pub struct Checkpoint {
     /// step.
     #[serde(default)]
     pub transport: Vec<Vec2>,
+    /// `u^n`, the velocity at the last step's start, in memory order (fixed particles with wall
+    /// markers: the unsteady volume loads); empty otherwise and before the first step.
+    #[serde(default)]
+    pub last_velocity: Vec<Vec2>,
     /// The last step's `dt` (the Adams–Bashforth weights of an adaptive step); 0 before the
     /// first step.
     #[serde(default)]
@@ -97,6 +101,7 @@ impl Checkpoint {
             id: p.id.clone(),
             advection: p.advection.clone(),
             transport: p.transport.clone(),
+            last_velocity: p.last_velocity.clone(),
             last_dt: solver.last_dt,
             energy: energy[from..].to_vec(),
         }
@@ -181,6 +186,7 @@ impl Checkpoint {
             surface: Vec::new(),
             advection: self.advection,
             transport: self.transport,
+            last_velocity: self.last_velocity,
         };
         solver.last_dt = self.last_dt;
         solver.t = self.t;
@@ -202,7 +208,11 @@ impl Checkpoint {
             self.pressure.len(),
             self.phi.len(),
         ];
-        let history = [self.advection.len(), self.transport.len()];
+        let history = [
+            self.advection.len(),
+            self.transport.len(),
+            self.last_velocity.len(),
+        ];
         if lens.iter().any(|&l| l != len) || history.iter().any(|&h| h != 0 && h != len) {
             return Err(bad(format!(
                 "holds {lens:?} values, the case has {len} particles"
@@ -223,7 +233,7 @@ impl Checkpoint {
         }
         self.check_time(cfg).map_err(bad)?;
         let fields = self.pos.iter().chain(&self.vel).chain(&self.advection);
-        let fields = fields.chain(&self.transport);
+        let fields = fields.chain(&self.transport).chain(&self.last_velocity);
         let fields = fields.flat_map(|v| v.to_array());
         let fields = fields.chain(self.energy.iter().flat_map(|&(t, e)| [t, e]));
         let scalars = self.pressure.iter().chain(&self.phi).copied();

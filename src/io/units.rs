@@ -54,6 +54,7 @@ impl Scales {
             // a solver quantity, not an output
             advection: Vec::new(),
             transport: Vec::new(),
+            last_velocity: Vec::new(),
         }
     }
 }

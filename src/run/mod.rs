@@ -12,7 +12,7 @@ pub use summary::Summary;
 use crate::case::settings::CaseSettings;
 use crate::error::Result;
 use crate::flows::exact::ExactSolution;
-use crate::flows::loads::{steady_volume_loads, wall_loads, Balance, FluidState, WallLoad};
+use crate::flows::loads::{volume_loads, wall_loads, Balance, FluidState, WallLoad};
 use crate::flows::metrics::{field_errors, FieldErrors};
 use crate::time::step::Simulation;
 use crate::time::step_size::{AdaptiveStep, StepInputs};
@@ -45,6 +45,7 @@ pub fn loads_now(cfg: &CaseSettings, solver: &Simulation) -> Vec<WallLoad> {
         vel: &p.vel,
         pressure: &p.pressure,
         volume: p.volume,
+        last: (!p.last_velocity.is_empty()).then_some((&p.last_velocity[..], solver.last_dt)),
     };
     let m = &solver.model;
     let (walls, markers) = (&cfg.flow.walls, &cfg.flow.markers);
@@ -58,7 +59,7 @@ pub fn loads_now(cfg: &CaseSettings, solver: &Simulation) -> Vec<WallLoad> {
         re: m.re,
         force: &force,
     };
-    steady_volume_loads(&mut loads, markers, &fluid, &m.domain, &m.kernel, &balance);
+    volume_loads(&mut loads, markers, &fluid, &m.domain, &m.kernel, &balance);
     if let Some(r) = cfg.load_reference {
         let scale = 2.0 / (m.re * r.speed * r.speed * r.length);
         for l in &mut loads {

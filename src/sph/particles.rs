@@ -29,6 +29,10 @@ pub struct Particles {
     /// The transport velocity `v^{n-1}` of the last step's start (ALE particles' Adams–Bashforth
     /// positions, docs/eulerian.md (A.3); empty otherwise and before the first step).
     pub transport: Vec<Vec2>,
+    /// `u^n`, the velocity at the last step's start (fixed particles with wall markers: the
+    /// time derivative of the unsteady volume loads, `flows::loads`; empty otherwise and before
+    /// the first step).
+    pub last_velocity: Vec<Vec2>,
 }
 
 impl Particles {
@@ -45,6 +49,7 @@ impl Particles {
             surface: Vec::new(),
             advection: Vec::new(),
             transport: Vec::new(),
+            last_velocity: Vec::new(),
         }
     }
 
@@ -66,6 +71,9 @@ impl Particles {
         }
         if !self.transport.is_empty() {
             self.transport = take(&self.transport, order);
+        }
+        if !self.last_velocity.is_empty() {
+            self.last_velocity = take(&self.last_velocity, order);
         }
     }
 

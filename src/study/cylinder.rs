@@ -77,8 +77,11 @@ pub struct CylinderComparison {
     pub benchmark: Benchmark,
     /// The quantities.
     pub rows: Vec<Row>,
-    /// `(t, cD, cL)` of the cylinder at every output frame (walls.csv).
+    /// `(t, cD, cL)` of the cylinder at every output frame (walls.csv), from the wall stress.
     pub history: Vec<[f64; 3]>,
+    /// The same from the momentum balance (walls.csv's `volume_*_coefficient`; empty when
+    /// walls.csv has no such columns).
+    pub volume_history: Vec<[f64; 3]>,
     /// 2D-2: the relative change of the lift's maximum over the last period (how periodic the
     /// record is); `None` for 2D-1.
     pub periodicity: Option<f64>,
@@ -113,11 +116,15 @@ pub fn compare(dir: &Path, benchmark: Option<Benchmark>) -> Result<CylinderCompa
             )))
         }
     };
-    let history = run.coefficient_history()?;
+    let history = run.coefficient_history(WALL_STRESS)?;
+    let volume_history = run
+        .coefficient_history(MOMENTUM_BALANCE)
+        .unwrap_or_default();
     let mut comparison = CylinderComparison {
         benchmark,
         rows: Vec::new(),
         history,
+        volume_history,
         periodicity: None,
     };
     match benchmark {
@@ -164,47 +171,68 @@ fn steady(run: &CylinderRun, c: &mut CylinderComparison) -> Result<()> {
     Ok(())
 }
 
-/// 2D-2: over the last full period of the lift (three successive maxima `t_a < t_b < t_c`):
-/// `cL_max` and `cD_max`, `St = D / ((t_c - t_a) / 2 U)`, `dp` at `t_b` plus half a period.
-fn periodic(run: &CylinderRun, c: &mut CylinderComparison) -> Result<()> {
-    let b = Benchmark::Periodic;
-    let t: Vec<f64> = c.history.iter().map(|h| h[0]).collect();
-    let column = |k: usize| -> Vec<f64> { c.history.iter().map(|h| h[k]).collect() };
-    let lift = peaks(&t, &column(2));
-    let [pa, pb, pc] = match lift.as_slice() {
-        [.., a, b, c] => [*a, *b, *c],
-        _ => {
-            let m = format!(
-                "the lift has {} maxima in walls.csv, 3 needed (a periodic record of two \
-                 periods: run longer, or write frames more often)",
-                lift.len()
-            );
-            return Err(run.invalid(m));
-        }
-    };
-    let period = 0.5 * (pc.t - pa.t);
-    let drag = peaks(&t, &column(1));
-    let cd_max = drag
+/// The columns of walls.csv with the cylinder's coefficients from the wall stress.
+const WALL_STRESS: [&str; 3] = ["t", "drag_coefficient", "lift_coefficient"];
+/// The same from the momentum balance (`flows::loads::volume_loads`).
+const MOMENTUM_BALANCE: [&str; 3] = ["t", "volume_drag_coefficient", "volume_lift_coefficient"];
+
+/// The last full period of a lift history (three successive maxima `t_a < t_b < t_c`):
+/// `[a, b, c]`, or how many maxima there were.
+fn last_period(history: &[[f64; 3]]) -> std::result::Result<[Peak; 3], usize> {
+    let t: Vec<f64> = history.iter().map(|h| h[0]).collect();
+    let lift: Vec<f64> = history.iter().map(|h| h[2]).collect();
+    match peaks(&t, &lift).as_slice() {
+        [.., a, b, c] => Ok([*a, *b, *c]),
+        other => Err(other.len()),
+    }
+}
+
+/// `(cD_max, cL_max)` of `history` over its last lift period `[pb, pc]`.
+fn maxima(history: &[[f64; 3]], [_, pb, pc]: [Peak; 3]) -> (f64, f64) {
+    let t: Vec<f64> = history.iter().map(|h| h[0]).collect();
+    let drag: Vec<f64> = history.iter().map(|h| h[1]).collect();
+    let cd_max = peaks(&t, &drag)
         .iter()
         .filter(|p| p.t >= pb.t && p.t <= pc.t)
         .fold(f64::NAN, |m: f64, p: &Peak| m.max(p.value));
+    (cd_max, pb.value.max(pc.value))
+}
+
+/// 2D-2: over the last full period of the wall-stress lift (three successive maxima
+/// `t_a < t_b < t_c`): `cL_max` and `cD_max` from the wall stress and, where walls.csv has
+/// them, from the momentum balance (over its own last period), `St = D / ((t_c - t_a) / 2 U)`,
+/// `dp` at `t_b` plus half a period.
+fn periodic(run: &CylinderRun, c: &mut CylinderComparison) -> Result<()> {
+    let b = Benchmark::Periodic;
+    let [pa, pb, pc] = last_period(&c.history).map_err(|found| {
+        run.invalid(format!(
+            "the lift has {found} maxima in walls.csv, 3 needed (a periodic record of two \
+             periods: run longer, or write frames more often)"
+        ))
+    })?;
+    let period = 0.5 * (pc.t - pa.t);
     let dp = run.pressure_difference()?;
-    let row = |quantity: &str, value: f64| {
+    let row = |quantity: &str, how: &str, value: f64| {
         let (lower, upper) = interval(b, quantity);
         Row {
-            quantity: quantity.into(),
+            quantity: format!("{quantity} ({how})"),
             lower,
             upper,
             value,
         }
     };
-    c.rows.push(row("cD_max", cd_max));
-    c.rows.push(row("cL_max", pb.value.max(pc.value)));
-    c.rows.push(row(
-        "St",
-        run.reference_length / (period * run.reference_speed),
-    ));
-    c.rows.push(row("dp", value_at(&dp, pb.t + 0.5 * period)));
+    if let Ok(lift) = last_period(&c.volume_history) {
+        let (cd_max, cl_max) = maxima(&c.volume_history, lift);
+        c.rows.push(row("cD_max", "momentum balance", cd_max));
+        c.rows.push(row("cL_max", "momentum balance", cl_max));
+    }
+    let (cd_max, cl_max) = maxima(&c.history, [pa, pb, pc]);
+    c.rows.push(row("cD_max", "wall stress", cd_max));
+    c.rows.push(row("cL_max", "wall stress", cl_max));
+    let strouhal = run.reference_length / (period * run.reference_speed);
+    c.rows.push(row("St", "wall-stress lift", strouhal));
+    c.rows
+        .push(row("dp", "Pa", value_at(&dp, pb.t + 0.5 * period)));
     c.periodicity = Some((pc.value - pb.value).abs() / pc.value.abs());
     Ok(())
 }
@@ -247,10 +275,9 @@ fn value_at(series: &[(f64, f64)], t: f64) -> f64 {
 }
 
 impl CylinderRun {
-    /// `(t, cD, cL)` of the cylinder in `walls.csv`, each row complete.
-    pub fn coefficient_history(&self) -> Result<Vec<[f64; 3]>> {
+    /// `(t, cD, cL)` of the cylinder in `walls.csv` (the columns `names`), each row complete.
+    pub fn coefficient_history(&self, names: [&str; 3]) -> Result<Vec<[f64; 3]>> {
         let path = self.dir.join("walls.csv");
-        let names = ["t", "drag_coefficient", "lift_coefficient"];
         let rows = read_columns_where(&path, Some(("wall", &self.wall)), &names)?;
         rows.iter()
             .enumerate()

@@ -111,6 +111,9 @@ pub struct StepParams {
     pub operators: Operators,
     /// `kernel.wall_advection = "quartic"` (`time::advection`).
     pub quartic_wall_advection: bool,
+    /// Keep `u^n` after each step (`Particles::last_velocity`: the unsteady volume loads of
+    /// fixed particles next to wall markers).
+    pub keep_last_velocity: bool,
 }
 
 /// The fixed data of a run: geometry, boundaries and physics (dimensionless).

@@ -243,7 +243,10 @@ impl Simulation {
         transport_n: Option<Vec<Vec2>>,
     ) {
         self.particles.pos = pos;
-        self.particles.vel = out.vel;
+        let last = std::mem::replace(&mut self.particles.vel, out.vel);
+        if self.model.params.keep_last_velocity {
+            self.particles.last_velocity = last;
+        }
         self.particles.phi = out.phi;
         self.particles.pressure = out.pressure;
         self.particles.surface = surface.map(|s| s.on).unwrap_or_default();

@@ -7,12 +7,14 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// A run folder of a DFG-like case at `u` (m/s), with `summary.json`'s settings and wall loads
-/// (volume `[cD, cL]`, `null` where absent), `walls.csv` of `(t, cD, cL)`, the front/rear probe's `p_front - p_rear`
-/// and the wake probe's `u(x)` at the last frame.
+/// (volume `[cD, cL]`, `null` where absent), `walls.csv` of `(t, cD, cL)` (and the momentum
+/// balance's `[cD, cL]` at `t` where `balance` is given, empty fields otherwise), the
+/// front/rear probe's `p_front - p_rear` and the wake probe's `u(x)` at the last frame.
 struct Folder {
     u: f64,
     volume: Option<[f64; 2]>,
     loads: Vec<[f64; 3]>,
+    balance: Option<fn(f64) -> [f64; 2]>,
     dp: Box<dyn Fn(f64) -> f64>,
     wake_u: fn(f64) -> f64,
 }
@@ -40,12 +42,19 @@ impl Folder {
         );
         std::fs::write(dir.join("summary.json"), summary).unwrap();
         let head = "step,t,wall,force_x,force_y,pressure_force_x,pressure_force_y,\
-                    viscous_force_x,viscous_force_y,torque,drag_coefficient,lift_coefficient\n";
+                    viscous_force_x,viscous_force_y,torque,drag_coefficient,lift_coefficient,\
+                    volume_force_x,volume_force_y,volume_torque,volume_drag_coefficient,\
+                    volume_lift_coefficient\n";
         let mut walls = head.to_string();
         let mut fr = "step,t,point,x,y,u,v,p\n".to_string();
         for (s, [t, cd, cl]) in self.loads.iter().enumerate() {
-            walls.push_str(&format!("{s},{t},\"top\",0,0,0,0,0,0,0,9,9\n"));
-            walls.push_str(&format!("{s},{t},\"cyl\",0,0,0,0,0,0,0,{cd},{cl}\n"));
+            walls.push_str(&format!("{s},{t},\"top\",0,0,0,0,0,0,0,9,9,0,0,0,9,9\n"));
+            let [vd, vl] = self.balance.map_or([String::new(), String::new()], |b| {
+                b(*t).map(|c| c.to_string())
+            });
+            walls.push_str(&format!(
+                "{s},{t},\"cyl\",0,0,0,0,0,0,0,{cd},{cl},0,0,0,{vd},{vl}\n"
+            ));
             fr.push_str(&format!("{s},{t},0,1.5,2,0,0,{}\n", (self.dp)(*t)));
             fr.push_str(&format!("{s},{t},1,2.5,2,0,0,0\n"));
         }
@@ -85,7 +94,8 @@ fn value(out: &Output, quantity: &str) -> f64 {
 /// `eta U / L = 1e-2` Pa: 2.43 Pa half a period after a lift maximum), 50 samples a time
 /// unit over 20 periods. The parabola through the samples gives a period to O(h^3) and a peak
 /// to O(h^4) (h = 0.02, 2 pi f h = 0.038: below 1e-5 relative), dp linear in time to
-/// O(h^2) (5 (2 pi f h)^2 / 8 = 9e-4 units: 1e-5 Pa).
+/// O(h^2) (5 (2 pi f h)^2 / 8 = 9e-4 units: 1e-5 Pa). The momentum balance's coefficients,
+/// `3.2 + 0.01 cos(4 pi f t)` and `0.99 sin(2 pi f t)`, give their own maxima.
 #[test]
 fn the_periodic_quantities_are_those_of_the_signals() {
     let f = 0.3;
@@ -100,16 +110,22 @@ fn the_periodic_quantities_are_those_of_the_signals() {
         u: 1.0,
         volume: None,
         loads,
+        balance: Some(|t| {
+            let w = 2.0 * PI * 0.3;
+            [3.2 + 0.01 * (2.0 * w * t).cos(), 0.99 * (w * t).sin()]
+        }),
         dp: Box::new(move |t| 248.0 + 5.0 * (w * t).sin()),
         wake_u: |x| x - 3.0,
     };
     let out = validate(&folder.write("periodic"));
     assert_eq!(out.status.code(), Some(0), "{out:?}");
     for (quantity, exact, tolerance) in [
-        ("St", 0.3, 1e-5),
-        ("cL_max", 1.0, 1e-5),
-        ("cD_max", 3.235, 1e-5),
-        ("dp", 2.43, 2e-5),
+        ("St (wall-stress lift)", 0.3, 1e-5),
+        ("cL_max (wall stress)", 1.0, 1e-5),
+        ("cD_max (wall stress)", 3.235, 1e-5),
+        ("cL_max (momentum balance)", 0.99, 1e-5),
+        ("cD_max (momentum balance)", 3.21, 1e-5),
+        ("dp (Pa)", 2.43, 2e-5),
     ] {
         let v = value(&out, quantity);
         assert!(
@@ -117,7 +133,9 @@ fn the_periodic_quantities_are_those_of_the_signals() {
             "{quantity} = {v}, exact {exact}"
         );
     }
-    assert!(String::from_utf8_lossy(&out.stdout).contains("| dp | 2.46 | 2.5 | 2.43000 | -1.22%"));
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("| dp (Pa) | 2.46 | 2.5 | 2.43000 | -1.22%")
+    );
 }
 
 /// 2D-1 from a final state: the volume coefficients of summary.json, `u = x - 3.35` along the
@@ -129,6 +147,7 @@ fn the_steady_quantities_are_those_of_the_final_state() {
         u: 0.2,
         volume: Some([5.58, 0.0107]),
         loads: vec![[0.0, 0.0, 0.0], [30.0, 5.3, 0.0104]],
+        balance: None,
         dp: Box::new(|_| 58.7),
         wake_u: |x| x - 3.35,
     };
@@ -168,6 +187,7 @@ fn a_record_shorter_than_two_periods_fails() {
         u: 1.0,
         volume: None,
         loads,
+        balance: None,
         dp: Box::new(|_| 0.0),
         wake_u: |x| x - 3.0,
     };

@@ -215,6 +215,35 @@ fn a_restart_in_place_keeps_every_history_of_walls_probes_and_frames() {
     assert_eq!(walls.lines().count(), 1 + 2 * 7, "{walls}");
 }
 
+/// Fixed particles next to wall markers (the Eulerian cavity with marker tangents, N = 12,
+/// re-sorted every 3 steps): walls.csv's unsteady volume loads take `u^n` of the step before
+/// each frame, which the checkpoint keeps. Continued in place every output equals the
+/// uninterrupted run's; continued into another folder, whose first frame is the checkpoint's
+/// step written again, walls.csv starts with the uninterrupted run's rows of that step.
+#[test]
+fn an_eulerian_restart_keeps_the_velocity_of_the_unsteady_loads() {
+    let sets = [
+        "resolution.n=12",
+        "output.interval=1",
+        "particles.sort_interval=3",
+        "boundary.images=\"tangents\"",
+    ];
+    let case = "cases/cavity_eulerian.toml";
+    let (full, resumed, checkpoint) = restarted(case, "cavity-eulerian", &sets, "0.25", "0.5");
+    assert!(checkpoint["last_velocity"].as_array().is_some_and(|v| !v.is_empty()));
+    assert_same_outputs(&full, &resumed);
+    let elsewhere = scratch("restart-cavity-eulerian-elsewhere");
+    let from = full.join("checkpoint.json");
+    let case = case_path(case).display().to_string();
+    run_to(&case, &elsewhere, &sets, "0.5", Some(&from));
+    let walls = |dir: &Path| std::fs::read_to_string(dir.join("walls.csv")).unwrap();
+    let (all, again) = (walls(&full), walls(&elsewhere));
+    // the header and the last step's two walls
+    let last: Vec<&str> = all.lines().skip(all.lines().count() - 2).collect();
+    let first: Vec<&str> = again.lines().skip(1).take(2).collect();
+    assert_eq!(first, last, "{again}");
+}
+
 /// A steady state is found at the step the uninterrupted run finds it (t = 1, the first step
 /// one time unit from the start): the checkpoint keeps the kinetic energy of the last time unit
 /// (a restart at t = 0.5 started it afresh and ran on to t = 1.5).

@@ -170,6 +170,7 @@ fn wall_loads_of_an_exact_shear_flow() {
         vel: &vel,
         pressure: &pressure,
         volume: s.particles.volume,
+        last: None,
     };
     let m = &s.model;
     let (walls, markers) = (&cfg.flow.walls, &cfg.flow.markers);
@@ -179,8 +180,8 @@ fn wall_loads_of_an_exact_shear_flow() {
         re: m.re,
         force: &no_force,
     };
-    use isph::flows::loads::steady_volume_loads;
-    steady_volume_loads(&mut loads, markers, &fluid, &m.domain, &m.kernel, &balance);
+    use isph::flows::loads::volume_loads;
+    volume_loads(&mut loads, markers, &fluid, &m.domain, &m.kernel, &balance);
     let (fixed, moving) = (&loads[0], &loads[1]);
     assert!(
         (fixed.force[0] - 1.0).abs() < 1e-9 && fixed.force[1].abs() < 1e-9,
@@ -190,6 +191,58 @@ fn wall_loads_of_an_exact_shear_flow() {
     // the volume form: exact too (the test weight is linear between straight walls)
     assert!((fixed.volume_force[0] - 1.0).abs() < 1e-9, "{fixed:?}");
     assert!((moving.volume_force[0] + 1.0).abs() < 1e-9, "{moving:?}");
+}
+
+/// The unsteady volume form on an exact field: the shear flow `u = y + c(t)` driven by the
+/// uniform force `f = c'` (`Re du/dt = lap u + Re f` holds with `p = 0`), one step of `dt`
+/// before `u^{n+1}`: the fixed wall's force is still the shear's 1. The steady form, blind to
+/// `du/dt`, takes the force for a load: `1 + Re c' sum_i V_i psi_i`.
+#[test]
+fn the_unsteady_volume_form_balances_an_accelerating_shear_flow() {
+    let path = case_path("cases/couette.toml");
+    let cfg = CaseSettings::load(&path, &["resolution.n=10".to_string()]).unwrap();
+    let s = isph::case::setup::setup(&cfg);
+    let (accel, dt) = (0.7, 0.05);
+    let pos = s.particles.pos.clone();
+    let vel: Vec<Vec2> = pos.iter().map(|p| Vec2::new(p.y + 0.3, 0.0)).collect();
+    let last: Vec<Vec2> = vel
+        .iter()
+        .map(|u| *u - Vec2::new(accel * dt, 0.0))
+        .collect();
+    let pressure = vec![0.0; pos.len()];
+    let m = &s.model;
+    let (walls, markers) = (&cfg.flow.walls, &cfg.flow.markers);
+    let force = |_: Vec2| Vec2::new(accel, 0.0);
+    let balance = isph::flows::loads::Balance {
+        re: m.re,
+        force: &force,
+    };
+    let fixed_wall_force = |last: Option<(&[Vec2], f64)>| {
+        let fluid = isph::flows::loads::FluidState {
+            pos: &pos,
+            vel: &vel,
+            pressure: &pressure,
+            volume: s.particles.volume,
+            last,
+        };
+        let mut loads =
+            isph::flows::loads::wall_loads(walls, markers, &fluid, &m.domain, &m.kernel);
+        use isph::flows::loads::volume_loads;
+        volume_loads(&mut loads, markers, &fluid, &m.domain, &m.kernel, &balance);
+        loads[0].volume_force
+    };
+    let unsteady = fixed_wall_force(Some((&last, dt)));
+    assert!(
+        (unsteady.x - 1.0).abs() < 1e-9 && unsteady.y.abs() < 1e-9,
+        "{unsteady:?}"
+    );
+    // psi = 1 - y between the walls: sum V psi = 1/2 (the unit square)
+    let steady = fixed_wall_force(None);
+    let expected = 1.0 + m.re * accel * 0.5;
+    assert!(
+        (steady.x - expected).abs() < 1e-6,
+        "{steady:?} against {expected}"
+    );
 }
 
 /// A symmetry (free-slip) outer circle: its mirror images mix the velocity components, and
