@@ -213,3 +213,41 @@ fn re_100_past_the_cylinder_outlasts_the_front_stagnation_point() {
     let s = isph::run::run(&cfg, &isph::run::RunOptions::default()).expect("no divergence");
     assert_eq!(s.n_steps, cfg.n_steps());
 }
+
+/// The largest change of the velocity, over the largest velocity, between the first and the
+/// last of `steps` projections repeated on tests/cases/repeated_projection.toml (the short DFG
+/// channel, frozen particles at Re = 1e8: each step is the projection of the last one's
+/// velocity), with the settings `sets`.
+fn drift_of_repeated_projections(sets: &[&str], steps: usize) -> f64 {
+    let path = case_path("tests/cases/repeated_projection.toml");
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let cfg = CaseSettings::load(&path, &sets).expect("valid case");
+    let s = setup(&cfg);
+    let mut sim = Simulation::new(s.model, s.particles);
+    sim.step().expect("step");
+    let first = sim.particles.vel.clone();
+    for _ in 1..steps {
+        sim.step().expect("step");
+    }
+    let largest = first.iter().map(|u| u.norm()).fold(0.0, f64::max);
+    let change = (sim.particles.vel.iter().zip(&first))
+        .map(|(u, f)| (*u - *f).norm())
+        .fold(0.0, f64::max);
+    change / largest
+}
+
+/// A projection is idempotent: projected again, a field it made stays. The approximate
+/// projection of (5.2)-(5.3) on the DFG configuration is not: METHOD.md's step re-projects the
+/// divergence `(L - D G) phi` it leaves, the same correction in every step, and the field drifts
+/// by a fixed amount per step next to the cylinder (measured 0.54 of the largest speed after 300
+/// steps, at dt = 0.02 or 0.01 alike: per step, not per unit time; docs/eulerian.md, the limit of
+/// DFG 2D-2). With (A.5) carrying the leftover (`tau = 1e9`) the field stays to 2e-4 (the
+/// rounding of 300 solves at the case's tolerance, and the wall values of `u*`, which follow
+/// `phi^n`). 300 steps of 2,380 particles.
+#[test]
+fn the_leftover_divergence_carried_makes_the_projection_idempotent() {
+    let carried = drift_of_repeated_projections(&["time.divergence_relaxation=1e9"], 300);
+    let removed = drift_of_repeated_projections(&[], 300);
+    eprintln!("repeated projections: drift {carried:.3e} with (A.5) carried, {removed:.3e} without");
+    assert!(carried < 1e-3, "{carried:.3e}");
+}
