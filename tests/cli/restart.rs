@@ -230,7 +230,9 @@ fn an_eulerian_restart_keeps_the_velocity_of_the_unsteady_loads() {
     ];
     let case = "cases/cavity_eulerian.toml";
     let (full, resumed, checkpoint) = restarted(case, "cavity-eulerian", &sets, "0.25", "0.5");
-    assert!(checkpoint["last_velocity"].as_array().is_some_and(|v| !v.is_empty()));
+    assert!(checkpoint["last_velocity"]
+        .as_array()
+        .is_some_and(|v| !v.is_empty()));
     assert_same_outputs(&full, &resumed);
     let elsewhere = scratch("restart-cavity-eulerian-elsewhere");
     let from = full.join("checkpoint.json");

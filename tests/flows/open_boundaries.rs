@@ -248,6 +248,8 @@ fn drift_of_repeated_projections(sets: &[&str], steps: usize) -> f64 {
 fn the_leftover_divergence_carried_makes_the_projection_idempotent() {
     let carried = drift_of_repeated_projections(&["time.divergence_relaxation=1e9"], 300);
     let removed = drift_of_repeated_projections(&[], 300);
-    eprintln!("repeated projections: drift {carried:.3e} with (A.5) carried, {removed:.3e} without");
+    eprintln!(
+        "repeated projections: drift {carried:.3e} with (A.5) carried, {removed:.3e} without"
+    );
     assert!(carried < 1e-3, "{carried:.3e}");
 }
