@@ -150,7 +150,9 @@ impl Projection<'_> {
             }
             _ => None,
         };
-        let pressure = self.pressure(start, chi.as_deref().or(start.q.as_deref()), &phi, &div);
+        let rotational = self.rotational_divergence(start, chi.is_some(), &div, &source);
+        let q = chi.as_deref().or(start.q.as_deref());
+        let pressure = self.pressure(start, q, &phi, rotational.as_deref().unwrap_or(&div));
         Ok(Projected {
             ustar: ustar.comps,
             vel,
@@ -408,6 +410,27 @@ impl Projection<'_> {
     /// `K` makes the mean pressure zero when the potential is fixed only up to a constant (no
     /// free surface, no boundary fixing `phi`); a free surface fixes it (`K = 0`).
     /// `q`: `q^{n+1/2}` (PMII), or `chi` of (A.6); `div`: `div u*`.
+    /// The incremental PMII pressure with (A.5) takes the step's own change `[div u*] - kept`
+    /// in (5.4)'s rotational term (`source`), free-surface rows aside (their `phi` makes
+    /// `p = 0` with `[div u*]`): with `[div u*]` the kept leftover would enter each step's
+    /// increment again, and `q` carries it on, so the pressure drifts by `-(1/2) kept` per step.
+    /// `None`: (5.4)'s `[div u*]` (no (A.5), PMIII, the recomputed pressure of (A.6)).
+    fn rotational_divergence(
+        &self,
+        start: &StepStart,
+        recomputed: bool,
+        div: &[f64],
+        source: &[f64],
+    ) -> Option<Vec<f64>> {
+        start.kept_divergence.as_ref()?;
+        if recomputed || start.q.is_none() {
+            return None;
+        }
+        let on_surface = |i: usize| start.surface.as_ref().is_some_and(|s| s.on[i]);
+        let pick = |i: usize| if on_surface(i) { div[i] } else { source[i] };
+        Some((0..div.len()).map(pick).collect())
+    }
+
     pub(super) fn pressure(
         &self,
         start: &StepStart,

@@ -104,9 +104,11 @@ impl Simulation {
                     *f -= a;
                 }
             }
-            // (A.5): exp(-dt/tau) [div u^n]
+            // (A.5): exp(-dt/tau) [div u^n]; none in the first step, which projects the initial
+            // state whole (a divergence it was given is not the projection's leftover)
+            let first = self.steps == 0;
             let kept_divergence = m.params.divergence_relaxation.map(|tau| {
-                let keep = (-dt / tau).exp();
+                let keep = if first { 0.0 } else { (-dt / tau).exp() };
                 let div = conf.divergence(ops, fields[0], fields[1]);
                 div.into_iter().map(|d| keep * d).collect()
             });

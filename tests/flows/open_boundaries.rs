@@ -201,6 +201,44 @@ fn dfg_2d1_converges_towards_the_benchmark() {
     }
 }
 
+/// PMII with (A.5) carrying the leftover divergence (`tau = 1e9`: the approximate projection's
+/// "pressure form", which does not drift) at DFG 2D-1, n = 10, reaches the steady state within
+/// 5% of the benchmark in `cD` and `dp` and 15% in `La` (measured 5.780, 0.1207 Pa, 0.0932 m;
+/// PMIII gives 5.771, 0.1209, 0.0936). With (5.4)'s rotational term `-(1/2) [div u*]` in place of
+/// the step's own change `-(1/2)([div u*] - kept)`, `q` carried the kept leftover into every
+/// step's pressure: 6.218, 0.1074 Pa, 0.1074 m; with the first step keeping the parabolic
+/// start's divergence (flow through the cylinder) the run diverged at step 10. About 40 s:
+/// `cargo test --release --test flows -- --ignored open_boundaries::pmii_`.
+#[test]
+#[ignore]
+fn pmii_with_the_leftover_carried_reaches_the_dfg_2d1_steady_state() {
+    let dir = std::env::temp_dir().join(format!("isph-dfg-carried-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let sets = [
+        "time.scheme=\"pmii\"",
+        "time.divergence_relaxation=1e9",
+        "output.vtk=false",
+    ]
+    .map(String::from);
+    let cfg = CaseSettings::load(&case_path("cases/dfg_2d1.toml"), &sets).expect("case");
+    let opts = isph::run::RunOptions {
+        out: Some(dir.clone()),
+        ..Default::default()
+    };
+    let s = isph::run::run(&cfg, &opts).expect("run");
+    assert!(s.steady_at.is_some(), "not steady");
+    let [cd, _, dp, la] = dfg_quantities(&dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    eprintln!("DFG 2D-1, PMII with the leftover carried, n = 10: cD {cd}, dp {dp}, La {la}");
+    let off = |q: &str, v: f64| {
+        let (lo, hi) = cylinder::interval(cylinder::Benchmark::Steady, q);
+        (v - 0.5 * (lo + hi)).abs() / (0.5 * (lo + hi))
+    };
+    assert!(off("cD", cd) < 0.05, "cD {cd}");
+    assert!(off("dp", dp) < 0.05, "dp {dp}");
+    assert!(off("La", la) < 0.15, "La {la}");
+}
+
 /// DFG 2D-2's flow (Re = 100 from rest, n = 10) in its channel cut to `[0, 6]`
 /// (tests/cases/dfg_2d2_short.toml, 2,380 particles) runs to t = 22 without diverging: with the
 /// Bonet-Lok gradient in the advection term of the rows next to the walls (docs/eulerian.md,
@@ -214,19 +252,23 @@ fn re_100_past_the_cylinder_outlasts_the_front_stagnation_point() {
     assert_eq!(s.n_steps, cfg.n_steps());
 }
 
-/// The largest change of the velocity, over the largest velocity, between the first and the
-/// last of `steps` projections repeated on tests/cases/repeated_projection.toml (the short DFG
+/// The largest change of the velocity, over the largest velocity, between step 10 and step
+/// `steps` of the projections repeated on tests/cases/repeated_projection.toml (the short DFG
 /// channel, frozen particles at Re = 1e8: each step is the projection of the last one's
-/// velocity), with the settings `sets`.
+/// velocity), with the settings `sets`. The first steps are left out: the first projects the
+/// initial field, whose `phi` then enters the next steps' wall values of `u*` (`dt grad phi^n`,
+/// METHOD.md §8) until it has settled.
 fn drift_of_repeated_projections(sets: &[&str], steps: usize) -> f64 {
     let path = case_path("tests/cases/repeated_projection.toml");
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let cfg = CaseSettings::load(&path, &sets).expect("valid case");
     let s = setup(&cfg);
     let mut sim = Simulation::new(s.model, s.particles);
-    sim.step().expect("step");
+    for _ in 0..10 {
+        sim.step().expect("step");
+    }
     let first = sim.particles.vel.clone();
-    for _ in 1..steps {
+    for _ in 10..steps {
         sim.step().expect("step");
     }
     let largest = first.iter().map(|u| u.norm()).fold(0.0, f64::max);
@@ -239,8 +281,8 @@ fn drift_of_repeated_projections(sets: &[&str], steps: usize) -> f64 {
 /// A projection is idempotent: projected again, a field it made stays. The approximate
 /// projection of (5.2)-(5.3) on the DFG configuration is not: METHOD.md's step re-projects the
 /// divergence `(L - D G) phi` it leaves, the same correction in every step, and the field drifts
-/// by a fixed amount per step next to the cylinder (measured 0.54 of the largest speed after 300
-/// steps, at dt = 0.02 or 0.01 alike: per step, not per unit time; docs/eulerian.md, the limit of
+/// by a fixed amount per step next to the cylinder (measured 0.50 of the largest speed from step
+/// 10 to 300, at dt = 0.02 or 0.01 alike: per step, not per unit time; docs/eulerian.md, the limit of
 /// DFG 2D-2). With (A.5) carrying the leftover (`tau = 1e9`) the field stays to 2e-4 (the
 /// rounding of 300 solves at the case's tolerance, and the wall values of `u*`, which follow
 /// `phi^n`). 300 steps of 2,380 particles.
@@ -252,4 +294,29 @@ fn the_leftover_divergence_carried_makes_the_projection_idempotent() {
         "repeated projections: drift {carried:.3e} with (A.5) carried, {removed:.3e} without"
     );
     assert!(carried < 1e-3, "{carried:.3e}");
+}
+
+/// (A.5) keeps the leftover of the last projection, not a divergence the initial state was
+/// given: its first step projects the initial field whole, as METHOD.md's step does (the
+/// repeated-projection case starts from a field with divergence; with the first step's kept
+/// divergence the field kept it, and DFG 2D-1's parabolic start through the cylinder diverged
+/// at step 10).
+#[test]
+fn the_first_step_with_a_relaxed_divergence_projects_the_initial_field_whole() {
+    let first_step = |sets: &[&str]| {
+        let path = case_path("tests/cases/repeated_projection.toml");
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let cfg = CaseSettings::load(&path, &sets).expect("valid case");
+        let s = setup(&cfg);
+        let mut sim = Simulation::new(s.model, s.particles);
+        sim.step().expect("step");
+        sim.particles.vel
+    };
+    let relaxed = first_step(&["time.divergence_relaxation=1e9"]);
+    let whole = first_step(&[]);
+    let largest = whole.iter().map(|u| u.norm()).fold(0.0, f64::max);
+    let change = (relaxed.iter().zip(&whole))
+        .map(|(a, b)| (*a - *b).norm())
+        .fold(0.0, f64::max);
+    assert!(change <= 1e-12 * largest, "{change:.3e} of {largest:.3e}");
 }
