@@ -4,6 +4,7 @@
 pub mod advection;
 pub mod ale;
 pub mod compatibility;
+mod half_step_pressure;
 pub mod linear_solves;
 pub mod model;
 pub mod position;

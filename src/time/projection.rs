@@ -9,7 +9,6 @@ use crate::sph::assembly::{assemble_coupled, rhs_shift};
 use crate::sph::free_surface::{normalised_laplacian, Surface};
 use crate::sph::neighbourhood::Neighbourhood;
 use crate::sph::wall_velocity::WallVelocity;
-use crate::time::compatibility::subtract_mean;
 use crate::time::model::{Model, PressureUpdate, StepStats};
 use crate::time::preconditioners::{FactorStore, System};
 use crate::time::surface_potential::surface_potential;
@@ -405,53 +404,6 @@ impl Projection<'_> {
             vel.iter().flat_map(|v| v.to_array()),
         )?;
         Ok(vel)
-    }
-
-    /// `K` makes the mean pressure zero when the potential is fixed only up to a constant (no
-    /// free surface, no boundary fixing `phi`); a free surface fixes it (`K = 0`).
-    /// `q`: `q^{n+1/2}` (PMII), or `chi` of (A.6); `div`: `div u*`.
-    /// The incremental PMII pressure with (A.5) takes the step's own change `[div u*] - kept`
-    /// in (5.4)'s rotational term (`source`), free-surface rows aside (their `phi` makes
-    /// `p = 0` with `[div u*]`): with `[div u*]` the kept leftover would enter each step's
-    /// increment again, and `q` carries it on, so the pressure drifts by `-(1/2) kept` per step.
-    /// `None`: (5.4)'s `[div u*]` (no (A.5), PMIII, the recomputed pressure of (A.6)).
-    fn rotational_divergence(
-        &self,
-        start: &StepStart,
-        recomputed: bool,
-        div: &[f64],
-        source: &[f64],
-    ) -> Option<Vec<f64>> {
-        start.kept_divergence.as_ref()?;
-        if recomputed || start.q.is_none() {
-            return None;
-        }
-        let on_surface = |i: usize| start.surface.as_ref().is_some_and(|s| s.on[i]);
-        let pick = |i: usize| if on_surface(i) { div[i] } else { source[i] };
-        Some((0..div.len()).map(pick).collect())
-    }
-
-    pub(super) fn pressure(
-        &self,
-        start: &StepStart,
-        q: Option<&[f64]>,
-        phi: &[f64],
-        div: &[f64],
-    ) -> Vec<f64> {
-        let m = self.model;
-        let pos = &self.conf.pos;
-        // P^{n+1/2} of (5.4), plus Re g . x: the pressure p
-        let mut p: Vec<f64> = (0..phi.len())
-            .map(|i| {
-                let big_p = q.map_or(0.0, |q| q[i]) + m.re * phi[i] - 0.5 * div[i];
-                big_p + m.gravity_pressure(pos[i])
-            })
-            .collect();
-        let fixed = start.surface.as_ref().is_some_and(|s| s.count() > 0);
-        if !fixed && Neighbourhood::phi_is_singular(&self.model.boundaries) {
-            subtract_mean(&mut p);
-        }
-        p
     }
 }
 
