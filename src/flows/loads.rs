@@ -152,11 +152,11 @@ pub fn volume_loads(
     balance: &Balance,
 ) {
     let psi = test_weights(loads.len(), markers, fluid, domain);
-    let (mid, rate) = time_centred(fluid);
-    let fluid = &FluidState {
-        vel: &mid,
-        ..*fluid
-    };
+    let centred = time_centred(fluid);
+    let (vel, rate) = centred
+        .as_ref()
+        .map_or((fluid.vel, &[][..]), |(mid, rate)| (&mid[..], &rate[..]));
+    let fluid = &FluidState { vel, ..*fluid };
     let local = local_gradients(fluid, domain, kernel, &psi);
     for (w, load) in loads.iter_mut().enumerate() {
         let (psi, centre) = (&psi[w], load.centre);
@@ -175,19 +175,19 @@ pub fn volume_loads(
     }
 }
 
-/// The velocity the volume form takes and `du/dt` at each particle: `(u^n + u^{n+1}) / 2` and
-/// `(u^{n+1} - u^n) / dt` with `fluid.last`, else `u^{n+1}` and none.
-fn time_centred(fluid: &FluidState) -> (Vec<Vec2>, Vec<Vec2>) {
-    let Some((last, dt)) = fluid
+/// With `fluid.last`, the velocity the unsteady volume form takes and `du/dt` at each particle:
+/// `(u^n + u^{n+1}) / 2` and `(u^{n+1} - u^n) / dt`; `None` for the steady form (`u^{n+1}`,
+/// `du/dt = 0`).
+fn time_centred(fluid: &FluidState) -> Option<(Vec<Vec2>, Vec<Vec2>)> {
+    let (last, dt) = fluid
         .last
-        .filter(|(l, dt)| l.len() == fluid.vel.len() && *dt > 0.0)
-    else {
-        return (fluid.vel.to_vec(), Vec::new());
-    };
+        .filter(|(l, dt)| l.len() == fluid.vel.len() && *dt > 0.0)?;
     let pairs = fluid.vel.iter().zip(last);
-    pairs
-        .map(|(&u, &u_n)| ((u + u_n) * 0.5, (u - u_n) * (1.0 / dt)))
-        .unzip()
+    Some(
+        pairs
+            .map(|(&u, &u_n)| ((u + u_n) * 0.5, (u - u_n) * (1.0 / dt)))
+            .unzip(),
+    )
 }
 
 /// `psi_w` of every wall `w` at every particle (see [`volume_loads`]).

@@ -240,7 +240,8 @@ fn an_eulerian_restart_keeps_the_velocity_of_the_unsteady_loads() {
     run_to(&case, &elsewhere, &sets, "0.5", Some(&from));
     let walls = |dir: &Path| std::fs::read_to_string(dir.join("walls.csv")).unwrap();
     let (all, again) = (walls(&full), walls(&elsewhere));
-    // the header and the last step's two walls
+    // the last step's rows (two walls) of the uninterrupted run, the first after the header of
+    // the continued one
     let last: Vec<&str> = all.lines().skip(all.lines().count() - 2).collect();
     let first: Vec<&str> = again.lines().skip(1).take(2).collect();
     assert_eq!(first, last, "{again}");

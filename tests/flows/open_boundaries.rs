@@ -161,6 +161,25 @@ fn dfg_quantities(dir: &std::path::Path) -> [f64; 4] {
     ]
 }
 
+/// DFG 2D-1 (cases/dfg_2d1.toml with `sets`, no frames) run to its steady state in a scratch
+/// folder named by `tag`: its `[cD, cL, dp (Pa), La (m)]` ([`dfg_quantities`]).
+fn dfg_2d1_steady(tag: &str, sets: &[String]) -> [f64; 4] {
+    let dir = std::env::temp_dir().join(format!("isph-dfg-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut sets = sets.to_vec();
+    sets.push("output.vtk=false".into());
+    let cfg = CaseSettings::load(&case_path("cases/dfg_2d1.toml"), &sets).expect("case");
+    let opts = isph::run::RunOptions {
+        out: Some(dir.clone()),
+        ..Default::default()
+    };
+    let s = isph::run::run(&cfg, &opts).expect("run");
+    assert!(s.steady_at.is_some(), "{sets:?}: not steady");
+    let q = dfg_quantities(&dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    q
+}
+
 /// DFG 2D-1 (cases/dfg_2d1.toml) at 10 and 20 particles per diameter to the steady state,
 /// against the midpoints of the benchmark's intervals (validation/cylinder/, Schafer & Turek
 /// 1996): c_D, dp and La converge. Measured [c_D, c_L, dp (Pa), La (m)]: N = 10: 5.771,
@@ -178,21 +197,7 @@ fn dfg_2d1_converges_towards_the_benchmark() {
     let target = [mid("cD"), mid("cL"), mid("dp"), mid("La")];
     let q: Vec<[f64; 4]> = [10, 20]
         .iter()
-        .map(|n| {
-            let dir = std::env::temp_dir().join(format!("isph-dfg-{n}-{}", std::process::id()));
-            let _ = std::fs::remove_dir_all(&dir);
-            let sets = [format!("resolution.n={n}"), "output.vtk=false".to_string()];
-            let cfg = CaseSettings::load(&case_path("cases/dfg_2d1.toml"), &sets).expect("case");
-            let opts = isph::run::RunOptions {
-                out: Some(dir.clone()),
-                ..Default::default()
-            };
-            let s = isph::run::run(&cfg, &opts).expect("run");
-            assert!(s.steady_at.is_some(), "N = {n}: not steady");
-            let q = dfg_quantities(&dir);
-            let _ = std::fs::remove_dir_all(&dir);
-            q
-        })
+        .map(|n| dfg_2d1_steady(&format!("{n}"), &[format!("resolution.n={n}")]))
         .collect();
     eprintln!("DFG 2D-1 [cD, cL, dp, La] at 10 and 20 per diameter: {q:?}");
     for k in [0, 2, 3] {
@@ -212,23 +217,8 @@ fn dfg_2d1_converges_towards_the_benchmark() {
 #[test]
 #[ignore]
 fn pmii_with_the_leftover_carried_reaches_the_dfg_2d1_steady_state() {
-    let dir = std::env::temp_dir().join(format!("isph-dfg-carried-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let sets = [
-        "time.scheme=\"pmii\"",
-        "time.divergence_relaxation=1e9",
-        "output.vtk=false",
-    ]
-    .map(String::from);
-    let cfg = CaseSettings::load(&case_path("cases/dfg_2d1.toml"), &sets).expect("case");
-    let opts = isph::run::RunOptions {
-        out: Some(dir.clone()),
-        ..Default::default()
-    };
-    let s = isph::run::run(&cfg, &opts).expect("run");
-    assert!(s.steady_at.is_some(), "not steady");
-    let [cd, _, dp, la] = dfg_quantities(&dir);
-    let _ = std::fs::remove_dir_all(&dir);
+    let sets = ["time.scheme=\"pmii\"", "time.divergence_relaxation=1e9"].map(String::from);
+    let [cd, _, dp, la] = dfg_2d1_steady("carried", &sets);
     eprintln!("DFG 2D-1, PMII with the leftover carried, n = 10: cD {cd}, dp {dp}, La {la}");
     let off = |q: &str, v: f64| {
         let (lo, hi) = cylinder::interval(cylinder::Benchmark::Steady, q);
@@ -252,28 +242,26 @@ fn re_100_past_the_cylinder_outlasts_the_front_stagnation_point() {
     assert_eq!(s.n_steps, cfg.n_steps());
 }
 
-/// The largest change of the velocity, over the largest velocity, between step 10 and step
-/// `steps` of the projections repeated on tests/cases/repeated_projection.toml (the short DFG
-/// channel, frozen particles at Re = 1e8: each step is the projection of the last one's
-/// velocity), with the settings `sets`. The first steps are left out: the first projects the
-/// initial field, whose `phi` then enters the next steps' wall values of `u*` (`dt grad phi^n`,
-/// METHOD.md §8) until it has settled.
-fn drift_of_repeated_projections(sets: &[&str], steps: usize) -> f64 {
+/// The repeated-projection case (tests/cases/repeated_projection.toml: the short DFG channel,
+/// frozen particles at Re = 1e8, so that each step is the projection of the last one's
+/// velocity) with the settings `sets`, after `steps` steps.
+fn repeated_projections(sets: &[&str], steps: usize) -> Simulation {
     let path = case_path("tests/cases/repeated_projection.toml");
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let cfg = CaseSettings::load(&path, &sets).expect("valid case");
     let s = setup(&cfg);
     let mut sim = Simulation::new(s.model, s.particles);
-    for _ in 0..10 {
+    for _ in 0..steps {
         sim.step().expect("step");
     }
-    let first = sim.particles.vel.clone();
-    for _ in 10..steps {
-        sim.step().expect("step");
-    }
-    let largest = first.iter().map(|u| u.norm()).fold(0.0, f64::max);
-    let change = (sim.particles.vel.iter().zip(&first))
-        .map(|(u, f)| (*u - *f).norm())
+    sim
+}
+
+/// The largest `|u - v|` over the particles, over the largest `|v|`.
+fn largest_change(u: &[Vec2], v: &[Vec2]) -> f64 {
+    let largest = v.iter().map(|w| w.norm()).fold(0.0, f64::max);
+    let change = (u.iter().zip(v))
+        .map(|(a, b)| (*a - *b).norm())
         .fold(0.0, f64::max);
     change / largest
 }
@@ -281,19 +269,24 @@ fn drift_of_repeated_projections(sets: &[&str], steps: usize) -> f64 {
 /// A projection is idempotent: projected again, a field it made stays. The approximate
 /// projection of (5.2)-(5.3) on the DFG configuration is not: METHOD.md's step re-projects the
 /// divergence `(L - D G) phi` it leaves, the same correction in every step, and the field drifts
-/// by a fixed amount per step next to the cylinder (measured 0.50 of the largest speed from step
-/// 10 to 300, at dt = 0.02 or 0.01 alike: per step, not per unit time; docs/eulerian.md, the limit of
-/// DFG 2D-2). With (A.5) carrying the leftover (`tau = 1e9`) the field stays to 2e-4 (the
-/// rounding of 300 solves at the case's tolerance, and the wall values of `u*`, which follow
-/// `phi^n`). 300 steps of 2,380 particles.
+/// by a fixed amount per step next to the cylinder (measured with `time.divergence_relaxation`
+/// unset: 0.50 of the largest speed from step 10 to 300, at dt = 0.02 or 0.01 alike: per step,
+/// not per unit time; docs/eulerian.md, the limit of DFG 2D-2). With (A.5) carrying the
+/// leftover (`tau = 1e9`) the field stays to 2e-4 (the rounding of 290 solves at the case's
+/// tolerance, and the wall values of `u*`, which follow `phi^n`). The first ten steps are left
+/// out: the first projects the initial field, whose `phi` then enters the next steps' wall
+/// values of `u*` (`dt grad phi^n`, METHOD.md §8) until it has settled. 300 steps of 2,380
+/// particles.
 #[test]
 fn the_leftover_divergence_carried_makes_the_projection_idempotent() {
-    let carried = drift_of_repeated_projections(&["time.divergence_relaxation=1e9"], 300);
-    let removed = drift_of_repeated_projections(&[], 300);
-    eprintln!(
-        "repeated projections: drift {carried:.3e} with (A.5) carried, {removed:.3e} without"
-    );
-    assert!(carried < 1e-3, "{carried:.3e}");
+    let carried = ["time.divergence_relaxation=1e9"];
+    let mut sim = repeated_projections(&carried, 10);
+    let settled = sim.particles.vel.clone();
+    for _ in 10..300 {
+        sim.step().expect("step");
+    }
+    let drift = largest_change(&sim.particles.vel, &settled);
+    assert!(drift < 1e-3, "{drift:.3e}");
 }
 
 /// (A.5) keeps the leftover of the last projection, not a divergence the initial state was
@@ -303,20 +296,8 @@ fn the_leftover_divergence_carried_makes_the_projection_idempotent() {
 /// at step 10).
 #[test]
 fn the_first_step_with_a_relaxed_divergence_projects_the_initial_field_whole() {
-    let first_step = |sets: &[&str]| {
-        let path = case_path("tests/cases/repeated_projection.toml");
-        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-        let cfg = CaseSettings::load(&path, &sets).expect("valid case");
-        let s = setup(&cfg);
-        let mut sim = Simulation::new(s.model, s.particles);
-        sim.step().expect("step");
-        sim.particles.vel
-    };
-    let relaxed = first_step(&["time.divergence_relaxation=1e9"]);
-    let whole = first_step(&[]);
-    let largest = whole.iter().map(|u| u.norm()).fold(0.0, f64::max);
-    let change = (relaxed.iter().zip(&whole))
-        .map(|(a, b)| (*a - *b).norm())
-        .fold(0.0, f64::max);
-    assert!(change <= 1e-12 * largest, "{change:.3e} of {largest:.3e}");
+    let relaxed = repeated_projections(&["time.divergence_relaxation=1e9"], 1);
+    let whole = repeated_projections(&[], 1);
+    let change = largest_change(&relaxed.particles.vel, &whole.particles.vel);
+    assert!(change <= 1e-12, "{change:.3e}");
 }
