@@ -74,9 +74,9 @@ fn read_particles(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
         let why = "a free surface moves with its particles: use \"lagrangian\"";
         return Err(parts.err("motion", why));
     }
-    if !cfg.motion.is_fixed() && cfg.pressure_stabilization.is_some() {
-        let why = "needs fixed particles (particles.motion = \"eulerian\" or \"frozen\"): \
-                   not measured on moving ones";
+    if cfg.motion == Motion::Lagrangian && cfg.pressure_stabilization.is_some() {
+        let why = "needs particles.motion = \"eulerian\", \"frozen\" or \"ale\": not \
+                   measured with the outer iterations of Lagrangian particles";
         return Err(root.err("time.pressure_stabilization", why));
     }
     if cfg.motion.is_fixed() && cfg.pressure_update == PressureUpdate::Recomputed {

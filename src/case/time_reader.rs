@@ -5,7 +5,6 @@ use crate::case::case_settings::CaseSettings;
 use crate::case::limits::check_steps;
 use crate::case::toml_reader::{positive, Reader};
 use crate::error::Result;
-use crate::geometry::walls::WallCondition;
 use crate::sph::free_surface::SurfaceParams;
 use crate::sph::neighbourhood::Operators;
 use crate::time::model::{PressureUpdate, Scheme};
@@ -81,16 +80,6 @@ fn read_pressure_stabilization(time: &mut Reader, cfg: &mut CaseSettings) -> Res
         )
     } else if cfg.free_surface.is_some() {
         Some("not with a free surface (its Dirichlet rows fix the pressure)")
-    } else if !cfg
-        .flow
-        .walls
-        .iter()
-        .any(|w| w.condition == WallCondition::Outflow)
-    {
-        Some(
-            "needs an outflow (p = 0 there): the singular pressure problem of closed and \
-              periodic domains is not stabilised yet",
-        )
     } else {
         None
     };

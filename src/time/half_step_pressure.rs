@@ -16,8 +16,8 @@ impl Projection<'_> {
         &self,
         start: &StepStart,
         recomputed: bool,
-        div: &[f64],
-        source: &[f64],
+        (div, source): (&[f64], &[f64]),
+        phi: &[f64],
     ) -> Option<Vec<f64>> {
         let stabilized = self.model.params.pressure_stabilization.is_some();
         if start.kept_divergence.is_none() && !stabilized {
@@ -25,6 +25,15 @@ impl Projection<'_> {
         }
         if recomputed || start.q.is_none() {
             return None;
+        }
+        if let Some((a, _)) = self.pressure_matrix.as_ref().filter(|_| stabilized) {
+            // (S.5): dt [lap phi], the viscous splitting's own term
+            let singular = Neighbourhood::phi_is_singular(&self.model.boundaries);
+            let mut lap = a.mul(phi);
+            if singular {
+                lap[0] -= phi[0];
+            }
+            return Some(lap.iter().map(|v| -self.dt * v).collect());
         }
         let on_surface = |i: usize| start.surface.as_ref().is_some_and(|s| s.on[i]);
         let pick = |i: usize| if on_surface(i) { div[i] } else { source[i] };

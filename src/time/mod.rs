@@ -4,6 +4,7 @@
 pub mod advection;
 pub mod ale;
 pub mod compatibility;
+mod consistent_start;
 mod half_step_pressure;
 pub mod linear_solves;
 pub mod model;

@@ -125,7 +125,7 @@ impl Projection<'_> {
         // images of phi (and of q for PMII): Neumann at walls and symmetry lines
         let phi_vals = self.conf.phi_values(&self.model.boundaries);
         // PMII: grad q^{n+1/2} at the midpoint of the particles' paths
-        let grad_q = self.midpoint_grad_q(start, &phi_vals);
+        let (grad_q, grad_q_end) = self.midpoint_grad_q(start, &phi_vals).unzip();
         // (5.1) A u* = a, one SPD system per velocity component
         let ustar = self.intermediate_velocity(start, guess, grad_q.as_deref())?;
         let [ux, uy] = ustar.fields(self.conf);
@@ -133,7 +133,9 @@ impl Projection<'_> {
         // (5.2) -B phi = -b, b = (1/dt) div u*
         let phi_n = guess.map_or(&start.phi_n, |g| &g.phi);
         // (S.1): div u^{n+1} = C ([lap q] - [div grad q]) with the pressure stabilisation
-        let stabilization = match start.q.as_deref().zip(grad_q.as_deref()) {
+        let grad_q_end = grad_q_end.flatten();
+        let grad_q_end = grad_q_end.as_deref().or(grad_q.as_deref());
+        let stabilization = match start.q.as_deref().zip(grad_q_end) {
             Some(qg) if self.model.params.pressure_stabilization.is_some() => {
                 Some(self.stabilization_divergence(qg, &phi_vals))
             }
@@ -161,7 +163,7 @@ impl Projection<'_> {
             }
             _ => None,
         };
-        let rotational = self.rotational_divergence(start, chi.is_some(), &div, &source);
+        let rotational = self.rotational_divergence(start, chi.is_some(), (&div, &source), &phi);
         let q = chi.as_deref().or(start.q.as_deref());
         let pressure = self.pressure(start, q, &phi, rotational.as_deref().unwrap_or(&div));
         Ok(Projected {
@@ -175,21 +177,26 @@ impl Projection<'_> {
 
     /// PMII: `grad q^{n+1/2}` with Neumann images for `q`. The particles move during the step,
     /// so it is taken at the midpoint of their paths: the mean of the gradients on `x^n` and on
-    /// `x^{n+1,[k]}` (one configuration when fixed).
-    fn midpoint_grad_q(&self, start: &StepStart, phi_vals: &ImageValues) -> Option<Vec<Vec2>> {
+    /// `x^{n+1,[k]}` (one configuration when fixed); with it the gradient on `x^{n+1,[k]}`
+    /// itself (`None` when fixed: the same), whose divergence (S.1) takes.
+    fn midpoint_grad_q(
+        &self,
+        start: &StepStart,
+        phi_vals: &ImageValues,
+    ) -> Option<(Vec<Vec2>, Option<Vec<Vec2>>)> {
         let (m, conf) = (self.model, self.conf);
         let fixed = m.params.motion.is_fixed();
         let (q, g_n) = start.q.as_ref().zip(start.grad_q_n.as_ref())?;
         if fixed {
             // one configuration: the midpoint gradient is the one of x^n
-            return Some(g_n.clone());
+            return Some((g_n.clone(), None));
         }
         let g = conf.gradient(m.params.operators, conf.extend(q, phi_vals));
         let mid = g
             .iter()
             .zip(g_n)
             .map(|(a, b)| Vec2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)));
-        Some(mid.collect())
+        Some((mid.collect(), Some(g)))
     }
 
     /// (5.1) with `-(dt/Re) grad q^{n+1/2}` (PMII) on the right.
@@ -321,8 +328,7 @@ impl Projection<'_> {
 
     /// (5.2) with walls and periodic sides only: a pinned entry removes the constants from the
     /// null space (§5) and the right side is made compatible with it. `stabilized`: the
-    /// matrix of the pressure-stabilised projection (S.3) (never singular: the case reader asks
-    /// for an outflow).
+    /// operator of the pressure-stabilised projection (S.3), singular ones bordered (S.4).
     pub(super) fn pinned_potential(
         &mut self,
         div: &[f64],
@@ -349,8 +355,11 @@ impl Projection<'_> {
         }
         let dt = self.dt;
         let mut rhs: Vec<f64> = div.iter().zip(&shift).map(|(d, s)| -d / dt + s).collect();
-        if stabilized && !singular {
-            self.stabilized_potential(&matrix, &rhs, &mut phi, vals)?;
+        // kappa = 1: (S.2)'s operator is the pressure matrix
+        if stabilized && self.stabilization_kappa() > 1.0 {
+            self.stabilized_potential(&matrix, &rhs, &mut phi, vals, singular)?;
+            // kept for (5.4)'s rotational term, [lap phi] (time::half_step_pressure)
+            self.pressure_matrix = Some((matrix, shift));
             return Ok((phi, None));
         }
         let mut left_null = None;

@@ -14,7 +14,7 @@ use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::Csr;
 use crate::linalg::gmres;
 use crate::linalg::krylov::Factor;
-use crate::linalg::solve::SolveParams;
+use crate::linalg::solve::{SolveError, SolveInfo, SolveParams};
 use crate::sph::neighbourhood::Neighbourhood;
 use crate::time::linear_solves::SYMMETRIC;
 use crate::time::model::Model;
@@ -31,27 +31,30 @@ const RESTART: usize = 40;
 const STABLE_KAPPA: f64 = 1.0;
 
 impl Projection<'_> {
-    /// (S.1): `C ([lap q] - [div grad q])`, the divergence the projection leaves, with
-    /// `[lap]` the pressure matrix of (5.2) (assembled here and kept for it) and `grad q` that
-    /// of (5.1).
+    /// (S.1): `C ([lap] - [div grad]) p~` with `p~ = q - (3/4) r + (3/2) Re phi`, the
+    /// pressure extrapolated to `t^{n+1}` from `q = p^{n-1/2}` and `p^{n+1/2}` of (5.4)
+    /// (`r = [div u*] - C ([lap] - [div grad]) q`, its rotational term): returns its part
+    /// without `phi`, `C ([lap] - [div grad]) (q - (3/4) r)`. `[lap]` is the pressure matrix
+    /// of (5.2) (assembled here, pinned in row 0 when `singular`, and kept for it), `grad q`
+    /// that of (5.1).
     pub(super) fn stabilization_divergence(
         &mut self,
         (q, grad_q): (&[f64], &[Vec2]),
         vals: &ImageValues,
     ) -> Vec<f64> {
         let m = self.model;
-        let c = m
-            .params
-            .pressure_stabilization
-            .expect("called with the stabilisation on");
+        let singular = Neighbourhood::phi_is_singular(&m.boundaries);
+        let pin = |a: &mut Csr| {
+            if singular {
+                a.add_to_diagonal(0, 1.0);
+            }
+        };
         let coefficients = self.conf.laplacian_coefficients(m.params.operators);
-        let (matrix, shift) = self.system(System::Pressure, vals, 0.0, 2.0, coefficients, |_| {});
+        let (matrix, shift) = self.system(System::Pressure, vals, 0.0, 2.0, coefficients, pin);
         let conf = self.conf;
         let s = self.timings.time(Phase::Assembly, || {
-            let minus_lap_q = matrix.mul(q);
-            let div_grad_q = div_through_maps(m, conf, &homogeneous_maps(m, conf), grad_q);
-            let lap = minus_lap_q.iter().zip(&div_grad_q);
-            lap.map(|(a_q, dg)| c * (-a_q - dg)).collect()
+            let maps = homogeneous_maps(m, conf);
+            stabilizer(m, conf, (&matrix, singular), &maps, (q, grad_q))
         });
         self.pressure_matrix = Some((matrix, shift));
         s
@@ -70,29 +73,30 @@ impl Projection<'_> {
         rhs: &[f64],
         phi: &mut [f64],
         vals: &ImageValues,
+        singular: bool,
     ) -> Result<()> {
+        let kappa = self.stabilization_kappa();
+        self.stabilized_solve(matrix, rhs, phi, (kappa, singular), vals)
+    }
+
+    /// `kappa` of (S.2), `max(3 Re C / (2 dt), 1)` (`1` when the stabilisation is off).
+    pub(super) fn stabilization_kappa(&self) -> f64 {
         let m = self.model;
-        let c = m
-            .params
-            .pressure_stabilization
-            .expect("called with the stabilisation on");
-        let kappa = 1.5 * m.re * c / self.dt;
-        if kappa <= STABLE_KAPPA {
-            return self.solve_pressure(matrix, rhs, phi);
-        }
-        self.stabilized_solve(matrix, rhs, phi, kappa, vals)
+        let c = m.params.pressure_stabilization.unwrap_or(0.0);
+        (1.5 * m.re * c / self.dt).max(STABLE_KAPPA)
     }
 
     /// (S.3): `[kappa A - (1 - kappa) D G] phi = rhs` (`A = -[lap]`) by GMRES, matrix-free (products by `A`,
     /// `G` with `phi`'s images and `D`), right-preconditioned by `A`'s factor (the pressure
     /// system's, kept across steps): `A^-1` of the operator is `I` on smooth fields, where
-    /// `D G = [lap]`, and `kappa I` on odd-even ones, where `D G` vanishes.
+    /// `D G = [lap]`, and `kappa I` on odd-even ones, where `D G` vanishes. `singular` (closed
+    /// and periodic domains, `a` pinned in row 0): the bordered system of (S.4).
     fn stabilized_solve(
         &mut self,
         a: &Csr,
         rhs: &[f64],
         phi: &mut [f64],
-        kappa: f64,
+        (kappa, singular): (f64, bool),
         vals: &ImageValues,
     ) -> Result<()> {
         let kept = match self.factors.take(System::Pressure) {
@@ -113,7 +117,7 @@ impl Projection<'_> {
         let (m, conf) = (self.model, self.conf);
         // once per solve, not per iteration
         let maps = homogeneous_maps(m, conf);
-        let apply = |x: &[f64], y: &mut [f64]| {
+        let operator = |x: &[f64], y: &mut [f64]| {
             a.mul_into(x, y);
             let g = conf.gradient(m.params.operators, conf.extend(x, vals));
             let dg = div_through_maps(m, conf, &maps, &g);
@@ -121,13 +125,16 @@ impl Projection<'_> {
                 *yi = kappa * *yi - (1.0 - kappa) * d;
             }
         };
-        let pre = |r: &[f64], z: &mut [f64]| kept.factor.apply(a, r, z);
         let params = SolveParams {
             tolerance: self.model.params.linear_solve.tolerance,
             max_iterations: self.model.params.linear_solve.max_iterations,
         };
         let solved = self.timings.time(Phase::PressureSolve, || {
-            gmres::solve_operator(apply, pre, rhs, phi, params, RESTART)
+            let pre = |r: &[f64], z: &mut [f64]| kept.factor.apply(a, r, z);
+            match singular {
+                false => gmres::solve_operator(operator, pre, rhs, phi, params, RESTART),
+                true => bordered_solve(operator, pre, (rhs, phi), params, kappa),
+            }
         });
         let info = solved.map_err(|e| Error::SolverDiverged {
             step: self.step,
@@ -144,6 +151,75 @@ impl Projection<'_> {
         self.stats.max_residual = self.stats.max_residual.max(info.residual);
         crate::time::projection::check_finite(self.step, "phi", 1, phi.iter().copied())
     }
+}
+
+/// (S.4): the singular stabilised problem of closed and periodic domains, whose operator `M`
+/// (`operator`, with row 0 of `A` pinned: `A + e_0 e_0^T`) has the constants for null vector
+/// and a left null vector that is not known, solved as the bordered system
+///
+/// ```text
+///     [ M  1 ] [phi]   [rhs]
+///     [ e0 0 ] [ c ] = [ 0 ]
+/// ```
+///
+/// `c` takes the right side's incompatible part as a uniform source (the divergence the
+/// projection leaves gains the constant `c dt`), and `phi_0 = 0`. Preconditioned by the
+/// bordered form of `A`: `c` the mean of the residual, `phi` from `A`'s pinned factor `pre`,
+/// shifted to `phi_0` (`kappa A` on the odd-even modes is left to GMRES, as without border).
+fn bordered_solve(
+    operator: impl Fn(&[f64], &mut [f64]),
+    pre: impl Fn(&[f64], &mut [f64]),
+    (rhs, phi): (&[f64], &mut [f64]),
+    params: SolveParams,
+    kappa: f64,
+) -> std::result::Result<SolveInfo, SolveError> {
+    let n = rhs.len();
+    let unpin = |x: &[f64], y: &mut [f64]| {
+        operator(&x[..n], &mut y[..n]);
+        // the pinned row back to A's own, and the border
+        y[0] -= kappa * x[0];
+        y[..n].iter_mut().for_each(|v| *v += x[n]);
+        y[n] = x[0];
+    };
+    let bordered_pre = |r: &[f64], z: &mut [f64]| {
+        let c = r[..n].iter().sum::<f64>() / n as f64;
+        let shifted: Vec<f64> = r[..n].iter().map(|v| v - c).collect();
+        pre(&shifted, &mut z[..n]);
+        let lift = r[n] - z[0];
+        z[..n].iter_mut().for_each(|v| *v += lift);
+        z[n] = c;
+    };
+    let mut b = rhs.to_vec();
+    b.push(0.0);
+    let mut x = phi.to_vec();
+    x.push(0.0);
+    let shift = x[0];
+    x[..n].iter_mut().for_each(|v| *v -= shift);
+    let info = gmres::solve_operator(unpin, bordered_pre, &b, &mut x, params, RESTART)?;
+    phi.copy_from_slice(&x[..n]);
+    Ok(info)
+}
+
+/// `C ([lap p] - [div grad p])` with `grad_p` its gradient and `a` the pressure matrix
+/// `-[lap]` (pinned in row 0 when `singular`: the pin taken out).
+fn stabilizer(
+    m: &Model,
+    conf: &Neighbourhood,
+    (a, singular): (&Csr, bool),
+    maps: &[VelocityMap],
+    (p, grad_p): (&[f64], &[Vec2]),
+) -> Vec<f64> {
+    let c = m
+        .params
+        .pressure_stabilization
+        .expect("called with the stabilisation on");
+    let mut minus_lap = a.mul(p);
+    if singular {
+        minus_lap[0] -= p[0];
+    }
+    let div_grad = div_through_maps(m, conf, maps, grad_p);
+    let lap = minus_lap.iter().zip(&div_grad);
+    lap.map(|(a_p, dg)| c * (-a_p - dg)).collect()
 }
 
 /// The maps whose linear parts give a field that vanishes at the walls (`grad q`, `grad phi`)

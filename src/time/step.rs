@@ -135,6 +135,8 @@ impl Simulation {
                 self.configure(self.particles.pos.clone(), None)
             }
         };
+        // (S.6) before the first step: the initial velocity made to meet the stabilisation
+        self.start_consistently(&conf_n, step, &mut stats)?;
         // (2) the explicit half of Crank–Nicolson (5.1), with Eulerian particles N^n (E.2) and
         // N^{n+1/2} (E.3); (3) dt grad phi^n (§8) and q^{n+1/2} (§2)
         // f^{n+1/2} at x^n, checked finite (a case expression may not be, later in time)
@@ -457,6 +459,43 @@ impl Simulation {
             pressure_matrix: None,
         };
         projection.run(start, guess)
+    }
+
+    /// (S.6) (docs/eulerian.md): with `time.pressure_stabilization`, before the first step and
+    /// with a given initial pressure, `u^0` gains the gradient that makes it meet (S.1).
+    fn start_consistently(
+        &mut self,
+        conf: &Neighbourhood,
+        step: usize,
+        stats: &mut StepStats,
+    ) -> Result<()> {
+        let p = &self.particles;
+        let given = p.pressure.iter().any(|&v| v != 0.0);
+        if self.steps != 0 || self.model.params.pressure_stabilization.is_none() || !given {
+            return Ok(());
+        }
+        let m = &self.model;
+        let p0: Vec<f64> = p
+            .pressure
+            .iter()
+            .zip(&p.pos)
+            .map(|(q, x)| q - m.gravity_pressure(*x))
+            .collect();
+        let keep = m.params.motion.is_fixed() && m.free_surface.is_none();
+        let mut projection = Projection {
+            kept_matrices: keep.then_some(&mut self.kept_matrices),
+            model: &self.model,
+            conf,
+            timings: &mut self.timings,
+            factors: &mut self.factors,
+            stats,
+            step,
+            dt: self.dt,
+            held_at_zero: &mut self.held_at_zero,
+            pressure_matrix: None,
+        };
+        self.particles.vel = projection.consistent_start(&p0, &self.particles.vel, self.t)?;
+        Ok(())
     }
 
     /// METHOD.md §6 for every particle on configuration `conf`.

@@ -15,6 +15,7 @@ mod open_boundaries;
 mod poiseuille;
 mod scale;
 mod stabilization;
+mod stabilized_time_order;
 mod taylor_couette;
 mod taylor_green;
 mod time_order;
