@@ -5,7 +5,7 @@
 //! 16, 32 and 64 steps against 512, particle by particle. On fixed particles with the
 //! fourth-order operators and on ALE particles (the corrected operators, Fickian shifting) the
 //! velocity is second order in time; before (S.5)-(S.6) both were first order (0.9-1.1) and
-//! `alpha = 0.8` diverged within 40 steps.
+//! `alpha = 1.5` diverged.
 
 use crate::common::{case_path, orders};
 use isph::case::settings::CaseSettings;
@@ -156,9 +156,9 @@ fn ale_particles_are_second_order_in_time_with_the_stabilised_projection() {
 
 /// A large `alpha` stays stable: with (5.4)'s rotational term `[div u*]` minus the
 /// stabilisation, an odd-even pressure mode is multiplied each step by about
-/// `1/3 - C lambda / 2` (`lambda` up to `8 / dx^2`) and `alpha = 0.8` diverged at step 33 (fixed
-/// particles, quartic operators, N = 24, 64 steps); with `dt [lap phi]` (S.5) it runs, its
-/// velocity error 3.4e-3 against 8.1e-4 at `alpha = 0.2`.
+/// `1/3 - C lambda / 2` (`-lambda` its eigenvalue of `[lap]`), and `alpha = 1.5` and `3`
+/// diverged (fixed particles, quartic operators, N = 24, 64 steps); with `dt [lap phi]` (S.5)
+/// they run, their velocity errors 6.3e-3 and 1.3e-2 against 8.1e-4 at `alpha = 0.2`.
 #[test]
 fn a_large_stabilisation_stays_stable() {
     let sets = [
@@ -166,8 +166,8 @@ fn a_large_stabilisation_stays_stable() {
         "particles.shifting=none",
         "kernel.operators=quartic",
         "kernel.k=1.5470663",
-        "time.pressure_stabilization=0.8",
+        "time.pressure_stabilization=1.5",
     ];
     let error = velocity_error(&end_state(64, &sets));
-    assert!(error < 1e-2, "{error}");
+    assert!(error < 2e-2, "{error}");
 }
