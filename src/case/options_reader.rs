@@ -74,11 +74,6 @@ fn read_particles(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
         let why = "a free surface moves with its particles: use \"lagrangian\"";
         return Err(parts.err("motion", why));
     }
-    if cfg.motion == Motion::Lagrangian && cfg.pressure_stabilization.is_some() {
-        let why = "needs particles.motion = \"eulerian\", \"frozen\" or \"ale\": not \
-                   measured with the outer iterations of Lagrangian particles";
-        return Err(root.err("time.pressure_stabilization", why));
-    }
     if cfg.motion.is_fixed() && cfg.pressure_update == PressureUpdate::Recomputed {
         let why = "\"recomputed\" is for moving particles (lagrangian, ale): with fixed ones \
                    the incremental pressure of METHOD.md §2 is stable and its velocity second \

@@ -3,8 +3,8 @@
 //! initial velocity is made to meet (S.1) before the first step (S.6), and (5.4)'s rotational
 //! term is `dt [lap phi]` (S.5). Self-convergence at fixed N = 24, Re = 100, to t = 0.25:
 //! 16, 32 and 64 steps against 512, particle by particle. On fixed particles with the
-//! fourth-order operators and on ALE particles (the corrected operators, Fickian shifting) the
-//! velocity is second order in time; before (S.5)-(S.6) both were first order (0.9-1.1) and
+//! fourth-order operators, on ALE particles (the corrected operators, Fickian shifting) and on
+//! Lagrangian ones (anchored positions) the velocity is second order in time; before (S.5)-(S.6) both were first order (0.9-1.1) and
 //! `alpha = 1.5` diverged.
 
 use crate::common::{case_path, orders};
@@ -170,4 +170,31 @@ fn a_large_stabilisation_stays_stable() {
     ];
     let error = velocity_error(&end_state(64, &sets));
     assert!(error < 2e-2, "{error}");
+}
+
+/// Lagrangian particles (METHOD.md §6's implicit trapezoidal positions by outer iterations,
+/// the interpolant `anchored` at each particle's own `u^{n+1}`, no shifting, `alpha = 0.2`):
+/// positions and velocities second order in time (issue 19's target, >= 1.8; measured
+/// positions 7.87e-5, 2.00e-5, 5.05e-6: orders 1.97, 1.99; velocity 6.63e-4, 1.74e-4, 4.40e-5:
+/// 1.93, 1.98; pressure 1.07, 1.11). With the `interpolated` positions 1.18, 1.17 and 1.40,
+/// 1.30; without the stabilisation (the recomputed pressure of (A.6), docs/eulerian.md)
+/// about 1.0.
+#[test]
+fn lagrangian_particles_are_second_order_in_time_with_the_stabilised_projection() {
+    let sets = [
+        "particles.motion=lagrangian",
+        "particles.shifting=none",
+        "particles.position_update=anchored",
+        "time.pressure_stabilization=0.2",
+    ];
+    let ([dx, du, dp], error) = self_convergence(&sets);
+    let (ox, ou) = (orders(&dx), orders(&du));
+    eprintln!(
+        "lagrangian: positions {dx:?} orders {ox:?}; velocity {du:?} orders {ou:?}; pressure \
+         {dp:?} orders {:?}; error {error:.3e}",
+        orders(&dp)
+    );
+    assert!(ox.iter().chain(&ou).all(|o| *o >= 1.8), "{ox:?} {ou:?}");
+    // the velocity error at N = 24 (measured 4.0e-2; 1.8e-2 at alpha = 0.05)
+    assert!(error < 0.1, "{error}");
 }
