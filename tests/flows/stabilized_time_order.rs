@@ -198,3 +198,26 @@ fn lagrangian_particles_are_second_order_in_time_with_the_stabilised_projection(
     // the velocity error at N = 24 (measured 4.0e-2; 1.8e-2 at alpha = 0.05)
     assert!(error < 0.1, "{error}");
 }
+
+/// Issue 19 item 1 with the stabilised projection: at fixed N the Lagrangian error converges as
+/// the step shrinks instead of growing (before: 3.6e-2 at 8 steps, 1.2e-1 at 128, a blow-up at
+/// 256). Anchored positions, no shifting, `alpha = 0.2`: relative velocity errors 4.019e-2,
+/// 4.045e-2 and 4.045e-2 at 16, 512 and 1,024 steps (dt, dt/32, dt/64; the dt -> 0 limit, 0.6%
+/// above dt's, where the time error of dt, 1.6%, has the other sign), pressure 0.198, 0.183,
+/// 0.183. Asserted: dt/32 within 5% of dt, dt/64 within 1% of dt/32.
+#[test]
+fn the_stabilised_lagrangian_error_converges_as_the_step_shrinks() {
+    let sets = [
+        "particles.motion=lagrangian",
+        "particles.shifting=none",
+        "particles.position_update=anchored",
+        "time.pressure_stabilization=0.2",
+    ];
+    let e: Vec<f64> = [16, 512, 1024]
+        .iter()
+        .map(|&steps| velocity_error(&end_state(steps, &sets)))
+        .collect();
+    eprintln!("lagrangian errors at dt, dt/32, dt/64: {e:?}");
+    assert!(e[1] <= 1.05 * e[0], "{e:?}");
+    assert!((e[2] - e[1]).abs() <= 0.01 * e[1], "{e:?}");
+}
