@@ -221,4 +221,3 @@ fn the_stabilised_lagrangian_error_converges_as_the_step_shrinks() {
     assert!(e[1] <= 1.05 * e[0], "{e:?}");
     assert!((e[2] - e[1]).abs() <= 0.01 * e[1], "{e:?}");
 }
-
