@@ -79,7 +79,10 @@ fn read_pressure_stabilization(time: &mut Reader, cfg: &mut CaseSettings) -> Res
               stabilisation's own and add it again (measured: the runs grow)",
         )
     } else if cfg.free_surface.is_some() {
-        Some("not with a free surface (its Dirichlet rows fix the pressure)")
+        Some(
+            "not with a free surface: with its Dirichlet rows the stabilised solve stalls \
+              (docs/eulerian.md)",
+        )
     } else {
         None
     };
