@@ -31,12 +31,10 @@ const RESTART: usize = 40;
 const STABLE_KAPPA: f64 = 1.0;
 
 impl Projection<'_> {
-    /// (S.1): `C ([lap] - [div grad]) p~` with `p~ = q - (3/4) r + (3/2) Re phi`, the
-    /// pressure extrapolated to `t^{n+1}` from `q = p^{n-1/2}` and `p^{n+1/2}` of (5.4)
-    /// (`r = [div u*] - C ([lap] - [div grad]) q`, its rotational term): returns its part
-    /// without `phi`, `C ([lap] - [div grad]) (q - (3/4) r)`. `[lap]` is the pressure matrix
-    /// of (5.2) (assembled here, pinned in row 0 when `singular`, and kept for it), `grad q`
-    /// that of (5.1).
+    /// (S.1): `C ([lap q] - [div grad q])`, the part without `phi` of the divergence the
+    /// projection leaves, `C ([lap] - [div grad]) (q + (3/2) Re phi)`. `[lap]` is the pressure
+    /// matrix of (5.2) (assembled here, pinned in row 0 when the problem is singular, and kept
+    /// for it), `grad q` on the projection's configuration.
     pub(super) fn stabilization_divergence(
         &mut self,
         (q, grad_q): (&[f64], &[Vec2]),

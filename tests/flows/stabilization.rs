@@ -156,3 +156,31 @@ fn a_pulsating_inflow_is_second_order_in_time_with_the_stabilised_pressure() {
         "pressure {dp:?}: orders {op:?}"
     );
 }
+
+/// tests/cases/channel_pulsating_periodic.toml at Re = 100 (`eta = 1e-5`): walls and periodic
+/// ends only, so (S.2) is singular and solved bordered (S.4) (`kappa` 12, 6, 3 at n = 10, 20,
+/// 40 with dt = 0.25 / n). The exact `u = 6 y (1 - y) (1 + sin(2 pi t) / 2)` over one period:
+/// measured relative velocity errors 1.11e-2, 2.76e-3, 6.79e-4 (orders 2.01, 2.02). Asserted:
+/// second order, >= 1.9.
+#[test]
+fn the_bordered_stabilised_channel_is_second_order() {
+    let errors: Vec<f64> = [10, 20, 40]
+        .iter()
+        .map(|&n| {
+            let sets = [
+                format!("resolution.n={n}"),
+                format!("time.dt={}", 0.25 / n as f64),
+                "physics.eta=1e-5".to_string(),
+            ];
+            let (p, _) = run("tests/cases/channel_pulsating_periodic.toml", &sets);
+            let g = 1.0 + (2.0 * PI).sin() / 2.0;
+            let exact = |x: Vec2| Vec2::new(6.0 * x.y * (1.0 - x.y) * g, 0.0);
+            relative_rms(p.pos.iter().zip(&p.vel), |x, u| {
+                ((*u - exact(*x)).norm(), exact(*x).norm())
+            })
+        })
+        .collect();
+    let o = orders(&errors);
+    eprintln!("bordered channel: {errors:?} orders {o:?}");
+    assert!(o.iter().all(|o| *o >= 1.9), "{errors:?} {o:?}");
+}

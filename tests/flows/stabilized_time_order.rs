@@ -126,7 +126,7 @@ fn the_stabilised_projection_is_second_order_in_time_on_fixed_particles() {
         "fixed: velocity {du:?} orders {ou:?}; pressure {dp:?} orders {op:?}; error {error:.3e}"
     );
     assert!(ou.iter().chain(&op).all(|o| *o >= 1.9), "{ou:?} {op:?}");
-    // the spatial error at N = 24 with the quartic operators (measured 8.1e-4)
+    // below h^2 = 1.7e-3, the size of a second-order spatial error at N = 24 (measured 8.1e-4)
     assert!(error < 2e-3, "{error}");
 }
 
@@ -150,7 +150,8 @@ fn ale_particles_are_second_order_in_time_with_the_stabilised_projection() {
         orders(&dp)
     );
     assert!(ox.iter().chain(&ou).all(|o| *o >= 1.9), "{ox:?} {ou:?}");
-    // the velocity error at N = 24 (measured 4.3e-2; 1.4e-2 at alpha = 0.05)
+    // a run that holds the flow: an order below its size (measured 4.3e-2; 1.3e-2 at
+    // alpha = 0.05), where a diverged one is O(1) or more
     assert!(error < 0.1, "{error}");
 }
 
@@ -195,7 +196,8 @@ fn lagrangian_particles_are_second_order_in_time_with_the_stabilised_projection(
         orders(&dp)
     );
     assert!(ox.iter().chain(&ou).all(|o| *o >= 1.8), "{ox:?} {ou:?}");
-    // the velocity error at N = 24 (measured 4.0e-2; 1.8e-2 at alpha = 0.05)
+    // a run that holds the flow: an order below its size (measured 4.0e-2; 1.8e-2 at
+    // alpha = 0.05), where a diverged one is O(1) or more
     assert!(error < 0.1, "{error}");
 }
 
