@@ -309,7 +309,8 @@ fn the_dam_break_at_40_per_column_width_runs_to_its_end() {
     );
 }
 
-/// The same at N = 80 (about 4 minutes on two cores; run by CI with the others): it broke down
+/// The same at N = 80 (about 4 minutes on two cores; not in CI since session 22, to keep it under
+/// 20 minutes: `cargo test --release --test flows -- --ignored free_surface::the_dam_break_at_80`): it broke down
 /// at `T = 2.81` where particles a quarter to a third short of support were solved as interior
 /// (the scan's normal, droplets in the umbrella; `sph::free_surface`). The energy drift falls
 /// from N = 40 at first order or better (measured 0.38% and 0.17%: order 1.2), Martin & Moyce

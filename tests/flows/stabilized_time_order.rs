@@ -2,10 +2,10 @@
 //! periodic domain, so the singular stabilised operator is solved bordered (S.4), the
 //! initial velocity is made to meet (S.1) before the first step (S.6), and (5.4)'s rotational
 //! term is `dt [lap phi]` (S.5). Self-convergence at fixed N = 24, Re = 100, to t = 0.25:
-//! 16, 32 and 64 steps against 512, particle by particle. On fixed particles with the
+//! dt, dt/2 and dt/4 against dt/32, particle by particle. On fixed particles with the
 //! fourth-order operators, on ALE particles (the corrected operators, Fickian shifting) and on
-//! Lagrangian ones (anchored positions) the velocity is second order in time; before (S.5)-(S.6) both were first order (0.9-1.1) and
-//! `alpha = 1.5` diverged.
+//! Lagrangian ones (anchored positions) velocity and pressure are second order in time; before
+//! (S.5)-(S.6) the moving ones were first order (0.9-1.1) and `alpha = 1.5` diverged.
 
 use crate::common::{case_path, orders};
 use isph::case::settings::CaseSettings;
@@ -18,16 +18,15 @@ const RE: f64 = 100.0;
 const T_END: f64 = 0.25;
 const N: usize = 24;
 
-/// The end state: positions, velocities, pressures in id order, and `dt`.
+/// The end state in id order: positions, velocities, pressures (`p^{n+1/2}`, mean removed).
 struct State {
     pos: Vec<Vec2>,
     vel: Vec<Vec2>,
     pressure: Vec<f64>,
-    dt: f64,
 }
 
 /// cases/taylor_green.toml at N with `steps` steps to `T_END` and `sets`.
-fn end_state(steps: usize, sets: &[&str]) -> State {
+fn simulation(steps: usize, sets: &[&str]) -> Simulation {
     let cfl = T_END * N as f64 / steps as f64 * (1.0 + 1e-9);
     let mut all = vec![
         format!("resolution.n={N}"),
@@ -38,17 +37,57 @@ fn end_state(steps: usize, sets: &[&str]) -> State {
     let cfg = CaseSettings::load(&case_path("cases/taylor_green.toml"), &all).expect("case");
     assert_eq!(cfg.n_steps(), steps);
     let s = setup(&cfg);
-    let mut sim = Simulation::new(s.model, s.particles);
-    for _ in 0..steps {
-        sim.step().expect("step");
-    }
+    Simulation::new(s.model, s.particles)
+}
+
+fn state(sim: &Simulation) -> State {
     let p = sim.particles.in_id_order();
     State {
         pos: p.pos,
         vel: p.vel,
-        pressure: p.pressure,
-        dt: sim.dt,
+        pressure: without_mean(&p.pressure),
     }
+}
+
+fn end_state(steps: usize, sets: &[&str]) -> State {
+    let mut sim = simulation(steps, sets);
+    for _ in 0..steps {
+        sim.step().expect("step");
+    }
+    state(&sim)
+}
+
+/// The reference run with `steps` steps, and its pressure at the last half step
+/// `T_END - dt_c / 2` of each coarse run of `coarse` steps: the mean of its own two half-step
+/// pressures around that time (`dt_c / 2` is a whole number of its steps), per particle.
+fn reference(steps: usize, coarse: &[usize], sets: &[&str]) -> (State, Vec<Vec<f64>>) {
+    let mut sim = simulation(steps, sets);
+    let mut before = vec![Vec::new(); coarse.len()];
+    let mut at_half_steps = vec![Vec::new(); coarse.len()];
+    for step in 1..=steps {
+        sim.step().expect("step");
+        for (k, c) in coarse.iter().enumerate() {
+            // the step that ends at T_END - dt_c / 2 holds p at that time minus dt / 2
+            let ending = steps - steps / c / 2;
+            if step == ending {
+                before[k] = sim.particles.in_id_order().pressure;
+            } else if step == ending + 1 {
+                let now = sim.particles.in_id_order().pressure;
+                let mid: Vec<f64> = before[k]
+                    .iter()
+                    .zip(&now)
+                    .map(|(a, b)| 0.5 * (a + b))
+                    .collect();
+                at_half_steps[k] = without_mean(&mid);
+            }
+        }
+    }
+    (state(&sim), at_half_steps)
+}
+
+fn without_mean(p: &[f64]) -> Vec<f64> {
+    let mean = p.iter().sum::<f64>() / p.len() as f64;
+    p.iter().map(|v| v - mean).collect()
 }
 
 fn rms(values: impl Iterator<Item = f64>) -> f64 {
@@ -56,23 +95,12 @@ fn rms(values: impl Iterator<Item = f64>) -> f64 {
     (sum / count as f64).sqrt()
 }
 
-/// The exact velocity and pressure at `x` at `T_END`.
-fn exact(x: Vec2) -> (Vec2, f64) {
+/// The exact velocity at `x` at `T_END`.
+fn exact_velocity(x: Vec2) -> Vec2 {
     let decay = (-8.0 * PI * PI * T_END / RE).exp();
     let (sx, cx) = (2.0 * PI * x.x).sin_cos();
     let (sy, cy) = (2.0 * PI * x.y).sin_cos();
-    let u = Vec2::new(-decay * cx * sy, decay * sx * cy);
-    let p = -(RE / 4.0) * decay * decay * ((4.0 * PI * x.x).cos() + (4.0 * PI * x.y).cos());
-    (u, p)
-}
-
-/// `p^{n+1/2}` moved to `T_END` by the exact rate `dp/dt = -16 pi^2 p / Re` over `dt / 2`,
-/// its mean removed.
-fn pressure_at_end(s: &State) -> Vec<f64> {
-    let shift = 1.0 - 0.5 * s.dt * 16.0 * PI * PI / RE;
-    let p: Vec<f64> = s.pressure.iter().map(|p| p * shift).collect();
-    let mean = p.iter().sum::<f64>() / p.len() as f64;
-    p.iter().map(|v| v - mean).collect()
+    Vec2::new(-decay * cx * sy, decay * sx * cy)
 }
 
 /// The relative RMS velocity error against the exact solution.
@@ -81,27 +109,34 @@ fn velocity_error(s: &State) -> f64 {
         .pos
         .iter()
         .zip(&s.vel)
-        .map(|(x, u)| (*u - exact(*x).0).norm());
-    rms(du) / rms(s.pos.iter().map(|x| exact(*x).0.norm()))
+        .map(|(x, u)| (*u - exact_velocity(*x)).norm());
+    rms(du) / rms(s.pos.iter().map(|x| exact_velocity(*x).norm()))
 }
 
-/// RMS differences to `r`: positions (periodic), velocities, pressures.
-fn differences(s: &State, r: &State) -> [f64; 3] {
+/// RMS differences to the reference `r`: positions (periodic) and velocities at `T_END`, and
+/// pressures at `s`'s last half step `T_END - dt / 2` (`p_r` the reference's there).
+fn differences(s: &State, r: &State, p_r: &[f64]) -> [f64; 3] {
     let wrap = |d: f64| d - d.round();
     let dx = s.pos.iter().zip(&r.pos);
     let dx = dx.map(|(a, b)| wrap(a.x - b.x).hypot(wrap(a.y - b.y)));
     let du = s.vel.iter().zip(&r.vel).map(|(a, b)| (*a - *b).norm());
-    let (p, q) = (pressure_at_end(s), pressure_at_end(r));
-    [rms(dx), rms(du), rms(p.iter().zip(&q).map(|(a, b)| a - b))]
+    let dp = s.pressure.iter().zip(p_r).map(|(a, b)| a - b);
+    [rms(dx), rms(du), rms(dp)]
 }
 
-/// The differences of 16, 32 and 64 steps to 512, per quantity, and the 512-step run's
-/// velocity error.
-fn self_convergence(sets: &[&str]) -> ([Vec<f64>; 3], f64) {
-    let reference = end_state(512, sets);
+/// The differences of `base`, `2 base` and `4 base` steps (dt, dt/2, dt/4) to `32 base`
+/// (dt/32), per quantity, and the reference run's velocity error. The pressure is compared
+/// where each run has it, at its last half step: moving it to `T_END` by the exact solution's
+/// `dp/dt` (as before session 22) moves its smooth part only, and on moving particles the
+/// pressure's rapidly changing part (the operators' change as particles pass each other) then
+/// differs by its change over `dt / 2`, a first-order error of the comparison (ALE orders 1.04,
+/// 1.10 that way, 2.02, 2.01 this way).
+fn self_convergence(base: usize, sets: &[&str]) -> ([Vec<f64>; 3], f64) {
+    let coarse = [base, 2 * base, 4 * base];
+    let (reference, pressures) = reference(32 * base, &coarse, sets);
     let mut diffs: [Vec<f64>; 3] = Default::default();
-    for steps in [16, 32, 64] {
-        let d = differences(&end_state(steps, sets), &reference);
+    for (steps, p_r) in coarse.iter().zip(&pressures) {
+        let d = differences(&end_state(*steps, sets), &reference, p_r);
         (0..3).for_each(|k| diffs[k].push(d[k]));
     }
     (diffs, velocity_error(&reference))
@@ -109,7 +144,7 @@ fn self_convergence(sets: &[&str]) -> ([Vec<f64>; 3], f64) {
 
 /// Fixed particles, the fourth-order operators, `alpha = 0.2` (`kappa` 3.3 to 108): velocity
 /// and pressure second order in time (measured velocity differences 2.26e-6, 5.62e-7,
-/// 1.39e-7: orders 2.01, 2.02; pressure 2.14, 2.28); without (S.6) the velocity was first
+/// 1.39e-7: orders 2.01, 2.02; pressure 4.13e-3, 1.01e-3, 2.50e-4: 2.02, 2.02); without (S.6) the velocity was first
 /// order (1.11e-5, 5.91e-6, 2.89e-6: 0.91, 1.03), the start-up layer's error.
 #[test]
 fn the_stabilised_projection_is_second_order_in_time_on_fixed_particles() {
@@ -120,7 +155,7 @@ fn the_stabilised_projection_is_second_order_in_time_on_fixed_particles() {
         "kernel.k=1.5470663",
         "time.pressure_stabilization=0.2",
     ];
-    let ([_, du, dp], error) = self_convergence(&sets);
+    let ([_, du, dp], error) = self_convergence(16, &sets);
     let (ou, op) = (orders(&du), orders(&dp));
     eprintln!(
         "fixed: velocity {du:?} orders {ou:?}; pressure {dp:?} orders {op:?}; error {error:.3e}"
@@ -130,11 +165,12 @@ fn the_stabilised_projection_is_second_order_in_time_on_fixed_particles() {
     assert!(error < 2e-3, "{error}");
 }
 
-/// ALE particles (corrected operators, k = 2, Fickian shifting, `alpha = 0.2`): positions and
-/// velocities second order in time (measured velocity differences 1.40e-3, 3.51e-4, 8.75e-5:
-/// orders 1.99, 2.00; positions 2.05, 2.03), where the incremental and the recomputed
-/// pressures of (A.5)-(A.6) were first order (docs/eulerian.md: 0.86-1.09). The pressure
-/// differences fall at first order (0.59, 0.29, 0.13: orders 1.04, 1.10).
+/// ALE particles (corrected operators, k = 2, Fickian shifting, `alpha = 0.2`), 32, 64 and 128
+/// steps against 1,024: positions, velocities and pressures second order in time (issue 18's
+/// target, at least 1.9; measured positions 9.45e-5, 2.33e-5, 5.75e-6: orders 2.02, 2.02; velocity 3.52e-4,
+/// 8.86e-5, 2.20e-5: 1.99, 2.01; pressure 1.64e-2, 4.04e-3, 1.00e-3: 2.02, 2.01), where the
+/// incremental and the recomputed pressures of (A.5)-(A.6) were first order (docs/eulerian.md:
+/// 0.86-1.19). From 16 to 32 steps the pressure's order is 1.77 (5.56e-2 at 16 steps).
 #[test]
 fn ale_particles_are_second_order_in_time_with_the_stabilised_projection() {
     let sets = [
@@ -142,14 +178,16 @@ fn ale_particles_are_second_order_in_time_with_the_stabilised_projection() {
         "particles.shifting=fickian",
         "time.pressure_stabilization=0.2",
     ];
-    let ([dx, du, dp], error) = self_convergence(&sets);
-    let (ox, ou) = (orders(&dx), orders(&du));
+    let ([dx, du, dp], error) = self_convergence(32, &sets);
+    let (ox, ou, op) = (orders(&dx), orders(&du), orders(&dp));
     eprintln!(
         "ale: positions {dx:?} orders {ox:?}; velocity {du:?} orders {ou:?}; pressure {dp:?} \
-         orders {:?}; error {error:.3e}",
-        orders(&dp)
+         orders {op:?}; error {error:.3e}"
     );
-    assert!(ox.iter().chain(&ou).all(|o| *o >= 1.9), "{ox:?} {ou:?}");
+    assert!(
+        ox.iter().chain(&ou).chain(&op).all(|o| *o >= 1.9),
+        "{ox:?} {ou:?} {op:?}"
+    );
     // a run that holds the flow: an order below its size (measured 4.3e-2; 1.3e-2 at
     // alpha = 0.05), where a diverged one is O(1) or more
     assert!(error < 0.1, "{error}");
@@ -177,9 +215,9 @@ fn a_large_stabilisation_stays_stable() {
 /// the interpolant `anchored` at each particle's own `u^{n+1}`, no shifting, `alpha = 0.2`):
 /// positions and velocities second order in time (issue 19's target, >= 1.8; measured
 /// positions 7.87e-5, 2.00e-5, 5.05e-6: orders 1.97, 1.99; velocity 6.63e-4, 1.74e-4, 4.40e-5:
-/// 1.93, 1.98; pressure 1.07, 1.11). With the `interpolated` positions 1.18, 1.17 and 1.40,
-/// 1.30; without the stabilisation (the recomputed pressure of (A.6), docs/eulerian.md)
-/// about 1.0.
+/// 1.93, 1.98; pressure 4.66e-2, 1.32e-2, 3.47e-3: 1.82, 1.93). With the `interpolated`
+/// positions 1.18, 1.17, velocity 1.40, 1.30 and pressure 1.13, 1.16; without the
+/// stabilisation (the recomputed pressure of (A.6), docs/eulerian.md) about 1.0-1.2.
 #[test]
 fn lagrangian_particles_are_second_order_in_time_with_the_stabilised_projection() {
     let sets = [
@@ -188,14 +226,16 @@ fn lagrangian_particles_are_second_order_in_time_with_the_stabilised_projection(
         "particles.position_update=anchored",
         "time.pressure_stabilization=0.2",
     ];
-    let ([dx, du, dp], error) = self_convergence(&sets);
-    let (ox, ou) = (orders(&dx), orders(&du));
+    let ([dx, du, dp], error) = self_convergence(16, &sets);
+    let (ox, ou, op) = (orders(&dx), orders(&du), orders(&dp));
     eprintln!(
         "lagrangian: positions {dx:?} orders {ox:?}; velocity {du:?} orders {ou:?}; pressure \
-         {dp:?} orders {:?}; error {error:.3e}",
-        orders(&dp)
+         {dp:?} orders {op:?}; error {error:.3e}"
     );
-    assert!(ox.iter().chain(&ou).all(|o| *o >= 1.8), "{ox:?} {ou:?}");
+    assert!(
+        ox.iter().chain(&ou).chain(&op).all(|o| *o >= 1.8),
+        "{ox:?} {ou:?} {op:?}"
+    );
     // a run that holds the flow: an order below its size (measured 4.0e-2; 1.8e-2 at
     // alpha = 0.05), where a diverged one is O(1) or more
     assert!(error < 0.1, "{error}");
