@@ -44,6 +44,10 @@ pub(crate) struct StepStart {
     /// With `time.divergence_relaxation = tau`: `exp(-dt/tau) [div u^n]` on `x^n`, the part of
     /// the last projection's leftover divergence this step keeps ((A.5)).
     pub kept_divergence: Option<Vec<f64>>,
+    /// With gravity on moving particles: `x^n`, so that the pressure's gravity part is taken at
+    /// the middle of each particle's path, `x^{n+1/2}`, where `p^{n+1/2}` belongs (§8's
+    /// surface condition at `t^{n+1/2}`; `time::half_step_pressure`).
+    pub pos_n: Option<Vec<Vec2>>,
 }
 
 /// Fields produced by one projection.

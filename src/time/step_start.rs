@@ -39,15 +39,12 @@ impl Simulation {
         // p^{-1/2} = 0 for the variable the projection solves for)
         let p = &self.particles;
         let unknown = self.steps == 0 && p.pressure.iter().all(|&v| v == 0.0);
+        let motion = self.path_velocity(transport_n.as_deref());
         let q = (self.model.params.scheme == Scheme::Pmii).then(|| match unknown {
             true => vec![0.0; p.len()],
-            false => p
-                .pressure
-                .iter()
-                .zip(&p.pos)
-                .map(|(q, x)| q - self.model.gravity_pressure(*x))
-                .collect::<Vec<f64>>(),
+            false => self.half_step_pressure_without_gravity(motion),
         });
+        let pos_n = motion.map(|_| self.particles.pos.clone());
         // grad q on configuration n: with grad q on x^{n+1} it makes grad q at the midpoint
         let grad_q_n = q.as_ref().map(|q| {
             let vals = conf_n.phi_values(&self.model.boundaries);
@@ -65,7 +62,43 @@ impl Simulation {
             transport_n,
             kept_divergence: explicit.kept_divergence,
             t_next: self.t + self.dt,
+            pos_n,
         }
+    }
+
+    /// With gravity on moving particles, the velocity `x` moves with (Lagrangian: `u^n`, ALE:
+    /// `v^n`); `None` for fixed particles and without gravity.
+    fn path_velocity<'a>(&'a self, transport_n: Option<&'a [Vec2]>) -> Option<&'a [Vec2]> {
+        if self.model.gravity == Vec2::default() {
+            return None;
+        }
+        match self.model.params.motion {
+            Motion::Lagrangian => Some(&self.particles.vel),
+            Motion::Ale => transport_n,
+            Motion::Eulerian | Motion::Frozen => None,
+        }
+    }
+
+    /// `P^{n-1/2} = p^{n-1/2} - Re g . x^{n-1/2}`: the gravity part of the last step's pressure
+    /// was taken at the middle of its path (`time::half_step_pressure`), here
+    /// `x^n - (dt^{n-1}/2) w^n` with `w` the path's velocity (`O(dt^2)` from the exact middle);
+    /// `x^n` on the first step and for fixed particles.
+    fn half_step_pressure_without_gravity(&self, motion: Option<&[Vec2]>) -> Vec<f64> {
+        let p = &self.particles;
+        let back = if self.steps == 0 {
+            0.0
+        } else {
+            0.5 * self.last_dt
+        };
+        (0..p.len())
+            .map(|i| {
+                let x = match motion {
+                    Some(w) => p.pos[i] - w[i] * back,
+                    None => p.pos[i],
+                };
+                p.pressure[i] - self.model.gravity_pressure(x)
+            })
+            .collect()
     }
 
     /// `u^n + (dt / 2Re) [lap u^n] + dt f` per component (`force`: `f^{n+1/2}` at `x^n`), on configuration `n` with the wall

@@ -7,6 +7,7 @@ use crate::error::Result;
 use crate::geometry::vec2::Vec2;
 use crate::linalg::csr::Csr;
 use crate::sph::free_surface::Surface;
+use crate::time::half_step_pressure::gravity_at_half_step;
 use crate::time::model::Model;
 use crate::time::projection::{Projection, Sources, StepStart};
 use crate::timings::Phase;
@@ -42,7 +43,13 @@ impl Projection<'_> {
         // empty row: it is free-surface fluid, p = 0 (its value as if on the surface)
         for (i, slot) in fixed.iter_mut().enumerate() {
             if slot.is_none() && matrix.get(i, i) == 0.0 {
-                *slot = Some(zero_pressure_phi(m, start, div, i, conf.pos[i]));
+                *slot = Some(zero_pressure_phi(
+                    m,
+                    start,
+                    div,
+                    i,
+                    gravity_at_half_step(m, start, &conf.pos, i),
+                ));
             }
         }
         let positive = m.free_surface.is_some_and(|f| f.positive_pressure);
@@ -70,7 +77,13 @@ impl Projection<'_> {
         let near = &start.surface.as_ref().expect("a surface").near;
         for (i, slot) in fixed.iter_mut().enumerate() {
             if slot.is_none() && self.held_at_zero[i] {
-                *slot = Some(zero_pressure_phi(m, start, div, i, conf.pos[i]));
+                *slot = Some(zero_pressure_phi(
+                    m,
+                    start,
+                    div,
+                    i,
+                    gravity_at_half_step(m, start, &conf.pos, i),
+                ));
             }
         }
         for _ in 0..=MAX_POSITIVITY_PASSES {
@@ -86,7 +99,13 @@ impl Projection<'_> {
             }
             self.stats.positivity_fixes += negative.len();
             for i in negative {
-                fixed[i] = Some(zero_pressure_phi(m, start, div, i, conf.pos[i]));
+                fixed[i] = Some(zero_pressure_phi(
+                    m,
+                    start,
+                    div,
+                    i,
+                    gravity_at_half_step(m, start, &conf.pos, i),
+                ));
                 self.held_at_zero[i] = true;
             }
         }
@@ -113,7 +132,8 @@ pub(super) fn surface_potential(
     )
 }
 
-/// The §8 value of `phi` at surface particle `i`: `p = 0` at its edge `x_i + delta n_i`.
+/// The §8 value of `phi` at surface particle `i`: `p^{n+1/2} = 0` at its edge
+/// `x_i + delta n_i`, the particle at the middle of its path (`gravity_at_half_step`).
 fn surface_value(
     m: &Model,
     pos: &[Vec2],
@@ -123,14 +143,20 @@ fn surface_value(
     i: usize,
 ) -> f64 {
     let delta = m.free_surface.map_or(0.0, |f| f.offset) * m.dx;
-    let n = surface.normal[i];
-    let edge = Vec2::new(pos[i].x + delta * n.x, pos[i].y + delta * n.y);
-    zero_pressure_phi(m, start, div, i, edge)
+    let beyond = m.gravity_pressure(surface.normal[i] * delta);
+    zero_pressure_phi(
+        m,
+        start,
+        div,
+        i,
+        gravity_at_half_step(m, start, pos, i) + beyond,
+    )
 }
 
-/// The `phi_i` that makes `p = 0` at `x` with the hydrostatic gradient between `x` and the
-/// particle: `((1/2) div u*_i - q_i) / Re - g . x`.
-fn zero_pressure_phi(m: &Model, start: &StepStart, div: &[f64], i: usize, x: Vec2) -> f64 {
+/// The `phi_i` that makes `p = 0` where the pressure's gravity part is `gravity` (`Re g . x`,
+/// the hydrostatic gradient between that point and the particle): `((1/2) div u*_i - q_i -
+/// gravity) / Re`.
+fn zero_pressure_phi(m: &Model, start: &StepStart, div: &[f64], i: usize, gravity: f64) -> f64 {
     let q_i = start.q.as_deref().map_or(0.0, |q| q[i]);
-    (0.5 * div[i] - q_i - m.gravity_pressure(x)) / m.re
+    (0.5 * div[i] - q_i - gravity) / m.re
 }

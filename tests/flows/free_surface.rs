@@ -12,6 +12,7 @@ use isph::run::next_step_size;
 use isph::sph::free_surface::{Surface, SurfaceParams};
 use isph::sph::kernel::CubicSpline;
 use isph::sph::neighbourhood::Neighbourhood;
+use isph::sph::particles::Particles;
 use isph::time::step::Simulation;
 
 fn case(file: &str, sets: &[String]) -> CaseSettings {
@@ -202,22 +203,45 @@ fn surface_rows_make_the_pressure_matrix_non_singular() {
     assert!(err < 1e-9, "max error {err:.3e}");
 }
 
-/// The kinetic energy of the standing wave after each step of a run at `n` particles per `H`.
-fn standing_wave(n: usize, t_end: f64) -> Vec<(f64, f64)> {
-    let sets = [format!("resolution.n={n}"), format!("time.t_end={t_end}")];
+/// The kinetic energy of the standing wave at the start and after each step of a run at `n`
+/// particles per `H` with `more` settings.
+fn standing_wave(n: usize, t_end: f64, more: &[&str]) -> Vec<(f64, f64)> {
+    let mut sets = vec![format!("resolution.n={n}"), format!("time.t_end={t_end}")];
+    sets.extend(more.iter().map(|s| s.to_string()));
     let cfg = case("cases/standing_wave.toml", &sets);
     let s = setup(&cfg);
     let rule = cfg.adaptive.expect("adaptive");
     let mut solver = Simulation::new(s.model, s.particles);
-    let mut energy = Vec::new();
+    let kinetic = |p: &Particles| {
+        let ke: f64 = p.vel.iter().map(|u| u[0] * u[0] + u[1] * u[1]).sum();
+        0.5 * p.volume * ke
+    };
+    let mut energy = vec![(0.0, kinetic(&solver.particles))];
     while solver.t < cfg.t_end * (1.0 - 1e-12) {
         solver.dt = next_step_size(&rule, &cfg, &solver);
         solver.step().expect("step");
-        let p = &solver.particles;
-        let ke: f64 = p.vel.iter().map(|u| u[0] * u[0] + u[1] * u[1]).sum();
-        energy.push((solver.t, 0.5 * p.volume * ke));
+        energy.push((solver.t, kinetic(&solver.particles)));
     }
     energy
+}
+
+/// The largest kinetic energy after `t_from`, refined by the parabola through three steps.
+fn peak_after(e: &[(f64, f64)], t_from: f64) -> f64 {
+    e.windows(3)
+        .filter(|w| w[1].0 > t_from && w[1].1 > w[0].1 && w[1].1 >= w[2].1)
+        .map(|w| {
+            let ((t0, a), (t1, b), (t2, c)) = (w[0], w[1], w[2]);
+            let d0 = (b - a) / (t1 - t0);
+            let d1 = (c - b) / (t2 - t1);
+            let curvature = (d1 - d0) / (0.5 * (t2 - t0));
+            // the slope is d0 + curvature (t - m) with m the middle of the first interval
+            let m = 0.5 * (t0 + t1);
+            let t_peak = m - d0 / curvature;
+            let rise =
+                d0 * (t_peak - t0) + 0.5 * curvature * ((t_peak - m).powi(2) - (t0 - m).powi(2));
+            a + rise
+        })
+        .fold(f64::MIN, f64::max)
 }
 
 /// Times of the local minima of `e(t)`, each refined by the parabola through three steps.
@@ -242,7 +266,7 @@ fn minima(e: &[(f64, f64)]) -> Vec<f64> {
 fn a_standing_wave_keeps_the_period_of_linear_theory() {
     let k = std::f64::consts::FRAC_PI_2;
     let period = 2.0 * std::f64::consts::PI / (k * k.tanh()).sqrt();
-    let e = standing_wave(20, 5.3);
+    let e = standing_wave(20, 5.3, &[]);
     let m = minima(&e);
     assert_eq!(
         m.len(),
@@ -257,6 +281,26 @@ fn a_standing_wave_keeps_the_period_of_linear_theory() {
     );
     // the first minimum falls a quarter period in
     assert!((m[0] - 0.25 * period).abs() < 1e-2 * period, "{m:?}");
+}
+
+/// The standing wave's kinetic energy after half a period (PMII, N = 20, dt = 0.05 and 0.025;
+/// the exact loss, viscous at Re = 3.1e6, is below 1e-5). In a harmonic oscillator with
+/// trapezoidal positions and the restoring force of the step's end, as the pressure was when
+/// its gravity part and the surface's `p = 0` were taken at `x^{n+1}`, the energy falls by a
+/// factor `1 / (1 + (omega dt)^2 / 2)` per step, `pi omega dt / 2` per half period (9.4% at
+/// dt = 0.05; measured 9.3% and 4.9%); with the force of the path's middle
+/// (`time::half_step_pressure`) it is conserved. Asserted: below a quarter of the end-of-path
+/// loss at both steps (measured 0.79% and 0.44%: what is left is first order too, not traced).
+#[test]
+fn the_standing_wave_keeps_its_energy_with_the_pressure_of_the_half_step() {
+    let omega = (std::f64::consts::FRAC_PI_2 * std::f64::consts::FRAC_PI_2.tanh()).sqrt();
+    for dt in [0.05, 0.025] {
+        let e = standing_wave(20, 3.0, &["time.scheme=pmii", &format!("time.dt={dt}")]);
+        let loss = 1.0 - peak_after(&e, 1.0) / e[0].1;
+        let end_of_path = std::f64::consts::PI * omega * dt / 2.0;
+        eprintln!("dt {dt}: kinetic energy lost over half a period {loss:.3e}");
+        assert!(loss.abs() < 0.25 * end_of_path, "dt {dt}: {loss:.3e}");
+    }
 }
 
 /// The dam break at N = 20 runs to its end, `T = 3.04` (it broke down at `T = 2.6` before
