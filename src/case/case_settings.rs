@@ -118,6 +118,9 @@ pub struct CaseSettings {
     pub neighbour_skin: f64,
     /// `solver.tolerance`: relative residual of both linear solves.
     pub tolerance: f64,
+    /// `solver.change_tolerance`: with it a solve also stops once its residual has fallen by
+    /// this factor from the warm start's (the residual of the step's own change).
+    pub change_tolerance: Option<f64>,
     /// `solver.preconditioner`, one of five: `auto` (the default: IC(0) or ILU(0) below 6,000
     /// unknowns, AMG from there), `ic0` (METHOD.md §5), `mic0`, `amg`, or `direct` (sparse
     /// Cholesky of symmetric matrices).

@@ -122,6 +122,10 @@ fn read_particles(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
 fn read_solver(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     let mut sol = root.section("solver", false)?;
     cfg.tolerance = sol.f64("tolerance", Some(1e-10), "in (0, 1)", fraction)?;
+    cfg.change_tolerance = sol.opt_f64("change_tolerance")?;
+    if cfg.change_tolerance.is_some_and(|c| !fraction(c)) {
+        return Err(sol.err("change_tolerance", "must be in (0, 1)"));
+    }
     cfg.max_iterations = sol.usize("max_iterations", Some(2000), 1)?;
     cfg.max_speed = sol.f64("max_speed", Some(1e3), "positive", positive)?;
     let pres = [

@@ -76,6 +76,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
             tolerance: cfg.tolerance,
             max_iterations: cfg.max_iterations,
         },
+        change_tolerance: cfg.change_tolerance,
         position_tolerance: cfg.position_tolerance,
         min_wall_distance: cfg.flow.options.min_wall_distance,
         max_position_iterations: cfg.max_position_iterations,

@@ -5,7 +5,7 @@ use crate::error::{Error, Result};
 use crate::linalg::csr::Csr;
 use crate::linalg::fallback;
 use crate::linalg::krylov::Factor;
-use crate::linalg::solve::Method;
+use crate::linalg::solve::{Method, SolveParams};
 use crate::sph::neighbourhood::Operators;
 use crate::time::preconditioners::{KeptFactor, System};
 use crate::time::projection::Projection;
@@ -51,7 +51,7 @@ impl Projection<'_> {
             true => self.stats.pcg_solves += 1,
             false => self.stats.bicgstab_solves += 1,
         }
-        let params = self.model.params.linear_solve;
+        let params = self.params_for(a, b, x);
         let phase = match slot {
             System::Pressure | System::PressureAdjoint => Phase::PressureSolve,
             _ => Phase::ViscousSolve,
@@ -87,6 +87,30 @@ impl Projection<'_> {
                 ),
             }),
         }
+    }
+}
+
+impl Projection<'_> {
+    /// The solve's settings: `solver.tolerance` relative to `|b|`, or with `solver.change_tolerance
+    /// = c` the larger of that and `c |b - A x_0| / |b|` (`x_0` the warm start, the last step's or
+    /// outer iteration's solution): a fixed reduction of the residual of the step's own change,
+    /// whose size falls with the step while `|b|` does not (issue 24 item 4). One product by `A`.
+    fn params_for(&self, a: &Csr, b: &[f64], x: &[f64]) -> SolveParams {
+        let mut params = self.model.params.linear_solve;
+        let Some(change) = self.model.params.change_tolerance else {
+            return params;
+        };
+        let b_norm = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if b_norm > 0.0 {
+            let ax = a.mul(x);
+            let r0 = b
+                .iter()
+                .zip(&ax)
+                .map(|(b, y)| (b - y) * (b - y))
+                .sum::<f64>();
+            params.tolerance = params.tolerance.max(change * r0.sqrt() / b_norm);
+        }
+        params
     }
 }
 

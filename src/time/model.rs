@@ -87,6 +87,9 @@ pub struct StepParams {
     pub motion: Motion,
     /// Linear solver settings (both systems).
     pub linear_solve: SolveParams,
+    /// `solver.change_tolerance`: a solve also stops once `|b - A x|` is this fraction of the
+    /// warm start's `|b - A x_0|` (`time::linear_solves`).
+    pub change_tolerance: Option<f64>,
     /// Preconditioner of the viscous systems (and of the pressure unless
     /// `pressure_preconditioner` differs).
     pub preconditioner: Preconditioner,

@@ -176,3 +176,36 @@ fn verlet_candidates_leave_the_solution_bit_for_bit_unchanged() {
         assert_eq!(fresh.pressure, reused.pressure, "{case}");
     }
 }
+
+/// `solver.change_tolerance` (issue 24 item 4): each solve also stops once its residual has
+/// fallen by the factor from the warm start's. On the seed's half channel (N = 40, PCG with
+/// AMG, 26 steps) a factor 1e-6 leaves the velocity within 1e-6 of the largest speed of the run
+/// solved to 1e-10 of `|b|` (the solution changes by at most the factor times the step's own
+/// change), in fewer pressure iterations: the warm start's residual is small against `|b|`.
+#[test]
+fn a_tolerance_on_the_steps_own_change_takes_fewer_iterations_for_the_same_solution() {
+    let run = |extra: &[&str]| {
+        let path = case_path("cases/poiseuille.toml");
+        let base = [
+            "resolution.n=40",
+            "time.t_end=2.5e-3",
+            "solver.preconditioner=\"amg\"",
+        ];
+        let sets: Vec<String> = base.iter().chain(extra).map(|s| s.to_string()).collect();
+        let cfg = CaseSettings::load(&path, &sets).expect("valid case");
+        let s = setup(&cfg);
+        let mut solver = Simulation::new(s.model, s.particles);
+        let mut iterations = 0;
+        for _ in 0..cfg.n_steps() {
+            iterations += solver.step().expect("step").pressure_iterations;
+        }
+        (solver.particles.in_id_order(), iterations)
+    };
+    let (a, full) = run(&[]);
+    let (b, relative) = run(&["solver.change_tolerance=1e-6"]);
+    let speed = a.vel.iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
+    let du = max_difference(&a.vel, &b.vel);
+    eprintln!("pressure iterations {full} -> {relative}; max |du| {du:.2e} of {speed:.2e}");
+    assert!(du <= 1e-6 * speed, "velocities differ by {du}");
+    assert!(relative < full, "{relative} iterations against {full}");
+}
