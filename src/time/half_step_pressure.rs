@@ -73,8 +73,9 @@ impl Projection<'_> {
 /// path, `x^{n+1/2} = x^{n+1} - (1/2) (x^{n+1} - x^n)` (the configuration's `x^{n+1,[k]}`;
 /// `x^n` itself for fixed particles and without gravity). At the end of the path the
 /// surface's pressure, and with it the restoring force of a wave, is that of `t^{n+1}`:
-/// the standing wave lost 8.95% / 4.82% of its kinetic energy per half period at dt = 0.05
-/// / 0.025 (PMII, N = 20), 0.48% / 0.36% with the pressure at the path's middle.
+/// the standing wave lost 9.3% / 4.9% of its kinetic energy per half period at dt = 0.05 /
+/// 0.025 (PMII, N = 20; a harmonic oscillator with the end's force loses `pi omega dt / 2`),
+/// 0.79% / 0.44% with the pressure at the path's middle (docs/free_surface.md).
 pub(super) fn gravity_at_half_step(m: &Model, start: &StepStart, pos: &[Vec2], i: usize) -> f64 {
     let x = pos[i];
     let mid = match &start.pos_n {

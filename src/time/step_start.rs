@@ -66,8 +66,8 @@ impl Simulation {
         }
     }
 
-    /// With gravity on moving particles, the velocity `x` moves with (Lagrangian: `u^n`, ALE:
-    /// `v^n`); `None` for fixed particles and without gravity.
+    /// With gravity on moving particles, the velocity the particles move with (Lagrangian:
+    /// `u^n`, ALE: `v^n`); `None` for fixed particles and without gravity.
     fn path_velocity<'a>(&'a self, transport_n: Option<&'a [Vec2]>) -> Option<&'a [Vec2]> {
         if self.model.gravity == Vec2::default() {
             return None;
