@@ -261,7 +261,7 @@ fn minima(e: &[(f64, f64)]) -> Vec<f64> {
 /// The first mode of a tank 2 long and 1 deep, amplitude 0.02: the kinetic energy vanishes
 /// twice a period, `T = 2 pi / omega`, `omega^2 = g k tanh(k H)`, `k = pi / 2` (linear theory;
 /// the amplitude's correction is of order `(k a)^2 = 1e-3`). At 20 particles per `H` over one
-/// period the measured period is within 1% of it.
+/// period the measured period is within 0.5% of it (issue 19's target; measured 5.2270, -0.15%).
 #[test]
 fn a_standing_wave_keeps_the_period_of_linear_theory() {
     let k = std::f64::consts::FRAC_PI_2;
@@ -275,8 +275,9 @@ fn a_standing_wave_keeps_the_period_of_linear_theory() {
     );
     let measured = 2.0 * (m[1] - m[0]);
     let err = (measured - period).abs() / period;
+    eprintln!("period {measured:.4} against {period:.4} ({err:.2e})");
     assert!(
-        err < 1e-2,
+        err < 5e-3,
         "period {measured:.4} against {period:.4} ({err:.2e})"
     );
     // the first minimum falls a quarter period in
