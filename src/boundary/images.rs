@@ -183,6 +183,16 @@ impl Images {
         self.chain.push(chain);
     }
 
+    /// The fluid particle a searched point `j` stands for among `n` particles: itself, or an
+    /// image's parent.
+    pub fn particle_of(&self, j: usize, n: usize) -> usize {
+        if j < n {
+            j
+        } else {
+            self.parent[j - n]
+        }
+    }
+
     /// Number of images.
     pub fn len(&self) -> usize {
         self.pos.len()

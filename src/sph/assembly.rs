@@ -77,7 +77,7 @@ impl Pattern {
     /// `points`.
     pub fn with_points(list: &NeighbourList, points: usize, images: &Images) -> Self {
         let (n, rows) = (points, list.len());
-        let col = |j: usize| if j < n { j } else { images.parent[j - n] } as u32;
+        let col = |j: usize| images.particle_of(j, n) as u32;
         const CHUNK: usize = 256;
         let starts: Vec<usize> = (0..rows).step_by(CHUNK).collect();
         let chunks: Vec<ChunkPattern> = starts

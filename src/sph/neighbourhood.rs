@@ -241,11 +241,7 @@ impl Neighbourhood {
         };
         // the volume point `j` carries (an image its parent's)
         let n = pos.len();
-        let volume_of = |j: usize| match volumes {
-            None => volume,
-            Some(v) if j < n => v[j],
-            Some(v) => v[images.parent[j - n]],
-        };
+        let volume_of = |j: usize| volumes.map_or(volume, |v| v[images.particle_of(j, n)]);
         let list = match skin {
             Some(skin) => {
                 let keys = images.keys();
@@ -446,8 +442,8 @@ impl Neighbourhood {
         let raw: Vec<f64> = sums.iter().map(|s| 1.0 / s).collect();
         let scale = v0 * raw.len() as f64 / raw.iter().sum::<f64>();
         let volumes: Vec<f64> = raw.iter().map(|r| r * scale).collect();
-        let (n, parent) = (self.n(), &self.images.parent);
-        let ratio = |j: usize| volumes[if j < n { j } else { parent[j - n] }] / v0;
+        let n = self.n();
+        let ratio = |j: usize| volumes[self.images.particle_of(j, n)] / v0;
         self.list.scale_volumes(&ratio);
         self.own_volumes = Some(volumes);
     }

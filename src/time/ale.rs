@@ -10,11 +10,11 @@
 //! the shifting law is Lind et al. (2012) with Skillen et al.'s (2013) `D = A h |u|_max dt`
 //! (`time::shifting`), divided by `dt`: `du = -A h |u|_max grad C` does not depend on the step.
 
-use crate::boundary::conditions::FieldSet;
+use crate::boundary::conditions::{Boundary, FieldSet};
 use crate::geometry::domain::Domain;
 use crate::geometry::vec2::Vec2;
 use crate::sph::free_surface::{along_surface, Surface};
-use crate::sph::neighbourhood::Neighbourhood;
+use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use crate::time::advection::extrapolated;
 use crate::time::model::Model;
 use crate::time::shifting::{limit_at_walls, shifts};
@@ -41,11 +41,7 @@ pub fn shifting_velocity(
     };
     let (kernel, dx, n) = (model.kernel, model.dx, conf.n());
     let (volumes, reference) = (conf.own_volumes(), conf.volume_of_fluid());
-    let scale = |j: usize| match volumes {
-        None => 1.0,
-        Some(v) if j < n => reference / v[j],
-        Some(v) => reference / v[conf.images.parent[j - n]],
-    };
+    let scale = |j: usize| volumes.map_or(1.0, |v| reference / v[conf.images.particle_of(j, n)]);
     let mut dr = shifts(&conf.list, &kernel, (dx, dt), vel, params, &scale);
     let scales = (dx, kernel.support());
     limit_at_walls(&model.images, params, scales, &conf.pos, &mut dr);
@@ -88,13 +84,18 @@ pub fn advanced_positions(
 /// `div du^n` on `conf` (the operators of `kernel.operators`; images of `du` through the walls'
 /// linear velocity maps, so that it vanishes at no-slip walls): the rate of (A.7),
 /// `dV/dt = V div v = V div du` (`div u = 0`).
-pub fn volume_rate(conf: &Neighbourhood, model: &Model, shift: &[Vec2], t: f64) -> Vec<f64> {
+pub fn volume_rate(
+    conf: &Neighbourhood,
+    (boundaries, operators): (&[Boundary], Operators),
+    shift: &[Vec2],
+    t: f64,
+) -> Vec<f64> {
     let set = FieldSet::Velocity(t);
-    let maps = conf.velocity_maps(&model.boundaries, set, |_, _| Vec2::default());
+    let maps = conf.velocity_maps(boundaries, set, |_, _| Vec2::default());
     let values = conf.homogeneous_velocity_values(&maps, shift);
     let comps = [0, 1].map(|c| shift.iter().map(|d| d[c]).collect::<Vec<f64>>());
     let [dx, dy] = [0, 1].map(|c| conf.extend(&comps[c], &values[c]));
-    conf.divergence(model.params.operators, dx, dy)
+    conf.divergence(operators, dx, dy)
 }
 
 /// `V^{n+1} = V^n exp(dt ((1 + w/2) D^n - (w/2) D^{n-1}))`, `w = dt / dt_before` (A.7): the
@@ -124,6 +125,48 @@ pub fn transported_volumes(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::boundary::tangents::ImageMethod;
+    use crate::geometry::walls::{WallCondition, WallMotion};
+    use crate::sph::kernel::CubicSpline;
+    use crate::sph::particles::Particles;
+
+    /// A linear shifting velocity `du = (0.3 y, 0.7 y)` over disordered particles above a
+    /// no-slip wall at `y = 0` (periodic in `x`, open above): its images through the wall's map
+    /// extend it linearly, and the consistent divergence is exact, `0.7` at every particle.
+    #[test]
+    fn the_volume_rate_is_the_exact_divergence_of_a_linear_shift() {
+        let (n, dx) = (20, 0.05);
+        let lattice = Particles::lattice(n, n, dx, Vec2::new(0.0, 0.0));
+        let pos: Vec<Vec2> = lattice
+            .pos
+            .iter()
+            .map(|p| {
+                let jitter = Vec2::new((37.0 * p.y).sin(), (23.0 * p.x).cos());
+                Vec2::new(p.x, p.y.max(0.3 * dx)) + jitter * (0.15 * dx)
+            })
+            .collect();
+        let domain = Domain {
+            lo: Vec2::new(0.0, 0.0),
+            hi: Vec2::new(1.0, 1.0),
+            periodic: [true, false],
+        };
+        let wall = Boundary {
+            name: "floor".into(),
+            point: Vec2::new(0.0, 0.0),
+            normal: Vec2::new(0.0, -1.0),
+            condition: WallCondition::NoSlip(WallMotion::Translation(Vec2::default())),
+            weight: 1.0,
+            circle: None,
+        };
+        let walls = vec![wall];
+        let kernel = CubicSpline::new(1.7 * dx);
+        let method = ImageMethod::Mirror;
+        let conf = Neighbourhood::new(pos.clone(), &domain, &walls, &method, &kernel, dx * dx);
+        let shift: Vec<Vec2> = pos.iter().map(|p| Vec2::new(0.3, 0.7) * p.y).collect();
+        let rate = volume_rate(&conf, (&walls, Operators::Corrected), &shift, 0.0);
+        let worst = rate.iter().map(|r| (r - 0.7).abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-10, "div du off by {worst:e}");
+    }
 
     /// A particle in uniform rotation `v = (-y, x)`: the Adams–Bashforth positions have a
     /// second-order global error, and the first (Euler) step does not spoil it.

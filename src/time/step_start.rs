@@ -31,7 +31,11 @@ impl Simulation {
         // transported volumes: div du^n (A.7)
         let transported = self.model.params.volumes == ParticleVolumes::Transported;
         let volume_rate_n = match &shift {
-            Some(du) if transported => Some(volume_rate(conf_n, &self.model, du, self.t)),
+            Some(du) if transported => {
+                let operators = self.model.params.operators;
+                let walls = (&self.model.boundaries[..], operators);
+                Some(volume_rate(conf_n, walls, du, self.t))
+            }
             _ => None,
         };
         let relative = match &shift {
