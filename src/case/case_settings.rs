@@ -6,7 +6,7 @@ use crate::case::probes_reader::Probe;
 use crate::linalg::krylov::Preconditioner;
 use crate::sph::free_surface::SurfaceParams;
 use crate::sph::neighbourhood::Operators;
-use crate::time::model::{Motion, ParticleVolumes, PressureUpdate, Scheme};
+use crate::time::model::{AdvectionScheme, Motion, ParticleVolumes, PressureUpdate, Scheme};
 use crate::time::position::PositionRule;
 use crate::time::shifting::ShiftParams;
 use crate::time::step_size::AdaptiveStep;
@@ -106,6 +106,9 @@ pub struct CaseSettings {
     /// `time.pressure_update`: PMII's `p^{n+1/2}` incremented (METHOD.md §2) or recomputed
     /// (docs/eulerian.md (A.6)).
     pub pressure_update: PressureUpdate,
+    /// `time.advection`: Eulerian particles' advection term by Adams–Bashforth (E.3) or
+    /// Heun's predictor–corrector (E.5).
+    pub advection: AdvectionScheme,
     /// `particles.motion`.
     pub motion: Motion,
     /// `particles.position_update`: `interpolated` (METHOD.md §6) or `anchored`.

@@ -8,7 +8,7 @@ use crate::case::toml_reader::{fraction, positive, Reader};
 use crate::error::Result;
 use crate::linalg::krylov::Preconditioner;
 use crate::sph::neighbourhood::Operators;
-use crate::time::model::{Motion, ParticleVolumes, PressureUpdate};
+use crate::time::model::{AdvectionScheme, Motion, ParticleVolumes, PressureUpdate};
 use crate::time::position::PositionRule;
 use crate::time::shifting::ShiftParams;
 
@@ -73,6 +73,11 @@ fn read_particles(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     if cfg.motion == Motion::Eulerian && cfg.free_surface.is_some() {
         let why = "a free surface moves with its particles: use \"lagrangian\" or \"ale\"";
         return Err(parts.err("motion", why));
+    }
+    if cfg.motion != Motion::Eulerian && cfg.advection == AdvectionScheme::Heun {
+        let why = "\"heun\" is for Eulerian particles (particles.motion = \"eulerian\"): \
+                   its corrector re-projects on the configuration of x^n";
+        return Err(root.err("time.advection", why));
     }
     if cfg.motion.is_fixed() && cfg.pressure_update == PressureUpdate::Recomputed {
         let why = "\"recomputed\" is for moving particles (lagrangian, ale): with fixed ones \

@@ -71,6 +71,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
         divergence_relaxation: cfg.divergence_relaxation,
         pressure_stabilization: cfg.pressure_stabilization.map(|a| a * cfg.dx() * cfg.dx()),
         pressure_update: cfg.pressure_update,
+        advection: cfg.advection,
         motion: cfg.motion,
         linear_solve: SolveParams {
             tolerance: cfg.tolerance,

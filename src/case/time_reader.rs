@@ -7,7 +7,7 @@ use crate::case::toml_reader::{positive, Reader};
 use crate::error::Result;
 use crate::sph::free_surface::SurfaceParams;
 use crate::sph::neighbourhood::Operators;
-use crate::time::model::{PressureUpdate, Scheme};
+use crate::time::model::{AdvectionScheme, PressureUpdate, Scheme};
 use crate::time::position::PositionRule;
 use crate::time::step_size::AdaptiveStep;
 
@@ -47,6 +47,12 @@ pub(crate) fn read_time(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()>
         cfg.divergence_relaxation = Some(tau);
     }
     read_pressure_update(&mut time, cfg)?;
+    let schemes = [
+        ("adams_bashforth", AdvectionScheme::AdamsBashforth),
+        ("heun", AdvectionScheme::Heun),
+    ];
+    let default = Some(AdvectionScheme::AdamsBashforth);
+    cfg.advection = time.choice("advection", default, &schemes)?;
     read_pressure_stabilization(&mut time, cfg)?;
     if adaptive {
         let c = time.f64("cfl", Some(0.25), "in (0, 1]", |c| c > 0.0 && c <= 1.0)?;

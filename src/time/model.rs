@@ -39,6 +39,19 @@ pub enum PressureUpdate {
     Recomputed,
 }
 
+/// How Eulerian particles take the advection term to second order in time
+/// (`time.advection`, docs/eulerian.md (E.3), (E.5)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AdvectionScheme {
+    /// `N^{n+1/2} = (3/2) N^n - (1/2) N^{n-1}` (E.3): one projection per step.
+    #[default]
+    AdamsBashforth,
+    /// Heun's predictor–corrector (E.5): a projection with `N^n` predicts `u~^{n+1}`, a second
+    /// one takes `(N^n + N(u~^{n+1})) / 2`: two projections per step, a larger stable step.
+    Heun,
+}
+
 /// Whether particles move with the flow.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -96,6 +109,8 @@ pub struct StepParams {
     pub pressure_stabilization: Option<f64>,
     /// PMII's pressure update (`time.pressure_update`).
     pub pressure_update: PressureUpdate,
+    /// Eulerian particles' advection in time (`time.advection`).
+    pub advection: AdvectionScheme,
     /// Particle motion.
     pub motion: Motion,
     /// Linear solver settings (both systems).

@@ -11,7 +11,7 @@ use crate::sph::neighbourhood::{ImageChoices, Neighbourhood};
 use crate::sph::particles::Particles;
 use crate::sph::skin::SkinList;
 use crate::time::ale::{advanced_positions, transported_volumes};
-use crate::time::model::{Model, Motion, ParticleVolumes, StepStats};
+use crate::time::model::{AdvectionScheme, Model, Motion, ParticleVolumes, StepStats};
 use crate::time::position::{update_positions, Trajectory};
 use crate::time::preconditioners::FactorStore;
 use crate::time::projection::{check_finite, KeptMatrices, Projected, Projection, StepStart};
@@ -186,7 +186,8 @@ impl Simulation {
         stats.surface_particles = start.surface.as_ref().map_or(0, Surface::count);
         let (pos, out) = match self.model.params.motion {
             Motion::Frozen | Motion::Eulerian => {
-                self.advance_fixed(conf_n, &start, step, &mut stats)?
+                let advection = advection_n.as_deref();
+                self.advance_fixed(conf_n, &mut start, advection, step, &mut stats)?
             }
             Motion::Ale => {
                 drop(conf_n);
@@ -206,27 +207,39 @@ impl Simulation {
         Ok(stats)
     }
 
-    /// Fixed particles: (4) (5.1)-(5.4) once on `x^n`, whose configuration serves the next step.
+    /// Fixed particles: (4) (5.1)-(5.4) once on `x^n`, whose configuration serves the next step;
+    /// with Heun's advection (E.5) first a predictor projection with `N^n`, then the corrector's
+    /// from `N(u~^{n+1})`, warm-started by the predictor.
     fn advance_fixed(
         &mut self,
         conf_n: Neighbourhood,
-        start: &StepStart,
+        start: &mut StepStart,
+        advection_n: Option<&[Vec2]>,
         step: usize,
         stats: &mut StepStats,
     ) -> Result<(Vec<Vec2>, Projected)> {
-        let out = self.project_once(conf_n, start, step, stats)?;
+        let heun = self.model.params.advection == AdvectionScheme::Heun;
+        let out = match advection_n {
+            Some(n_now) if heun => {
+                let predicted = self.project(&conf_n, start, None, step, stats)?;
+                self.heun_corrected_rhs(&conf_n, start, n_now, &predicted.vel);
+                self.project_once(conf_n, (start, Some(&predicted)), step, stats)?
+            }
+            _ => self.project_once(conf_n, (start, None), step, stats)?,
+        };
         Ok((self.particles.pos.clone(), out))
     }
 
-    /// (4) (5.1)-(5.4) once on `conf`, which is kept as the next step's `x^n`.
+    /// (4) (5.1)-(5.4) once on `conf` (from the guess of an earlier projection of the step, if
+    /// any), which is kept as the next step's `x^n`.
     fn project_once(
         &mut self,
         conf: Neighbourhood,
-        start: &StepStart,
+        (start, guess): (&StepStart, Option<&Projected>),
         step: usize,
         stats: &mut StepStats,
     ) -> Result<Projected> {
-        let out = self.project(&conf, start, None, step, stats)?;
+        let out = self.project(&conf, start, guess, step, stats)?;
         stats.max_divergence = self.max_divergence(&conf, &out.vel, start);
         self.frozen = Some(conf);
         Ok(out)
@@ -253,7 +266,7 @@ impl Simulation {
             Some(v) => self.configure_with(pos.clone(), None, Some(v)),
             None => self.configure(pos.clone(), None),
         };
-        let out = self.project_once(conf, start, step, stats)?;
+        let out = self.project_once(conf, (start, None), step, stats)?;
         // the step can no longer fail: x^{n+1}'s volumes are the particles'
         let kept = self.frozen.as_ref().and_then(Neighbourhood::own_volumes);
         if let Some(v) = kept {

@@ -8,7 +8,7 @@ use crate::sph::free_surface::{normalised_laplacian, Surface};
 use crate::sph::neighbourhood::Neighbourhood;
 use crate::time::advection::{advection, extrapolated, AdvectionGradient};
 use crate::time::ale::{relative_velocity, shifting_velocity, transport_velocity, volume_rate};
-use crate::time::model::{Motion, ParticleVolumes, Scheme};
+use crate::time::model::{AdvectionScheme, Motion, ParticleVolumes, Scheme};
 use crate::time::projection::StepStart;
 use crate::time::step::Simulation;
 use crate::timings::Phase;
@@ -146,7 +146,11 @@ impl Simulation {
             let walls = (m.boundaries.as_slice(), self.t);
             let now = carrier.map(|w| advection(conf, walls, &fields, w, gradient));
             if let Some(now) = &now {
-                let half = extrapolated(now, before, dt, last_dt);
+                // Heun's predictor (E.5) takes N^n alone
+                let half = match m.params.advection {
+                    AdvectionScheme::AdamsBashforth => extrapolated(now, before, dt, last_dt),
+                    AdvectionScheme::Heun => now.clone(),
+                };
                 for (f, a) in force.iter_mut().zip(half) {
                     *f -= a;
                 }
@@ -180,6 +184,37 @@ impl Simulation {
                 u_n: u_walls.comps,
             }
         })
+    }
+
+    /// Heun's corrector (E.5): the explicit side of (5.1) with `(N^n + N(u~^{n+1})) / 2` in
+    /// place of the predictor's `N^n`, `N(u~^{n+1})` on `conf` with the walls' velocities at
+    /// `t^{n+1}`.
+    pub(super) fn heun_corrected_rhs(
+        &mut self,
+        conf: &Neighbourhood,
+        start: &mut StepStart,
+        advection_n: &[Vec2],
+        predicted: &[Vec2],
+    ) {
+        let m = &self.model;
+        let t_next = start.t_next;
+        let half_dt = 0.5 * self.dt;
+        let gradient = AdvectionGradient {
+            ops: m.params.operators,
+            at_walls: m.params.quartic_wall_advection,
+        };
+        self.timings.time(Phase::Assembly, || {
+            let walls = conf.velocity_with_walls(&m.boundaries, predicted, t_next);
+            let fields = walls.fields(conf);
+            let bounds = (m.boundaries.as_slice(), t_next);
+            let next = advection(conf, bounds, &fields, predicted, gradient);
+            for c in 0..2 {
+                let rhs = start.rhs0[c].iter_mut();
+                for ((r, a), b) in rhs.zip(&next).zip(advection_n) {
+                    *r -= half_dt * (a[c] - b[c]);
+                }
+            }
+        });
     }
 
     fn scaled_phi_gradient(&mut self, conf: &Neighbourhood, dt: f64) -> Vec<Vec2> {

@@ -51,10 +51,13 @@ fn rms<T>(a: &[T], b: &[T], diff: impl Fn(&T, &T) -> f64) -> f64 {
 /// least 1.9). A first-order advection (forward Euler in place of Adams–Bashforth) fails this, and
 /// so does PMIII (`q = 0`, measured orders 1.0-1.1: `u*` carries `dt grad phi`, whose discrete
 /// Laplacian in (5.1) is not a gradient the projection removes), which is why the Eulerian
-/// cases run PMII.
+/// cases run PMII. Both advection schemes: Adams–Bashforth (E.3) and Heun's predictor–corrector
+/// (E.5), the latter from `dt = 0.01` (from 0.02 to 0.01 its pressure measured order 1.81, then
+/// 1.99: the largest step is not yet in the asymptotic range).
 #[test]
 fn taylor_green_is_second_order_in_time() {
-    for scheme in ["pmii"] {
+    for (advection, dt0) in [("adams_bashforth", 0.02), ("heun", 0.01)] {
+        let scheme = "pmii";
         // dt = t_end / ceil(t_end / (cfl dx)) with dx = 0.05, max |u_0| = 1: cfl 0.4 is
         // dt = 0.02 (10 steps)
         let run = |dt: f64| {
@@ -63,21 +66,22 @@ fn taylor_green_is_second_order_in_time() {
                 "time.t_end=0.2".to_string(),
                 format!("time.cfl={}", dt / 0.05),
                 format!("time.scheme={scheme}"),
+                format!("time.advection={advection}"),
             ];
             let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
             final_fields("cases/taylor_green.toml", &eulerian(&extra))
         };
-        let (u_ref, p_ref) = run(0.02 / 32.0);
+        let (u_ref, p_ref) = run(dt0 / 32.0);
         let (mut du, mut dp) = (Vec::new(), Vec::new());
-        for dt in [0.02, 0.01, 0.005] {
+        for dt in [dt0, dt0 / 2.0, dt0 / 4.0] {
             let (u, p) = run(dt);
             du.push(rms(&u, &u_ref, |a, b| (a[0] - b[0]).hypot(a[1] - b[1])));
             dp.push(rms(&p, &p_ref, |a, b| a - b));
         }
         let (ou, op) = (orders(&du), orders(&dp));
-        eprintln!("{scheme}: velocity {du:?} orders {ou:?}; pressure {dp:?} orders {op:?}");
-        assert!(ou.iter().all(|&o| o >= 1.9), "{scheme} velocity {ou:?}");
-        assert!(op.iter().all(|&o| o >= 1.9), "{scheme} pressure {op:?}");
+        eprintln!("{advection}: velocity {du:?} orders {ou:?}; pressure {dp:?} orders {op:?}");
+        assert!(ou.iter().all(|&o| o >= 1.9), "{advection} velocity {ou:?}");
+        assert!(op.iter().all(|&o| o >= 1.9), "{advection} pressure {op:?}");
     }
 }
 
@@ -198,15 +202,44 @@ fn the_cavity_at_re_1000_is_within_two_hundredths_of_ghia() {
 /// (docs/eulerian.md). At N = 32 (cell Reynolds number 31) it diverges even with (E.4).
 #[test]
 fn the_cavity_at_re_1000_survives_its_lid_corners() {
-    let dir = std::env::temp_dir().join(format!("isph-eulerian-re1000-{}", std::process::id()));
+    assert!(cavity_at_re_1000(&["time.t_end=5"]).is_ok());
+}
+
+/// Heun's predictor–corrector (E.5) holds the Re = 1000 cavity (N = 64) at cfl 2, where
+/// Adams–Bashforth diverges next to the downstream lid corner (measured at step 21; its limit
+/// is cfl 1.25-1.5, docs/eulerian.md): the stability that the second projection buys.
+#[test]
+fn heun_holds_the_re_1000_cavity_at_twice_the_adams_bashforth_step() {
+    let heun = ["time.t_end=5", "time.cfl=2", "time.advection=heun"];
+    assert!(cavity_at_re_1000(&heun).is_ok());
+    let ab2 = [
+        "time.t_end=5",
+        "time.cfl=2",
+        "time.advection=adams_bashforth",
+    ];
+    let err = cavity_at_re_1000(&ab2).expect_err("Adams-Bashforth at cfl 2");
+    assert!(err.contains("speed"), "{err}");
+}
+
+/// The shipped Eulerian cavity at N = 64 with `physics.eta = 1e-4` (Re = 1000) and `extra`,
+/// stopped at a speed beyond 1.1 lid speeds: the run's error, if any.
+fn cavity_at_re_1000(extra: &[&str]) -> Result<(), String> {
+    let dir = std::env::temp_dir().join(format!(
+        "isph-eulerian-re1000-{}-{}",
+        std::process::id(),
+        extra.join("-").replace(['=', '.'], "_")
+    ));
     let _ = std::fs::remove_dir_all(&dir);
     let sets = [
         "resolution.n=64".to_string(),
         "physics.eta=1e-4".to_string(),
-        "time.t_end=5".to_string(),
         "output.vtk=false".to_string(),
         "solver.max_speed=1.1".to_string(),
     ];
+    let sets: Vec<String> = sets
+        .into_iter()
+        .chain(extra.iter().map(|s| s.to_string()))
+        .collect();
     let cfg = CaseSettings::load(&case_path("cases/cavity_eulerian.toml"), &sets).unwrap();
     assert!((cfg.re() - 1000.0).abs() < 1e-9);
     let opts = isph::run::RunOptions {
@@ -215,7 +248,7 @@ fn the_cavity_at_re_1000_survives_its_lid_corners() {
     };
     let result = isph::run::run(&cfg, &opts);
     let _ = std::fs::remove_dir_all(&dir);
-    assert!(result.is_ok(), "{:?}", result.err());
+    result.map(|_| ()).map_err(|e| e.to_string())
 }
 
 /// Fourth-order operators (`kernel.operators = "quartic"`, `sph::quartic`) on the shipped
