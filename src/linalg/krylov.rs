@@ -65,18 +65,39 @@ pub enum Factor {
     },
 }
 
+impl Preconditioner {
+    /// The family `Auto` stands for at `n` unknowns; the others as they are.
+    pub fn resolved(self, n: usize) -> Self {
+        match self {
+            Preconditioner::Auto if n >= AUTO_AMG_UNKNOWNS => Preconditioner::Amg,
+            Preconditioner::Auto => Preconditioner::Ic0,
+            p => p,
+        }
+    }
+}
+
 impl Factor {
+    /// A multigrid hierarchy's for the transposed matrix `a_transposed` ([`Amg::transposed`]);
+    /// `None` for the other factors.
+    pub fn transposed(&self, a_transposed: &Csr) -> Option<Result<Self>> {
+        match self {
+            Factor::Multigrid { amg, symmetric } => {
+                Some(amg.transposed(a_transposed).map(|amg| Factor::Multigrid {
+                    amg,
+                    symmetric: *symmetric,
+                }))
+            }
+            _ => None,
+        }
+    }
+
     /// Factors `a`: `preconditioner` for a symmetric matrix, ILU(0) otherwise. A factorisation
     /// that breaks down (a zero or negative pivot) is retried on `a + s D` with `D` the diagonal
     /// of `a` in absolute value (its largest entry where a diagonal entry is zero) and
     /// `s = 1e-2, 1e-1, 1` (shifted incomplete factorisation, Manteuffel 1980): only the
     /// preconditioner changes, the system solved is `a`.
     pub fn new(a: &Csr, symmetric: bool, preconditioner: Preconditioner) -> Result<Self> {
-        let preconditioner = match preconditioner {
-            Preconditioner::Auto if a.n() >= AUTO_AMG_UNKNOWNS => Preconditioner::Amg,
-            Preconditioner::Auto => Preconditioner::Ic0,
-            p => p,
-        };
+        let preconditioner = preconditioner.resolved(a.n());
         if preconditioner == Preconditioner::Amg {
             let amg = Amg::new(a, AmgParams::default())?;
             return Ok(Factor::Multigrid { amg, symmetric });

@@ -83,6 +83,7 @@ impl Projection<'_> {
         // from the configuration's pattern when it is the pinned matrix's (bit for bit)
         let on_pattern = self.conf.built_pattern().and_then(|p| p.transpose(pinned));
         let transposed = on_pattern.unwrap_or_else(|| pinned.transpose());
+        self.adjoint_from_pressure(pinned, &transposed)?;
         let name = "pressure (left null vector)";
         let iterations = self.solve(&transposed, &defect, &mut d, System::PressureAdjoint, name)?;
         self.stats.pressure_iterations += iterations;

@@ -4,7 +4,7 @@
 use crate::error::{Error, Result};
 use crate::linalg::csr::Csr;
 use crate::linalg::fallback;
-use crate::linalg::krylov::Factor;
+use crate::linalg::krylov::{Factor, Preconditioner};
 use crate::linalg::solve::{Method, SolveParams};
 use crate::sph::neighbourhood::Operators;
 use crate::time::preconditioners::{KeptFactor, System};
@@ -91,6 +91,35 @@ impl Projection<'_> {
 }
 
 impl Projection<'_> {
+    /// With AMG for the pressure, the adjoint system's hierarchy (`time::compatibility`) is the
+    /// pressure's transposed ([`crate::linalg::amg::Amg::transposed`]) instead of a set-up of
+    /// its own; the pressure's is built first, on `pinned`, when it is not there yet (the
+    /// adjoint is solved first in a step).
+    pub(super) fn adjoint_from_pressure(&mut self, pinned: &Csr, transposed: &Csr) -> Result<()> {
+        let kind = self.model.params.pressure_preconditioner;
+        let amg = kind.resolved(pinned.n()) == Preconditioner::Amg;
+        if !amg || self.factors.get(System::PressureAdjoint).is_some() {
+            return Ok(());
+        }
+        if self.factors.get(System::Pressure).is_none() {
+            let symmetric = self.measure_symmetry(pinned, System::Pressure);
+            let factor = self
+                .timings
+                .time(Phase::Setup, || Factor::new(pinned, symmetric, kind))?;
+            self.stats.preconditioner_builds += 1;
+            self.factors.insert(System::Pressure, factor);
+        }
+        let pressure = self.factors.get(System::Pressure).map(|k| &k.factor);
+        let timings = &mut self.timings;
+        let adjoint =
+            pressure.and_then(|f| timings.time(Phase::Setup, || f.transposed(transposed)));
+        if let Some(adjoint) = adjoint {
+            self.factors.insert(System::PressureAdjoint, adjoint?);
+            self.stats.preconditioner_builds += 1;
+        }
+        Ok(())
+    }
+
     /// The solve's settings: `solver.tolerance` relative to `|b|`, or with `solver.change_tolerance
     /// = c` the larger of that and `c |b - A x_0| / |b|` (`x_0` the warm start, the last step's or
     /// outer iteration's solution): a fixed reduction of the residual of the step's own change,

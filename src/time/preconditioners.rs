@@ -112,6 +112,20 @@ impl FactorStore {
         self.slots = Default::default();
     }
 
+    /// The factor of `system`, if any.
+    pub fn get(&self, system: System) -> Option<&KeptFactor> {
+        self.slots[system.index()].as_ref()
+    }
+
+    /// Sets the factor of `system` (a fresh one: no solve with it yet).
+    pub fn insert(&mut self, system: System, factor: Factor) {
+        let first_iterations = None;
+        self.slots[system.index()] = Some(KeptFactor {
+            factor,
+            first_iterations,
+        });
+    }
+
     /// The factor of `system`, if any, taken out for a solve.
     pub fn take(&mut self, system: System) -> Option<KeptFactor> {
         self.slots[system.index()].take()

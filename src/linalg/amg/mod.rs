@@ -154,6 +154,35 @@ impl Amg {
         })
     }
 
+    /// The hierarchy of `a^T` (`a_transposed`) from this one of `a`, without a new set-up:
+    /// the same transfers (`R a^T P = (R a P)^T`), the same smoothers (`D^-1 a^T` has the
+    /// spectrum of `D^-1 a`, and the same diagonal), each coarse matrix transposed and the
+    /// coarsest factored again. For a nearly symmetric `a` (the corrected operators' pressure
+    /// matrix and its adjoint, `time::compatibility`) the aggregates of `a` serve `a^T`.
+    pub fn transposed(&self, a_transposed: &Csr) -> Result<Self> {
+        let levels: Vec<Level> = self
+            .levels
+            .iter()
+            .map(|l| Level {
+                smoother: l.smoother.clone(),
+                p: l.p.clone(),
+                r: l.r.clone(),
+                coarse: l.coarse.transpose(),
+            })
+            .collect();
+        let last = levels.last().map_or(a_transposed, |l| &l.coarse);
+        let coarsest = match &self.coarsest {
+            Coarsest::Direct(_) => Coarsest::Direct(DenseLu::new(last)?),
+            Coarsest::Smoothed(s) => Coarsest::Smoothed(s.clone()),
+        };
+        Ok(Self {
+            levels,
+            coarsest,
+            sizes: self.sizes.clone(),
+            work: Mutex::new(Vec::new()),
+        })
+    }
+
     /// Number of levels, the coarsest included.
     pub fn levels(&self) -> usize {
         self.sizes.len()
@@ -310,10 +339,9 @@ mod tests {
         assert!(amg.operator_complexity() < 1.6, "{sizes:?}");
     }
 
-    /// A non-symmetric matrix (upwind convection-diffusion) through BiCGSTAB with the V-cycle.
-    #[test]
-    fn a_non_symmetric_system_is_solved_through_bicgstab() {
-        let mut a = laplacian(48, false);
+    /// Upwind convection-diffusion on an `m x m` grid: not symmetric.
+    fn upwind(m: usize) -> Csr {
+        let mut a = laplacian(m, false);
         for i in 0..a.n() {
             let (start, end) = (a.offsets[i], a.offsets[i + 1]);
             for p in start..end {
@@ -323,8 +351,43 @@ mod tests {
             }
             a.add_to_diagonal(i, 0.5);
         }
+        a
+    }
+
+    /// A non-symmetric matrix (upwind convection-diffusion) through BiCGSTAB with the V-cycle.
+    #[test]
+    fn a_non_symmetric_system_is_solved_through_bicgstab() {
+        let a = upwind(48);
         assert!(a.asymmetry() > 0.1);
         let (its, err) = solve(&a, false);
         assert!(its < 40 && err < 1e-6, "{its} iterations, error {err}");
+    }
+
+    /// The transposed hierarchy's V-cycle is the transpose of the V-cycle, `B(A^T) = B(A)^T`
+    /// (the same transfers and smoother polynomials, `D^-1 p(A D^-1) = p(D^-1 A) D^-1`, and the
+    /// coarsest solve of `A_c^T`): `s . B(A^T) r = r . B(A) s` for any `r`, `s`, to rounding.
+    #[test]
+    fn the_transposed_hierarchy_is_the_transposed_v_cycle() {
+        let a = upwind(64);
+        let a_t = a.transpose();
+        let amg = Amg::new(&a, AmgParams::default()).unwrap();
+        assert!(amg.levels() >= 2, "{:?}", amg.sizes());
+        let amg_t = amg.transposed(&a_t).unwrap();
+        let n = a.n();
+        let r: Vec<f64> = (0..n).map(|i| (0.37 * i as f64).sin()).collect();
+        let s: Vec<f64> = (0..n).map(|i| (0.11 * i as f64 + 1.0).cos()).collect();
+        let (mut bs, mut bt_r) = (vec![0.0; n], vec![0.0; n]);
+        amg.apply(&a, &s, &mut bs);
+        amg_t.apply(&a_t, &r, &mut bt_r);
+        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+        let (left, right) = (dot(&s, &bt_r), dot(&r, &bs));
+        assert!(
+            (left - right).abs() <= 1e-12 * right.abs(),
+            "{left} against {right}"
+        );
+        // and the V-cycle of A is not symmetric, so the check has something to see
+        let mut br = vec![0.0; n];
+        amg.apply(&a, &r, &mut br);
+        assert!((dot(&s, &br) - right).abs() > 1e-6 * right.abs());
     }
 }
