@@ -116,9 +116,12 @@ fn read_particles(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     if wall_gap.is_some_and(|g| !(0.0..=4.0).contains(&g)) {
         return Err(parts.err("shifting_wall_gap", "must be in [0, 4] (units of dx)"));
     }
+    let speeds = [("largest", false), ("local", true)];
+    let local_speed = parts.choice("shifting_speed", Some(false), &speeds)?;
     cfg.shifting = shift.then_some(ShiftParams {
         coefficient,
         wall_gap,
+        local_speed,
     });
     let volumes = [
         ("uniform", ParticleVolumes::Uniform),

@@ -25,8 +25,9 @@ const NOT_SOLUTION: [&str; 10] = [
 /// Solution keys added after checkpoints were first written, with their defaults (in TOML
 /// syntax): a checkpoint without one was written with the default, so it restarts a case that
 /// holds the default.
-const ADDED_LATER: [(&str, &str); 5] = [
+const ADDED_LATER: [(&str, &str); 6] = [
     ("boundary.curved_walls", "\"reflected\""),
+    ("particles.shifting_speed", "\"largest\""),
     ("time.advection", "\"adams_bashforth\""),
     ("kernel.wall_advection", "\"corrected\""),
     ("particles.volumes", "\"uniform\""),

@@ -4,9 +4,11 @@
 //!
 //! Lind, Xu, Stansby & Rogers, J. Comput. Phys. 231 (2012) 1499: `dr_i = -D grad C_i`, with
 //! the concentration gradient `grad C_i = sum_j V_j (1 + R (W_ij / W(dx))^n) grad W_ij`
-//! (`R = 0.2`, `n = 4` keep pairs from clumping); the diffusion coefficient `D = A h |u_i| dt` of
+//! (`R = 0.2`, `n = 4` keep pairs from clumping); the diffusion coefficient `D = A h |u| dt` of
 //! Skillen, Lind, Stansby & Rogers, Comput. Methods Appl. Mech. Engrg. 265 (2013) 163, so the
-//! shift per unit time stays bounded as `dt -> 0`. Each shift is capped at `0.2 dx`. Fields
+//! shift per unit time stays bounded as `dt -> 0`: `|u|` the largest speed of the fluid
+//! (default) or each particle's own `|u_i|` (`particles.shifting_speed = "local"`, Skillen et
+//! al.'s own choice). Each shift is capped at `0.2 dx`. Fields
 //! follow as `f_i + dr_i . grad f_i` with the difference-form gradient
 //! `sum_j V_j (f_j - f_i) F_ij x_ij` (images included).
 
@@ -27,6 +29,8 @@ pub struct ShiftParams {
     /// to the wall (`particles.shifting_wall_gap`); `None`: no shift towards a wall at all
     /// within the kernel support of it.
     pub wall_gap: Option<f64>,
+    /// `|u|` in `D`: each particle's own speed (`true`) or the fluid's largest.
+    pub local_speed: bool,
 }
 
 /// Tensile-correction factor `R` of Lind et al.
@@ -50,10 +54,14 @@ pub fn shifts(
     let w_dx = kernel.w(dx);
     let h = kernel.h();
     let umax = vel.iter().fold(0.0f64, |m, u| m.max(u.x.hypot(u.y)));
-    let d = params.coefficient * h * umax * dt;
+    let speed = |i: usize| match params.local_speed {
+        true => vel[i].x.hypot(vel[i].y),
+        false => umax,
+    };
     (0..list.len())
         .into_par_iter()
         .map(|i| {
+            let d = params.coefficient * h * speed(i) * dt;
             let grad_c = list.row(i).iter().fold(Vec2::ZERO, |g, p| {
                 let r = p.xij.x.hypot(p.xij.y);
                 let tensile = 1.0 + TENSILE_R * (kernel.w(r) / w_dx).powi(TENSILE_N);
@@ -120,6 +128,40 @@ mod tests {
         NeighbourList::build(&cells, n, kernel, |_| v)
     }
 
+    /// `D = A h |u| dt` with the fluid's largest speed, or with each particle's own
+    /// (`local_speed`): a displaced particle at rest is shifted by the first and not by the
+    /// second, one at half the largest speed by exactly half as much.
+    #[test]
+    fn the_local_speed_scales_each_particles_shift() {
+        let n = 20;
+        let dx = 1.0 / n as f64;
+        let kernel = CubicSpline::new(2.0 * dx);
+        let mut pos: Vec<Vec2> = (0..n * n)
+            .map(|m| Vec2::new(((m % n) as f64 + 0.5) * dx, ((m / n) as f64 + 0.5) * dx))
+            .collect();
+        let (resting, slow) = (210, 95);
+        pos[resting].x += 0.3 * dx;
+        pos[slow].y += 0.2 * dx;
+        let mut vel = vec![Vec2::new(1.0, 0.0); n * n];
+        vel[resting] = Vec2::ZERO;
+        vel[slow] = Vec2::new(0.3, 0.4);
+        let list = periodic_list(pos, &kernel, dx * dx);
+        let dr = |local_speed| {
+            let params = ShiftParams {
+                coefficient: 2.0,
+                wall_gap: None,
+                local_speed,
+            };
+            shifts(&list, &kernel, (dx, 0.01), &vel, params, &|_| 1.0)
+        };
+        let (largest, local) = (dr(false), dr(true));
+        assert!(largest[resting].x < 0.0, "{:?}", largest[resting]);
+        assert_eq!(local[resting], Vec2::ZERO);
+        let half = largest[slow] * 0.5 - local[slow];
+        assert!(half.x.hypot(half.y) < 1e-15 * dx, "{half:?}");
+        assert!(local[slow].y < 0.0);
+    }
+
     /// On the regular lattice nothing moves; a particle pushed towards a neighbour is pushed
     /// back; a linear field is carried exactly (up to the lattice moment).
     #[test]
@@ -134,6 +176,7 @@ mod tests {
         let params = ShiftParams {
             coefficient: 2.0,
             wall_gap: None,
+            local_speed: false,
         };
         let list = periodic_list(pos.clone(), &kernel, dx * dx);
         let dr = shifts(&list, &kernel, (dx, 0.01), &vel, params, &|_| 1.0);
