@@ -128,17 +128,22 @@ mod tests {
         NeighbourList::build(&cells, n, kernel, |_| v)
     }
 
+    /// The 20 x 20 lattice of the unit square, `dx = 1/20`, `h = 2 dx`.
+    fn unit_lattice() -> (usize, f64, CubicSpline, Vec<Vec2>) {
+        let n = 20;
+        let dx = 1.0 / n as f64;
+        let pos = (0..n * n)
+            .map(|m| Vec2::new(((m % n) as f64 + 0.5) * dx, ((m / n) as f64 + 0.5) * dx))
+            .collect();
+        (n, dx, CubicSpline::new(2.0 * dx), pos)
+    }
+
     /// `D = A h |u| dt` with the fluid's largest speed, or with each particle's own
     /// (`local_speed`): a displaced particle at rest is shifted by the first and not by the
     /// second, one at half the largest speed by exactly half as much.
     #[test]
     fn the_local_speed_scales_each_particles_shift() {
-        let n = 20;
-        let dx = 1.0 / n as f64;
-        let kernel = CubicSpline::new(2.0 * dx);
-        let mut pos: Vec<Vec2> = (0..n * n)
-            .map(|m| Vec2::new(((m % n) as f64 + 0.5) * dx, ((m / n) as f64 + 0.5) * dx))
-            .collect();
+        let (n, dx, kernel, mut pos) = unit_lattice();
         let (resting, slow) = (210, 95);
         pos[resting].x += 0.3 * dx;
         pos[slow].y += 0.2 * dx;
@@ -166,12 +171,7 @@ mod tests {
     /// back; a linear field is carried exactly (up to the lattice moment).
     #[test]
     fn lattice_is_a_fixed_point_and_a_linear_field_is_carried() {
-        let n = 20;
-        let dx = 1.0 / n as f64;
-        let kernel = CubicSpline::new(2.0 * dx);
-        let mut pos: Vec<Vec2> = (0..n * n)
-            .map(|m| Vec2::new(((m % n) as f64 + 0.5) * dx, ((m / n) as f64 + 0.5) * dx))
-            .collect();
+        let (n, dx, kernel, mut pos) = unit_lattice();
         let vel = vec![Vec2::new(1.0, 0.0); n * n];
         let params = ShiftParams {
             coefficient: 2.0,
