@@ -4,5 +4,6 @@
 pub mod conditions;
 pub mod images;
 pub mod markers;
+pub mod open_flux;
 pub mod tangents;
 pub mod wall_checks;

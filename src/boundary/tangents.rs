@@ -55,6 +55,8 @@ pub struct TangentWalls {
     pub normal: Vec<Vec2>,
     /// Face of each marker: images of one parent share its mass within a face.
     pub face: Vec<u32>,
+    /// Whether each marker is on an inflow or an outflow (the fluid crosses it).
+    pub open: Vec<bool>,
     /// Chords of the wall outline (marker indices).
     pub chords: Vec<[u32; 2]>,
     /// The chords that touch each marker.
@@ -96,6 +98,9 @@ impl TangentWalls {
                 .collect(),
             normal: markers.markers.iter().map(|m| m.normal).collect(),
             face: markers.markers.iter().map(|m| m.face as u32).collect(),
+            open: (markers.markers.iter())
+                .map(|m| m.condition.is_open())
+                .collect(),
             chords: markers.chords.clone(),
             incident,
             region,
@@ -194,10 +199,24 @@ impl TangentWalls {
     /// The distance of `p` from the tangent line of its nearest marker within `radius`
     /// (positive on the fluid side) and that marker's outward normal.
     pub fn wall_distance(&self, p: Vec2, radius: f64) -> Option<(f64, Vec2)> {
+        self.nearest_distance(p, radius, |_| true)
+    }
+
+    /// [`TangentWalls::wall_distance`] to the nearest marker that is not on an open boundary.
+    pub fn closed_wall_distance(&self, p: Vec2, radius: f64) -> Option<(f64, Vec2)> {
+        self.nearest_distance(p, radius, |k| !self.open[k])
+    }
+
+    fn nearest_distance(
+        &self,
+        p: Vec2,
+        radius: f64,
+        counts: impl Fn(usize) -> bool,
+    ) -> Option<(f64, Vec2)> {
         let mut nearest: Option<(f64, usize, Vec2)> = None;
         self.cells.for_each_within(p, radius, |k, d| {
             let r = d.x.hypot(d.y);
-            if nearest.is_none_or(|(best, _, _)| r < best) {
+            if counts(k) && nearest.is_none_or(|(best, _, _)| r < best) {
                 nearest = Some((r, k, d));
             }
         });

@@ -91,11 +91,6 @@ fn read_particles(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
                    and its solve fails within a few steps";
         return Err(root.err("kernel.operators", why));
     }
-    if !cfg.motion.is_fixed() && cfg.flow.walls.iter().any(|w| w.condition.is_open()) {
-        let why = "inflow and outflow boundaries hold the particles in place (none is created \
-                   or removed there): use \"eulerian\"";
-        return Err(parts.err("motion", why));
-    }
     let rules = [
         ("interpolated", PositionRule::Interpolated),
         ("anchored", PositionRule::Anchored),

@@ -1,5 +1,6 @@
 //! A run's model and initial particles from its [`CaseSettings`].
 
+use crate::boundary::open_flux::OpenBoundaries;
 use crate::case::case_settings::CaseSettings;
 use crate::case::fields_reader::ExactSpec;
 use crate::flows::exact::{Couette, ExactSolution, FieldSolution, Poiseuille};
@@ -56,6 +57,9 @@ pub fn setup(cfg: &CaseSettings) -> Setup {
         gravity: Vec2::new(0.0, -cfg.gravity_dimensionless()),
         free_surface: cfg.free_surface,
         params: step_params(cfg),
+        open: (!cfg.motion.is_fixed())
+            .then(|| OpenBoundaries::from_walls(&flow.walls, &nodes, dx))
+            .flatten(),
     };
     Setup {
         model,

@@ -80,6 +80,14 @@ pub struct Checkpoint {
     /// the uninterrupted run does. Absent in older checkpoints: the history starts afresh.
     #[serde(default)]
     pub energy: Vec<(f64, f64)>,
+    /// Moving particles with inflows: each inflow column's last particle depth
+    /// (`boundary::open_flux`); empty otherwise.
+    #[serde(default)]
+    pub inflow_depth: Vec<f64>,
+    /// Moving particles with open boundaries: the identity of the next particle created (their
+    /// number changes, so the ids are not a permutation of `0..len`); 0 otherwise.
+    #[serde(default)]
+    pub next_id: u32,
 }
 
 impl Checkpoint {
@@ -114,6 +122,8 @@ impl Checkpoint {
             volume_rate: p.volume_rate.clone(),
             last_dt: solver.last_dt,
             energy: energy[from..].to_vec(),
+            inflow_depth: solver.inflow.depth.clone(),
+            next_id: solver.inflow.next_id,
         }
     }
 
@@ -200,6 +210,10 @@ impl Checkpoint {
             volumes: self.volumes,
             volume_rate: self.volume_rate,
         };
+        if solver.model.open.is_some() {
+            solver.inflow.depth = self.inflow_depth;
+            solver.inflow.next_id = self.next_id;
+        }
         solver.last_dt = self.last_dt;
         solver.t = self.t;
         solver.steps = self.step;
@@ -213,7 +227,9 @@ impl Checkpoint {
         solver: &Simulation,
         bad: &dyn Fn(String) -> Error,
     ) -> Result<()> {
-        let len = solver.particles.len();
+        // with open boundaries moving particles come and go: the checkpoint's own count
+        let open = solver.model.open.as_ref();
+        let len = open.map_or(solver.particles.len(), |_| self.pos.len());
         let lens = [
             self.pos.len(),
             self.vel.len(),
@@ -232,7 +248,11 @@ impl Checkpoint {
                 "holds {lens:?} values, the case has {len} particles"
             )));
         }
-        let mut seen = vec![false; if self.id.is_empty() { 0 } else { len }];
+        if let Some(o) = open {
+            self.check_open_state(o.columns(), len).map_err(bad)?;
+        }
+        let ids = if open.is_some() { self.next_id as usize } else { len };
+        let mut seen = vec![false; if self.id.is_empty() { 0 } else { ids }];
         for &i in &self.id {
             match seen.get_mut(i as usize) {
                 Some(s) if !*s => *s = true,
@@ -279,6 +299,23 @@ impl Checkpoint {
                 self.pos[i].to_array()
             );
             return Err(bad(msg));
+        }
+        Ok(())
+    }
+
+    /// With open boundaries: one depth per inflow column, each finite, ids for every particle.
+    fn check_open_state(&self, columns: usize, len: usize) -> std::result::Result<(), String> {
+        if self.inflow_depth.len() != columns {
+            let n = self.inflow_depth.len();
+            return Err(format!(
+                "holds {n} inflow depths, the case's inflows have {columns} columns"
+            ));
+        }
+        if self.inflow_depth.iter().any(|d| !d.is_finite()) {
+            return Err("holds an inflow depth that is not finite".into());
+        }
+        if self.id.len() != len {
+            return Err(format!("holds {} ids for {len} particles", self.id.len()));
         }
         Ok(())
     }

@@ -73,6 +73,10 @@ pub struct Summary {
     pub positivity_fixes: usize,
     /// Particles put back at the minimum distance from a wall over the run (marker walls).
     pub wall_corrections: usize,
+    /// Particles created at the inflows over the run (moving particles, open boundaries).
+    pub particles_created: usize,
+    /// Particles removed past the open boundaries over the run.
+    pub particles_removed: usize,
     /// What the case set-up warned about (also printed).
     pub warnings: Vec<String>,
     /// The Krylov methods the solves used: `pcg` (symmetric matrices, whatever the
@@ -158,6 +162,8 @@ pub(super) fn summarize(
         pcg_solves: total.pcg_solves,
         coupled_viscous_solves: total.coupled_viscous_solves,
         wall_corrections: total.wall_corrections,
+        particles_created: total.particles_created,
+        particles_removed: total.particles_removed,
         bicgstab_solves: total.bicgstab_solves,
         preconditioner_builds: total.preconditioner_builds,
         solve_retries: total.solve_retries,

@@ -92,6 +92,35 @@ impl Particles {
         }
     }
 
+    /// Appends a particle entering at `pos` with velocity `vel` and identity `id` (an inflow,
+    /// `boundary::open_flux`): its pressure and `phi` those of particle `like` (0 if `None`),
+    /// its histories its own velocity, the reference volume and no volume change.
+    pub fn push_entering(&mut self, pos: Vec2, vel: Vec2, id: u32, like: Option<usize>) {
+        let (p, phi) = like.map_or((0.0, 0.0), |k| (self.pressure[k], self.phi[k]));
+        self.pos.push(pos);
+        self.vel.push(vel);
+        self.pressure.push(p);
+        self.phi.push(phi);
+        self.id.push(id);
+        let grow = |v: &mut Vec<Vec2>, with: Vec2| {
+            if !v.is_empty() {
+                v.push(with);
+            }
+        };
+        grow(&mut self.advection, Vec2::ZERO);
+        grow(&mut self.transport, vel);
+        grow(&mut self.last_velocity, vel);
+        if !self.surface.is_empty() {
+            self.surface.push(false);
+        }
+        if !self.volumes.is_empty() {
+            self.volumes.push(self.volume);
+        }
+        if !self.volume_rate.is_empty() {
+            self.volume_rate.push(0.0);
+        }
+    }
+
     /// Sorts the particles along the Morton (Z-order) curve of the cells of size `cell` over the
     /// box from `lo`, so that neighbours in space are near in memory; returns whether the order
     /// changed.

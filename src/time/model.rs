@@ -1,6 +1,7 @@
 //! What a time step is given: the scheme, the particle motion, the numerical settings, the fixed
 //! model (geometry, boundaries, physics) and the iteration counts a step reports.
 
+use crate::boundary::open_flux::OpenBoundaries;
 use crate::boundary::conditions::Boundary;
 use crate::boundary::tangents::ImageMethod;
 use crate::error::{Error, Result};
@@ -177,6 +178,9 @@ pub struct Model {
     pub free_surface: Option<SurfaceParams>,
     /// Numerical settings.
     pub params: StepParams,
+    /// Moving particles' inflows and outflows, where particles are created and removed
+    /// (`boundary::open_flux`); `None` without open boundaries or with fixed particles.
+    pub open: Option<OpenBoundaries>,
 }
 
 /// Iteration counts of one step (or summed over steps).
@@ -232,6 +236,12 @@ pub struct StepStats {
     /// Free-surface particles found on `x^n` (Dirichlet `phi`); over a run, the largest count.
     #[serde(default)]
     pub surface_particles: usize,
+    /// Particles removed past an open boundary (moving particles).
+    #[serde(default)]
+    pub particles_removed: usize,
+    /// Particles created at an inflow (moving particles).
+    #[serde(default)]
+    pub particles_created: usize,
     /// Particles near the free surface given `p = 0` because their pressure came out negative.
     #[serde(default)]
     pub positivity_fixes: usize,
@@ -272,6 +282,8 @@ impl StepStats {
         self.resorts += other.resorts;
         self.surface_particles = self.surface_particles.max(other.surface_particles);
         self.positivity_fixes += other.positivity_fixes;
+        self.particles_removed += other.particles_removed;
+        self.particles_created += other.particles_created;
     }
 }
 

@@ -1,6 +1,7 @@
 //! One time step of METHOD.md §2, §5 and §6: PMIII or PMII projection with Crank–Nicolson
 //! viscosity and the implicit position update.
 
+use crate::boundary::open_flux::InflowState;
 use crate::boundary::tangents::ImageMethod;
 use crate::error::{Error, Result};
 use crate::geometry::domain::Domain;
@@ -50,13 +51,18 @@ pub struct Simulation {
     held_at_zero: Vec<bool>,
     /// The matrices of the kept configuration (fixed particles without a free surface).
     kept_matrices: KeptMatrices,
+    /// Where the inflows' next particles stand (`boundary::open_flux`; empty without them).
+    pub inflow: InflowState,
 }
 
 impl Simulation {
     /// A simulation at `t = 0` for `particles`.
     pub fn new(model: Model, particles: Particles) -> Self {
         let dt = model.params.dt;
+        let inflow = (model.open.as_ref())
+            .map_or_else(InflowState::default, |o| o.initial_state(&particles.pos));
         Self {
+            inflow,
             factors: FactorStore::new(model.params.reuse_hierarchy),
             skins: (model.params.neighbour_skin > 0.0).then(|| {
                 [0, 1].map(|_| SkinList::new(model.params.neighbour_skin * model.dx, model.domain))
@@ -201,10 +207,37 @@ impl Simulation {
         if let Some(rate) = volume_rate_n {
             self.particles.volume_rate = rate;
         }
+        // (7) moving particles: those past an open boundary removed, the inflows' created
+        self.exchange_at_open_boundaries(&mut stats);
         self.last_dt = self.dt;
         self.t += self.dt;
         self.steps = step;
         Ok(stats)
+    }
+
+    /// (7) of the step, with moving particles and open boundaries: the particles that left the
+    /// fluid through one are removed and those the inflows' flux brings in over the step are
+    /// created (`boundary::open_flux`); a changed set drops what a re-sort drops.
+    fn exchange_at_open_boundaries(&mut self, stats: &mut StepStats) {
+        let Some(open) = &self.model.open else {
+            return;
+        };
+        let span = (self.t, self.dt);
+        let (removed, created) = open.exchange(&mut self.particles, &mut self.inflow, span);
+        if removed + created > 0 {
+            self.forget_configuration();
+        }
+        stats.particles_removed += removed;
+        stats.particles_created += created;
+    }
+
+    /// Drops the kept configuration, its matrices, factors and neighbour candidates (the
+    /// particles' order or number changed).
+    fn forget_configuration(&mut self) {
+        self.frozen = None;
+        self.factors.clear();
+        self.kept_matrices.clear();
+        self.skins.iter_mut().flatten().for_each(SkinList::forget);
     }
 
     /// Fixed particles: (4) (5.1)-(5.4) once on `x^n`, whose configuration serves the next step;
@@ -332,10 +365,7 @@ impl Simulation {
         }
         let (lo, cell) = (self.model.domain.lo, self.model.kernel.support());
         if self.particles.sort_by_cells(lo, cell) {
-            self.frozen = None;
-            self.factors.clear();
-            self.kept_matrices.clear();
-            self.skins.iter_mut().flatten().for_each(SkinList::forget);
+            self.forget_configuration();
             stats.resorts += 1;
         }
     }
@@ -360,10 +390,11 @@ impl Simulation {
         };
         let (dx, reach) = (self.model.dx, self.model.kernel.support());
         for (p, start) in pos.iter_mut().zip(&self.particles.pos) {
-            let Some((d, n)) = walls.wall_distance(*p, reach) else {
+            // an open boundary lets the particle out (removed at the step's end, (7))
+            let Some((d, n)) = walls.closed_wall_distance(*p, reach) else {
                 continue;
             };
-            let before = walls.wall_distance(*start, reach).map_or(f64::MAX, |b| b.0);
+            let before = (walls.closed_wall_distance(*start, reach)).map_or(f64::MAX, |b| b.0);
             let least = (self.model.params.min_wall_distance * dx).min(before.max(1e-3 * dx));
             if d < least {
                 let push = least - d;

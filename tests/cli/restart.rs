@@ -202,6 +202,32 @@ fn an_ale_restart_keeps_the_transported_volumes() {
     assert_same_outputs(&full, &resumed);
 }
 
+/// Moving particles through open boundaries (the open channel at N = 10 with ALE particles,
+/// re-sorted every 3 steps, marker tangents for walls.csv, its probes and frames): particles are
+/// created and removed at every step, the checkpoint holds their number, ids, the inflow
+/// columns' depths and the next id, and the restarted run writes every output the
+/// uninterrupted one does, byte for byte.
+#[test]
+fn a_restart_with_particles_entering_and_leaving_is_bit_for_bit() {
+    let sets = [
+        "resolution.n=10",
+        "particles.motion=ale",
+        "particles.shifting=fickian",
+        "particles.sort_interval=3",
+        "boundary.images=tangents",
+        "time.scheme=pmiii",
+        "output.interval=3",
+    ];
+    let case = "cases/poiseuille_open.toml";
+    let (full, resumed, checkpoint) = restarted(case, "open", &sets, "0.2", "0.4");
+    assert_eq!(checkpoint["inflow_depth"].as_array().map(Vec::len), Some(10));
+    assert!(checkpoint["next_id"].as_u64() > Some(200), "{}", checkpoint["next_id"]);
+    let summary = summary_of(&full);
+    assert!(summary["particles_created"].as_u64() >= Some(30), "{summary}");
+    assert!(summary["particles_removed"].as_u64() >= Some(30), "{summary}");
+    assert_same_outputs(&full, &resumed);
+}
+
 /// The recomputed pressure of (A.6) (cases/taylor_green_ale.toml) starts each step from the
 /// checkpoint's `p^{n-1/2}` alone (its `chi` solve is warm-started from it): every output of a
 /// restarted run equals the uninterrupted run's.

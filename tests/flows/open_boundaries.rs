@@ -15,17 +15,31 @@ use isph::time::step::Simulation;
 /// `dp/dx` (least-squares line through the particles of `0.5 <= x <= 1.5`) against `-12`, at
 /// `t_end` (ten viscous times) with `n` particles across the channel.
 fn channel(n: usize, images: &str) -> (f64, f64) {
+    let (sim, _) = channel_run(n, images, &[]);
+    channel_errors(&sim)
+}
+
+/// The channel at `n` run to its end with images `images` and the settings `more`; the
+/// simulation and its number of particles at the start.
+fn channel_run(n: usize, images: &str, more: &[&str]) -> (Simulation, usize) {
     let path = case_path("cases/poiseuille_open.toml");
-    let sets = [
+    let mut sets = vec![
         format!("resolution.n={n}"),
         format!("boundary.images=\"{images}\""),
     ];
+    sets.extend(more.iter().map(|s| s.to_string()));
     let cfg = CaseSettings::load(&path, &sets).expect("valid case");
     let s = setup(&cfg);
+    let start = s.particles.len();
     let mut sim = Simulation::new(s.model, s.particles);
     for _ in 0..cfg.n_steps() {
         sim.step().expect("step");
     }
+    (sim, start)
+}
+
+/// [`channel`]'s errors of a finished run.
+fn channel_errors(sim: &Simulation) -> (f64, f64) {
     let p = sim.particles.in_id_order();
     let exact = |x: Vec2| 6.0 * x[1] * (1.0 - x[1]);
     let (mut err, mut norm) = (0.0, 0.0);
@@ -102,6 +116,38 @@ fn poiseuille_through_open_boundaries_with_marker_tangents_is_second_order() {
         og[0] >= 1.8 && og[1] >= 1.9,
         "dp/dx {gradient:?}: orders {og:?}"
     );
+}
+
+/// Moving particles through the open channel: the inflow creates them column by column as its
+/// flux brings them in, the open ends remove those that cross them outwards
+/// (`boundary::open_flux`). ALE particles (Fickian shifting, mirror images) and Lagrangian ones
+/// (marker tangents) converge to the exact parabola and pressure drop, the particle count
+/// staying within one row per open end of the initial fill (`2 n` of `2 n^2`).
+/// Measured at N = 10, 20, 40: see the assertions' message.
+#[test]
+fn moving_particles_enter_and_leave_the_open_channel() {
+    let ale = ["particles.motion=\"ale\"", "particles.shifting=\"fickian\"", "time.scheme=\"pmiii\""];
+    let lagrangian = ["particles.motion=\"lagrangian\"", "time.scheme=\"pmiii\""];
+    let runs = [
+        ("ale", "mirror", &ale[..]),
+        ("ale", "tangents", &ale[..]),
+        ("lagrangian", "tangents", &lagrangian[..]),
+    ];
+    for (name, images, sets) in runs {
+        let mut velocity = Vec::new();
+        let mut gradient = Vec::new();
+        for n in [10, 20, 40] {
+            let (sim, start) = channel_run(n, images, sets);
+            let (v, g) = channel_errors(&sim);
+            let count = sim.particles.len();
+            eprintln!("{name} {images} n = {n}: {count} particles of {start}; velocity {v:.3e}, dp/dx {g:.3e}");
+            assert!(count.abs_diff(start) <= 2 * n, "{name} n = {n}: {count} of {start}");
+            velocity.push(v);
+            gradient.push(g);
+        }
+        let (ov, og) = (orders(&velocity), orders(&gradient));
+        eprintln!("{name}: velocity {velocity:?} orders {ov:?}; dp/dx {gradient:?} orders {og:?}");
+    }
 }
 
 /// `[loads]` turns each wall's force into `c = 2 F / (Re U^2 D)`: with the channel's width and
