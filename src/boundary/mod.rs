@@ -4,6 +4,5 @@
 pub mod conditions;
 pub mod images;
 pub mod markers;
-pub mod open_flux;
 pub mod tangents;
 pub mod wall_checks;

@@ -1,6 +1,5 @@
 //! A run's model and initial particles from its [`CaseSettings`].
 
-use crate::boundary::open_flux::OpenBoundaries;
 use crate::case::case_settings::CaseSettings;
 use crate::case::fields_reader::ExactSpec;
 use crate::flows::exact::{Couette, ExactSolution, FieldSolution, Poiseuille};
@@ -10,6 +9,7 @@ use crate::linalg::solve::SolveParams;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::particles::Particles;
 use crate::time::model::{BodyForce, Model, StepParams};
+use crate::time::open_flux::OpenBoundaries;
 use crate::time::position::BroydenParams;
 
 /// Everything a run starts from.

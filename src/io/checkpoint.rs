@@ -81,7 +81,7 @@ pub struct Checkpoint {
     #[serde(default)]
     pub energy: Vec<(f64, f64)>,
     /// Moving particles with inflows: each inflow column's last particle depth
-    /// (`boundary::open_flux`); empty otherwise.
+    /// (`time::open_flux`); empty otherwise.
     #[serde(default)]
     pub inflow_depth: Vec<f64>,
     /// Moving particles with open boundaries: the identity of the next particle created (their
@@ -251,7 +251,11 @@ impl Checkpoint {
         if let Some(o) = open {
             self.check_open_state(o.columns(), len).map_err(bad)?;
         }
-        let ids = if open.is_some() { self.next_id as usize } else { len };
+        let ids = if open.is_some() {
+            self.next_id as usize
+        } else {
+            len
+        };
         let mut seen = vec![false; if self.id.is_empty() { 0 } else { ids }];
         for &i in &self.id {
             match seen.get_mut(i as usize) {

@@ -157,7 +157,11 @@ impl TangentFilter<'_> {
     /// past one keeps its neighbours until the step's end removes it.
     fn chords_near(&self, z: Vec2, near: &[(u32, Vec2)]) -> Vec<[Vec2; 2]> {
         let walls = self.walls;
-        let closed = |c: &u32| walls.chords[*c as usize].iter().any(|&k| !walls.open[k as usize]);
+        let closed = |c: &u32| {
+            walls.chords[*c as usize]
+                .iter()
+                .any(|&k| !walls.open[k as usize])
+        };
         let mut ids: Vec<u32> = near
             .iter()
             .flat_map(|(k, _)| walls.incident[*k as usize].iter().copied())

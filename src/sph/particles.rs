@@ -93,7 +93,7 @@ impl Particles {
     }
 
     /// Appends a particle entering at `pos` with velocity `vel` and identity `id` (an inflow,
-    /// `boundary::open_flux`): its pressure and `phi` those of particle `like` (0 if `None`),
+    /// `time::open_flux`): its pressure and `phi` those of particle `like` (0 if `None`),
     /// its histories its own velocity, the reference volume and no volume change.
     pub fn push_entering(&mut self, pos: Vec2, vel: Vec2, id: u32, like: Option<usize>) {
         let (p, phi) = like.map_or((0.0, 0.0), |k| (self.pressure[k], self.phi[k]));

@@ -8,6 +8,7 @@ mod consistent_start;
 mod half_step_pressure;
 pub mod linear_solves;
 pub mod model;
+pub mod open_flux;
 pub mod position;
 pub mod preconditioners;
 pub mod projection;

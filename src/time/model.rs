@@ -1,7 +1,6 @@
 //! What a time step is given: the scheme, the particle motion, the numerical settings, the fixed
 //! model (geometry, boundaries, physics) and the iteration counts a step reports.
 
-use crate::boundary::open_flux::OpenBoundaries;
 use crate::boundary::conditions::Boundary;
 use crate::boundary::tangents::ImageMethod;
 use crate::error::{Error, Result};
@@ -13,6 +12,7 @@ use crate::linalg::solve::SolveParams;
 use crate::sph::free_surface::SurfaceParams;
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbourhood::Operators;
+use crate::time::open_flux::OpenBoundaries;
 use crate::time::position::{BroydenParams, PositionRule};
 use crate::time::shifting::ShiftParams;
 
@@ -179,7 +179,7 @@ pub struct Model {
     /// Numerical settings.
     pub params: StepParams,
     /// Moving particles' inflows and outflows, where particles are created and removed
-    /// (`boundary::open_flux`); `None` without open boundaries or with fixed particles.
+    /// (`time::open_flux`); `None` without open boundaries or with fixed particles.
     pub open: Option<OpenBoundaries>,
 }
 

@@ -1,7 +1,6 @@
 //! One time step of METHOD.md §2, §5 and §6: PMIII or PMII projection with Crank–Nicolson
 //! viscosity and the implicit position update.
 
-use crate::boundary::open_flux::InflowState;
 use crate::boundary::tangents::ImageMethod;
 use crate::error::{Error, Result};
 use crate::geometry::domain::Domain;
@@ -13,6 +12,7 @@ use crate::sph::particles::Particles;
 use crate::sph::skin::SkinList;
 use crate::time::ale::{advanced_positions, transported_volumes};
 use crate::time::model::{AdvectionScheme, Model, Motion, ParticleVolumes, StepStats};
+use crate::time::open_flux::InflowState;
 use crate::time::position::{update_positions, Trajectory};
 use crate::time::preconditioners::FactorStore;
 use crate::time::projection::{check_finite, KeptMatrices, Projected, Projection, StepStart};
@@ -51,7 +51,7 @@ pub struct Simulation {
     held_at_zero: Vec<bool>,
     /// The matrices of the kept configuration (fixed particles without a free surface).
     kept_matrices: KeptMatrices,
-    /// Where the inflows' next particles stand (`boundary::open_flux`; empty without them).
+    /// Where the inflows' next particles stand (`time::open_flux`; empty without them).
     pub inflow: InflowState,
 }
 
@@ -157,6 +157,9 @@ impl Simulation {
         )?;
         // (0) memory order along the Morton curve, every `sort_interval` steps
         self.resort(&mut stats);
+        // (0') moving particles: the inflows' new particles of the last step created, those
+        // about to leave through an open boundary removed
+        self.exchange_at_open_boundaries(&mut stats);
         // transported volumes (A.7) start from the lattice's
         let transported = self.model.params.volumes == ParticleVolumes::Transported;
         if transported && self.particles.volumes.is_empty() {
@@ -207,22 +210,23 @@ impl Simulation {
         if let Some(rate) = volume_rate_n {
             self.particles.volume_rate = rate;
         }
-        // (7) moving particles: those past an open boundary removed, the inflows' created
-        self.exchange_at_open_boundaries(&mut stats);
         self.last_dt = self.dt;
         self.t += self.dt;
         self.steps = step;
         Ok(stats)
     }
 
-    /// (7) of the step, with moving particles and open boundaries: the particles that left the
-    /// fluid through one are removed and those the inflows' flux brings in over the step are
-    /// created (`boundary::open_flux`); a changed set drops what a re-sort drops.
+    /// (0') of the step, with moving particles and open boundaries: the particles that would
+    /// leave the fluid through one in this step are removed and those the inflows' flux
+    /// brought in over the last step are created (`time::open_flux`); a changed set drops
+    /// what a re-sort drops.
     fn exchange_at_open_boundaries(&mut self, stats: &mut StepStats) {
         let Some(open) = &self.model.open else {
             return;
         };
-        let span = (self.t, self.dt);
+        // one step ahead: no particle crosses an open boundary within the step's
+        // configurations (ALE's x^{n+1}, the outer iterations'), which stopped their solves
+        let span = ((self.t - self.last_dt, self.last_dt), self.dt);
         let (removed, created) = open.exchange(&mut self.particles, &mut self.inflow, span);
         if removed + created > 0 {
             self.forget_configuration();

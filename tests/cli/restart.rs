@@ -220,11 +220,24 @@ fn a_restart_with_particles_entering_and_leaving_is_bit_for_bit() {
     ];
     let case = "cases/poiseuille_open.toml";
     let (full, resumed, checkpoint) = restarted(case, "open", &sets, "0.2", "0.4");
-    assert_eq!(checkpoint["inflow_depth"].as_array().map(Vec::len), Some(10));
-    assert!(checkpoint["next_id"].as_u64() > Some(200), "{}", checkpoint["next_id"]);
+    assert_eq!(
+        checkpoint["inflow_depth"].as_array().map(Vec::len),
+        Some(10)
+    );
+    assert!(
+        checkpoint["next_id"].as_u64() > Some(200),
+        "{}",
+        checkpoint["next_id"]
+    );
     let summary = summary_of(&full);
-    assert!(summary["particles_created"].as_u64() >= Some(30), "{summary}");
-    assert!(summary["particles_removed"].as_u64() >= Some(30), "{summary}");
+    assert!(
+        summary["particles_created"].as_u64() >= Some(30),
+        "{summary}"
+    );
+    assert!(
+        summary["particles_removed"].as_u64() >= Some(30),
+        "{summary}"
+    );
     assert_same_outputs(&full, &resumed);
 }
 

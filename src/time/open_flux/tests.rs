@@ -47,7 +47,9 @@ fn a_uniform_inflow_creates_one_particle_per_dx_squared_of_flux() {
         let dt = 0.0325;
         let mut created = 0;
         for n in 0..40 {
-            created += open.exchange(&mut p, &mut state, (n as f64 * dt, dt)).1;
+            created += open
+                .exchange(&mut p, &mut state, ((n as f64 * dt, dt), 0.0))
+                .1;
         }
         // 40 dt = 1.3: each column's front at 0.05 + 1.3 = 1.35 made 13 particles
         assert_eq!(created, 130);
@@ -82,11 +84,16 @@ fn a_parabolic_inflow_creates_its_flux_column_by_column() {
     let (dt, steps) = (0.01, 250);
     let mut created = 0;
     for n in 0..steps {
-        created += open.exchange(&mut p, &mut state, (n as f64 * dt, dt)).1;
+        created += open
+            .exchange(&mut p, &mut state, ((n as f64 * dt, dt), 0.0))
+            .1;
     }
     let t_total = dt * steps as f64;
     let expected = t_total * 1.0 / (DX * DX);
-    assert!((created as f64 - expected).abs() <= 10.0, "{created} for {expected}");
+    assert!(
+        (created as f64 - expected).abs() <= 10.0,
+        "{created} for {expected}"
+    );
     // each column's depth is its front's: 0.05 + (its speed) T, less whole spacings
     for (k, d) in state.depth.iter().enumerate() {
         let s = (k as f64 + 0.5) / 10.0;
@@ -98,8 +105,23 @@ fn a_parabolic_inflow_creates_its_flux_column_by_column() {
 
 /// Particles past the outflow or back across the inflow are removed, within the segments'
 /// span; those inside, and those beyond a segment's ends, stay; the others keep their state.
+/// Particles within a quarter spacing of the outflow count as past it, and so do those that
+/// their velocity takes there within the look-ahead.
 #[test]
 fn particles_that_cross_an_open_boundary_outwards_are_removed() {
+    let (open, mut p) = channel(true, uniform(0.0));
+    let mut state = open.initial_state(&p.pos);
+    p.pos[29] = Vec2::new(0.98, 0.25); // within a quarter spacing of the outflow
+    p.vel[39] = Vec2::new(1.0, 0.0); // at x = 0.95: at 0.985 after the look-ahead 0.035
+    p.vel[49] = Vec2::new(0.5, 0.0); // at 0.9675: stays
+    let (removed, _) = open.exchange(&mut p, &mut state, ((0.0, 0.0), 0.035));
+    assert_eq!(removed, 2);
+    assert!(!p.id.contains(&29) && !p.id.contains(&39) && p.id.contains(&49));
+}
+
+/// Without look-ahead the removal goes by position alone.
+#[test]
+fn particles_past_the_lines_are_removed() {
     let (open, mut p) = channel(true, uniform(0.0));
     let mut state = open.initial_state(&p.pos);
     p.pos[9] = Vec2::new(1.01, 0.05); // past the outflow
@@ -107,7 +129,7 @@ fn particles_that_cross_an_open_boundary_outwards_are_removed() {
     p.pos[0] = Vec2::new(-0.01, 0.05); // back across the inflow
     p.pos[99] = Vec2::new(1.01, 1.2); // beyond the outflow's end: not across it
     p.pressure[50] = 7.0;
-    let (removed, created) = open.exchange(&mut p, &mut state, (0.0, 0.1));
+    let (removed, created) = open.exchange(&mut p, &mut state, ((0.0, 0.1), 0.0));
     assert_eq!((removed, created), (3, 0));
     assert_eq!(p.len(), 97);
     assert!(!p.id.contains(&0) && !p.id.contains(&9) && !p.id.contains(&19));
@@ -128,7 +150,7 @@ fn an_entering_particle_takes_its_neighbours_pressure() {
     }
     p.transport = p.vel.clone();
     p.volume_rate = vec![1.0; p.len()];
-    let (_, created) = open.exchange(&mut p, &mut state, (0.0, 0.06));
+    let (_, created) = open.exchange(&mut p, &mut state, ((0.0, 0.06), 0.0));
     assert_eq!(created, 10);
     for k in 100..110 {
         assert!((p.pressure[k] - p.pos[k].y).abs() < 1e-12);

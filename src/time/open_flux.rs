@@ -1,6 +1,7 @@
-//! Moving particles at open boundaries: the particles an inflow's flux brings in are created, and
-//! those that cross an inflow or an outflow outwards are removed (docs/cases.md, `condition =
-//! "inflow"`).
+//! Moving particles at open boundaries (step (0'), `Simulation::step`): the particles an
+//! inflow's flux brought in over the last step are created, and those that would cross an inflow
+//! or come within a quarter spacing of an outflow within the coming step are removed
+//! (docs/cases.md, `condition = "inflow"`).
 //!
 //! Each inflow segment is cut into columns of width `w` close to `dx`. A column holds the depth
 //! `s` (inward from the boundary) of its last particle, as if that particle were the front row
@@ -14,6 +15,14 @@ use crate::geometry::vec2::Vec2;
 use crate::geometry::walls::{InflowProfile, Wall, WallCondition};
 use crate::sph::particles::Particles;
 
+/// How close to an outflow a particle leaves, in spacings (one step ahead at its velocity,
+/// [`OpenBoundaries::exchange`]), so that none stands on its own image: with particles left
+/// until they crossed the line the outer iterations of Lagrangian particles with mirror images
+/// did not converge in the first step (N = 10 to 40, cfl 0.5). Particles enter where their
+/// lattice site crosses the inflow: entering a quarter spacing deeper made the Lagrangian
+/// channel's velocity error 3 times larger at N = 40 (7.8e-3 against 2.6e-3).
+const EXIT_DEPTH: f64 = 0.25;
+
 /// One straight piece of an open boundary.
 #[derive(Debug, Clone, PartialEq)]
 struct OpenSegment {
@@ -23,6 +32,9 @@ struct OpenSegment {
     length: f64,
     /// Unit normal pointing into the fluid.
     inward: Vec2,
+    /// A particle closer to the line than this has left (0 at an inflow, [`EXIT_DEPTH`]
+    /// spacings at an outflow).
+    exit_depth: f64,
 }
 
 impl OpenSegment {
@@ -88,11 +100,16 @@ impl OpenBoundaries {
         let length = (to - from).norm();
         let along = (to - from) / length;
         let left = along.perp();
+        let exit_depth = match condition {
+            WallCondition::Inflow(_) => 0.0,
+            _ => EXIT_DEPTH * self.dx,
+        };
         let probe = OpenSegment {
             from,
             along,
             length,
             inward: left,
+            exit_depth,
         };
         // the fluid side: where the particles within two spacings of the segment are
         let side: f64 = (pos.iter())
@@ -148,23 +165,28 @@ impl OpenBoundaries {
         (p - c.foot).dot(seg.along).abs() <= 0.5 * width
     }
 
-    /// Whether `p` has left the fluid through an open boundary.
+    /// Whether `p` has left the fluid through an open boundary (or is about to leave through
+    /// an outflow, [`EXIT_DEPTH`]).
     pub fn is_outside(&self, p: Vec2) -> bool {
         let margin = 0.5 * self.dx;
-        (self.segments.iter()).any(|s| s.depth(p, margin).is_some_and(|d| d < 0.0))
+        (self.segments.iter()).any(|s| s.depth(p, margin).is_some_and(|d| d < s.exit_depth))
     }
 
-    /// Over the step from `t` to `t + dt`: removes the particles that left through an open
-    /// boundary and creates those the inflows bring in (velocity: the inflow's at `t + dt`;
-    /// pressure and `phi`: the nearest particle's). Returns `(removed, created)`.
+    /// At `t + dt`, after the step from `t`, before the next one of `ahead`: removes the
+    /// particles that would leave through an open boundary within `ahead` at their velocity
+    /// (so that none is past one, or on its own image, in the next step's configurations) and
+    /// creates those the inflows brought in over the last step (velocity: the inflow's at
+    /// `t + dt`; pressure and `phi`: the nearest particle's). Returns `(removed, created)`.
     pub fn exchange(
         &self,
         particles: &mut Particles,
         state: &mut InflowState,
-        (t, dt): (f64, f64),
+        ((t, dt), ahead): ((f64, f64), f64),
     ) -> (usize, usize) {
-        let kept: Vec<u32> = (0..particles.len() as u32)
-            .filter(|&k| !self.is_outside(particles.pos[k as usize]))
+        let p = &*particles;
+        let kept: Vec<u32> = (0..p.len())
+            .filter(|&k| !self.is_outside(p.pos[k] + p.vel[k] * ahead))
+            .map(|k| k as u32)
             .collect();
         let removed = particles.len() - kept.len();
         if removed > 0 {
@@ -173,7 +195,9 @@ impl OpenBoundaries {
         let entering = self.entering(&mut state.depth, (t, dt));
         let near = self.near_inflows(&particles.pos);
         for (c, pos) in &entering {
-            let vel = self.columns[*c].profile.velocity_at(self.columns[*c].foot, t + dt);
+            let vel = self.columns[*c]
+                .profile
+                .velocity_at(self.columns[*c].foot, t + dt);
             let from = nearest(&particles.pos, &near, *pos);
             particles.push_entering(*pos, vel, state.next_id, from);
             state.next_id += 1;
