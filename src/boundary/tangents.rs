@@ -321,6 +321,50 @@ mod tests {
         assert!((d + 0.01).abs() < 1e-12 && n == Vec2::new(0.0, -1.0));
     }
 
+    /// The wall distance of the safeguard against walls skips the markers of an outflow (the
+    /// fluid leaves through it): next to an outflow floor it sees none, next to a no-slip
+    /// floor both distances agree.
+    #[test]
+    fn an_outflow_is_not_a_wall_to_keep_off() {
+        let domain = Domain {
+            lo: Vec2::ZERO,
+            hi: Vec2::new(1.0, 1.0),
+            periodic: [true, false],
+        };
+        let region = Region {
+            parts: vec![(
+                Shape::Rectangle {
+                    lo: Vec2::ZERO,
+                    hi: Vec2::new(1.0, 1.0),
+                },
+                Operation::Add,
+            )],
+        };
+        let floor = |condition| Wall {
+            name: "floor".into(),
+            shape: WallShape::Segment {
+                from: Vec2::ZERO,
+                to: Vec2::new(1.0, 0.0),
+            },
+            condition,
+        };
+        let p = Vec2::new(0.43, 0.05);
+        for (condition, open) in [
+            (WallCondition::Outflow, true),
+            (
+                WallCondition::NoSlip(WallMotion::Translation(Vec2::ZERO)),
+                false,
+            ),
+        ] {
+            let markers = place(&[floor(condition)], &region, &domain, 0.1).unwrap();
+            let t = TangentWalls::new(&markers, &domain, region.clone(), 0.3, Weighting::Kernel);
+            let all = t.wall_distance(p, 0.3).map(|d| d.0);
+            assert!(all.is_some_and(|d| (d - 0.05).abs() < 1e-12));
+            let closed = t.closed_wall_distance(p, 0.3).map(|d| d.0);
+            assert_eq!(closed, if open { None } else { all });
+        }
+    }
+
     #[test]
     fn crossing_segments_and_touching_ones() {
         let v = Vec2::new;

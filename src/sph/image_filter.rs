@@ -152,20 +152,12 @@ impl TangentFilter<'_> {
         (chosen, blocked)
     }
 
-    /// The chords touching the markers near `z`, relative to `z`; not those of an open
-    /// boundary (both ends on an inflow or outflow), which the fluid crosses: a moving particle
-    /// past one keeps its neighbours until the step's end removes it.
+    /// The chords touching the markers near `z`, relative to `z`.
     fn chords_near(&self, z: Vec2, near: &[(u32, Vec2)]) -> Vec<[Vec2; 2]> {
         let walls = self.walls;
-        let closed = |c: &u32| {
-            walls.chords[*c as usize]
-                .iter()
-                .any(|&k| !walls.open[k as usize])
-        };
         let mut ids: Vec<u32> = near
             .iter()
             .flat_map(|(k, _)| walls.incident[*k as usize].iter().copied())
-            .filter(closed)
             .collect();
         ids.sort_unstable();
         ids.dedup();
