@@ -91,6 +91,20 @@ impl Factor {
         }
     }
 
+    /// A multigrid hierarchy carried over to the unknowns renumbered by `order`
+    /// ([`Amg::renumbered`]); `None` for the other factors (they are built again).
+    pub fn renumbered(&self, order: &[u32]) -> Option<Self> {
+        match self {
+            Factor::Multigrid { amg, symmetric } => {
+                amg.renumbered(order).map(|amg| Factor::Multigrid {
+                    amg,
+                    symmetric: *symmetric,
+                })
+            }
+            _ => None,
+        }
+    }
+
     /// Factors `a`: `preconditioner` for a symmetric matrix, ILU(0) otherwise. A factorisation
     /// that breaks down (a zero or negative pivot) is retried on `a + s D` with `D` the diagonal
     /// of `a` in absolute value (its largest entry where a diagonal entry is zero) and

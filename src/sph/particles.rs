@@ -122,9 +122,9 @@ impl Particles {
     }
 
     /// Sorts the particles along the Morton (Z-order) curve of the cells of size `cell` over the
-    /// box from `lo`, so that neighbours in space are near in memory; returns whether the order
-    /// changed.
-    pub fn sort_by_cells(&mut self, lo: Vec2, cell: f64) -> bool {
+    /// box from `lo`, so that neighbours in space are near in memory; returns the order when it
+    /// changed (new particle `k` is old `order[k]`).
+    pub fn sort_by_cells(&mut self, lo: Vec2, cell: f64) -> Option<Vec<u32>> {
         let key = |p: &Vec2| {
             let c = |a: usize| ((p[a] - lo[a]) / cell).floor().max(0.0) as u32;
             morton(c(0), c(1))
@@ -134,10 +134,10 @@ impl Particles {
         // stable: equal cells keep their relative order, so a sorted state sorts to itself
         order.sort_by_key(|&k| keys[k as usize]);
         if order.iter().enumerate().all(|(k, &o)| k as u32 == o) {
-            return false;
+            return None;
         }
         self.permute(&order);
-        true
+        Some(order)
     }
 
     /// A copy in identity order (the order of the initial fill), for outputs.
@@ -211,7 +211,7 @@ mod tests {
             p.phi[i] = 2.0 * i as f64;
         }
         let before = p.clone();
-        assert!(p.sort_by_cells(Vec2::new(0.0, 0.0), 0.2));
+        assert!(p.sort_by_cells(Vec2::new(0.0, 0.0), 0.2).is_some());
         assert_ne!(p.pos, before.pos);
         for k in 0..p.len() {
             let i = p.id[k] as usize;
@@ -223,7 +223,7 @@ mod tests {
         }
         // the first four entries are the 2 x 2 particles of cell (0, 0)
         assert_eq!(&p.id[..4], &[0, 1, 13, 14]);
-        assert!(!p.sort_by_cells(Vec2::new(0.0, 0.0), 0.2));
+        assert!(p.sort_by_cells(Vec2::new(0.0, 0.0), 0.2).is_none());
         assert_eq!(p.in_id_order(), before);
     }
 }

@@ -7,7 +7,7 @@ use crate::linalg::fallback;
 use crate::linalg::krylov::{Factor, Preconditioner};
 use crate::linalg::solve::{Method, SolveParams};
 use crate::sph::neighbourhood::Operators;
-use crate::time::preconditioners::{KeptFactor, System};
+use crate::time::preconditioners::{KeptFactor, SolveEffort, System};
 use crate::time::projection::Projection;
 use crate::timings::Phase;
 
@@ -36,11 +36,10 @@ impl Projection<'_> {
                     .timings
                     .time(Phase::Setup, || Factor::new(a, symmetric, kind))?;
                 self.stats.preconditioner_builds += 1;
-                let first_iterations = None;
                 (
                     KeptFactor {
                         factor,
-                        first_iterations,
+                        first_rate: None,
                     },
                     true,
                 )
@@ -51,12 +50,16 @@ impl Projection<'_> {
             true => self.stats.pcg_solves += 1,
             false => self.stats.bicgstab_solves += 1,
         }
-        let params = self.params_for(a, b, x);
+        // the starting residual: for the change tolerance and a hierarchy's rebuild rule
+        let multigrid = matches!(kept.factor, Factor::Multigrid { .. });
+        let needed = multigrid || self.model.params.change_tolerance.is_some();
+        let start = needed.then(|| relative_residual(a, b, x));
+        let params = self.params_for(start);
         let phase = match slot {
             System::Pressure | System::PressureAdjoint => Phase::PressureSolve,
             _ => Phase::ViscousSolve,
         };
-        let first_iterations = kept.first_iterations;
+        let first_rate = kept.first_rate;
         let rebuild = fallback::Rebuild { symmetric, kind };
         let result = self.timings.time(phase, || {
             fallback::solve(a, b, x, params, kept.factor, fresh, rebuild)
@@ -67,11 +70,12 @@ impl Projection<'_> {
                 self.stats.preconditioner_builds += solved.builds;
                 self.stats.max_residual = self.stats.max_residual.max(solved.info.residual);
                 if let Some(factor) = solved.factor {
-                    let kept = KeptFactor {
-                        factor,
-                        first_iterations,
+                    let kept = KeptFactor { factor, first_rate };
+                    let effort = SolveEffort {
+                        iterations: solved.info.iterations,
+                        reduction: start.map_or(0.0, |r0| (r0 / solved.info.residual).ln()),
                     };
-                    self.factors.put_back(slot, kept, solved.info.iterations);
+                    self.factors.put_back(slot, kept, effort);
                 }
                 Ok(solved.info.iterations)
             }
@@ -124,23 +128,28 @@ impl Projection<'_> {
     /// = c` the larger of that and `c |b - A x_0| / |b|` (`x_0` the warm start, the last step's or
     /// outer iteration's solution): a fixed reduction of the residual of the step's own change,
     /// whose size falls with the step while `|b|` does not (issue 24 item 4). One product by `A`.
-    fn params_for(&self, a: &Csr, b: &[f64], x: &[f64]) -> SolveParams {
+    fn params_for(&self, start: Option<f64>) -> SolveParams {
         let mut params = self.model.params.linear_solve;
-        let Some(change) = self.model.params.change_tolerance else {
-            return params;
-        };
-        let b_norm = b.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if b_norm > 0.0 {
-            let ax = a.mul(x);
-            let r0 = b
-                .iter()
-                .zip(&ax)
-                .map(|(b, y)| (b - y) * (b - y))
-                .sum::<f64>();
-            params.tolerance = params.tolerance.max(change * r0.sqrt() / b_norm);
+        if let (Some(change), Some(r0)) = (self.model.params.change_tolerance, start) {
+            params.tolerance = params.tolerance.max(change * r0);
         }
         params
     }
+}
+
+/// `|b - A x| / |b|` (0 for `b = 0`).
+pub(crate) fn relative_residual(a: &Csr, b: &[f64], x: &[f64]) -> f64 {
+    let b_norm = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if b_norm == 0.0 {
+        return 0.0;
+    }
+    let ax = a.mul(x);
+    let r0 = b
+        .iter()
+        .zip(&ax)
+        .map(|(b, y)| (b - y) * (b - y))
+        .sum::<f64>();
+    r0.sqrt() / b_norm
 }
 
 /// Matrices with `max |a_ij - a_ji| <= SYMMETRIC max |a_ij|` are solved by PCG.

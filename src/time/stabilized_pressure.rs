@@ -18,7 +18,7 @@ use crate::linalg::solve::{SolveError, SolveInfo, SolveParams};
 use crate::sph::neighbourhood::Neighbourhood;
 use crate::time::linear_solves::SYMMETRIC;
 use crate::time::model::Model;
-use crate::time::preconditioners::{KeptFactor, System};
+use crate::time::preconditioners::{KeptFactor, SolveEffort, System};
 use crate::time::projection::Projection;
 use crate::timings::Phase;
 
@@ -108,7 +108,7 @@ impl Projection<'_> {
                 self.stats.preconditioner_builds += 1;
                 KeptFactor {
                     factor,
-                    first_iterations: None,
+                    first_rate: None,
                 }
             }
         };
@@ -127,6 +127,14 @@ impl Projection<'_> {
             tolerance: self.model.params.linear_solve.tolerance,
             max_iterations: self.model.params.linear_solve.max_iterations,
         };
+        // the starting residual, for the hierarchy's rebuild rule
+        let start = {
+            let mut y = vec![0.0; phi.len()];
+            operator(phi, &mut y);
+            let r2: f64 = rhs.iter().zip(&y).map(|(b, v)| (b - v) * (b - v)).sum();
+            let b2: f64 = rhs.iter().map(|b| b * b).sum();
+            (r2 / b2).sqrt()
+        };
         let solved = self.timings.time(Phase::PressureSolve, || {
             let pre = |r: &[f64], z: &mut [f64]| kept.factor.apply(a, r, z);
             match singular {
@@ -142,8 +150,11 @@ impl Projection<'_> {
             tolerance: params.tolerance,
             reason: format!("{} stopped: {}", e.method, e.reason),
         })?;
-        self.factors
-            .put_back(System::Pressure, kept, info.iterations);
+        let effort = SolveEffort {
+            iterations: info.iterations,
+            reduction: (start / info.residual).ln(),
+        };
+        self.factors.put_back(System::Pressure, kept, effort);
         self.stats.pressure_iterations += info.iterations;
         self.stats.pressure_solves += 1;
         self.stats.max_residual = self.stats.max_residual.max(info.residual);

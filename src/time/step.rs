@@ -230,16 +230,16 @@ impl Simulation {
         let (removed, created) = open.exchange(&mut self.particles, &mut self.inflow, span);
         if removed + created > 0 {
             self.forget_configuration();
+            self.factors.clear();
         }
         stats.particles_removed += removed;
         stats.particles_created += created;
     }
 
-    /// Drops the kept configuration, its matrices, factors and neighbour candidates (the
-    /// particles' order or number changed).
+    /// Drops the kept configuration, its matrices and neighbour candidates (the particles'
+    /// order or number changed; the caller decides what becomes of the factors).
     fn forget_configuration(&mut self) {
         self.frozen = None;
-        self.factors.clear();
         self.kept_matrices.clear();
         self.skins.iter_mut().flatten().for_each(SkinList::forget);
     }
@@ -361,15 +361,17 @@ impl Simulation {
     }
 
     /// Re-sorts the particles by cell (Morton order) when the step count is a multiple of
-    /// `sort_interval`; a changed order drops the kept configuration and factors.
+    /// `sort_interval`; a changed order drops the kept configuration and its matrices and
+    /// carries the multigrid hierarchies over to the new order.
     fn resort(&mut self, stats: &mut StepStats) {
         let every = self.model.params.sort_interval;
         if every == 0 || !self.steps.is_multiple_of(every) {
             return;
         }
         let (lo, cell) = (self.model.domain.lo, self.model.kernel.support());
-        if self.particles.sort_by_cells(lo, cell) {
+        if let Some(order) = self.particles.sort_by_cells(lo, cell) {
             self.forget_configuration();
+            self.factors.renumber(&order);
             stats.resorts += 1;
         }
     }

@@ -4,6 +4,7 @@
 pub mod aggregation;
 pub mod dense;
 pub mod product;
+mod renumber;
 pub mod smoother;
 
 use crate::error::{Error, Result};
