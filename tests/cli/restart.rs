@@ -157,6 +157,22 @@ fn an_eulerian_restart_keeps_the_advection_history() {
     assert_same_outputs(&full, &resumed);
 }
 
+/// Heun's advection (`time.advection = "heun"`, docs/eulerian.md (E.5)) needs no history: its
+/// corrector starts again from `x^n`, `u^n` and `q^{n+1/2}`, which the checkpoint holds, and
+/// the restarted run ends bit for bit where the uninterrupted one does.
+#[test]
+fn a_restart_with_heuns_advection_is_bit_for_bit() {
+    let case = "cases/taylor_green_eulerian.toml";
+    let sets = [
+        "resolution.n=16",
+        "time.cfl=2",
+        "time.advection=heun",
+        "output.interval=2",
+    ];
+    let (full, resumed, _) = restarted(case, "heun", &sets, "0.25", "0.5");
+    assert_same_outputs(&full, &resumed);
+}
+
 /// ALE particles carry `v^{n-1}` of the Adams–Bashforth positions in the checkpoint, and the
 /// configuration the next step reuses is built again from the positions: a restarted run ends
 /// bit for bit where an uninterrupted one does.
