@@ -263,10 +263,8 @@ mod tests {
     use crate::geometry::shapes::Shape;
     use crate::geometry::walls::{Wall, WallCondition, WallMotion, WallShape};
 
-    /// Shifting next to a wall: the part of a shift towards the wall goes, the rest stays;
-    /// a particle put at `0.01` beyond the floor is seen beyond it (negative distance).
-    #[test]
-    fn shifts_never_point_through_a_wall() {
+    /// The unit square, periodic along x, filled with fluid.
+    fn unit_box() -> (Domain, Region) {
         let domain = Domain {
             lo: Vec2::ZERO,
             hi: Vec2::new(1.0, 1.0),
@@ -275,12 +273,20 @@ mod tests {
         let region = Region {
             parts: vec![(
                 Shape::Rectangle {
-                    lo: Vec2::new(0.0, 0.0),
+                    lo: Vec2::ZERO,
                     hi: Vec2::new(1.0, 1.0),
                 },
                 Operation::Add,
             )],
         };
+        (domain, region)
+    }
+
+    /// Shifting next to a wall: the part of a shift towards the wall goes, the rest stays;
+    /// a particle put at `0.01` beyond the floor is seen beyond it (negative distance).
+    #[test]
+    fn shifts_never_point_through_a_wall() {
+        let (domain, region) = unit_box();
         let walls = [Wall {
             name: "floor".into(),
             shape: WallShape::Segment {
@@ -326,20 +332,7 @@ mod tests {
     /// floor both distances agree.
     #[test]
     fn an_outflow_is_not_a_wall_to_keep_off() {
-        let domain = Domain {
-            lo: Vec2::ZERO,
-            hi: Vec2::new(1.0, 1.0),
-            periodic: [true, false],
-        };
-        let region = Region {
-            parts: vec![(
-                Shape::Rectangle {
-                    lo: Vec2::ZERO,
-                    hi: Vec2::new(1.0, 1.0),
-                },
-                Operation::Add,
-            )],
-        };
+        let (domain, region) = unit_box();
         let floor = |condition| Wall {
             name: "floor".into(),
             shape: WallShape::Segment {

@@ -166,7 +166,7 @@ impl OpenBoundaries {
     }
 
     /// Whether `p` has left the fluid through an open boundary (or is about to leave through
-    /// an outflow, [`EXIT_DEPTH`]).
+    /// an outflow: a quarter spacing, one step ahead).
     pub fn is_outside(&self, p: Vec2) -> bool {
         let margin = 0.5 * self.dx;
         (self.segments.iter()).any(|s| s.depth(p, margin).is_some_and(|d| d < s.exit_depth))
