@@ -108,6 +108,9 @@ pub struct StepRow {
     pub kinetic_energy: f64,
     /// `-sum V g . x` (dimensionless; zero without gravity).
     pub potential_energy: f64,
+    /// Fluid particles at the step's end (they change with open boundaries and moving
+    /// particles).
+    pub particles: usize,
 }
 
 impl TableRow for StepRow {
@@ -129,6 +132,7 @@ impl TableRow for StepRow {
             ("max_divergence", n(self.max_divergence)),
             ("kinetic_energy", n(self.kinetic_energy)),
             ("potential_energy", n(self.potential_energy)),
+            ("particles", Field::Count(self.particles)),
         ]
     }
 }
@@ -365,7 +369,7 @@ mod tests {
         assert_eq!(
             StepRow::header(),
             "step,t,dt,surface_particles,max_speed,x_min,x_max,y_max,max_divergence,\
-             kinetic_energy,potential_energy"
+             kinetic_energy,potential_energy,particles"
         );
     }
 

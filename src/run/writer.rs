@@ -204,6 +204,7 @@ pub(super) fn step_row(solver: &Simulation, step: usize, dt: f64, st: &StepStats
         max_divergence: st.max_divergence,
         kinetic_energy: kinetic_energy(solver),
         potential_energy: potential_energy(solver),
+        particles: p.len(),
     }
 }
 

@@ -396,7 +396,7 @@ impl Simulation {
         };
         let (dx, reach) = (self.model.dx, self.model.kernel.support());
         for (p, start) in pos.iter_mut().zip(&self.particles.pos) {
-            // an open boundary lets the particle out (removed at the step's end, (7))
+            // an open boundary lets the particle out (removed at the next step's start, (0'))
             let Some((d, n)) = walls.closed_wall_distance(*p, reach) else {
                 continue;
             };

@@ -190,7 +190,7 @@ fn dam_break_folder(name: &str, bad: Option<(usize, &str)>) -> PathBuf {
             Some((b, text)) if b == s => text.to_string(),
             _ => format!("{}", 1.0 + t),
         };
-        csv.push_str(&format!("{s},{t},0.1,10,1.0,0.0,{x},1.0,0.0,1.0,1.0\n"));
+        csv.push_str(&format!("{s},{t},0.1,10,1.0,0.0,{x},1.0,0.0,1.0,1.0,800\n"));
     }
     std::fs::write(dir.join("steps.csv"), csv).unwrap();
     dir
