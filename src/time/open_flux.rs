@@ -193,6 +193,9 @@ impl OpenBoundaries {
             particles.permute(&kept);
         }
         let entering = self.entering(&mut state.depth, (t, dt));
+        if entering.is_empty() {
+            return (removed, 0);
+        }
         let near = self.near_inflows(&particles.pos);
         for (c, pos) in &entering {
             let vel = self.columns[*c]

@@ -127,8 +127,11 @@ impl Projection<'_> {
             tolerance: self.model.params.linear_solve.tolerance,
             max_iterations: self.model.params.linear_solve.max_iterations,
         };
-        // the starting residual, for the hierarchy's rebuild rule
-        let start = {
+        // the starting residual, for a hierarchy's rebuild rule (the other factors are not kept)
+        let multigrid = matches!(kept.factor, Factor::Multigrid { .. });
+        let start = if !multigrid {
+            f64::NAN
+        } else {
             let mut y = vec![0.0; phi.len()];
             operator(phi, &mut y);
             let r2: f64 = rhs.iter().zip(&y).map(|(b, v)| (b - v) * (b - v)).sum();
