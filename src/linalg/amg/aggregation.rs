@@ -93,23 +93,37 @@ pub fn tentative(agg: &[u32], count: usize) -> Csr {
     }
 }
 
-/// `P = (I - (omega / rho) D^-1 A) T`, `rho` the spectral radius of `D^-1 A`.
+/// `P = (I - (omega / rho) D^-1 A) T`, `rho` the spectral radius of `D^-1 A`: each row of
+/// `-(omega / rho) D^-1 A T` with `T`'s one entry of the row added in its column.
 pub fn smoothed(a: &Csr, t: &Csr, omega: f64, rho: f64) -> Csr {
-    let mut at = product(a, t);
+    let at = product(a, t);
+    let mut p = Csr {
+        offsets: Vec::with_capacity(at.n() + 1),
+        cols: Vec::with_capacity(at.nnz() + at.n()),
+        vals: Vec::with_capacity(at.nnz() + at.n()),
+    };
+    p.offsets.push(0);
     for i in 0..at.n() {
         let s = omega / rho / a.get(i, i);
-        at.vals[at.offsets[i]..at.offsets[i + 1]]
-            .iter_mut()
-            .for_each(|v| *v *= -s);
+        let (tc, tv) = t.row(i);
+        let mut own = tc.iter().copied().zip(tv.iter().copied()).peekable();
+        let (c, v) = at.row(i);
+        for (&j, &x) in c.iter().zip(v) {
+            while let Some((k, y)) = own.next_if(|&(k, _)| k < j) {
+                p.cols.push(k);
+                p.vals.push(y);
+            }
+            let y = own.next_if(|&(k, _)| k == j).map_or(0.0, |(_, y)| y);
+            p.cols.push(j);
+            p.vals.push(y - s * x);
+        }
+        for (k, y) in own {
+            p.cols.push(k);
+            p.vals.push(y);
+        }
+        p.offsets.push(p.cols.len());
     }
-    let entries = |m: &Csr, i: usize| {
-        let (c, v) = m.row(i);
-        c.iter().copied().zip(v.iter().copied()).collect::<Vec<_>>()
-    };
-    let rows = (0..t.n())
-        .map(|i| [entries(t, i), entries(&at, i)].concat())
-        .collect();
-    Csr::from_rows(rows)
+    p
 }
 
 /// `P` and `R = P^T` of one level.
@@ -141,6 +155,26 @@ mod tests {
             let (c, v) = t.row(i);
             let fine: f64 = c.iter().zip(v).map(|(&j, &x)| x * coarse[j as usize]).sum();
             assert!((fine - 1.0).abs() < 1e-15);
+        }
+    }
+
+    /// The smoothed prolongator against dense arithmetic, rows sorted.
+    #[test]
+    fn the_smoothed_prolongator_is_the_jacobi_smoothed_tentative_one() {
+        let n = 9;
+        let a = crate::linalg::csr::tridiagonal(n, 2.0);
+        let agg = [0, 0, 0, 1, 1, 1, 2, 2, 2];
+        let t = tentative(&agg, 3);
+        let (omega, rho) = (4.0 / 3.0, 2.0);
+        let p = smoothed(&a, &t, omega, rho);
+        for i in 0..n {
+            for c in 0..3u32 {
+                let at: f64 = (0..n).map(|k| a.get(i, k) * t.get(k, c as usize)).sum();
+                let want = t.get(i, c as usize) - omega / rho / a.get(i, i) * at;
+                assert!((p.get(i, c as usize) - want).abs() < 1e-15, "({i}, {c})");
+            }
+            let (cols, _) = p.row(i);
+            assert!(cols.windows(2).all(|w| w[0] < w[1]), "row {i} sorted");
         }
     }
 }

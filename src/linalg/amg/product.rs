@@ -35,43 +35,119 @@ pub fn transpose(a: &Csr, ncols: usize) -> Csr {
     }
 }
 
-/// Row `i` of `a b`, entries merged and sorted by column.
-fn product_row(a: &Csr, b: &Csr, i: usize) -> Vec<(u32, f64)> {
-    let (ac, av) = a.row(i);
-    let mut row: Vec<(u32, f64)> = Vec::new();
-    for (&k, &x) in ac.iter().zip(av) {
-        let (bc, bv) = b.row(k as usize);
-        row.extend(bc.iter().zip(bv).map(|(&j, &y)| (j, x * y)));
-    }
-    row.sort_unstable_by_key(|e| e.0);
-    let mut merged: Vec<(u32, f64)> = Vec::with_capacity(row.len());
-    for (j, v) in row {
-        match merged.last_mut() {
-            Some(last) if last.0 == j => last.1 += v,
-            _ => merged.push((j, v)),
-        }
-    }
-    merged
+/// Rows of a product per parallel task: each task writes its rows' slices of the result.
+const ROWS_PER_BLOCK: usize = 1024;
+
+/// Not a column of the row being formed.
+const UNSEEN: u32 = u32::MAX;
+
+/// The columns one thread is forming a row of `a b` over: `slot[j]` is the place of column `j`
+/// in the row (`UNSEEN` when absent), `entries` the row's merged entries in the order found.
+struct RowAccumulator {
+    slot: Vec<u32>,
+    entries: Vec<(u32, f64)>,
 }
 
-/// `a b` for CSR `a` (`n x m`) and `b` (`m x p`), rows in parallel.
-pub fn product(a: &Csr, b: &Csr) -> Csr {
-    let rows: Vec<Vec<(u32, f64)>> = (0..a.n())
+impl RowAccumulator {
+    fn new(columns: usize) -> Self {
+        Self {
+            slot: vec![UNSEEN; columns],
+            entries: Vec::new(),
+        }
+    }
+
+    /// Row `i` of `a b` into `entries`, each column once (contributions summed in the order of
+    /// `a`'s row), sorted by column; `slot` is left clear.
+    fn form(&mut self, a: &Csr, b: &Csr, i: usize) {
+        self.entries.clear();
+        let (ac, av) = a.row(i);
+        for (&k, &x) in ac.iter().zip(av) {
+            let (bc, bv) = b.row(k as usize);
+            for (&j, &y) in bc.iter().zip(bv) {
+                match self.slot[j as usize] {
+                    UNSEEN => {
+                        self.slot[j as usize] = self.entries.len() as u32;
+                        self.entries.push((j, x * y));
+                    }
+                    at => self.entries[at as usize].1 += x * y,
+                }
+            }
+        }
+        for &(j, _) in &self.entries {
+            self.slot[j as usize] = UNSEEN;
+        }
+        self.entries.sort_unstable_by_key(|e| e.0);
+    }
+
+    /// The number of columns of row `i` of `a b` (no products, no sort); `slot` is left clear.
+    fn count(&mut self, a: &Csr, b: &Csr, i: usize) -> usize {
+        self.entries.clear();
+        for &k in a.row(i).0 {
+            for &j in b.row(k as usize).0 {
+                if self.slot[j as usize] == UNSEEN {
+                    self.slot[j as usize] = 0;
+                    self.entries.push((j, 0.0));
+                }
+            }
+        }
+        for &(j, _) in &self.entries {
+            self.slot[j as usize] = UNSEEN;
+        }
+        self.entries.len()
+    }
+}
+
+/// Columns of `b` (one past the largest stored column).
+fn columns(b: &Csr) -> usize {
+    b.cols.iter().max().map_or(0, |&c| c as usize + 1)
+}
+
+/// Stored entries of each row of `a b` (a first, symbolic pass), as CSR offsets.
+fn product_offsets(a: &Csr, b: &Csr, ncols: usize) -> Vec<usize> {
+    let counts: Vec<usize> = (0..a.n())
         .into_par_iter()
         .with_min_len(PARALLEL_ROWS)
-        .map(|i| product_row(a, b, i))
+        .map_init(|| RowAccumulator::new(ncols), |acc, i| acc.count(a, b, i))
         .collect();
-    let mut offsets = Vec::with_capacity(rows.len() + 1);
+    let mut offsets = Vec::with_capacity(counts.len() + 1);
     offsets.push(0);
-    let nnz = rows.iter().map(Vec::len).sum();
-    let (mut cols, mut vals) = (Vec::with_capacity(nnz), Vec::with_capacity(nnz));
-    for row in rows {
-        for (j, v) in row {
-            cols.push(j);
-            vals.push(v);
-        }
-        offsets.push(cols.len());
+    for c in counts {
+        offsets.push(offsets.last().unwrap() + c);
     }
+    offsets
+}
+
+/// `a b` for CSR `a` (`n x m`) and `b` (`m x p`), rows in parallel: the row sizes first, then
+/// each block of rows written in place (no per-row storage beyond one row per thread).
+pub fn product(a: &Csr, b: &Csr) -> Csr {
+    let ncols = columns(b);
+    let offsets = product_offsets(a, b, ncols);
+    let nnz = *offsets.last().unwrap();
+    let (mut cols, mut vals) = (vec![0u32; nnz], vec![0.0; nnz]);
+    let mut blocks = Vec::new();
+    let (mut rest_c, mut rest_v) = (cols.as_mut_slice(), vals.as_mut_slice());
+    for lo in (0..a.n()).step_by(ROWS_PER_BLOCK) {
+        let hi = (lo + ROWS_PER_BLOCK).min(a.n());
+        let len = offsets[hi] - offsets[lo];
+        let (c, rc) = std::mem::take(&mut rest_c).split_at_mut(len);
+        let (v, rv) = std::mem::take(&mut rest_v).split_at_mut(len);
+        (rest_c, rest_v) = (rc, rv);
+        blocks.push((lo..hi, c, v));
+    }
+    blocks.into_par_iter().for_each_init(
+        || RowAccumulator::new(ncols),
+        |acc, (rows, c, v)| {
+            let base = offsets[rows.start];
+            for i in rows {
+                acc.form(a, b, i);
+                let at = offsets[i] - base;
+                for (k, &(j, x)) in acc.entries.iter().enumerate() {
+                    c[at + k] = j;
+                    v[at + k] = x;
+                }
+            }
+        },
+    );
     Csr {
         offsets,
         cols,
