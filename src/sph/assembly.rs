@@ -34,7 +34,7 @@ type ChunkPattern = (Vec<usize>, Vec<u32>, Vec<u32>, Vec<u32>);
 /// assembly into one allocation-light pass over the pairs.
 #[derive(Debug, Clone)]
 pub struct Pattern {
-    /// CSR structure (values zero).
+    /// CSR structure: offsets and columns, no values (each system's matrix has its own).
     structure: Csr,
     /// Slot of each pair, relative to its row's start, in neighbour-list order.
     slots: Vec<u32>,
@@ -121,7 +121,6 @@ impl Pattern {
             slots.extend_from_slice(&s);
             diag.extend_from_slice(&d);
         }
-        structure.vals = vec![0.0; structure.cols.len()];
         Self {
             structure,
             slots,
@@ -138,7 +137,7 @@ impl Pattern {
         if a.offsets != s.offsets || a.cols != s.cols {
             return None;
         }
-        let transposed = self.transposed.get_or_init(|| s.transposed_entries());
+        let transposed = self.transposed.get_or_init(|| a.transposed_entries());
         Some(a.relative_asymmetry_on(transposed))
     }
 
@@ -151,7 +150,7 @@ impl Pattern {
         if a.offsets != s.offsets || a.cols != s.cols {
             return None;
         }
-        let transposed = self.transposed.get_or_init(|| s.transposed_entries());
+        let transposed = self.transposed.get_or_init(|| a.transposed_entries());
         if transposed.contains(&u32::MAX) {
             return None;
         }
@@ -174,7 +173,11 @@ impl Pattern {
         coefficients: Option<&[f64]>,
     ) -> System {
         let n = self.points;
-        let mut matrix = self.structure.clone();
+        let mut matrix = Csr {
+            offsets: self.structure.offsets.clone(),
+            cols: self.structure.cols.clone(),
+            vals: vec![0.0; self.structure.cols.len()],
+        };
         let mut rows: Vec<&mut [f64]> = Vec::with_capacity(list.len());
         let mut rest = matrix.vals.as_mut_slice();
         for i in 0..list.len() {

@@ -12,11 +12,36 @@ use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbours::{NeighbourList, RowEdit};
 use rayon::prelude::*;
 
-/// A point copy near a row's particle: point `j` shifted by `shift` periods.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Candidate {
-    j: u32,
-    shift: [i8; 2],
+/// A point copy near a row's particle, packed in 32 bits: point `j` (below `2^26`) in the
+/// high bits, then each of its period shifts (in `-4..=3`) in three bits, so that the packed
+/// order is the order of `(j, shift)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+struct Candidate(u32);
+
+/// Bits of each packed period shift.
+const SHIFT_BITS: u32 = 3;
+/// The packed shift of no period.
+const NO_SHIFT: i8 = 1 << (SHIFT_BITS - 1);
+
+impl Candidate {
+    /// Point `j` shifted by `shift` periods; `None` beyond the packed ranges.
+    fn pack(j: usize, shift: [i8; 2]) -> Option<Self> {
+        let fits = |s: i8| (-NO_SHIFT..NO_SHIFT).contains(&s);
+        (j < 1 << (32 - 2 * SHIFT_BITS) && fits(shift[0]) && fits(shift[1])).then(|| {
+            let s = |a: usize| (shift[a] + NO_SHIFT) as u32;
+            Self((j as u32) << (2 * SHIFT_BITS) | s(0) << SHIFT_BITS | s(1))
+        })
+    }
+
+    fn j(self) -> usize {
+        (self.0 >> (2 * SHIFT_BITS)) as usize
+    }
+
+    fn shift(self) -> [i8; 2] {
+        let mask = (1 << SHIFT_BITS) - 1;
+        let s = |bits: u32| (bits & mask) as i8 - NO_SHIFT;
+        [s(self.0 >> SHIFT_BITS), s(self.0)]
+    }
 }
 
 /// The candidates of a reference configuration and how often they served.
@@ -32,6 +57,8 @@ pub struct SkinList {
     image_key: Vec<[usize; 3]>,
     offsets: Vec<usize>,
     candidates: Vec<Candidate>,
+    /// A copy did not fit [`Candidate`]'s packing: lists are searched afresh.
+    unpacked: bool,
     /// Candidate searches done (reference configurations).
     pub searches: usize,
     /// Lists built from the candidates without a search.
@@ -48,6 +75,7 @@ impl SkinList {
             image_key: Vec::new(),
             offsets: Vec::new(),
             candidates: Vec::new(),
+            unpacked: false,
             searches: 0,
             reuses: 0,
         }
@@ -103,6 +131,9 @@ impl SkinList {
                 self.search(cells, n_rows, kernel.support() + self.skin);
                 self.image_key = key;
                 self.searches += 1;
+                if self.unpacked {
+                    return NeighbourList::build_edited(cells, n_rows, kernel, volume, edit);
+                }
                 vec![[0, 0]; cells.points().len()]
             }
         };
@@ -113,10 +144,10 @@ impl SkinList {
                 let z = cells.points()[i];
                 let ji = jumps[i];
                 for c in &candidates[offsets[i]..offsets[i + 1]] {
-                    let jj = jumps[c.j as usize];
+                    let (j, reference_shift) = (c.j(), c.shift());
                     // the copy that continues the reference's copy across periodic jumps
-                    let shift = [0, 1].map(|a| c.shift[a] + jj[a] - ji[a]);
-                    visit(c.j as usize, cells.offset(z, c.j as usize, shift));
+                    let shift = [0, 1].map(|a| reference_shift[a] + jumps[j][a] - ji[a]);
+                    visit(j, cells.offset(z, j, shift));
                 }
             },
             false,
@@ -126,26 +157,46 @@ impl SkinList {
         )
     }
 
+    /// The candidates of every row, in parallel chunks of rows (one buffer per chunk); when a
+    /// copy does not fit the packing the candidates are dropped and `unpacked` set.
     fn search(&mut self, cells: &CellList, n_rows: usize, radius: f64) {
-        let rows: Vec<Vec<Candidate>> = (0..n_rows)
-            .into_par_iter()
-            .with_min_len(256)
-            .map(|i| {
-                let mut row = Vec::new();
-                cells.for_each_copy_within(cells.points()[i], radius, |j, _, shift| {
-                    row.push(Candidate { j: j as u32, shift });
-                });
-                // neighbour order, as the rows of a fresh search (`NeighbourList::build`)
-                row.sort_unstable_by_key(|c| (c.j, c.shift));
-                row
+        const CHUNK: usize = 256;
+        (self.candidates, self.offsets) = (Vec::new(), Vec::new());
+        let starts: Vec<usize> = (0..n_rows).step_by(CHUNK).collect();
+        let chunks: Vec<Option<(Vec<usize>, Vec<Candidate>)>> = starts
+            .par_iter()
+            .map(|&s| {
+                let (mut lens, mut found) = (Vec::new(), Vec::new());
+                let mut fits = true;
+                for i in s..(s + CHUNK).min(n_rows) {
+                    let first = found.len();
+                    cells.for_each_copy_within(cells.points()[i], radius, |j, _, shift| {
+                        match Candidate::pack(j, shift) {
+                            Some(c) => found.push(c),
+                            None => fits = false,
+                        }
+                    });
+                    // neighbour order, as the rows of a fresh search (`NeighbourList::build`)
+                    found[first..].sort_unstable();
+                    lens.push(found.len() - first);
+                }
+                fits.then_some((lens, found))
             })
             .collect();
-        self.offsets = Vec::with_capacity(n_rows + 1);
+        self.offsets.reserve_exact(n_rows + 1);
         self.offsets.push(0);
-        self.candidates = Vec::with_capacity(rows.iter().map(Vec::len).sum());
-        for row in rows {
-            self.candidates.extend_from_slice(&row);
-            self.offsets.push(self.candidates.len());
+        self.unpacked = chunks.iter().any(Option::is_none);
+        if self.unpacked {
+            self.offsets.clear();
+            return;
+        }
+        let total = chunks.iter().flatten().map(|c| c.1.len()).sum();
+        self.candidates.reserve_exact(total);
+        for (lens, found) in chunks.into_iter().flatten() {
+            for l in lens {
+                self.offsets.push(self.offsets.last().unwrap() + l);
+            }
+            self.candidates.extend_from_slice(&found);
         }
         self.reference = cells.points().to_vec();
     }
@@ -207,5 +258,51 @@ mod tests {
             assert_eq!(skin.searches, searches, "configuration {k}");
         }
         assert_eq!(skin.reuses, 3);
+    }
+
+    /// Packing keeps the point, the shifts and the order of `(j, shift)`; copies beyond it are
+    /// refused.
+    #[test]
+    fn candidates_pack_points_and_shifts_in_order() {
+        let mut all = Vec::new();
+        for j in [0, 1, 7, (1 << 26) - 1] {
+            for sx in -4..=3 {
+                for sy in -4..=3 {
+                    let c = Candidate::pack(j, [sx, sy]).expect("fits");
+                    assert_eq!((c.j(), c.shift()), (j, [sx, sy]));
+                    all.push(((j, [sx, sy]), c));
+                }
+            }
+        }
+        let mut sorted = all.clone();
+        sorted.sort_by_key(|e| e.1);
+        all.sort_by_key(|e| e.0);
+        assert_eq!(all, sorted);
+        assert_eq!(Candidate::pack(1 << 26, [0, 0]), None);
+        assert_eq!(Candidate::pack(0, [4, 0]), None);
+        assert_eq!(Candidate::pack(0, [0, -5]), None);
+    }
+
+    /// A support wider than many periods (shifts beyond the packing): the lists are fresh
+    /// searches.
+    #[test]
+    fn copies_beyond_the_packing_are_searched_afresh() {
+        let domain = Domain {
+            lo: Vec2::new(0.0, 0.0),
+            hi: Vec2::new(0.05, 1.0),
+            periodic: [true, false],
+        };
+        let pts: Vec<Vec2> = (0..40)
+            .map(|k| Vec2::new(0.0125 * (k % 4) as f64, 0.1 * (k / 4) as f64 + 0.05))
+            .collect();
+        let kernel = CubicSpline::new(0.2);
+        let mut skin = SkinList::new(0.02, domain);
+        for _ in 0..2 {
+            let cells = CellList::new(pts.clone(), &domain, kernel.support());
+            let fresh = NeighbourList::build(&cells, 40, &kernel, |_| 1.0);
+            let reused = skin.list(&cells, 40, &kernel, |_| 1.0, Vec::new(), &|_, _| {});
+            assert!(skin.unpacked);
+            assert_same_lists(&fresh, &reused);
+        }
     }
 }
