@@ -148,7 +148,12 @@ impl Csr {
 
     /// `max |A_ij - A_ji| / max |A_ij|` (0 for a zero matrix).
     pub fn relative_asymmetry(&self) -> f64 {
-        self.relative_asymmetry_on(&self.transposed_entries())
+        let scale = self.max_abs();
+        if scale > 0.0 {
+            self.asymmetry() / scale
+        } else {
+            0.0
+        }
     }
 
     /// [`Csr::relative_asymmetry`] with the entries `(j, i)` of each `(i, j)` given
@@ -165,7 +170,32 @@ impl Csr {
 
     /// Largest `|A_ij - A_ji|` over the stored entries.
     pub fn asymmetry(&self) -> f64 {
-        self.asymmetry_on(&self.transposed_entries())
+        self.symmetric_asymmetry()
+            .unwrap_or_else(|| self.asymmetry_on(&self.transposed_entries_merged()))
+    }
+
+    /// [`Csr::asymmetry`] of a structurally symmetric matrix with sorted rows, in the one pass
+    /// of [`Csr::symmetric_transposed_entries`] and nothing stored but its cursors; `None`
+    /// when the structure is not symmetric.
+    fn symmetric_asymmetry(&self) -> Option<f64> {
+        let mut cursor: Vec<usize> = self.offsets[..self.n()].to_vec();
+        let (mut largest, mut matched) = (0.0f64, 0usize);
+        for i in 0..self.n() {
+            for k in self.offsets[i]..self.offsets[i + 1] {
+                let j = self.cols[k] as usize;
+                if j < i {
+                    continue;
+                }
+                let q = cursor.get(j).copied()?;
+                if q >= self.offsets[j + 1] || self.cols[q] as usize != i {
+                    return None;
+                }
+                cursor[j] += 1;
+                largest = largest.max((self.vals[k] - self.vals[q]).abs());
+                matched += if q == k { 1 } else { 2 };
+            }
+        }
+        (matched == self.nnz()).then_some(largest)
     }
 
     fn asymmetry_on(&self, transposed: &[u32]) -> f64 {
@@ -365,8 +395,15 @@ mod tests {
         let symmetric = banded(false);
         let fast = symmetric.symmetric_transposed_entries().expect("symmetric");
         assert_eq!(fast, symmetric.transposed_entries_merged());
+        // the one-pass asymmetry: |(-1 - i) - (-2)| largest at i = 29
+        assert_eq!(symmetric.symmetric_asymmetry(), Some(28.0));
+        assert_eq!(
+            symmetric.asymmetry_on(&symmetric.transposed_entries_merged()),
+            28.0
+        );
         let skew = banded(true);
         assert!(skew.symmetric_transposed_entries().is_none());
+        assert!(skew.symmetric_asymmetry().is_none());
         let merged = skew.transposed_entries();
         assert_eq!(merged, skew.transposed_entries_merged());
         assert!(merged.contains(&u32::MAX));

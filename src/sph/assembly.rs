@@ -40,7 +40,8 @@ pub struct Pattern {
     slots: Vec<u32>,
     /// Slot of each row's diagonal, relative to the row's start.
     diag: Vec<u32>,
-    /// The entry `(j, i)` of each entry `(i, j)` (`Csr::transposed_entries`), on first use.
+    /// The entry `(j, i)` of each entry `(i, j)` (`Csr::transposed_entries`), on the first
+    /// transpose.
     transposed: std::sync::OnceLock<Vec<u32>>,
     /// The fluid points: the neighbours below are columns, those from it on images.
     points: usize,
@@ -130,15 +131,18 @@ impl Pattern {
         }
     }
 
-    /// `Csr::relative_asymmetry` of `a` (the same value) when `a` is on this pattern (the
-    /// entries' mirror positions found once for the configuration's systems); `None` otherwise.
+    /// `Csr::relative_asymmetry` of `a` (the same value) when `a` is on this pattern (through
+    /// the entries' mirror positions when [`Pattern::transpose`] has found them; nothing kept
+    /// otherwise); `None` otherwise.
     pub fn relative_asymmetry(&self, a: &Csr) -> Option<f64> {
         let s = &self.structure;
         if a.offsets != s.offsets || a.cols != s.cols {
             return None;
         }
-        let transposed = self.transposed.get_or_init(|| a.transposed_entries());
-        Some(a.relative_asymmetry_on(transposed))
+        Some(match self.transposed.get() {
+            Some(transposed) => a.relative_asymmetry_on(transposed),
+            None => a.relative_asymmetry(),
+        })
     }
 
     /// `a^T` (the same matrix as `Csr::transpose`, bit for bit) when `a` is on this pattern

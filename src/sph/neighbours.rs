@@ -111,6 +111,8 @@ impl NeighbourList {
                     lens.push(row.len());
                     pairs.extend_from_slice(&row);
                 }
+                // the eighth over, given back (in place: the allocator shrinks the block)
+                pairs.shrink_to_fit();
                 (lens, pairs)
             })
             .collect();
