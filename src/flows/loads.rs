@@ -200,7 +200,7 @@ fn test_weights(
     domain: &Domain,
 ) -> Vec<Vec<f64>> {
     let diagonal = Vec2::new(domain.length(0), domain.length(1)).norm();
-    let outline = outline_tree(markers, domain);
+    let outline = outline_trees(markers, domain, walls);
     let distances: Vec<Vec<f64>> = fluid
         .pos
         .par_iter()
@@ -275,17 +275,17 @@ fn particle_work(
 }
 
 /// The wall outlines (the chords between markers), tagged by wall.
-fn outline_tree(markers: &MarkerSet, domain: &Domain) -> SegmentTree {
-    let segments = markers
-        .chords
-        .iter()
-        .map(|c| {
-            let (a, b) = markers.chord_ends(c, domain);
-            let tag = markers.markers[c[0] as usize].wall;
-            Segment { a, b, tag }
-        })
-        .collect();
-    SegmentTree::new(segments)
+/// The outline of each wall: one tree per wall, so that a wall's distance is searched among
+/// its own chords (one tree for all, filtered by wall, visited every chord of the nearer walls
+/// for the far one's distance: O(N^1.5) for the loads of a channel).
+fn outline_trees(markers: &MarkerSet, domain: &Domain, walls: usize) -> Vec<SegmentTree> {
+    let mut segments: Vec<Vec<Segment>> = vec![Vec::new(); walls];
+    for c in &markers.chords {
+        let (a, b) = markers.chord_ends(c, domain);
+        let tag = markers.markers[c[0] as usize].wall;
+        segments[tag].push(Segment { a, b, tag });
+    }
+    segments.into_iter().map(SegmentTree::new).collect()
 }
 
 /// `p` and its copies one box length away along the periodic axes.
@@ -305,12 +305,12 @@ fn periodic_copies(p: Vec2, domain: &Domain) -> Vec<Vec2> {
 
 /// The distance from `p` (and its periodic copies) to the outline of each of the `walls`
 /// (`f64::MAX` for a wall without markers).
-fn wall_distances(outline: &SegmentTree, walls: usize, p: Vec2, domain: &Domain) -> Vec<f64> {
+fn wall_distances(outline: &[SegmentTree], walls: usize, p: Vec2, domain: &Domain) -> Vec<f64> {
     let copies = periodic_copies(p, domain);
     (0..walls)
         .map(|w| {
-            let near = |q: &Vec2| outline.nearest(*q, |t| t == w);
-            copies.iter().map(near).fold(f64::MAX, f64::min)
+            let near = |best: f64, q: &Vec2| outline[w].nearest_below(*q, |_| true, best);
+            copies.iter().fold(f64::MAX, near)
         })
         .collect()
 }

@@ -66,9 +66,16 @@ impl SegmentTree {
     }
 
     /// The distance from `p` to the nearest segment whose tag passes `accept` (`f64::MAX` when
-    /// none does).
+    /// none does). Nodes are pruned by the distance found so far only: a filter that rejects
+    /// the nearest nodes' segments makes the search visit them all (build one tree per tag).
     pub fn nearest(&self, p: Vec2, accept: impl Fn(usize) -> bool) -> f64 {
-        let mut best = f64::MAX;
+        self.nearest_below(p, accept, f64::MAX)
+    }
+
+    /// [`SegmentTree::nearest`] when below `bound` (nodes at `bound` or farther are not
+    /// visited), `bound` otherwise.
+    pub fn nearest_below(&self, p: Vec2, accept: impl Fn(usize) -> bool, bound: f64) -> f64 {
+        let mut best = bound;
         if !self.nodes.is_empty() {
             self.visit(0, p, &accept, &mut best);
         }
