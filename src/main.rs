@@ -177,7 +177,33 @@ enum Command {
     },
 }
 
+/// glibc's `mallopt` parameters (`malloc.h`).
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+mod heap_policy {
+    const M_TRIM_THRESHOLD: i32 = -1;
+    const M_MMAP_MAX: i32 = -4;
+
+    extern "C" {
+        fn mallopt(param: i32, value: i32) -> i32;
+    }
+
+    /// Keeps large blocks in the heap, and freed memory in the process, so that the arrays of
+    /// each configuration (lists, matrices, hierarchies: hundreds of MB at 1e6 particles)
+    /// reuse the pages of the last one. glibc serves blocks above its mmap threshold (at most
+    /// 32 MB) by fresh mappings, zero-filled page by page on first touch and unmapped on
+    /// free: at 1e6 particles that made the assembly 3.5 times slower (docs/scale.md).
+    pub fn keep_large_blocks() {
+        // SAFETY: mallopt only sets allocator parameters; called before any thread starts.
+        unsafe {
+            mallopt(M_MMAP_MAX, 0);
+            mallopt(M_TRIM_THRESHOLD, i32::MAX);
+        }
+    }
+}
+
 fn main() -> ExitCode {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    heap_policy::keep_large_blocks();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
