@@ -60,7 +60,7 @@ mod parts {
         let (c, b) = configuration();
         let vals = c.phi_values(&b);
         let mut m = assemble(&c.list, &c.images, &vals, 0.0, 2.0).matrix;
-        m.add_to_diagonal(0, 1.0);
+        isph::time::compatibility::pin_row(&mut m, 0);
         m
     }
 

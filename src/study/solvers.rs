@@ -43,7 +43,7 @@ pub fn first_systems(model: &Model, particles: &Particles) -> Vec<System> {
         .assemble(&conf.list, &phi_vals, 0.0, 2.0, c)
         .matrix;
     if Neighbourhood::phi_is_singular(&model.boundaries) {
-        pressure.add_to_diagonal(0, 1.0);
+        crate::time::compatibility::pin_row(&mut pressure, 0);
     }
     vec![
         System {

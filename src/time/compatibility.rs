@@ -14,8 +14,9 @@
 //! part is orthogonal to the range of `A`, so `phi` does not respond to it (spreading the
 //! leftover as a uniform source instead drives a smooth spurious `phi` everywhere: tried, it
 //! doubled the ALE Taylor–Green error). The pinned system with `b'` meets every row and gives
-//! `phi_p = 0`. With `P = A + e_p e_p^T`, `l = 1 + d` where `P^T d = e_p - P^T 1 = -A^T 1`
-//! (then `l_p = 1` and `A^T l = 0`, from `A 1 = 0`): the solve for `d` is relative to the
+//! `phi_p = 0`. With `P = A + s e_p e_p^T` ([`pin_row`]), `l = 1 + d` where
+//! `P^T d = s e_p - P^T 1 = -A^T 1` (then `P^T l = s e_p`, so `A^T l = s (1 - l_p) e_p`, whose
+//! sum `(A 1) . l` vanishes: `l_p = 1` and `A^T l = 0`): the solve for `d` is relative to the
 //! column sums of `A`, the measure of its asymmetry, and needs none when they vanish.
 
 use crate::error::Result;
@@ -24,6 +25,32 @@ use crate::linalg::solve::dot;
 use crate::time::linear_solves::SYMMETRIC;
 use crate::time::preconditioners::System;
 use crate::time::projection::Projection;
+
+/// The amount the pinned problem adds to the diagonal of row `row` of a singular matrix: the
+/// sum of the row's off-diagonal magnitudes (the row's own diagonal for a Laplacian whose rows
+/// sum to zero), 1 for a row without neighbours. A pin of 1 against diagonals of order
+/// `1 / dx^2` left the constant mode an eigenvalue `dx^2` times the others' and doubled the
+/// pressure iterations at 1e5-1e6 particles (docs/scale.md); any positive amount gives the
+/// same solution (`phi_row = 0`). Read from the off-diagonal entries, which pinning leaves
+/// alone, it is the same on the pinned matrix.
+pub fn pin_value(a: &Csr, row: usize) -> f64 {
+    let (cols, vals) = a.row(row);
+    let off: f64 = (cols.iter().zip(vals))
+        .filter(|(&j, _)| j as usize != row)
+        .map(|(_, v)| v.abs())
+        .sum();
+    if off > 0.0 && off.is_finite() {
+        off
+    } else {
+        1.0
+    }
+}
+
+/// Pins row `row` of the singular matrix `a`: `a + s e_row e_row^T`, `s` [`pin_value`].
+pub fn pin_row(a: &mut Csr, row: usize) {
+    let s = pin_value(a, row);
+    a.add_to_diagonal(row, s);
+}
 
 impl Projection<'_> {
     /// Removes from `rhs` its component along the left null vector `l` of the singular
@@ -70,7 +97,7 @@ impl Projection<'_> {
         guess: Option<&Vec<f64>>,
     ) -> Result<Option<Vec<f64>>> {
         let mut defect = pinned.column_sums();
-        defect[pin] -= 1.0;
+        defect[pin] -= pin_value(pinned, pin);
         let largest = defect.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if largest <= SYMMETRIC * pinned.max_abs() {
             return Ok(None);
@@ -103,4 +130,96 @@ fn remove_along(b: &mut [f64], l: &[f64]) -> f64 {
 pub(super) fn subtract_mean(v: &mut [f64]) {
     let mean = v.iter().sum::<f64>() / v.len() as f64;
     v.iter_mut().for_each(|x| *x -= mean);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::krylov::{Factor, Preconditioner};
+    use crate::linalg::solve::SolveParams;
+
+    /// The Neumann Laplacian of an `n x n` grid of spacing `1 / n` (rows summing to zero,
+    /// entries of order `n^2`, as the SPH pressure matrices' `1 / dx^2`).
+    fn neumann_grid(n: usize) -> Csr {
+        let h2 = (n * n) as f64;
+        let rows = (0..n * n)
+            .map(|k| {
+                let (i, j) = (k % n, k / n);
+                let mut row = Vec::new();
+                let mut link = |m: usize| {
+                    row.push((m as u32, -h2));
+                    row.push((k as u32, h2));
+                };
+                if i > 0 {
+                    link(k - 1);
+                }
+                if i + 1 < n {
+                    link(k + 1);
+                }
+                if j > 0 {
+                    link(k - n);
+                }
+                if j + 1 < n {
+                    link(k + n);
+                }
+                row
+            })
+            .collect();
+        Csr::from_rows(rows)
+    }
+
+    /// The pin is the row's own diagonal on a Laplacian, 1 on a row without neighbours.
+    #[test]
+    fn the_pin_is_the_rows_own_scale() {
+        let a = neumann_grid(8);
+        assert_eq!(pin_value(&a, 0), a.get(0, 0));
+        assert_eq!(pin_value(&a, 9), 4.0 * 64.0);
+        let lonely = Csr::from_rows(vec![vec![(0, 0.0)], vec![(1, 2.0)]]);
+        assert_eq!(pin_value(&lonely, 0), 1.0);
+        let mut pinned = a.clone();
+        pin_row(&mut pinned, 0);
+        assert_eq!(pinned.get(0, 0), 2.0 * a.get(0, 0));
+        assert_eq!(pin_value(&pinned, 0), pin_value(&a, 0));
+    }
+
+    /// Any pin gives the solution with `phi_0 = 0` (`rhs = A x_true`, `x_true_0 = 0`); the
+    /// pin at the matrix's own scale takes fewer multigrid-preconditioned iterations than a
+    /// pin of 1 against diagonals of `4 n^2`.
+    #[test]
+    fn a_pin_at_the_matrixs_scale_gives_the_same_solution_in_fewer_iterations() {
+        let n = 96;
+        let a = neumann_grid(n);
+        let x_true: Vec<f64> = (0..n * n)
+            .map(|k| {
+                let (x, y) = ((k % n) as f64 / n as f64, (k / n) as f64 / n as f64);
+                // zero at the pinned point (0, 0)
+                (3.0 * x).cos() * (2.0 * y).sin() + x * x
+            })
+            .collect();
+        let b = a.mul(&x_true);
+        let params = SolveParams {
+            tolerance: 1e-10,
+            max_iterations: 500,
+        };
+        let solve = |pinned: &Csr| {
+            let factor = Factor::new(pinned, true, Preconditioner::Amg).unwrap();
+            let mut x = vec![0.0; n * n];
+            let info = factor.solve(pinned, &b, &mut x, params).unwrap();
+            (x, info.iterations)
+        };
+        let mut unit = a.clone();
+        unit.add_to_diagonal(0, 1.0);
+        let mut scaled = a.clone();
+        pin_row(&mut scaled, 0);
+        let ((x1, its1), (x2, its2)) = (solve(&unit), solve(&scaled));
+        let scale = x_true.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (k, t) in x_true.iter().enumerate() {
+            assert!((x1[k] - t).abs() < 1e-6 * scale, "pin 1, entry {k}");
+            assert!(
+                (x2[k] - t).abs() < 1e-6 * scale,
+                "pin of the row's scale, entry {k}"
+            );
+        }
+        assert!(its2 < its1, "{its2} iterations against {its1}");
+    }
 }

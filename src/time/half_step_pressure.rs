@@ -33,7 +33,7 @@ impl Projection<'_> {
             let singular = Neighbourhood::phi_is_singular(&self.model.boundaries);
             let mut lap = a.mul(phi);
             if singular {
-                lap[0] -= phi[0];
+                lap[0] -= crate::time::compatibility::pin_value(a, 0) * phi[0];
             }
             return Some(lap.iter().map(|v| -self.dt * v).collect());
         }

@@ -9,6 +9,7 @@ use crate::sph::assembly::{assemble_coupled, rhs_shift};
 use crate::sph::free_surface::{normalised_laplacian, Surface};
 use crate::sph::neighbourhood::Neighbourhood;
 use crate::sph::wall_velocity::WallVelocity;
+use crate::time::compatibility::pin_row;
 use crate::time::model::{Model, PressureUpdate, StepStats};
 use crate::time::preconditioners::{FactorStore, System};
 use crate::time::surface_potential::surface_potential;
@@ -349,7 +350,7 @@ impl Projection<'_> {
         let coefficients = self.conf.laplacian_coefficients(m.params.operators);
         let pin = |a: &mut Csr| {
             if singular {
-                a.add_to_diagonal(0, 1.0);
+                pin_row(a, 0);
             }
         };
         let (matrix, shift) = match self.pressure_matrix.take() {

@@ -16,6 +16,7 @@ use crate::linalg::gmres;
 use crate::linalg::krylov::Factor;
 use crate::linalg::solve::{SolveError, SolveInfo, SolveParams};
 use crate::sph::neighbourhood::Neighbourhood;
+use crate::time::compatibility::{pin_row, pin_value};
 use crate::time::linear_solves::SYMMETRIC;
 use crate::time::model::Model;
 use crate::time::preconditioners::{KeptFactor, SolveEffort, System};
@@ -44,7 +45,7 @@ impl Projection<'_> {
         let singular = Neighbourhood::phi_is_singular(&m.boundaries);
         let pin = |a: &mut Csr| {
             if singular {
-                a.add_to_diagonal(0, 1.0);
+                pin_row(a, 0);
             }
         };
         let coefficients = self.conf.laplacian_coefficients(m.params.operators);
@@ -142,7 +143,7 @@ impl Projection<'_> {
             let pre = |r: &[f64], z: &mut [f64]| kept.factor.apply(a, r, z);
             match singular {
                 false => gmres::solve_operator(operator, pre, rhs, phi, params, RESTART),
-                true => bordered_solve(operator, pre, (rhs, phi), params, kappa),
+                true => bordered_solve(operator, pre, (rhs, phi), params, kappa * pin_value(a, 0)),
             }
         });
         let info = solved.map_err(|e| Error::SolverDiverged {
@@ -166,7 +167,8 @@ impl Projection<'_> {
 }
 
 /// (S.4): the singular stabilised problem of closed and periodic domains, whose operator `M`
-/// (`operator`, with row 0 of `A` pinned: `A + e_0 e_0^T`) has the constants for null vector
+/// (`operator`, with row 0 of `A` pinned: `A + s e_0 e_0^T`, `pinned` the pin it holds) has
+/// the constants for null vector
 /// and a left null vector that is not known, solved as the bordered system
 ///
 /// ```text
@@ -183,13 +185,13 @@ fn bordered_solve(
     pre: impl Fn(&[f64], &mut [f64]),
     (rhs, phi): (&[f64], &mut [f64]),
     params: SolveParams,
-    kappa: f64,
+    pinned: f64,
 ) -> std::result::Result<SolveInfo, SolveError> {
     let n = rhs.len();
     let unpin = |x: &[f64], y: &mut [f64]| {
         operator(&x[..n], &mut y[..n]);
-        // the pinned row back to A's own, and the border
-        y[0] -= kappa * x[0];
+        // the pinned row back to A's own (`pinned`: the pin in the operator), and the border
+        y[0] -= pinned * x[0];
         y[..n].iter_mut().for_each(|v| *v += x[n]);
         y[n] = x[0];
     };
@@ -227,7 +229,7 @@ fn stabilizer(
         .expect("called with the stabilisation on");
     let mut minus_lap = a.mul(p);
     if singular {
-        minus_lap[0] -= p[0];
+        minus_lap[0] -= pin_value(a, 0) * p[0];
     }
     let div_grad = div_through_maps(m, conf, maps, grad_p);
     let lap = minus_lap.iter().zip(&div_grad);

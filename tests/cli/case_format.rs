@@ -94,9 +94,13 @@ fn straight_walls_reproduce(images: &str, bit_tol: f64, moving_tol: f64) {
         // PMII with moving particles takes grad q^{n+1/2} at the midpoint of the paths since
         // the Taylor–Green work (it was on x^{n+1}): a deliberate change of 1e-7 relative here,
         // where q is uniform; everything else is bit for bit
+        // moving particles solve the singular pressure problem of Couette every step: since
+        // the pin holds the row's own scale (session 26) its iterations take another path to
+        // the same solution, within the solver's tolerance (1e-10; measured 1e-12)
         let tol = match (scheme, motion) {
             ("pmii", "lagrangian") => 1e-5,
             (_, "lagrangian") if images == "tangents" => moving_tol,
+            (_, "lagrangian") => bit_tol.max(1e-10),
             _ => bit_tol,
         };
         assert!(
