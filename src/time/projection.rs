@@ -229,11 +229,26 @@ impl Projection<'_> {
             .and_then(|s| normalised_laplacian(conf, ops, &s.near));
         let mut ustar = [Vec::new(), Vec::new()];
         let mut values = [ImageValues::default(), ImageValues::default()];
+        let mut first_matrix: Option<Arc<Csr>> = None;
         for c in 0..2 {
             let vals = conf.velocity_values(&m.boundaries, set, c, |_, p| start.dt_gphi[p]);
             let coefficients = normalised.as_deref().or(conf.laplacian_coefficients(ops));
-            let (matrix, shift) =
-                self.system(System::viscous(c), &vals, 1.0, coef, coefficients, |_| {});
+            // (5.1)'s matrix depends on the images' signs only: where both components' agree
+            // (no-slip walls, periodic sides) u_y takes u_x's matrix and kept factor
+            let shared = first_matrix.take().filter(|_| vals.sign == values[0].sign);
+            let slot = match shared {
+                Some(_) => System::ViscousX,
+                None => System::viscous(c),
+            };
+            let (matrix, shift) = match shared {
+                Some(matrix) => {
+                    let shift = self.timings.time(Phase::Assembly, || {
+                        rhs_shift(&conf.list, &vals, coef, coefficients)
+                    });
+                    (matrix, shift)
+                }
+                None => self.system(slot, &vals, 1.0, coef, coefficients, |_| {}),
+            };
             let mut rhs: Vec<f64> = start.rhs0[c]
                 .iter()
                 .zip(&shift)
@@ -244,12 +259,14 @@ impl Projection<'_> {
             }
             let mut x = guess.map_or(&start.u_n[c], |g| &g.ustar[c]).clone();
             let name = if c == 0 { "viscous u_x" } else { "viscous u_y" };
-            self.stats.viscous_iterations +=
-                self.solve(&matrix, &rhs, &mut x, System::viscous(c), name)?;
+            self.stats.viscous_iterations += self.solve(&matrix, &rhs, &mut x, slot, name)?;
             self.stats.viscous_solves += 1;
             check_finite(self.step, "u*", 1, x.iter().copied())?;
             ustar[c] = x;
             values[c] = vals;
+            if c == 0 {
+                first_matrix = Some(matrix);
+            }
         }
         Ok(WallVelocity {
             comps: ustar,
