@@ -62,3 +62,23 @@ fn the_pinned_row_holds_no_point_source() {
         );
     }
 }
+
+/// A symmetric pinned matrix (mirror images, the plain operators: the half channel) needs no
+/// left null vector: its columns sum to the pin alone, so no transposed solve is done (one
+/// pressure solve per outer iteration, against its two viscous ones). Reading the pin's
+/// amount anywhere but `pin_value` would see an asymmetry and add a solve per configuration.
+#[test]
+fn a_symmetric_pinned_matrix_needs_no_left_null_vector() {
+    let sets = [
+        "resolution.n=20".to_string(),
+        "boundary.images=\"mirror\"".to_string(),
+    ];
+    let cfg = CaseSettings::load(&case_path("cases/poiseuille.toml"), &sets).expect("valid case");
+    let s = setup(&cfg);
+    let mut sim = Simulation::new(s.model, s.particles);
+    for _ in 0..3 {
+        let stats = sim.step().expect("step");
+        assert!(stats.pressure_solves > 0);
+        assert_eq!(2 * stats.pressure_solves, stats.viscous_solves, "{stats:?}");
+    }
+}
