@@ -175,11 +175,23 @@ impl Csr {
     }
 
     /// [`Csr::asymmetry`] of a structurally symmetric matrix with sorted rows, in the one pass
-    /// of [`Csr::symmetric_transposed_entries`] and nothing stored but its cursors; `None`
-    /// when the structure is not symmetric.
+    /// of [`Csr::for_each_mirror_pair`] and nothing stored but its cursors; `None` when the
+    /// structure is not symmetric.
     fn symmetric_asymmetry(&self) -> Option<f64> {
-        let mut cursor: Vec<usize> = self.offsets[..self.n()].to_vec();
         let (mut largest, mut matched) = (0.0f64, 0usize);
+        self.for_each_mirror_pair(|k, q| {
+            largest = largest.max((self.vals[k] - self.vals[q]).abs());
+            matched += if q == k { 1 } else { 2 };
+        })?;
+        (matched == self.nnz()).then_some(largest)
+    }
+
+    /// Visits each stored entry `k = (i, j)` with `i <= j` and its mirror `q = (j, i)`, rows
+    /// taken in order, each row's entries `(j, i)` with `i <= j` met in the order of `i` (one
+    /// cursor per row); `None` as soon as a mirror is missing (the structure is not
+    /// symmetric). Entries below the diagonal are visited as the mirrors of those above.
+    fn for_each_mirror_pair(&self, mut visit: impl FnMut(usize, usize)) -> Option<()> {
+        let mut cursor: Vec<usize> = self.offsets[..self.n()].to_vec();
         for i in 0..self.n() {
             for k in self.offsets[i]..self.offsets[i + 1] {
                 let j = self.cols[k] as usize;
@@ -191,11 +203,10 @@ impl Csr {
                     return None;
                 }
                 cursor[j] += 1;
-                largest = largest.max((self.vals[k] - self.vals[q]).abs());
-                matched += if q == k { 1 } else { 2 };
+                visit(k, q);
             }
         }
-        (matched == self.nnz()).then_some(largest)
+        Some(())
     }
 
     fn asymmetry_on(&self, transposed: &[u32]) -> f64 {
@@ -213,27 +224,14 @@ impl Csr {
     }
 
     /// [`Csr::transposed_entries`] of a structurally symmetric matrix with sorted rows, without
-    /// forming the transpose: rows taken in order, each row's entries `(j, i)` with `i <= j`
-    /// are met in the order of `i` (one cursor per row); `None` when the structure is not
+    /// forming the transpose ([`Csr::for_each_mirror_pair`]); `None` when the structure is not
     /// symmetric.
     fn symmetric_transposed_entries(&self) -> Option<Vec<u32>> {
         let mut out = vec![u32::MAX; self.nnz()];
-        let mut cursor: Vec<usize> = self.offsets[..self.n()].to_vec();
-        for i in 0..self.n() {
-            for k in self.offsets[i]..self.offsets[i + 1] {
-                let j = self.cols[k] as usize;
-                if j < i {
-                    continue;
-                }
-                let q = cursor.get(j).copied()?;
-                if q >= self.offsets[j + 1] || self.cols[q] as usize != i {
-                    return None;
-                }
-                cursor[j] += 1;
-                out[k] = q as u32;
-                out[q] = k as u32;
-            }
-        }
+        self.for_each_mirror_pair(|k, q| {
+            out[k] = q as u32;
+            out[q] = k as u32;
+        })?;
         // every entry matched: each row's cursor reached its diagonal's end
         out.iter().all(|&k| k != u32::MAX).then_some(out)
     }
