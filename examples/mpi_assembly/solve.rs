@@ -53,7 +53,8 @@ fn source(case: &Case, x: isph::geometry::vec2::Vec2) -> f64 {
     (tau * u).sin() * (tau * v).cos() + 0.5 * u - 0.25 * v * v
 }
 
-/// The serial rule of `time::compatibility`: the mean removed when the pinned matrix's
+/// The rule of `time::compatibility` for a pin of 1 (this example's matrices): the mean
+/// removed when the pinned matrix's
 /// columns sum to zero (`A^T 1 = e_0`), else the component along `l = 1 + d`,
 /// `pinned^T d = -(pinned^T 1 - e_0)`, by ILU(0)-BiCGSTAB. Returns `l` and the solve's right
 /// side.

@@ -274,7 +274,6 @@ fn particle_work(
     })
 }
 
-/// The wall outlines (the chords between markers), tagged by wall.
 /// The outline of each wall: one tree per wall, so that a wall's distance is searched among
 /// its own chords (one tree for all, filtered by wall, visited every chord of the nearer walls
 /// for the far one's distance: O(N^1.5) for the loads of a channel).

@@ -1,7 +1,9 @@
 //! The pinned Neumann pressure problem across ranks (feature `mpi`): `time::compatibility`
 //! with the matrix as every rank's rows (docs/corrected.md, docs/parallel.md).
 //!
-//! The serial rule: with `P = A + e_p e_p^T` pinned at row `p`, the columns' defect
+//! The rule of `time::compatibility` for a pin of 1 (the serial code pins with the row's own
+//! scale, `time::compatibility::pin_value`; the distributed matrices here are pinned by 1 and
+//! never meet the serial ones): with `P = A + e_p e_p^T` pinned at row `p`, the columns' defect
 //! `P^T 1 - e_p` tells whether `A^T 1 = 0` (the left null vector is `1`: the right side loses
 //! its mean); otherwise `l = 1 + d`, `P^T d = -(P^T 1 - e_p)`, and the right side loses its
 //! component along `l`. The transpose's rows are the columns of the rows every rank holds,
@@ -126,7 +128,8 @@ pub struct NullSolve {
 }
 
 /// Makes this rank's entries of `rhs` compatible with the singular matrix whose pinned form
-/// (diagonal raised by 1 in global row `pin`) is `pinned`, as `time::compatibility`.
+/// (diagonal raised by 1 in global row `pin`) is `pinned`, as `time::compatibility` does for
+/// its own pin.
 /// Collective.
 pub fn make_compatible<'h>(
     hypre: &'h Hypre<'h>,

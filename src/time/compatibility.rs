@@ -4,7 +4,7 @@
 //! and has a solution only when `l . b = 0`, `l` the left null vector (`A^T l = 0`). The
 //! right side's mean is removed, which is `l . b = 0` when `A` is symmetric (`l = 1`); the
 //! corrected operators and the tangent images of walls make `A` non-symmetric and `l` not
-//! constant. The pinned system `(A + e_p e_p^T) phi = b` then meets every row but row `p`,
+//! constant. The pinned system `(A + s e_p e_p^T) phi = b` then meets every row but row `p`,
 //! which takes the whole leftover `l . b / l_p`: a point source of mass at the pinned
 //! particle (the Lagrangian cavity at 128 x 128: speeds of 0.2-1.3 U and `phi` of 1e5 at the
 //! corner particle where the flow is 1e-4 U, and a step whose outer iterations diverge).

@@ -41,8 +41,9 @@ const ROWS_PER_BLOCK: usize = 1024;
 /// Not a column of the row being formed.
 const UNSEEN: u32 = u32::MAX;
 
-/// The columns one thread is forming a row of `a b` over: `slot[j]` is the place of column `j`
-/// in the row (`UNSEEN` when absent), `entries` the row's merged entries in the order found.
+/// The columns a rayon job is forming a row of `a b` over (one per job, reused for its rows):
+/// `slot[j]` is the place of column `j` in the row (`UNSEEN` when absent), `entries` the row's
+/// merged entries in the order found.
 struct RowAccumulator {
     slot: Vec<u32>,
     entries: Vec<(u32, f64)>,
@@ -118,7 +119,7 @@ fn product_offsets(a: &Csr, b: &Csr, ncols: usize) -> Vec<usize> {
 }
 
 /// `a b` for CSR `a` (`n x m`) and `b` (`m x p`), rows in parallel: the row sizes first, then
-/// each block of rows written in place (no per-row storage beyond one row per thread).
+/// each block of rows written in place (no per-row storage beyond one row per rayon job).
 pub fn product(a: &Csr, b: &Csr) -> Csr {
     let ncols = columns(b);
     let offsets = product_offsets(a, b, ncols);
