@@ -20,7 +20,7 @@ pub enum Preconditioner {
     Ic0,
     /// Relaxed modified IC(0), `omega = MIC_OMEGA`: same pattern, fewer iterations.
     Mic0,
-    /// Smoothed-aggregation algebraic multigrid, one V-cycle per application.
+    /// Smoothed-aggregation algebraic multigrid, one W-cycle per application.
     Amg,
     /// IC(0) / ILU(0) below [`AUTO_AMG_UNKNOWNS`] unknowns, AMG from there (the measured
     /// crossover of `isph bench`, docs/scale.md).

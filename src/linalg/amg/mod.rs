@@ -1,5 +1,6 @@
 //! Smoothed-aggregation algebraic multigrid (Vaněk, Mandel & Brezina 1996) as a preconditioner:
-//! one V-cycle per application, Chebyshev smoothing (parallel), a dense LU on the coarsest level.
+//! one W-cycle per application ([`Cycle`]), Chebyshev smoothing (parallel), a dense LU on the
+//! coarsest level.
 
 pub mod aggregation;
 pub mod dense;
@@ -30,6 +31,22 @@ pub struct AmgParams {
     /// The smoother damps the eigenvalues of `D^-1 A` in `[rho / ratio, rho]` (7 measured best on
     /// the SPH pressure matrices: 14 iterations at 1e5 unknowns, against 25 with 20).
     pub ratio: f64,
+    /// The cycle each application runs.
+    pub cycle: Cycle,
+}
+
+/// The multigrid cycle of one application: how many times each level above the coarsest
+/// solves its coarse problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Cycle {
+    /// Once (the V-cycle).
+    V,
+    /// Twice, the second time on what the first left (the W-cycle): each level's coarse
+    /// problem is solved about as well as the finest level's, so the iterations do not grow
+    /// with the number of levels; with aggregates of about nine points a level costs
+    /// `(2/9)^l` of the finest, the whole cycle about 1.3 finest-level sweeps against 1.1.
+    #[default]
+    W,
 }
 
 impl Default for AmgParams {
@@ -41,6 +58,7 @@ impl Default for AmgParams {
             omega: 4.0 / 3.0,
             degree: 2,
             ratio: 7.0,
+            cycle: Cycle::default(),
         }
     }
 }
@@ -78,6 +96,7 @@ pub struct Amg {
     coarsest: Coarsest,
     /// Unknowns and stored entries per level, finest first.
     sizes: Vec<(usize, usize)>,
+    cycle: Cycle,
     work: Mutex<Vec<LevelWork>>,
 }
 
@@ -87,6 +106,7 @@ impl Clone for Amg {
             levels: self.levels.clone(),
             coarsest: self.coarsest.clone(),
             sizes: self.sizes.clone(),
+            cycle: self.cycle,
             work: Mutex::new(Vec::new()),
         }
     }
@@ -98,6 +118,9 @@ struct LevelWork {
     residual: Vec<f64>,
     coarse_b: Vec<f64>,
     coarse_x: Vec<f64>,
+    /// The W-cycle's second coarse solve: what the first left, and its correction.
+    coarse_r: Vec<f64>,
+    coarse_dx: Vec<f64>,
 }
 
 fn inverse_diagonal(a: &Csr) -> Result<Vec<f64>> {
@@ -151,6 +174,7 @@ impl Amg {
             levels,
             coarsest,
             sizes,
+            cycle: params.cycle,
             work: Mutex::new(Vec::new()),
         })
     }
@@ -180,6 +204,7 @@ impl Amg {
             levels,
             coarsest,
             sizes: self.sizes.clone(),
+            cycle: self.cycle,
             work: Mutex::new(Vec::new()),
         })
     }
@@ -200,7 +225,7 @@ impl Amg {
         total as f64 / self.sizes[0].1.max(1) as f64
     }
 
-    /// `z = M^-1 r`: one V-cycle on `a x = r` from `x = 0` (`a` the matrix of [`Amg::new`]).
+    /// `z = M^-1 r`: one cycle on `a x = r` from `x = 0` (`a` the matrix of [`Amg::new`]).
     pub fn apply(&self, a: &Csr, r: &[f64], z: &mut [f64]) {
         let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
         if work.len() != self.levels.len() + 1 {
@@ -227,6 +252,15 @@ impl Amg {
             .for_each(|(q, bi)| *q = bi - *q);
         level.r.mul_into(&w.residual, &mut w.coarse_b);
         self.cycle(l + 1, &level.coarse, &w.coarse_b, &mut w.coarse_x, below);
+        // the W-cycle's second coarse solve (the coarsest level's solve is exact or smoothing)
+        if self.cycle == Cycle::W && l + 1 < self.levels.len() {
+            level.coarse.mul_into(&w.coarse_x, &mut w.coarse_r);
+            let left = w.coarse_r.iter_mut().zip(&w.coarse_b);
+            left.for_each(|(r, b)| *r = b - *r);
+            self.cycle(l + 1, &level.coarse, &w.coarse_r, &mut w.coarse_dx, below);
+            let x = w.coarse_x.iter_mut().zip(&w.coarse_dx);
+            x.for_each(|(x, d)| *x += d);
+        }
         level.p.mul_into(&w.coarse_x, &mut w.residual);
         x.iter_mut().zip(&w.residual).for_each(|(xi, c)| *xi += c);
         level.smoother.smooth(a, b, x, false, &mut w.smooth);
@@ -251,6 +285,8 @@ fn level_work(n: usize, coarse: usize) -> LevelWork {
         residual: vec![0.0; n],
         coarse_b: vec![0.0; coarse],
         coarse_x: vec![0.0; coarse],
+        coarse_r: vec![0.0; coarse],
+        coarse_dx: vec![0.0; coarse],
     }
 }
 
@@ -292,9 +328,14 @@ mod tests {
     }
 
     fn solve(a: &Csr, symmetric: bool) -> (usize, f64) {
+        let factor = Factor::new(a, symmetric, Preconditioner::Amg).unwrap();
+        solve_with(a, &factor)
+    }
+
+    /// `rhs = A x_true` solved to 1e-10 with `factor`: the iterations and the largest error.
+    fn solve_with(a: &Csr, factor: &Factor) -> (usize, f64) {
         let x_true: Vec<f64> = (0..a.n()).map(|i| (i as f64).sin() + 1.0).collect();
         let b = a.mul(&x_true);
-        let factor = Factor::new(a, symmetric, Preconditioner::Amg).unwrap();
         let mut x = vec![0.0; a.n()];
         let params = SolveParams {
             tolerance: 1e-10,
@@ -325,6 +366,65 @@ mod tests {
             assert!(its[2] <= 25, "neumann {neumann}: {its:?}");
             assert!(its[2] * 2 <= its[0] * 3, "neumann {neumann}: {its:?} grows");
         }
+    }
+
+    /// PCG with the hierarchy of `a` and `cycle`.
+    fn solve_cycle(a: &Csr, cycle: Cycle) -> (usize, f64) {
+        let params = AmgParams {
+            cycle,
+            ..AmgParams::default()
+        };
+        let amg = Amg::new(a, params).unwrap();
+        let factor = Factor::Multigrid {
+            amg,
+            symmetric: true,
+        };
+        solve_with(a, &factor)
+    }
+
+    /// The W-cycle's iterations stay flat as levels are added (within 1.2x from 64^2 to 512^2
+    /// unknowns, three to five levels; the V-cycle's grow with each level whose coarse
+    /// problem is solved less well: 9, 9, 10, 11 and 10, 10, 11, 11 measured), and it needs
+    /// no more than the V-cycle (fewer at 512^2).
+    #[test]
+    fn w_cycle_iterations_stay_flat_as_levels_are_added() {
+        for neumann in [false, true] {
+            let mut its = Vec::new();
+            for m in [64, 128, 256, 512] {
+                let a = laplacian(m, neumann);
+                let (w, err) = solve_cycle(&a, Cycle::W);
+                let (v, _) = solve_cycle(&a, Cycle::V);
+                assert!(err < 1e-10 * (m * m) as f64 * 10.0, "m {m}: error {err}");
+                assert!(w <= v, "m {m}, neumann {neumann}: W {w} against V {v}");
+                if m == 512 {
+                    assert!(w < v, "m {m}, neumann {neumann}: W {w} against V {v}");
+                }
+                its.push(w);
+            }
+            let most = its.iter().copied().max().unwrap_or(0);
+            assert!(most * 5 <= its[0] * 6, "neumann {neumann}: {its:?} grows");
+        }
+    }
+
+    /// The W-cycle is a symmetric preconditioner for a symmetric matrix (symmetric
+    /// smoothing around each of its two coarse solves), as PCG needs: `s . B r = r . B s`.
+    #[test]
+    fn the_w_cycle_is_symmetric() {
+        let a = laplacian(96, true);
+        let amg = Amg::new(&a, AmgParams::default()).unwrap();
+        assert!(amg.levels() >= 3, "{:?}", amg.sizes());
+        let n = a.n();
+        let r: Vec<f64> = (0..n).map(|i| (0.37 * i as f64).sin()).collect();
+        let s: Vec<f64> = (0..n).map(|i| (0.11 * i as f64 + 1.0).cos()).collect();
+        let (mut br, mut bs) = (vec![0.0; n], vec![0.0; n]);
+        amg.apply(&a, &r, &mut br);
+        amg.apply(&a, &s, &mut bs);
+        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+        let (left, right) = (dot(&s, &br), dot(&r, &bs));
+        assert!(
+            (left - right).abs() <= 1e-12 * right.abs(),
+            "{left} against {right}"
+        );
     }
 
     /// The hierarchy coarsens to the direct solve and its coarse matrices stay sparse.

@@ -31,6 +31,7 @@ impl Amg {
             levels,
             coarsest: self.coarsest.clone(),
             sizes: self.sizes.clone(),
+            cycle: self.cycle,
             work: Mutex::new(Vec::new()),
         })
     }
