@@ -222,7 +222,7 @@ fn compare_compatible(
         method: Method::Gmres,
         params: params(),
     };
-    let compatible = make_compatible(hypre, checks.comm, nb, &p.rows, 0, bp, null)?;
+    let compatible = make_compatible(hypre, checks.comm, nb, &p.rows, (0, 1.0), bp, null)?;
     let (left, delta, detail) = match (&compatible, serial_null) {
         (Compatible::Mean, None) => (None, 0.0, "mean removed".into()),
         (Compatible::LeftNull { l, outcome, .. }, Some((l1, rhs))) => {

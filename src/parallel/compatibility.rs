@@ -128,22 +128,21 @@ pub struct NullSolve {
 }
 
 /// Makes this rank's entries of `rhs` compatible with the singular matrix whose pinned form
-/// (diagonal raised by 1 in global row `pin`) is `pinned`, as `time::compatibility` does for
-/// its own pin.
+/// (diagonal raised by `by` in global row `pin`) is `pinned`, as `time::compatibility` does.
 /// Collective.
 pub fn make_compatible<'h>(
     hypre: &'h Hypre<'h>,
     comm: &'h SimpleCommunicator,
     numbering: &Numbering,
     pinned: &RowBlock,
-    pin: usize,
+    (pin, by): (usize, f64),
     rhs: &mut [f64],
     solve: NullSolve,
 ) -> Result<Compatible> {
     let at = transpose(comm, numbering, pinned)?;
     let mut defect = row_sums(&at);
     if let Some(d) = pin.checked_sub(at.lo).and_then(|k| defect.get_mut(k)) {
-        *d -= 1.0;
+        *d -= by;
     }
     let largest = comm::max(comm, defect.iter().fold(0.0f64, |m, v| m.max(v.abs())));
     if largest <= solve.threshold * comm::max(comm, max_abs(pinned)) {

@@ -4,7 +4,9 @@
 //! particles as flat records (`records`). With the feature `mpi`: the MPI environment and its
 //! reductions (`comm`), the distributed decomposition (`distributed`: balanced cuts,
 //! migration, the ghost layer), the global rows of the distributed systems and their assembly
-//! (`numbering`), and the pinned pressure problem's compatibility (`compatibility`).
+//! (`numbering`), the pinned pressure problem's compatibility (`compatibility`), and a
+//! simulation of fixed particles stepped on several ranks (`simulation`, with its kept
+//! distributed systems in `systems`).
 //! docs/parallel.md is the design.
 
 #[cfg(feature = "mpi")]
@@ -20,3 +22,7 @@ pub mod grid;
 pub mod numbering;
 pub mod partition;
 pub mod records;
+#[cfg(feature = "mpi")]
+pub mod simulation;
+#[cfg(feature = "mpi")]
+pub mod systems;

@@ -223,15 +223,15 @@ impl Pattern {
 
 /// The right-hand side part of [`Pattern::assemble`] alone, `-sum_j w_ij c_j` over the images:
 /// for a matrix kept from an earlier assembly of the same configuration (fixed particles),
-/// whose images' signs are the same and only their offsets have changed.
+/// whose images' signs are the same and only their offsets have changed. `n` is the number of
+/// points images are numbered from (the rows', or on a rank its owned and ghost particles).
 pub fn rhs_shift(
-    list: &NeighbourList,
+    (list, n): (&NeighbourList, usize),
     values: &ImageValues,
     gamma: f64,
     coefficients: Option<&[f64]>,
 ) -> Vec<f64> {
-    let n = list.len();
-    (0..n)
+    (0..list.len())
         .into_par_iter()
         .map(|i| {
             let start = list.row_start(i);

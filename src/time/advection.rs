@@ -55,7 +55,8 @@ pub fn advection(
         let [gu, gv] = [0, 1].map(|c| conf.gradient(ops, fields[c]));
         (gu, gv)
     });
-    (0..n)
+    // the rows (on a rank, its owned particles'; images are numbered from `n`, all points)
+    (0..conf.n_rows())
         .into_par_iter()
         .map(|i| {
             if let Some((gu, gv)) = &quartic {

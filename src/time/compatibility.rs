@@ -35,8 +35,17 @@ use crate::time::projection::Projection;
 /// alone, it is the same on the pinned matrix.
 pub fn pin_value(a: &Csr, row: usize) -> f64 {
     let (cols, vals) = a.row(row);
-    let off: f64 = (cols.iter().zip(vals))
-        .filter(|(&j, _)| j as usize != row)
+    pin_of_entries(
+        cols.iter().map(|&j| j as usize).zip(vals.iter().copied()),
+        row,
+    )
+}
+
+/// [`pin_value`] of row `row` given as its `(column, value)` entries (a distributed row
+/// block's, `parallel`).
+pub fn pin_of_entries(entries: impl Iterator<Item = (usize, f64)>, row: usize) -> f64 {
+    let off: f64 = entries
+        .filter(|&(j, _)| j != row)
         .map(|(_, v)| v.abs())
         .sum();
     if off > 0.0 && off.is_finite() {

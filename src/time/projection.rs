@@ -243,7 +243,7 @@ impl Projection<'_> {
             let (matrix, shift) = match shared {
                 Some(matrix) => {
                     let shift = self.timings.time(Phase::Assembly, || {
-                        rhs_shift(&conf.list, &vals, coef, coefficients)
+                        rhs_shift((&conf.list, conf.n()), &vals, coef, coefficients)
                     });
                     (matrix, shift)
                 }
@@ -412,7 +412,7 @@ impl Projection<'_> {
         self.timings.time(Phase::Assembly, || {
             let reuse = kept.as_ref().and_then(|k| k.slots[slot.index()].as_ref());
             if let Some((g, matrix)) = reuse.filter(|(g, _)| *g == gamma) {
-                let shift = rhs_shift(&conf.list, values, *g, coefficients);
+                let shift = rhs_shift((&conf.list, conf.n()), values, *g, coefficients);
                 return (matrix.clone(), shift);
             }
             let sys = conf

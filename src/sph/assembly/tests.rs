@@ -97,7 +97,7 @@ fn the_kept_matrix_shift_equals_the_assembled_one() {
     });
     assert!(vals.offset.iter().any(|o| *o != 0.0));
     let sys = assemble(&list, &images, &vals, 1.0, 0.05);
-    let shift = rhs_shift(&list, &vals, 0.05, None);
+    let shift = rhs_shift((&list, list.len()), &vals, 0.05, None);
     for (a, b) in shift.iter().zip(&sys.rhs_shift) {
         assert!((a - b).abs() <= 1e-14 * (1.0 + b.abs()));
     }

@@ -1,0 +1,158 @@
+//! A simulation stepped on several ranks against the serial run (feature `mpi`, issue 21
+//! item 5): `parallel::simulation::RankSimulation` on P ranks and `time::step::Simulation` on
+//! one, both from the same case at a solver tolerance of 1e-12.
+//!
+//! ```text
+//! cargo build --release --features mpi --example mpi_step
+//! mpirun -np 3 target/release/examples/mpi_step
+//! ```
+//!
+//! For the fixed-particle cases shipped (Taylor–Green on Eulerian particles: periodic, quartic
+//! operators; the cavity and Taylor–Couette on Eulerian particles: mirror and curved-wall
+//! images), 20 steps; every rank runs the serial simulation too (the cases are small) and
+//! compares its own particles by id: the velocity, the pressure and `phi` (whose constant
+//! depends on the pinned row, serial index 0 against global row 0: compared with the mean
+//! removed) relative to each field's largest value over all particles. The serial and the
+//! distributed solves stop at a relative residual of 1e-12 with different preconditioners
+//! (IC(0) or a direct factor against BoomerAMG), so the runs differ by the tolerance times
+//! the systems' condition numbers, accumulated over the steps: the bound 1e-8 of the issue.
+//! Refusals: moving particles and a free surface stop with the key named. Rank 0 prints one
+//! line per check; the exit code is 1 on a failure.
+
+use checks::{exit_code, Checks};
+use isph::case::settings::CaseSettings;
+use isph::case::setup::setup;
+use isph::geometry::vec2::Vec2;
+use isph::parallel::comm::{self, Mpi};
+use isph::parallel::simulation::RankSimulation;
+use isph::parallel::systems::Ranks;
+use isph::time::step::Simulation;
+use std::collections::HashMap;
+use std::path::Path;
+use std::process::ExitCode;
+
+#[path = "../mpi_common/checks.rs"]
+mod checks;
+
+/// The cases and their resolutions.
+const CASES: [(&str, usize); 3] = [
+    ("taylor_green_eulerian", 16),
+    ("cavity_eulerian", 16),
+    ("taylor_couette_eulerian", 8),
+];
+
+/// Steps per case.
+const STEPS: usize = 20;
+
+/// The largest relative difference allowed (issue 21).
+const BOUND: f64 = 1e-8;
+
+fn main() -> ExitCode {
+    exit_code("mpi_step", run())
+}
+
+fn run() -> isph::Result<usize> {
+    let mpi = Mpi::init()?;
+    let hypre = mpi.hypre()?;
+    let ranks = Ranks {
+        hypre: &hypre,
+        comm: mpi.world(),
+    };
+    let mut checks = Checks::new(mpi.world());
+    for (name, n) in CASES {
+        one_case(&mut checks, ranks, name, n)?;
+    }
+    refusals(&mut checks, ranks)?;
+    Ok(checks.finish("mpi step"))
+}
+
+fn settings(name: &str, extra: &[String]) -> isph::Result<CaseSettings> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("cases/{name}.toml"));
+    CaseSettings::load(&path, extra)
+}
+
+fn one_case(checks: &mut Checks, ranks: Ranks, name: &str, n: usize) -> isph::Result<()> {
+    let extra = vec![
+        format!("resolution.n={n}"),
+        "solver.tolerance=1e-12".to_string(),
+    ];
+    let s = setup(&settings(name, &extra)?);
+    let mut serial = Simulation::new(s.model.clone(), s.particles.clone());
+    let mut mine = RankSimulation::new(ranks, s.model, &s.particles, name)?;
+    for _ in 0..STEPS {
+        serial.step()?;
+        mine.step()?;
+    }
+    let at: HashMap<u32, usize> = (serial.particles.id.iter().enumerate())
+        .map(|(k, &id)| (id, k))
+        .collect();
+    let theirs: Vec<usize> = mine.owned.id.iter().map(|id| at[id]).collect();
+    let p = &serial.particles;
+    let velocity = difference(
+        (&mine.owned.vel, &p.vel),
+        &theirs,
+        |v: &Vec2| v.x.abs().max(v.y.abs()),
+        |a, b| (a.x - b.x).abs().max((a.y - b.y).abs()),
+    );
+    let pressure = difference(
+        (&mine.owned.pressure, &p.pressure),
+        &theirs,
+        |v: &f64| v.abs(),
+        |a, b| (a - b).abs(),
+    );
+    let serial_mean = p.phi.iter().sum::<f64>() / p.phi.len() as f64;
+    let total = comm::sum(checks.comm, mine.owned.phi.iter().sum());
+    let mean = total / mine.numbering().n() as f64;
+    let phi_mine: Vec<f64> = mine.owned.phi.iter().map(|v| v - mean).collect();
+    let phi_serial: Vec<f64> = p.phi.iter().map(|v| v - serial_mean).collect();
+    let phi = difference(
+        (&phi_mine, &phi_serial),
+        &theirs,
+        |v: &f64| v.abs(),
+        |a, b| (a - b).abs(),
+    );
+    let worst = [velocity, pressure, phi].map(|(d, s)| {
+        let (d, s) = (comm::max(checks.comm, d), s);
+        d / s
+    });
+    let detail = format!(
+        "{name} (n = {n}, {} particles, {STEPS} steps): velocity {:.1e}, pressure {:.1e}, \
+         phi {:.1e} relative",
+        p.len(),
+        worst[0],
+        worst[1],
+        worst[2]
+    );
+    let ok = worst.iter().all(|w| *w <= BOUND);
+    checks.check("fields = serial to 1e-8 relative", ok, &detail);
+    Ok(())
+}
+
+/// The largest difference of this rank's values `mine` from the serial ones at `theirs`,
+/// and the largest serial value over all particles, by `size` and `apart`.
+fn difference<T>(
+    (mine, serial): (&[T], &[T]),
+    theirs: &[usize],
+    size: impl Fn(&T) -> f64,
+    apart: impl Fn(&T, &T) -> f64,
+) -> (f64, f64) {
+    let d = (mine.iter().zip(theirs)).fold(0.0f64, |m, (a, &k)| m.max(apart(a, &serial[k])));
+    let s = serial.iter().fold(0.0f64, |m, v| m.max(size(v)));
+    (d, s)
+}
+
+/// Moving particles and a free surface are refused with their key named (exit 2 in a run).
+fn refusals(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
+    for (name, key) in [
+        ("taylor_green", "particles.motion"),
+        ("hydrostatic", "particles.motion"),
+    ] {
+        let s = setup(&settings(name, &["resolution.n=10".to_string()])?);
+        let refused = match RankSimulation::new(ranks, s.model, &s.particles, name) {
+            Err(isph::Error::Config { key: k, .. }) => k == key,
+            _ => false,
+        };
+        checks.check(&format!("{name} refused naming `{key}`"), refused, name);
+    }
+    Ok(())
+}
