@@ -26,6 +26,8 @@ use isph::geometry::vec2::Vec2;
 use isph::parallel::comm::{self, Mpi};
 use isph::parallel::simulation::RankSimulation;
 use isph::parallel::systems::Ranks;
+use isph::run::distributed::run_distributed;
+use isph::run::RunOptions;
 use isph::time::step::Simulation;
 use std::collections::HashMap;
 use std::path::Path;
@@ -63,6 +65,7 @@ fn run() -> isph::Result<usize> {
         one_case(&mut checks, ranks, name, n)?;
     }
     refusals(&mut checks, ranks)?;
+    whole_run(&mut checks, ranks)?;
     Ok(checks.finish("mpi step"))
 }
 
@@ -154,5 +157,69 @@ fn refusals(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
         };
         checks.check(&format!("{name} refused naming `{key}`"), refused, name);
     }
+    Ok(())
+}
+
+/// `isph run` on P ranks (`run::distributed`): rank 0 writes the run's outputs, and its
+/// summary's errors are the serial run's to 1e-8 relative (Taylor–Green on Eulerian
+/// particles, n = 16, 20 steps).
+fn whole_run(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
+    let extra = [
+        "resolution.n=16",
+        "time.t_end=0.25",
+        "time.cfl=0.2",
+        "solver.tolerance=1e-12",
+        "output.interval=10",
+    ];
+    let extra: Vec<String> = extra.iter().map(ToString::to_string).collect();
+    let cfg = settings("taylor_green_eulerian", &extra)?;
+    let dir = std::env::temp_dir().join(format!("isph_mpi_step_{}", std::process::id()));
+    let root = checks.rank() == 0;
+    if root {
+        std::fs::create_dir_all(&dir).map_err(|e| isph::Error::Distributed {
+            message: format!("{}: {e}", dir.display()),
+        })?;
+    }
+    let opts = RunOptions {
+        out: root.then(|| dir.clone()),
+        ..RunOptions::default()
+    };
+    let summary = run_distributed(&cfg, &opts, ranks)?;
+    let serial = isph::run::run_here(&cfg, &RunOptions::default())?;
+    let (ok, detail) = match summary {
+        None => (true, String::new()),
+        Some(s) => {
+            let files = [
+                "summary.json",
+                "errors.csv",
+                "steps.csv",
+                "taylor_green_eulerian.pvd",
+            ];
+            let missing: Vec<&str> = files
+                .iter()
+                .copied()
+                .filter(|f| !dir.join(f).exists())
+                .collect();
+            let (a, b) = (s.velocity_error_rms, serial.velocity_error_rms);
+            let relative = match (a, b) {
+                (Some(a), Some(b)) => (a - b).abs() / b,
+                _ => f64::INFINITY,
+            };
+            let same_steps = s.n_steps == serial.n_steps;
+            let _ = std::fs::remove_dir_all(&dir);
+            let ok = missing.is_empty() && relative <= BOUND && same_steps;
+            let detail = format!(
+                "{} steps (serial {}), velocity error {a:?} against {b:?} ({relative:.1e} \
+                 relative), missing outputs {missing:?}",
+                s.n_steps, serial.n_steps
+            );
+            (ok, detail)
+        }
+    };
+    checks.check(
+        "isph run on the ranks = the serial run, outputs on rank 0",
+        ok,
+        &detail,
+    );
     Ok(())
 }

@@ -19,6 +19,14 @@ pub fn run(
 ) -> anyhow::Result<()> {
     let cfg = CaseSettings::load(case, set)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&cfg.name));
+    #[cfg(feature = "mpi")]
+    {
+        let mpi = isph::parallel::comm::Mpi::init()?;
+        if mpi.size() > 1 {
+            let how = (restart, progress);
+            return run_on_ranks(&mpi, (case, &cfg, dir), how, console);
+        }
+    }
     make_output_dir(&dir)?;
     let opts = RunOptions {
         out: Some(dir.clone()),
@@ -28,6 +36,42 @@ pub fn run(
     tracing::info!(case = %case.display(), n = cfg.n, k = cfg.k, "starting");
     let s = isph::run::run(&cfg, &opts).with_context(|| format!("running {}", case.display()))?;
     console.line(summary_line(&s, &cfg, &dir))?;
+    Ok(())
+}
+
+/// `isph run` under `mpirun` with several ranks (feature `mpi`): `run::distributed`; rank 0
+/// makes the output folder, writes the outputs and prints the summary line.
+#[cfg(feature = "mpi")]
+fn run_on_ranks(
+    mpi: &isph::parallel::comm::Mpi,
+    (case, cfg, dir): (&Path, &CaseSettings, PathBuf),
+    (restart, progress): (Option<PathBuf>, bool),
+    console: &mut Console,
+) -> anyhow::Result<()> {
+    let root = mpi.rank() == 0;
+    let made = if root {
+        make_output_dir(&dir).err()
+    } else {
+        None
+    };
+    let problem = made.as_ref().map(ToString::to_string);
+    isph::parallel::comm::agree(mpi.world(), problem)?;
+    let opts = RunOptions {
+        out: root.then(|| dir.clone()),
+        progress: progress && root,
+        restart,
+    };
+    let hypre = mpi.hypre()?;
+    let ranks = isph::parallel::systems::Ranks {
+        hypre: &hypre,
+        comm: mpi.world(),
+    };
+    tracing::info!(case = %case.display(), ranks = mpi.size(), "starting on several ranks");
+    let summary = isph::run::distributed::run_distributed(cfg, &opts, ranks)
+        .with_context(|| format!("running {} on {} ranks", case.display(), mpi.size()))?;
+    if let Some(s) = summary {
+        console.line(summary_line(&s, cfg, &dir))?;
+    }
     Ok(())
 }
 

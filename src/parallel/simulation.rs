@@ -137,6 +137,11 @@ impl<'h> RankSimulation<'h> {
         &self.numbering
     }
 
+    /// The communicator of the ranks.
+    pub fn numbering_comm(&self) -> &'h mpi::topology::SimpleCommunicator {
+        self.ranks.comm
+    }
+
     /// `owned` with its ghosts' values appended (the local points' field). Collective.
     fn local(&self, owned: &[f64]) -> Result<Vec<f64>> {
         let mut v = owned.to_vec();
@@ -201,6 +206,7 @@ impl<'h> RankSimulation<'h> {
             .err()
             .map(|e| e.to_string());
         comm::agree(self.ranks.comm, bad)?;
+        stats.max_divergence = self.max_divergence(&vel)?;
         self.owned.vel = vel;
         self.owned.phi = phi[..n].to_vec();
         self.owned.pressure = p;
@@ -285,6 +291,17 @@ impl RankSimulation<'_> {
             grad_q,
             advection,
         })
+    }
+
+    /// `max |[div u^{n+1}]|` over all ranks, with the walls' values of `u^{n+1}` at `t^{n+1}`
+    /// (as `time::step`'s). Collective.
+    fn max_divergence(&self, vel: &[Vec2]) -> Result<f64> {
+        let (m, conf) = (&self.model, &self.conf);
+        let u = conf.velocity_with_walls(&m.boundaries, &self.local_vec(vel)?, self.t + self.dt);
+        let [ux, uy] = u.fields(conf);
+        let div = conf.divergence(m.params.operators, ux, uy);
+        let mine = div.iter().fold(0.0f64, |a, d| a.max(d.abs()));
+        Ok(comm::max(self.ranks.comm, mine))
     }
 
     /// PMII's `q = P^{n-1/2} = p^{n-1/2} - Re g . x` (fixed particles); before the first step,

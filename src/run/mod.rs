@@ -1,6 +1,8 @@
 //! A whole run: set up a case, step to `t_end`, measure errors, write outputs (`writer`), and
 //! summarise it (`summary`).
 
+#[cfg(feature = "mpi")]
+pub mod distributed;
 mod run_loop;
 mod summary;
 mod writer;

@@ -87,6 +87,16 @@ impl<'a> RunLoop<'a> {
     /// Takes step `step` and records it; a step that fails leaves the per-step tables written
     /// up to the step before it.
     pub fn advance(&mut self, step: usize) -> Result<()> {
+        self.advance_with(step, Simulation::step)
+    }
+
+    /// [`Self::advance`] with the step taken by `take` (on several ranks: the distributed
+    /// step, its fields gathered into the solver, `run::distributed`).
+    pub fn advance_with(
+        &mut self,
+        step: usize,
+        take: impl FnOnce(&mut Simulation) -> Result<StepStats>,
+    ) -> Result<()> {
         let cfg = self.cfg;
         if let Some(rule) = cfg.adaptive {
             self.solver.dt = next_step_size(&rule, cfg, &self.solver);
@@ -101,7 +111,7 @@ impl<'a> RunLoop<'a> {
         let solver = &mut self.solver;
         let writer = &self.writer;
         let st = resolved
-            .and_then(|()| solver.step())
+            .and_then(|()| take(solver))
             .and_then(|st| check_speed(solver, cfg.max_speed).map(|()| st))
             .inspect_err(|_| {
                 if let Some(w) = writer {

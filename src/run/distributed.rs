@@ -1,0 +1,113 @@
+//! `isph run` on several ranks (feature `mpi`, issue 21): the case stepped by
+//! `parallel::simulation::RankSimulation` on every rank, its fields gathered after each step
+//! into rank 0's serial view of all particles, from which rank 0 records the run as a serial
+//! run does (frames, per-step tables, errors, checkpoints, summary.json) and the other ranks
+//! write nothing. Fixed steps only (`time.dt` or `time.cfl`), no restart yet.
+
+use super::run_loop::RunLoop;
+use super::{RunOptions, Summary};
+use crate::case::settings::CaseSettings;
+use crate::case::setup::setup;
+use crate::error::{Error, Result};
+use crate::geometry::vec2::Vec2;
+use crate::parallel::comm;
+use crate::parallel::simulation::RankSimulation;
+use crate::parallel::systems::Ranks;
+use crate::time::model::StepStats;
+use crate::time::step::Simulation;
+use mpi::traits::Communicator;
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// Numbers per particle gathered to rank 0: id, `u`, `p^{n+1/2}`, `phi`, `N^n`.
+const RECORD: usize = 7;
+
+/// Runs `cfg` on the ranks of `ranks` (collective); rank 0 returns the summary.
+pub fn run_distributed(
+    cfg: &CaseSettings,
+    opts: &RunOptions,
+    ranks: Ranks,
+) -> Result<Option<Summary>> {
+    refuse(cfg, opts)?;
+    let clock = Instant::now();
+    let comm = ranks.comm;
+    let s = setup(cfg);
+    let mut mine = RankSimulation::new(ranks, s.model, &s.particles, &cfg.name)?;
+    let started = match comm.rank() {
+        0 => RunLoop::start(cfg, opts).map(Some),
+        _ => Ok(None),
+    };
+    comm::agree(comm, started.as_ref().err().map(ToString::to_string))?;
+    let mut run = started?;
+    for step in 1..=cfg.n_steps() {
+        let outcome = match run.as_mut() {
+            Some(run) => run.advance_with(step, |solver| {
+                let stats = mine.step()?;
+                gather(&mine, Some(solver))?;
+                Ok(stats)
+            }),
+            None => (mine.step()).and_then(|_: StepStats| gather(&mine, None)),
+        };
+        let agreed = comm::agree(comm, outcome.as_ref().err().map(ToString::to_string));
+        outcome?;
+        agreed?;
+        let steady = run.as_ref().is_some_and(|r| r.steady_at.is_some());
+        if comm::max(comm, f64::from(u8::from(steady))) > 0.0 {
+            break;
+        }
+    }
+    run.map(|r| r.finish(clock.elapsed().as_secs_f64()))
+        .transpose()
+}
+
+/// What does not run on several ranks yet: an adaptive step, a restart (exit 2, naming the
+/// key or flag). The model's own refusals are `RankSimulation::new`'s.
+fn refuse(cfg: &CaseSettings, opts: &RunOptions) -> Result<()> {
+    if cfg.adaptive.is_some() {
+        return Err(Error::Config {
+            source_name: cfg.name.clone(),
+            key: "time.adaptive".into(),
+            message: "an adaptive step does not run on several ranks yet (issue 21)".into(),
+        });
+    }
+    if opts.restart.is_some() {
+        return Err(Error::Argument {
+            flag: "--restart".into(),
+            message: "a restart does not run on several ranks yet (issue 21)".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Every rank's particles to rank 0, written into `solver` (rank 0's view) by id, with the
+/// time reached. Collective.
+fn gather(mine: &RankSimulation, solver: Option<&mut Simulation>) -> Result<()> {
+    let comm = mine.numbering_comm();
+    let o = &mine.owned;
+    let mut record = Vec::with_capacity(RECORD * o.len());
+    for k in 0..o.len() {
+        let a = o.advection.get(k).copied().unwrap_or_default();
+        let (v, p, phi) = (o.vel[k], o.pressure[k], o.phi[k]);
+        record.extend([f64::from(o.id[k]), v.x, v.y, p, phi, a.x, a.y]);
+    }
+    let mut send = vec![Vec::new(); comm.size() as usize];
+    send[0] = record;
+    let (all, _) = comm::exchange(comm, &send)?;
+    let Some(solver) = solver else {
+        return Ok(());
+    };
+    let p = &mut solver.particles;
+    let at: HashMap<u32, usize> = p.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+    p.advection.resize(p.len(), Vec2::ZERO);
+    for r in all.chunks_exact(RECORD) {
+        let k = at[&(r[0] as u32)];
+        p.vel[k] = Vec2::new(r[1], r[2]);
+        p.pressure[k] = r[3];
+        p.phi[k] = r[4];
+        p.advection[k] = Vec2::new(r[5], r[6]);
+    }
+    solver.t = mine.t;
+    solver.steps = mine.steps;
+    solver.last_dt = mine.dt;
+    Ok(())
+}
