@@ -66,6 +66,7 @@ fn run() -> isph::Result<usize> {
     }
     refusals(&mut checks, ranks)?;
     whole_run(&mut checks, ranks)?;
+    restarts(&mut checks, ranks)?;
     Ok(checks.finish("mpi step"))
 }
 
@@ -219,6 +220,76 @@ fn whole_run(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
     checks.check(
         "isph run on the ranks = the serial run, outputs on rank 0",
         ok,
+        &detail,
+    );
+    Ok(())
+}
+
+/// The restart check's case at `t_end`: Taylor–Green on Eulerian particles, n = 16, 10 steps
+/// to `t = 0.125`.
+fn restart_case(t_end: f64) -> isph::Result<CaseSettings> {
+    let extra = [
+        "resolution.n=16".to_string(),
+        format!("time.t_end={t_end}"),
+        "time.cfl=0.2".to_string(),
+        "solver.tolerance=1e-12".to_string(),
+    ];
+    settings("taylor_green_eulerian", &extra)
+}
+
+/// A run on P ranks restarted from its own checkpoint ends where the straight run on P ranks
+/// ends, bit for bit; restarted from a serial run's checkpoint, within 1e-8 relative.
+fn restarts(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
+    let (whole, half) = (restart_case(0.25)?, restart_case(0.125)?);
+    let straight = run_distributed(&whole, &RunOptions::default(), ranks)?;
+    let root = checks.rank() == 0;
+    let base = std::env::temp_dir().join(format!("isph_mpi_step_restart_{}", checks.size()));
+    let folder = |name: &str| -> isph::Result<std::path::PathBuf> {
+        let dir = base.join(name);
+        if root {
+            std::fs::create_dir_all(&dir).map_err(|e| isph::Error::Distributed {
+                message: format!("{}: {e}", dir.display()),
+            })?;
+        }
+        Ok(dir)
+    };
+    let (own, serial) = (folder("ranks")?, folder("serial")?);
+    let to = |dir: &std::path::Path| RunOptions {
+        out: root.then(|| dir.to_path_buf()),
+        ..RunOptions::default()
+    };
+    run_distributed(&half, &to(&own), ranks)?;
+    if root {
+        isph::run::run_here(&half, &to(&serial))?;
+    }
+    // every rank waits for rank 0's checkpoints
+    comm::agree(checks.comm, None)?;
+    let from = |dir: &std::path::Path| RunOptions {
+        restart: Some(dir.join("checkpoint.json")),
+        ..RunOptions::default()
+    };
+    let again = run_distributed(&whole, &from(&own), ranks)?;
+    let from_serial = run_distributed(&whole, &from(&serial), ranks)?;
+    if root {
+        let _ = std::fs::remove_dir_all(&base);
+    }
+    let error = |s: &Option<isph::run::Summary>| s.as_ref().and_then(|s| s.velocity_error_rms);
+    let (a, b, c) = (error(&straight), error(&again), error(&from_serial));
+    let same = a.map(f64::to_bits) == b.map(f64::to_bits);
+    let near = match (a, c) {
+        (Some(a), Some(c)) => (a - c).abs() <= BOUND * a,
+        _ => !root,
+    };
+    let detail = format!("velocity error {a:?} straight, {b:?} restarted");
+    checks.check(
+        "restarted from its own checkpoint = straight, bit for bit",
+        same,
+        &detail,
+    );
+    let detail = format!("velocity error {a:?} straight, {c:?} from the serial checkpoint");
+    checks.check(
+        "restarted from a serial checkpoint = straight to 1e-8",
+        near,
         &detail,
     );
     Ok(())

@@ -137,6 +137,12 @@ impl<'h> RankSimulation<'h> {
         &self.numbering
     }
 
+    /// Continues from a restored state: time `t` after `steps` steps, the last of `last_dt`
+    /// (the weights of (E.3)).
+    pub fn resume(&mut self, t: f64, steps: usize, last_dt: f64) {
+        (self.t, self.steps, self.last_dt) = (t, steps, last_dt);
+    }
+
     /// The communicator of the ranks.
     pub fn numbering_comm(&self) -> &'h mpi::topology::SimpleCommunicator {
         self.ranks.comm

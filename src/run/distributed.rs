@@ -2,7 +2,9 @@
 //! `parallel::simulation::RankSimulation` on every rank, its fields gathered after each step
 //! into rank 0's serial view of all particles, from which rank 0 records the run as a serial
 //! run does (frames, per-step tables, errors, checkpoints, summary.json) and the other ranks
-//! write nothing. Fixed steps only (`time.dt` or `time.cfl`), no restart yet.
+//! write nothing. Fixed steps only (`time.dt` or `time.cfl`). Checkpoints hold the gathered
+//! state: a run restarts from one on any number of ranks, or serially, and a serial
+//! checkpoint restarts on several ranks.
 
 use super::run_loop::RunLoop;
 use super::{RunOptions, Summary};
@@ -10,6 +12,7 @@ use crate::case::settings::CaseSettings;
 use crate::case::setup::setup;
 use crate::error::{Error, Result};
 use crate::geometry::vec2::Vec2;
+use crate::io::checkpoint::Checkpoint;
 use crate::parallel::comm;
 use crate::parallel::simulation::RankSimulation;
 use crate::parallel::systems::Ranks;
@@ -28,18 +31,28 @@ pub fn run_distributed(
     opts: &RunOptions,
     ranks: Ranks,
 ) -> Result<Option<Summary>> {
-    refuse(cfg, opts)?;
+    refuse(cfg)?;
     let clock = Instant::now();
     let comm = ranks.comm;
     let s = setup(cfg);
-    let mut mine = RankSimulation::new(ranks, s.model, &s.particles, &cfg.name)?;
+    let mut whole = Simulation::new(s.model, s.particles);
+    // a restart: every rank reads the checkpoint (the gathered state of a run on any number
+    // of ranks, or a serial run's)
+    if let Some(path) = &opts.restart {
+        let restored = Checkpoint::read(path).and_then(|c| c.restore(cfg, &mut whole, path));
+        comm::agree(comm, restored.as_ref().err().map(ToString::to_string))?;
+        restored?;
+    }
+    let mut mine = RankSimulation::new(ranks, whole.model.clone(), &whole.particles, &cfg.name)?;
+    mine.resume(whole.t, whole.steps, whole.last_dt);
+    drop(whole);
     let started = match comm.rank() {
         0 => RunLoop::start(cfg, opts).map(Some),
         _ => Ok(None),
     };
     comm::agree(comm, started.as_ref().err().map(ToString::to_string))?;
     let mut run = started?;
-    for step in 1..=cfg.n_steps() {
+    for step in mine.steps + 1..=cfg.n_steps() {
         let outcome = match run.as_mut() {
             Some(run) => run.advance_with(step, |solver| {
                 let stats = mine.step()?;
@@ -60,20 +73,14 @@ pub fn run_distributed(
         .transpose()
 }
 
-/// What does not run on several ranks yet: an adaptive step, a restart (exit 2, naming the
-/// key or flag). The model's own refusals are `RankSimulation::new`'s.
-fn refuse(cfg: &CaseSettings, opts: &RunOptions) -> Result<()> {
+/// What does not run on several ranks yet: an adaptive step (exit 2, naming the key). The
+/// model's own refusals are `RankSimulation::new`'s.
+fn refuse(cfg: &CaseSettings) -> Result<()> {
     if cfg.adaptive.is_some() {
         return Err(Error::Config {
             source_name: cfg.name.clone(),
             key: "time.adaptive".into(),
             message: "an adaptive step does not run on several ranks yet (issue 21)".into(),
-        });
-    }
-    if opts.restart.is_some() {
-        return Err(Error::Argument {
-            flag: "--restart".into(),
-            message: "a restart does not run on several ranks yet (issue 21)".into(),
         });
     }
     Ok(())
