@@ -121,7 +121,7 @@ impl<'h> Ranks<'h> {
         x: &mut [f64],
         (params, step, name): (SolveParams, usize, &str),
     ) -> Result<usize> {
-        match system.matrix.solve(system.method, b, x, params)? {
+        match system.matrix.solve_kept(system.method, b, x, params)? {
             Ok(info) => Ok(info.iterations),
             Err(e) => Err(Error::SolverDiverged {
                 step,

@@ -174,13 +174,15 @@ impl<'h> Solver<'h> {
         })
     }
 
-    /// Sets up the preconditioner on `a` and solves `a x = b` from the guess in `x`
-    /// (collective). Not converging is no error here: the caller judges the residual.
+    /// Sets up the preconditioner on `a` (`setup`; otherwise the set-up of an earlier solve
+    /// with the same `a` serves) and solves `a x = b` from the guess in `x` (collective). Not
+    /// converging is no error here: the caller judges the residual.
     pub(super) fn solve(
         &self,
         a: &IjMatrix<'_>,
         b: &IjVector<'_>,
         x: &IjVector<'_>,
+        setup: bool,
     ) -> Result<Report> {
         let (f, h) = (self.fns, self.krylov.handle);
         let (a, b, x) = (a.par()?, b.par()?, x.par()?);
@@ -188,7 +190,9 @@ impl<'h> Solver<'h> {
         // SAFETY: a configured solver on assembled objects of one communicator and partition
         unsafe {
             ffi::HYPRE_ClearAllErrors();
-            check(&format!("{}Setup", f.name), (f.setup)(h, a, b, x))?;
+            if setup {
+                check(&format!("{}Setup", f.name), (f.setup)(h, a, b, x))?;
+            }
             let code = (f.solve)(h, a, b, x);
             check(&format!("{}Solve", f.name), code & !ffi::HYPRE_ERROR_CONV)?;
             ffi::HYPRE_ClearAllErrors();

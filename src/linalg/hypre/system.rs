@@ -147,6 +147,10 @@ fn agree(comm: &SimpleCommunicator, problem: Option<String>) -> Result<()> {
 pub struct DistributedMatrix<'h> {
     hypre: &'h Hypre<'h>,
     comm: &'h SimpleCommunicator,
+    /// The last solve's solver with its BoomerAMG set up on this matrix, and the method and
+    /// settings it was made for: kept by [`DistributedMatrix::solve_kept`] (declared before
+    /// `matrix`: dropped before it).
+    kept: std::cell::RefCell<Option<(Method, SolveParams, Solver<'h>)>>,
     matrix: IjMatrix<'h>,
     /// This rank's first row (where an empty range sits, too).
     lo: usize,
@@ -177,6 +181,7 @@ impl<'h> DistributedMatrix<'h> {
         Ok(Self {
             hypre,
             comm,
+            kept: std::cell::RefCell::new(None),
             matrix,
             lo: rows.lo,
             indices,
@@ -194,6 +199,31 @@ impl<'h> DistributedMatrix<'h> {
         x: &mut [f64],
         params: SolveParams,
     ) -> Result<SolveOutcome> {
+        self.solve_with(method, b, x, params, false)
+    }
+
+    /// [`DistributedMatrix::solve`] keeping the solver and its BoomerAMG set-up for the next
+    /// solve with the same method and settings (a matrix that serves many steps: fixed
+    /// particles). The set-up is deterministic, so a kept one preconditions as a new one
+    /// would. Collective.
+    pub fn solve_kept(
+        &self,
+        method: Method,
+        b: &[f64],
+        x: &mut [f64],
+        params: SolveParams,
+    ) -> Result<SolveOutcome> {
+        self.solve_with(method, b, x, params, true)
+    }
+
+    fn solve_with(
+        &self,
+        method: Method,
+        b: &[f64],
+        x: &mut [f64],
+        params: SolveParams,
+        keep: bool,
+    ) -> Result<SolveOutcome> {
         let rows = self.indices.len();
         let problem = (b.len() != rows || x.len() != rows)
             .then(|| format!("b has {}, x {} entries for {rows} rows", b.len(), x.len()));
@@ -208,7 +238,25 @@ impl<'h> DistributedMatrix<'h> {
             return Ok(outcome(method, 0, residual, params));
         }
         let xv = IjVector::new(self.hypre, raw, range, &self.indices, x)?;
-        let report = Solver::new(self.hypre, raw, method, params)?.solve(&self.matrix, &bv, &xv)?;
+        let mut kept = self.kept.borrow_mut();
+        let reuse = keep
+            && kept
+                .as_ref()
+                .is_some_and(|k| k.0 == method && k.1 == params);
+        if !reuse {
+            *kept = None;
+        }
+        let report = match kept.as_ref() {
+            Some((_, _, solver)) => solver.solve(&self.matrix, &bv, &xv, false)?,
+            None => {
+                let solver = Solver::new(self.hypre, raw, method, params)?;
+                let report = solver.solve(&self.matrix, &bv, &xv, true)?;
+                if keep {
+                    *kept = Some((method, params, solver));
+                }
+                report
+            }
+        };
         xv.get(&self.indices, x)?;
         // r = b - A x, from a copy of b
         let rv = IjVector::new(self.hypre, raw, range, &self.indices, b)?;
