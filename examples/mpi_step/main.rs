@@ -36,11 +36,14 @@ use std::process::ExitCode;
 #[path = "../mpi_common/checks.rs"]
 mod checks;
 
-/// The cases and their resolutions.
-const CASES: [(&str, usize); 3] = [
-    ("taylor_green_eulerian", 16),
-    ("cavity_eulerian", 16),
-    ("taylor_couette_eulerian", 8),
+/// The cases, their resolutions and a setting.
+const CASES: [(&str, usize, Option<&str>); 6] = [
+    ("taylor_green_eulerian", 16, None),
+    ("cavity_eulerian", 16, None),
+    ("taylor_couette_eulerian", 8, None),
+    ("taylor_green_ale", 16, None),
+    ("cavity", 16, Some("particles.motion=\"ale\"")),
+    ("taylor_couette", 8, Some("particles.motion=\"ale\"")),
 ];
 
 /// Steps per case.
@@ -61,8 +64,8 @@ fn run() -> isph::Result<usize> {
         comm: mpi.world(),
     };
     let mut checks = Checks::new(mpi.world());
-    for (name, n) in CASES {
-        one_case(&mut checks, ranks, name, n)?;
+    for (name, n, setting) in CASES {
+        one_case(&mut checks, ranks, (name, setting), n)?;
     }
     refusals(&mut checks, ranks)?;
     whole_run(&mut checks, ranks)?;
@@ -75,11 +78,17 @@ fn settings(name: &str, extra: &[String]) -> isph::Result<CaseSettings> {
     CaseSettings::load(&path, extra)
 }
 
-fn one_case(checks: &mut Checks, ranks: Ranks, name: &str, n: usize) -> isph::Result<()> {
-    let extra = vec![
+fn one_case(
+    checks: &mut Checks,
+    ranks: Ranks,
+    (name, setting): (&str, Option<&str>),
+    n: usize,
+) -> isph::Result<()> {
+    let mut extra = vec![
         format!("resolution.n={n}"),
         "solver.tolerance=1e-12".to_string(),
     ];
+    extra.extend(setting.map(String::from));
     let s = setup(&settings(name, &extra)?);
     let mut serial = Simulation::new(s.model.clone(), s.particles.clone());
     let mut mine = RankSimulation::new(ranks, s.model, &s.particles, name)?;
@@ -115,17 +124,24 @@ fn one_case(checks: &mut Checks, ranks: Ranks, name: &str, n: usize) -> isph::Re
         |v: &f64| v.abs(),
         |a, b| (a - b).abs(),
     );
-    let worst = [velocity, pressure, phi].map(|(d, s)| {
+    // positions (moving particles) in spacings
+    let d = &serial.model.domain;
+    let moved = (mine.owned.pos.iter().zip(&theirs))
+        .fold(0.0f64, |m, (x, &k)| m.max(d.min_image(*x, p.pos[k]).norm()));
+    let position = (moved, serial.model.dx);
+    let worst = [velocity, pressure, phi, position].map(|(d, s)| {
         let (d, s) = (comm::max(checks.comm, d), s);
         d / s
     });
+    let label = setting.map_or(String::new(), |s| format!(", {s}"));
     let detail = format!(
-        "{name} (n = {n}, {} particles, {STEPS} steps): velocity {:.1e}, pressure {:.1e}, \
-         phi {:.1e} relative",
+        "{name} (n = {n}{label}, {} particles, {STEPS} steps): velocity {:.1e}, pressure \
+         {:.1e}, phi {:.1e} relative, positions {:.1e} dx",
         p.len(),
         worst[0],
         worst[1],
-        worst[2]
+        worst[2],
+        worst[3]
     );
     let ok = worst.iter().all(|w| *w <= BOUND);
     checks.check("fields = serial to 1e-8 relative", ok, &detail);

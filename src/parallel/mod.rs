@@ -5,8 +5,9 @@
 //! reductions (`comm`), the distributed decomposition (`distributed`: balanced cuts,
 //! migration, the ghost layer), the global rows of the distributed systems and their assembly
 //! (`numbering`), the pinned pressure problem's compatibility (`compatibility`), and a
-//! simulation of fixed particles stepped on several ranks (`simulation`, with its kept
-//! distributed systems in `systems`).
+//! simulation stepped on several ranks (`simulation`: fixed and ALE particles; its step's
+//! start and motion in `rank_start`, its projection in `rank_projection`, its distributed
+//! systems in `systems`).
 //! docs/parallel.md is the design.
 
 #[cfg(feature = "mpi")]
@@ -21,6 +22,10 @@ pub mod grid;
 #[cfg(feature = "mpi")]
 pub mod numbering;
 pub mod partition;
+#[cfg(feature = "mpi")]
+mod rank_projection;
+#[cfg(feature = "mpi")]
+mod rank_start;
 pub mod records;
 #[cfg(feature = "mpi")]
 pub mod simulation;

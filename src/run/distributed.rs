@@ -89,7 +89,7 @@ fn refuse(cfg: &CaseSettings) -> Result<()> {
 /// Every rank's particles to rank 0, written into `solver` (rank 0's view) by id, with the
 /// time reached. Collective.
 fn gather(mine: &RankSimulation, solver: Option<&mut Simulation>) -> Result<()> {
-    let comm = mine.numbering_comm();
+    let comm = mine.communicator();
     let o = &mine.owned;
     let mut record = Vec::with_capacity(RECORD * o.len());
     for k in 0..o.len() {

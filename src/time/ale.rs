@@ -17,7 +17,7 @@ use crate::sph::free_surface::{along_surface, Surface};
 use crate::sph::neighbourhood::{Neighbourhood, Operators};
 use crate::time::advection::extrapolated;
 use crate::time::model::Model;
-use crate::time::shifting::{limit_at_walls, shifts};
+use crate::time::shifting::{limit_at_walls, max_speed, shifts_at_speed};
 
 /// The shifting velocity `du^n` on the configuration `conf` of `x^n` whose velocities are `vel`
 /// ((A.1)); zero without `particles.shifting`. Next to walls with markers its part towards the
@@ -36,13 +36,24 @@ pub fn shifting_velocity(
     (dt, surface): (f64, Option<&Surface>),
     vel: &[Vec2],
 ) -> Vec<Vec2> {
+    shifting_velocity_at_speed(conf, model, (dt, surface), (vel, max_speed(vel)))
+}
+
+/// [`shifting_velocity`] with the largest speed `umax` given (on a rank: over all ranks'
+/// particles), for the rows of `conf`.
+pub fn shifting_velocity_at_speed(
+    conf: &Neighbourhood,
+    model: &Model,
+    (dt, surface): (f64, Option<&Surface>),
+    (vel, umax): (&[Vec2], f64),
+) -> Vec<Vec2> {
     let Some(params) = model.params.shifting else {
-        return vec![Vec2::ZERO; vel.len()];
+        return vec![Vec2::ZERO; conf.n_rows()];
     };
     let (kernel, dx, n) = (model.kernel, model.dx, conf.n());
     let (volumes, reference) = (conf.own_volumes(), conf.volume_of_fluid());
     let scale = |j: usize| volumes.map_or(1.0, |v| reference / v[conf.images.particle_of(j, n)]);
-    let mut dr = shifts(&conf.list, &kernel, (dx, dt), vel, params, &scale);
+    let mut dr = shifts_at_speed(&conf.list, &kernel, (dx, dt), (vel, umax), params, &scale);
     let scales = (dx, kernel.support());
     limit_at_walls(&model.images, params, scales, &conf.pos, &mut dr);
     if let Some(s) = surface {

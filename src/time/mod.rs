@@ -14,7 +14,7 @@ pub mod preconditioners;
 pub mod projection;
 mod recomputed_pressure;
 pub mod shifting;
-mod stabilized_pressure;
+pub(crate) mod stabilized_pressure;
 pub mod step;
 pub mod step_size;
 pub mod step_start;

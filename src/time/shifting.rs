@@ -51,9 +51,25 @@ pub fn shifts(
     params: ShiftParams,
     scale: &(dyn Fn(usize) -> f64 + Sync),
 ) -> Vec<Vec2> {
+    shifts_at_speed(list, kernel, (dx, dt), (vel, max_speed(vel)), params, scale)
+}
+
+/// The largest `|u|` of `vel`.
+pub fn max_speed(vel: &[Vec2]) -> f64 {
+    vel.iter().fold(0.0f64, |m, u| m.max(u.x.hypot(u.y)))
+}
+
+/// [`shifts`] with the largest speed `umax` given (on a rank: over all ranks' particles).
+pub fn shifts_at_speed(
+    list: &NeighbourList,
+    kernel: &CubicSpline,
+    (dx, dt): (f64, f64),
+    (vel, umax): (&[Vec2], f64),
+    params: ShiftParams,
+    scale: &(dyn Fn(usize) -> f64 + Sync),
+) -> Vec<Vec2> {
     let w_dx = kernel.w(dx);
     let h = kernel.h();
-    let umax = vel.iter().fold(0.0f64, |m, u| m.max(u.x.hypot(u.y)));
     let speed = |i: usize| match params.local_speed {
         true => vel[i].x.hypot(vel[i].y),
         false => umax,

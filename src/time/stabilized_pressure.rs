@@ -246,7 +246,7 @@ fn homogeneous_maps(m: &Model, conf: &Neighbourhood) -> Vec<VelocityMap> {
 
 /// `[div g]` on `conf` with the images of `g` through the linear parts of `maps`, as (A.6)
 /// and (S.1) take it.
-pub(super) fn div_through_maps(
+pub(crate) fn div_through_maps(
     m: &Model,
     conf: &Neighbourhood,
     maps: &[VelocityMap],

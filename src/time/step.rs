@@ -386,28 +386,10 @@ impl Simulation {
         self.keep_inside(pos, stats)
     }
 
-    /// A safeguard beyond METHOD.md, for walls with markers: a particle may not end a step
-    /// closer to the tangent of its nearest marker than `boundary.min_wall_distance` dx (or than it
-    /// started the step, if the lattice put it closer); one that does is put back at that
-    /// distance along the marker's normal, and counted in the step's statistics.
-    fn keep_inside(&self, mut pos: Vec<Vec2>, stats: &mut StepStats) -> Vec<Vec2> {
-        let ImageMethod::Tangents(walls) = &self.model.images else {
-            return pos;
-        };
-        let (dx, reach) = (self.model.dx, self.model.kernel.support());
-        for (p, start) in pos.iter_mut().zip(&self.particles.pos) {
-            // an open boundary lets the particle out (removed at the next step's start, (0'))
-            let Some((d, n)) = walls.closed_wall_distance(*p, reach) else {
-                continue;
-            };
-            let before = (walls.closed_wall_distance(*start, reach)).map_or(f64::MAX, |b| b.0);
-            let least = (self.model.params.min_wall_distance * dx).min(before.max(1e-3 * dx));
-            if d < least {
-                let push = least - d;
-                *p = self.model.domain.wrap(*p - n * push);
-                stats.wall_corrections += 1;
-            }
-        }
+    /// [`kept_inside`] of the step's end positions `pos`, counted in the step's statistics.
+    fn keep_inside(&self, pos: Vec<Vec2>, stats: &mut StepStats) -> Vec<Vec2> {
+        let (pos, corrections) = kept_inside(&self.model, &self.particles.pos, pos);
+        stats.wall_corrections += corrections;
         pos
     }
 
@@ -638,4 +620,30 @@ fn max_displacement(domain: &Domain, a: &[Vec2], b: &[Vec2]) -> f64 {
         .zip(b)
         .map(|(&p, &q)| domain.min_image(p, q).norm())
         .fold(0.0, f64::max)
+}
+
+/// A safeguard beyond METHOD.md, for walls with markers: a particle may not end a step closer
+/// to the tangent of its nearest marker than `boundary.min_wall_distance` dx (or than it
+/// started the step at `start`, if the lattice put it closer); one that does is put back at
+/// that distance along the marker's normal. Returns the positions and how many were put back.
+pub(crate) fn kept_inside(model: &Model, start: &[Vec2], mut pos: Vec<Vec2>) -> (Vec<Vec2>, usize) {
+    let ImageMethod::Tangents(walls) = &model.images else {
+        return (pos, 0);
+    };
+    let (dx, reach) = (model.dx, model.kernel.support());
+    let mut corrections = 0;
+    for (p, start) in pos.iter_mut().zip(start) {
+        // an open boundary lets the particle out (removed at the next step's start, (0'))
+        let Some((d, n)) = walls.closed_wall_distance(*p, reach) else {
+            continue;
+        };
+        let before = (walls.closed_wall_distance(*start, reach)).map_or(f64::MAX, |b| b.0);
+        let least = (model.params.min_wall_distance * dx).min(before.max(1e-3 * dx));
+        if d < least {
+            let push = least - d;
+            *p = model.domain.wrap(*p - n * push);
+            corrections += 1;
+        }
+    }
+    (pos, corrections)
 }
