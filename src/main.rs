@@ -154,6 +154,10 @@ enum Command {
         /// Thread counts, comma-separated (0: all cores).
         #[arg(long, default_value = "0")]
         threads: String,
+        /// MPI rank counts, comma-separated: above 1 a run is `mpirun -np R isph run` (a build
+        /// with the feature `mpi`; fixed or ALE particles).
+        #[arg(long, default_value = "1")]
+        ranks: String,
         /// Steps per configuration.
         #[arg(long, default_value_t = 3)]
         steps: usize,
@@ -272,6 +276,7 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
             n,
             preconditioners,
             threads,
+            ranks,
             steps,
             repeat,
         } => {
@@ -279,6 +284,7 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
                 n: &n,
                 preconditioners: &preconditioners,
                 threads: &threads,
+                ranks: &ranks,
             };
             cli::bench::bench(&dir, &case, configs, [steps, repeat], stdout)
         }

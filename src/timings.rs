@@ -15,8 +15,11 @@ pub struct Timings {
     pub viscous_solve: f64,
     /// PCG on the pressure system.
     pub pressure_solve: f64,
-    /// Broyden position update.
+    /// Broyden position update (ALE particles: their explicit positions).
     pub position_update: f64,
+    /// On several ranks: the ghosts' values sent along the ghost lists and the fields gathered
+    /// to rank 0 (0 in one process).
+    pub exchange: f64,
 }
 
 /// Which phase a piece of work belongs to.
@@ -34,6 +37,8 @@ pub enum Phase {
     PressureSolve,
     /// See [`Timings::position_update`].
     PositionUpdate,
+    /// See [`Timings::exchange`].
+    Exchange,
 }
 
 impl Timings {
@@ -45,7 +50,8 @@ impl Timings {
         out
     }
 
-    fn add(&mut self, phase: Phase, d: Duration) {
+    /// Charges `d` to `phase`.
+    pub fn add(&mut self, phase: Phase, d: Duration) {
         let s = d.as_secs_f64();
         match phase {
             Phase::Neighbours => self.neighbours += s,
@@ -54,6 +60,7 @@ impl Timings {
             Phase::ViscousSolve => self.viscous_solve += s,
             Phase::PressureSolve => self.pressure_solve += s,
             Phase::PositionUpdate => self.position_update += s,
+            Phase::Exchange => self.exchange += s,
         }
     }
 
@@ -65,6 +72,31 @@ impl Timings {
             + self.viscous_solve
             + self.pressure_solve
             + self.position_update
+            + self.exchange
+    }
+
+    /// Each phase's largest value over the ranks (collective; feature `mpi`).
+    #[cfg(feature = "mpi")]
+    pub fn max_over(self, comm: &mpi::topology::SimpleCommunicator) -> Self {
+        let all = [
+            self.neighbours,
+            self.assembly,
+            self.setup,
+            self.viscous_solve,
+            self.pressure_solve,
+            self.position_update,
+            self.exchange,
+        ];
+        let m = all.map(|v| crate::parallel::comm::max(comm, v));
+        Self {
+            neighbours: m[0],
+            assembly: m[1],
+            setup: m[2],
+            viscous_solve: m[3],
+            pressure_solve: m[4],
+            position_update: m[5],
+            exchange: m[6],
+        }
     }
 }
 

@@ -16,9 +16,11 @@ pub struct Configs<'a> {
     pub preconditioners: &'a str,
     /// `--threads`.
     pub threads: &'a str,
+    /// `--ranks`.
+    pub ranks: &'a str,
 }
 
-/// Runs every (threads, preconditioner, N) configuration of `case` for `steps` steps, `repeat`
+/// Runs every (threads, ranks, preconditioner, N) configuration of `case` for `steps` steps, `repeat`
 /// times each (the median run reported), into `out`; writes bench.md and bench.json and prints
 /// the table.
 pub fn bench(
@@ -31,6 +33,21 @@ pub fn bench(
     let ns = parse_n(configs.n)?;
     let pres = parse_preconditioners(configs.preconditioners)?;
     let threads: Vec<usize> = parse_list("--threads", configs.threads)?;
+    let ranks: Vec<usize> = parse_list("--ranks", configs.ranks)?;
+    let problem = match ranks.iter().find(|&&r| r == 0 || r > 1) {
+        Some(0) => Some("0: at least one rank".to_string()),
+        Some(r) if !cfg!(feature = "mpi") => Some(format!(
+            "{r} ranks need a build with the feature mpi (cargo build --release --features mpi)"
+        )),
+        _ => None,
+    };
+    if let Some(message) = problem {
+        return Err(isph::Error::Argument {
+            flag: format!("--ranks {}", configs.ranks),
+            message,
+        }
+        .into());
+    }
     for (flag, value) in [("--steps", steps), ("--repeat", repeat)] {
         if value == 0 {
             return Err(isph::Error::Argument {
@@ -45,45 +62,77 @@ pub fn bench(
     let _lock = isph::io::run_folder::RunFolder::lock(out)?;
     let exe = std::env::current_exe().context("locating the isph executable")?;
     let runs = [steps, repeat];
-    let rows = run_configurations(&exe, case, (&ns, &pres, &threads), runs, out)?;
+    let lists = Lists {
+        ns: &ns,
+        pres: &pres,
+        threads: &threads,
+        ranks: &ranks,
+    };
+    let rows = run_configurations(&exe, case, lists, runs, out)?;
     write_report(out, &rows, console)
 }
 
-/// Measures every (threads, preconditioner, N) configuration, in that nesting order, `repeat`
+/// The checked lists of the configurations.
+struct Lists<'a> {
+    ns: &'a [usize],
+    pres: &'a [String],
+    threads: &'a [usize],
+    ranks: &'a [usize],
+}
+
+/// Measures every (threads, ranks, preconditioner, N) configuration, in that nesting order, `repeat`
 /// times each (runs interleaved with nothing else: one after the other), with a line on
 /// standard error after each run; the row of the run with the median s/step is kept.
 fn run_configurations(
     exe: &Path,
     case: &Path,
-    (ns, pres, threads): (&[usize], &[String], &[usize]),
+    lists: Lists,
     [steps, repeat]: [usize; 2],
     out: &Path,
 ) -> anyhow::Result<Vec<BenchRow>> {
     let mut rows = Vec::new();
-    for &t in threads {
-        for p in pres {
-            for &n in ns {
-                let config = BenchConfig {
-                    n,
-                    preconditioner: p.clone(),
-                    threads: t,
-                };
-                let mut runs = Vec::with_capacity(repeat);
-                for _ in 0..repeat {
-                    let row = measure(exe, case, &config, steps, out)?;
-                    warn_line(format_args!(
-                        "N = {n} {p} threads {}: {} s/step",
-                        row.threads,
-                        significant(row.s_per_step)
-                    ));
-                    runs.push(row);
+    for &t in lists.threads {
+        for &r in lists.ranks {
+            for p in lists.pres {
+                for &n in lists.ns {
+                    let config = BenchConfig {
+                        n,
+                        preconditioner: p.clone(),
+                        threads: t,
+                        ranks: r,
+                    };
+                    rows.push(median_run(exe, case, &config, [steps, repeat], out)?);
                 }
-                runs.sort_by(|a, b| a.s_per_step.total_cmp(&b.s_per_step));
-                rows.push(runs.swap_remove(repeat / 2));
             }
         }
     }
     Ok(rows)
+}
+
+/// `repeat` runs of `config`, a line on standard error after each; the run with the median
+/// s/step.
+fn median_run(
+    exe: &Path,
+    case: &Path,
+    config: &BenchConfig,
+    [steps, repeat]: [usize; 2],
+    out: &Path,
+) -> anyhow::Result<BenchRow> {
+    let mut runs = Vec::with_capacity(repeat);
+    for _ in 0..repeat {
+        let row = measure(exe, case, config, steps, out)?;
+        warn_line(format_args!(
+            "N = {} {} threads {} ranks {}: {} s/step",
+            config.n,
+            config.preconditioner,
+            row.threads,
+            config.ranks,
+            significant(row.s_per_step)
+        ));
+        runs.push(row);
+    }
+    runs.sort_by(|a, b| a.s_per_step.total_cmp(&b.s_per_step));
+    Ok(runs.swap_remove(repeat / 2))
 }
 
 /// `--preconditioners`: a comma list of auto, ic0, mic0, amg.
@@ -107,7 +156,9 @@ fn parse_preconditioners(text: &str) -> anyhow::Result<Vec<String>> {
 fn write_report(out: &Path, rows: &[BenchRow], console: &mut Console) -> anyhow::Result<()> {
     let mut text = table(rows);
     for w in rows.windows(2) {
-        if w[0].preconditioner == w[1].preconditioner && w[0].threads == w[1].threads {
+        let same = (w[0].preconditioner == w[1].preconditioner)
+            && (w[0].threads, w[0].ranks) == (w[1].threads, w[1].ranks);
+        if same && w[0].n_particles != w[1].n_particles {
             text.push_str(&format!(
                 "\n{} threads {}: cost ~ N^{:.2} from {} to {} particles",
                 w[0].preconditioner,

@@ -17,6 +17,7 @@ use crate::sph::wall_velocity::WallVelocity;
 use crate::time::model::{PressureUpdate, StepStats};
 use crate::time::projection::check_finite;
 use crate::time::stabilized_pressure::div_through_maps;
+use crate::timings::Phase;
 
 /// What a projection gives the owned particles.
 pub(super) struct Projected {
@@ -142,7 +143,8 @@ impl RankSimulation<'_> {
                 let (rows, _) = self
                     .numbering
                     .assemble(&self.conf, &vals, 1.0, coef, coefficients);
-                self.viscous[c] = Some(self.ranks.keep(&self.numbering, &rows, coef)?);
+                let keep = || self.ranks.keep(&self.numbering, &rows, coef);
+                self.viscous[c] = Some(self.charge(Phase::Setup, keep)?);
             }
             let shift = rhs_shift(points, &vals, coef, coefficients);
             let mut rhs: Vec<f64> = (0..n).map(|i| start.rhs0[c][i] + shift[i]).collect();
@@ -153,7 +155,8 @@ impl RankSimulation<'_> {
             let system = self.viscous[c].as_ref().expect("assembled above");
             let name = if c == 0 { "viscous u_x" } else { "viscous u_y" };
             let how = (m.params.linear_solve, step, name);
-            stats.viscous_iterations += self.ranks.solve(system, &rhs, &mut x, how)?;
+            let solve = || self.ranks.solve(system, &rhs, &mut x, how);
+            stats.viscous_iterations += self.charge(Phase::ViscousSolve, solve)?;
             stats.viscous_solves += 1;
             comps[c] = self.local(&x)?;
             values[c] = vals;
@@ -178,9 +181,8 @@ impl RankSimulation<'_> {
             let singular = Neighbourhood::phi_is_singular(&m.boundaries);
             let how = (coefficients, singular);
             let params = m.params.linear_solve;
-            let system = self
-                .ranks
-                .pressure(&self.numbering, &self.conf, &vals, how, params)?;
+            let build = || (self.ranks).pressure(&self.numbering, &self.conf, &vals, how, params);
+            let system = self.charge(Phase::Setup, build)?;
             self.pressure = Some(system);
         }
         let points = (&self.conf.list, self.conf.n());
@@ -195,7 +197,8 @@ impl RankSimulation<'_> {
         pressure.make_compatible(self.ranks.comm, self.numbering.n(), &mut rhs);
         let mut phi = guess;
         let how = (m.params.linear_solve, step, "pressure");
-        stats.pressure_iterations += self.ranks.solve(&pressure.system, &rhs, &mut phi, how)?;
+        let solve = || self.ranks.solve(&pressure.system, &rhs, &mut phi, how);
+        stats.pressure_iterations += self.charge(Phase::PressureSolve, solve)?;
         stats.pressure_solves += 1;
         self.local(&phi)
     }

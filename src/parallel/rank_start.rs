@@ -5,13 +5,14 @@
 use crate::error::Result;
 use crate::geometry::vec2::Vec2;
 use crate::parallel::comm;
-use crate::parallel::distributed::migrate;
+use crate::parallel::distributed::{migrate, Ghosts};
 use crate::parallel::simulation::{ghost_radius, RankSimulation};
 use crate::time::advection::{advection, extrapolated, AdvectionGradient};
 use crate::time::ale::{advanced_positions, shifting_velocity_at_speed};
 use crate::time::model::{Motion, Scheme, StepStats};
 use crate::time::shifting::max_speed;
 use crate::time::step::kept_inside;
+use crate::timings::Phase;
 
 /// What step 1 knows at `t^n`, for the owned particles.
 pub(super) struct Start {
@@ -142,7 +143,8 @@ impl RankSimulation<'_> {
     /// Step 0 of ALE particles: every particle to the owner of `x^n` (the cuts of the start),
     /// the ghost layer and the configuration of `x^n`. Collective.
     pub(super) fn redistribute(&mut self) -> Result<()> {
-        self.owned = migrate(self.ranks.comm, &self.decomposition, &self.owned)?;
+        let (comm, d, owned) = (self.ranks.comm, &self.decomposition, &self.owned);
+        self.owned = self.charge(Phase::Exchange, || migrate(comm, d, owned))?;
         self.rebuild(ghost_radius(&self.model))?;
         self.moved = false;
         Ok(())
@@ -173,14 +175,15 @@ impl RankSimulation<'_> {
         // the margin: rounding of the distances compared
         let radius = ghost_radius(m) + 2.0 * largest * (1.0 + 1e-9) + 1e-9 * m.dx;
         let comm = self.ranks.comm;
-        self.ghosts = crate::parallel::distributed::Ghosts::build(
-            comm,
-            &self.decomposition,
-            &self.owned,
-            radius,
-        )?;
+        let (d, owned) = (&self.decomposition, &self.owned);
+        let ghosts = self.charge(Phase::Neighbours, || Ghosts::build(comm, d, owned, radius))?;
+        self.ghosts = ghosts;
         self.owned.pos = pos;
+        let clock = std::time::Instant::now();
         self.ghosts.refresh(comm, &self.owned)?;
+        self.timings
+            .borrow_mut()
+            .add(Phase::Exchange, clock.elapsed());
         self.renumber()?;
         self.moved = true;
         Ok(())

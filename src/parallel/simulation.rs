@@ -33,8 +33,10 @@ use crate::sph::neighbourhood::{Neighbourhood, Reuse};
 use crate::sph::particles::Particles;
 use crate::time::model::{AdvectionScheme, Model, Motion, ParticleVolumes, StepStats};
 use crate::time::projection::check_finite;
+use crate::timings::{Phase, Timings};
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::Communicator;
+use std::time::Instant;
 
 /// A rank's part of one simulation.
 pub struct RankSimulation<'h> {
@@ -61,6 +63,9 @@ pub struct RankSimulation<'h> {
     pub(super) viscous: [Option<KeptSystem<'h>>; 2],
     pub(super) pressure: Option<PressureSystem<'h>>,
     volume: f64,
+    /// Time per phase on this rank (`Exchange`: the ghosts' values; `Assembly`: what no other
+    /// phase took of a step).
+    pub(super) timings: std::cell::RefCell<Timings>,
 }
 
 /// Why a model cannot run on several ranks yet: the key and what it asks for.
@@ -137,6 +142,7 @@ impl<'h> RankSimulation<'h> {
             viscous: [None, None],
             pressure: None,
             volume: all.volume,
+            timings: Default::default(),
         })
     }
 
@@ -151,15 +157,36 @@ impl<'h> RankSimulation<'h> {
         &self.numbering
     }
 
+    /// The ghosts this rank holds.
+    pub fn ghost_count(&self) -> usize {
+        self.ghosts.particles.len()
+    }
+
     /// The communicator of the ranks.
     pub fn communicator(&self) -> &'h SimpleCommunicator {
         self.ranks.comm
     }
 
+    /// This rank's time per phase so far.
+    pub fn timings(&self) -> Timings {
+        *self.timings.borrow()
+    }
+
+    /// Runs `work`, charging its time to `phase`.
+    pub fn charge<T>(&self, phase: Phase, work: impl FnOnce() -> T) -> T {
+        let clock = Instant::now();
+        let out = work();
+        self.timings.borrow_mut().add(phase, clock.elapsed());
+        out
+    }
+
     /// `owned` with its ghosts' values appended (the local points' field). Collective.
     pub(super) fn local(&self, owned: &[f64]) -> Result<Vec<f64>> {
         let mut v = owned.to_vec();
-        v.extend(self.ghosts.values(self.ranks.comm, owned)?);
+        let ghosts = self.charge(Phase::Exchange, || {
+            self.ghosts.values(self.ranks.comm, owned)
+        })?;
+        v.extend(ghosts);
         Ok(v)
     }
 
@@ -175,17 +202,23 @@ impl<'h> RankSimulation<'h> {
     /// last configuration dropped. Collective.
     pub(super) fn rebuild(&mut self, radius: f64) -> Result<()> {
         let comm = self.ranks.comm;
-        self.ghosts = Ghosts::build(comm, &self.decomposition, &self.owned, radius)?;
+        let (d, owned) = (&self.decomposition, &self.owned);
+        let ghosts = self.charge(Phase::Neighbours, || Ghosts::build(comm, d, owned, radius))?;
+        self.ghosts = ghosts;
         self.renumber()
     }
 
     /// The rows and the configuration of the owned particles and the current ghosts, the
     /// systems of the last configuration dropped. Collective.
     pub(super) fn renumber(&mut self) -> Result<()> {
+        let clock = Instant::now();
         let comm = self.ranks.comm;
         self.numbering = Numbering::new(comm, self.owned.len(), &self.ghosts)?;
         let (m, v) = (&self.model, self.volume);
         self.conf = configuration(m, &self.owned, &self.ghosts, &self.numbering, v);
+        self.timings
+            .borrow_mut()
+            .add(Phase::Neighbours, clock.elapsed());
         self.viscous = [None, None];
         self.pressure = None;
         Ok(())
@@ -193,6 +226,16 @@ impl<'h> RankSimulation<'h> {
 
     /// Advances from `t^n` to `t^{n+1}` (collective: every rank calls it).
     pub fn step(&mut self) -> Result<StepStats> {
+        let (clock, before) = (Instant::now(), self.timings.borrow().total());
+        let stats = self.step_phases()?;
+        // what no phase took: the explicit operators and the assembly
+        let taken = self.timings.borrow().total() - before;
+        let rest = (clock.elapsed().as_secs_f64() - taken).max(0.0);
+        self.timings.borrow_mut().assembly += rest;
+        Ok(stats)
+    }
+
+    fn step_phases(&mut self) -> Result<StepStats> {
         let step = self.steps + 1;
         let mut stats = StepStats::default();
         let vel = self.owned.vel.iter().flat_map(|v| v.to_array());

@@ -7,7 +7,7 @@
 //! checkpoint restarts on several ranks.
 
 use super::run_loop::RunLoop;
-use super::{RunOptions, Summary};
+use super::{RanksReport, RunOptions, Summary};
 use crate::case::settings::CaseSettings;
 use crate::case::setup::setup;
 use crate::error::{Error, Result};
@@ -18,6 +18,7 @@ use crate::parallel::simulation::RankSimulation;
 use crate::parallel::systems::Ranks;
 use crate::time::model::StepStats;
 use crate::time::step::Simulation;
+use crate::timings::Phase;
 use mpi::traits::Communicator;
 use std::collections::HashMap;
 use std::time::Instant;
@@ -69,8 +70,32 @@ pub fn run_distributed(
             break;
         }
     }
-    run.map(|r| r.finish(clock.elapsed().as_secs_f64()))
-        .transpose()
+    let timings = mine.timings().max_over(comm);
+    let report = spread(&mine);
+    let Some(mut run) = run else {
+        return Ok(None);
+    };
+    run.solver.timings = timings;
+    let wall = clock.elapsed().as_secs_f64();
+    run.finish_with(wall, |s| s.ranks = Some(report)).map(Some)
+}
+
+/// How the run is spread over the ranks at the end (collective).
+fn spread(mine: &RankSimulation) -> RanksReport {
+    let comm = mine.communicator();
+    let size = comm.size() as usize;
+    let owned = mine.owned.len() as f64;
+    let largest = comm::max(comm, owned);
+    let mean = comm::sum(comm, owned) / size as f64;
+    let memory = crate::timings::peak_memory_mb();
+    let peak = comm::max(comm, memory.unwrap_or(f64::NAN));
+    let ghosts = mine.ghost_count() as f64 / owned.max(1.0);
+    RanksReport {
+        ranks: size,
+        imbalance: largest / mean,
+        peak_memory_mb_per_rank: memory.map(|_| peak),
+        ghost_fraction: comm::max(comm, ghosts),
+    }
 }
 
 /// What does not run on several ranks yet: an adaptive step (exit 2, naming the key). The
@@ -99,7 +124,7 @@ fn gather(mine: &RankSimulation, solver: Option<&mut Simulation>) -> Result<()> 
     }
     let mut send = vec![Vec::new(); comm.size() as usize];
     send[0] = record;
-    let (all, _) = comm::exchange(comm, &send)?;
+    let (all, _) = mine.charge(Phase::Exchange, || comm::exchange(comm, &send))?;
     let Some(solver) = solver else {
         return Ok(());
     };

@@ -9,7 +9,7 @@ mod writer;
 
 use crate::geometry::vec2::Vec2;
 use run_loop::RunLoop;
-pub use summary::Summary;
+pub use summary::{RanksReport, Summary};
 
 use crate::case::settings::CaseSettings;
 use crate::error::Result;

@@ -163,9 +163,16 @@ impl<'a> RunLoop<'a> {
     /// The summary of the run after its last step (`wall`: seconds since the run began), written
     /// with the run's last outputs.
     pub fn finish(self, wall: f64) -> Result<Summary> {
+        self.finish_with(wall, |_| {})
+    }
+
+    /// [`Self::finish`] with the summary completed by `complete` before it is written (a run
+    /// on several ranks: how it was spread).
+    pub fn finish_with(self, wall: f64, complete: impl FnOnce(&mut Summary)) -> Result<Summary> {
         let done = self.solver.steps + 1 - self.first;
         let exact = self.exact.as_deref();
         let mut summary = summarize(self.cfg, &self.solver, exact, &self.total, done, wall)?;
+        complete(&mut summary);
         summary.steady_at = self.steady_at;
         summary.step_seconds = self.step_seconds;
         if done > 0 {

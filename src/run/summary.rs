@@ -132,12 +132,28 @@ pub struct Summary {
     pub peak_memory_mb: Option<f64>,
     /// Threads of the parallel loops used (`solver.threads`, 0: all cores).
     pub threads: usize,
+    /// A run on several ranks (feature `mpi`): how it was spread (`null` in one process);
+    /// `timings` are then each phase's on the slowest rank.
+    pub ranks: Option<RanksReport>,
     /// Force and torque on each wall piece at the end (walls with markers; dimensionless, units
     /// `eta U` per unit depth for forces, `eta U L` for torques).
     pub wall_loads: Vec<WallLoad>,
     /// Every setting of the case as it ran: the case file's sections and keys with every
     /// default written in (`CaseSettings::resolved`). The only record of the settings.
     pub settings: toml::Table,
+}
+
+/// How a run on several ranks was spread (summary.json `ranks`).
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct RanksReport {
+    /// MPI ranks.
+    pub ranks: usize,
+    /// The largest owned particle count over the mean, at the end (1: balanced).
+    pub imbalance: f64,
+    /// The largest peak resident memory of any rank (MB; absent without `/proc`).
+    pub peak_memory_mb_per_rank: Option<f64>,
+    /// Ghosts received per rank over owned particles, the largest at the end.
+    pub ghost_fraction: f64,
 }
 
 /// The summary of a run that did `done` steps in `wall` seconds.
@@ -211,6 +227,7 @@ pub(super) fn summarize(
         step_seconds: wall,
         particle_steps_per_second: (solver.particles.len() * done) as f64 / wall,
         timings: solver.timings,
+        ranks: None,
         steady_at: None,
         wall_loads: if cfg.flow.markers.markers.is_empty() {
             Vec::new()

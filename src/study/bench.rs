@@ -18,6 +18,8 @@ pub struct BenchConfig {
     pub preconditioner: String,
     /// `solver.threads`.
     pub threads: usize,
+    /// MPI ranks (`mpirun -np`; 1: one process, no MPI).
+    pub ranks: usize,
 }
 
 /// What one configuration measured.
@@ -29,16 +31,21 @@ pub struct BenchRow {
     pub n_particles: usize,
     /// `solver.preconditioner`.
     pub preconditioner: String,
-    /// Threads used.
+    /// Threads used (per rank).
     pub threads: usize,
+    /// MPI ranks.
+    pub ranks: usize,
     /// Steps run.
     pub n_steps: usize,
     /// Seconds per step (wall clock of the steps, outputs excluded).
     pub s_per_step: f64,
     /// Particle-steps per second.
     pub particle_steps_per_second: f64,
-    /// Seconds per step in each phase: neighbours, assembly, setup, viscous, pressure, position.
-    pub phases: [f64; 6],
+    /// Seconds per step in each phase: neighbours, assembly, setup, viscous, pressure,
+    /// position, exchange (on several ranks: the slowest rank's).
+    pub phases: [f64; 7],
+    /// On several ranks: the largest owned particle count over the mean.
+    pub imbalance: Option<f64>,
     /// Mean Krylov iterations per viscous solve.
     pub mean_viscous_iterations: f64,
     /// Mean Krylov iterations per pressure solve.
@@ -59,8 +66,8 @@ pub fn measure(
     out: &Path,
 ) -> Result<BenchRow> {
     let label = format!(
-        "n{}-{}-t{}",
-        config.n, config.preconditioner, config.threads
+        "n{}-{}-t{}-r{}",
+        config.n, config.preconditioner, config.threads, config.ranks
     );
     let dir = out.join(&label);
     // the case's own step at this resolution (a `dt` or a `cfl`), `steps` of it
@@ -73,7 +80,7 @@ pub fn measure(
         format!("solver.preconditioner=\"{}\"", config.preconditioner),
         format!("solver.threads={}", config.threads),
     ];
-    let mut cmd = Command::new(exe);
+    let mut cmd = launcher(exe, config.ranks);
     cmd.arg("run").arg(case).arg("--out").arg(&dir);
     sets.iter().for_each(|s| {
         cmd.arg("--set").arg(s);
@@ -101,6 +108,20 @@ pub fn measure(
     row(config, &dir.join("summary.json"))
 }
 
+/// `exe` itself for one rank; for several, Open MPI's `mpirun -np` (allowed as root and with
+/// more ranks than cores, as on CI) with one hypre thread per rank.
+fn launcher(exe: &Path, ranks: usize) -> Command {
+    if ranks <= 1 {
+        return Command::new(exe);
+    }
+    let mut cmd = Command::new("mpirun");
+    cmd.args(["--allow-run-as-root", "--oversubscribe", "-np"])
+        .arg(ranks.to_string())
+        .arg(exe)
+        .env("OMP_NUM_THREADS", "1");
+    cmd
+}
+
 fn row(config: &BenchConfig, summary: &Path) -> Result<BenchRow> {
     let text = std::fs::read_to_string(summary).map_err(|e| Error::Io {
         path: PathBuf::from(summary),
@@ -121,6 +142,7 @@ fn row(config: &BenchConfig, summary: &Path) -> Result<BenchRow> {
         "viscous_solve",
         "pressure_solve",
         "position_update",
+        "exchange",
     ]
     .map(|k| per(t(k)));
     let particles = s["n_particles"].as_u64().unwrap_or(0) as usize;
@@ -130,6 +152,8 @@ fn row(config: &BenchConfig, summary: &Path) -> Result<BenchRow> {
         n_particles: particles,
         preconditioner: config.preconditioner.clone(),
         threads: s["threads"].as_u64().unwrap_or(0) as usize,
+        ranks: config.ranks,
+        imbalance: s["ranks"]["imbalance"].as_f64(),
         n_steps: steps,
         s_per_step,
         particle_steps_per_second: particles as f64 / s_per_step,
@@ -159,15 +183,16 @@ pub fn significant(x: f64) -> String {
 /// A Markdown table of the rows (times to three significant digits).
 pub fn table(rows: &[BenchRow]) -> String {
     let mut s = String::from(
-        "| particles | preconditioner | threads | s/step | particle-steps/s | neighbours | assembly | setup | viscous | pressure | position | its visc/pres | outer | peak MB | B/particle |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| particles | preconditioner | threads | ranks | s/step | particle-steps/s | neighbours | assembly | setup | viscous | pressure | position | exchange | its visc/pres | outer | imbalance | peak MB | B/particle |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let p = r.phases;
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {:.0} | {} | {} | {} | {} | {} | {} | {:.1}/{:.1} | {:.2} | {} | {} |\n",
-            r.n_particles, r.preconditioner, r.threads, significant(r.s_per_step), r.particle_steps_per_second,
+            "| {} | {} | {} | {} | {} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {:.1}/{:.1} | {:.2} | {} | {} | {} |\n",
+            r.n_particles, r.preconditioner, r.threads, r.ranks, significant(r.s_per_step), r.particle_steps_per_second,
             significant(p[0]), significant(p[1]), significant(p[2]), significant(p[3]),
-            significant(p[4]), significant(p[5]), r.mean_viscous_iterations, r.mean_pressure_iterations, r.mean_position_iterations,
+            significant(p[4]), significant(p[5]), significant(p[6]), r.mean_viscous_iterations, r.mean_pressure_iterations, r.mean_position_iterations,
+            number(r.imbalance, |m| format!("{m:.3}")),
             number(r.peak_memory_mb, |m| format!("{m:.0}")),
             number(r.peak_memory_mb.map(|m| m * 1048576.0 / r.n_particles.max(1) as f64), |b| format!("{b:.0}"))
         ));
@@ -209,6 +234,7 @@ mod tests {
             n: 10,
             preconditioner: "ic0".into(),
             threads: 1,
+            ranks: 1,
         };
         let r = row(&config, &summary).unwrap();
         assert_eq!(r.peak_memory_mb, None);
