@@ -132,7 +132,9 @@ fn row(config: &BenchConfig, summary: &Path) -> Result<BenchRow> {
         message: format!("not a summary: {e}"),
     })?;
     let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
-    let t = |k: &str| s["timings"][k].as_f64().unwrap_or(f64::NAN);
+    // `exchange` is absent from the summaries of earlier versions: nothing exchanged
+    let missing = |k: &str| if k == "exchange" { 0.0 } else { f64::NAN };
+    let t = |k: &str| s["timings"][k].as_f64().unwrap_or(missing(k));
     let steps = s["n_steps"].as_u64().unwrap_or(0) as usize;
     let per = |v: f64| v / steps.max(1) as f64;
     let phases = [
