@@ -242,7 +242,7 @@ mod tests {
         assert_eq!(r.peak_memory_mb, None);
         let md = table(std::slice::from_ref(&r));
         assert!(
-            md.ends_with("| 2.00 | n/a | n/a |\n") && !md.contains("NaN"),
+            md.ends_with("| 2.00 | n/a | n/a | n/a |\n") && !md.contains("NaN"),
             "{md}"
         );
         let json = serde_json::to_value(&r).unwrap();
