@@ -68,8 +68,11 @@ fn run() -> isph::Result<usize> {
         one_case(&mut checks, ranks, (name, setting), n)?;
     }
     refusals(&mut checks, ranks)?;
-    whole_run(&mut checks, ranks)?;
-    restarts(&mut checks, ranks)?;
+    // fixed and moving particles: the outputs and checkpoints hold the positions
+    for name in ["taylor_green_eulerian", "taylor_green_ale"] {
+        whole_run(&mut checks, ranks, name)?;
+        restarts(&mut checks, ranks, name)?;
+    }
     Ok(checks.finish("mpi step"))
 }
 
@@ -177,10 +180,10 @@ fn refusals(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
     Ok(())
 }
 
-/// `isph run` on P ranks (`run::distributed`): rank 0 writes the run's outputs, and its
-/// summary's errors are the serial run's to 1e-8 relative (Taylor–Green on Eulerian
-/// particles, n = 16, 20 steps).
-fn whole_run(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
+/// `isph run` of the case `name` on P ranks (`run::distributed`): rank 0 writes the run's
+/// outputs, and its summary's errors (at the gathered positions) are the serial run's to
+/// 1e-8 relative (n = 16, 20 steps).
+fn whole_run(checks: &mut Checks, ranks: Ranks, name: &str) -> isph::Result<()> {
     let extra = [
         "resolution.n=16",
         "time.t_end=0.25",
@@ -189,7 +192,7 @@ fn whole_run(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
         "output.interval=10",
     ];
     let extra: Vec<String> = extra.iter().map(ToString::to_string).collect();
-    let cfg = settings("taylor_green_eulerian", &extra)?;
+    let cfg = settings(name, &extra)?;
     let dir = std::env::temp_dir().join(format!("isph_mpi_step_{}", std::process::id()));
     let root = checks.rank() == 0;
     if root {
@@ -210,11 +213,10 @@ fn whole_run(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
                 "summary.json",
                 "errors.csv",
                 "steps.csv",
-                "taylor_green_eulerian.pvd",
-            ];
-            let missing: Vec<&str> = files
-                .iter()
-                .copied()
+                &format!("{name}.pvd"),
+            ]
+            .map(String::from);
+            let missing: Vec<String> = (files.into_iter())
                 .filter(|f| !dir.join(f).exists())
                 .collect();
             let (a, b) = (s.velocity_error_rms, serial.velocity_error_rms);
@@ -226,8 +228,8 @@ fn whole_run(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
             let _ = std::fs::remove_dir_all(&dir);
             let ok = missing.is_empty() && relative <= BOUND && same_steps;
             let detail = format!(
-                "{} steps (serial {}), velocity error {a:?} against {b:?} ({relative:.1e} \
-                 relative), missing outputs {missing:?}",
+                "{name}: {} steps (serial {}), velocity error {a:?} against {b:?} \
+                 ({relative:.1e} relative), missing outputs {missing:?}",
                 s.n_steps, serial.n_steps
             );
             (ok, detail)
@@ -241,22 +243,21 @@ fn whole_run(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
     Ok(())
 }
 
-/// The restart check's case at `t_end`: Taylor–Green on Eulerian particles, n = 16, 10 steps
-/// to `t = 0.125`.
-fn restart_case(t_end: f64) -> isph::Result<CaseSettings> {
+/// The restart check's case `name` at `t_end` (n = 16, 10 steps to `t = 0.125`).
+fn restart_case(name: &str, t_end: f64) -> isph::Result<CaseSettings> {
     let extra = [
         "resolution.n=16".to_string(),
         format!("time.t_end={t_end}"),
         "time.cfl=0.2".to_string(),
         "solver.tolerance=1e-12".to_string(),
     ];
-    settings("taylor_green_eulerian", &extra)
+    settings(name, &extra)
 }
 
 /// A run on P ranks restarted from its own checkpoint ends where the straight run on P ranks
 /// ends, bit for bit; restarted from a serial run's checkpoint, within 1e-8 relative.
-fn restarts(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
-    let (whole, half) = (restart_case(0.25)?, restart_case(0.125)?);
+fn restarts(checks: &mut Checks, ranks: Ranks, name: &str) -> isph::Result<()> {
+    let (whole, half) = (restart_case(name, 0.25)?, restart_case(name, 0.125)?);
     let straight = run_distributed(&whole, &RunOptions::default(), ranks)?;
     let root = checks.rank() == 0;
     let base = std::env::temp_dir().join(format!("isph_mpi_step_restart_{}", checks.size()));
@@ -296,13 +297,13 @@ fn restarts(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
         (Some(a), Some(c)) => (a - c).abs() <= BOUND * a,
         _ => !root,
     };
-    let detail = format!("velocity error {a:?} straight, {b:?} restarted");
+    let detail = format!("{name}: velocity error {a:?} straight, {b:?} restarted");
     checks.check(
         "restarted from its own checkpoint = straight, bit for bit",
         same,
         &detail,
     );
-    let detail = format!("velocity error {a:?} straight, {c:?} from the serial checkpoint");
+    let detail = format!("{name}: velocity error {a:?} straight, {c:?} from the serial checkpoint");
     checks.check(
         "restarted from a serial checkpoint = straight to 1e-8",
         near,

@@ -23,8 +23,9 @@ use mpi::traits::Communicator;
 use std::collections::HashMap;
 use std::time::Instant;
 
-/// Numbers per particle gathered to rank 0: id, `u`, `p^{n+1/2}`, `phi`, `N^n`.
-const RECORD: usize = 7;
+/// Numbers per particle gathered to rank 0: id, `x`, `u`, `p^{n+1/2}`, `phi`, `N^n` and the
+/// ALE transport velocity `v^n`.
+const RECORD: usize = 11;
 
 /// Runs `cfg` on the ranks of `ranks` (collective); rank 0 returns the summary.
 pub fn run_distributed(
@@ -119,8 +120,10 @@ fn gather(mine: &RankSimulation, solver: Option<&mut Simulation>) -> Result<()> 
     let mut record = Vec::with_capacity(RECORD * o.len());
     for k in 0..o.len() {
         let a = o.advection.get(k).copied().unwrap_or_default();
-        let (v, p, phi) = (o.vel[k], o.pressure[k], o.phi[k]);
-        record.extend([f64::from(o.id[k]), v.x, v.y, p, phi, a.x, a.y]);
+        let w = o.transport.get(k).copied().unwrap_or_default();
+        let (x, v, p, phi) = (o.pos[k], o.vel[k], o.pressure[k], o.phi[k]);
+        let id = f64::from(o.id[k]);
+        record.extend([id, x.x, x.y, v.x, v.y, p, phi, a.x, a.y, w.x, w.y]);
     }
     let mut send = vec![Vec::new(); comm.size() as usize];
     send[0] = record;
@@ -130,13 +133,21 @@ fn gather(mine: &RankSimulation, solver: Option<&mut Simulation>) -> Result<()> 
     };
     let p = &mut solver.particles;
     let at: HashMap<u32, usize> = p.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+    let moving = !mine.model.params.motion.is_fixed();
     p.advection.resize(p.len(), Vec2::ZERO);
+    if moving {
+        p.transport.resize(p.len(), Vec2::ZERO);
+    }
     for r in all.chunks_exact(RECORD) {
         let k = at[&(r[0] as u32)];
-        p.vel[k] = Vec2::new(r[1], r[2]);
-        p.pressure[k] = r[3];
-        p.phi[k] = r[4];
-        p.advection[k] = Vec2::new(r[5], r[6]);
+        p.pos[k] = Vec2::new(r[1], r[2]);
+        p.vel[k] = Vec2::new(r[3], r[4]);
+        p.pressure[k] = r[5];
+        p.phi[k] = r[6];
+        p.advection[k] = Vec2::new(r[7], r[8]);
+        if moving {
+            p.transport[k] = Vec2::new(r[9], r[10]);
+        }
     }
     solver.t = mine.t;
     solver.steps = mine.steps;
