@@ -158,15 +158,11 @@ impl RankSimulation<'_> {
         let m = &self.model;
         let v_n = start.transport.as_deref().unwrap_or(&self.owned.vel);
         let (dt, last) = (self.dt, self.last_dt);
-        let ahead = advanced_positions(
-            &m.domain,
-            &start.pos_n,
-            v_n,
-            &self.owned.transport,
-            dt,
-            last,
-        );
-        let (pos, corrections) = kept_inside(m, &start.pos_n, ahead);
+        let (pos, corrections) = self.charge(Phase::PositionUpdate, || {
+            let before = &self.owned.transport;
+            let ahead = advanced_positions(&m.domain, &start.pos_n, v_n, before, dt, last);
+            kept_inside(m, &start.pos_n, ahead)
+        });
         stats.wall_corrections += corrections;
         let moved = (pos.iter().zip(&start.pos_n))
             .map(|(&a, &b)| m.domain.min_image(a, b).norm())
