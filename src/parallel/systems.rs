@@ -1,7 +1,7 @@
-//! The distributed systems of a rank's fixed-particle step (feature `mpi`): the viscous
-//! matrices of (5.1) and the pinned pressure matrix of (5.2), assembled once on the rank's
-//! configuration (fixed particles: it serves every step) and kept with what does not change
-//! between steps (symmetry, the pressure's left null vector).
+//! The distributed systems of a rank's step (feature `mpi`): the viscous matrices of (5.1)
+//! and the pinned pressure matrix of (5.2), assembled once per configuration (fixed
+//! particles: once for the run; ALE particles: every step) and kept with what does not change
+//! with it (symmetry, the pressure's left null vector, the solvers' BoomerAMG set-ups).
 
 use crate::boundary::images::ImageValues;
 use crate::error::{Error, Result};
