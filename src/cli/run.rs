@@ -61,6 +61,13 @@ fn run_on_ranks(
         progress: progress && root,
         restart,
     };
+    // solver.threads per rank (0: this node's cores shared among its ranks), in the global
+    // pool, whose loops this thread (MPI's) starts: MPI is called from this thread only
+    let threads = mpi.threads_per_rank(cfg.threads);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads);
+    if let Err(e) = pool.build_global() {
+        tracing::warn!("solver.threads = {threads} on each rank: no thread pool ({e})");
+    }
     let hypre = mpi.hypre()?;
     let ranks = isph::parallel::systems::Ranks {
         hypre: &hypre,

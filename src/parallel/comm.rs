@@ -48,6 +48,25 @@ impl Mpi {
     pub fn size(&self) -> usize {
         self.world.size() as usize
     }
+
+    /// The ranks sharing this rank's node (`MPI_Comm_split_type` with
+    /// `MPI_COMM_TYPE_SHARED`; collective).
+    pub fn ranks_on_this_node(&self) -> usize {
+        self.world.split_shared(self.world.rank()).size() as usize
+    }
+
+    /// The threads of this rank's parallel loops for `solver.threads = threads`: as given, or
+    /// for 0 (all cores) this node's cores shared among its ranks, at least one (collective).
+    pub fn threads_per_rank(&self, threads: usize) -> usize {
+        let local = self.ranks_on_this_node().max(1);
+        match threads {
+            0 => {
+                let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+                (cores / local).max(1)
+            }
+            t => t,
+        }
+    }
 }
 
 /// `sum_r x_r` over the ranks of `comm`, on every rank (collective).
