@@ -95,6 +95,12 @@ fn one_case(
     let s = setup(&settings(name, &extra)?);
     let mut serial = Simulation::new(s.model.clone(), s.particles.clone());
     let mut mine = RankSimulation::new(ranks, s.model, &s.particles, name)?;
+    // moving particles: the cuts balanced again at every step (the default 1.1 is not reached
+    // in 20 steps), which must not change the results
+    let moving = !mine.model.params.motion.is_fixed();
+    if moving {
+        mine.rebalance_above = 0.0;
+    }
     for _ in 0..STEPS {
         serial.step()?;
         mine.step()?;
@@ -139,14 +145,17 @@ fn one_case(
     let label = setting.map_or(String::new(), |s| format!(", {s}"));
     let detail = format!(
         "{name} (n = {n}{label}, {} particles, {STEPS} steps): velocity {:.1e}, pressure \
-         {:.1e}, phi {:.1e} relative, positions {:.1e} dx",
+         {:.1e}, phi {:.1e} relative, positions {:.1e} dx; {} rebalances",
         p.len(),
         worst[0],
         worst[1],
         worst[2],
-        worst[3]
+        worst[3],
+        mine.rebalances
     );
-    let ok = worst.iter().all(|w| *w <= BOUND);
+    // moving particles were rebalanced at every step but the first
+    let rebalanced = !moving || mine.rebalances == STEPS - 1;
+    let ok = worst.iter().all(|w| *w <= BOUND) && rebalanced;
     checks.check("fields = serial to 1e-8 relative", ok, &detail);
     Ok(())
 }

@@ -5,6 +5,7 @@
 use crate::error::Result;
 use crate::geometry::vec2::Vec2;
 use crate::parallel::comm;
+use crate::parallel::decomposition::Decomposition;
 use crate::parallel::distributed::{migrate, Ghosts};
 use crate::parallel::simulation::{ghost_radius, RankSimulation};
 use crate::time::advection::{advection, extrapolated, AdvectionGradient};
@@ -140,11 +141,20 @@ impl RankSimulation<'_> {
         Ok(Some(q.collect()))
     }
 
-    /// Step 0 of ALE particles: every particle to the owner of `x^n` (the cuts of the start),
-    /// the ghost layer and the configuration of `x^n`. Collective.
+    /// Step 0 of ALE particles: every particle to the owner of `x^n`, the cuts balanced
+    /// again when the largest rank holds more than [`RankSimulation::rebalance_above`] times
+    /// the mean (the particles then migrate once more), the ghost layer and the configuration
+    /// of `x^n`. Collective.
     pub(super) fn redistribute(&mut self) -> Result<()> {
         let (comm, d, owned) = (self.ranks.comm, &self.decomposition, &self.owned);
         self.owned = self.charge(Phase::Exchange, || migrate(comm, d, owned))?;
+        if self.imbalance() > self.rebalance_above {
+            let (grid, pos) = (self.decomposition.grid, &self.owned.pos);
+            self.decomposition = Decomposition::balance(comm, grid, pos, None)?;
+            let (d, owned) = (&self.decomposition, &self.owned);
+            self.owned = self.charge(Phase::Exchange, || migrate(comm, d, owned))?;
+            self.rebalances += 1;
+        }
         self.rebuild(ghost_radius(&self.model))?;
         self.moved = false;
         Ok(())

@@ -66,7 +66,17 @@ pub struct RankSimulation<'h> {
     /// Time per phase on this rank (`Exchange`: the ghosts' values; `Assembly`: what no other
     /// phase took of a step).
     pub(super) timings: std::cell::RefCell<Timings>,
+    /// Moving particles: the cuts are balanced again at a step's start when the largest
+    /// owned count exceeds this many times the mean ([`REBALANCE_ABOVE`] unless set).
+    pub rebalance_above: f64,
+    /// Times the cuts were balanced again.
+    pub rebalances: usize,
 }
+
+/// The imbalance (largest owned count over the mean) above which moving particles' cuts are
+/// balanced again: the step's time is the slowest rank's, so 10% more particles on one rank
+/// costs up to 10% of every rank's time.
+pub const REBALANCE_ABOVE: f64 = 1.1;
 
 /// Why a model cannot run on several ranks yet: the key and what it asks for.
 fn not_distributed(model: &Model) -> Option<(&'static str, &'static str)> {
@@ -143,6 +153,8 @@ impl<'h> RankSimulation<'h> {
             pressure: None,
             volume: all.volume,
             timings: Default::default(),
+            rebalance_above: REBALANCE_ABOVE,
+            rebalances: 0,
         })
     }
 
@@ -155,6 +167,14 @@ impl<'h> RankSimulation<'h> {
     /// The global rows (every rank's owned particles in rank order).
     pub fn numbering(&self) -> &Numbering {
         &self.numbering
+    }
+
+    /// The largest owned particle count over the mean (collective).
+    pub fn imbalance(&self) -> f64 {
+        let owned = self.owned.len() as f64;
+        let largest = comm::max(self.ranks.comm, owned);
+        let mean = comm::sum(self.ranks.comm, owned) / self.ranks.comm.size() as f64;
+        largest / mean
     }
 
     /// The ghosts this rank holds.

@@ -85,15 +85,14 @@ pub fn run_distributed(
 fn spread(mine: &RankSimulation) -> RanksReport {
     let comm = mine.communicator();
     let size = comm.size() as usize;
-    let owned = mine.owned.len() as f64;
-    let largest = comm::max(comm, owned);
-    let mean = comm::sum(comm, owned) / size as f64;
+    let imbalance = mine.imbalance();
     let memory = crate::timings::peak_memory_mb();
     let peak = comm::max(comm, memory.unwrap_or(f64::NAN));
-    let ghosts = mine.ghost_count() as f64 / owned.max(1.0);
+    let ghosts = mine.ghost_count() as f64 / (mine.owned.len() as f64).max(1.0);
     RanksReport {
         ranks: size,
-        imbalance: largest / mean,
+        imbalance,
+        rebalances: mine.rebalances,
         peak_memory_mb_per_rank: memory.map(|_| peak),
         ghost_fraction: comm::max(comm, ghosts),
     }

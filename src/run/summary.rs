@@ -150,6 +150,9 @@ pub struct RanksReport {
     pub ranks: usize,
     /// The largest owned particle count over the mean, at the end (1: balanced).
     pub imbalance: f64,
+    /// Times moving particles' cuts were balanced again (imbalance above 1.1 at a step's
+    /// start).
+    pub rebalances: usize,
     /// The largest peak resident memory of any rank (MB; absent without `/proc`).
     pub peak_memory_mb_per_rank: Option<f64>,
     /// Ghosts received per rank over owned particles, the largest at the end.
