@@ -7,8 +7,9 @@
 //! order, so that every row adds as the serial row does); each field a row reads is completed
 //! by its ghosts' values before it is read, and the systems are solved by hypre:
 //!
-//! 0. ALE particles: the particles migrate to the owners of `x^n`, with a new ghost layer and
-//!    configuration (`parallel::rank_motion`);
+//! 0. ALE particles: the particles migrate to the owners of `x^n` (the cuts balanced again
+//!    above an imbalance of [`REBALANCE_ABOVE`]), with a new ghost layer and configuration
+//!    (`parallel::rank_start`);
 //! 1. on `x^n` (`parallel::rank_start`): `u^n` with its ghosts; the ALE shifting velocity
 //!    (A.1) with the largest speed over all ranks; (E.2)-(E.3) `N^{n+1/2}`; the explicit half
 //!    of (5.1); (A.5)'s kept divergence; `dt grad phi^n`; PMII's `q` and `grad q`;
