@@ -20,8 +20,8 @@ use mpi::topology::SimpleCommunicator;
 pub struct KeptSystem<'h> {
     /// The matrix in hypre.
     pub matrix: DistributedMatrix<'h>,
-    /// PCG when the matrix is symmetric to [`SYMMETRIC`], GMRES otherwise (BoomerAMG
-    /// preconditions both).
+    /// PCG when the matrix is symmetric to `time::linear_solves::SYMMETRIC`, GMRES otherwise
+    /// (BoomerAMG preconditions both).
     pub method: Method,
     /// The scale `gamma` it was assembled with (`dt / Re` for the viscous systems).
     pub gamma: f64,
