@@ -21,6 +21,16 @@ impl Candidates {
     }
 }
 
+/// `z - (p + shift * period)`: the offset from a periodic copy of `p`, the arithmetic of every
+/// offset a scan visits (a neighbour list recomputes its offsets with it, bit for bit).
+#[inline]
+pub fn copy_offset(z: Vec2, p: Vec2, shift: [i8; 2], period: Vec2) -> Vec2 {
+    // written by component: `z - (p + Vec2::from_fn(..))` ran 6% more instructions in the
+    // interpolation of §6 (callgrind)
+    let (sx, sy) = (f64::from(shift[0]), f64::from(shift[1]));
+    Vec2::new(z.x - (p.x + sx * period.x), z.y - (p.y + sy * period.y))
+}
+
 /// Points binned into square cells of side at least the kernel support.
 #[derive(Debug, Clone)]
 pub struct CellList {
@@ -227,14 +237,12 @@ impl CellList {
 
     /// `z - (x_j + shift * period)`: the offset from the copy `shift` of point `j`.
     pub fn offset(&self, z: Vec2, j: usize, shift: [i8; 2]) -> Vec2 {
-        let p = self.points[j];
-        // written by component: `z - (p + Vec2::from_fn(..))` ran 6% more instructions in the
-        // interpolation of §6 (callgrind)
-        let (sx, sy) = (f64::from(shift[0]), f64::from(shift[1]));
-        Vec2::new(
-            z.x - (p.x + sx * self.period.x),
-            z.y - (p.y + sy * self.period.y),
-        )
+        copy_offset(z, self.points[j], shift, self.period)
+    }
+
+    /// The periods of the periodic axes (0 on the others).
+    pub fn period(&self) -> Vec2 {
+        self.period
     }
 
     /// Maps a cell coordinate to a stored cell and the periods to shift its points by.

@@ -15,7 +15,7 @@
 
 use crate::boundary::images::Extended;
 use crate::geometry::vec2::{Mat2, Vec2};
-use crate::sph::neighbours::NeighbourList;
+use crate::sph::neighbours::{NeighbourList, Row};
 use rayon::prelude::*;
 
 /// `L_i` of every particle (symmetric 2 x 2).
@@ -130,7 +130,7 @@ pub fn laplacian_coefficients(list: &NeighbourList, h: f64) -> Vec<f64> {
 }
 
 /// [`laplacian_coefficients`] of one row, into `out`.
-fn row_laplacian_coefficients(row: &[crate::sph::neighbours::Pair], h: f64, out: &mut [f64]) {
+fn row_laplacian_coefficients(row: Row, h: f64, out: &mut [f64]) {
     let monomials = |xij: Vec2| {
         let (x, y) = (-xij.x / h, -xij.y / h);
         [x, y, 0.5 * x * x, x * y, 0.5 * y * y]
@@ -176,7 +176,7 @@ pub fn laplacian(list: &NeighbourList, coefficients: &[f64], f: Extended) -> Vec
 
 /// The standard Laplacian coefficients `-2 V_j F_ij` divided by the kernel sum (own term
 /// included) of a row.
-fn shepard_coefficients(row: &[crate::sph::neighbours::Pair], h: f64) -> Vec<f64> {
+fn shepard_coefficients(row: Row, h: f64) -> Vec<f64> {
     let kernel = crate::sph::kernel::CubicSpline::new(h);
     // the particle's own volume: the fluid neighbours' (images may carry less)
     let own = row.iter().map(|p| p.v).fold(0.0, f64::max) * kernel.w(0.0);

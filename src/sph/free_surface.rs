@@ -77,7 +77,7 @@ impl Surface {
             .iter()
             .filter(|p| (p.j as usize) < n && self.on[p.j as usize])
             .min_by(|a, b| {
-                let r = |p: &&Pair| p.xij.x.hypot(p.xij.y);
+                let r = |p: &Pair| p.xij.x.hypot(p.xij.y);
                 r(a).total_cmp(&r(b))
             })
             .map(|p| self.normal[p.j as usize])
@@ -216,7 +216,7 @@ fn splashes(moments: &[[f64; 3]]) -> Vec<bool> {
 /// head at the foot of the column).
 fn umbrella_is_empty(list: &NeighbourList, i: usize, n: Vec2, h: f64, splash: &[bool]) -> bool {
     let tau = n.perp();
-    let fills = |p: &&Pair| (p.j as usize) >= splash.len() || !splash[p.j as usize];
+    let fills = |p: &Pair| (p.j as usize) >= splash.len() || !splash[p.j as usize];
     list.row(i).iter().filter(fills).all(|p| {
         let x_ji = -p.xij;
         let x_jt = x_ji - n * h;

@@ -510,8 +510,7 @@ impl Neighbourhood {
                 }
             });
         // the row's images: its suffix (rows are sorted by neighbour)
-        let row = self.list.row(i);
-        for p in &row[row.partition_point(|p| (p.j as usize) < n)..] {
+        for p in self.list.row(i).from_point(n) {
             let d = self.domain.min_image(z, self.cells.points()[p.j as usize]);
             let r = d.norm();
             if r < support {

@@ -1,9 +1,13 @@
 //! Uniform cell-list neighbour search with periodic wrap, O(N) per build.
 //!
 //! The searched points are the fluid particles followed by their boundary images; rows are built
-//! for the fluid particles only. A pair stores everything the operators need: the neighbour's
-//! index, `x_ij = x_i - x_j` (periodic copies resolved), `F_ij` and the neighbour's volume.
+//! for the fluid particles only. A row yields, for each neighbour, everything the operators need
+//! ([`Pair`]): the neighbour's index, `x_ij = x_i - x_j` (periodic copies resolved), `F_ij` and
+//! the neighbour's volume. The list keeps 24 bytes a pair (index, periodic copy, `F_ij`, volume,
+//! not the 40 of a [`Pair`]) and recomputes `x_ij` from its copy of the points as a row is read,
+//! with the scan's own arithmetic ([`copy_offset`]): the bits the search found.
 
+use crate::geometry::cells::copy_offset;
 pub use crate::geometry::cells::CellList;
 use crate::geometry::vec2::Vec2;
 use crate::sph::kernel::CubicSpline;
@@ -14,12 +18,30 @@ use rayon::prelude::*;
 pub struct Pair {
     /// Index of `j` among the searched points (fluid particles first, then images).
     pub j: u32,
+    /// The periodic copy of `j` inside the support: `x_j + shift * period`.
+    pub shift: [i8; 2],
     /// `x_i - x_j`, using the periodic copy of `j` that is inside the support.
     pub xij: Vec2,
     /// `F_ij = W'(r_ij) / r_ij`.
     pub f: f64,
     /// The volume `V_j` the neighbour carries (image weights enter here).
     pub v: f64,
+}
+
+/// A pair as the list keeps it: `x_ij` is recomputed from the points when the row is read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Stored {
+    j: u32,
+    shift: [i8; 2],
+    f: f64,
+    v: f64,
+}
+
+impl From<&Pair> for Stored {
+    fn from(p: &Pair) -> Self {
+        let Pair { j, shift, f, v, .. } = *p;
+        Self { j, shift, f, v }
+    }
 }
 
 /// Rows per chunk of a list: rows are built in parallel chunks and each chunk keeps its own pair
@@ -32,8 +54,15 @@ pub struct NeighbourList {
     /// Index of each row's first pair among all pairs (`len + 1` entries).
     offsets: Vec<usize>,
     /// The pairs of rows `c CHUNK ..= (c + 1) CHUNK - 1`, for each chunk `c`.
-    chunks: Vec<Vec<Pair>>,
+    chunks: Vec<Vec<Stored>>,
+    /// The searched points (row `i`'s own point is `points[i]`), for the offsets.
+    points: Vec<Vec2>,
+    /// The periods of the periodic axes (0 on the others).
+    period: Vec2,
 }
+
+/// What a search visits: the point, its offset `x_i - x_j` and its periodic copy.
+pub type Visit<'a> = dyn FnMut(usize, Vec2, [i8; 2]) + 'a;
 
 impl NeighbourList {
     /// Neighbours within the support of `kernel` of the first `n_rows` points of `cells`.
@@ -57,18 +86,21 @@ impl NeighbourList {
         edit: &RowEdit,
     ) -> Self {
         let radius = kernel.support();
-        let search = |i: usize, visit: &mut dyn FnMut(usize, Vec2)| {
-            cells.for_each_within(cells.points()[i], radius, &mut *visit)
+        let search = |i: usize, visit: &mut Visit| {
+            cells.for_each_copy_within(cells.points()[i], radius, &mut *visit)
         };
-        Self::from_rows(n_rows, search, true, kernel, volume, edit)
+        Self::from_rows(cells, n_rows, search, true, kernel, volume, edit)
     }
 
-    /// The list whose row `i` holds what `search(i, visit)` visits (point, offset `x_i - x_j`),
-    /// kept within the support (and without the particle itself), sorted if `sort` (a search
-    /// that visits in neighbour order need not), then edited by `edit(i, row)`.
+    /// The list whose row `i` holds what `search(i, visit)` visits among the points of `cells`
+    /// (point, offset `x_i - x_j` from `x_i = cells.points()[i]`, as `CellList::offset` gives
+    /// it, and periodic copy), kept within the support (and without the particle itself), sorted
+    /// if `sort` (a search that visits in neighbour order need not), then edited by `edit(i,
+    /// row)`.
     pub fn from_rows(
+        cells: &CellList,
         n_rows: usize,
-        search: impl Fn(usize, &mut dyn FnMut(usize, Vec2)) + Sync,
+        search: impl Fn(usize, &mut Visit) + Sync,
         sort: bool,
         kernel: &CubicSpline,
         volume: impl Fn(usize) -> f64 + Sync,
@@ -77,7 +109,7 @@ impl NeighbourList {
         let r2 = kernel.support() * kernel.support();
         // rows in parallel chunks: one allocation per chunk, not per particle
         let starts: Vec<usize> = (0..n_rows).step_by(CHUNK).collect();
-        let chunks: Vec<(Vec<usize>, Vec<Pair>)> = starts
+        let chunks: Vec<(Vec<usize>, Vec<Stored>)> = starts
             .par_iter()
             .map(|&s| {
                 let rows = s..(s + CHUNK).min(n_rows);
@@ -86,13 +118,15 @@ impl NeighbourList {
                 let mut row: Vec<Pair> = Vec::with_capacity(64);
                 for i in rows {
                     row.clear();
-                    search(i, &mut |j, d| {
+                    search(i, &mut |j, d, shift| {
                         let rr = d.norm_squared();
                         if rr < r2 && (j != i || rr != 0.0) {
                             let r = rr.sqrt();
                             let (f, v) = (kernel.f(r), volume(j));
+                            let j = j as u32;
                             row.push(Pair {
-                                j: j as u32,
+                                j,
+                                shift,
                                 xij: d,
                                 f,
                                 v,
@@ -109,18 +143,22 @@ impl NeighbourList {
                         pairs.reserve((row.len() + row.len() / 8 + 2) * n_rows);
                     }
                     lens.push(row.len());
-                    pairs.extend_from_slice(&row);
+                    pairs.extend(row.iter().map(Stored::from));
                 }
                 // the eighth over, given back (in place: the allocator shrinks the block)
                 pairs.shrink_to_fit();
                 (lens, pairs)
             })
             .collect();
-        Self::from_chunks(n_rows, chunks)
+        Self::from_chunks(n_rows, chunks, cells)
     }
 
     /// The list of the chunks' rows (their lengths and pairs), kept as they are.
-    fn from_chunks(n_rows: usize, chunks: Vec<(Vec<usize>, Vec<Pair>)>) -> Self {
+    fn from_chunks(
+        n_rows: usize,
+        chunks: Vec<(Vec<usize>, Vec<Stored>)>,
+        cells: &CellList,
+    ) -> Self {
         let mut offsets = Vec::with_capacity(n_rows + 1);
         offsets.push(0);
         for (lens, _) in &chunks {
@@ -129,7 +167,13 @@ impl NeighbourList {
             }
         }
         let chunks = chunks.into_iter().map(|(_, pairs)| pairs).collect();
-        Self { offsets, chunks }
+        let (points, period) = (cells.points().to_vec(), cells.period());
+        Self {
+            offsets,
+            chunks,
+            points,
+            period,
+        }
     }
 
     /// Number of rows (fluid particles).
@@ -143,10 +187,16 @@ impl NeighbourList {
     }
 
     /// The neighbours of particle `i`.
-    pub fn row(&self, i: usize) -> &[Pair] {
+    pub fn row(&self, i: usize) -> Row<'_> {
         let c = i / CHUNK;
         let base = self.offsets[c * CHUNK];
-        &self.chunks[c][self.offsets[i] - base..self.offsets[i + 1] - base]
+        let pairs = &self.chunks[c][self.offsets[i] - base..self.offsets[i + 1] - base];
+        Row {
+            z: self.points[i],
+            pairs,
+            points: &self.points,
+            period: self.period,
+        }
     }
 
     /// Index of the first pair of row `i` among all stored pairs.
@@ -166,6 +216,99 @@ impl NeighbourList {
                 p.v *= ratio(p.j as usize);
             }
         });
+    }
+}
+
+/// The neighbours of one particle, read as [`Pair`]s (their offsets recomputed).
+#[derive(Debug, Clone, Copy)]
+pub struct Row<'a> {
+    z: Vec2,
+    pairs: &'a [Stored],
+    points: &'a [Vec2],
+    period: Vec2,
+}
+
+impl<'a> Row<'a> {
+    /// Number of neighbours.
+    pub fn len(&self) -> usize {
+        self.pairs.len()
+    }
+
+    /// True when the row has no neighbour.
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+
+    /// The neighbours in the row's order.
+    pub fn iter(&self) -> RowIter<'a> {
+        RowIter {
+            row: *self,
+            pairs: self.pairs.iter(),
+        }
+    }
+
+    /// The row's suffix of neighbours `j >= n` (the images, for `n` fluid particles: rows are
+    /// sorted by neighbour).
+    pub fn from_point(&self, n: usize) -> Row<'a> {
+        let first = self.pairs.partition_point(|p| (p.j as usize) < n);
+        Row {
+            pairs: &self.pairs[first..],
+            ..*self
+        }
+    }
+
+    /// The neighbours, collected.
+    pub fn to_vec(&self) -> Vec<Pair> {
+        self.iter().collect()
+    }
+
+    fn pair(&self, s: &Stored) -> Pair {
+        let Stored { j, shift, f, v } = *s;
+        let xij = copy_offset(self.z, self.points[j as usize], shift, self.period);
+        Pair {
+            j,
+            shift,
+            xij,
+            f,
+            v,
+        }
+    }
+}
+
+/// The iterator of a [`Row`].
+#[derive(Debug, Clone)]
+pub struct RowIter<'a> {
+    row: Row<'a>,
+    pairs: std::slice::Iter<'a, Stored>,
+}
+
+impl Iterator for RowIter<'_> {
+    type Item = Pair;
+
+    #[inline]
+    fn next(&mut self) -> Option<Pair> {
+        self.pairs.next().map(|s| self.row.pair(s))
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        self.pairs.size_hint()
+    }
+}
+
+impl ExactSizeIterator for RowIter<'_> {}
+
+impl DoubleEndedIterator for RowIter<'_> {
+    fn next_back(&mut self) -> Option<Pair> {
+        self.pairs.next_back().map(|s| self.row.pair(s))
+    }
+}
+
+impl<'a> IntoIterator for Row<'a> {
+    type Item = Pair;
+    type IntoIter = RowIter<'a>;
+
+    fn into_iter(self) -> RowIter<'a> {
+        self.iter()
     }
 }
 

@@ -139,6 +139,7 @@ impl SkinList {
         };
         let (offsets, candidates) = (&self.offsets, &self.candidates);
         NeighbourList::from_rows(
+            cells,
             n_rows,
             |i, visit| {
                 let z = cells.points()[i];
@@ -147,7 +148,7 @@ impl SkinList {
                     let (j, reference_shift) = (c.j(), c.shift());
                     // the copy that continues the reference's copy across periodic jumps
                     let shift = [0, 1].map(|a| reference_shift[a] + jumps[j][a] - ji[a]);
-                    visit(j, cells.offset(z, j, shift));
+                    visit(j, cells.offset(z, j, shift), shift);
                 }
             },
             false,
@@ -233,7 +234,7 @@ mod tests {
     fn assert_same_lists(a: &NeighbourList, b: &NeighbourList) {
         assert_eq!(a.len(), b.len());
         for i in 0..a.len() {
-            assert_eq!(a.row(i), b.row(i), "row {i}");
+            assert_eq!(a.row(i).to_vec(), b.row(i).to_vec(), "row {i}");
         }
     }
 

@@ -67,7 +67,7 @@ pub fn advection(
                     let j = p.j as usize;
                     j >= n && (!gradient.at_walls || images.at_corner(j - n, boundaries))
                 };
-                if !list.row(i).iter().any(excluded) {
+                if !list.row(i).iter().any(|p| excluded(&p)) {
                     let u = carrier[i];
                     let (gx, gy) = (gu[i], gv[i]);
                     return Vec2::new(u.dot(gx), u.dot(gy));
