@@ -3,6 +3,7 @@
 
 use crate::case::flow::FlowSpec;
 use crate::case::probes_reader::Probe;
+use crate::linalg::amg::Transfers;
 use crate::linalg::krylov::Preconditioner;
 use crate::sph::free_surface::SurfaceParams;
 use crate::sph::neighbourhood::Operators;
@@ -136,6 +137,9 @@ pub struct CaseSettings {
     pub pressure_preconditioner: Preconditioner,
     /// `solver.reuse_hierarchy`: keep AMG hierarchies across steps until they slow down.
     pub reuse_hierarchy: bool,
+    /// `solver.amg_transfers`: `stored` (the default) or `formed` in each cycle from the
+    /// aggregates (symmetric matrices: less memory, a slower cycle).
+    pub amg_transfers: Transfers,
     /// `solver.threads`: threads of the parallel loops (0: the current pool, all cores).
     pub threads: usize,
     /// `solver.max_iterations`.

@@ -6,6 +6,7 @@ use crate::case::case_settings::{CaseSettings, LoadReference, Units, VtkFormat};
 use crate::case::flow::BoundaryOptions;
 use crate::case::toml_reader::{fraction, positive, Reader};
 use crate::error::Result;
+use crate::linalg::amg::Transfers;
 use crate::linalg::krylov::Preconditioner;
 use crate::sph::neighbourhood::Operators;
 use crate::time::model::{AdvectionScheme, Motion, ParticleVolumes, PressureUpdate};
@@ -153,6 +154,8 @@ fn read_solver(root: &mut Reader, cfg: &mut CaseSettings) -> Result<()> {
     cfg.pressure_preconditioner =
         sol.choice("pressure_preconditioner", Some(cfg.preconditioner), &pres)?;
     cfg.reuse_hierarchy = sol.bool("reuse_hierarchy", true)?;
+    let transfers = [("stored", Transfers::Stored), ("formed", Transfers::Formed)];
+    cfg.amg_transfers = sol.choice("amg_transfers", Some(Transfers::Stored), &transfers)?;
     cfg.threads = sol.usize("threads", Some(0), 0)?;
     if cfg.threads > 1024 {
         return Err(sol.err(

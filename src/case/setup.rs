@@ -89,6 +89,7 @@ fn step_params(cfg: &CaseSettings) -> StepParams {
         preconditioner: cfg.preconditioner,
         pressure_preconditioner: cfg.pressure_preconditioner,
         reuse_hierarchy: cfg.reuse_hierarchy,
+        amg_transfers: cfg.amg_transfers,
         sort_interval: cfg.sort_interval,
         neighbour_skin: cfg.neighbour_skin,
         shifting: cfg.shifting,

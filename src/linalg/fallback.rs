@@ -3,6 +3,7 @@
 //! other preconditioner family, before the run is stopped. Each attempt starts from the same
 //! initial guess.
 
+use crate::linalg::amg::Transfers;
 use crate::linalg::csr::Csr;
 use crate::linalg::gmres;
 use crate::linalg::krylov::{Factor, Preconditioner};
@@ -21,6 +22,8 @@ pub struct Rebuild {
     pub symmetric: bool,
     /// The preconditioner the solve was configured with.
     pub kind: Preconditioner,
+    /// How a hierarchy keeps its transfers.
+    pub transfers: Transfers,
 }
 
 /// A solve that reached its tolerance, perhaps after retries.
@@ -87,7 +90,7 @@ pub fn solve(
     let error = if fresh {
         error
     } else {
-        match ladder.rebuilt(rebuild.kind, rebuild.symmetric) {
+        match ladder.rebuilt(rebuild.kind, rebuild) {
             Some(f) => match ladder
                 .with(&f)
                 .or_else(|e| ladder.gmres(&f, GMRES_RESTART, e))
@@ -98,7 +101,7 @@ pub fn solve(
             None => error,
         }
     };
-    let last = match ladder.rebuilt(other_family(rebuild.kind), rebuild.symmetric) {
+    let last = match ladder.rebuilt(other_family(rebuild.kind), rebuild) {
         Some(f) => ladder.gmres(&f, GMRES_RESTART_LAST, error),
         None => Err(error),
     };
@@ -147,9 +150,9 @@ impl Ladder<'_> {
     }
 
     /// A new factor of the matrix, or `None` when its factorisation fails.
-    fn rebuilt(&mut self, kind: Preconditioner, symmetric: bool) -> Option<Factor> {
+    fn rebuilt(&mut self, kind: Preconditioner, rebuild: Rebuild) -> Option<Factor> {
         self.builds += 1;
-        Factor::new(self.a, symmetric, kind)
+        Factor::with_transfers(self.a, rebuild.symmetric, kind, rebuild.transfers)
             .inspect_err(|e| tracing::warn!(%e, "fallback factorisation failed"))
             .ok()
     }
@@ -190,6 +193,7 @@ mod tests {
         let rebuild = Rebuild {
             symmetric: false,
             kind: Preconditioner::Ic0,
+            transfers: Transfers::Stored,
         };
         let mut x = vec![0.0; n];
         let solved = solve(&a, &b, &mut x, params, factor, true, rebuild).expect("solved");
@@ -212,6 +216,7 @@ mod tests {
         let rebuild = Rebuild {
             symmetric: false,
             kind: Preconditioner::Ic0,
+            transfers: Transfers::Stored,
         };
         let mut x = vec![0.0; n];
         let failed = solve(&a, &b, &mut x, params, identity_factor(n), false, rebuild)

@@ -2,7 +2,7 @@
 //! matrices, BiCGSTAB with ILU(0) for non-symmetric ones, with factors that can be reused.
 
 use crate::error::{Error, Result};
-use crate::linalg::amg::{Amg, AmgParams};
+use crate::linalg::amg::{Amg, AmgParams, Transfers};
 use crate::linalg::bicgstab;
 use crate::linalg::cholesky::SparseCholesky;
 use crate::linalg::csr::Csr;
@@ -111,9 +111,29 @@ impl Factor {
     /// `s = 1e-2, 1e-1, 1` (shifted incomplete factorisation, Manteuffel 1980): only the
     /// preconditioner changes, the system solved is `a`.
     pub fn new(a: &Csr, symmetric: bool, preconditioner: Preconditioner) -> Result<Self> {
+        Self::with_transfers(a, symmetric, preconditioner, Transfers::Stored)
+    }
+
+    /// As [`Factor::new`], a hierarchy's transfers kept as `transfers` says (stored for a
+    /// non-symmetric matrix whatever it says: forming `R` needs `A^T`).
+    pub fn with_transfers(
+        a: &Csr,
+        symmetric: bool,
+        preconditioner: Preconditioner,
+        transfers: Transfers,
+    ) -> Result<Self> {
         let preconditioner = preconditioner.resolved(a.n());
         if preconditioner == Preconditioner::Amg {
-            let amg = Amg::new(a, AmgParams::default())?;
+            let transfers = if symmetric {
+                transfers
+            } else {
+                Transfers::Stored
+            };
+            let params = AmgParams {
+                transfers,
+                ..AmgParams::default()
+            };
+            let amg = Amg::new(a, params)?;
             return Ok(Factor::Multigrid { amg, symmetric });
         }
         if preconditioner == Preconditioner::Direct && symmetric {

@@ -32,9 +32,10 @@ impl Projection<'_> {
             Some(k) => (k, false),
             None => {
                 let symmetric = self.measure_symmetry(a, slot);
-                let factor = self
-                    .timings
-                    .time(Phase::Setup, || Factor::new(a, symmetric, kind))?;
+                let transfers = params.amg_transfers;
+                let factor = self.timings.time(Phase::Setup, || {
+                    Factor::with_transfers(a, symmetric, kind, transfers)
+                })?;
                 self.stats.preconditioner_builds += 1;
                 (
                     KeptFactor {
@@ -60,7 +61,12 @@ impl Projection<'_> {
             _ => Phase::ViscousSolve,
         };
         let first_rate = kept.first_rate;
-        let rebuild = fallback::Rebuild { symmetric, kind };
+        let transfers = self.model.params.amg_transfers;
+        let rebuild = fallback::Rebuild {
+            symmetric,
+            kind,
+            transfers,
+        };
         let result = self.timings.time(phase, || {
             fallback::solve(a, b, x, params, kept.factor, fresh, rebuild)
         });
@@ -107,9 +113,10 @@ impl Projection<'_> {
         }
         if self.factors.get(System::Pressure).is_none() {
             let symmetric = self.measure_symmetry(pinned, System::Pressure);
-            let factor = self
-                .timings
-                .time(Phase::Setup, || Factor::new(pinned, symmetric, kind))?;
+            let transfers = self.model.params.amg_transfers;
+            let factor = self.timings.time(Phase::Setup, || {
+                Factor::with_transfers(pinned, symmetric, kind, transfers)
+            })?;
             self.stats.preconditioner_builds += 1;
             self.factors.insert(System::Pressure, factor);
         }

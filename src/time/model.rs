@@ -7,6 +7,7 @@ use crate::error::{Error, Result};
 use crate::expression::Expression;
 use crate::geometry::domain::Domain;
 use crate::geometry::vec2::Vec2;
+use crate::linalg::amg::Transfers;
 use crate::linalg::krylov::Preconditioner;
 use crate::linalg::solve::SolveParams;
 use crate::sph::free_surface::SurfaceParams;
@@ -126,6 +127,9 @@ pub struct StepParams {
     pub pressure_preconditioner: Preconditioner,
     /// Keep multigrid hierarchies across steps (`time::preconditioners`).
     pub reuse_hierarchy: bool,
+    /// `solver.amg_transfers`: hierarchies of symmetric matrices store their transfers or
+    /// form them in the cycle.
+    pub amg_transfers: Transfers,
     /// Steps between re-sorts of the particles along the Morton curve of the cells (0: never).
     pub sort_interval: usize,
     /// Skin of the Verlet neighbour candidates, in units of `dx` (0: a fresh search each time).

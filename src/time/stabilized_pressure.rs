@@ -103,9 +103,10 @@ impl Projection<'_> {
             None => {
                 let symmetric = a.relative_asymmetry() <= SYMMETRIC;
                 let kind = self.model.params.pressure_preconditioner;
-                let factor = self
-                    .timings
-                    .time(Phase::Setup, || Factor::new(a, symmetric, kind))?;
+                let transfers = self.model.params.amg_transfers;
+                let factor = self.timings.time(Phase::Setup, || {
+                    Factor::with_transfers(a, symmetric, kind, transfers)
+                })?;
                 self.stats.preconditioner_builds += 1;
                 KeptFactor {
                     factor,

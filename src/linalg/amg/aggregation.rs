@@ -2,7 +2,7 @@
 //! standard aggregation, the tentative prolongator for the constant near-null space and its
 //! Jacobi smoothing.
 
-use crate::linalg::amg::product::{product, transpose};
+use crate::linalg::amg::product::product;
 use crate::linalg::csr::Csr;
 use rayon::prelude::*;
 
@@ -124,14 +124,6 @@ pub fn smoothed(a: &Csr, t: &Csr, omega: f64, rho: f64) -> Csr {
         p.offsets.push(p.cols.len());
     }
     p
-}
-
-/// `P` and `R = P^T` of one level.
-pub fn transfer(a: &Csr, theta: f64, omega: f64, rho: f64) -> (Csr, Csr, usize) {
-    let (agg, count) = aggregate(&strength(a, theta));
-    let p = smoothed(a, &tentative(&agg, count), omega, rho);
-    let r = transpose(&p, count);
-    (p, r, count)
 }
 
 #[cfg(test)]

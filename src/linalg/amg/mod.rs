@@ -7,12 +7,14 @@ pub mod dense;
 pub mod product;
 mod renumber;
 pub mod smoother;
+mod transfer;
 
 use crate::error::{Error, Result};
 use crate::linalg::csr::Csr;
 use dense::DenseLu;
 use smoother::{Chebyshev, Work};
 use std::sync::Mutex;
+use transfer::{Aggregates, Transfer, TransferWork};
 
 /// Settings of the hierarchy.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,6 +35,21 @@ pub struct AmgParams {
     pub ratio: f64,
     /// The cycle each application runs.
     pub cycle: Cycle,
+    /// Whether `P` and `R` are stored or formed in the cycle ([`Transfers`]).
+    pub transfers: Transfers,
+}
+
+/// How each level's prolongator `P` and restriction `R = P^T` are kept: `solver.amg_transfers`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Transfers {
+    /// Stored (the fastest cycle).
+    #[default]
+    Stored,
+    /// Formed in the cycle from the aggregates and each level's matrix, for symmetric
+    /// matrices only: one more sparse product each way per level, about 200 bytes per unknown
+    /// less per hierarchy at the finest level (`transfer`).
+    Formed,
 }
 
 /// The multigrid cycle of one application: how many times each level above the coarsest
@@ -59,6 +76,7 @@ impl Default for AmgParams {
             degree: 2,
             ratio: 7.0,
             cycle: Cycle::default(),
+            transfers: Transfers::Stored,
         }
     }
 }
@@ -74,10 +92,8 @@ const COARSE_SWEEPS: usize = 10;
 #[derive(Debug, Clone)]
 struct Level {
     smoother: Chebyshev,
-    /// Prolongator `P` (this level's unknowns x the next level's).
-    p: Csr,
-    /// Restriction `R = P^T`.
-    r: Csr,
+    /// `P` and `R = P^T`.
+    transfer: Transfer,
     /// `R A P`, the next level's matrix.
     coarse: Csr,
 }
@@ -115,6 +131,7 @@ impl Clone for Amg {
 #[derive(Debug, Clone, Default)]
 struct LevelWork {
     smooth: Work,
+    transfer: TransferWork,
     residual: Vec<f64>,
     coarse_b: Vec<f64>,
     coarse_x: Vec<f64>,
@@ -150,17 +167,24 @@ impl Amg {
                 break;
             }
             let smoother = chebyshev(current, &params)?;
-            let (p, r, count) =
-                aggregation::transfer(current, params.strength, params.omega, smoother.hi);
+            let (of, count) =
+                aggregation::aggregate(&aggregation::strength(current, params.strength));
             if count as f64 > STALLED * n as f64 || count == 0 {
                 break;
             }
+            let scale = params.omega / smoother.hi;
+            let t = aggregation::tentative(&of, count);
+            let p = aggregation::smoothed(current, &t, params.omega, smoother.hi);
+            let r = product::transpose(&p, count);
             let coarse = product::galerkin(&r, current, &p);
             sizes.push((coarse.n(), coarse.nnz()));
+            let transfer = match params.transfers {
+                Transfers::Formed => Transfer::Aggregates(Aggregates::new(of, count, scale)),
+                Transfers::Stored => Transfer::Stored { p, r },
+            };
             levels.push(Level {
                 smoother,
-                p,
-                r,
+                transfer,
                 coarse,
             });
         }
@@ -190,8 +214,7 @@ impl Amg {
             .iter()
             .map(|l| Level {
                 smoother: l.smoother.clone(),
-                p: l.p.clone(),
-                r: l.r.clone(),
+                transfer: l.transfer.clone(),
                 coarse: l.coarse.transpose(),
             })
             .collect();
@@ -230,8 +253,9 @@ impl Amg {
         let mut work = self.work.lock().unwrap_or_else(|e| e.into_inner());
         if work.len() != self.levels.len() + 1 {
             let n = |l: usize| self.sizes.get(l).map_or(0, |s| s.0);
+            let implicit = |l: usize| self.levels.get(l).is_some_and(|v| v.transfer.implicit());
             *work = (0..self.sizes.len())
-                .map(|l| level_work(n(l), n(l + 1)))
+                .map(|l| level_work(n(l), n(l + 1), implicit(l)))
                 .collect();
         }
         self.cycle(0, a, r, z, &mut work);
@@ -250,7 +274,11 @@ impl Amg {
             .iter_mut()
             .zip(b)
             .for_each(|(q, bi)| *q = bi - *q);
-        level.r.mul_into(&w.residual, &mut w.coarse_b);
+        let at = (a, level.smoother.inv_diag.as_slice());
+        let transfer = &mut w.transfer;
+        level
+            .transfer
+            .restrict(at, &w.residual, &mut w.coarse_b, transfer);
         self.cycle(l + 1, &level.coarse, &w.coarse_b, &mut w.coarse_x, below);
         // the W-cycle's second coarse solve (the coarsest level's solve is exact or smoothing)
         if self.cycle == Cycle::W && l + 1 < self.levels.len() {
@@ -261,7 +289,9 @@ impl Amg {
             let x = w.coarse_x.iter_mut().zip(&w.coarse_dx);
             x.for_each(|(x, d)| *x += d);
         }
-        level.p.mul_into(&w.coarse_x, &mut w.residual);
+        level
+            .transfer
+            .prolong(at, &w.coarse_x, &mut w.residual, &mut w.transfer);
         x.iter_mut().zip(&w.residual).for_each(|(xi, c)| *xi += c);
         level.smoother.smooth(a, b, x, false, &mut w.smooth);
     }
@@ -279,9 +309,10 @@ impl Amg {
     }
 }
 
-fn level_work(n: usize, coarse: usize) -> LevelWork {
+fn level_work(n: usize, coarse: usize, implicit: bool) -> LevelWork {
     LevelWork {
         smooth: Work::new(n),
+        transfer: TransferWork::new(n, implicit),
         residual: vec![0.0; n],
         coarse_b: vec![0.0; coarse],
         coarse_x: vec![0.0; coarse],
@@ -328,8 +359,12 @@ mod tests {
     }
 
     fn solve(a: &Csr, symmetric: bool) -> (usize, f64) {
-        let factor = Factor::new(a, symmetric, Preconditioner::Amg).unwrap();
-        solve_with(a, &factor)
+        solve_transfers(a, symmetric, Transfers::Stored)
+    }
+
+    fn solve_transfers(a: &Csr, symmetric: bool, transfers: Transfers) -> (usize, f64) {
+        let factor = Factor::with_transfers(a, symmetric, Preconditioner::Amg, transfers);
+        solve_with(a, &factor.unwrap())
     }
 
     /// `rhs = A x_true` solved to 1e-10 with `factor`: the iterations and the largest error.
@@ -350,14 +385,16 @@ mod tests {
     }
 
     /// Multigrid's defining property: the iteration count does not grow with the grid (IC(0)
-    /// grows as `m`). Dirichlet and pinned Neumann Laplacians from 32^2 to 128^2 unknowns.
+    /// grows as `m`). Dirichlet and pinned Neumann Laplacians from 32^2 to 128^2 unknowns,
+    /// with the transfers stored and formed in the cycle.
     #[test]
     fn iterations_do_not_grow_with_the_grid() {
-        for neumann in [false, true] {
+        let cases = [false, true].map(|n| [Transfers::Stored, Transfers::Formed].map(|t| (n, t)));
+        for (neumann, transfers) in cases.into_iter().flatten() {
             let its: Vec<usize> = [32, 64, 128]
                 .iter()
                 .map(|&m| {
-                    let (its, err) = solve(&laplacian(m, neumann), true);
+                    let (its, err) = solve_transfers(&laplacian(m, neumann), true, transfers);
                     let cond = (m * m) as f64; // the error is at most cond(A) times the residual
                     assert!(err < 1e-10 * cond * 10.0, "m {m}: error {err}");
                     its
@@ -410,8 +447,18 @@ mod tests {
     /// smoothing around each of its two coarse solves), as PCG needs: `s . B r = r . B s`.
     #[test]
     fn the_w_cycle_is_symmetric() {
+        for transfers in [Transfers::Stored, Transfers::Formed] {
+            w_cycle_is_symmetric(transfers);
+        }
+    }
+
+    fn w_cycle_is_symmetric(transfers: Transfers) {
         let a = laplacian(96, true);
-        let amg = Amg::new(&a, AmgParams::default()).unwrap();
+        let params = AmgParams {
+            transfers,
+            ..AmgParams::default()
+        };
+        let amg = Amg::new(&a, params).unwrap();
         assert!(amg.levels() >= 3, "{:?}", amg.sizes());
         let n = a.n();
         let r: Vec<f64> = (0..n).map(|i| (0.37 * i as f64).sin()).collect();

@@ -1,6 +1,7 @@
 //! A hierarchy carried over to renumbered unknowns (the particles re-sorted in memory): the same
 //! preconditioner, no new set-up.
 
+use super::transfer::Transfer;
 use super::{Amg, Level};
 use crate::linalg::csr::Csr;
 use std::sync::Mutex;
@@ -17,11 +18,19 @@ impl Amg {
         let take = |v: &[f64]| order.iter().map(|&k| v[k as usize]).collect::<Vec<f64>>();
         let mut smoother = first.smoother.clone();
         smoother.inv_diag = take(&first.smoother.inv_diag);
-        let p = rows_in_order(&first.p, order);
+        let transfer = match &first.transfer {
+            Transfer::Stored { p, .. } => {
+                let p = rows_in_order(p, order);
+                Transfer::Stored {
+                    r: p.transpose(),
+                    p,
+                }
+            }
+            Transfer::Aggregates(g) => Transfer::Aggregates(g.renumbered(order)),
+        };
         let finest = Level {
             smoother,
-            r: p.transpose(),
-            p,
+            transfer,
             coarse: first.coarse.clone(),
         };
         let levels = std::iter::once(finest)
@@ -56,7 +65,7 @@ fn rows_in_order(m: &Csr, order: &[u32]) -> Csr {
 
 #[cfg(test)]
 mod tests {
-    use super::super::AmgParams;
+    use super::super::{AmgParams, Transfers};
     use super::*;
 
     /// The 5-point Laplacian of an `m x m` grid with Dirichlet boundaries, rows and columns
@@ -89,13 +98,23 @@ mod tests {
     /// old order (its smoother diagonal and transfers unpermuted) does not.
     #[test]
     fn a_renumbered_hierarchy_is_the_renumbered_v_cycle() {
+        for transfers in [Transfers::Stored, Transfers::Formed] {
+            renumbered_cycle(transfers);
+        }
+    }
+
+    fn renumbered_cycle(transfers: Transfers) {
         let m = 40;
         let n = m * m;
         let identity: Vec<u32> = (0..n as u32).collect();
         let order: Vec<u32> = (0..n as u32).map(|k| (k * 647 + 13) % n as u32).collect();
         let a = laplacian_in_order(m, &identity);
         let a_new = laplacian_in_order(m, &order);
-        let amg = Amg::new(&a, AmgParams::default()).unwrap();
+        let params = AmgParams {
+            transfers,
+            ..AmgParams::default()
+        };
+        let amg = Amg::new(&a, params).unwrap();
         assert!(amg.levels() >= 2, "{:?}", amg.sizes());
         let r: Vec<f64> = (0..n).map(|i| (0.37 * i as f64).sin() + 0.2).collect();
         let r_new: Vec<f64> = order.iter().map(|&k| r[k as usize]).collect();
