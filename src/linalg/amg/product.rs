@@ -60,10 +60,19 @@ impl RowAccumulator {
     /// Row `i` of `a b` into `entries`, each column once (contributions summed in the order of
     /// `a`'s row), sorted by column; `slot` is left clear.
     fn form(&mut self, a: &Csr, b: &Csr, i: usize) {
+        self.form_with(a.row(i), |k| b.row(k));
+    }
+
+    /// As [`RowAccumulator::form`] for the row `(ac, av)` of `a`, row `k` of `b` being
+    /// `b_row(k)`.
+    fn form_with<'b>(
+        &mut self,
+        (ac, av): (&[u32], &[f64]),
+        b_row: impl Fn(usize) -> (&'b [u32], &'b [f64]),
+    ) {
         self.entries.clear();
-        let (ac, av) = a.row(i);
         for (&k, &x) in ac.iter().zip(av) {
-            let (bc, bv) = b.row(k as usize);
+            let (bc, bv) = b_row(k as usize);
             for (&j, &y) in bc.iter().zip(bv) {
                 match self.slot[j as usize] {
                     UNSEEN => {
@@ -156,9 +165,69 @@ pub fn product(a: &Csr, b: &Csr) -> Csr {
     }
 }
 
-/// The Galerkin operator `r a p` with `r = p^T` given.
+/// The Galerkin operator `r a p` with `r = p^T` given: `product(r, &product(a, p))`, bit for
+/// bit, without `a p` ever whole (it was the largest array of a hierarchy's set-up, at the
+/// step's peak of memory: a tenth of `a`'s size per unknown more than `a` itself). Each block of
+/// `r`'s rows forms the rows of `a p` it reads, then its rows of the product; a row of `a p`
+/// read by two blocks is formed twice (their aggregates' neighbours).
 pub fn galerkin(r: &Csr, a: &Csr, p: &Csr) -> Csr {
-    product(r, &product(a, p))
+    let ncols = columns(p);
+    let blocks: Vec<usize> = (0..r.n()).step_by(ROWS_PER_BLOCK).collect();
+    let parts: Vec<(Vec<usize>, Vec<u32>, Vec<f64>)> = blocks
+        .into_par_iter()
+        .map_init(
+            || RowAccumulator::new(ncols),
+            |acc, lo| galerkin_block(r, a, p, lo..(lo + ROWS_PER_BLOCK).min(r.n()), acc),
+        )
+        .collect();
+    let nnz = parts.iter().map(|part| part.1.len()).sum();
+    let mut out = Csr {
+        offsets: Vec::with_capacity(r.n() + 1),
+        cols: Vec::with_capacity(nnz),
+        vals: Vec::with_capacity(nnz),
+    };
+    out.offsets.push(0);
+    for (lens, cols, vals) in parts {
+        for l in lens {
+            out.offsets.push(out.offsets.last().unwrap() + l);
+        }
+        out.cols.extend_from_slice(&cols);
+        out.vals.extend_from_slice(&vals);
+    }
+    out
+}
+
+/// Rows `rows` of `r a p`: the rows of `a p` that `r`'s rows read (sorted), then each row.
+fn galerkin_block(
+    r: &Csr,
+    a: &Csr,
+    p: &Csr,
+    rows: std::ops::Range<usize>,
+    acc: &mut RowAccumulator,
+) -> (Vec<usize>, Vec<u32>, Vec<f64>) {
+    let mut read: Vec<u32> = r.cols[r.offsets[rows.start]..r.offsets[rows.end]].to_vec();
+    read.sort_unstable();
+    read.dedup();
+    let mut ap = Csr {
+        offsets: Vec::with_capacity(read.len() + 1),
+        ..Default::default()
+    };
+    ap.offsets.push(0);
+    for &k in &read {
+        acc.form(a, p, k as usize);
+        ap.cols.extend(acc.entries.iter().map(|e| e.0));
+        ap.vals.extend(acc.entries.iter().map(|e| e.1));
+        ap.offsets.push(ap.cols.len());
+    }
+    let local = |k: usize| ap.row(read.binary_search(&(k as u32)).expect("a row r reads"));
+    let (mut lens, mut cols, mut vals) = (Vec::with_capacity(rows.len()), Vec::new(), Vec::new());
+    for c in rows {
+        acc.form_with(r.row(c), local);
+        lens.push(acc.entries.len());
+        cols.extend(acc.entries.iter().map(|e| e.0));
+        vals.extend(acc.entries.iter().map(|e| e.1));
+    }
+    (lens, cols, vals)
 }
 
 #[cfg(test)]
@@ -200,5 +269,47 @@ mod tests {
                 assert_eq!(at[j][i], da[i][j]);
             }
         }
+    }
+
+    /// The blockwise Galerkin product is `r (a p)` formed whole, bit for bit, over several
+    /// blocks of coarse rows (a 150 x 150 grid's 9-point matrix and its smoothed prolongator).
+    #[test]
+    fn the_blockwise_galerkin_product_is_the_whole_one() {
+        use crate::linalg::amg::aggregation::{aggregate, smoothed, strength, tentative};
+        let m = 150;
+        let rows = (0..m * m)
+            .map(|k| {
+                let (i, j) = ((k % m) as i64, (k / m) as i64);
+                let mut row = Vec::new();
+                for (di, dj) in (-1..=1).flat_map(|a| (-1..=1).map(move |b| (a, b))) {
+                    let (ii, jj) = (i + di, j + dj);
+                    if (0..m as i64).contains(&ii) && (0..m as i64).contains(&jj) {
+                        let v = if (di, dj) == (0, 0) {
+                            8.5
+                        } else {
+                            -1.0 - 0.01 * (k % 3) as f64
+                        };
+                        row.push(((ii + m as i64 * jj) as u32, v));
+                    }
+                }
+                row
+            })
+            .collect();
+        let a = Csr::from_rows(rows);
+        let (agg, count) = aggregate(&strength(&a, 0.03));
+        let p = smoothed(&a, &tentative(&agg, count), 4.0 / 3.0, 2.0);
+        let r = transpose(&p, count);
+        assert!(r.n() > 2 * ROWS_PER_BLOCK, "{} coarse rows", r.n());
+        let whole = product(&r, &product(&a, &p));
+        let blocks = galerkin(&r, &a, &p);
+        assert_eq!(
+            (&blocks.offsets, &blocks.cols),
+            (&whole.offsets, &whole.cols)
+        );
+        assert!(blocks
+            .vals
+            .iter()
+            .zip(&whole.vals)
+            .all(|(x, y)| x.to_bits() == y.to_bits()));
     }
 }
