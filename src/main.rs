@@ -186,6 +186,7 @@ enum Command {
 mod heap_policy {
     const M_TRIM_THRESHOLD: i32 = -1;
     const M_MMAP_MAX: i32 = -4;
+    const M_ARENA_MAX: i32 = -8;
 
     extern "C" {
         fn mallopt(param: i32, value: i32) -> i32;
@@ -196,11 +197,18 @@ mod heap_policy {
     /// reuse the pages of the last one. glibc serves blocks above its mmap threshold (at most
     /// 32 MB) by fresh mappings, zero-filled page by page on first touch and unmapped on
     /// free: at 1e6 particles that made the assembly 3.5 times slower (docs/scale.md).
+    ///
+    /// One arena for all threads: with one per thread (glibc's default) a block freed by the
+    /// arena of one rayon worker was not reused by the next large array another worker asked
+    /// for, and the process held 30 MB (11%) more at its peak at 1e5 particles (`isph bench`,
+    /// docs/scale.md "A lean step"). The parallel loops allocate per chunk of rows, not per row,
+    /// so the one lock is rarely contended.
     pub fn keep_large_blocks() {
         // SAFETY: mallopt only sets allocator parameters; called before any thread starts.
         unsafe {
             mallopt(M_MMAP_MAX, 0);
             mallopt(M_TRIM_THRESHOLD, i32::MAX);
+            mallopt(M_ARENA_MAX, 1);
         }
     }
 }
