@@ -26,18 +26,19 @@ thread_local! {
     static SLOTS: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-/// The pattern of a chunk of rows: row lengths, columns, pair slots, diagonal slots.
-type ChunkPattern = (Vec<usize>, Vec<u32>, Vec<u32>, Vec<u32>);
+/// The pattern of a chunk of rows: row lengths, columns, diagonal slots.
+type ChunkPattern = (Vec<usize>, Vec<u32>, Vec<u32>);
 
-/// The sparsity pattern of one configuration's systems, shared by all of them: for every
-/// neighbour pair, the slot its coefficient goes to. Built once per configuration, it turns each
-/// assembly into one allocation-light pass over the pairs.
+/// The sparsity pattern of one configuration's systems, shared by all of them. Built once per
+/// configuration, it turns each assembly into one allocation-light pass over the pairs: a
+/// pair's slot in its sorted row is found as the row is assembled (the fluid neighbours come in
+/// column order, an image's parent by bisection), not stored (4 bytes a pair, issue 24 item 3).
 #[derive(Debug, Clone)]
 pub struct Pattern {
     /// CSR structure: offsets and columns, no values (each system's matrix has its own).
     structure: Csr,
-    /// Slot of each pair, relative to its row's start, in neighbour-list order.
-    slots: Vec<u32>,
+    /// The column of each image (its parent).
+    image_cols: Vec<u32>,
     /// Slot of each row's diagonal, relative to the row's start.
     diag: Vec<u32>,
     /// The entry `(j, i)` of each entry `(i, j)` (`Csr::transposed_entries`), on the first
@@ -84,7 +85,7 @@ impl Pattern {
         let chunks: Vec<ChunkPattern> = starts
             .par_iter()
             .map(|&s| {
-                let mut out = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+                let mut out = (Vec::new(), Vec::new(), Vec::new());
                 let (mut cols, mut pair_cols) = (Vec::with_capacity(64), Vec::with_capacity(64));
                 SLOTS.with_borrow_mut(|slot_of| {
                     slot_of.resize(slot_of.len().max(n), 0);
@@ -93,12 +94,11 @@ impl Pattern {
                         pair_cols.clear();
                         pair_cols.extend(pairs.iter().map(|p| col(p.j as usize)));
                         sorted_columns(&pair_cols, i as u32, &mut cols);
-                        // each column's slot in the sorted row, looked up by column
+                        // the diagonal's slot in the sorted row
                         for (k, &c) in cols.iter().enumerate() {
                             slot_of[c as usize] = k as u32;
                         }
-                        out.2.extend(pair_cols.iter().map(|&c| slot_of[c as usize]));
-                        out.3.push(slot_of[i]);
+                        out.2.push(slot_of[i]);
                         out.0.push(cols.len());
                         out.1.extend_from_slice(&cols);
                     }
@@ -111,20 +111,20 @@ impl Pattern {
             ..Default::default()
         };
         structure.offsets.push(0);
-        let (mut slots, mut diag) = (Vec::with_capacity(list.n_pairs()), Vec::with_capacity(rows));
-        for (lens, c, s, d) in chunks {
+        let mut diag = Vec::with_capacity(rows);
+        for (lens, c, d) in chunks {
             for l in lens {
                 structure
                     .offsets
                     .push(structure.offsets.last().unwrap() + l);
             }
             structure.cols.extend_from_slice(&c);
-            slots.extend_from_slice(&s);
             diag.extend_from_slice(&d);
         }
+        let image_cols = (0..images.len()).map(|m| col(n + m)).collect();
         Self {
             structure,
-            slots,
+            image_cols,
             diag,
             transposed: std::sync::OnceLock::new(),
             points,
@@ -195,12 +195,13 @@ impl Pattern {
             .with_min_len(ROWS_PER_TASK)
             .enumerate()
             .map(|(i, row)| {
-                let start = list.row_start(i);
-                let slots = &self.slots[start..start + list.row(i).len()];
+                let (start, pairs) = (list.row_start(i), list.row(i));
+                let cols = self.row_columns(i);
                 let mut shift = 0.0;
                 row[self.diag[i] as usize] = alpha;
-                let c = coefficients.map(|c| &c[start..start + slots.len()]);
-                for (k, (p, &slot)) in list.row(i).iter().zip(slots).enumerate() {
+                let c = coefficients.map(|c| &c[start..start + pairs.len()]);
+                let mut next = 0;
+                for (k, p) in pairs.iter().enumerate() {
                     let w = match c {
                         None => gamma * p.v * p.f,
                         Some(c) => -0.5 * gamma * c[k],
@@ -208,9 +209,9 @@ impl Pattern {
                     row[self.diag[i] as usize] -= w;
                     let j = p.j as usize;
                     if j < n {
-                        row[slot as usize] += w;
+                        row[fluid_slot(cols, j as u32, &mut next)] += w;
                     } else {
-                        row[slot as usize] += w * values.sign[j - n];
+                        row[image_slot(cols, self.image_cols[j - n])] += w * values.sign[j - n];
                         shift -= w * values.offset[j - n];
                     }
                 }
@@ -219,6 +220,33 @@ impl Pattern {
             .collect();
         System { matrix, rhs_shift }
     }
+}
+
+impl Pattern {
+    /// The sorted columns of row `i`.
+    fn row_columns(&self, i: usize) -> &[u32] {
+        let o = &self.structure.offsets;
+        &self.structure.cols[o[i]..o[i + 1]]
+    }
+}
+
+/// The slot of fluid column `col` in the sorted row `cols`, from `next` on (the fluid
+/// neighbours of a row come in column order, each once per periodic copy); by bisection when
+/// they do not (`next` past it).
+fn fluid_slot(cols: &[u32], col: u32, next: &mut usize) -> usize {
+    while *next < cols.len() && cols[*next] < col {
+        *next += 1;
+    }
+    if cols.get(*next) == Some(&col) {
+        return *next;
+    }
+    image_slot(cols, col)
+}
+
+/// The slot of column `col` in the sorted row `cols` (present: the pattern holds it).
+fn image_slot(cols: &[u32], col: u32) -> usize {
+    cols.binary_search(&col)
+        .expect("a pair's column is in its row's pattern")
 }
 
 /// The right-hand side part of [`Pattern::assemble`] alone, `-sum_j w_ij c_j` over the images:
