@@ -6,7 +6,7 @@ use isph::geometry::vec2::Vec2;
 use isph::parallel::comm;
 use isph::parallel::distributed::Ghosts;
 use isph::sph::neighbourhood::Neighbourhood;
-use isph::sph::neighbours::{CellList, NeighbourList, Pair};
+use isph::sph::neighbours::{CellList, NeighbourList, Row};
 use isph::sph::particles::Particles;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -30,7 +30,7 @@ pub fn local_rows(case: &Case, owned: &Particles, ghosts: &Ghosts) -> Vec<Vec<(u
 }
 
 /// A row mapped to global ids, in the order of the serial rows (id, then copy).
-fn by_id(row: &[Pair], id: impl Fn(usize) -> u32) -> Vec<(u32, Vec2, f64)> {
+fn by_id(row: Row, id: impl Fn(usize) -> u32) -> Vec<(u32, Vec2, f64)> {
     let mut out: Vec<(u32, Vec2, f64)> =
         row.iter().map(|q| (id(q.j as usize), q.xij, q.f)).collect();
     out.sort_by(|a, b| {
