@@ -35,6 +35,7 @@ use std::process::ExitCode;
 
 #[path = "../mpi_common/checks.rs"]
 mod checks;
+mod pieces;
 
 /// The cases, their resolutions and a setting.
 const CASES: [(&str, usize, Option<&str>); 6] = [
@@ -199,13 +200,15 @@ fn whole_run(checks: &mut Checks, ranks: Ranks, name: &str) -> isph::Result<()> 
         "time.cfl=0.2",
         "solver.tolerance=1e-12",
         "output.interval=10",
+        "output.vtk_format=\"ascii\"",
     ];
     let extra: Vec<String> = extra.iter().map(ToString::to_string).collect();
     let cfg = settings(name, &extra)?;
     let dir = std::env::temp_dir().join(format!("isph_mpi_step_{}", std::process::id()));
+    let serial_dir = dir.join("serial");
     let root = checks.rank() == 0;
     if root {
-        std::fs::create_dir_all(&dir).map_err(|e| isph::Error::Distributed {
+        std::fs::create_dir_all(&serial_dir).map_err(|e| isph::Error::Distributed {
             message: format!("{}: {e}", dir.display()),
         })?;
     }
@@ -214,7 +217,11 @@ fn whole_run(checks: &mut Checks, ranks: Ranks, name: &str) -> isph::Result<()> 
         ..RunOptions::default()
     };
     let summary = run_distributed(&cfg, &opts, ranks)?;
-    let serial = isph::run::run_here(&cfg, &RunOptions::default())?;
+    let serial_opts = RunOptions {
+        out: root.then(|| serial_dir.clone()),
+        ..RunOptions::default()
+    };
+    let serial = isph::run::run_here(&cfg, &serial_opts)?;
     let (ok, detail) = match summary {
         None => (true, String::new()),
         Some(s) => {
@@ -234,18 +241,21 @@ fn whole_run(checks: &mut Checks, ranks: Ranks, name: &str) -> isph::Result<()> 
                 _ => f64::INFINITY,
             };
             let same_steps = s.n_steps == serial.n_steps;
+            let pieces = pieces::check(name, &dir, &serial_dir, checks.size(), BOUND);
             let _ = std::fs::remove_dir_all(&dir);
-            let ok = missing.is_empty() && relative <= BOUND && same_steps;
+            let ok = missing.is_empty() && relative <= BOUND && same_steps && pieces.is_none();
             let detail = format!(
                 "{name}: {} steps (serial {}), velocity error {a:?} against {b:?} \
-                 ({relative:.1e} relative), missing outputs {missing:?}",
-                s.n_steps, serial.n_steps
+                 ({relative:.1e} relative), missing outputs {missing:?}, pieces {}",
+                s.n_steps,
+                serial.n_steps,
+                pieces.as_deref().unwrap_or("= the serial frame")
             );
             (ok, detail)
         }
     };
     checks.check(
-        "isph run on the ranks = the serial run, outputs on rank 0",
+        "isph run on the ranks = the serial run, outputs on rank 0, a .pvtu piece per rank",
         ok,
         &detail,
     );

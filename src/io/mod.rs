@@ -6,6 +6,7 @@ pub mod history;
 pub mod markers_vtk;
 pub mod matrix_market;
 pub mod output;
+pub mod pieces;
 pub mod plot;
 pub mod probes;
 pub mod run_folder;

@@ -128,7 +128,8 @@ fn ints(s: &mut String, values: impl Iterator<Item = usize>) {
     }
 }
 
-/// A ParaView time series in a folder: `NAME_XXXXXX.vtu` files listed by `NAME.pvd`.
+/// A ParaView time series in a folder: `NAME_XXXXXX.vtu` files listed by `NAME.pvd`, or on
+/// several ranks `NAME_XXXXXX.pvtu` indexes of one piece per rank (`io::pieces`).
 #[derive(Debug, Clone)]
 pub struct Series {
     dir: PathBuf,
@@ -136,6 +137,10 @@ pub struct Series {
     format: VtkFormat,
     /// The `<DataSet .../>` line of each frame.
     frames: Vec<String>,
+    /// Pieces per frame (1: one `.vtu`).
+    pieces: usize,
+    /// A frame's line held back until its pieces are written ([`Series::commit`]).
+    pending: Option<String>,
 }
 
 impl Series {
@@ -146,7 +151,33 @@ impl Series {
             name: name.to_string(),
             format,
             frames: Vec::new(),
+            pieces: 1,
+            pending: None,
         }
+    }
+
+    /// This series with frames of `pieces` pieces (a run on that many ranks): a frame writes
+    /// its `.pvtu` index, and the `.pvd` lists it once [`Series::commit`] says its pieces are
+    /// written, so that the `.pvd` lists only complete frames.
+    pub fn with_pieces(mut self, pieces: usize) -> Self {
+        self.pieces = pieces.max(1);
+        self
+    }
+
+    /// The step and format of the frame whose pieces are due, if any.
+    pub fn pending(&self) -> Option<(usize, VtkFormat)> {
+        let line = self.pending.as_deref()?;
+        let at = line.find(&format!("file=\"{}_", self.name))? + self.name.len() + 7;
+        Some((line.get(at..at + 6)?.parse().ok()?, self.format))
+    }
+
+    /// The pending frame's pieces are written: the `.pvd` lists it.
+    pub fn commit(&mut self) -> Result<()> {
+        let Some(line) = self.pending.take() else {
+            return Ok(());
+        };
+        self.frames.push(line);
+        self.write_pvd()
     }
 
     /// The series `dir/name.pvd` of an earlier run with its frames up to and including `step`,
@@ -168,14 +199,25 @@ impl Series {
         series
     }
 
-    /// Writes a frame at time `t`, then rewrites the `.pvd` so that it lists only complete frames.
+    /// Writes a frame at time `t`, then rewrites the `.pvd` so that it lists only complete
+    /// frames. With pieces, the frame's `.pvtu` index (`particles` give its arrays), held back
+    /// from the `.pvd` until [`Series::commit`].
     pub fn write(&mut self, step: usize, t: f64, particles: &Particles) -> Result<()> {
+        if self.pieces > 1 {
+            let file = format!("{}_{step:06}.pvtu", self.name);
+            let text = crate::io::pieces::pvtu(&self.name, step, self.pieces, particles);
+            write_atomic(&self.dir.join(&file), text.as_bytes())?;
+            self.pending = Some(dataset(t, &file));
+            return Ok(());
+        }
         let file = format!("{}_{step:06}.vtu", self.name);
         let text = vtu_as(particles, self.format);
         write_atomic(&self.dir.join(&file), text.as_bytes())?;
-        self.frames.push(format!(
-            "<DataSet timestep=\"{t:.10e}\" part=\"0\" file=\"{file}\"/>"
-        ));
+        self.frames.push(dataset(t, &file));
+        self.write_pvd()
+    }
+
+    fn write_pvd(&self) -> Result<()> {
         write_atomic(
             &self.dir.join(format!("{}.pvd", self.name)),
             self.pvd().as_bytes(),
@@ -191,6 +233,11 @@ impl Series {
         s.push_str("</Collection>\n</VTKFile>\n");
         s
     }
+}
+
+/// The `.pvd` line of the frame `file` at time `t`.
+fn dataset(t: f64, file: &str) -> String {
+    format!("<DataSet timestep=\"{t:.10e}\" part=\"0\" file=\"{file}\"/>")
 }
 
 #[cfg(test)]
@@ -250,6 +297,25 @@ mod tests {
         let mut r = Series::resume(&dir, "run", VtkFormat::Binary, 5);
         r.write(10, 1.0, &p).unwrap();
         assert_eq!(std::fs::read_to_string(dir.join("run.pvd")).unwrap(), pvd);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// With pieces a frame writes its index and waits: the `.pvd` lists it only once its
+    /// pieces are committed.
+    #[test]
+    fn a_frame_of_pieces_is_listed_once_committed() {
+        let dir = std::env::temp_dir().join(format!("isph-pvtu-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut s = Series::new(&dir, "run", VtkFormat::Ascii).with_pieces(2);
+        let p = Particles::lattice(2, 2, 0.5, Vec2::new(0.0, 0.0));
+        s.write(7, 0.5, &p).unwrap();
+        assert!(dir.join("run_000007.pvtu").exists());
+        assert!(!dir.join("run.pvd").exists());
+        assert_eq!(s.pending(), Some((7, VtkFormat::Ascii)));
+        s.commit().unwrap();
+        assert_eq!(s.pending(), None);
+        let pvd = std::fs::read_to_string(dir.join("run.pvd")).unwrap();
+        assert!(pvd.contains("file=\"run_000007.pvtu\""), "{pvd}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -91,6 +91,19 @@ pub fn sum_each(comm: &SimpleCommunicator, x: &[f64]) -> Vec<f64> {
     total
 }
 
+/// Rank 0's `bytes` on every rank (the others pass `None`; collective).
+pub fn broadcast_bytes(comm: &SimpleCommunicator, bytes: Option<Vec<u8>>) -> Vec<u8> {
+    let root = comm.process_at_rank(0);
+    let mut bytes = bytes.unwrap_or_default();
+    let mut len = bytes.len() as u64;
+    root.broadcast_into(&mut len);
+    bytes.resize(len as usize, 0);
+    if len > 0 {
+        root.broadcast_into(&mut bytes[..]);
+    }
+    bytes
+}
+
 /// `u64` sum over the ranks (particle and row counts; collective).
 pub fn sum_count(comm: &SimpleCommunicator, x: u64) -> u64 {
     let mut total = 0;

@@ -13,6 +13,8 @@ use crate::case::setup::setup;
 use crate::error::{Error, Result};
 use crate::geometry::vec2::Vec2;
 use crate::io::checkpoint::Checkpoint;
+use crate::io::pieces::write_piece;
+use crate::io::units::Scales;
 use crate::parallel::comm;
 use crate::parallel::simulation::RankSimulation;
 use crate::parallel::systems::Ranks;
@@ -48,12 +50,14 @@ pub fn run_distributed(
     let mut mine = RankSimulation::new(ranks, whole.model.clone(), &whole.particles, &cfg.name)?;
     mine.resume(whole.t, whole.steps, whole.last_dt);
     drop(whole);
+    let pieces = comm.size() as usize;
     let started = match comm.rank() {
-        0 => RunLoop::start(cfg, opts).map(Some),
+        0 => RunLoop::start_with_pieces(cfg, opts, pieces).map(Some),
         _ => Ok(None),
     };
     comm::agree(comm, started.as_ref().err().map(ToString::to_string))?;
     let mut run = started?;
+    write_pieces(cfg, &mine, run.as_mut())?;
     for step in mine.steps + 1..=cfg.n_steps() {
         let outcome = match run.as_mut() {
             Some(run) => run.advance_with(step, |solver| {
@@ -66,6 +70,7 @@ pub fn run_distributed(
         let agreed = comm::agree(comm, outcome.as_ref().err().map(ToString::to_string));
         outcome?;
         agreed?;
+        write_pieces(cfg, &mine, run.as_mut())?;
         let steady = run.as_ref().is_some_and(|r| r.steady_at.is_some());
         if comm::max(comm, f64::from(u8::from(steady))) > 0.0 {
             break;
@@ -79,6 +84,37 @@ pub fn run_distributed(
     run.solver.timings = timings;
     let wall = clock.elapsed().as_secs_f64();
     run.finish_with(wall, |s| s.ranks = Some(report)).map(Some)
+}
+
+/// When rank 0 has just written a frame's `.pvtu` index, every rank writes its piece (its own
+/// particles in output units), then rank 0 lists the frame in the `.pvd` (collective).
+fn write_pieces(
+    cfg: &CaseSettings,
+    mine: &RankSimulation,
+    run: Option<&mut RunLoop>,
+) -> Result<()> {
+    let comm = mine.communicator();
+    let due = run.as_ref().map(|r| match r.pending_frame() {
+        Some(dir) => dir.to_string_lossy().into_owned().into_bytes(),
+        None => Vec::new(),
+    });
+    let dir = comm::broadcast_bytes(comm, due);
+    if dir.is_empty() {
+        return Ok(());
+    }
+    let dir = std::path::PathBuf::from(String::from_utf8_lossy(&dir).into_owned());
+    let scaled = Scales::of(cfg).particles(&mine.owned);
+    let rank = comm.rank() as usize;
+    let written = write_piece(
+        &dir,
+        (&cfg.name, cfg.vtk_format),
+        (mine.steps, rank),
+        &scaled,
+    );
+    comm::agree(comm, written.err().map(|e| e.to_string()))?;
+    let committed = run.map_or(Ok(()), RunLoop::commit_frame);
+    comm::agree(comm, committed.as_ref().err().map(ToString::to_string))?;
+    committed
 }
 
 /// How the run is spread over the ranks at the end (collective).

@@ -40,6 +40,16 @@ pub(super) struct RunLoop<'a> {
 impl<'a> RunLoop<'a> {
     /// The case set up (or restored from `opts.restart`), its first frame written.
     pub fn start(cfg: &'a CaseSettings, opts: &RunOptions) -> Result<Self> {
+        Self::start_with_pieces(cfg, opts, 1)
+    }
+
+    /// [`Self::start`] for a run whose ParaView frames are `pieces` pieces, one per rank
+    /// (`run::distributed`: each frame's pieces are due after it, [`Self::pending_frame`]).
+    pub fn start_with_pieces(
+        cfg: &'a CaseSettings,
+        opts: &RunOptions,
+        pieces: usize,
+    ) -> Result<Self> {
         let s = setup(cfg);
         for w in &cfg.warnings {
             tracing::warn!("{}: {w}", cfg.name);
@@ -60,7 +70,7 @@ impl<'a> RunLoop<'a> {
         let mut writer = opts
             .out
             .as_deref()
-            .map(|d| Writer::new(d, cfg, in_place.then_some(first - 1)))
+            .map(|d| Writer::new(d, cfg, in_place.then_some(first - 1), pieces))
             .transpose()?;
         // restarted in its own folder, the frame of the checkpoint's step is there already (its
         // surface flags were found on the positions before it): written again it would differ
@@ -82,6 +92,24 @@ impl<'a> RunLoop<'a> {
             dt_range: (f64::INFINITY, 0.0),
             first,
         })
+    }
+
+    /// The output folder when a frame's pieces are due (written by every rank, then
+    /// [`Self::commit_frame`]).
+    #[cfg(feature = "mpi")]
+    pub fn pending_frame(&self) -> Option<&std::path::Path> {
+        let w = self.writer.as_ref()?;
+        w.series.as_ref()?.pending()?;
+        Some(&w.dir)
+    }
+
+    /// The pending frame's pieces are written: the `.pvd` lists it.
+    #[cfg(feature = "mpi")]
+    pub fn commit_frame(&mut self) -> Result<()> {
+        match self.writer.as_mut().and_then(|w| w.series.as_mut()) {
+            Some(series) => series.commit(),
+            None => Ok(()),
+        }
     }
 
     /// Takes step `step` and records it; a step that fails leaves the per-step tables written

@@ -67,7 +67,13 @@ impl Writer {
     /// surface, the ParaView series) is kept up to and including that step, so the folder ends
     /// as an uninterrupted run's. Otherwise (a new run, or a restart into another folder) the
     /// folder starts afresh.
-    pub(super) fn new(dir: &Path, cfg: &CaseSettings, resume_from: Option<usize>) -> Result<Self> {
+    /// `pieces`: the ParaView frames' pieces (the ranks of a run on several, 1 otherwise).
+    pub(super) fn new(
+        dir: &Path,
+        cfg: &CaseSettings,
+        resume_from: Option<usize>,
+        pieces: usize,
+    ) -> Result<Self> {
         let folder = RunFolder::claim(dir, &cfg.name, resume_from.is_some())?;
         let scales = Scales::of(cfg);
         if !cfg.flow.markers.markers.is_empty() {
@@ -84,6 +90,7 @@ impl Writer {
             true => Series::resume(dir, &cfg.name, cfg.vtk_format, step),
             false => Series::new(dir, &cfg.name, cfg.vtk_format),
         });
+        let series = series.map(|s| s.with_pieces(pieces));
         fn table<R: TableRow>(dir: &Path, keep: bool, step: usize) -> StepTable<R> {
             match keep {
                 true => StepTable::resume(&dir.join(R::FILE), step),
