@@ -137,7 +137,8 @@ enum Command {
     #[command(after_help = "Examples:\n  \
         isph bench --out out/bench\n  \
         isph bench --n 448 --preconditioners amg --threads 1,2 --out out/threads\n  \
-        isph bench --n 40 --preconditioners auto --steps 100 --repeat 5 --out out/seed   (the seed's case)")]
+        isph bench --n 40 --preconditioners auto --steps 100 --repeat 5 --out out/seed   (the seed's case)\n  \
+        isph bench --n 448,1414 --preconditioners amg --set solver.amg_transfers='\"formed\"' --set particles.neighbour_skin=0 --out out/lean")]
     Bench {
         /// Output folder (one run folder per configuration inside).
         #[arg(long)]
@@ -164,6 +165,10 @@ enum Command {
         /// Runs per configuration; the row with the median s/step is reported.
         #[arg(long, default_value_t = 1)]
         repeat: usize,
+        /// Override a case key in every run (repeatable; the benchmark's own keys, resolution,
+        /// steps, preconditioner and threads, come from its other options).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// The error study of METHOD.md §10 on a case with an exact solution.
     #[command(after_help = "Examples:\n  \
@@ -287,12 +292,14 @@ fn execute(command: Command, progress: bool) -> anyhow::Result<()> {
             ranks,
             steps,
             repeat,
+            set,
         } => {
             let configs = cli::bench::Configs {
                 n: &n,
                 preconditioners: &preconditioners,
                 threads: &threads,
                 ranks: &ranks,
+                sets: &set,
             };
             cli::bench::bench(&dir, &case, configs, [steps, repeat], stdout)
         }

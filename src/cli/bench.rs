@@ -18,6 +18,8 @@ pub struct Configs<'a> {
     pub threads: &'a str,
     /// `--ranks`.
     pub ranks: &'a str,
+    /// `--set KEY=VALUE`, in every run.
+    pub sets: &'a [String],
 }
 
 /// Runs every (threads, ranks, preconditioner, N) configuration of `case` for `steps` steps, `repeat`
@@ -57,8 +59,8 @@ pub fn bench(
             .into());
         }
     }
-    CaseSettings::load(case, &[])?;
-    check_resolutions(case, configs.n, &ns)?;
+    CaseSettings::load(case, configs.sets)?;
+    check_resolutions(case, configs.n, &ns, configs.sets)?;
     let _lock = isph::io::run_folder::RunFolder::lock(out)?;
     let exe = std::env::current_exe().context("locating the isph executable")?;
     let runs = [steps, repeat];
@@ -67,6 +69,7 @@ pub fn bench(
         pres: &pres,
         threads: &threads,
         ranks: &ranks,
+        sets: configs.sets,
     };
     let rows = run_configurations(&exe, case, lists, runs, out)?;
     write_report(out, &rows, console)
@@ -78,6 +81,7 @@ struct Lists<'a> {
     pres: &'a [String],
     threads: &'a [usize],
     ranks: &'a [usize],
+    sets: &'a [String],
 }
 
 /// Measures every (threads, ranks, preconditioner, N) configuration, in that nesting order, `repeat`
@@ -100,6 +104,7 @@ fn run_configurations(
                         preconditioner: p.clone(),
                         threads: t,
                         ranks: r,
+                        sets: lists.sets.to_vec(),
                     };
                     rows.push(median_run(exe, case, &config, [steps, repeat], out)?);
                 }
@@ -178,9 +183,10 @@ fn write_report(out: &Path, rows: &[BenchRow], console: &mut Console) -> anyhow:
 
 /// Every `--n` value is a valid `resolution.n` of `case`; errors name `--n` (not the
 /// `--set resolution.n` each benchmark run is given).
-fn check_resolutions(case: &Path, text: &str, ns: &[usize]) -> anyhow::Result<()> {
+fn check_resolutions(case: &Path, text: &str, ns: &[usize], sets: &[String]) -> anyhow::Result<()> {
     for &n in ns {
-        let set = [format!("resolution.n={n}")];
+        let mut set = sets.to_vec();
+        set.push(format!("resolution.n={n}"));
         if let Err(e) = CaseSettings::load(case, &set) {
             let message = match e {
                 isph::Error::Config {

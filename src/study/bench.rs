@@ -20,6 +20,8 @@ pub struct BenchConfig {
     pub threads: usize,
     /// MPI ranks (`mpirun -np`; 1: one process, no MPI).
     pub ranks: usize,
+    /// Further `--set KEY=VALUE` of every run (before the benchmark's own keys).
+    pub sets: Vec<String>,
 }
 
 /// What one configuration measured.
@@ -72,17 +74,20 @@ pub fn measure(
     let dir = out.join(&label);
     // the case's own step at this resolution (a `dt` or a `cfl`), `steps` of it
     let resolution = format!("resolution.n={}", config.n);
-    let dt = CaseSettings::load(case, std::slice::from_ref(&resolution))?.dt;
-    let sets = [
+    let mut given = config.sets.clone();
+    given.push(resolution.clone());
+    let dt = CaseSettings::load(case, &given)?.dt;
+    let own = [
         resolution,
         format!("time.t_end={}", steps as f64 * dt),
         "output.vtk=false".to_string(),
         format!("solver.preconditioner=\"{}\"", config.preconditioner),
         format!("solver.threads={}", config.threads),
     ];
+    let sets = config.sets.iter().chain(&own);
     let mut cmd = launcher(exe, config.ranks);
     cmd.arg("run").arg(case).arg("--out").arg(&dir);
-    sets.iter().for_each(|s| {
+    sets.for_each(|s| {
         cmd.arg("--set").arg(s);
     });
     let status = cmd.output().map_err(|e| Error::Io {
@@ -237,6 +242,7 @@ mod tests {
             preconditioner: "ic0".into(),
             threads: 1,
             ranks: 1,
+            sets: Vec::new(),
         };
         let r = row(&config, &summary).unwrap();
         assert_eq!(r.peak_memory_mb, None);

@@ -357,6 +357,42 @@ fn bench_and_matrices_flags_are_checked() {
         assert_rejected(&out, needles);
         assert!(!String::from_utf8_lossy(&out.stderr).contains("--set"));
     }
+    // a key given to every run is checked once, before any run, naming it
+    let set = "solver.amg_transfers=\"kept\"";
+    let out = isph(&["bench", "--out", &out, "--set", set]);
+    assert_rejected(&out, &["solver.amg_transfers", "unknown value"]);
+}
+
+/// `isph bench --set KEY=VALUE` gives the key to every run: each run's summary.json records it.
+#[test]
+fn bench_sets_a_key_in_every_run() {
+    let dir = scratch("bench-set");
+    let out = dir.display().to_string();
+    let args = [
+        "bench",
+        "--out",
+        &out,
+        "--n",
+        "20,30",
+        "--preconditioners",
+        "amg",
+        "--steps",
+        "2",
+        "--set",
+        "solver.amg_transfers=\"formed\"",
+    ];
+    let o = isph(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for n in [20, 30] {
+        let summary = dir.join(format!("n{n}-amg-t0-r1")).join("summary.json");
+        let text = std::fs::read_to_string(&summary).unwrap();
+        let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(
+            json["settings"]["solver"]["amg_transfers"], "formed",
+            "N = {n}"
+        );
+        assert_eq!(json["settings"]["resolution"]["n"], n, "N = {n}");
+    }
 }
 
 /// `isph matrices` writes Matrix Market files that read back, and both solves reach the
