@@ -71,9 +71,13 @@ fn run() -> isph::Result<usize> {
     refusals(&mut checks, ranks)?;
     // fixed and moving particles: the outputs and checkpoints hold the positions
     for name in ["taylor_green_eulerian", "taylor_green_ale"] {
-        whole_run(&mut checks, ranks, name)?;
+        whole_run(&mut checks, ranks, name, &[])?;
         restarts(&mut checks, ranks, name)?;
     }
+    // adaptive steps, the advective condition binding (the largest step 0.05, four times
+    // cfl 0.2's): rank 0's step from its gathered view, on every rank
+    let adaptive = ["time.adaptive=true", "time.dt=0.05"];
+    whole_run(&mut checks, ranks, "taylor_green_ale", &adaptive)?;
     Ok(checks.finish("mpi step"))
 }
 
@@ -193,7 +197,7 @@ fn refusals(checks: &mut Checks, ranks: Ranks) -> isph::Result<()> {
 /// `isph run` of the case `name` on P ranks (`run::distributed`): rank 0 writes the run's
 /// outputs, and its summary's errors (at the gathered positions) are the serial run's to
 /// 1e-8 relative (n = 16, 20 steps).
-fn whole_run(checks: &mut Checks, ranks: Ranks, name: &str) -> isph::Result<()> {
+fn whole_run(checks: &mut Checks, ranks: Ranks, name: &str, setting: &[&str]) -> isph::Result<()> {
     let extra = [
         "resolution.n=16",
         "time.t_end=0.25",
@@ -202,7 +206,11 @@ fn whole_run(checks: &mut Checks, ranks: Ranks, name: &str) -> isph::Result<()> 
         "output.interval=10",
         "output.vtk_format=\"ascii\"",
     ];
-    let extra: Vec<String> = extra.iter().map(ToString::to_string).collect();
+    let extra: Vec<String> = extra
+        .iter()
+        .chain(setting)
+        .map(ToString::to_string)
+        .collect();
     let cfg = settings(name, &extra)?;
     let dir = std::env::temp_dir().join(format!("isph_mpi_step_{}", std::process::id()));
     let serial_dir = dir.join("serial");
@@ -245,8 +253,9 @@ fn whole_run(checks: &mut Checks, ranks: Ranks, name: &str) -> isph::Result<()> 
             let _ = std::fs::remove_dir_all(&dir);
             let ok = missing.is_empty() && relative <= BOUND && same_steps && pieces.is_none();
             let detail = format!(
-                "{name}: {} steps (serial {}), velocity error {a:?} against {b:?} \
+                "{name} {}: {} steps (serial {}), velocity error {a:?} against {b:?} \
                  ({relative:.1e} relative), missing outputs {missing:?}, pieces {}",
+                setting.join(" "),
                 s.n_steps,
                 serial.n_steps,
                 pieces.as_deref().unwrap_or("= the serial frame")

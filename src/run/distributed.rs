@@ -2,15 +2,16 @@
 //! `parallel::simulation::RankSimulation` on every rank, its fields gathered after each step
 //! into rank 0's serial view of all particles, from which rank 0 records the run as a serial
 //! run does (frames, per-step tables, errors, checkpoints, summary.json) and the other ranks
-//! write nothing. Fixed steps only (`time.dt` or `time.cfl`). Checkpoints hold the gathered
+//! write nothing but their pieces of the ParaView frames. An adaptive step is rank 0's, from
+//! its gathered view by the serial rule, taken by every rank. Checkpoints hold the gathered
 //! state: a run restarts from one on any number of ranks, or serially, and a serial
 //! checkpoint restarts on several ranks.
 
 use super::run_loop::RunLoop;
-use super::{RanksReport, RunOptions, Summary};
+use super::{finished, next_step_size, RanksReport, RunOptions, Summary};
 use crate::case::settings::CaseSettings;
 use crate::case::setup::setup;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::geometry::vec2::Vec2;
 use crate::io::checkpoint::Checkpoint;
 use crate::io::pieces::write_piece;
@@ -20,6 +21,7 @@ use crate::parallel::simulation::RankSimulation;
 use crate::parallel::systems::Ranks;
 use crate::time::model::StepStats;
 use crate::time::step::Simulation;
+use crate::time::step_size::check_resolved;
 use crate::timings::Phase;
 use mpi::traits::Communicator;
 use std::collections::HashMap;
@@ -35,7 +37,6 @@ pub fn run_distributed(
     opts: &RunOptions,
     ranks: Ranks,
 ) -> Result<Option<Summary>> {
-    refuse(cfg)?;
     let clock = Instant::now();
     let comm = ranks.comm;
     let s = setup(cfg);
@@ -58,7 +59,15 @@ pub fn run_distributed(
     comm::agree(comm, started.as_ref().err().map(ToString::to_string))?;
     let mut run = started?;
     write_pieces(cfg, &mine, run.as_mut())?;
-    for step in mine.steps + 1..=cfg.n_steps() {
+    let mut step = mine.steps + 1;
+    while !finished(cfg, mine.t, step) {
+        // an adaptive step: rank 0's from its gathered view (the serial rule on the serial
+        // state), on every rank; checked on every rank, so that all stop together
+        if let Some(rule) = &cfg.adaptive {
+            let dt = run.as_ref().map(|r| next_step_size(rule, cfg, &r.solver));
+            mine.dt = comm::sum(comm, dt.unwrap_or(0.0));
+            check_resolved(step, mine.t, mine.dt, cfg.t_end)?;
+        }
         let outcome = match run.as_mut() {
             Some(run) => run.advance_with(step, |solver| {
                 let stats = mine.step()?;
@@ -75,6 +84,7 @@ pub fn run_distributed(
         if comm::max(comm, f64::from(u8::from(steady))) > 0.0 {
             break;
         }
+        step += 1;
     }
     let timings = mine.timings().max_over(comm);
     let report = spread(&mine);
@@ -132,19 +142,6 @@ fn spread(mine: &RankSimulation) -> RanksReport {
         peak_memory_mb_per_rank: memory.map(|_| peak),
         ghost_fraction: comm::max(comm, ghosts),
     }
-}
-
-/// What does not run on several ranks yet: an adaptive step (exit 2, naming the key). The
-/// model's own refusals are `RankSimulation::new`'s.
-fn refuse(cfg: &CaseSettings) -> Result<()> {
-    if cfg.adaptive.is_some() {
-        return Err(Error::Config {
-            source_name: cfg.name.clone(),
-            key: "time.adaptive".into(),
-            message: "an adaptive step does not run on several ranks yet (issue 21)".into(),
-        });
-    }
-    Ok(())
 }
 
 /// Every rank's particles to rank 0, written into `solver` (rank 0's view) by id, with the

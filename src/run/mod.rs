@@ -139,7 +139,7 @@ pub fn run_here(cfg: &CaseSettings, opts: &RunOptions) -> Result<Summary> {
     let n_steps = cfg.n_steps();
     let bar = opts.progress.then(|| progress_bar(n_steps, run.first - 1));
     let mut step = run.first;
-    while !finished(cfg, &run.solver, step) {
+    while !finished(cfg, run.solver.t, step) {
         run.advance(step)?;
         if let Some(b) = &bar {
             match cfg.adaptive {
@@ -176,9 +176,9 @@ fn in_folder(restart: &std::path::Path, opts: &RunOptions) -> bool {
 
 /// True before step `step` when the run is over: `t_end` reached (adaptive steps) or the
 /// fixed number of steps done.
-fn finished(cfg: &CaseSettings, solver: &Simulation, step: usize) -> bool {
+fn finished(cfg: &CaseSettings, t: f64, step: usize) -> bool {
     match cfg.adaptive {
-        Some(_) => solver.t >= cfg.t_end * (1.0 - 1e-12),
+        Some(_) => t >= cfg.t_end * (1.0 - 1e-12),
         None => step > cfg.n_steps(),
     }
 }

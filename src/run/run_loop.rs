@@ -175,7 +175,7 @@ impl<'a> RunLoop<'a> {
             }
             w.steps.push(&step_row(solver, step, dt, st));
         }
-        let last = finished(cfg, solver, step + 1) || self.steady_at.is_some();
+        let last = finished(cfg, solver.t, step + 1) || self.steady_at.is_some();
         let frame = last || (cfg.output_interval > 0 && step.is_multiple_of(cfg.output_interval));
         if let (Some(w), true) = (self.writer.as_mut(), frame) {
             w.frame(cfg, solver, &self.total, &self.energy)?;
