@@ -62,19 +62,23 @@ pub fn run_distributed(
     let mut step = mine.steps + 1;
     while !finished(cfg, mine.t, step) {
         // an adaptive step: rank 0's from its gathered view (the serial rule on the serial
-        // state), on every rank; checked on every rank, so that all stop together
+        // state), on every rank
         if let Some(rule) = &cfg.adaptive {
             let dt = run.as_ref().map(|r| next_step_size(rule, cfg, &r.solver));
             mine.dt = comm::sum(comm, dt.unwrap_or(0.0));
-            check_resolved(step, mine.t, mine.dt, cfg.t_end)?;
         }
         let outcome = match run.as_mut() {
+            // the serial loop's step: its own check of an adaptive step, the tables written
+            // when it fails
             Some(run) => run.advance_with(step, |solver| {
                 let stats = mine.step()?;
                 gather(&mine, Some(solver))?;
                 Ok(stats)
             }),
-            None => (mine.step()).and_then(|_: StepStats| gather(&mine, None)),
+            // the same check on the same numbers: every rank stops before the step, or none
+            None => resolved(cfg, step, &mine)
+                .and_then(|()| mine.step())
+                .and_then(|_: StepStats| gather(&mine, None)),
         };
         let agreed = comm::agree(comm, outcome.as_ref().err().map(ToString::to_string));
         outcome?;
@@ -125,6 +129,14 @@ fn write_pieces(
     let committed = run.map_or(Ok(()), RunLoop::commit_frame);
     comm::agree(comm, committed.as_ref().err().map(ToString::to_string))?;
     committed
+}
+
+/// `time::step_size::check_resolved` of an adaptive step, as rank 0's `RunLoop` checks it.
+fn resolved(cfg: &CaseSettings, step: usize, mine: &RankSimulation) -> Result<()> {
+    match cfg.adaptive {
+        Some(_) => check_resolved(step, mine.t, mine.dt, cfg.t_end),
+        None => Ok(()),
+    }
 }
 
 /// How the run is spread over the ranks at the end (collective).
