@@ -139,8 +139,9 @@ pub struct Series {
     frames: Vec<String>,
     /// Pieces per frame (1: one `.vtu`).
     pieces: usize,
-    /// A frame's line held back until its pieces are written ([`Series::commit`]).
-    pending: Option<String>,
+    /// A frame's step and `.pvd` line, held back until its pieces are written
+    /// ([`Series::commit`]).
+    pending: Option<(usize, String)>,
 }
 
 impl Series {
@@ -164,16 +165,14 @@ impl Series {
         self
     }
 
-    /// The step and format of the frame whose pieces are due, if any.
-    pub fn pending(&self) -> Option<(usize, VtkFormat)> {
-        let line = self.pending.as_deref()?;
-        let at = line.find(&format!("file=\"{}_", self.name))? + self.name.len() + 7;
-        Some((line.get(at..at + 6)?.parse().ok()?, self.format))
+    /// The step of the frame whose pieces are due, if any.
+    pub fn pending(&self) -> Option<usize> {
+        self.pending.as_ref().map(|p| p.0)
     }
 
     /// The pending frame's pieces are written: the `.pvd` lists it.
     pub fn commit(&mut self) -> Result<()> {
-        let Some(line) = self.pending.take() else {
+        let Some((_, line)) = self.pending.take() else {
             return Ok(());
         };
         self.frames.push(line);
@@ -207,7 +206,7 @@ impl Series {
             let file = format!("{}_{step:06}.pvtu", self.name);
             let text = crate::io::pieces::pvtu(&self.name, step, self.pieces, particles);
             write_atomic(&self.dir.join(&file), text.as_bytes())?;
-            self.pending = Some(dataset(t, &file));
+            self.pending = Some((step, dataset(t, &file)));
             return Ok(());
         }
         let file = format!("{}_{step:06}.vtu", self.name);
@@ -311,7 +310,7 @@ mod tests {
         s.write(7, 0.5, &p).unwrap();
         assert!(dir.join("run_000007.pvtu").exists());
         assert!(!dir.join("run.pvd").exists());
-        assert_eq!(s.pending(), Some((7, VtkFormat::Ascii)));
+        assert_eq!(s.pending(), Some(7));
         s.commit().unwrap();
         assert_eq!(s.pending(), None);
         let pvd = std::fs::read_to_string(dir.join("run.pvd")).unwrap();
